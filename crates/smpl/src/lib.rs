@@ -1,1 +1,29 @@
-//! bodykit-smpl
+//! bodykit-smpl: the SMPL body model (Loper 2017, ch. 5) — model data, file formats,
+//! LBS/DQBS forward pass, analytic Jacobians and batched evaluation.
+
+pub mod array;
+pub mod atomic;
+pub mod batch;
+pub mod blend;
+pub mod dqbs;
+pub mod error;
+pub mod forward;
+pub mod influences;
+pub mod jacobian;
+pub mod kinematics;
+pub mod layout;
+pub mod lbs;
+mod load;
+pub mod model;
+pub mod npz;
+pub mod params;
+mod part;
+pub mod pickle;
+pub mod real;
+
+pub use batch::{BatchModel, BatchOutput};
+pub use error::SmplError;
+pub use forward::{Output, Skinning};
+pub use model::{Gender, Model};
+pub use params::Params;
+pub use real::Real;

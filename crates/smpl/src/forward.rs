@@ -1,0 +1,172 @@
+//! The model function M(β, θ, t) of eqs 5.5–5.13 for one body in f64.
+
+use crate::blend::BlendData;
+use crate::dqbs::{self, DualQuat};
+use crate::error::SmplError;
+use crate::influences::Influences;
+use crate::kinematics::Rig;
+use crate::lbs::{self, Affine};
+use crate::model::{check_finite, Model};
+
+/// Blend skinning function W(·).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Skinning {
+    /// Linear blend skinning (matrices blended).
+    #[default]
+    Lbs,
+    /// Dual-quaternion blend skinning (Kavan; rigid blends).
+    Dqbs,
+}
+
+/// Result of a forward pass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    /// Posed vertices M(β, θ) + t (N, or the selected vertices for a restricted Jacobian).
+    pub vertices: Vec<[f64; 3]>,
+    /// Posed joint centres G_k(θ, J)·0 + t, K.
+    pub joints: Vec<[f64; 3]>,
+    /// Rest-relative joint transforms G'_k = G_k(θ) G_k(θ*)⁻¹ (without t), K.
+    pub transforms: Vec<[[f64; 4]; 4]>,
+    /// Shaped and pose-corrected rest mesh T̄ + B_S(β) + B_P(θ) (same vertices as `vertices`).
+    pub rest_vertices: Vec<[f64; 3]>,
+}
+
+impl Model {
+    /// Evaluates the model at shape `betas` (≤ num_betas values, missing ones are 0),
+    /// pose `pose` (3K axis-angle values, root first) and translation `trans`.
+    pub fn forward(
+        &self,
+        betas: &[f64],
+        pose: &[f64],
+        trans: [f64; 3],
+        skinning: Skinning,
+    ) -> Result<Output, SmplError> {
+        self.check_params(betas, pose, &trans)?;
+        let rig = self.rig(betas, pose);
+        let feats = rig.pose_feature();
+        let n = self.num_vertices();
+        let mut rest = vec![0.0; 3 * n];
+        self.blend_data()
+            .rest_gemm(betas, betas.len(), &feats, &mut rest, faer::Par::Seq);
+        let rest: Vec<[f64; 3]> = rest.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let influences = Influences::<f64>::from_dense(&self.weights, self.num_joints());
+        let vertices = match skinning {
+            Skinning::Lbs => {
+                let g = rel_affines(&rig);
+                (0..n)
+                    .map(|v| add_t(lbs::skin_vertex(influences.of(v), &g, rest[v]), trans))
+                    .collect()
+            }
+            Skinning::Dqbs => {
+                let dq = rel_dual_quats(&rig);
+                (0..n)
+                    .map(|v| add_t(dqbs::skin_vertex(influences.of(v), &dq, rest[v]), trans))
+                    .collect()
+            }
+        };
+        Ok(self.output(&rig, trans, vertices, rest))
+    }
+
+    /// Checks parameter lengths (|β| ≤ num_betas, |θ| = 3K) and finiteness.
+    pub fn check_params(&self, betas: &[f64], pose: &[f64], trans: &[f64; 3]) -> Result<(), SmplError> {
+        if betas.len() > self.num_betas {
+            return Err(SmplError::shape(
+                "parameters",
+                "betas",
+                format!("at most ({},)", self.num_betas),
+                format!("({},)", betas.len()),
+            ));
+        }
+        if pose.len() != 3 * self.num_joints() {
+            return Err(SmplError::shape(
+                "parameters",
+                "pose",
+                format!("({},) = 3 x {} joints", 3 * self.num_joints(), self.num_joints()),
+                format!("({},)", pose.len()),
+            ));
+        }
+        check_finite("parameters", "betas", betas.iter())?;
+        check_finite("parameters", "pose", pose.iter())?;
+        check_finite("parameters", "trans", trans.iter())
+    }
+
+    /// Rest joints J(β) = 𝒥(T̄ + 𝒮β) (eq 5.10), touching only the regressor's vertices.
+    pub fn rest_joints(&self, betas: &[f64]) -> Vec<[f64; 3]> {
+        let nb = self.num_betas;
+        self.j_regressor
+            .iter()
+            .map(|row| {
+                let mut j = [0.0; 3];
+                for &(v, w) in row {
+                    let v = v as usize;
+                    for (c, jc) in j.iter_mut().enumerate() {
+                        let s = &self.shapedirs[(3 * v + c) * nb..][..betas.len()];
+                        let shaped = self.v_template[v][c]
+                            + s.iter().zip(betas).map(|(a, b)| a * b).sum::<f64>();
+                        *jc += w * shaped;
+                    }
+                }
+                j
+            })
+            .collect()
+    }
+
+    /// Skeleton state at (β, θ); parameters must already be checked.
+    pub(crate) fn rig(&self, betas: &[f64], pose: &[f64]) -> Rig {
+        Rig::new(self, self.rest_joints(betas), pose)
+    }
+
+    /// The model matrices as f64 slices, borrowed.
+    pub(crate) fn blend_data(&self) -> BlendData<'_, f64> {
+        BlendData {
+            template: self.v_template.as_flattened(),
+            shapedirs: &self.shapedirs,
+            posedirs: &self.posedirs,
+            num_betas: self.num_betas,
+            num_pose_features: self.num_pose_features(),
+        }
+    }
+
+    /// Assembles an [`Output`] from the rig and the skinned vertices.
+    pub(crate) fn output(
+        &self,
+        rig: &Rig,
+        trans: [f64; 3],
+        vertices: Vec<[f64; 3]>,
+        rest_vertices: Vec<[f64; 3]>,
+    ) -> Output {
+        Output {
+            vertices,
+            joints: rig.world_trans.iter().map(|&j| add_t(j, trans)).collect(),
+            transforms: (0..self.num_joints()).map(|k| rig.rel_transform(k)).collect(),
+            rest_vertices,
+        }
+    }
+}
+
+/// G'_k of every joint as 3×4 affine matrices.
+pub(crate) fn rel_affines(rig: &Rig) -> Vec<Affine<f64>> {
+    rig.world_rot
+        .iter()
+        .zip(&rig.rel_trans)
+        .map(|(r, t)| {
+            [
+                r[0][0], r[0][1], r[0][2], t[0], r[1][0], r[1][1], r[1][2], t[1], r[2][0], r[2][1],
+                r[2][2], t[2],
+            ]
+        })
+        .collect()
+}
+
+/// G'_k of every joint as unit dual quaternions.
+pub(crate) fn rel_dual_quats(rig: &Rig) -> Vec<DualQuat<f64>> {
+    rig.world_rot
+        .iter()
+        .zip(&rig.rel_trans)
+        .map(|(r, &t)| dqbs::from_rigid(r, t))
+        .collect()
+}
+
+fn add_t(p: [f64; 3], t: [f64; 3]) -> [f64; 3] {
+    [p[0] + t[0], p[1] + t[1], p[2] + t[2]]
+}

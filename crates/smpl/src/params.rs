@@ -1,0 +1,105 @@
+//! Per-body parameter files (`P.npz`): `betas` (|β|,) or (B, |β|), `poses` (B, ≥3K), `trans` (B, 3);
+//! AMASS motion files (`poses` (T, 156), `betas` (16,), `trans`, `mocap_framerate`) as they are.
+
+use std::path::Path;
+
+use crate::array::Field;
+use crate::error::SmplError;
+use crate::model::{check_finite, Model};
+use crate::npz::{expect_array, read_npz};
+
+/// Shape, pose and translation of B bodies (or T frames of one subject).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    /// (B, num_betas) row-major; one row repeated when the file held a single (|β|,) vector.
+    pub betas: Vec<f64>,
+    pub num_betas: usize,
+    /// (B, pose_dim) row-major axis-angle, root first.
+    pub poses: Vec<f64>,
+    pub pose_dim: usize,
+    /// (B,) translations; zeros when the file has no `trans`.
+    pub trans: Vec<[f64; 3]>,
+    /// Frames per second (`mocap_framerate` or `fps`), when given.
+    pub framerate: Option<f64>,
+    pub source: String,
+}
+
+impl Params {
+    /// Reads a parameter `.npz`; `poses` is required, `betas` and `trans` default to zero.
+    pub fn load(path: &Path) -> Result<Params, SmplError> {
+        let file = path.display().to_string();
+        let fields = read_npz(path)?;
+        let poses = expect_array(&fields, &file, "poses")?;
+        let (b, pose_dim) = match poses.shape[..] {
+            [b, d] => (b, d),
+            [d] => (1, d),
+            _ => return Err(SmplError::shape(&file, "poses", "(B, 72) or (72,)", poses.shape_str())),
+        };
+        check_finite(&file, "poses", poses.data.iter())?;
+        let (betas, num_betas) = match fields.get("betas") {
+            None => (Vec::new(), 0),
+            Some(_) => {
+                let a = expect_array(&fields, &file, "betas")?;
+                check_finite(&file, "betas", a.data.iter())?;
+                match a.shape[..] {
+                    [nb] => (a.data.repeat(b), nb),
+                    [rows, nb] if rows == b => (a.data.clone(), nb),
+                    [1, nb] => (a.data.repeat(b), nb),
+                    _ => {
+                        return Err(SmplError::shape(&file, "betas", format!("(|β|,) or ({b}, |β|)"), a.shape_str()))
+                    }
+                }
+            }
+        };
+        let trans = match fields.get("trans") {
+            None => vec![[0.0; 3]; b],
+            Some(_) => {
+                let a = expect_array(&fields, &file, "trans")?;
+                check_finite(&file, "trans", a.data.iter())?;
+                let ok = matches!(a.shape[..], [rows, 3] if rows == b) || (b == 1 && a.shape == [3]);
+                if !ok {
+                    return Err(SmplError::shape(&file, "trans", format!("({b}, 3)"), a.shape_str()));
+                }
+                a.data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+            }
+        };
+        let framerate = ["mocap_framerate", "fps"].iter().find_map(|k| match fields.get(*k) {
+            Some(Field::Array(a)) if a.data.len() == 1 => Some(a.data[0]),
+            _ => None,
+        });
+        Ok(Params {
+            betas,
+            num_betas,
+            poses: poses.data.clone(),
+            pose_dim,
+            trans,
+            framerate,
+            source: file,
+        })
+    }
+
+    /// Number of bodies/frames B.
+    pub fn num_bodies(&self) -> usize {
+        self.trans.len()
+    }
+
+    /// Shape of body `b`, cut to the model's |β| (extra components do not exist in the model).
+    pub fn betas_for<'a>(&'a self, b: usize, model: &Model) -> &'a [f64] {
+        let row = &self.betas[b * self.num_betas..(b + 1) * self.num_betas];
+        &row[..row.len().min(model.num_betas)]
+    }
+
+    /// The first 3K pose values of body `b` (e.g. 72 of AMASS's 156 for SMPL).
+    pub fn pose_for<'a>(&'a self, b: usize, model: &Model) -> Result<&'a [f64], SmplError> {
+        let need = 3 * model.num_joints();
+        if self.pose_dim < need {
+            return Err(SmplError::shape(
+                &self.source,
+                "poses",
+                format!("({}, >= {need}) for a {}-joint model", self.num_bodies(), model.num_joints()),
+                format!("({}, {})", self.num_bodies(), self.pose_dim),
+            ));
+        }
+        Ok(&self.poses[b * self.pose_dim..][..need])
+    }
+}
