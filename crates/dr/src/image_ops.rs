@@ -1,0 +1,239 @@
+//! Images as flat `f64` buffers and the linear operators the thesis applies to rendered images
+//! (Gaussian pyramid, finite-difference edges, moments), each with its derivative.
+//!
+//! Every operator is linear, so it is a sparse matrix `M`: applied to an image `x` with Jacobian
+//! `J` it gives `M x` with Jacobian `M J` — which is how a pyramid of `rendered − observed`
+//! stays differentiable (Fig 4-3).
+
+use bodykit_autodiff::sparse::Csr;
+
+use crate::DrError;
+
+/// A row-major `height × width × channels` image (channel fastest), values in `[0, 1]` for
+/// colour, metres for depth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Channels per pixel (1 or 3).
+    pub channels: usize,
+    /// `height * width * channels` values.
+    pub data: Vec<f64>,
+}
+
+impl Image {
+    /// An image filled with `value`.
+    pub fn filled(width: usize, height: usize, channels: usize, value: f64) -> Self {
+        Image { width, height, channels, data: vec![value; width * height * channels] }
+    }
+
+    /// Wraps `data`, checking its length.
+    pub fn from_data(width: usize, height: usize, channels: usize, data: Vec<f64>) -> Result<Self, DrError> {
+        if width == 0 || height == 0 || channels == 0 {
+            return Err(DrError::invalid("image", format!("empty size {width}x{height}x{channels}")));
+        }
+        if data.len() != width * height * channels {
+            return Err(DrError::invalid(
+                "image",
+                format!(
+                    "{width}x{height}x{channels} needs {} values, found {}",
+                    width * height * channels,
+                    data.len()
+                ),
+            ));
+        }
+        Ok(Image { width, height, channels, data })
+    }
+
+    /// Flat index of `(x, y, c)`.
+    pub fn index(&self, x: usize, y: usize, c: usize) -> usize {
+        (y * self.width + x) * self.channels + c
+    }
+
+    /// Per-pixel `|self − other|`, e.g. for the Fig 4-4 difference panels.
+    pub fn abs_diff(&self, other: &Image) -> Image {
+        let data = self.data.iter().zip(&other.data).map(|(a, b)| (a - b).abs()).collect();
+        Image { data, ..self.clone() }
+    }
+
+    /// Writes an 8-bit PNG (values clamped to `[0, 1]`), atomically.
+    pub fn save_png(&self, path: &std::path::Path) -> Result<(), DrError> {
+        let bytes: Vec<u8> = self.data.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
+        let color = match self.channels {
+            1 => image::ExtendedColorType::L8,
+            3 => image::ExtendedColorType::Rgb8,
+            c => return Err(DrError::invalid("png", format!("cannot write {c} channels"))),
+        };
+        write_png_atomic(path, &bytes, self.width as u32, self.height as u32, color)
+    }
+
+    /// Writes a 16-bit greyscale PNG of a 1-channel depth image in millimetres (Kinect
+    /// convention; 0 = no data for non-finite or non-positive depth), atomically.
+    pub fn save_depth_png_mm(&self, path: &std::path::Path) -> Result<(), DrError> {
+        if self.channels != 1 {
+            return Err(DrError::invalid("depth png", format!("needs 1 channel, found {}", self.channels)));
+        }
+        let bytes: Vec<u8> = self
+            .data
+            .iter()
+            .map(|&d| if d.is_finite() && d > 0.0 { (d * 1000.0).round().min(65535.0) as u16 } else { 0 })
+            .flat_map(u16::to_be_bytes)
+            .collect();
+        write_png_atomic(path, &bytes, self.width as u32, self.height as u32, image::ExtendedColorType::L16)
+    }
+}
+
+fn write_png_atomic(
+    path: &std::path::Path,
+    bytes: &[u8],
+    w: u32,
+    h: u32,
+    color: image::ExtendedColorType,
+) -> Result<(), DrError> {
+    use image::ImageEncoder;
+    let io = |e: std::io::Error| DrError::invalid("png", format!("{}: {e}", path.display()));
+    let tmp = path.with_extension("png.tmp");
+    let file = std::fs::File::create(&tmp).map_err(io)?;
+    image::codecs::png::PngEncoder::new(std::io::BufWriter::new(file))
+        .write_image(bytes, w, h, color)
+        .map_err(|e| DrError::invalid("png", format!("{}: {e}", path.display())))?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// Applies the linear operator `op` to values `x` and, if given, their Jacobian `j`.
+pub fn apply(op: &Csr, x: &[f64], j: Option<&Csr>) -> Result<(Vec<f64>, Option<Csr>), DrError> {
+    Ok((op.mul_vec(x)?, j.map(|j| op.matmul(j)).transpose()?))
+}
+
+/// OpenCV's `BORDER_REFLECT_101` index into `0..n` (clamped when `n < 3`).
+fn reflect101(i: isize, n: usize) -> usize {
+    let n = n as isize;
+    if n < 3 {
+        return i.clamp(0, n - 1) as usize;
+    }
+    let r = if i < 0 {
+        -i
+    } else if i >= n {
+        2 * n - 2 - i
+    } else {
+        i
+    };
+    r.clamp(0, n - 1) as usize
+}
+
+/// `cv2.pyrDown` as a matrix: 5×5 binomial blur `[1 4 6 4 1]/16` then every second pixel,
+/// output `(w+1)/2 × (h+1)/2`. Returns the operator and the output size.
+pub fn pyr_down(width: usize, height: usize, channels: usize) -> Result<(Csr, usize, usize), DrError> {
+    const K: [f64; 5] = [1.0 / 16.0, 4.0 / 16.0, 6.0 / 16.0, 4.0 / 16.0, 1.0 / 16.0];
+    let (w2, h2) = (width.div_ceil(2), height.div_ceil(2));
+    let mut trip = Vec::with_capacity(w2 * h2 * channels * 25);
+    for y in 0..h2 {
+        for x in 0..w2 {
+            for (dy, ky) in K.iter().enumerate() {
+                let sy = reflect101(2 * y as isize + dy as isize - 2, height);
+                for (dx, kx) in K.iter().enumerate() {
+                    let sx = reflect101(2 * x as isize + dx as isize - 2, width);
+                    for c in 0..channels {
+                        trip.push((
+                            (y * w2 + x) * channels + c,
+                            (sy * width + sx) * channels + c,
+                            ky * kx,
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    Ok((Csr::from_triplets(w2 * h2 * channels, width * height * channels, &trip)?, w2, h2))
+}
+
+/// How [`gaussian_pyramid`] weighs its levels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Normalization {
+    /// Levels as they are: `½‖r‖²` is the sum of squared errors over all levels.
+    Sse,
+    /// Level `l` divided by `√(its length)`: each level contributes its mean squared error.
+    Size,
+}
+
+/// Gaussian pyramid of an image `x` (`width × height × channels`) with optional Jacobian `j`:
+/// levels `0 … n_levels−1` (level 0 is `x` itself, each further level one [`pyr_down`])
+/// concatenated, weighted per `normalization`. This is Fig 4-3's
+/// `gaussian_pyramid(difference, n_levels, normalization)`.
+pub fn gaussian_pyramid(
+    x: &[f64],
+    j: Option<&Csr>,
+    (width, height, channels): (usize, usize, usize),
+    n_levels: usize,
+    normalization: Normalization,
+) -> Result<(Vec<f64>, Option<Csr>), DrError> {
+    if x.len() != width * height * channels || width == 0 || height == 0 || n_levels == 0 {
+        return Err(DrError::invalid(
+            "gaussian pyramid",
+            format!("{width}x{height}x{channels} image with {} values, {n_levels} levels", x.len()),
+        ));
+    }
+    let (mut cur, mut cur_j, mut w, mut h) = (x.to_vec(), j.cloned(), width, height);
+    let (mut values, mut jacs) = (Vec::new(), Vec::new());
+    for level in 0..n_levels {
+        if level > 0 {
+            let (op, w2, h2) = pyr_down(w, h, channels)?;
+            (cur, cur_j) = apply(&op, &cur, cur_j.as_ref())?;
+            (w, h) = (w2, h2);
+        }
+        let s = match normalization {
+            Normalization::Sse => 1.0,
+            Normalization::Size => 1.0 / (cur.len() as f64).sqrt(),
+        };
+        values.extend(cur.iter().map(|v| v * s));
+        if let Some(cj) = &cur_j {
+            let mut scaled = cj.clone();
+            scaled.values.iter_mut().for_each(|v| *v *= s);
+            jacs.push(scaled);
+        }
+    }
+    let jac = j.map(|_| Csr::vstack(&jacs.iter().collect::<Vec<_>>())).transpose()?;
+    Ok((values, jac))
+}
+
+/// Finite-difference edge images as one operator: horizontal `I(x+1, y) − I(x, y)`
+/// (`(w−1) × h × c` rows) stacked on vertical `I(x, y+1) − I(x, y)` (`w × (h−1) × c` rows),
+/// the edge filter of Fig 4-5.
+pub fn edge_operator(width: usize, height: usize, channels: usize) -> Result<Csr, DrError> {
+    let idx = |x: usize, y: usize, c: usize| (y * width + x) * channels + c;
+    let mut trip = Vec::new();
+    let mut row = 0;
+    for (dx, dy) in [(1, 0), (0, 1)] {
+        for y in 0..height - dy {
+            for x in 0..width - dx {
+                for c in 0..channels {
+                    trip.push((row, idx(x + dx, y + dy, c), 1.0));
+                    trip.push((row, idx(x, y, c), -1.0));
+                    row += 1;
+                }
+            }
+        }
+    }
+    Ok(Csr::from_triplets(row, width * height * channels, &trip)?)
+}
+
+/// Raw image moments `m_pq = Σ xᵖ yᑫ I(x, y, c)` for all `p + q ≤ order`, per channel, as an
+/// operator (rows ordered by `(p, q)` with `p` outer, channel fastest; `x`, `y` in pixels).
+pub fn moments_operator(width: usize, height: usize, channels: usize, order: u32) -> Result<Csr, DrError> {
+    let pq: Vec<(i32, i32)> =
+        (0..=order as i32).flat_map(|p| (0..=order as i32 - p).map(move |q| (p, q))).collect();
+    let mut trip = Vec::with_capacity(pq.len() * width * height * channels);
+    for (m, &(p, q)) in pq.iter().enumerate() {
+        for y in 0..height {
+            for x in 0..width {
+                let w = (x as f64).powi(p) * (y as f64).powi(q);
+                for c in 0..channels {
+                    trip.push((m * channels + c, (y * width + x) * channels + c, w));
+                }
+            }
+        }
+    }
+    Ok(Csr::from_triplets(pq.len() * channels, width * height * channels, &trip)?)
+}
