@@ -1,1 +1,4 @@
-//! bodykit-mosh
+//! bodykit-mosh: reading motion capture (C3D files, marker layouts) and MoSh.
+
+pub mod c3d;
+pub mod markers;

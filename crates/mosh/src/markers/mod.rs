@@ -1,0 +1,78 @@
+//! Marker layouts (moshpp JSON) and matching C3D point labels to them.
+//!
+//! A [`MarkerLayout`] says, per marker label, which body-model vertex the marker sits on and
+//! how far off the skin it is (per [`MarkerSet`]). Load one by built-in name or path:
+//!
+//! ```
+//! use bodykit_mosh::markers::{match_labels, IgnoreReason, MarkerLayout};
+//!
+//! let layout = MarkerLayout::load("cmu41-smpl").unwrap();
+//! let m = layout.marker("LFHD").unwrap();
+//! assert_eq!((m.vertex, m.distance_from_skin), (0, 0.0095));
+//!
+//! // C3D labels: subject prefixes are stripped, aliases applied (RBAK → RBAC), unlabelled
+//! // and computed points ignored with a reason.
+//! let labels = ["Male:LFHD", "Male:RBAK", "*12", "LHipAngles", "WAND"];
+//! let matched = match_labels(&layout, &labels);
+//! assert_eq!(matched.matched, vec![(0, "LFHD".to_string()), (1, "RBAC".to_string())]);
+//! assert_eq!(matched.ignored[0].reason, IgnoreReason::Unlabelled);
+//! assert_eq!(matched.ignored[1].reason, IgnoreReason::Computed("angle"));
+//! assert_eq!(matched.ignored[2].reason, IgnoreReason::NotInLayout);
+//! assert_eq!(matched.missing.len(), 39);
+//! ```
+//!
+//! With a read C3D file, [`match_points`] also ignores the points the file itself lists as
+//! model outputs (POINT:ANGLES, FORCES, MOMENTS, POWERS, SCALARS, REACTIONS).
+
+mod layout;
+mod matching;
+
+pub use layout::{LayoutMarker, MarkerLayout, MarkerSet, BUILTIN_LAYOUTS};
+pub use matching::{
+    match_labels, match_points, strip_prefix, IgnoreReason, Ignored, LabelMatch, ALIASES,
+};
+
+/// Why a marker layout could not be loaded, validated or saved.
+#[derive(Debug, thiserror::Error)]
+pub enum LayoutError {
+    #[error(
+        "{name}: no such marker layout file, and not a built-in layout (built-ins: {builtins})"
+    )]
+    NotFound { name: String, builtins: String },
+    #[error("{source_name}: {source}")]
+    Io {
+        source_name: String,
+        source: std::io::Error,
+    },
+    #[error(
+        "{source_name}: not a moshpp marker layout (expected {{\"markersets\": [...]}}): {source}"
+    )]
+    Json {
+        source_name: String,
+        source: serde_json::Error,
+    },
+    #[error("{source_name}: markerset {set}: {field} must be a finite length >= 0 in metres, found {found}")]
+    BadLength {
+        source_name: String,
+        set: usize,
+        field: &'static str,
+        found: f64,
+    },
+    #[error("{source_name}: marker {label:?} appears in markerset {first} and markerset {second}")]
+    DuplicateLabel {
+        source_name: String,
+        label: String,
+        first: usize,
+        second: usize,
+    },
+    #[error("{source_name}: the layout has no markers")]
+    Empty { source_name: String },
+    #[error(
+        "marker {label:?} sits on vertex {vertex}, but the body model has {num_vertices} vertices"
+    )]
+    VertexOutOfRange {
+        label: String,
+        vertex: u32,
+        num_vertices: usize,
+    },
+}
