@@ -117,6 +117,14 @@ pub enum Problem {
     BadScale { scale: f32 },
     #[error("the data section starts at byte {start}, past the end of the {len}-byte file")]
     DataPastEnd { start: usize, len: usize },
+    #[error("the file declares {declared} frames of {frame_bytes} bytes, but its data section holds {available} bytes: not one frame")]
+    NoFrames {
+        declared: usize,
+        frame_bytes: usize,
+        available: usize,
+    },
+    #[error("the header says {header} points per frame, POINT:USED says {used}")]
+    PointCount { header: u16, used: f64 },
     #[error(
         "point {label:?} has a non-finite coordinate at frame {frame} (sample not marked invalid)"
     )]

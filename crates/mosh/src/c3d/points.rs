@@ -77,7 +77,8 @@ impl Points {
 
     /// Number of the last frame (`first_frame + n_frames - 1`; `first_frame` when empty).
     pub fn last_frame(&self) -> u32 {
-        self.first_frame + (self.n_frames as u32).saturating_sub(1)
+        let n = u32::try_from(self.n_frames).unwrap_or(u32::MAX);
+        self.first_frame.saturating_add(n.saturating_sub(1))
     }
 
     /// All points of frame `t` (0-based within the file).
@@ -162,8 +163,9 @@ pub fn frame_range(header: &Header, params: &Parameters) -> (f64, u32, usize) {
         (v.len() >= 2).then(|| v[0] as u32 + ((v[1] as u32) << 16))
     };
     let trial = match (field("ACTUAL_START_FIELD"), field("ACTUAL_END_FIELD")) {
-        (Some(start), Some(end)) if end >= start && start >= 1 => {
-            Some((start - 1, (end - start) as usize + 1))
+        // `end = start - 1`: no frames.
+        (Some(start), Some(end)) if start >= 1 && end as u64 + 1 >= start as u64 => {
+            Some((start - 1, (end as u64 + 1 - start as u64) as usize))
         }
         _ => None,
     };
@@ -178,11 +180,16 @@ pub fn frame_range(header: &Header, params: &Parameters) -> (f64, u32, usize) {
     // As c3d.org recommends, the count is POINT:FRAMES (as ezc3d reads it), or Qualisys'
     // float POINT:LONG_FRAMES; a 16-bit count or header that saturated at 65535 defers to
     // the TRIAL fields (Vicon's long files).
-    let (first, n) = match (count("LONG_FRAMES"), count("FRAMES")) {
-        (Some((n, _)), _) | (None, Some((n, false))) => (first, n),
-        (None, Some((n, true))) => trial.unwrap_or((first, n)),
-        (None, None) if header.last_frame == u16::MAX => trial.unwrap_or((first, header_count)),
-        (None, None) => (first, header_count),
+    let header_saturated = header.first_frame == u16::MAX || header.last_frame == u16::MAX;
+    let first = match trial {
+        Some((start, _)) if header_saturated => start,
+        _ => first,
+    };
+    let n = match (count("LONG_FRAMES"), count("FRAMES")) {
+        (Some((n, _)), _) | (None, Some((n, false))) => n,
+        (None, Some((n, true))) => trial.map_or(n, |t| t.1),
+        (None, None) if header_saturated => trial.map_or(header_count, |t| t.1),
+        (None, None) => header_count,
     };
     (rate, first, n)
 }
@@ -195,6 +202,14 @@ pub fn read_points(
     p: Processor,
 ) -> Result<Points, Problem> {
     let n_points = header.point_count as usize;
+    if let Some(used) = params.get("POINT", "USED").and_then(|u| u.first_number()) {
+        if used != n_points as f64 {
+            return Err(Problem::PointCount {
+                header: header.point_count,
+                used,
+            });
+        }
+    }
     let (rate, first_frame, n_frames) = frame_range(header, params);
     let labels = strings(params, "LABELS", n_points, true)?;
     let descriptions = strings(params, "DESCRIPTIONS", n_points, false)?;
@@ -250,8 +265,17 @@ pub fn read_points(
             len: file.len(),
         });
     }
-    // A file cut short holds fewer frames than it declares: read the whole ones (as ezc3d).
-    points.n_frames = n_frames.min((file.len() - start) / frame_bytes);
+    // A file cut short holds fewer frames than it declares: read the whole ones (as ezc3d),
+    // unless not even one is there.
+    let available = file.len() - start;
+    points.n_frames = n_frames.min(available / frame_bytes);
+    if points.n_frames == 0 && n_frames > 0 {
+        return Err(Problem::NoFrames {
+            declared: n_frames,
+            frame_bytes,
+            available,
+        });
+    }
     let needed = points.n_frames * frame_bytes;
     // Bounded by the file size, checked just above.
     points.positions = vec![[0.0; 3]; points.n_frames * n_points];

@@ -174,8 +174,9 @@ fn parameter_section(points: &Points, scale: f32, p: Processor) -> Result<Vec<u8
     w.group(2, "ANALOG");
     w.param(2, "USED", Value::Int(vec![0]), vec![])?;
     w.group(3, "TRIAL");
-    let start = points.first_frame + 1;
-    let end = points.first_frame + n as u32;
+    let end = u32::try_from(points.first_frame as u64 + n as u64)
+        .map_err(|_| Problem::Unwritable(format!("frame numbers past {}", u32::MAX)))?;
+    let start = end.saturating_sub(n as u32).saturating_add(1);
     let field = |v: u32| Value::Int(vec![v as u16 as i16, (v >> 16) as u16 as i16]);
     w.param(3, "ACTUAL_START_FIELD", field(start), vec![2])?;
     w.param(3, "ACTUAL_END_FIELD", field(end), vec![2])?;
