@@ -1,0 +1,172 @@
+//! Nonlinear least-squares and scalar minimisers, with shared options and reports.
+//!
+//! [`dogleg`] is Powell's dogleg with the Gauss–Newton Hessian (chumpy's `minimize`
+//! with `method='dogleg'`, options `e_1, e_2, e_3, delta_0, max_iter`);
+//! [`levenberg_marquardt`] the damped alternative; [`lbfgs`] minimises scalar
+//! objectives from a gradient callback; [`irls`] adds robust losses by reweighting.
+
+mod dogleg;
+mod irls;
+mod lbfgs;
+mod lm;
+
+pub use dogleg::{dogleg, DoglegOptions};
+pub use irls::{irls, robust_cost, IrlsOptions};
+pub use lbfgs::{lbfgs, least_squares_objective, LbfgsOptions};
+pub use lm::{levenberg_marquardt, LmOptions};
+
+use crate::problem::{cost, evaluate_checked};
+use crate::{AutodiffError, Csr, LeastSquares};
+use std::fmt;
+use std::sync::Arc;
+
+/// What a progress callback sees after every accepted step (and once at the start).
+#[derive(Clone, Copy, Debug)]
+pub struct Progress<'a> {
+    /// Outer iterations completed so far.
+    pub iteration: usize,
+    /// Current cost (½‖r‖² for least squares, f for scalar objectives).
+    pub cost: f64,
+    /// ‖g‖∞ of the current gradient.
+    pub gradient_norm: f64,
+    /// Current parameters.
+    pub x: &'a [f64],
+}
+
+/// A progress callback: return `false` to stop (reported as [`Termination::Interrupted`]).
+pub type ProgressFn = Arc<dyn Fn(&Progress<'_>) -> bool + Send + Sync>;
+
+/// Why a solver stopped. Non-convergence is a reason, not an error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Termination {
+    /// ‖g‖∞ < e_1.
+    GradientTolerance,
+    /// Step length ≤ e_2·‖x‖.
+    StepTolerance,
+    /// Trust region radius shrank below e_2·‖x‖ (dogleg) or damping overflowed (LM).
+    TrustRegionCollapsed,
+    /// Relative cost decrease of an accepted step below e_3.
+    CostTolerance,
+    /// The cost reached exactly zero.
+    ZeroCost,
+    /// `max_iter` iterations were used up without meeting a tolerance.
+    MaxIterations,
+    /// The line search found no acceptable step (L-BFGS).
+    LineSearchFailed,
+    /// The progress callback asked to stop.
+    Interrupted,
+}
+
+impl Termination {
+    /// True for the reasons that mean a (local) minimum was reached.
+    pub fn converged(self) -> bool {
+        matches!(
+            self,
+            Termination::GradientTolerance
+                | Termination::StepTolerance
+                | Termination::CostTolerance
+                | Termination::ZeroCost
+                | Termination::TrustRegionCollapsed
+        )
+    }
+}
+
+/// Result of a solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveReport {
+    /// Final parameters (the best point found).
+    pub x: Vec<f64>,
+    /// Outer iterations performed.
+    pub iterations: usize,
+    /// Cost at `x0`.
+    pub initial_cost: f64,
+    /// Cost at `x`.
+    pub final_cost: f64,
+    /// Why the solver stopped.
+    pub termination: Termination,
+    /// Residual (or objective) evaluations, including those of rejected steps.
+    pub evaluations: usize,
+}
+
+/// Wraps an optional callback so option structs can derive `Debug` and `Clone`.
+#[derive(Clone, Default)]
+pub struct Callback(pub Option<ProgressFn>);
+
+impl Callback {
+    /// A callback from a closure.
+    pub fn new(f: impl Fn(&Progress<'_>) -> bool + Send + Sync + 'static) -> Self {
+        Callback(Some(Arc::new(f)))
+    }
+
+    /// Calls the callback (if any); `true` means keep going.
+    pub(crate) fn call(&self, p: &Progress<'_>) -> bool {
+        self.0.as_ref().is_none_or(|f| f(p))
+    }
+}
+
+impl fmt::Debug for Callback {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "Callback(Some)"
+        } else {
+            "Callback(None)"
+        })
+    }
+}
+
+/// The least-squares state at one point: residuals, Jacobian, gradient g = −Jᵀr.
+pub(crate) struct Linearization {
+    pub r: Vec<f64>,
+    pub j: Csr,
+    pub g: Vec<f64>,
+    pub cost: f64,
+}
+
+impl Linearization {
+    /// Evaluates residuals and Jacobian at `x` (checked shapes and finiteness).
+    pub(crate) fn at<P: LeastSquares + ?Sized>(
+        problem: &P,
+        x: &[f64],
+    ) -> Result<Self, AutodiffError> {
+        let (r, j) = evaluate_checked(problem, x, true)?;
+        let j = j.ok_or_else(|| AutodiffError::invalid("evaluate", "missing jacobian"))?;
+        let mut g = j.tr_mul_vec(&r)?;
+        g.iter_mut().for_each(|v| *v = -*v);
+        let cost = cost(&r);
+        Ok(Linearization { r, j, g, cost })
+    }
+
+    /// Decrease of the Gauss–Newton model, ½‖r‖² − ½‖r + J d‖².
+    pub(crate) fn predicted_decrease(&self, d: &[f64]) -> Result<f64, AutodiffError> {
+        let jd = self.j.mul_vec(d)?;
+        let after: f64 = self.r.iter().zip(&jd).map(|(r, v)| (r + v) * (r + v)).sum();
+        Ok(self.cost - 0.5 * after)
+    }
+}
+
+/// Residual-only cost at `x`.
+pub(crate) fn cost_at<P: LeastSquares + ?Sized>(
+    problem: &P,
+    x: &[f64],
+) -> Result<f64, AutodiffError> {
+    let (r, _) = evaluate_checked(problem, x, false)?;
+    Ok(cost(&r))
+}
+
+/// Checks the starting point: length `n` and finite.
+pub(crate) fn check_x0(x0: &[f64], n: usize) -> Result<(), AutodiffError> {
+    crate::error::check_len("x0", n, x0.len())?;
+    crate::error::check_finite("x0", x0)
+}
+
+pub(crate) fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+pub(crate) fn norm_inf(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
