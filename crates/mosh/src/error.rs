@@ -1,0 +1,36 @@
+//! Errors of the MoSh pipeline.
+
+use bodykit_autodiff::AutodiffError;
+use bodykit_smpl::SmplError;
+
+/// Why MoSh could not run or write its results.
+#[derive(Debug, thiserror::Error)]
+pub enum MoshError {
+    /// Inconsistent or unusable input (sizes, NaN, empty ranges); the message says which.
+    #[error("{0}")]
+    Input(String),
+    /// Too few C3D labels matched the marker layout to fit a body.
+    #[error(
+        "only {matched} of the {layout_size} markers of layout {layout} matched the file's \
+         labels (need at least {needed}); labels seen: {seen}"
+    )]
+    TooFewMarkers {
+        layout: String,
+        layout_size: usize,
+        matched: usize,
+        needed: usize,
+        seen: String,
+    },
+    /// No frame has enough observed markers.
+    #[error("no usable frames: every frame has fewer than {needed} observed markers")]
+    NoUsableFrames { needed: usize },
+    #[error(transparent)]
+    Model(#[from] SmplError),
+    #[error(transparent)]
+    Solver(#[from] AutodiffError),
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}

@@ -1,0 +1,281 @@
+//! MoSh results on disk: an AMASS-compatible `.npz` (poses, trans, betas, gender, markers) and
+//! the `--report` JSON, both written atomically (temporary file in the same folder, renamed).
+
+use std::io::Write;
+use std::path::Path;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::energy::CM;
+use crate::pipeline::{marker_errors, MarkerData, MoshResult};
+use crate::stage2::FrameFit;
+use crate::MoshError;
+
+/// One array of an `.npz`: its shape and data.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NpyArray {
+    /// `<f8` data, row-major.
+    F64 { shape: Vec<usize>, data: Vec<f64> },
+    /// `<U{n}` strings (`shape` empty for a 0-d scalar string).
+    Str { shape: Vec<usize>, data: Vec<String> },
+}
+
+impl NpyArray {
+    /// A float array; `data.len()` must equal the product of `shape`.
+    pub fn f64(shape: &[usize], data: Vec<f64>) -> Self {
+        debug_assert_eq!(shape.iter().product::<usize>(), data.len());
+        NpyArray::F64 {
+            shape: shape.to_vec(),
+            data,
+        }
+    }
+
+    /// A 1-d string array.
+    pub fn strings(data: &[String]) -> Self {
+        NpyArray::Str {
+            shape: vec![data.len()],
+            data: data.to_vec(),
+        }
+    }
+
+    /// A 0-d string, as numpy saves `np.array("female")`.
+    pub fn scalar_str(s: &str) -> Self {
+        NpyArray::Str {
+            shape: vec![],
+            data: vec![s.to_string()],
+        }
+    }
+
+    /// The `.npy` file bytes (format version 1.0, little-endian).
+    pub fn to_npy(&self) -> Vec<u8> {
+        let (descr, shape, body) = match self {
+            NpyArray::F64 { shape, data } => (
+                "<f8".to_string(),
+                shape,
+                data.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>(),
+            ),
+            NpyArray::Str { shape, data } => {
+                let width = data.iter().map(|s| s.chars().count()).max().unwrap_or(0).max(1);
+                let mut body = Vec::with_capacity(4 * width * data.len());
+                for s in data {
+                    let n = s.chars().count();
+                    for c in s.chars().chain(std::iter::repeat_n('\0', width - n)) {
+                        body.extend_from_slice(&(c as u32).to_le_bytes());
+                    }
+                }
+                (format!("<U{width}"), shape, body)
+            }
+        };
+        let dims = match shape.len() {
+            0 => String::new(),
+            1 => format!("{},", shape[0]),
+            _ => shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", "),
+        };
+        let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({dims}), }}");
+        let total = 10 + header.len() + 1;
+        header.extend(std::iter::repeat_n(' ', total.next_multiple_of(64) - total));
+        header.push('\n');
+        let mut out = Vec::with_capacity(10 + header.len() + body.len());
+        out.extend_from_slice(b"\x93NUMPY\x01\x00");
+        out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        out.extend_from_slice(&body);
+        out
+    }
+}
+
+/// Bytes of an `.npz` holding `arrays` as `name.npy` members.
+pub fn npz_bytes(arrays: &[(&str, NpyArray)]) -> Result<Vec<u8>, MoshError> {
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    let io = |e: std::io::Error| MoshError::Io {
+        path: "npz".into(),
+        source: e,
+    };
+    for (name, array) in arrays {
+        zip.start_file(format!("{name}.npy"), opts)
+            .map_err(|e| io(std::io::Error::other(e)))?;
+        zip.write_all(&array.to_npy()).map_err(io)?;
+    }
+    let cursor = zip.finish().map_err(|e| io(std::io::Error::other(e)))?;
+    Ok(cursor.into_inner())
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MoshError> {
+    let err = |source| MoshError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().ok_or_else(|| {
+        err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"))
+    })?;
+    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    let result = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(err)
+}
+
+/// Stage timings (seconds).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Timings {
+    /// Stage I (shape and latent markers).
+    pub stage1: f64,
+    /// Stage II (per-frame pose).
+    pub stage2: f64,
+}
+
+/// The `--report` JSON.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    /// Mean distance between observed and simulated markers over markers and frames (cm).
+    pub observed_error_cm: f64,
+    /// Mean error per fitted marker label (cm).
+    pub per_marker_error_cm: std::collections::BTreeMap<String, f64>,
+    /// RMS marker error of each frame (cm); null for skipped frames.
+    pub per_frame_rms_cm: Vec<Option<f64>>,
+    /// Mean error of the held-out labels (cm), null without `--holdout`.
+    pub heldout_error_cm: Option<f64>,
+    /// Mean error per held-out label (cm).
+    pub per_heldout_error_cm: std::collections::BTreeMap<String, f64>,
+    /// C3D labels not used, with the reason.
+    pub ignored_labels: Vec<String>,
+    /// Markers judged mislabelled or moved and down-weighted.
+    pub suspect_labels: Vec<String>,
+    /// Frames skipped for having too few observed markers.
+    pub skipped_frames: Vec<usize>,
+    /// Gender used and how it was chosen.
+    pub gender: String,
+    /// Stage timings.
+    pub timings_s: Timings,
+    /// Stage II throughput.
+    pub frames_per_s: f64,
+    /// Frames used in stage I.
+    pub stage1_frames: Vec<usize>,
+}
+
+impl Report {
+    /// Pretty JSON text.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("report serialises")
+    }
+}
+
+/// The AMASS-style arrays of a MoSh result (skipped frames take their nearest fitted frame).
+pub fn amass_arrays(
+    result: &MoshResult,
+    fit: &MarkerData,
+    gender: &str,
+    framerate: f64,
+) -> Vec<(&'static str, NpyArray)> {
+    let t = fit.num_frames();
+    let m = fit.labels.len();
+    let fits: Vec<&FrameFit> = (0..t)
+        .map(|i| result.fit_or_nearest(i).expect("stage II fitted at least one frame"))
+        .collect();
+    let np = fits.first().map_or(0, |f| f.pose.len());
+    let nb = result.shape.betas.len();
+    let flat3 = |v: &mut Vec<f64>, p: DVec3| v.extend_from_slice(&p.to_array());
+    let mut trans = Vec::with_capacity(3 * t);
+    let mut sim = Vec::with_capacity(3 * t * m);
+    for f in &fits {
+        flat3(&mut trans, f.trans);
+        f.simulated.iter().for_each(|&p| flat3(&mut sim, p));
+    }
+    let mut observed = Vec::with_capacity(3 * t * m);
+    for frame in &fit.frames {
+        for o in frame {
+            flat3(&mut observed, o.unwrap_or(DVec3::NAN));
+        }
+    }
+    let mut latent = Vec::with_capacity(3 * m);
+    result.shape.latent.iter().for_each(|&p| flat3(&mut latent, p));
+    let mut arrays = vec![
+        ("poses", NpyArray::f64(&[t, np], fits.iter().flat_map(|f| f.pose.iter().copied()).collect())),
+        ("trans", NpyArray::f64(&[t, 3], trans)),
+        ("betas", NpyArray::f64(&[nb], result.shape.betas.clone())),
+        ("gender", NpyArray::scalar_str(gender)),
+        ("mocap_framerate", NpyArray::f64(&[], vec![framerate])),
+        ("markers_latent", NpyArray::f64(&[m, 3], latent)),
+        ("latent_labels", NpyArray::strings(&fit.labels)),
+        ("marker_data", NpyArray::f64(&[t, m, 3], observed)),
+        ("marker_labels", NpyArray::strings(&fit.labels)),
+        ("markers_sim", NpyArray::f64(&[t, m, 3], sim)),
+    ];
+    if fits.iter().all(|f| f.betas_t.is_some()) && !fits.is_empty() {
+        let bt = fits.iter().flat_map(|f| f.betas_t.clone().unwrap_or_default()).collect();
+        arrays.push(("betas_t", NpyArray::f64(&[t, nb], bt)));
+    }
+    arrays
+}
+
+/// Errors (cm) of a result against the observed fit markers and held-out markers.
+pub fn report(
+    result: &MoshResult,
+    fit: &MarkerData,
+    heldout: Option<&MarkerData>,
+    ignored: Vec<String>,
+    gender: String,
+) -> Report {
+    let sims: Vec<Vec<DVec3>> = result
+        .fits
+        .iter()
+        .map(|f| f.as_ref().map_or_else(|| vec![DVec3::NAN; fit.labels.len()], |f| f.simulated.clone()))
+        .collect();
+    let (per_marker, mean) = marker_errors(&sims, &fit.frames);
+    let per_label = |labels: &[String], per: &[Option<f64>]| {
+        labels
+            .iter()
+            .zip(per)
+            .filter_map(|(l, e)| e.map(|e| (l.clone(), e * CM)))
+            .collect()
+    };
+    let per_frame_rms_cm = sims
+        .iter()
+        .zip(&fit.frames)
+        .map(|(s, o)| {
+            let d: Vec<f64> = s
+                .iter()
+                .zip(o)
+                .filter_map(|(p, o)| o.filter(|_| p.is_finite()).map(|o| p.distance_squared(o)))
+                .collect();
+            (!d.is_empty()).then(|| (d.iter().sum::<f64>() / d.len() as f64).sqrt() * CM)
+        })
+        .collect();
+    let (heldout_error_cm, per_heldout_error_cm) = match heldout {
+        Some(h) => {
+            let (per, mean) = marker_errors(&result.heldout_sim, &h.frames);
+            (mean.map(|e| e * CM), per_label(&h.labels, &per))
+        }
+        None => (None, Default::default()),
+    };
+    let fitted = result.fits.iter().filter(|f| f.is_some()).count();
+    Report {
+        observed_error_cm: mean.map_or(f64::NAN, |e| e * CM),
+        per_marker_error_cm: per_label(&fit.labels, &per_marker),
+        per_frame_rms_cm,
+        heldout_error_cm,
+        per_heldout_error_cm,
+        ignored_labels: ignored,
+        suspect_labels: fit
+            .labels
+            .iter()
+            .zip(&result.shape.suspect)
+            .filter(|(_, &s)| s)
+            .map(|(l, _)| l.clone())
+            .collect(),
+        skipped_frames: result.skipped_frames(),
+        gender,
+        timings_s: Timings {
+            stage1: result.stage1_s,
+            stage2: result.stage2_s,
+        },
+        frames_per_s: fitted as f64 / result.stage2_s.max(1e-9),
+        stage1_frames: result.shape.frames.clone(),
+    }
+}

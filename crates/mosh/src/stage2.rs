@@ -1,0 +1,265 @@
+//! Stage II (Sec 3.6 "Pose"): per-frame pose and translation, warm-started from the previous
+//! frame, with the shape and marker attachments of stage I held fixed; optionally per-frame
+//! soft-tissue shape deviations β_t. Frames run in parallel chunks that overlap so that each
+//! chunk's cold start has settled before its kept frames begin.
+
+use bodykit_autodiff::solve::{dogleg, DoglegOptions};
+use glam::{DMat3, DVec3};
+use rayon::prelude::*;
+
+use crate::body::Body;
+use crate::energy::{Frame, MarkerTriangles, PoseProblem, Weights};
+use crate::latent::Attachment;
+use crate::prior::PosePrior;
+use crate::robust;
+use crate::MoshError;
+
+/// The fixed quantities stage II tracks a body with.
+pub struct Tracker<'a> {
+    /// Body model.
+    pub body: &'a Body<'a>,
+    /// Intrinsic shape β.
+    pub betas: &'a [f64],
+    /// Markers fixed to their triangles.
+    pub attachments: &'a [Attachment],
+    /// Vertices of those triangles.
+    pub triangles: MarkerTriangles,
+    /// Pose prior.
+    pub prior: &'a PosePrior,
+    /// Persistent per-marker data weights (1 = full; lower for suspect markers).
+    pub marker_weights: Vec<f64>,
+}
+
+/// Options of stage II.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stage2Options {
+    /// λ values.
+    pub weights: Weights,
+    /// Optimise soft-tissue β_t per frame.
+    pub soft_tissue: bool,
+    /// Dogleg iterations per warm-started frame.
+    pub max_iter: usize,
+    /// Frames a chunk re-solves before its first kept frame.
+    pub overlap: usize,
+    /// Minimum observed markers for a frame to be fitted.
+    pub min_markers: usize,
+}
+
+impl Default for Stage2Options {
+    fn default() -> Self {
+        Stage2Options {
+            weights: Weights::STAGE2,
+            soft_tissue: false,
+            max_iter: 8,
+            overlap: 6,
+            min_markers: 5,
+        }
+    }
+}
+
+/// One fitted frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameFit {
+    /// Pose, 3K axis-angle.
+    pub pose: Vec<f64>,
+    /// Translation (metres).
+    pub trans: DVec3,
+    /// Soft-tissue deviation β_t (soft tissue only).
+    pub betas_t: Option<Vec<f64>>,
+    /// Simulated markers.
+    pub simulated: Vec<DVec3>,
+}
+
+impl FrameFit {
+    /// The parameter vector `[pose | trans | β_t]`.
+    fn params(&self) -> Vec<f64> {
+        let mut x = self.pose.clone();
+        x.extend_from_slice(&self.trans.to_array());
+        if let Some(bt) = &self.betas_t {
+            x.extend_from_slice(bt);
+        }
+        x
+    }
+}
+
+/// Graduated prior schedule of a cold start (no previous frame to start from).
+const COLD_SCHEDULE: [f64; 3] = [20.0, 4.0, 1.0];
+
+impl Tracker<'_> {
+    /// Number of markers.
+    pub fn num_markers(&self) -> usize {
+        self.attachments.len()
+    }
+
+    /// Solves one frame from `x0`, with pose history for velocity constancy.
+    fn solve(
+        &self,
+        observed: &[Option<DVec3>],
+        x0: &[f64],
+        history: Option<[&[f64]; 2]>,
+        weights: Weights,
+        opts: &Stage2Options,
+        max_iter: usize,
+    ) -> Result<FrameFit, MoshError> {
+        let np = self.body.num_pose();
+        let mut problem = PoseProblem {
+            body: self.body,
+            attachments: self.attachments,
+            triangles: &self.triangles,
+            betas: self.betas,
+            observed,
+            marker_weights: &self.marker_weights,
+            prior: self.prior,
+            weights,
+            history,
+            soft_tissue: opts.soft_tissue,
+        };
+        let (predicted, _) = problem.simulate(x0)?;
+        let weights_now = robust::frame_weights(&self.marker_weights, &predicted, observed);
+        problem.marker_weights = &weights_now;
+        let dopts = DoglegOptions {
+            max_iter,
+            ..DoglegOptions::default()
+        };
+        let report = dogleg(&problem, x0, &dopts)?;
+        let (simulated, _) = problem.simulate(&report.x)?;
+        Ok(FrameFit {
+            pose: report.x[..np].to_vec(),
+            trans: DVec3::from_slice(&report.x[np..np + 3]),
+            betas_t: opts.soft_tissue.then(|| report.x[np + 3..].to_vec()),
+            simulated,
+        })
+    }
+
+    /// Fits a frame with no previous solution: rigid alignment of the rest-pose markers, then
+    /// a short graduated solve.
+    pub fn cold_start(&self, observed: &[Option<DVec3>], opts: &Stage2Options) -> Result<FrameFit, MoshError> {
+        let np = self.body.num_pose();
+        let nb = self.body.num_betas();
+        let rest: Vec<DVec3> = self
+            .attachments
+            .iter()
+            .map(|a| {
+                let tri = self.body.model.faces[a.face].map(|v| self.body.rest_vertex(self.betas, v));
+                crate::latent::TriangleFrame::new(tri).to_world(a.coords)
+            })
+            .collect();
+        let root = self.body.model.rest_joints(self.betas)[0];
+        let (rot, trans) = rigid_init(&rest, observed, DVec3::from_array(root))?;
+        let mut x = vec![0.0; np + 3];
+        x[..3].copy_from_slice(&rot);
+        x[np..np + 3].copy_from_slice(&trans.to_array());
+        if opts.soft_tissue {
+            x.extend(std::iter::repeat_n(0.0, nb));
+        }
+        let mut fit = None;
+        for factor in COLD_SCHEDULE {
+            let f = self.solve(observed, &x, None, opts.weights.regularised(factor), opts, 15)?;
+            x = f.params();
+            fit = Some(f);
+        }
+        Ok(fit.expect("schedule is not empty"))
+    }
+
+    /// Fits frames `range` of `data` in order, cold-starting the first usable one.
+    fn track(
+        &self,
+        data: &[Frame],
+        range: std::ops::Range<usize>,
+        opts: &Stage2Options,
+    ) -> Result<Vec<Option<FrameFit>>, MoshError> {
+        let mut out = Vec::with_capacity(range.len());
+        let mut hist: Vec<Vec<f64>> = Vec::new();
+        for t in range {
+            let obs = &data[t];
+            if obs.iter().filter(|o| o.is_some()).count() < opts.min_markers {
+                out.push(None);
+                hist.clear();
+                continue;
+            }
+            let fit = match out.iter().rev().flatten().next() {
+                None => self.cold_start(obs, opts)?,
+                Some(prev) => {
+                    let prev: &FrameFit = prev;
+                    let x0 = prev.params();
+                    let history = (hist.len() >= 2)
+                        .then(|| [hist[hist.len() - 1].as_slice(), hist[hist.len() - 2].as_slice()]);
+                    self.solve(obs, &x0, history, opts.weights, opts, opts.max_iter)?
+                }
+            };
+            hist.push(fit.pose.clone());
+            if hist.len() > 2 {
+                hist.remove(0);
+            }
+            out.push(Some(fit));
+        }
+        Ok(out)
+    }
+
+    /// Fits every frame of `data`: `None` for frames with fewer than `min_markers` observed
+    /// markers. Frames are split into one chunk per worker thread; each chunk starts
+    /// `overlap` frames early and drops those.
+    pub fn run(&self, data: &[Frame], opts: &Stage2Options) -> Result<Vec<Option<FrameFit>>, MoshError> {
+        let n = data.len();
+        let chunks = rayon::current_num_threads().max(1).min(n.div_ceil(4 * opts.overlap.max(1)).max(1));
+        let len = n.div_ceil(chunks);
+        let parts: Vec<Result<Vec<Option<FrameFit>>, MoshError>> = (0..chunks)
+            .into_par_iter()
+            .map(|c| {
+                let start = c * len;
+                let end = ((c + 1) * len).min(n);
+                let lead = start.saturating_sub(opts.overlap);
+                let fits = self.track(data, lead..end, opts)?;
+                Ok(fits.into_iter().skip(start - lead).collect())
+            })
+            .collect();
+        let mut out = Vec::with_capacity(n);
+        for p in parts {
+            out.extend(p?);
+        }
+        Ok(out)
+    }
+}
+
+/// Root rotation (axis-angle) and translation that best align rest-pose markers `rest` with
+/// the observed ones (Kabsch), for a body rotating about its root joint `root`.
+pub fn rigid_init(
+    rest: &[DVec3],
+    observed: &[Option<DVec3>],
+    root: DVec3,
+) -> Result<([f64; 3], DVec3), MoshError> {
+    let pairs: Vec<(DVec3, DVec3)> = rest
+        .iter()
+        .zip(observed)
+        .filter_map(|(r, o)| o.map(|o| (*r, o)))
+        .collect();
+    if pairs.len() < 3 {
+        return Err(MoshError::Input(format!(
+            "rigid alignment needs at least 3 observed markers, found {}",
+            pairs.len()
+        )));
+    }
+    let k = pairs.len() as f64;
+    let ca = pairs.iter().map(|p| p.0).sum::<DVec3>() / k;
+    let cb = pairs.iter().map(|p| p.1).sum::<DVec3>() / k;
+    let mut h = nalgebra::Matrix3::<f64>::zeros();
+    for (a, b) in &pairs {
+        let a = a - ca;
+        let b = b - cb;
+        h += nalgebra::Vector3::new(b.x, b.y, b.z) * nalgebra::Vector3::new(a.x, a.y, a.z).transpose();
+    }
+    let svd = h.svd(true, true);
+    let (u, vt) = (svd.u.expect("requested"), svd.v_t.expect("requested"));
+    let mut d = nalgebra::Matrix3::identity();
+    if (u * vt).determinant() < 0.0 {
+        d[(2, 2)] = -1.0;
+    }
+    let r = u * d * vt;
+    let rot = nalgebra::Rotation3::from_matrix_unchecked(r).scaled_axis();
+    let rg = DMat3::from_cols_array(&[
+        r[(0, 0)], r[(1, 0)], r[(2, 0)], r[(0, 1)], r[(1, 1)], r[(2, 1)], r[(0, 2)], r[(1, 2)], r[(2, 2)],
+    ]);
+    // Observed ≈ R (rest - root) + root + t with the centroids aligned.
+    let trans = cb - rg * (ca - root) - root;
+    Ok(([rot.x, rot.y, rot.z], trans))
+}

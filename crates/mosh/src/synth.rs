@@ -1,0 +1,184 @@
+//! Synthetic MoSh benchmark: a known body (random β), a smooth motion, and markers placed as a
+//! technician would — `d` off the skin along the normal, displaced by up to ±`placement_error`
+//! along the surface, observed with Gaussian noise and occasional dropouts — in a z-up world
+//! like a C3D file's. Ground truth stays available for shape and pose errors.
+
+use bodykit_smpl::{Model, Skinning};
+use glam::DVec3;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal, StandardNormal};
+
+use crate::body::Body;
+use crate::energy::Placement;
+use crate::latent;
+use crate::pipeline::MarkerData;
+use crate::prior::PosePrior;
+use crate::stage1;
+use crate::MoshError;
+
+/// Generator settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SynthOptions {
+    /// Number of frames.
+    pub num_frames: usize,
+    /// Frame rate (Hz).
+    pub fps: f64,
+    /// Standard deviation of the true β.
+    pub betas_std: f64,
+    /// Uniform tangential placement error per axis (metres).
+    pub placement_error: f64,
+    /// Observation noise standard deviation (metres).
+    pub noise: f64,
+    /// Probability that a marker sample is missing.
+    pub missing: f64,
+    /// Amplitude of each body-joint axis, in marginal standard deviations of the pose prior.
+    pub amplitude: f64,
+    /// Random seed.
+    pub seed: u64,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        SynthOptions {
+            num_frames: 120,
+            fps: 60.0,
+            betas_std: 1.0,
+            placement_error: 0.01,
+            noise: 0.001,
+            missing: 0.02,
+            amplitude: 1.0,
+            seed: 1,
+        }
+    }
+}
+
+/// A generated sequence with its ground truth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SynthSequence {
+    /// True shape.
+    pub betas: Vec<f64>,
+    /// True poses, 3K each.
+    pub poses: Vec<Vec<f64>>,
+    /// True translations.
+    pub trans: Vec<DVec3>,
+    /// True latent markers.
+    pub latent: Vec<DVec3>,
+    /// Observed markers (noisy, with dropouts).
+    pub data: MarkerData,
+}
+
+/// Rotation taking SMPL's y-up frame to a z-up capture frame (+90° about x).
+const Y_UP_TO_Z_UP: [f64; 3] = [std::f64::consts::FRAC_PI_2, 0.0, 0.0];
+
+/// Generates a sequence for markers `placements` (labelled `labels`) on `model`.
+pub fn generate(
+    model: &Model,
+    labels: &[String],
+    placements: &[Placement],
+    prior: &PosePrior,
+    opts: &SynthOptions,
+) -> Result<SynthSequence, MoshError> {
+    let body = Body::new(model);
+    let mut rng = StdRng::seed_from_u64(opts.seed);
+    let betas: Vec<f64> = (0..model.num_betas)
+        .map(|_| {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            opts.betas_std * z
+        })
+        .collect();
+
+    // True markers: Eq 3.1 placement, slid along the surface by the placement error.
+    let initial = stage1::initial_markers(&body, &betas, placements);
+    let latent: Vec<DVec3> = initial
+        .iter()
+        .zip(placements)
+        .map(|(&m, p)| {
+            let (n, _) = latent::vertex_normal(&|v| body.rest_vertex(&betas, v), &body.ring(p.vertex));
+            let t1 = n.any_orthonormal_vector();
+            let t2 = n.cross(t1);
+            let e = opts.placement_error;
+            m + t1 * rng.gen_range(-e..=e) + t2 * rng.gen_range(-e..=e)
+        })
+        .collect();
+    let attachments = stage1::attach(&body, &betas, &latent);
+
+    // Motion: every body-joint axis oscillates about the prior mean with its own frequency and
+    // phase, scaled by the prior's spread there; the body turns slowly and walks forward, all
+    // expressed in a z-up world.
+    let k = model.num_joints();
+    let spread = prior.marginal_std();
+    let freqs: Vec<f64> = (0..3 * k).map(|_| rng.gen_range(0.3..1.2)).collect();
+    let phases: Vec<f64> = (0..3 * k).map(|_| rng.gen_range(0.0..std::f64::consts::TAU)).collect();
+    let mut poses = Vec::with_capacity(opts.num_frames);
+    let mut trans = Vec::with_capacity(opts.num_frames);
+    let up = nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::from(Y_UP_TO_Z_UP));
+    for t in 0..opts.num_frames {
+        let time = t as f64 / opts.fps;
+        let mut pose = vec![0.0; 3 * k];
+        for c in 3..3 * k.min(1 + prior.dim() / 3) {
+            let wave = (std::f64::consts::TAU * freqs[c] * time + phases[c]).sin();
+            pose[c] = prior.mean[c - 3] + opts.amplitude * spread[c - 3] * wave;
+        }
+        let yaw = nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::new(0.0, 0.6 * time, 0.0));
+        let root = (up * yaw).scaled_axis();
+        pose[..3].copy_from_slice(&[root.x, root.y, root.z]);
+        poses.push(pose);
+        trans.push(DVec3::new(0.8 * time, 0.1 * (time * 2.0).sin(), 0.0));
+    }
+
+    let noise = Normal::new(0.0, opts.noise.max(0.0)).map_err(|e| MoshError::Input(e.to_string()))?;
+    let faces: Vec<usize> = attachments.iter().map(|a| a.face).collect();
+    let triangles = crate::energy::MarkerTriangles::new(&body, &faces);
+    let mut frames = Vec::with_capacity(opts.num_frames);
+    for (pose, tr) in poses.iter().zip(&trans) {
+        let posed = body.posed(&betas, pose, *tr, &triangles.vertices)?;
+        let frame = attachments
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let p = a.simulate(triangles.corners(&posed, i)).0;
+                let jitter = DVec3::new(noise.sample(&mut rng), noise.sample(&mut rng), noise.sample(&mut rng));
+                (!rng.gen_bool(opts.missing.clamp(0.0, 1.0))).then_some(p + jitter)
+            })
+            .collect();
+        frames.push(frame);
+    }
+    Ok(SynthSequence {
+        betas,
+        poses,
+        trans,
+        latent,
+        data: MarkerData {
+            labels: labels.to_vec(),
+            placements: placements.to_vec(),
+            frames,
+        },
+    })
+}
+
+/// Mean vertex distance between the rest (T-pose) meshes of two shapes (metres).
+pub fn shape_v2v(model: &Model, a: &[f64], b: &[f64]) -> f64 {
+    let body = Body::new(model);
+    let n = model.num_vertices() as u32;
+    (0..n)
+        .map(|v| body.rest_vertex(a, v).distance(body.rest_vertex(b, v)))
+        .sum::<f64>()
+        / n as f64
+}
+
+/// Mean vertex distance between two posed bodies (metres).
+pub fn posed_v2v(
+    model: &Model,
+    a: (&[f64], &[f64], DVec3),
+    b: (&[f64], &[f64], DVec3),
+) -> Result<f64, MoshError> {
+    let va = model.forward(a.0, a.1, a.2.to_array(), Skinning::Lbs)?.vertices;
+    let vb = model.forward(b.0, b.1, b.2.to_array(), Skinning::Lbs)?.vertices;
+    Ok(va
+        .iter()
+        .zip(&vb)
+        .map(|(p, q)| DVec3::from_array(*p).distance(DVec3::from_array(*q)))
+        .sum::<f64>()
+        / va.len() as f64)
+}
