@@ -2,3 +2,21 @@
 
 pub mod c3d;
 pub mod markers;
+
+pub mod body;
+pub mod energy;
+mod error;
+pub mod gender;
+pub mod input;
+pub mod latent;
+pub mod output;
+pub mod pipeline;
+pub mod preview;
+pub mod prior;
+pub mod robust;
+pub mod stage1;
+pub mod stage2;
+pub mod surface;
+pub mod synth;
+
+pub use error::MoshError;
