@@ -1,11 +1,244 @@
-//! Placeholder until its issue lands.
+//! `bodykit c3d info|export`: what a C3D file holds, and its markers as an AMASS-style npz.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use bodykit_mosh::c3d::{C3d, Points};
+use npyz::WriterBuilder;
 
 #[derive(clap::Subcommand)]
 pub enum Command {
-    /// Not implemented yet.
-    Todo,
+    /// Labels, rate, frame range, units and the fraction of missing samples per label.
+    Info {
+        file: PathBuf,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write the points as npz: marker_data (T,M,3) metres with NaN where missing,
+    /// marker_labels (M,), mocap_framerate.
+    Export {
+        file: PathBuf,
+        #[arg(short, long, value_name = "MARKERS.npz")]
+        output: PathBuf,
+    },
 }
 
-pub fn run(_command: Command) -> anyhow::Result<()> {
-    anyhow::bail!("not implemented yet")
+pub fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Info { file, json } => {
+            let c3d = C3d::read(&file)?;
+            let text = if json {
+                serde_json::to_string_pretty(&info_json(&file, &c3d))? + "\n"
+            } else {
+                info_text(&file, &c3d)
+            };
+            let mut stdout = std::io::stdout().lock();
+            match stdout.write_all(text.as_bytes()) {
+                // `bodykit c3d info f.c3d | head` is fine.
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+                other => Ok(other?),
+            }
+        }
+        Command::Export { file, output } => {
+            let c3d = C3d::read(&file)?;
+            write_npz(&c3d.points, &output)
+                .with_context(|| format!("{}: cannot write markers", output.display()))?;
+            let p = &c3d.points;
+            eprintln!(
+                "{}: {} frames x {} points at {} Hz",
+                output.display(),
+                p.n_frames,
+                p.n_points(),
+                p.rate
+            );
+            Ok(())
+        }
+    }
+}
+
+fn info_json(file: &Path, c3d: &C3d) -> serde_json::Value {
+    let p = &c3d.points;
+    let points: Vec<_> = p
+        .labels
+        .iter()
+        .zip(&p.descriptions)
+        .zip(&p.kinds)
+        .zip(p.invalid_fraction_per_point())
+        .map(|(((label, description), kind), invalid)| {
+            serde_json::json!({
+                "label": label,
+                "description": description,
+                "kind": kind.to_string(),
+                "invalid_fraction": invalid,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "file": file.display().to_string(),
+        "processor": format!("{:?}", c3d.processor),
+        "rate": p.rate,
+        "first_frame": p.first_frame,
+        "last_frame": p.last_frame(),
+        "n_frames": p.n_frames,
+        "declared_frames": p.declared_frames,
+        "units": p.units,
+        "n_points": p.n_points(),
+        "invalid_fraction": p.invalid_fraction(),
+        "points": points,
+    })
+}
+
+fn info_text(file: &Path, c3d: &C3d) -> String {
+    use std::fmt::Write;
+    let p = &c3d.points;
+    let mut s = String::new();
+    // Writing to a String cannot fail.
+    let mut line = |text: String| writeln!(s, "{text}").expect("string write");
+    line(format!("file        {}", file.display()));
+    line(format!("processor   {:?}", c3d.processor));
+    line(format!("points      {}", p.n_points()));
+    line(format!("rate        {} Hz", p.rate));
+    line(format!(
+        "frames      {} ({}..={})",
+        p.n_frames,
+        p.first_frame,
+        p.last_frame()
+    ));
+    if p.declared_frames > p.n_frames {
+        line(format!(
+            "warning     the file declares {} frames but holds only {}",
+            p.declared_frames, p.n_frames
+        ));
+    }
+    line(format!("units       {}", p.units));
+    line(format!(
+        "missing     {:.1}% of samples",
+        100.0 * p.invalid_fraction()
+    ));
+    if p.n_points() > 0 {
+        let width = p.labels.iter().map(|l| l.len()).max().unwrap_or(0).max(5);
+        line(format!(
+            "\n{:>4}  {:<width$}  {:<8}  missing",
+            "#", "label", "kind"
+        ));
+        let rows = p
+            .labels
+            .iter()
+            .zip(&p.kinds)
+            .zip(p.invalid_fraction_per_point());
+        for (i, ((label, kind), invalid)) in rows.enumerate() {
+            let kind = kind.to_string();
+            line(format!(
+                "{i:>4}  {label:<width$}  {kind:<8}  {:>5.1}%",
+                100.0 * invalid
+            ));
+        }
+    }
+    s
+}
+
+/// Writes the npz atomically: a temporary file beside `path`, renamed over it when complete.
+fn write_npz(p: &Points, path: &Path) -> anyhow::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let result = write_npz_to(p, &tmp).and_then(|()| Ok(std::fs::rename(&tmp, path)?));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn write_npz_to(p: &Points, path: &Path) -> anyhow::Result<()> {
+    let file = std::fs::File::create(path)?;
+    let mut npz = npyz::npz::NpzWriter::new(std::io::BufWriter::new(file));
+    let options = npyz::zip::write::FileOptions::default();
+    let (t, m) = (p.n_frames as u64, p.n_points() as u64);
+
+    let mut data = npz
+        .array::<f64>("marker_data", options)?
+        .default_dtype()
+        .shape(&[t, m, 3])
+        .begin_nd()?;
+    data.extend(p.positions.iter().flatten().copied())?;
+    data.finish()?;
+
+    // numpy unicode strings: `<U{n}` holds n code points.
+    let n = p
+        .labels
+        .iter()
+        .map(|l| l.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(1);
+    let dtype = npyz::DType::Plain(format!("<U{n}").parse()?);
+    let mut labels = npz
+        .array::<str>("marker_labels", options)?
+        .dtype(dtype)
+        .shape(&[m])
+        .begin_nd()?;
+    for label in &p.labels {
+        labels.push(label.as_str())?;
+    }
+    labels.finish()?;
+
+    let mut rate = npz
+        .array::<f64>("mocap_framerate", options)?
+        .default_dtype()
+        .shape(&[])
+        .begin_nd()?;
+    rate.push(&p.rate)?;
+    rate.finish()?;
+
+    let mut out = npz.zip_writer().finish()?;
+    out.flush()?;
+    out.get_ref().sync_all()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The exported npz read back with npyz holds the file's positions, labels and rate.
+    #[test]
+    fn export_round_trips_through_npz() {
+        let c3d_path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/mocap/ezc3d_BTS.c3d"
+        ));
+        let p = C3d::read(c3d_path).unwrap().points;
+        let out =
+            std::env::temp_dir().join(format!("bodykit-c3d-export-{}.npz", std::process::id()));
+        write_npz(&p, &out).unwrap();
+        let mut npz = npyz::npz::NpzArchive::open(&out).unwrap();
+        let data = npz.by_name("marker_data").unwrap().unwrap();
+        assert_eq!(data.shape(), &[p.n_frames as u64, p.n_points() as u64, 3]);
+        let values: Vec<f64> = data.into_vec().unwrap();
+        let expected: Vec<f64> = p.positions.iter().flatten().copied().collect();
+        assert_eq!(values.len(), expected.len());
+        assert!(values
+            .iter()
+            .zip(&expected)
+            .all(|(a, b)| a == b || a.is_nan() && b.is_nan()));
+        assert!(values.iter().any(|v| v.is_nan()), "BTS has missing samples");
+        let labels: Vec<String> = npz
+            .by_name("marker_labels")
+            .unwrap()
+            .unwrap()
+            .into_vec()
+            .unwrap();
+        assert_eq!(labels, p.labels);
+        let rate: Vec<f64> = npz
+            .by_name("mocap_framerate")
+            .unwrap()
+            .unwrap()
+            .into_vec()
+            .unwrap();
+        assert_eq!(rate, vec![p.rate]);
+        std::fs::remove_file(&out).unwrap();
+        assert!(!out.with_extension("npz.tmp").exists());
+    }
 }

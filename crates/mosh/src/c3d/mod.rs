@@ -71,7 +71,7 @@ impl C3d {
 #[error("{file}: {problem}")]
 pub struct C3dError {
     pub file: String,
-    #[source]
+    /// Also in the message, hence not an error source (no repetition in error chains).
     pub problem: Problem,
 }
 
@@ -88,7 +88,7 @@ impl C3dError {
 #[derive(Debug, thiserror::Error)]
 pub enum Problem {
     #[error("{0}")]
-    Io(#[from] std::io::Error),
+    Io(std::io::Error),
     #[error("{len} bytes is too short for a C3D file (the header alone is 512 bytes)")]
     TooShort { len: usize },
     #[error("not a C3D file: byte 2 is {found:#04x}, expected 0x50")]
