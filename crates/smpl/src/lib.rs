@@ -7,6 +7,7 @@ pub mod batch;
 pub mod blend;
 pub mod dqbs;
 pub mod error;
+pub mod export;
 pub mod forward;
 pub mod influences;
 pub mod jacobian;

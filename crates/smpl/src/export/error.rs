@@ -1,0 +1,35 @@
+//! The error type of the exporters.
+
+use std::path::PathBuf;
+
+use crate::SmplError;
+
+/// Errors from exporting meshes and animations.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// The data to export is unusable (wrong length, out-of-range index, non-finite value...).
+    #[error("cannot export `{field}`: {message}")]
+    Input { field: String, message: String },
+    /// The output extension names no supported format.
+    #[error("{0}: unknown output format (expected .glb, .gltf, .obj or .ply)")]
+    UnknownFormat(PathBuf),
+    /// The asset does not fit glTF's 32-bit sizes.
+    #[error("glTF asset too large: {0} bytes of binary data (GLB holds at most 4 GiB)")]
+    TooLarge(usize),
+    /// The glTF JSON could not be serialised.
+    #[error("glTF JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    /// Evaluating the body model or writing the file failed.
+    #[error(transparent)]
+    Model(#[from] SmplError),
+}
+
+impl ExportError {
+    /// Shorthand for [`ExportError::Input`].
+    pub(crate) fn input(field: impl Into<String>, message: impl Into<String>) -> Self {
+        ExportError::Input {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}

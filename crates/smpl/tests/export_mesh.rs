@@ -1,0 +1,161 @@
+//! OBJ and binary PLY export: round trips through independent readers (`tobj`, and a PLY
+//! parser written here from the format spec), atomicity, and bad input.
+
+mod export_support;
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use bodykit_smpl::export::{self, ExportError};
+use bodykit_smpl::{Skinning, SmplError};
+
+/// A fresh empty directory for one test's files.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bodykit-export-mesh-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A posed body: vertices far from the origin in every axis and a non-trivial face list.
+fn posed_body() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let model = export_support::model(4, 0.01);
+    let (betas, poses, trans) = export_support::motion(3);
+    let out = model.forward(&betas, &poses[144..216], trans[2], Skinning::Lbs).unwrap();
+    (out.vertices, model.faces)
+}
+
+/// Only `expected` remains in `dir`: no temporary file was left behind.
+fn assert_only(dir: &Path, expected: &[&str]) {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, expected);
+}
+
+#[test]
+fn obj_round_trips_through_tobj() {
+    let (vertices, faces) = posed_body();
+    let dir = scratch("obj");
+    let path = dir.join("body.obj");
+    export::obj::write(&path, &vertices, &faces).unwrap();
+    let (models, _) = tobj::load_obj(&path, &tobj::LoadOptions { triangulate: false, ..Default::default() }).unwrap();
+    assert_eq!(models.len(), 1);
+    let mesh = &models[0].mesh;
+    assert_eq!(mesh.positions.len(), 3 * vertices.len());
+    for (read, v) in mesh.positions.chunks_exact(3).zip(&vertices) {
+        for c in 0..3 {
+            // tobj parses into f32; the file holds the exact f64 decimal.
+            assert!((f64::from(read[c]) - v[c]).abs() <= 1e-7 * v[c].abs().max(1.0), "{read:?} vs {v:?}");
+        }
+    }
+    let read_faces: Vec<u32> = mesh.indices.clone();
+    assert_eq!(read_faces, faces.iter().flatten().copied().collect::<Vec<_>>());
+    assert_only(&dir, &["body.obj"]);
+}
+
+#[test]
+fn obj_keeps_full_f64_precision() {
+    let vertices = vec![[0.1, -1.0 / 3.0, 1e-17], [12345.678901234567, 2.0, -0.0], [1.0, 1.0, 1.0]];
+    let dir = scratch("obj-precision");
+    let path = dir.join("tri.obj");
+    export::obj::write(&path, &vertices, &[[0, 1, 2]]).unwrap();
+    let text = fs::read_to_string(&path).unwrap();
+    let read: Vec<[f64; 3]> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let x: Vec<f64> = l.split_whitespace().map(|s| s.parse().unwrap()).collect();
+            [x[0], x[1], x[2]]
+        })
+        .collect();
+    assert_eq!(read, vertices);
+}
+
+/// Minimal binary little-endian PLY reader for `float x,y,z` vertices and `uchar int` lists.
+fn read_ply(bytes: &[u8]) -> (Vec<[f32; 3]>, Vec<[i32; 3]>) {
+    let end = b"end_header\n";
+    let header_len = bytes.windows(end.len()).position(|w| w == end).unwrap() + end.len();
+    let header = std::str::from_utf8(&bytes[..header_len]).unwrap();
+    let mut lines = header.lines();
+    assert_eq!(lines.next(), Some("ply"));
+    assert_eq!(lines.next(), Some("format binary_little_endian 1.0"));
+    let count = |element: &str| -> usize {
+        header
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("element {element} ")))
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let props: Vec<&str> = header.lines().filter(|l| l.starts_with("property")).collect();
+    assert_eq!(
+        props,
+        ["property float x", "property float y", "property float z", "property list uchar int vertex_indices"]
+    );
+    let (nv, nf) = (count("vertex"), count("face"));
+    let mut body = &bytes[header_len..];
+    let mut take = |n: usize| {
+        let (head, rest) = body.split_at(n);
+        body = rest;
+        head
+    };
+    let vertices = (0..nv)
+        .map(|_| [0, 1, 2].map(|_| f32::from_le_bytes(take(4).try_into().unwrap())))
+        .collect();
+    let faces = (0..nf)
+        .map(|_| {
+            assert_eq!(take(1), [3]);
+            [0, 1, 2].map(|_| i32::from_le_bytes(take(4).try_into().unwrap()))
+        })
+        .collect();
+    assert!(body.is_empty(), "{} trailing bytes", body.len());
+    (vertices, faces)
+}
+
+#[test]
+fn ply_round_trips() {
+    let (vertices, faces) = posed_body();
+    let dir = scratch("ply");
+    let path = dir.join("body.ply");
+    export::ply::write(&path, &vertices, &faces).unwrap();
+    let (read_v, read_f) = read_ply(&fs::read(&path).unwrap());
+    let expected_v: Vec<[f32; 3]> = vertices.iter().map(|v| v.map(|x| x as f32)).collect();
+    assert_eq!(read_v, expected_v);
+    let expected_f: Vec<[i32; 3]> = faces.iter().map(|f| f.map(|i| i as i32)).collect();
+    assert_eq!(read_f, expected_f);
+    assert_only(&dir, &["body.ply"]);
+}
+
+#[test]
+fn write_mesh_dispatches_on_extension_and_overwrites() {
+    let (vertices, faces) = posed_body();
+    let dir = scratch("dispatch");
+    let ply = dir.join("a.PLY");
+    fs::write(&ply, b"old content").unwrap();
+    export::write_mesh(&ply, &vertices, &faces).unwrap();
+    assert_eq!(read_ply(&fs::read(&ply).unwrap()).0.len(), vertices.len());
+    export::write_mesh(&dir.join("a.obj"), &vertices, &faces).unwrap();
+    assert!(fs::read_to_string(dir.join("a.obj")).unwrap().contains("\nf "));
+    let err = export::write_mesh(&dir.join("a.stl"), &vertices, &faces).unwrap_err();
+    assert!(matches!(err, ExportError::UnknownFormat(_)), "{err}");
+    assert_only(&dir, &["a.PLY", "a.obj"]);
+}
+
+#[test]
+fn bad_meshes_are_errors_and_write_nothing() {
+    let dir = scratch("bad");
+    let tri = vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    for path in [dir.join("x.obj"), dir.join("x.ply")] {
+        let err = export::write_mesh(&path, &tri, &[[0, 1, 3]]).unwrap_err();
+        assert!(err.to_string().contains("face 0"), "{err}");
+        let nan = vec![[0.0; 3], [f64::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let err = export::write_mesh(&path, &nan, &[[0, 1, 2]]).unwrap_err();
+        assert!(err.to_string().contains("vertex 1"), "{err}");
+    }
+    let err = export::write_mesh(&dir.join("missing/x.obj"), &tri, &[[0, 1, 2]]).unwrap_err();
+    assert!(matches!(err, ExportError::Model(SmplError::Io { .. })) && err.to_string().contains("missing"), "{err}");
+    assert_only(&dir, &[]);
+}

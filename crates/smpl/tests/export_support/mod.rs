@@ -1,0 +1,211 @@
+//! A small synthetic SMPL-layout body for the export tests: the 24-joint SMPL tree, a ring of
+//! vertices at each joint and mid-bone, pseudo-random shape and pose blend shapes, and
+//! distance-based skin weights with at most `max_influences` joints per vertex.
+
+#![allow(dead_code)] // each test file uses a different part
+
+use bodykit_smpl::{Gender, Model};
+
+pub const PARENTS: [i32; 24] = [
+    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
+];
+
+pub const NAMES: [&str; 24] = [
+    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2",
+    "left_ankle", "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar",
+    "right_collar", "head", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
+    "left_wrist", "right_wrist", "left_hand", "right_hand",
+];
+
+/// Rough SMPL rest joint locations (metres, y up, facing +z).
+const JOINTS: [[f64; 3]; 24] = [
+    [0.0, 0.93, 0.0],
+    [0.06, 0.84, 0.0],
+    [-0.06, 0.84, 0.0],
+    [0.0, 1.04, -0.02],
+    [0.1, 0.47, 0.0],
+    [-0.1, 0.47, 0.0],
+    [0.0, 1.17, 0.0],
+    [0.09, 0.07, -0.03],
+    [-0.09, 0.07, -0.03],
+    [0.0, 1.23, 0.02],
+    [0.11, 0.02, 0.09],
+    [-0.11, 0.02, 0.09],
+    [0.0, 1.45, -0.01],
+    [0.07, 1.38, 0.0],
+    [-0.07, 1.38, 0.0],
+    [0.0, 1.56, 0.04],
+    [0.17, 1.41, -0.01],
+    [-0.17, 1.41, -0.01],
+    [0.43, 1.39, -0.03],
+    [-0.43, 1.39, -0.03],
+    [0.68, 1.40, -0.02],
+    [-0.68, 1.40, -0.02],
+    [0.77, 1.39, -0.03],
+    [-0.77, 1.39, -0.03],
+];
+
+const RING: usize = 6;
+const RADIUS: f64 = 0.04;
+
+/// Deterministic xorshift generator for the synthetic blend shapes and poses.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+
+    /// Uniform in [-1, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+/// The synthetic body. `posedir_scale` 0 gives a model without pose correctives.
+pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
+    let mut rng = Rng::new(7);
+    let k = JOINTS.len();
+    // Ring centres: one per joint, then one half-way along each bone.
+    let mut centres: Vec<([f64; 3], [f64; 3])> = (0..k)
+        .map(|j| (JOINTS[j], bone_direction(j)))
+        .collect();
+    for j in 1..k {
+        let p = PARENTS[j] as usize;
+        centres.push((lerp(JOINTS[p], JOINTS[j], 0.5), bone_direction(j)));
+    }
+    let v_template: Vec<[f64; 3]> = centres
+        .iter()
+        .flat_map(|&(c, d)| ring(c, d))
+        .collect();
+    let n = v_template.len();
+    let mut faces = Vec::new();
+    for j in 1..k {
+        let p = PARENTS[j] as usize;
+        let mid = k + j - 1;
+        strip(&mut faces, p, mid);
+        strip(&mut faces, mid, j);
+    }
+    let j_regressor = (0..k)
+        .map(|j| (0..RING).map(|i| ((j * RING + i) as u32, 1.0 / RING as f64)).collect())
+        .collect();
+    let weights = skin_weights(&v_template, max_influences);
+    let num_betas = 10;
+    let shapedirs = (0..3 * n * num_betas).map(|_| 0.02 * rng.uniform()).collect();
+    let posedirs = (0..3 * n * 9 * (k - 1))
+        .map(|_| posedir_scale * rng.uniform())
+        .collect();
+    Model::new(Model {
+        v_template,
+        faces,
+        shapedirs,
+        num_betas,
+        posedirs,
+        j_regressor,
+        weights,
+        parents: PARENTS.iter().map(|&p| usize::try_from(p).ok()).collect(),
+        joint_names: NAMES.iter().map(|s| s.to_string()).collect(),
+        gender: Gender::Neutral,
+        source: "synthetic export test body".into(),
+    })
+    .expect("synthetic model is valid")
+}
+
+/// A smooth test motion: `frames` poses with every joint rotating, large root rotation
+/// and translation, so each frame exercises the whole skeleton.
+pub fn motion(frames: usize) -> (Vec<f64>, Vec<f64>, Vec<[f64; 3]>) {
+    let mut rng = Rng::new(11);
+    let betas: Vec<f64> = (0..10).map(|_| 1.5 * rng.uniform()).collect();
+    let phase: Vec<f64> = (0..72).map(|_| 3.0 * rng.uniform()).collect();
+    let amplitude: Vec<f64> = (0..72).map(|_| 0.8 * rng.uniform()).collect();
+    let mut poses = Vec::with_capacity(72 * frames);
+    let mut trans = Vec::with_capacity(frames);
+    for t in 0..frames {
+        let s = t as f64 * 0.35;
+        poses.extend((0..72).map(|i| amplitude[i] * (s + phase[i]).sin() + if i < 3 { 1.2 * (0.5 * s).cos() } else { 0.0 }));
+        trans.push([0.3 * s.sin(), 0.05 * s, -0.2 * s.cos()]);
+    }
+    (betas, poses, trans)
+}
+
+/// Unit direction of the bone into joint `j` (y for the root).
+fn bone_direction(j: usize) -> [f64; 3] {
+    if j == 0 {
+        return [0.0, 1.0, 0.0];
+    }
+    let p = PARENTS[j] as usize;
+    normalize(sub(JOINTS[j], JOINTS[p]))
+}
+
+/// `RING` vertices on a circle of `RADIUS` around `centre`, perpendicular to `dir`.
+fn ring(centre: [f64; 3], dir: [f64; 3]) -> Vec<[f64; 3]> {
+    let helper = if dir[1].abs() < 0.9 { [0.0, 1.0, 0.0] } else { [1.0, 0.0, 0.0] };
+    let u = normalize(cross(dir, helper));
+    let w = cross(dir, u);
+    (0..RING)
+        .map(|i| {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / RING as f64;
+            let (s, c) = a.sin_cos();
+            [0, 1, 2].map(|d| centre[d] + RADIUS * (c * u[d] + s * w[d]))
+        })
+        .collect()
+}
+
+/// Quad strip between rings `a` and `b`, two triangles per quad.
+fn strip(faces: &mut Vec<[u32; 3]>, a: usize, b: usize) {
+    for i in 0..RING {
+        let i1 = (i + 1) % RING;
+        let (a0, a1) = ((a * RING + i) as u32, (a * RING + i1) as u32);
+        let (b0, b1) = ((b * RING + i) as u32, (b * RING + i1) as u32);
+        faces.push([a0, b0, b1]);
+        faces.push([a0, b1, a1]);
+    }
+}
+
+/// Weights ∝ exp(−d²/σ²) to the joints, the `max_influences` nearest kept, normalised.
+fn skin_weights(vertices: &[[f64; 3]], max_influences: usize) -> Vec<f64> {
+    let k = JOINTS.len();
+    let mut weights = Vec::with_capacity(vertices.len() * k);
+    for v in vertices {
+        let raw: Vec<f64> = JOINTS
+            .iter()
+            .map(|j| {
+                let d = sub(*v, *j);
+                (-(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / 0.02).exp()
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..k).collect();
+        order.sort_by(|&a, &b| raw[b].total_cmp(&raw[a]));
+        let mut row = vec![0.0; k];
+        for &j in &order[..max_influences] {
+            row[j] = raw[j];
+        }
+        let total: f64 = row.iter().sum();
+        weights.extend(row.iter().map(|w| w / total));
+    }
+    weights
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn normalize(a: [f64; 3]) -> [f64; 3] {
+    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    [a[0] / l, a[1] / l, a[2] / l]
+}
+
+fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
+    [0, 1, 2].map(|d| a[d] + t * (b[d] - a[d]))
+}

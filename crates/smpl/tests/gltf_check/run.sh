@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# External checks of bodykit's glTF export: installs the Khronos glTF-Validator and three.js
+# (npm, into node_modules here) and Blender 3.4 + numpy (Debian packages), then runs the Rust
+# test that exports a synthetic body and checks it with all three. Without these tools the
+# same test prints "skipped: ..." and passes, so plain `cargo test` does not depend on them.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+cd "$here"
+if [ ! -d node_modules/gltf-validator ] || [ ! -d node_modules/three ]; then
+    npm ci --no-audit --no-fund
+fi
+if ! command -v blender >/dev/null; then
+    SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends blender python3-numpy
+fi
+cd "$here/../../../.."
+cargo test -p bodykit-smpl --test export_external -- --nocapture --test-threads 1
