@@ -1,1 +1,29 @@
-//! bodykit-dr
+//! bodykit-dr: a differentiable renderer (OpenDR, Loper 2017 ch. 4) whose currency is triangles.
+//!
+//! - [`raster`]: projected triangles → per-pixel triangle id, barycentrics, depth
+//!   ([`CpuRasterizer`] reference, [`GpuRasterizer`] on wgpu);
+//! - [`boundary`]: occlusion-boundary pixels and pixel classes (Sec 4.4.3);
+//! - [`gpu`]: the headless wgpu device;
+//! - [`camera`]: OpenCV projection `U(V, C)` and its Jacobians (Sec 4.4.2);
+//! - [`normals`], [`light`]: per-vertex brightness `A` (spherical harmonics, point lights);
+//! - [`render`]: colour / textured / depth / silhouette images `f(V, C, A)` and a [`Node`] of them;
+//! - [`deriv`]: `∂f/∂U` by the thesis filters, chained to vertices, camera, `A`, texture;
+//! - [`image_ops`]: images, Gaussian pyramids, edge images, moments with derivatives.
+//!
+//! [`Node`]: bodykit_autodiff::Node
+
+pub mod boundary;
+pub mod camera;
+pub mod deriv;
+pub mod error;
+pub mod image_ops;
+pub mod light;
+pub mod normals;
+pub mod raster;
+pub mod render;
+
+pub use camera::Camera;
+pub use error::DrError;
+pub use image_ops::{gaussian_pyramid, Image, Normalization};
+pub use light::{Light, PointLight, SphericalHarmonics};
+pub use raster::{CpuRasterizer, PixelClass, RasterBuffers, RasterInput, Rasterizer};

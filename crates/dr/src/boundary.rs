@@ -1,0 +1,174 @@
+//! Occlusion-boundary pixels and pixel classes (thesis Sec 4.4.3), CPU reference.
+//!
+//! Definition (the GPU compute pass in `shaders/boundary.wgsl` implements the same steps in f32):
+//! 1. A *silhouette edge* is a mesh edge whose two faces have opposite projected winding (one facing the
+//!    camera, one facing away; an edge-on face has its own "zero" winding), or an edge with one face
+//!    (open mesh border). Edges of more than two faces are split into consecutive face pairs.
+//! 2. Each silhouette edge is walked along its major image axis: for every integer column (x-major) or
+//!    row (y-major) between its rounded endpoints, the two pixels whose centres bracket the edge are its
+//!    *footprint* there. The edge is *visible* at that step when one of the two pixels does not hide it:
+//!    it is background, shows one of the edge's faces, or its depth is ≥ the edge's depth ×
+//!    (1 − [`EDGE_DEPTH_TOLERANCE`]). Both pixels of a visible step become boundary pixels.
+//! 3. Background neighbours: a pixel whose 4-neighbour differs in being background is a boundary pixel.
+//! 4. A boundary pixel is [`PixelClass::ManyBoundary`] when the smallest and largest ids of the visible
+//!    edges covering it are different edges that share no vertex (two separate boundaries meet), else
+//!    [`PixelClass::InteriorBoundary`]; other pixels are `Interior` (geometry) or `Background`.
+//! 5. `blocked` bits follow [`RasterBuffers::blocked`].
+
+use rayon::prelude::*;
+
+use crate::raster::{
+    PixelClass, RasterBuffers, RasterInput, BLOCKED_DOWN, BLOCKED_LEFT, BLOCKED_RIGHT, BLOCKED_UP,
+};
+
+/// Relative depth margin by which a surface must be in front of a silhouette edge to hide it.
+pub const EDGE_DEPTH_TOLERANCE: f32 = 1e-2;
+
+/// Second face of an edge that has only one.
+pub(crate) const NO_FACE: u32 = u32::MAX;
+
+/// Unique mesh edges as `[v0, v1, face_a, face_b]` (`face_b` = `NO_FACE` on a border), sorted by vertices.
+pub(crate) struct EdgeTable {
+    pub edges: Vec<[u32; 4]>,
+}
+
+impl EdgeTable {
+    /// Builds the table from faces; faces repeating a vertex index contribute no edges.
+    pub fn new(faces: &[[u32; 3]]) -> Self {
+        let mut half: Vec<(u32, u32, u32)> = faces
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f[0] != f[1] && f[1] != f[2] && f[2] != f[0])
+            .flat_map(|(fi, f)| {
+                (0..3).map(move |k| {
+                    let (a, b) = (f[k], f[(k + 1) % 3]);
+                    (a.min(b), a.max(b), fi as u32)
+                })
+            })
+            .collect();
+        half.par_sort_unstable();
+        let mut edges = Vec::with_capacity(half.len() / 2 + 1);
+        for group in half.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+            let (a, b) = (group[0].0, group[0].1);
+            if group.len() == 1 {
+                edges.push([a, b, group[0].2, NO_FACE]);
+            }
+            edges.extend(group.windows(2).map(|w| [a, b, w[0].2, w[1].2]));
+        }
+        EdgeTable { edges }
+    }
+}
+
+/// Sign (−1, 0, 1) of the projected, y-down signed area of a face.
+fn winding(verts: &[[f32; 3]], f: [u32; 3]) -> i32 {
+    let [p0, p1, p2] = f.map(|v| verts[v as usize]);
+    let area = (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p1[1] - p0[1]) * (p2[0] - p0[0]);
+    (area > 0.0) as i32 - (area < 0.0) as i32
+}
+
+/// True when the edge separates faces of opposite winding or borders the mesh.
+fn is_silhouette(input: &RasterInput, e: [u32; 4]) -> bool {
+    e[3] == NO_FACE
+        || winding(input.verts, input.faces[e[2] as usize])
+            != winding(input.verts, input.faces[e[3] as usize])
+}
+
+/// Walks one edge from `p` to `q` (x, y in pixels, z camera depth): for each integer position along its
+/// major image axis between the rounded endpoints, calls `step` with the two pixels (column, row) whose
+/// centres bracket the edge and the edge's perspective-correct depth there. Pixels may lie just outside
+/// the image.
+fn walk_edge(p: [f32; 3], q: [f32; 3], width: u32, height: u32, mut step: impl FnMut([[i32; 2]; 2], f32)) {
+    let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+    let x_major = dx.abs() >= dy.abs();
+    // Major/minor start, major end, major/minor delta, major/minor image extent.
+    let (pa, pb, qa, da, db, major, minor) = if x_major {
+        (p[0], p[1], q[0], dx, dy, width, height)
+    } else {
+        (p[1], p[0], q[1], dy, dx, height, width)
+    };
+    let lo = (pa.min(qa) + 0.5).floor().max(0.0);
+    let hi = (pa.max(qa) + 0.5).floor().min(major as f32 - 1.0);
+    if lo > hi {
+        return;
+    }
+    for a in lo as i32..=hi as i32 {
+        let t = if da != 0.0 { ((a as f32 - pa) / da).clamp(0.0, 1.0) } else { 0.0 };
+        let b = (pb + t * db).floor().clamp(-2.0, minor as f32) as i32;
+        let z = 1.0 / ((1.0 - t) / p[2] + t / q[2]);
+        step(if x_major { [[a, b], [a, b + 1]] } else { [[b, a], [b + 1, a]] }, z);
+    }
+}
+
+/// Fills `boundary`, `class` and `blocked` of `buf` (whose `tri_id` and `depth` are set) for `input`.
+pub(crate) fn classify_cpu(buf: &mut RasterBuffers, input: &RasterInput, table: &EdgeTable) {
+    let (w, h) = (buf.width as i32, buf.height as i32);
+    let inside = |[i, j]: [i32; 2]| i >= 0 && j >= 0 && i < w && j < h;
+    let at = |[i, j]: [i32; 2]| (j * w + i) as usize;
+
+    // hi = max(edge + 1), lo = max(!edge): 0 means "no visible edge"; min edge = !lo.
+    let mut marks = vec![[0u32; 2]; buf.len()];
+    for (e, &edge) in table.edges.iter().enumerate() {
+        if !is_silhouette(input, edge) {
+            continue;
+        }
+        let [v0, v1, fa, fb] = edge;
+        let hides = |q: [i32; 2], z: f32| {
+            let t = buf.tri_id[at(q)];
+            t != 0 && t - 1 != fa && t - 1 != fb && buf.depth[at(q)] < z * (1.0 - EDGE_DEPTH_TOLERANCE)
+        };
+        let (p, q) = (input.verts[v0 as usize], input.verts[v1 as usize]);
+        walk_edge(p, q, buf.width, buf.height, |pair, z| {
+            if pair.iter().any(|&px| inside(px) && !hides(px, z)) {
+                for px in pair.into_iter().filter(|&px| inside(px)) {
+                    let m = &mut marks[at(px)];
+                    m[0] = m[0].max(e as u32 + 1);
+                    m[1] = m[1].max(!(e as u32));
+                }
+            }
+        });
+    }
+
+    let tri = &buf.tri_id;
+    let nbrs = |i: i32, j: i32| [[i - 1, j], [i + 1, j], [i, j - 1], [i, j + 1]];
+    let boundary: Vec<u8> = (0..buf.len())
+        .into_par_iter()
+        .map(|p| {
+            let (i, j) = ((p as i32) % w, (p as i32) / w);
+            let bg = tri[p] == 0;
+            let edge_or_bg = marks[p][0] != 0
+                || nbrs(i, j).into_iter().any(|q| inside(q) && (tri[at(q)] == 0) != bg);
+            edge_or_bg as u8
+        })
+        .collect();
+
+    let shares_vertex = |a: u32, b: u32| {
+        let (ea, eb) = (table.edges[a as usize], table.edges[b as usize]);
+        ea[..2].iter().any(|v| eb[..2].contains(v))
+    };
+    let (class, blocked): (Vec<PixelClass>, Vec<u8>) = (0..buf.len())
+        .into_par_iter()
+        .map(|p| {
+            let (i, j) = ((p as i32) % w, (p as i32) / w);
+            let [hi, lo] = marks[p];
+            let class = match (boundary[p] != 0, tri[p] != 0) {
+                (false, false) => PixelClass::Background,
+                (false, true) => PixelClass::Interior,
+                (true, _) if hi != 0 && hi - 1 != !lo && !shares_vertex(hi - 1, !lo) => {
+                    PixelClass::ManyBoundary
+                }
+                (true, _) => PixelClass::InteriorBoundary,
+            };
+            let bits = [BLOCKED_LEFT, BLOCKED_RIGHT, BLOCKED_UP, BLOCKED_DOWN];
+            let blocked = nbrs(i, j)
+                .into_iter()
+                .zip(bits)
+                .filter(|&(q, _)| !inside(q) || (boundary[p] == 0 && boundary[at(q)] != 0))
+                .fold(0u8, |acc, (_, bit)| acc | bit);
+            (class, blocked)
+        })
+        .unzip();
+    buf.boundary = boundary;
+    buf.class = class;
+    buf.blocked = blocked;
+}
+
