@@ -30,7 +30,88 @@ enum Kind {
     Constant,
     Variable(u64),
     /// Operands that depend on a variable, each with ∂self/∂operand.
-    Op(Vec<(Array, Csr)>),
+    Op(Vec<(Array, Local)>),
+}
+
+/// Forward Jacobians with at most this many columns are accumulated as dense rows
+/// (tall-skinny problems such as rigid alignment), avoiding index bookkeeping.
+const DENSE_JACOBIAN_COLS: usize = 32;
+
+/// A Jacobian during forward accumulation: dense row-major or CSR.
+#[derive(Clone)]
+enum Fwd {
+    Dense(Vec<f64>),
+    Sparse(Csr),
+}
+
+impl Fwd {
+    fn add(self, other: Fwd) -> Result<Fwd, AutodiffError> {
+        match (self, other) {
+            (Fwd::Dense(mut a), Fwd::Dense(b)) => {
+                check_len("Array jacobian sum", a.len(), b.len())?;
+                a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                Ok(Fwd::Dense(a))
+            }
+            (Fwd::Sparse(a), Fwd::Sparse(b)) => Ok(Fwd::Sparse(a.add(&b)?)),
+            _ => Err(AutodiffError::invalid("Array jacobian", "mixed representations")),
+        }
+    }
+}
+
+/// A local Jacobian ∂out/∂operand; the structured cases skip sparse products.
+enum Local {
+    /// Same length, ∂out_i/∂in_i = 1 (reshape).
+    Identity,
+    /// Same length, ∂out_i/∂in_i = d_i (element-wise maps and ops).
+    Diagonal(Vec<f64>),
+    /// Anything else.
+    Sparse(Csr),
+}
+
+impl Local {
+    /// `self · j` for the operand's forward Jacobian `j` (`ncols` columns).
+    fn chain(&self, j: &Fwd, ncols: usize) -> Result<Fwd, AutodiffError> {
+        match (self, j) {
+            (Local::Identity, j) => Ok(j.clone()),
+            (Local::Diagonal(d), Fwd::Sparse(j)) => {
+                let mut out = j.clone();
+                out.scale_rows(d)?;
+                Ok(Fwd::Sparse(out))
+            }
+            (Local::Diagonal(d), Fwd::Dense(j)) => {
+                check_len("Array jacobian (diagonal)", d.len() * ncols, j.len())?;
+                let mut out = j.clone();
+                for (row, &s) in out.chunks_mut(ncols.max(1)).zip(d) {
+                    row.iter_mut().for_each(|v| *v *= s);
+                }
+                Ok(Fwd::Dense(out))
+            }
+            (Local::Sparse(m), Fwd::Sparse(j)) => Ok(Fwd::Sparse(m.matmul(j)?)),
+            (Local::Sparse(m), Fwd::Dense(j)) => {
+                check_len("Array jacobian (sparse)", m.ncols * ncols, j.len())?;
+                let mut out = vec![0.0; m.nrows * ncols];
+                for (r, row) in out.chunks_mut(ncols.max(1)).enumerate().take(m.nrows) {
+                    for (k, v) in m.row(r) {
+                        let src = &j[k * ncols..k * ncols + ncols];
+                        row.iter_mut().zip(src).for_each(|(o, s)| *o += v * s);
+                    }
+                }
+                Ok(Fwd::Dense(out))
+            }
+        }
+    }
+
+    /// `selfᵀ · adj` for reverse accumulation.
+    fn tr_mul_vec(&self, adj: &[f64]) -> Result<Vec<f64>, AutodiffError> {
+        match self {
+            Local::Identity => Ok(adj.to_vec()),
+            Local::Diagonal(d) => {
+                check_len("Array vjp", d.len(), adj.len())?;
+                Ok(d.iter().zip(adj).map(|(a, b)| a * b).collect())
+            }
+            Local::Sparse(m) => m.tr_mul_vec(adj),
+        }
+    }
 }
 
 impl std::fmt::Debug for Array {
@@ -84,7 +165,7 @@ impl Array {
         Array(Rc::new(Inner { value, shape, kind }))
     }
 
-    fn op(value: Vec<f64>, shape: Vec<usize>, parents: Vec<(Array, Csr)>) -> Array {
+    fn op(value: Vec<f64>, shape: Vec<usize>, parents: Vec<(Array, Local)>) -> Array {
         let kind = if parents.is_empty() {
             Kind::Constant
         } else {
@@ -215,18 +296,16 @@ impl Array {
                 db.push(b);
             }
         }
+        let local = |b: Bcast, len: usize, d: Vec<f64>| match b {
+            Bcast::Same => Local::Diagonal(d),
+            _ => Local::Sparse(one_per_row(len, (0..n).map(|i| b.index(i)), d)),
+        };
         let mut parents = Vec::new();
         if self.is_live() {
-            parents.push((
-                self.clone(),
-                one_per_row(self.len(), (0..n).map(|i| ba.index(i)), da),
-            ));
+            parents.push((self.clone(), local(ba, self.len(), da)));
         }
         if other.is_live() {
-            parents.push((
-                other.clone(),
-                one_per_row(other.len(), (0..n).map(|i| bb.index(i)), db),
-            ));
+            parents.push((other.clone(), local(bb, other.len(), db)));
         }
         Ok(Array::op(value, shape, parents))
     }
@@ -265,7 +344,7 @@ impl Array {
             }
         }
         let parents = if self.is_live() {
-            vec![(self.clone(), one_per_row(n, 0..n, d))]
+            vec![(self.clone(), Local::Diagonal(d))]
         } else {
             Vec::new()
         };
@@ -348,13 +427,13 @@ impl Array {
             let indptr = (0..=m * n).map(|r| r * k).collect();
             parents.push((
                 self.clone(),
-                Csr {
+                Local::Sparse(Csr {
                     nrows: m * n,
                     ncols: m * k,
                     indptr,
                     indices,
                     values,
-                },
+                }),
             ));
         }
         if other.is_live() {
@@ -372,13 +451,13 @@ impl Array {
             let indptr = (0..=m * n).map(|r| r * k).collect();
             parents.push((
                 other.clone(),
-                Csr {
+                Local::Sparse(Csr {
                     nrows: m * n,
                     ncols: k * n,
                     indptr,
                     indices,
                     values,
-                },
+                }),
             ));
         }
         let shape = if other.shape().len() == 1 {
@@ -427,13 +506,13 @@ impl Array {
             }
             parents.push((
                 x.clone(),
-                Csr {
+                Local::Sparse(Csr {
                     nrows: m.nrows * c,
                     ncols: k * c,
                     indptr,
                     indices,
                     values,
-                },
+                }),
             ));
         }
         let shape = if x.shape().len() == 1 {
@@ -467,7 +546,7 @@ impl Array {
     pub fn reshape(&self, shape: &[usize]) -> Result<Array, AutodiffError> {
         Self::checked_shape("Array::reshape", self.len(), shape)?;
         let parents = if self.is_live() {
-            vec![(self.clone(), Csr::identity(self.len()))]
+            vec![(self.clone(), Local::Identity)]
         } else {
             Vec::new()
         };
@@ -486,7 +565,7 @@ impl Array {
         let parents = if self.is_live() {
             vec![(
                 self.clone(),
-                one_per_row(self.len(), src.iter().copied(), vec![1.0; src.len()]),
+                Local::Sparse(one_per_row(self.len(), src.iter().copied(), vec![1.0; src.len()])),
             )]
         } else {
             Vec::new()
@@ -529,39 +608,42 @@ impl Array {
     /// `ch.concatenate([a.ravel(), ...])`.
     pub fn concat(parts: &[&Array]) -> Array {
         let n: usize = parts.iter().map(|p| p.len()).sum();
-        let value: Vec<f64> = parts
-            .iter()
-            .flat_map(|p| p.value().iter().copied())
-            .collect();
+        let value: Vec<f64> = parts.iter().flat_map(|p| p.value().iter().copied()).collect();
         let mut parents = Vec::new();
         let mut offset = 0;
         for p in parts {
             if p.is_live() {
-                let t: Vec<(usize, usize, f64)> =
-                    (0..p.len()).map(|i| (offset + i, i, 1.0)).collect();
-                let j =
-                    Csr::from_triplets(n, p.len(), &t).expect("indices in range by construction");
-                parents.push(((*p).clone(), j));
+                // Output rows offset..offset+len each pick one input element.
+                let len = p.len();
+                let indptr = (0..=n).map(|r| r.clamp(offset, offset + len) - offset).collect();
+                let j = Csr {
+                    nrows: n,
+                    ncols: len,
+                    indptr,
+                    indices: (0..len).collect(),
+                    values: vec![1.0; len],
+                };
+                parents.push(((*p).clone(), Local::Sparse(j)));
             }
             offset += p.len();
         }
         Array::op(value, vec![n], parents)
     }
 
-    /// Stacks 2-D arrays with equal column counts along rows.
+    /// Stacks arrays along rows: 2-D parts contribute their rows, 1-D parts one row;
+    /// all must have the same number of columns.
     pub fn vstack(parts: &[&Array]) -> Result<Array, AutodiffError> {
         let mut cols = None;
         let mut rows = 0;
         for p in parts {
-            let (r, c) = p.as_matrix("Array::vstack")?;
-            let c = if p.shape().len() == 1 { p.len() } else { c };
-            let r = if p.shape().len() == 1 { 1 } else { r };
-            if *cols.get_or_insert(c) != c {
-                return Err(AutodiffError::shape(
-                    "Array::vstack",
-                    format!("{} columns", cols.unwrap_or(0)),
-                    shape_str(p.shape()),
-                ));
+            let (r, c) = match *p.shape() {
+                [r, c] => (r, c),
+                [c] => (1, c),
+                _ => return Err(AutodiffError::shape("Array::vstack", "1-D or 2-D", shape_str(p.shape()))),
+            };
+            let want = *cols.get_or_insert(c);
+            if want != c {
+                return Err(AutodiffError::shape("Array::vstack", format!("{want} columns"), shape_str(p.shape())));
             }
             rows += r;
         }
@@ -574,13 +656,13 @@ impl Array {
             let n = self.len();
             vec![(
                 self.clone(),
-                Csr {
+                Local::Sparse(Csr {
                     nrows: 1,
                     ncols: n,
                     indptr: vec![0, n],
                     indices: (0..n).collect(),
                     values: vec![1.0; n],
-                },
+                }),
             )]
         } else {
             Vec::new()
@@ -600,7 +682,7 @@ impl Array {
         let (m, jac) = crate::rotation::rodrigues_with_jacobian([v[0], v[1], v[2]]);
         let parents = if self.is_live() {
             let dense: Vec<f64> = jac.iter().flatten().copied().collect();
-            vec![(self.clone(), Csr::from_dense(9, 3, &dense)?)]
+            vec![(self.clone(), Local::Sparse(Csr::from_dense(9, 3, &dense)?))]
         } else {
             Vec::new()
         };
@@ -609,16 +691,15 @@ impl Array {
 
     /// A small vector function written with [`DynJet`]s (dense local Jacobian), for
     /// custom operations on few inputs.
-    pub fn map_dyn(&self, f: impl FnOnce(&[DynJet]) -> Vec<DynJet>) -> Array {
+    pub fn map_dyn(&self, f: impl FnOnce(&[DynJet]) -> Vec<DynJet>) -> Result<Array, AutodiffError> {
         let (value, jac) = DynJet::jacobian(self.value(), f);
         let m = value.len();
         let parents = if self.is_live() {
-            let j = Csr::from_dense(m, self.len(), &jac).expect("jacobian size matches");
-            vec![(self.clone(), j)]
+            vec![(self.clone(), Local::Sparse(Csr::from_dense(m, self.len(), &jac)?))]
         } else {
             Vec::new()
         };
-        Array::op(value, vec![m], parents)
+        Ok(Array::op(value, vec![m], parents))
     }
 
     /// Applies a [`Node`] (hand-derived Jacobian, e.g. a body model) to the flattened
@@ -630,7 +711,7 @@ impl Array {
         let parents = match (self.is_live(), j) {
             (false, _) => Vec::new(),
             (true, Some(j)) if (j.nrows, j.ncols) == (value.len(), self.len()) => {
-                vec![(self.clone(), j)]
+                vec![(self.clone(), Local::Sparse(j))]
             }
             (true, Some(j)) => {
                 return Err(AutodiffError::shape(
@@ -699,22 +780,29 @@ impl Array {
     /// flattened variables `wrt` (forward accumulation of sparse products).
     pub fn jacobian(&self, wrt: &[&Array]) -> Result<Csr, AutodiffError> {
         let (offsets, ncols) = Self::column_offsets(wrt)?;
-        let mut jac: HashMap<*const Inner, Csr> = HashMap::new();
+        let dense = ncols <= DENSE_JACOBIAN_COLS;
+        let mut jac: HashMap<*const Inner, Fwd> = HashMap::new();
         for node in self.topo_order() {
             let j = match &node.0.kind {
                 Kind::Constant => None,
                 Kind::Variable(id) => offsets.get(id).map(|&off| {
                     let n = node.len();
-                    one_per_row(ncols, off..off + n, vec![1.0; n])
+                    if dense {
+                        let mut d = vec![0.0; n * ncols];
+                        (0..n).for_each(|i| d[i * ncols + off + i] = 1.0);
+                        Fwd::Dense(d)
+                    } else {
+                        Fwd::Sparse(one_per_row(ncols, off..off + n, vec![1.0; n]))
+                    }
                 }),
                 Kind::Op(parents) => {
-                    let mut acc: Option<Csr> = None;
+                    let mut acc: Option<Fwd> = None;
                     for (p, local) in parents {
                         if let Some(jp) = jac.get(&p.id()) {
-                            let term = local.matmul(jp)?;
+                            let term = local.chain(jp, ncols)?;
                             acc = Some(match acc {
                                 None => term,
-                                Some(a) => a.add(&term)?,
+                                Some(a) => a.add(term)?,
                             });
                         }
                     }
@@ -725,9 +813,11 @@ impl Array {
                 jac.insert(node.id(), j);
             }
         }
-        Ok(jac
-            .remove(&self.id())
-            .unwrap_or_else(|| Csr::zeros(self.len(), ncols)))
+        match jac.remove(&self.id()) {
+            None => Ok(Csr::zeros(self.len(), ncols)),
+            Some(Fwd::Sparse(j)) => Ok(j),
+            Some(Fwd::Dense(d)) => Csr::from_dense(self.len(), ncols, &d),
+        }
     }
 
     /// Vector–Jacobian product vᵀ J with respect to `wrt` by reverse accumulation.

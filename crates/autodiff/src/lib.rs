@@ -7,6 +7,8 @@
 //! - [`solve`]: Powell's dogleg (chumpy's method), Levenberg–Marquardt, L-BFGS.
 //! - [`check`]: central finite-difference Jacobian checks for every crate's tests.
 
+#![warn(missing_docs)]
+
 mod array;
 pub mod check;
 mod dual;

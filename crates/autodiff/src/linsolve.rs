@@ -18,8 +18,9 @@ const DENSE_MAX_PARAMS: usize = 256;
 const SPARSE_MAX_PARAMS: usize = 200_000;
 
 /// Which linear solver handles the normal equations.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum LinearSolver {
+    #[default]
     /// Dense for ≤ 256 parameters, sparse Cholesky up to 200k, CG beyond.
     Auto,
     /// Dense Cholesky of JᵀJ (faer).
@@ -34,12 +35,6 @@ pub enum LinearSolver {
         /// Relative residual tolerance.
         rel_tol: f64,
     },
-}
-
-impl Default for LinearSolver {
-    fn default() -> Self {
-        LinearSolver::Auto
-    }
 }
 
 impl LinearSolver {
@@ -59,18 +54,29 @@ impl LinearSolver {
 /// Solves `a x = b` for a symmetric positive-definite CSR matrix (only its lower
 /// triangle is read) by sparse Cholesky.
 pub fn solve_spd(a: &Csr, b: &[f64]) -> Result<Vec<f64>, AutodiffError> {
+    a.validate()?;
     let mut cache = None;
     sparse_cholesky(&mut cache, a, b)
 }
 
 /// The normal equations of one Jacobian, solved repeatedly with different dampings.
 ///
-/// Holds JᵀJ (unless the CG path is used) and keeps the sparse symbolic
+/// Holds JᵀJ (dense or sparse; nothing for CG) and keeps the sparse symbolic
 /// factorisation across Jacobians with an identical pattern.
 pub(crate) struct NormalEquations {
     kind: LinearSolver,
-    gram: Option<Csr>,
+    gram: Gram,
     symbolic: Option<(Vec<usize>, Vec<usize>, SymbolicLlt<usize>)>,
+}
+
+/// JᵀJ in the form the chosen solver wants.
+enum Gram {
+    Unset,
+    /// Row-major n×n, accumulated row by row from J without forming Jᵀ.
+    Dense(Vec<f64>),
+    Sparse(Csr),
+    /// CG applies Jᵀ(J v) and never forms JᵀJ.
+    MatrixFree,
 }
 
 impl NormalEquations {
@@ -78,24 +84,27 @@ impl NormalEquations {
     pub(crate) fn new(kind: LinearSolver, nparams: usize) -> Self {
         NormalEquations {
             kind: kind.resolve(nparams),
-            gram: None,
+            gram: Gram::Unset,
             symbolic: None,
         }
     }
 
-    /// Prepares for solves with Jacobian `j` (forms JᵀJ unless CG is used).
+    /// Prepares for solves with Jacobian `j`.
     pub(crate) fn set_jacobian(&mut self, j: &Csr) {
         self.gram = match self.kind {
-            LinearSolver::ConjugateGradient { .. } => None,
-            _ => Some(j.gram()),
+            LinearSolver::ConjugateGradient { .. } => Gram::MatrixFree,
+            LinearSolver::DenseCholesky => Gram::Dense(dense_gram(j)),
+            _ => Gram::Sparse(j.gram()),
         };
     }
 
     /// The diagonal of JᵀJ (squared column norms of J).
     pub(crate) fn gram_diagonal(&self, j: &Csr) -> Vec<f64> {
+        let n = j.ncols;
         match &self.gram {
-            Some(g) => (0..g.nrows).map(|i| g.get(i, i)).collect(),
-            None => column_sq_norms(j),
+            Gram::Dense(g) => (0..n).map(|i| g[i * n + i]).collect(),
+            Gram::Sparse(g) => (0..n).map(|i| g.get(i, i)).collect(),
+            Gram::Unset | Gram::MatrixFree => column_sq_norms(j),
         }
     }
 
@@ -108,24 +117,38 @@ impl NormalEquations {
     ) -> Result<Vec<f64>, AutodiffError> {
         check_len("normal equations rhs", j.ncols, b.len())?;
         check_len("normal equations damping", j.ncols, damp.len())?;
-        match (self.kind, &self.gram) {
-            (LinearSolver::ConjugateGradient { max_iter, rel_tol }, _) => {
+        match (&self.gram, self.kind) {
+            (Gram::MatrixFree, LinearSolver::ConjugateGradient { max_iter, rel_tol }) => {
                 conjugate_gradient(j, damp, b, max_iter, rel_tol)
             }
-            (_, None) => Err(AutodiffError::invalid(
+            (Gram::Dense(g), _) => dense_cholesky(g, damp, b),
+            (Gram::Sparse(g), _) => {
+                let a = g.add(&Csr::diagonal(damp))?;
+                sparse_cholesky(&mut self.symbolic, &a, b)
+            }
+            _ => Err(AutodiffError::invalid(
                 "normal equations",
                 "set_jacobian was not called",
             )),
-            (kind, Some(g)) => {
-                let a = g.add(&Csr::diagonal(damp))?;
-                if kind == LinearSolver::DenseCholesky {
-                    dense_cholesky(&a, b)
-                } else {
-                    sparse_cholesky(&mut self.symbolic, &a, b)
-                }
+        }
+    }
+}
+
+/// JᵀJ as a dense row-major matrix, summing the outer product of each row of J.
+fn dense_gram(j: &Csr) -> Vec<f64> {
+    let n = j.ncols;
+    let mut g = vec![0.0; n * n];
+    for r in 0..j.nrows {
+        let (s, e) = (j.indptr[r], j.indptr[r + 1]);
+        let (cols, vals) = (&j.indices[s..e], &j.values[s..e]);
+        for (&ca, &va) in cols.iter().zip(vals) {
+            let row = &mut g[ca * n..ca * n + n];
+            for (&cb, &vb) in cols.iter().zip(vals) {
+                row[cb] += va * vb;
             }
         }
     }
+    g
 }
 
 fn column_sq_norms(j: &Csr) -> Vec<f64> {
@@ -143,14 +166,9 @@ fn not_pd(context: &str, detail: impl std::fmt::Debug) -> AutodiffError {
     }
 }
 
-fn dense_cholesky(a: &Csr, b: &[f64]) -> Result<Vec<f64>, AutodiffError> {
-    let n = a.nrows;
-    let mut m = Mat::<f64>::zeros(n, n);
-    for r in 0..n {
-        for (c, v) in a.row(r) {
-            m[(r, c)] = v;
-        }
-    }
+fn dense_cholesky(gram: &[f64], damp: &[f64], b: &[f64]) -> Result<Vec<f64>, AutodiffError> {
+    let n = b.len();
+    let m = Mat::<f64>::from_fn(n, n, |r, c| gram[r * n + c] + if r == c { damp[r] } else { 0.0 });
     let llt = m
         .llt(Side::Lower)
         .map_err(|e| not_pd("dense cholesky", e))?;

@@ -3,7 +3,7 @@
 //! deterministically from a seed (SplitMix64), so every consumer sees the same numbers.
 
 use crate::rotation::{mat3_vec, rodrigues};
-use crate::{AutodiffError, Csr, Jet, LeastSquares};
+use crate::{Array, ArrayProblem, AutodiffError, Csr, Jet, LeastSquares};
 
 /// SplitMix64: a tiny deterministic generator (no dependency, same stream everywhere).
 #[derive(Clone, Debug)]
@@ -219,9 +219,24 @@ impl AlignmentData {
         }
     }
 
-    /// The starting point used by the benches and the chumpy comparison: identity
-    /// rotation, zero translation, unit scale.
+    /// The starting point used by the benches and the chumpy comparison: a near-identity
+    /// rotation (chumpy's expression of Rodrigues divides by θ, so not exactly 0), zero
+    /// translation, unit scale.
     pub fn x0() -> [f64; 7] {
-        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+        [0.01, 0.01, 0.01, 0.0, 0.0, 0.0, 1.0]
+    }
+
+    /// The residuals `s·P·R(ω)ᵀ + t − Q` written with [`Array`]s exactly as in chumpy,
+    /// with free variables ω (3), t (3), s (scalar).
+    pub fn problem(&self) -> Result<impl LeastSquares + '_, AutodiffError> {
+        let (p, q) = (Array::points(&self.source), Array::points(&self.target));
+        ArrayProblem::new(
+            vec![vec![3], vec![3], vec![]],
+            move |v: &[Array]| {
+                let rot = v[0].rodrigues()?;
+                p.matmul(&rot.transpose()?)?.mul(&v[2])?.add(&v[1])?.sub(&q)
+            },
+            &Self::x0(),
+        )
     }
 }

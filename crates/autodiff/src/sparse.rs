@@ -30,42 +30,51 @@ impl Csr {
         indices: Vec<usize>,
         values: Vec<f64>,
     ) -> Result<Csr, AutodiffError> {
-        check_len("Csr::new indptr", nrows + 1, indptr.len())?;
-        check_len("Csr::new values", indices.len(), values.len())?;
+        let m = Csr {
+            nrows,
+            ncols,
+            indptr,
+            indices,
+            values,
+        };
+        m.validate()?;
+        Ok(m)
+    }
+
+    /// Checks the CSR invariants (needed because the fields are public).
+    pub fn validate(&self) -> Result<(), AutodiffError> {
+        let (nrows, ncols) = (self.nrows, self.ncols);
+        let (indptr, indices) = (&self.indptr, &self.indices);
+        check_len("Csr indptr", nrows + 1, indptr.len())?;
+        check_len("Csr values", indices.len(), self.values.len())?;
         if indptr[0] != 0 || indptr[nrows] != indices.len() {
             return Err(AutodiffError::invalid(
-                "Csr::new indptr",
+                "Csr indptr",
                 "must start at 0 and end at nnz",
             ));
         }
         for r in 0..nrows {
             let (s, e) = (indptr[r], indptr[r + 1]);
             if e < s {
-                return Err(AutodiffError::invalid("Csr::new indptr", "decreasing"));
+                return Err(AutodiffError::invalid("Csr indptr", "decreasing"));
             }
             for k in s..e {
                 if indices[k] >= ncols {
                     return Err(AutodiffError::IndexOutOfRange {
-                        context: format!("Csr::new column in row {r}"),
+                        context: format!("Csr column in row {r}"),
                         index: indices[k],
                         len: ncols,
                     });
                 }
                 if k > s && indices[k] <= indices[k - 1] {
                     return Err(AutodiffError::invalid(
-                        "Csr::new indices",
+                        "Csr indices",
                         format!("row {r} columns not strictly increasing"),
                     ));
                 }
             }
         }
-        Ok(Csr {
-            nrows,
-            ncols,
-            indptr,
-            indices,
-            values,
-        })
+        Ok(())
     }
 
     /// An all-zero matrix with no stored entries.

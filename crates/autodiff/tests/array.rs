@@ -157,7 +157,7 @@ fn dyn_map_and_node_plug_in() {
     let x = [0.4, -1.2, 0.7];
     check(&[&[3]], &x, &|v| {
         let y = v[0].apply(&Custom)?;
-        let z = v[0].map_dyn(|a| vec![a[0].atan2(a[1]) * a[2], (a[0] * a[1]).exp()]);
+        let z = v[0].map_dyn(|a| vec![a[0].atan2(a[1]) * a[2], (a[0] * a[1]).exp()])?;
         Ok(Array::concat(&[&y, &z, &y.mul(&z)?]))
     });
 }
@@ -224,8 +224,8 @@ fn array_problem_solves_chumpy_style() {
         &DoglegOptions::default(),
     )
     .unwrap();
-    for k in 0..7 {
-        assert!((r.x[k] - truth[k]).abs() < 1e-8, "{r:?}");
+    for (got, want) in r.x.iter().zip(truth) {
+        assert!((got - want).abs() < 1e-8, "{r:?}");
     }
     assert!(r.final_cost < 1e-20);
 }

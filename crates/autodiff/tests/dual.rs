@@ -27,7 +27,7 @@ proptest! {
         prop_assume!((a - b).abs() > 1e-3);
         let x = [a, b, c];
         let (vals, jac) = jet_jacobian(|v: &[Jet<3>; 3]| all_ops(v), x);
-        let fd = fd_jacobian(|x| all_ops(x), &x, 1e-6);
+        let fd = fd_jacobian(all_ops, &x, 1e-6);
         prop_assert_eq!(vals, all_ops(&x));
         let d = compare(&jac, &fd);
         prop_assert!(d.max_rel < 1e-6, "{:?}", d);
@@ -37,7 +37,7 @@ proptest! {
     fn dynjet_equals_jet(a in -2.0f64..2.0, b in -2.0f64..2.0, c in -1.0f64..1.0) {
         let x = [a, b, c];
         let (v1, j1) = jet_jacobian(|v: &[Jet<3>; 3]| all_ops(v), x);
-        let (v2, j2) = DynJet::jacobian(&x, |v| all_ops(v));
+        let (v2, j2) = DynJet::jacobian(&x, all_ops);
         prop_assert_eq!(v1, v2);
         prop_assert!(compare(&j1, &j2).max_abs < 1e-12);
     }

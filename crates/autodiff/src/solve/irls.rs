@@ -83,7 +83,7 @@ pub fn irls<P: LeastSquares + ?Sized>(
     opts.loss.validate()?;
     let bs = opts.block_size;
     let m = problem.num_residuals();
-    if bs == 0 || m % bs != 0 {
+    if bs == 0 || !m.is_multiple_of(bs) {
         return Err(AutodiffError::invalid(
             "IrlsOptions::block_size",
             format!("{bs} does not divide {m} residuals"),

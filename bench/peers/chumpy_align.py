@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Rigid+scale point-set alignment in chumpy and in bodykit, timed in the same run.
+
+Usage: python3 bench/peers/chumpy_align.py [--n 10000] [--repeat 3]
+
+Creates bench/peers/.venv (chumpy-fixed + numpy from PyPI) on first use and re-executes
+itself inside it. The data come from the bodykit example (`cargo run --release -p
+bodykit-autodiff --example align -- --write FILE`), so both sides solve identical
+numbers from the same start with the same dogleg options (maxiter 50, e_3 1e-10), and
+the script prints both median wall times and their ratio.
+"""
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+VENV = os.path.join(HERE, ".venv")
+VENV_PY = os.path.join(VENV, "bin", "python")
+
+
+def ensure_venv():
+    """Re-run this script inside bench/peers/.venv, creating it if needed."""
+    if os.path.realpath(sys.prefix) == os.path.realpath(VENV):
+        return
+    if not os.path.exists(VENV_PY):
+        subprocess.check_call([sys.executable, "-m", "venv", VENV])
+        subprocess.check_call([VENV_PY, "-m", "pip", "install", "-q", "chumpy-fixed", "numpy"])
+    os.execv(VENV_PY, [VENV_PY] + sys.argv)
+
+
+def run_bodykit(n, repeat, data_path):
+    """Builds and runs the Rust example; returns its key/value output lines."""
+    cmd = ["cargo", "run", "--release", "-q", "-p", "bodykit-autodiff", "--example", "align",
+           "--", "--n", str(n), "--repeat", str(repeat), "--write", data_path]
+    out = subprocess.check_output(cmd, cwd=ROOT, text=True)
+    return dict(line.split(" ", 1) for line in out.strip().splitlines())
+
+
+def rodrigues(ch, r):
+    """R = I + sin θ/θ K + (1 − cos θ)/θ² K², written with chumpy operations."""
+    import numpy as np
+    theta = ch.sqrt(ch.sum(r ** 2))
+    zero = r[0] * 0.0
+    k = ch.concatenate([zero, -r[2], r[1], r[2], zero, -r[0], -r[1], r[0], zero]).reshape((3, 3))
+    return np.eye(3) + (ch.sin(theta) / theta) * k + ((1.0 - ch.cos(theta)) / theta ** 2) * ch.dot(k, k)
+
+
+def run_chumpy(data_path, repeat):
+    import chumpy as ch
+    import numpy as np
+    raw = np.fromfile(data_path, dtype="<f8")
+    n = int(raw[0])
+    src = raw[1:1 + 3 * n].reshape(n, 3)
+    dst = raw[1 + 3 * n:1 + 6 * n].reshape(n, 3)
+    times, result = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        r = ch.array([0.01, 0.01, 0.01])
+        t = ch.zeros(3)
+        s = ch.ones(1)
+        residual = s * ch.dot(src, rodrigues(ch, r).T) + t - dst
+        ch.minimize(residual, x0=[r, t, s], method="dogleg",
+                    options={"maxiter": 50, "e_3": 1e-10, "disp": False})
+        times.append(time.perf_counter() - start)
+        result = (np.concatenate([r.r, t.r, s.r]), 0.5 * float(np.sum(residual.r ** 2)))
+    return sorted(times)[len(times) // 2], result
+
+
+def main():
+    ensure_venv()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=10000)
+    ap.add_argument("--repeat", type=int, default=3, help="chumpy solves (bodykit runs 20)")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "align.bin")
+        bk = run_bodykit(args.n, 20, data)
+        ch_time, (ch_x, ch_cost) = run_chumpy(data, args.repeat)
+    bk_time = float(bk["median_seconds"])
+    bk_x = [float(v) for v in bk["x"].split()]
+    print(f"points            {args.n}")
+    print(f"chumpy  median    {ch_time:.4f} s   cost {ch_cost:.9e}  x {' '.join(f'{v:.6f}' for v in ch_x)}")
+    print(f"bodykit median    {bk_time:.6f} s   cost {float(bk['final_cost']):.9e}  x {' '.join(f'{v:.6f}' for v in bk_x)}"
+          f"  ({bk['iterations']} iterations, {bk['termination']})")
+    print(f"max |x_chumpy - x_bodykit| {max(abs(a - b) for a, b in zip(ch_x, bk_x)):.3e}")
+    print(f"speed-up (chumpy / bodykit) {ch_time / bk_time:.1f}x")
+
+
+if __name__ == "__main__":
+    main()
