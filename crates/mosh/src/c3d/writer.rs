@@ -139,8 +139,9 @@ fn parameter_section(points: &Points, scale: f32, p: Processor) -> Result<Vec<u8
     w.param(1, "USED", Value::Int(vec![m as u16 as i16]), vec![])?;
     w.param(1, "SCALE", Value::Float(vec![scale]), vec![])?;
     w.param(1, "RATE", Value::Float(vec![points.rate as f32]), vec![])?;
-    let frames = match i16::try_from(n) {
-        Ok(f) => Value::Int(vec![f]),
+    // A 16-bit count (read unsigned) where it fits, as ezc3d requires; else a float.
+    let frames = match u16::try_from(n) {
+        Ok(f) => Value::Int(vec![f as i16]),
         Err(_) => Value::Float(vec![n as f32]),
     };
     w.param(1, "FRAMES", frames, vec![])?;
