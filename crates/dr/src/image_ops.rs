@@ -1,11 +1,11 @@
 //! Images as flat `f64` buffers and the linear operators the thesis applies to rendered images
 //! (Gaussian pyramid, finite-difference edges, moments), each with its derivative.
 //!
-//! Every operator is linear, so it is a sparse matrix `M`: applied to an image `x` with Jacobian
-//! `J` it gives `M x` with Jacobian `M J` — which is how a pyramid of `rendered − observed`
-//! stays differentiable (Fig 4-3).
+//! Every operator is linear, so it is a sparse matrix `M`: applied to a differentiable image
+//! ([`Array`], e.g. a rendered [`crate::render::SceneNode`] minus an observed image) with
+//! [`Array::sparse_matmul`] it gives `M x` with Jacobian `M J` (Fig 4-3, Fig 4-5).
 
-use bodykit_autodiff::sparse::Csr;
+use bodykit_autodiff::{sparse::Csr, Array};
 
 use crate::DrError;
 
@@ -102,11 +102,6 @@ fn write_png_atomic(
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-/// Applies the linear operator `op` to values `x` and, if given, their Jacobian `j`.
-pub fn apply(op: &Csr, x: &[f64], j: Option<&Csr>) -> Result<(Vec<f64>, Option<Csr>), DrError> {
-    Ok((op.mul_vec(x)?, j.map(|j| op.matmul(j)).transpose()?))
-}
-
 /// OpenCV's `BORDER_REFLECT_101` index into `0..n` (clamped when `n < 3`).
 fn reflect101(i: isize, n: usize) -> usize {
     let n = n as isize;
@@ -158,44 +153,37 @@ pub enum Normalization {
     Size,
 }
 
-/// Gaussian pyramid of an image `x` (`width × height × channels`) with optional Jacobian `j`:
-/// levels `0 … n_levels−1` (level 0 is `x` itself, each further level one [`pyr_down`])
-/// concatenated, weighted per `normalization`. This is Fig 4-3's
-/// `gaussian_pyramid(difference, n_levels, normalization)`.
+/// Gaussian pyramid of a differentiable image `x` (`width × height × channels`, flattened):
+/// levels `0 … n_levels−1` (level 0 is `x` itself, each further level one [`pyr_down`] of the
+/// previous) concatenated, weighted per `normalization` — Fig 4-3's
+/// `gaussian_pyramid(difference, n_levels, normalization)`. Chaining level by level keeps every
+/// Jacobian product as sparse as one 5×5 blur.
 pub fn gaussian_pyramid(
-    x: &[f64],
-    j: Option<&Csr>,
+    x: &Array,
     (width, height, channels): (usize, usize, usize),
     n_levels: usize,
     normalization: Normalization,
-) -> Result<(Vec<f64>, Option<Csr>), DrError> {
+) -> Result<Array, DrError> {
     if x.len() != width * height * channels || width == 0 || height == 0 || n_levels == 0 {
         return Err(DrError::invalid(
             "gaussian pyramid",
             format!("{width}x{height}x{channels} image with {} values, {n_levels} levels", x.len()),
         ));
     }
-    let (mut cur, mut cur_j, mut w, mut h) = (x.to_vec(), j.cloned(), width, height);
-    let (mut values, mut jacs) = (Vec::new(), Vec::new());
+    let (mut cur, mut w, mut h) = (x.reshape(&[x.len()])?, width, height);
+    let mut levels = Vec::with_capacity(n_levels);
     for level in 0..n_levels {
         if level > 0 {
             let (op, w2, h2) = pyr_down(w, h, channels)?;
-            (cur, cur_j) = apply(&op, &cur, cur_j.as_ref())?;
+            cur = Array::sparse_matmul(&op, &cur)?;
             (w, h) = (w2, h2);
         }
-        let s = match normalization {
-            Normalization::Sse => 1.0,
-            Normalization::Size => 1.0 / (cur.len() as f64).sqrt(),
-        };
-        values.extend(cur.iter().map(|v| v * s));
-        if let Some(cj) = &cur_j {
-            let mut scaled = cj.clone();
-            scaled.values.iter_mut().for_each(|v| *v *= s);
-            jacs.push(scaled);
-        }
+        levels.push(match normalization {
+            Normalization::Sse => cur.clone(),
+            Normalization::Size => cur.scale(1.0 / (cur.len() as f64).sqrt()),
+        });
     }
-    let jac = j.map(|_| Csr::vstack(&jacs.iter().collect::<Vec<_>>())).transpose()?;
-    Ok((values, jac))
+    Ok(Array::concat(&levels.iter().collect::<Vec<_>>()))
 }
 
 /// Finite-difference edge images as one operator: horizontal `I(x+1, y) − I(x, y)`
