@@ -67,6 +67,43 @@ impl Model {
         Ok(self.output(&rig, trans, vertices, rest))
     }
 
+    /// LBS-posed positions of just the vertices `sel` (cost O(|sel|), for fitting a few points).
+    pub fn posed_vertices(
+        &self,
+        betas: &[f64],
+        pose: &[f64],
+        trans: [f64; 3],
+        sel: &[u32],
+    ) -> Result<Vec<[f64; 3]>, SmplError> {
+        self.check_params(betas, pose, &trans)?;
+        let n = self.num_vertices();
+        if let Some(&bad) = sel.iter().find(|&&v| v as usize >= n) {
+            return Err(SmplError::value(
+                "parameters",
+                "vertices",
+                format!("vertex index {bad} out of range for a {n}-vertex model"),
+            ));
+        }
+        let rig = self.rig(betas, pose);
+        let feats = rig.pose_feature();
+        let g = rel_affines(&rig);
+        let data = self.blend_data();
+        let k = self.num_joints();
+        Ok(sel
+            .iter()
+            .map(|&v| {
+                let v = v as usize;
+                let influences: Vec<(u32, f64)> = self.weights[v * k..(v + 1) * k]
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &w)| w != 0.0)
+                    .map(|(j, &w)| (j as u32, w))
+                    .collect();
+                add_t(lbs::skin_vertex(&influences, &g, data.rest_vertex(v, betas, &feats)), trans)
+            })
+            .collect())
+    }
+
     /// Checks parameter lengths (|β| ≤ num_betas, |θ| = 3K) and finiteness.
     pub fn check_params(&self, betas: &[f64], pose: &[f64], trans: &[f64; 3]) -> Result<(), SmplError> {
         if betas.len() > self.num_betas {

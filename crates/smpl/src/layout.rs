@@ -36,13 +36,12 @@ pub fn default_joint_names(k: usize) -> Vec<String> {
     }
 }
 
-/// Guesses the gender from a file name: `..._f_...`, `female`, `male`, `neutral`.
+/// Guesses the gender from a file path: `..._f_...`, `female`, `male` (e.g. AMASS's `smplh/female/model.npz`).
 pub fn gender_from_name(name: &str) -> Gender {
-    let lower = name.to_ascii_lowercase();
-    let stem = lower.rsplit(['/', '\\']).next().unwrap_or(&lower);
-    if stem.contains("female") || stem.contains("_f_") || stem.contains("_f.") {
+    let path = name.to_ascii_lowercase();
+    if path.contains("female") || path.contains("_f_") || path.contains("_f.") {
         Gender::Female
-    } else if stem.contains("male") || stem.contains("_m_") || stem.contains("_m.") {
+    } else if path.contains("male") || path.contains("_m_") || path.contains("_m.") {
         Gender::Male
     } else {
         Gender::Neutral

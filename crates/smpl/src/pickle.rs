@@ -53,7 +53,8 @@ enum Value {
     None,
     Bool(bool),
     Int(i64),
-    Float(f64),
+    /// A float (models never need one; its value is dropped).
+    Float,
     Bytes(Rc<Vec<u8>>),
     Str(Rc<str>),
     Tuple(Rc<Vec<Value>>),
@@ -221,8 +222,8 @@ impl<'a> Machine<'a> {
                     self.stack.push(Value::Int(i64::from_le_bytes(buf)));
                 }
                 b'G' => {
-                    let b = self.take(8)?;
-                    self.stack.push(Value::Float(f64::from_be_bytes(b.try_into().expect("8 bytes"))));
+                    self.take(8)?;
+                    self.stack.push(Value::Float);
                 }
                 b'U' | b'T' | b'C' | b'B' => {
                     let n = if op == b'U' || op == b'C' { self.u8()? as usize } else { self.u32()? as usize };

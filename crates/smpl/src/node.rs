@@ -1,0 +1,82 @@
+//! The body model as an autodiff [`Node`]: x = [β | θ | t] ↦ posed vertex positions, with the
+//! analytic LBS Jacobian, so fitting code composes it with any other residual.
+
+use bodykit_autodiff::{AutodiffError, Csr, Node};
+
+use crate::error::SmplError;
+use crate::model::Model;
+
+/// `[betas (num_betas) | pose (3K) | trans (3)]` ↦ xyz of the chosen vertices (all if `None`).
+#[derive(Debug, Clone)]
+pub struct BodyNode<'a> {
+    model: &'a Model,
+    num_betas: usize,
+    vertices: Option<Vec<u32>>,
+}
+
+impl<'a> BodyNode<'a> {
+    /// A node over the first `num_betas` shape components and the given vertex subset.
+    pub fn new(model: &'a Model, num_betas: usize, vertices: Option<Vec<u32>>) -> Result<Self, SmplError> {
+        if num_betas > model.num_betas {
+            return Err(SmplError::shape(
+                &model.source,
+                "betas",
+                format!("at most {}", model.num_betas),
+                num_betas,
+            ));
+        }
+        let n = model.num_vertices();
+        if let Some(&bad) = vertices.iter().flatten().find(|&&v| v as usize >= n) {
+            return Err(SmplError::value(&model.source, "vertices", format!("index {bad} >= {n}")));
+        }
+        Ok(BodyNode {
+            model,
+            num_betas,
+            vertices,
+        })
+    }
+
+    /// Splits x into (betas, pose, trans).
+    fn split<'x>(&self, x: &'x [f64]) -> Result<(&'x [f64], &'x [f64], [f64; 3]), AutodiffError> {
+        if x.len() != self.input_len() {
+            return Err(AutodiffError::shape("BodyNode input", self.input_len(), x.len()));
+        }
+        let k3 = 3 * self.model.num_joints();
+        let (betas, rest) = x.split_at(self.num_betas);
+        let (pose, t) = rest.split_at(k3);
+        Ok((betas, pose, [t[0], t[1], t[2]]))
+    }
+}
+
+impl Node for BodyNode<'_> {
+    fn input_len(&self) -> usize {
+        self.num_betas + 3 * self.model.num_joints() + 3
+    }
+
+    fn output_len(&self) -> usize {
+        3 * self.vertices.as_ref().map_or(self.model.num_vertices(), Vec::len)
+    }
+
+    fn eval(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+        let (betas, pose, trans) = self.split(x)?;
+        let to_ad = |e: SmplError| AutodiffError::invalid("BodyNode", e);
+        let sel = self.vertices.as_deref();
+        if jacobian {
+            let (out, jac) = self.model.forward_jacobian(betas, pose, trans, sel).map_err(to_ad)?;
+            let y: Vec<f64> = out.vertices.iter().flatten().copied().collect();
+            let csr = Csr::from_dense(y.len(), self.input_len(), &jac)?;
+            Ok((y, Some(csr)))
+        } else {
+            let verts = match sel {
+                Some(s) => self.model.posed_vertices(betas, pose, trans, s).map_err(to_ad)?,
+                None => {
+                    self.model
+                        .forward(betas, pose, trans, crate::Skinning::Lbs)
+                        .map_err(to_ad)?
+                        .vertices
+                }
+            };
+            Ok((verts.into_iter().flatten().collect(), None))
+        }
+    }
+}

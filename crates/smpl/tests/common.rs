@@ -1,0 +1,33 @@
+//! Shared helpers of the integration tests: fixture paths and loading.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+pub fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures")).join(name)
+}
+
+pub fn synth() -> bodykit_smpl::Model {
+    bodykit_smpl::Model::load(fixture("synth_py2.pkl").to_str().unwrap()).expect("fixture loads")
+}
+
+/// A deterministic pseudo-random vector in [-scale, scale] (xorshift; no rand dependency needed).
+pub fn noise(len: usize, seed: u64, scale: f64) -> Vec<f64> {
+    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    (0..len)
+        .map(|_| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            scale * (2.0 * (s >> 11) as f64 / (1u64 << 53) as f64 - 1.0)
+        })
+        .collect()
+}
+
+pub fn max_dist(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt())
+        .fold(0.0, f64::max)
+}
