@@ -31,7 +31,13 @@ fn camera(w: u32, h: u32) -> Camera {
 
 /// The tetrahedron scene as a function of 6 pose parameters (translation, rotation) via Array.
 fn pose_image(node: &SceneNode, v0: &Array, light: &Array, x: &[f64], live: bool) -> Vec<f64> {
-    let mk = |v: &[f64]| if live { Array::variable(v.to_vec(), &[3]).unwrap() } else { Array::vector(v.to_vec()) };
+    let mk = |v: &[f64]| {
+        if live {
+            Array::variable(v.to_vec(), &[3]).unwrap()
+        } else {
+            Array::vector(v.to_vec())
+        }
+    };
     let (t, r) = (mk(&x[..3]), mk(&x[3..]));
     let v = v0.matmul(&r.rodrigues().unwrap()).unwrap().add(&t).unwrap();
     let img = Array::concat(&[&v, light]).apply(node).unwrap();
@@ -44,12 +50,17 @@ fn pose_image(node: &SceneNode, v0: &Array, light: &Array, x: &[f64], live: bool
 fn tetrahedron(c: &mut Criterion) {
     let mesh = subdivided_tetrahedron(4);
     let n = mesh.verts.len();
-    let light = SphericalHarmonics { coeffs: [2.0, 0.5, 0.3, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0], color: [1.0; 3] };
+    let light = SphericalHarmonics {
+        coeffs: [2.0, 0.5, 0.3, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0],
+        color: [1.0; 3],
+    };
     let light_x = Array::vector(bodykit_dr::Light::params(&light));
     let v0 = Array::constant(mesh.verts.concat(), &[n, 3]).unwrap();
     let x = [0.05, -0.02, 0.0, 0.3, 0.5, 0.1];
     let mut g = c.benchmark_group("dr_render/tetrahedron_1024");
-    g.sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(2));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2));
     for gpu in [true, false] {
         let renderer = Renderer::new(mesh.faces.clone(), rasterizer(gpu));
         let tag = if gpu { "gpu" } else { "cpu" };
@@ -57,13 +68,18 @@ fn tetrahedron(c: &mut Criterion) {
             let node = SceneNode {
                 renderer: &renderer,
                 camera: camera(w, h),
-                appearance: Appearance::Lit { light: Box::new(light.clone()), albedo: vec![[0.8; 3]; n] },
+                appearance: Appearance::Lit {
+                    light: Box::new(light.clone()),
+                    albedo: vec![[0.8; 3]; n],
+                },
                 num_vertices: n,
                 camera_is_input: false,
                 observed: None,
             };
             let id = format!("{tag}/{w}x{h}");
-            g.bench_function(BenchmarkId::new("render", &id), |b| b.iter(|| pose_image(&node, &v0, &light_x, &x, false)));
+            g.bench_function(BenchmarkId::new("render", &id), |b| {
+                b.iter(|| pose_image(&node, &v0, &light_x, &x, false))
+            });
             g.bench_function(BenchmarkId::new("render+d6_analytic", &id), |b| {
                 b.iter(|| pose_image(&node, &v0, &light_x, &x, true))
             });
@@ -72,26 +88,40 @@ fn tetrahedron(c: &mut Criterion) {
                 g.bench_function(BenchmarkId::new("render+d6_forward_fd", &id), |b| {
                     b.iter(|| {
                         let f0 = pose_image(&node, &v0, &light_x, &x, false);
-                        (0..6).map(|k| {
-                            let mut xk = x;
-                            xk[k] += 1e-4;
-                            pose_image(&node, &v0, &light_x, &xk, false)[0] - f0[0]
-                        }).sum::<f64>()
+                        (0..6)
+                            .map(|k| {
+                                let mut xk = x;
+                                xk[k] += 1e-4;
+                                pose_image(&node, &v0, &light_x, &xk, false)[0] - f0[0]
+                            })
+                            .sum::<f64>()
                     })
                 });
                 // All vertices analytically (3N columns), vs forward FD estimated from 16 columns.
-                let xv: Vec<f64> = mesh.verts.concat().into_iter().chain(bodykit_dr::Light::params(&light)).collect();
-                g.bench_function(BenchmarkId::new("render+dV_analytic", &id), |b| b.iter(|| node.eval(&xv, true).unwrap()));
-                g.bench_function(BenchmarkId::new("render+dV_forward_fd_16_columns", &id), |b| {
-                    b.iter(|| {
-                        let f0 = node.eval(&xv, false).unwrap().0;
-                        (0..16).map(|k| {
-                            let mut xk = xv.clone();
-                            xk[k] += 1e-4;
-                            node.eval(&xk, false).unwrap().0[0] - f0[0]
-                        }).sum::<f64>()
-                    })
+                let xv: Vec<f64> = mesh
+                    .verts
+                    .concat()
+                    .into_iter()
+                    .chain(bodykit_dr::Light::params(&light))
+                    .collect();
+                g.bench_function(BenchmarkId::new("render+dV_analytic", &id), |b| {
+                    b.iter(|| node.eval(&xv, true).unwrap())
                 });
+                g.bench_function(
+                    BenchmarkId::new("render+dV_forward_fd_16_columns", &id),
+                    |b| {
+                        b.iter(|| {
+                            let f0 = node.eval(&xv, false).unwrap().0;
+                            (0..16)
+                                .map(|k| {
+                                    let mut xk = xv.clone();
+                                    xk[k] += 1e-4;
+                                    node.eval(&xk, false).unwrap().0[0] - f0[0]
+                                })
+                                .sum::<f64>()
+                        })
+                    },
+                );
             }
         }
     }
@@ -100,31 +130,77 @@ fn tetrahedron(c: &mut Criterion) {
 
 fn mesh_26k(c: &mut Criterion) {
     let mesh = uv_sphere(103, 128);
-    let verts: Vec<[f64; 3]> = mesh.verts.iter().map(|v| [0.6 * v[0], 1.2 * v[1], 0.4 * v[2]]).collect();
-    let colors: Vec<f64> = verts.iter().flat_map(|v| [0.5 + 0.3 * v[0], 0.6, 0.5 - 0.2 * v[1]]).collect();
+    let verts: Vec<[f64; 3]> = mesh
+        .verts
+        .iter()
+        .map(|v| [0.6 * v[0], 1.2 * v[1], 0.4 * v[2]])
+        .collect();
+    let colors: Vec<f64> = verts
+        .iter()
+        .flat_map(|v| [0.5 + 0.3 * v[0], 0.6, 0.5 - 0.2 * v[1]])
+        .collect();
     let cam = camera(640, 480);
     let mut g = c.benchmark_group("dr_render/mesh_26k_640x480");
-    g.sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(3));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(3));
     let proj = cam.project(&verts).unwrap();
-    let pix: Vec<[f32; 3]> = proj.uv.iter().zip(&proj.depth).map(|(u, &z)| [u[0] as f32, u[1] as f32, z as f32]).collect();
-    let input = RasterInput { verts: &pix, faces: &mesh.faces, width: 640, height: 480 };
+    let pix: Vec<[f32; 3]> = proj
+        .uv
+        .iter()
+        .zip(&proj.depth)
+        .map(|(u, &z)| [u[0] as f32, u[1] as f32, z as f32])
+        .collect();
+    let input = RasterInput {
+        verts: &pix,
+        faces: &mesh.faces,
+        width: 640,
+        height: 480,
+    };
     for gpu in [true, false] {
         let tag = if gpu { "gpu" } else { "cpu" };
         let r = rasterizer(gpu);
-        g.bench_function(BenchmarkId::new("rasterize_only", tag), |b| b.iter(|| r.rasterize(&input).unwrap()));
+        g.bench_function(BenchmarkId::new("rasterize_only", tag), |b| {
+            b.iter(|| r.rasterize(&input).unwrap())
+        });
         let renderer = Renderer::new(mesh.faces.clone(), r);
-        let attrs = Attributes::PerVertex { values: &colors, channels: 3 };
-        g.bench_function(BenchmarkId::new("render", tag), |b| b.iter(|| renderer.render(&cam, &verts, attrs).unwrap()));
+        let attrs = Attributes::PerVertex {
+            values: &colors,
+            channels: 3,
+        };
+        g.bench_function(BenchmarkId::new("render", tag), |b| {
+            b.iter(|| renderer.render(&cam, &verts, attrs).unwrap())
+        });
         g.bench_function(BenchmarkId::new("render+dV_all_vertices", tag), |b| {
             b.iter(|| {
                 let f = renderer.render(&cam, &verts, attrs).unwrap();
-                renderer.jacobians(&f, &verts, Wrt { vertices: true, ..Default::default() }).unwrap()
+                renderer
+                    .jacobians(
+                        &f,
+                        &verts,
+                        Wrt {
+                            vertices: true,
+                            ..Default::default()
+                        },
+                    )
+                    .unwrap()
             })
         });
         if !gpu {
             let frame = renderer.render(&cam, &verts, attrs).unwrap();
             g.bench_function("jacobian_only_dV_all_vertices", |b| {
-                b.iter(|| renderer.jacobians(&frame, &verts, Wrt { vertices: true, ..Default::default() }).unwrap())
+                b.iter(|| {
+                    renderer
+                        .jacobians(
+                            &frame,
+                            &verts,
+                            Wrt {
+                                vertices: true,
+                                ..Default::default()
+                            },
+                        )
+                        .unwrap()
+                })
             });
         }
     }

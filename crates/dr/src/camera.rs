@@ -112,13 +112,19 @@ impl Camera {
         if self.fx <= 0.0 || self.fy <= 0.0 {
             return Err(DrError::invalid(
                 "camera",
-                format!("focal lengths must be positive, found fx={} fy={}", self.fx, self.fy),
+                format!(
+                    "focal lengths must be positive, found fx={} fy={}",
+                    self.fx, self.fy
+                ),
             ));
         }
         if self.width == 0 || self.height == 0 {
             return Err(DrError::invalid(
                 "camera",
-                format!("image size must be positive, found {}x{}", self.width, self.height),
+                format!(
+                    "image size must be positive, found {}x{}",
+                    self.width, self.height
+                ),
             ));
         }
         Ok(())
@@ -143,12 +149,16 @@ impl Camera {
                     format!("vertex {i} is not finite: {p:?}"),
                 ));
             }
-            let q: [f64; 3] =
-                std::array::from_fn(|a| r[3 * a] * p[0] + r[3 * a + 1] * p[1] + r[3 * a + 2] * p[2] + self.t[a]);
+            let q: [f64; 3] = std::array::from_fn(|a| {
+                r[3 * a] * p[0] + r[3 * a + 1] * p[1] + r[3 * a + 2] * p[2] + self.t[a]
+            });
             if q[2] <= 0.0 {
                 return Err(DrError::invalid(
                     "vertices",
-                    format!("vertex {i} is behind the camera (camera-space z = {})", q[2]),
+                    format!(
+                        "vertex {i} is behind the camera (camera-space z = {})",
+                        q[2]
+                    ),
                 ));
             }
             let (uv, dq) = self.distort_with_jacobian(q);
@@ -204,9 +214,14 @@ impl Camera {
 /// Generic projection of world point `p` given camera parameters `c` (in
 /// [`Camera::params`] order) and the precomputed rotation `r = rodrigues(c[9..12])`:
 /// returns `[u, v, q_z]`. Used with Jets for the camera Jacobian and in tests.
-pub fn project_camera_space<S: Scalar>(c: &[S; NUM_CAMERA_PARAMS], r: &[S; 9], p: [S; 3]) -> [S; 3] {
-    let q: [S; 3] =
-        std::array::from_fn(|a| r[3 * a] * p[0] + r[3 * a + 1] * p[1] + r[3 * a + 2] * p[2] + c[12 + a]);
+pub fn project_camera_space<S: Scalar>(
+    c: &[S; NUM_CAMERA_PARAMS],
+    r: &[S; 9],
+    p: [S; 3],
+) -> [S; 3] {
+    let q: [S; 3] = std::array::from_fn(|a| {
+        r[3 * a] * p[0] + r[3 * a + 1] * p[1] + r[3 * a + 2] * p[2] + c[12 + a]
+    });
     let (x, y) = (q[0] / q[2], q[1] / q[2]);
     let [k1, k2, p1, p2, k3] = [c[4], c[5], c[6], c[7], c[8]];
     let r2 = x * x + y * y;

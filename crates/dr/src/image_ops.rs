@@ -26,13 +26,26 @@ pub struct Image {
 impl Image {
     /// An image filled with `value`.
     pub fn filled(width: usize, height: usize, channels: usize, value: f64) -> Self {
-        Image { width, height, channels, data: vec![value; width * height * channels] }
+        Image {
+            width,
+            height,
+            channels,
+            data: vec![value; width * height * channels],
+        }
     }
 
     /// Wraps `data`, checking its length.
-    pub fn from_data(width: usize, height: usize, channels: usize, data: Vec<f64>) -> Result<Self, DrError> {
+    pub fn from_data(
+        width: usize,
+        height: usize,
+        channels: usize,
+        data: Vec<f64>,
+    ) -> Result<Self, DrError> {
         if width == 0 || height == 0 || channels == 0 {
-            return Err(DrError::invalid("image", format!("empty size {width}x{height}x{channels}")));
+            return Err(DrError::invalid(
+                "image",
+                format!("empty size {width}x{height}x{channels}"),
+            ));
         }
         if data.len() != width * height * channels {
             return Err(DrError::invalid(
@@ -44,7 +57,12 @@ impl Image {
                 ),
             ));
         }
-        Ok(Image { width, height, channels, data })
+        Ok(Image {
+            width,
+            height,
+            channels,
+            data,
+        })
     }
 
     /// Flat index of `(x, y, c)`.
@@ -54,17 +72,34 @@ impl Image {
 
     /// Per-pixel `|self − other|`, e.g. for the Fig 4-4 difference panels.
     pub fn abs_diff(&self, other: &Image) -> Image {
-        let data = self.data.iter().zip(&other.data).map(|(a, b)| (a - b).abs()).collect();
-        Image { data, ..self.clone() }
+        let data = self
+            .data
+            .iter()
+            .zip(&other.data)
+            .map(|(a, b)| (a - b).abs())
+            .collect();
+        Image {
+            data,
+            ..self.clone()
+        }
     }
 
     /// Writes an 8-bit PNG (values clamped to `[0, 1]`), atomically.
     pub fn save_png(&self, path: &std::path::Path) -> Result<(), DrError> {
-        let bytes: Vec<u8> = self.data.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
+        let bytes: Vec<u8> = self
+            .data
+            .iter()
+            .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+            .collect();
         let color = match self.channels {
             1 => image::ExtendedColorType::L8,
             3 => image::ExtendedColorType::Rgb8,
-            c => return Err(DrError::invalid("png", format!("cannot write {c} channels"))),
+            c => {
+                return Err(DrError::invalid(
+                    "png",
+                    format!("cannot write {c} channels"),
+                ))
+            }
         };
         write_png_atomic(path, &bytes, self.width as u32, self.height as u32, color)
     }
@@ -73,15 +108,30 @@ impl Image {
     /// convention; 0 = no data for non-finite or non-positive depth), atomically.
     pub fn save_depth_png_mm(&self, path: &std::path::Path) -> Result<(), DrError> {
         if self.channels != 1 {
-            return Err(DrError::invalid("depth png", format!("needs 1 channel, found {}", self.channels)));
+            return Err(DrError::invalid(
+                "depth png",
+                format!("needs 1 channel, found {}", self.channels),
+            ));
         }
         let bytes: Vec<u8> = self
             .data
             .iter()
-            .map(|&d| if d.is_finite() && d > 0.0 { (d * 1000.0).round().min(65535.0) as u16 } else { 0 })
+            .map(|&d| {
+                if d.is_finite() && d > 0.0 {
+                    (d * 1000.0).round().min(65535.0) as u16
+                } else {
+                    0
+                }
+            })
             .flat_map(u16::to_be_bytes)
             .collect();
-        write_png_atomic(path, &bytes, self.width as u32, self.height as u32, image::ExtendedColorType::L16)
+        write_png_atomic(
+            path,
+            &bytes,
+            self.width as u32,
+            self.height as u32,
+            image::ExtendedColorType::L16,
+        )
     }
 }
 
@@ -120,7 +170,11 @@ fn reflect101(i: isize, n: usize) -> usize {
 
 /// `cv2.pyrDown` as a matrix: 5×5 binomial blur `[1 4 6 4 1]/16` then every second pixel,
 /// output `(w+1)/2 × (h+1)/2`. Returns the operator and the output size.
-pub fn pyr_down(width: usize, height: usize, channels: usize) -> Result<(Csr, usize, usize), DrError> {
+pub fn pyr_down(
+    width: usize,
+    height: usize,
+    channels: usize,
+) -> Result<(Csr, usize, usize), DrError> {
     const K: [f64; 5] = [1.0 / 16.0, 4.0 / 16.0, 6.0 / 16.0, 4.0 / 16.0, 1.0 / 16.0];
     let (w2, h2) = (width.div_ceil(2), height.div_ceil(2));
     let mut trip = Vec::with_capacity(w2 * h2 * channels * 25);
@@ -141,7 +195,11 @@ pub fn pyr_down(width: usize, height: usize, channels: usize) -> Result<(Csr, us
             }
         }
     }
-    Ok((Csr::from_triplets(w2 * h2 * channels, width * height * channels, &trip)?, w2, h2))
+    Ok((
+        Csr::from_triplets(w2 * h2 * channels, width * height * channels, &trip)?,
+        w2,
+        h2,
+    ))
 }
 
 /// How [`gaussian_pyramid`] weighs its levels.
@@ -167,7 +225,10 @@ pub fn gaussian_pyramid(
     if x.len() != width * height * channels || width == 0 || height == 0 || n_levels == 0 {
         return Err(DrError::invalid(
             "gaussian pyramid",
-            format!("{width}x{height}x{channels} image with {} values, {n_levels} levels", x.len()),
+            format!(
+                "{width}x{height}x{channels} image with {} values, {n_levels} levels",
+                x.len()
+            ),
         ));
     }
     let (mut cur, mut w, mut h) = (x.reshape(&[x.len()])?, width, height);
@@ -209,9 +270,15 @@ pub fn edge_operator(width: usize, height: usize, channels: usize) -> Result<Csr
 
 /// Raw image moments `m_pq = Σ xᵖ yᑫ I(x, y, c)` for all `p + q ≤ order`, per channel, as an
 /// operator (rows ordered by `(p, q)` with `p` outer, channel fastest; `x`, `y` in pixels).
-pub fn moments_operator(width: usize, height: usize, channels: usize, order: u32) -> Result<Csr, DrError> {
-    let pq: Vec<(i32, i32)> =
-        (0..=order as i32).flat_map(|p| (0..=order as i32 - p).map(move |q| (p, q))).collect();
+pub fn moments_operator(
+    width: usize,
+    height: usize,
+    channels: usize,
+    order: u32,
+) -> Result<Csr, DrError> {
+    let pq: Vec<(i32, i32)> = (0..=order as i32)
+        .flat_map(|p| (0..=order as i32 - p).map(move |q| (p, q)))
+        .collect();
     let mut trip = Vec::with_capacity(pq.len() * width * height * channels);
     for (m, &(p, q)) in pq.iter().enumerate() {
         for y in 0..height {
@@ -223,5 +290,9 @@ pub fn moments_operator(width: usize, height: usize, channels: usize, order: u32
             }
         }
     }
-    Ok(Csr::from_triplets(pq.len() * channels, width * height * channels, &trip)?)
+    Ok(Csr::from_triplets(
+        pq.len() * channels,
+        width * height * channels,
+        &trip,
+    )?)
 }

@@ -72,23 +72,40 @@ fn shade<L: Light + ?Sized>(
     if albedo.len() != v.len() {
         return Err(DrError::invalid(
             "albedo",
-            format!("expected {} colours (one per vertex), found {}", v.len(), albedo.len()),
+            format!(
+                "expected {} colours (one per vertex), found {}",
+                v.len(),
+                albedo.len()
+            ),
         ));
     }
     let p = light.params();
     if p.iter().any(|x| !x.is_finite()) {
-        return Err(DrError::invalid("light parameters", format!("not finite: {p:?}")));
+        return Err(DrError::invalid(
+            "light parameters",
+            format!("not finite: {p:?}"),
+        ));
     }
     let color = [p[p.len() - 3], p[p.len() - 2], p[p.len() - 1]];
     let normals = vertex_normals(v, faces)?;
-    let terms: Vec<LightTerm> = normals.normals.iter().zip(v).map(|(&n, &x)| light.term(n, x)).collect();
+    let terms: Vec<LightTerm> = normals
+        .normals
+        .iter()
+        .zip(v)
+        .map(|(&n, &x)| light.term(n, x))
+        .collect();
     let colors = terms
         .iter()
         .zip(albedo)
         .map(|(t, a)| std::array::from_fn(|c| a[c] * color[c] * t.b))
         .collect();
     if !jacobian {
-        return Ok(Shading { colors, d_verts: None, d_params: None, d_albedo: None });
+        return Ok(Shading {
+            colors,
+            d_verts: None,
+            d_params: None,
+            d_albedo: None,
+        });
     }
     let n = v.len();
     let np = p.len();
@@ -108,7 +125,12 @@ fn shade<L: Light + ?Sized>(
     for (i, t) in terms.iter().enumerate() {
         for c in 0..3 {
             let row = 3 * i + c;
-            dp.extend(t.db_dp.iter().enumerate().map(|(j, &x)| (row, j, x * scale(i, c))));
+            dp.extend(
+                t.db_dp
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &x)| (row, j, x * scale(i, c))),
+            );
             dp.push((row, np - 3 + c, albedo[i][c] * t.b));
             da.push((row, row, color[c] * t.b));
         }
@@ -125,7 +147,10 @@ fn check_len(context: &str, expected: usize, p: &[f64]) -> Result<(), DrError> {
     if p.len() == expected {
         Ok(())
     } else {
-        Err(DrError::invalid(context, format!("expected {expected} parameters, found {}", p.len())))
+        Err(DrError::invalid(
+            context,
+            format!("expected {expected} parameters, found {}", p.len()),
+        ))
     }
 }
 
@@ -225,7 +250,12 @@ impl Light for PointLight {
         Box::new(self.clone())
     }
     fn term(&self, n: [f64; 3], v: [f64; 3]) -> LightTerm {
-        let dark = LightTerm { b: 0.0, db_dn: [0.0; 3], db_dv: [0.0; 3], db_dp: vec![0.0; 3] };
+        let dark = LightTerm {
+            b: 0.0,
+            db_dn: [0.0; 3],
+            db_dv: [0.0; 3],
+            db_dp: vec![0.0; 3],
+        };
         let d: [f64; 3] = std::array::from_fn(|k| self.position[k] - v[k]);
         let len = dot(d, d).sqrt();
         if len == 0.0 {
@@ -238,6 +268,11 @@ impl Light for PointLight {
         }
         // ∂b/∂L = (I − l lᵀ) n / |d| = (n − b l)/|d|; ∂b/∂v = −∂b/∂L
         let db_dl: [f64; 3] = std::array::from_fn(|k| (n[k] - b * l[k]) / len);
-        LightTerm { b, db_dn: l, db_dv: db_dl.map(|x| -x), db_dp: db_dl.to_vec() }
+        LightTerm {
+            b,
+            db_dn: l,
+            db_dv: db_dl.map(|x| -x),
+            db_dp: db_dl.to_vec(),
+        }
     }
 }

@@ -35,7 +35,11 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 
 /// Cross product `a × b`.
 pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -72,7 +76,12 @@ impl VertexNormals {
     /// Triplets `(v, 3k + d, ∂(g_v · n_v)/∂V_kd)` of the `N × 3N` matrix whose row `v` is the
     /// derivative of the scalar `g_v · n_v` w.r.t. all vertices: how a per-vertex quantity with
     /// gradient `g_v = ∂s_v/∂n_v` changes through the normals.
-    pub fn pullback(&self, v: &[[f64; 3]], faces: &[[u32; 3]], g: &[[f64; 3]]) -> Vec<(usize, usize, f64)> {
+    pub fn pullback(
+        &self,
+        v: &[[f64; 3]],
+        faces: &[[u32; 3]],
+        g: &[[f64; 3]],
+    ) -> Vec<(usize, usize, f64)> {
         // w_v = ∂(g·n)/∂m = (I − n nᵀ) g / |m|
         let w: Vec<[f64; 3]> = (0..v.len())
             .map(|i| {
@@ -111,7 +120,11 @@ impl VertexNormals {
         for k in 0..3 {
             let mut g = vec![[0.0; 3]; n];
             g.iter_mut().for_each(|x| x[k] = 1.0);
-            trip.extend(self.pullback(v, faces, &g).into_iter().map(|(r, c, x)| (3 * r + k, c, x)));
+            trip.extend(
+                self.pullback(v, faces, &g)
+                    .into_iter()
+                    .map(|(r, c, x)| (3 * r + k, c, x)),
+            );
         }
         Ok(Csr::from_triplets(3 * n, 3 * n, &trip)?)
     }

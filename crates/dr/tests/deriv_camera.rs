@@ -19,7 +19,12 @@ fn camera() -> Camera {
     }
 }
 
-const POINTS: [[f64; 3]; 4] = [[0.3, -0.2, 0.5], [-0.8, 0.6, -0.4], [0.0, 0.0, 0.0], [1.2, 0.9, 0.3]];
+const POINTS: [[f64; 3]; 4] = [
+    [0.3, -0.2, 0.5],
+    [-0.8, 0.6, -0.4],
+    [0.0, 0.0, 0.0],
+    [1.2, 0.9, 0.3],
+];
 
 #[test]
 fn point_jacobian_matches_finite_differences() {
@@ -34,9 +39,17 @@ fn point_jacobian_matches_finite_differences() {
             &p,
             1e-6,
         );
-        let analytic: Vec<f64> = proj.duv_dp[0].iter().flatten().chain(&proj.dz_dp[0]).copied().collect();
+        let analytic: Vec<f64> = proj.duv_dp[0]
+            .iter()
+            .flatten()
+            .chain(&proj.dz_dp[0])
+            .copied()
+            .collect();
         for (a, f) in analytic.iter().zip(&fd) {
-            assert!((a - f).abs() < 1e-4 * (1.0 + f.abs()), "dU/dV analytic {a} vs fd {f}");
+            assert!(
+                (a - f).abs() < 1e-4 * (1.0 + f.abs()),
+                "dU/dV analytic {a} vs fd {f}"
+            );
         }
     }
 }
@@ -55,7 +68,10 @@ fn camera_jacobian_matches_finite_differences() {
             1e-6,
         );
         for (a, f) in j.iter().flatten().zip(&fd) {
-            assert!((a - f).abs() < 1e-4 * (1.0 + f.abs()), "dU/dC analytic {a} vs fd {f}");
+            assert!(
+                (a - f).abs() < 1e-4 * (1.0 + f.abs()),
+                "dU/dC analytic {a} vs fd {f}"
+            );
         }
     }
 }
@@ -84,14 +100,30 @@ fn pinhole_follows_opencv_pixel_convention() {
 fn bad_points_and_cameras_are_rejected() {
     let cam = camera();
     let behind = [[0.0, 0.0, -10.0]];
-    assert!(cam.project(&behind).unwrap_err().to_string().contains("behind the camera"));
+    assert!(cam
+        .project(&behind)
+        .unwrap_err()
+        .to_string()
+        .contains("behind the camera"));
     let nan = [[f64::NAN, 0.0, 0.0]];
-    assert!(cam.project(&nan).unwrap_err().to_string().contains("not finite"));
+    assert!(cam
+        .project(&nan)
+        .unwrap_err()
+        .to_string()
+        .contains("not finite"));
     let mut bad = camera();
     bad.fx = 0.0;
-    assert!(bad.project(&POINTS).unwrap_err().to_string().contains("focal"));
+    assert!(bad
+        .project(&POINTS)
+        .unwrap_err()
+        .to_string()
+        .contains("focal"));
     bad = camera();
     bad.width = 0;
-    assert!(bad.project(&POINTS).unwrap_err().to_string().contains("image size"));
+    assert!(bad
+        .project(&POINTS)
+        .unwrap_err()
+        .to_string()
+        .contains("image size"));
     assert!(camera().with_params(&[1.0; 3]).is_err());
 }

@@ -4,7 +4,7 @@
 mod deriv_support;
 
 use bodykit_dr::camera::NUM_CAMERA_PARAMS;
-use bodykit_dr::render::{Attributes, TexturedSurface, Texture, Wrt};
+use bodykit_dr::render::{Attributes, Texture, TexturedSurface, Wrt};
 use bodykit_dr::Image;
 use deriv_support::*;
 
@@ -12,7 +12,9 @@ use deriv_support::*;
 fn vertex_jacobian_matches_finite_differences_inside() {
     let (verts, renderer, camera) = sphere_scene(12, 16);
     let (node, x) = lit_node(&renderer, &camera, &verts);
-    let frame = renderer.render(&camera, &verts, Attributes::Silhouette).unwrap();
+    let frame = renderer
+        .render(&camera, &verts, Attributes::Silhouette)
+        .unwrap();
     let mask = smooth_mask(&frame.buffers, 2);
     assert!(mask.iter().filter(|&&m| m).count() > 300, "scene too small");
     let n = 3 * verts.len();
@@ -22,7 +24,10 @@ fn vertex_jacobian_matches_finite_differences_inside() {
         let (a, f) = directional(&node, &x, &d, eps);
         let (a, f) = (masked(&a, &mask, 3), masked(&f, &mask, 3));
         let c = correlation(&a, &f);
-        assert!(c >= 0.99, "vertex directional derivative: correlation {c} (eps {eps})");
+        assert!(
+            c >= 0.99,
+            "vertex directional derivative: correlation {c} (eps {eps})"
+        );
     }
 }
 
@@ -30,7 +35,9 @@ fn vertex_jacobian_matches_finite_differences_inside() {
 fn translation_derivative_matches_finite_differences_inside() {
     let (verts, renderer, camera) = sphere_scene(12, 16);
     let (node, x) = lit_node(&renderer, &camera, &verts);
-    let frame = renderer.render(&camera, &verts, Attributes::Silhouette).unwrap();
+    let frame = renderer
+        .render(&camera, &verts, Attributes::Silhouette)
+        .unwrap();
     let mask = smooth_mask(&frame.buffers, 2);
     for axis in 0..3 {
         let mut d = vec![0.0; x.len()];
@@ -46,19 +53,28 @@ fn translation_derivative_matches_finite_differences_inside() {
 fn camera_jacobian_matches_finite_differences_inside() {
     let (verts, renderer, camera) = sphere_scene(12, 16);
     let (node, x) = lit_node(&renderer, &camera, &verts);
-    let frame = renderer.render(&camera, &verts, Attributes::Silhouette).unwrap();
+    let frame = renderer
+        .render(&camera, &verts, Attributes::Silhouette)
+        .unwrap();
     let mask = smooth_mask(&frame.buffers, 2);
     let off = x.len() - NUM_CAMERA_PARAMS;
     // An epsilon per parameter that moves the fastest vertex by ~0.05 px.
     let cj = camera.param_jacobian(&verts);
     for k in 0..NUM_CAMERA_PARAMS {
-        let speed = cj.iter().map(|r| r[0][k].hypot(r[1][k])).fold(0.0, f64::max);
+        let speed = cj
+            .iter()
+            .map(|r| r[0][k].hypot(r[1][k]))
+            .fold(0.0, f64::max);
         let mut d = vec![0.0; x.len()];
         d[off + k] = 1.0;
         let (a, f) = directional(&node, &x, &d, 0.05 / speed);
         let (a, f) = (masked(&a, &mask, 3), masked(&f, &mask, 3));
         let c = correlation(&a, &f);
-        assert!(c >= 0.99, "camera parameter {}: correlation {c}", bodykit_dr::camera::CAMERA_PARAM_NAMES[k]);
+        assert!(
+            c >= 0.99,
+            "camera parameter {}: correlation {c}",
+            bodykit_dr::camera::CAMERA_PARAM_NAMES[k]
+        );
     }
 }
 
@@ -66,7 +82,9 @@ fn camera_jacobian_matches_finite_differences_inside() {
 fn light_jacobian_matches_finite_differences() {
     let (verts, renderer, camera) = sphere_scene(12, 16);
     let (node, x) = lit_node(&renderer, &camera, &verts);
-    let frame = renderer.render(&camera, &verts, Attributes::Silhouette).unwrap();
+    let frame = renderer
+        .render(&camera, &verts, Attributes::Silhouette)
+        .unwrap();
     let fg: Vec<bool> = frame.buffers.tri_id.iter().map(|&t| t != 0).collect();
     let off = 3 * verts.len();
     for k in 0..12 {
@@ -75,8 +93,15 @@ fn light_jacobian_matches_finite_differences() {
         let (a, f) = directional(&node, &x, &d, 1e-4);
         let (a, f) = (masked(&a, &fg, 3), masked(&f, &fg, 3));
         let c = correlation(&a, &f);
-        let err = a.iter().zip(&f).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-        assert!(c >= 0.99 && err < 1e-3, "light parameter {k}: correlation {c}, max error {err}");
+        let err = a
+            .iter()
+            .zip(&f)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            c >= 0.99 && err < 1e-3,
+            "light parameter {k}: correlation {c}, max error {err}"
+        );
     }
 }
 
@@ -88,7 +113,10 @@ fn colour_and_texture_jacobians_match_finite_differences() {
         .iter()
         .map(|v| {
             let (x, y, z) = (v[0] - 0.1, v[1] + 0.05, v[2]);
-            [0.5 + z.atan2(x) / std::f64::consts::TAU, 0.5 + y.clamp(-1.0, 1.0).asin() / std::f64::consts::PI]
+            [
+                0.5 + z.atan2(x) / std::f64::consts::TAU,
+                0.5 + y.clamp(-1.0, 1.0).asin() / std::f64::consts::PI,
+            ]
         })
         .collect();
     let (tw, th) = (32, 16);
@@ -100,21 +128,66 @@ fn colour_and_texture_jacobians_match_finite_differences() {
         .collect();
     let texture = Texture::new(Image::from_data(tw, th, 3, tex.clone()).unwrap()).unwrap();
     let ft = renderer.faces.clone();
-    let renderer = renderer.with_texture(TexturedSurface { texture, vt: vt.clone(), ft: ft.clone() }).unwrap();
+    let renderer = renderer
+        .with_texture(TexturedSurface {
+            texture,
+            vt: vt.clone(),
+            ft: ft.clone(),
+        })
+        .unwrap();
     let colors: Vec<f64> = albedo(&verts).concat();
-    let frame = renderer.render(&camera, &verts, Attributes::PerVertex { values: &colors, channels: 3 }).unwrap();
+    let frame = renderer
+        .render(
+            &camera,
+            &verts,
+            Attributes::PerVertex {
+                values: &colors,
+                channels: 3,
+            },
+        )
+        .unwrap();
     let j = renderer
-        .jacobians(&frame, &verts, Wrt { attributes: true, texture: true, ..Default::default() })
+        .jacobians(
+            &frame,
+            &verts,
+            Wrt {
+                attributes: true,
+                texture: true,
+                ..Default::default()
+            },
+        )
         .unwrap();
 
     // Colours: the image is linear in them, so FD is exact up to rounding everywhere.
     let d = noise(colors.len(), 7);
     let analytic = j.attributes.unwrap().mul_vec(&d).unwrap();
     let shifted: Vec<f64> = colors.iter().zip(&d).map(|(c, e)| c + 1e-3 * e).collect();
-    let f1 = renderer.render(&camera, &verts, Attributes::PerVertex { values: &shifted, channels: 3 }).unwrap();
-    let fd: Vec<f64> = f1.image.data.iter().zip(&frame.image.data).map(|(a, b)| (a - b) / 1e-3).collect();
-    let err = analytic.iter().zip(&fd).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    assert!(err < 1e-6 && correlation(&analytic, &fd) > 0.999, "colour jacobian error {err}");
+    let f1 = renderer
+        .render(
+            &camera,
+            &verts,
+            Attributes::PerVertex {
+                values: &shifted,
+                channels: 3,
+            },
+        )
+        .unwrap();
+    let fd: Vec<f64> = f1
+        .image
+        .data
+        .iter()
+        .zip(&frame.image.data)
+        .map(|(a, b)| (a - b) / 1e-3)
+        .collect();
+    let err = analytic
+        .iter()
+        .zip(&fd)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        err < 1e-6 && correlation(&analytic, &fd) > 0.999,
+        "colour jacobian error {err}"
+    );
 
     // Texture (through the mip chain): also linear.
     let d = noise(tex.len(), 8);
@@ -122,13 +195,40 @@ fn colour_and_texture_jacobians_match_finite_differences() {
     let shifted: Vec<f64> = tex.iter().zip(&d).map(|(c, e)| c + 1e-3 * e).collect();
     let texture = Texture::new(Image::from_data(tw, th, 3, shifted).unwrap()).unwrap();
     let (v2, r2, _) = sphere_scene(12, 16);
-    let r2 = r2.with_texture(TexturedSurface { texture, vt, ft }).unwrap();
-    let f1 = r2.render(&camera, &v2, Attributes::PerVertex { values: &colors, channels: 3 }).unwrap();
-    let fd: Vec<f64> = f1.image.data.iter().zip(&frame.image.data).map(|(a, b)| (a - b) / 1e-3).collect();
-    let err = analytic.iter().zip(&fd).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let r2 = r2
+        .with_texture(TexturedSurface { texture, vt, ft })
+        .unwrap();
+    let f1 = r2
+        .render(
+            &camera,
+            &v2,
+            Attributes::PerVertex {
+                values: &colors,
+                channels: 3,
+            },
+        )
+        .unwrap();
+    let fd: Vec<f64> = f1
+        .image
+        .data
+        .iter()
+        .zip(&frame.image.data)
+        .map(|(a, b)| (a - b) / 1e-3)
+        .collect();
+    let err = analytic
+        .iter()
+        .zip(&fd)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     let c = correlation(&analytic, &fd);
-    assert!(err < 1e-6 && c > 0.999, "texture jacobian error {err}, correlation {c}");
-    assert!(analytic.iter().any(|v| v.abs() > 1e-3), "texture must matter");
+    assert!(
+        err < 1e-6 && c > 0.999,
+        "texture jacobian error {err}, correlation {c}"
+    );
+    assert!(
+        analytic.iter().any(|v| v.abs() > 1e-3),
+        "texture must matter"
+    );
 }
 
 #[test]

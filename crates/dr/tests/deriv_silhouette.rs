@@ -23,10 +23,16 @@ impl Node for WithoutBoundary<'_> {
     fn eval(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
         let (y, j) = self.0.eval(x, jacobian)?;
         let verts: Vec<[f64; 3]> = x.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        let frame = self.0.renderer.render(&self.0.camera, &verts, Attributes::Silhouette)?;
+        let frame = self
+            .0
+            .renderer
+            .render(&self.0.camera, &verts, Attributes::Silhouette)?;
         let j = j.map(|mut j| {
             for (p, class) in frame.buffers.class.iter().enumerate() {
-                if matches!(class, PixelClass::InteriorBoundary | PixelClass::ManyBoundary) {
+                if matches!(
+                    class,
+                    PixelClass::InteriorBoundary | PixelClass::ManyBoundary
+                ) {
                     let (s, e) = (j.indptr[p], j.indptr[p + 1]);
                     j.values[s..e].iter_mut().for_each(|v| *v = 0.0);
                 }
@@ -46,7 +52,10 @@ fn fit(node: &dyn Node, v0: &[[f64; 3]], start: [f64; 3]) -> Vec<f64> {
         &start,
     )
     .unwrap();
-    let opts = DoglegOptions { max_iter: 40, ..Default::default() };
+    let opts = DoglegOptions {
+        max_iter: 40,
+        ..Default::default()
+    };
     dogleg(&problem, &start, &opts).unwrap().x
 }
 
@@ -56,7 +65,10 @@ fn silhouette_fit_converges_only_with_boundary_derivatives() {
     let renderer = Renderer::new(mesh.faces.clone(), Box::new(CpuRasterizer));
     let mut camera = Camera::pinhole(50.0, 48, 36);
     camera.t = [0.0, 0.0, 3.5];
-    let observed = renderer.render(&camera, &mesh.verts, Attributes::Silhouette).unwrap().image;
+    let observed = renderer
+        .render(&camera, &mesh.verts, Attributes::Silhouette)
+        .unwrap()
+        .image;
     let node = SceneNode {
         renderer: &renderer,
         camera,
@@ -69,9 +81,20 @@ fn silhouette_fit_converges_only_with_boundary_derivatives() {
     let start = [0.3, -0.25, 0.4];
     let with = fit(&node, &mesh.verts, start);
     let err = with.iter().map(|v| v * v).sum::<f64>().sqrt();
-    assert!(err < 0.03, "with boundary derivatives the fit must converge: t = {with:?}");
+    assert!(
+        err < 0.03,
+        "with boundary derivatives the fit must converge: t = {with:?}"
+    );
 
     let without = fit(&WithoutBoundary(node), &mesh.verts, start);
-    let moved = without.iter().zip(&start).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
-    assert!(moved < 1e-9, "without boundary derivatives nothing may move: t = {without:?}");
+    let moved = without
+        .iter()
+        .zip(&start)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        moved < 1e-9,
+        "without boundary derivatives nothing may move: t = {without:?}"
+    );
 }

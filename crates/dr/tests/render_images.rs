@@ -3,7 +3,9 @@
 
 use bodykit_autodiff::Array;
 use bodykit_dr::image_ops::{edge_operator, moments_operator, pyr_down};
-use bodykit_dr::render::{boundary_image, Attributes, Background, Renderer, TexturedSurface, Texture};
+use bodykit_dr::render::{
+    boundary_image, Attributes, Background, Renderer, Texture, TexturedSurface,
+};
 use bodykit_dr::{gaussian_pyramid, Camera, CpuRasterizer, Image, Normalization};
 
 fn quad_renderer() -> Renderer {
@@ -21,7 +23,17 @@ fn constant_colour_depth_and_silhouette() {
     let cam = Camera::pinhole(40.0, 32, 24);
     let v = quad(0.5, 2.0);
     let colors = [0.7, 0.5, 0.25].repeat(4);
-    let img = r.render(&cam, &v, Attributes::PerVertex { values: &colors, channels: 3 }).unwrap().image;
+    let img = r
+        .render(
+            &cam,
+            &v,
+            Attributes::PerVertex {
+                values: &colors,
+                channels: 3,
+            },
+        )
+        .unwrap()
+        .image;
     // The quad projects to ±10 px around the centre (15.5, 11.5).
     let at = |x: usize, y: usize, c: usize| img.data[img.index(x, y, c)];
     assert!((at(15, 11, 0) - 0.7).abs() < 1e-6 && (at(15, 11, 2) - 0.25).abs() < 1e-6);
@@ -31,7 +43,11 @@ fn constant_colour_depth_and_silhouette() {
     assert!((depth.data[11 * 32 + 15] - 2.0).abs() < 1e-5);
     let sil = r.render(&cam, &v, Attributes::Silhouette).unwrap();
     let covered = sil.image.data.iter().filter(|&&x| x == 1.0).count();
-    assert_eq!(covered, 20 * 20, "a 20x20 px square covers 400 pixel centres");
+    assert_eq!(
+        covered,
+        20 * 20,
+        "a 20x20 px square covers 400 pixel centres"
+    );
     let b = boundary_image(&sil.buffers);
     assert!(b.data.iter().filter(|&&x| x == 1.0).count() >= 4 * 19);
 }
@@ -41,7 +57,10 @@ fn background_image_shows_behind_geometry() {
     let cam = Camera::pinhole(40.0, 8, 6);
     let bg = Image::from_data(8, 6, 1, (0..48).map(|i| i as f64).collect()).unwrap();
     let r = quad_renderer().with_background(Background::Image(bg));
-    let img = r.render(&cam, &quad(0.05, 2.0), Attributes::Silhouette).unwrap().image;
+    let img = r
+        .render(&cam, &quad(0.05, 2.0), Attributes::Silhouette)
+        .unwrap()
+        .image;
     assert_eq!(img.data[0], 0.0);
     assert_eq!(img.data[47], 47.0);
 }
@@ -58,9 +77,22 @@ fn textured_quad_shows_its_texture() {
     let r = quad_renderer().with_texture(surface).unwrap();
     let cam = Camera::pinhole(40.0, 32, 32);
     // Image y points down, world y up: flip y so texture v (up) matches image up.
-    let v: Vec<[f64; 3]> = quad(0.8, 2.0).into_iter().map(|p| [p[0], -p[1], p[2]]).collect();
+    let v: Vec<[f64; 3]> = quad(0.8, 2.0)
+        .into_iter()
+        .map(|p| [p[0], -p[1], p[2]])
+        .collect();
     let ones = [1.0; 4];
-    let img = r.render(&cam, &v, Attributes::PerVertex { values: &ones, channels: 1 }).unwrap().image;
+    let img = r
+        .render(
+            &cam,
+            &v,
+            Attributes::PerVertex {
+                values: &ones,
+                channels: 1,
+            },
+        )
+        .unwrap()
+        .image;
     let at = |x: usize, y: usize| img.data[y * 32 + x];
     // Texel centres at the quadrant centres: top-left texel 0 is (0, 0) = top row of the image.
     assert!((at(8, 8) - 0.0).abs() < 0.05, "{}", at(8, 8));
@@ -71,7 +103,10 @@ fn textured_quad_shows_its_texture() {
 
 #[test]
 fn mip_levels_average_their_texels() {
-    let tex = Texture::new(Image::from_data(4, 2, 1, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap()).unwrap();
+    let tex = Texture::new(
+        Image::from_data(4, 2, 1, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap(),
+    )
+    .unwrap();
     assert_eq!(tex.num_levels(), 3);
     let m = tex.mip_operator().unwrap();
     let all = m.mul_vec(&tex.base().data).unwrap();
@@ -93,8 +128,13 @@ fn pyramid_edges_and_moments_are_the_closed_forms() {
     let j = p.jacobian(&[&x]).unwrap();
     assert!((j.get(0, 0) - 1.0 / 63f64.sqrt()).abs() < 1e-12);
     let e = edge_operator(w, h, 1).unwrap().mul_vec(&ramp).unwrap();
-    assert!(e[..(w - 1) * h].iter().all(|&v| v == 1.0) && e[(w - 1) * h..].iter().all(|&v| v == 0.0));
-    let m = moments_operator(w, h, 1, 1).unwrap().mul_vec(&vec![1.0; w * h]).unwrap();
+    assert!(
+        e[..(w - 1) * h].iter().all(|&v| v == 1.0) && e[(w - 1) * h..].iter().all(|&v| v == 0.0)
+    );
+    let m = moments_operator(w, h, 1, 1)
+        .unwrap()
+        .mul_vec(&vec![1.0; w * h])
+        .unwrap();
     // m00, m01 (Σy), m10 (Σx)
     assert_eq!(m, vec![63.0, 9.0 * 21.0, 7.0 * 36.0]);
 }
@@ -110,26 +150,71 @@ fn bad_input_gives_clear_errors() {
     assert!(err(&nan, Attributes::Silhouette).contains("not finite"));
     assert!(err(&quad(0.5, 2.0)[..3], Attributes::Silhouette).contains("vertex 3"));
     let short = [1.0; 5];
-    assert!(err(&quad(0.5, 2.0), Attributes::PerVertex { values: &short, channels: 3 }).contains("expected 4 x 3"));
+    assert!(err(
+        &quad(0.5, 2.0),
+        Attributes::PerVertex {
+            values: &short,
+            channels: 3
+        }
+    )
+    .contains("expected 4 x 3"));
     let mut zero = cam.clone();
     zero.width = 0;
-    assert!(r.render(&zero, &quad(0.5, 2.0), Attributes::Silhouette).unwrap_err().to_string().contains("image size"));
+    assert!(r
+        .render(&zero, &quad(0.5, 2.0), Attributes::Silhouette)
+        .unwrap_err()
+        .to_string()
+        .contains("image size"));
     // Degenerate triangles are skipped, not an error.
-    let flat = vec![[0.0, 0.0, 2.0], [0.0, 0.0, 2.0], [0.0, 0.0, 2.0], [0.1, 0.1, 2.0]];
+    let flat = vec![
+        [0.0, 0.0, 2.0],
+        [0.0, 0.0, 2.0],
+        [0.0, 0.0, 2.0],
+        [0.1, 0.1, 2.0],
+    ];
     let img = r.render(&cam, &flat, Attributes::Silhouette).unwrap().image;
     assert!(img.data.iter().all(|&v| v == 0.0));
     // Textures of the wrong size / channels / face count.
-    assert!(Image::from_data(4, 4, 3, vec![0.0; 47]).unwrap_err().to_string().contains("needs 48"));
+    assert!(Image::from_data(4, 4, 3, vec![0.0; 47])
+        .unwrap_err()
+        .to_string()
+        .contains("needs 48"));
     let tex = Texture::new(Image::filled(4, 4, 3, 0.5)).unwrap();
-    let surface = TexturedSurface { texture: tex.clone(), vt: vec![[0.0; 2]; 4], ft: vec![[0, 1, 2]] };
-    assert!(quad_renderer().with_texture(surface).err().unwrap().to_string().contains("one per face"));
-    let surface = TexturedSurface { texture: tex, vt: vec![[0.0; 2]; 4], ft: vec![[0, 1, 2], [0, 2, 3]] };
+    let surface = TexturedSurface {
+        texture: tex.clone(),
+        vt: vec![[0.0; 2]; 4],
+        ft: vec![[0, 1, 2]],
+    };
+    assert!(quad_renderer()
+        .with_texture(surface)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("one per face"));
+    let surface = TexturedSurface {
+        texture: tex,
+        vt: vec![[0.0; 2]; 4],
+        ft: vec![[0, 1, 2], [0, 2, 3]],
+    };
     let r = quad_renderer().with_texture(surface).unwrap();
     let grey = [0.5; 4];
-    let e = r.render(&cam, &quad(0.5, 2.0), Attributes::PerVertex { values: &grey, channels: 1 }).unwrap_err();
+    let e = r
+        .render(
+            &cam,
+            &quad(0.5, 2.0),
+            Attributes::PerVertex {
+                values: &grey,
+                channels: 1,
+            },
+        )
+        .unwrap_err();
     assert!(e.to_string().contains("3 channels"), "{e}");
     let bg = quad_renderer().with_background(Background::Constant(vec![0.0, 0.0]));
-    assert!(bg.render(&cam, &quad(0.5, 2.0), Attributes::Silhouette).unwrap_err().to_string().contains("background"));
+    assert!(bg
+        .render(&cam, &quad(0.5, 2.0), Attributes::Silhouette)
+        .unwrap_err()
+        .to_string()
+        .contains("background"));
 }
 
 #[test]

@@ -40,21 +40,50 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut camera = load_camera(&args.camera)?;
     camera.width = args.width.unwrap_or(camera.width);
     camera.height = args.height.unwrap_or(camera.height);
-    let model = Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
+    let model =
+        Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
     let params = Params::load(&args.params)?;
     if params.num_bodies() == 0 {
         bail!("{}: no bodies in the parameter file", args.params.display());
     }
-    let out = model.forward(params.betas_for(0, &model), params.pose_for(0, &model)?, params.trans[0], Skinning::Lbs)?;
-    let rasterizer: Box<dyn Rasterizer + Send + Sync> =
-        if args.cpu { Box::new(CpuRasterizer) } else { Box::new(bodykit_dr::raster::GpuRasterizer::new()?) };
+    let out = model.forward(
+        params.betas_for(0, &model),
+        params.pose_for(0, &model)?,
+        params.trans[0],
+        Skinning::Lbs,
+    )?;
+    let rasterizer: Box<dyn Rasterizer + Send + Sync> = if args.cpu {
+        Box::new(CpuRasterizer)
+    } else {
+        Box::new(bodykit_dr::raster::GpuRasterizer::new()?)
+    };
     let renderer = Renderer::new(model.faces.clone(), rasterizer);
-    let light = SphericalHarmonics { coeffs: [2.2, 0.6, 0.3, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0], color: [1.0; 3] };
-    let shading = light.shade(&out.vertices, &model.faces, &vec![[0.75; 3]; out.vertices.len()], false)?;
+    let light = SphericalHarmonics {
+        coeffs: [2.2, 0.6, 0.3, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0],
+        color: [1.0; 3],
+    };
+    let shading = light.shade(
+        &out.vertices,
+        &model.faces,
+        &vec![[0.75; 3]; out.vertices.len()],
+        false,
+    )?;
     let colors = shading.colors.concat();
-    let frame = renderer.render(&camera, &out.vertices, Attributes::PerVertex { values: &colors, channels: 3 })?;
+    let frame = renderer.render(
+        &camera,
+        &out.vertices,
+        Attributes::PerVertex {
+            values: &colors,
+            channels: 3,
+        },
+    )?;
     frame.image.save_png(&args.output)?;
-    println!("wrote {} ({}x{})", args.output.display(), camera.width, camera.height);
+    println!(
+        "wrote {} ({}x{})",
+        args.output.display(),
+        camera.width,
+        camera.height
+    );
     if let Some(path) = &args.depth {
         let depth = renderer.render(&camera, &out.vertices, Attributes::Depth)?;
         depth.image.save_depth_png_mm(path)?;
@@ -65,9 +94,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// Reads `CAM.json`; every field is required.
 fn load_camera(path: &PathBuf) -> anyhow::Result<Camera> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let json: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not valid JSON", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let json: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not valid JSON", path.display()))?;
     let num = |key: &str| -> anyhow::Result<f64> {
         json.get(key)
             .and_then(|v| v.as_f64())
@@ -79,13 +109,20 @@ fn load_camera(path: &PathBuf) -> anyhow::Result<Camera> {
             .and_then(|v| v.as_array())
             .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
             .unwrap_or_default();
-        v.try_into()
-            .map_err(|_| anyhow::anyhow!("{}: field `{key}` must be an array of 3 numbers", path.display()))
+        v.try_into().map_err(|_| {
+            anyhow::anyhow!(
+                "{}: field `{key}` must be an array of 3 numbers",
+                path.display()
+            )
+        })
     };
     let size = |key: &str| -> anyhow::Result<u32> {
         let v = num(key)?;
         if v.fract() != 0.0 || !(1.0..=65535.0).contains(&v) {
-            bail!("{}: field `{key}` must be a positive integer, found {v}", path.display());
+            bail!(
+                "{}: field `{key}` must be a positive integer, found {v}",
+                path.display()
+            );
         }
         Ok(v as u32)
     };
@@ -100,6 +137,8 @@ fn load_camera(path: &PathBuf) -> anyhow::Result<Camera> {
         width: size("width")?,
         height: size("height")?,
     };
-    camera.validate().with_context(|| format!("{}", path.display()))?;
+    camera
+        .validate()
+        .with_context(|| format!("{}", path.display()))?;
     Ok(camera)
 }

@@ -62,37 +62,48 @@ impl ScreenGradient {
         let (owner, bary): (Vec<u32>, Vec<[f32; 3]>) = (0..n).into_par_iter().map(owner_of).unzip();
         let mut du = vec![0.0; n * c];
         let mut dv = vec![0.0; n * c];
-        du.par_chunks_mut(c).zip(dv.par_chunks_mut(c)).enumerate().for_each(|(p, (gu, gv))| {
-            if owner[p] == NO_OWNER {
-                return;
-            }
-            let (kh, kv) = buf.derivative_kernels(p);
-            let at = |q: usize, ch: usize| image.data[q * c + ch];
-            for ch in 0..c {
-                let mut s = kh[1] as f64 * at(p, ch);
-                if kh[0] != 0.0 {
-                    s += kh[0] as f64 * at(p - 1, ch);
+        du.par_chunks_mut(c)
+            .zip(dv.par_chunks_mut(c))
+            .enumerate()
+            .for_each(|(p, (gu, gv))| {
+                if owner[p] == NO_OWNER {
+                    return;
                 }
-                if kh[2] != 0.0 {
-                    s += kh[2] as f64 * at(p + 1, ch);
+                let (kh, kv) = buf.derivative_kernels(p);
+                let at = |q: usize, ch: usize| image.data[q * c + ch];
+                for ch in 0..c {
+                    let mut s = kh[1] as f64 * at(p, ch);
+                    if kh[0] != 0.0 {
+                        s += kh[0] as f64 * at(p - 1, ch);
+                    }
+                    if kh[2] != 0.0 {
+                        s += kh[2] as f64 * at(p + 1, ch);
+                    }
+                    gu[ch] = s;
+                    let mut s = kv[1] as f64 * at(p, ch);
+                    if kv[0] != 0.0 {
+                        s += kv[0] as f64 * at(p - w, ch);
+                    }
+                    if kv[2] != 0.0 {
+                        s += kv[2] as f64 * at(p + w, ch);
+                    }
+                    gv[ch] = s;
                 }
-                gu[ch] = s;
-                let mut s = kv[1] as f64 * at(p, ch);
-                if kv[0] != 0.0 {
-                    s += kv[0] as f64 * at(p - w, ch);
-                }
-                if kv[2] != 0.0 {
-                    s += kv[2] as f64 * at(p + w, ch);
-                }
-                gv[ch] = s;
-            }
-        });
-        ScreenGradient { channels: c, owner, bary, du, dv }
+            });
+        ScreenGradient {
+            channels: c,
+            owner,
+            bary,
+            du,
+            dv,
+        }
     }
 
     /// Pixels with an owner, in order.
     fn active(&self) -> Vec<u32> {
-        (0..self.owner.len() as u32).filter(|&p| self.owner[p as usize] != NO_OWNER).collect()
+        (0..self.owner.len() as u32)
+            .filter(|&p| self.owner[p as usize] != NO_OWNER)
+            .collect()
     }
 
     /// CSR whose row `p * C + c` holds `width` entries for each active pixel `p` (none for
@@ -109,15 +120,17 @@ impl ScreenGradient {
         let block = width * c;
         let mut indices = vec![0usize; active.len() * block];
         let mut values = vec![0.0; active.len() * block];
-        indices.par_chunks_mut(block).zip(values.par_chunks_mut(block)).zip(&active).for_each(
-            |((ix, vs), &p)| {
+        indices
+            .par_chunks_mut(block)
+            .zip(values.par_chunks_mut(block))
+            .zip(&active)
+            .for_each(|((ix, vs), &p)| {
                 fill(p as usize, &mut ix[..width], vs);
                 for ch in 1..c {
                     let (first, rest) = ix.split_at_mut(width * ch);
                     rest[..width].copy_from_slice(&first[..width]);
                 }
-            },
-        );
+            });
         let mut indptr = Vec::with_capacity(self.owner.len() * c + 1);
         indptr.push(0);
         let mut nnz = 0;
@@ -128,14 +141,24 @@ impl ScreenGradient {
                 indptr.push(nnz);
             }
         }
-        Csr { nrows: self.owner.len() * c, ncols, indptr, indices, values }
+        Csr {
+            nrows: self.owner.len() * c,
+            ncols,
+            indptr,
+            indices,
+            values,
+        }
     }
 
     /// Owner corners sorted by vertex index, with their barycentric weights.
     fn corners(&self, faces: &[[u32; 3]], p: usize) -> [(usize, f64); 3] {
         let f = faces[self.owner[p] as usize];
         let b = self.bary[p];
-        let mut k = [(f[0] as usize, b[0] as f64), (f[1] as usize, b[1] as f64), (f[2] as usize, b[2] as f64)];
+        let mut k = [
+            (f[0] as usize, b[0] as f64),
+            (f[1] as usize, b[1] as f64),
+            (f[2] as usize, b[2] as f64),
+        ];
         k.sort_unstable_by_key(|e| e.0);
         k
     }
@@ -171,7 +194,10 @@ impl ScreenGradient {
                 let j = &cam_jac[v];
                 for ch in 0..c {
                     let (gu, gv) = (self.du[p * c + ch], self.dv[p * c + ch]);
-                    for (i, x) in vals[ch * NUM_CAMERA_PARAMS..(ch + 1) * NUM_CAMERA_PARAMS].iter_mut().enumerate() {
+                    for (i, x) in vals[ch * NUM_CAMERA_PARAMS..(ch + 1) * NUM_CAMERA_PARAMS]
+                        .iter_mut()
+                        .enumerate()
+                    {
                         *x -= b * (gu * j[0][i] + gv * j[1][i]);
                     }
                 }
@@ -183,7 +209,13 @@ impl ScreenGradient {
 /// `∂f/∂A` for `f = T ⊙ Σ_k b_k A_k` (Sec 4.4.1): rows `p * C + c`, columns `v * C + c`, the
 /// barycentric weight times the texture value `tex[p * C + c]` (1 without texture). Only
 /// pixels showing geometry depend on `A`.
-pub fn wrt_attributes(buf: &RasterBuffers, faces: &[[u32; 3]], channels: usize, num_vertices: usize, tex: Option<&[f64]>) -> Csr {
+pub fn wrt_attributes(
+    buf: &RasterBuffers,
+    faces: &[[u32; 3]],
+    channels: usize,
+    num_vertices: usize,
+    tex: Option<&[f64]>,
+) -> Csr {
     let c = channels;
     let mut indptr = Vec::with_capacity(buf.len() * c + 1);
     indptr.push(0);
@@ -191,7 +223,11 @@ pub fn wrt_attributes(buf: &RasterBuffers, faces: &[[u32; 3]], channels: usize, 
     for p in 0..buf.len() {
         if let Some(f) = buf.face(p) {
             let b = buf.bary[p];
-            let mut k = [(faces[f][0], b[0]), (faces[f][1], b[1]), (faces[f][2], b[2])];
+            let mut k = [
+                (faces[f][0], b[0]),
+                (faces[f][1], b[1]),
+                (faces[f][2], b[2]),
+            ];
             k.sort_unstable_by_key(|e| e.0);
             for ch in 0..c {
                 let t = tex.map_or(1.0, |t| t[p * c + ch]);
@@ -205,5 +241,11 @@ pub fn wrt_attributes(buf: &RasterBuffers, faces: &[[u32; 3]], channels: usize, 
             indptr.extend(std::iter::repeat_n(indices.len(), c));
         }
     }
-    Csr { nrows: buf.len() * c, ncols: num_vertices * c, indptr, indices, values }
+    Csr {
+        nrows: buf.len() * c,
+        ncols: num_vertices * c,
+        indptr,
+        indices,
+        values,
+    }
 }

@@ -3,11 +3,15 @@
 
 use crate::image_ops::Image;
 use crate::raster::meshes::uv_sphere;
-use crate::render::{TexturedSurface, Texture};
+use crate::render::{Texture, TexturedSurface};
 use crate::DrError;
 
 /// Vertices and faces of a unit sphere plus its textured surface (`width × width/2` map).
-pub fn earth(rings: u32, segments: u32, width: usize) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>, TexturedSurface), DrError> {
+pub fn earth(
+    rings: u32,
+    segments: u32,
+    width: usize,
+) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>, TexturedSurface), DrError> {
     let mesh = uv_sphere(rings, segments);
     let lon_lat = |p: &[f64; 3]| {
         let u = 0.5 + p[2].atan2(p[0]) / std::f64::consts::TAU;
@@ -19,9 +23,13 @@ pub fn earth(rings: u32, segments: u32, width: usize) -> Result<(Vec<[f64; 3]>, 
         let mut uv = f.map(|i| lon_lat(&mesh.verts[i as usize]));
         // A face across the date line gets u > 1 on its western corners (the texture wraps);
         // pole corners take the mean longitude of the other two.
-        let (lo, hi) = uv.iter().fold((f64::MAX, f64::MIN), |(a, b), t| (a.min(t[0]), b.max(t[0])));
+        let (lo, hi) = uv
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), t| (a.min(t[0]), b.max(t[0])));
         if hi - lo > 0.5 {
-            uv.iter_mut().filter(|t| t[0] < 0.5).for_each(|t| t[0] += 1.0);
+            uv.iter_mut()
+                .filter(|t| t[0] < 0.5)
+                .for_each(|t| t[0] += 1.0);
         }
         for k in 0..3 {
             let p = mesh.verts[f[k] as usize];
@@ -31,7 +39,9 @@ pub fn earth(rings: u32, segments: u32, width: usize) -> Result<(Vec<[f64; 3]>, 
         }
         vt.extend(uv);
     }
-    let ft = (0..mesh.faces.len() as u32).map(|f| [3 * f, 3 * f + 1, 3 * f + 2]).collect();
+    let ft = (0..mesh.faces.len() as u32)
+        .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
+        .collect();
     let texture = Texture::new(earth_map(width))?;
     Ok((mesh.verts, mesh.faces, TexturedSurface { texture, vt, ft }))
 }
@@ -45,7 +55,8 @@ pub fn earth_map(width: usize) -> Image {
         let lat = std::f64::consts::PI * (0.5 - (y as f64 + 0.5) / height as f64);
         for x in 0..width {
             let lon = std::f64::consts::TAU * (x as f64 + 0.5) / width as f64;
-            let land = (2.0 * lon).sin() * (3.0 * lat).cos() + 0.6 * (5.0 * lon + 1.0).sin() * (2.0 * lat + 0.5).sin()
+            let land = (2.0 * lon).sin() * (3.0 * lat).cos()
+                + 0.6 * (5.0 * lon + 1.0).sin() * (2.0 * lat + 0.5).sin()
                 + 0.3 * (9.0 * lon).cos() * (7.0 * lat).sin();
             let t = ((land - 0.2) * 4.0).clamp(0.0, 1.0);
             let mut rgb = [0.1 + 0.35 * t, 0.25 + 0.4 * t, 0.7 - 0.5 * t];

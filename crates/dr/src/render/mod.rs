@@ -120,7 +120,12 @@ enum Kind {
 impl Renderer {
     /// A renderer of `faces` drawn by `rasterizer`, black background, no texture.
     pub fn new(faces: Vec<[u32; 3]>, rasterizer: Box<dyn Rasterizer + Send + Sync>) -> Self {
-        Renderer { faces, background: Background::Constant(vec![0.0]), texture: None, rasterizer }
+        Renderer {
+            faces,
+            background: Background::Constant(vec![0.0]),
+            texture: None,
+            rasterizer,
+        }
     }
 
     /// Sets the background.
@@ -135,12 +140,23 @@ impl Renderer {
         if surface.ft.len() != self.faces.len() {
             return Err(DrError::invalid(
                 "texture faces (ft)",
-                format!("expected {} (one per face), found {}", self.faces.len(), surface.ft.len()),
+                format!(
+                    "expected {} (one per face), found {}",
+                    self.faces.len(),
+                    surface.ft.len()
+                ),
             ));
         }
         check_faces(&surface.ft, surface.vt.len())?;
-        if let Some(i) = surface.vt.iter().position(|t| !t[0].is_finite() || !t[1].is_finite()) {
-            return Err(DrError::invalid("texture coordinates (vt)", format!("entry {i} is not finite")));
+        if let Some(i) = surface
+            .vt
+            .iter()
+            .position(|t| !t[0].is_finite() || !t[1].is_finite())
+        {
+            return Err(DrError::invalid(
+                "texture coordinates (vt)",
+                format!("entry {i} is not finite"),
+            ));
         }
         self.texture = Some(surface);
         Ok(self)
@@ -152,7 +168,12 @@ impl Renderer {
     }
 
     /// Renders `verts` seen by `camera` with `attrs`.
-    pub fn render(&self, camera: &Camera, verts: &[[f64; 3]], attrs: Attributes) -> Result<Frame, DrError> {
+    pub fn render(
+        &self,
+        camera: &Camera,
+        verts: &[[f64; 3]],
+        attrs: Attributes,
+    ) -> Result<Frame, DrError> {
         check_faces(&self.faces, verts.len())?;
         let projection = camera.project(verts)?;
         let (kind, channels, values): (Kind, usize, std::borrow::Cow<[f64]>) = match attrs {
@@ -160,7 +181,11 @@ impl Renderer {
                 if channels == 0 || values.len() != verts.len() * channels {
                     return Err(DrError::invalid(
                         "vertex attributes",
-                        format!("expected {} x {channels} values, found {}", verts.len(), values.len()),
+                        format!(
+                            "expected {} x {channels} values, found {}",
+                            verts.len(),
+                            values.len()
+                        ),
                     ));
                 }
                 (Kind::PerVertex, channels, values.into())
@@ -169,21 +194,31 @@ impl Renderer {
             Attributes::Silhouette => (Kind::Silhouette, 1, vec![1.0; verts.len()].into()),
         };
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-            return Err(DrError::invalid("vertex attributes", format!("value {i} is not finite")));
+            return Err(DrError::invalid(
+                "vertex attributes",
+                format!("value {i} is not finite"),
+            ));
         }
         let textured = self.texture.as_ref().filter(|_| kind == Kind::PerVertex);
         if let Some(t) = textured {
             if t.texture.channels() != channels {
                 return Err(DrError::invalid(
                     "texture",
-                    format!("has {} channels but the attributes have {channels}", t.texture.channels()),
+                    format!(
+                        "has {} channels but the attributes have {channels}",
+                        t.texture.channels()
+                    ),
                 ));
             }
         }
         let (w, h) = (camera.width as usize, camera.height as usize);
         let bg = self.background_values(w, h, channels)?;
-        let pix: Vec<[f32; 3]> =
-            projection.uv.iter().zip(&projection.depth).map(|(uv, &z)| [uv[0] as f32, uv[1] as f32, z as f32]).collect();
+        let pix: Vec<[f32; 3]> = projection
+            .uv
+            .iter()
+            .zip(&projection.depth)
+            .map(|(uv, &z)| [uv[0] as f32, uv[1] as f32, z as f32])
+            .collect();
         let buffers = self.rasterizer.rasterize(&RasterInput {
             verts: &pix,
             faces: &self.faces,
@@ -191,7 +226,10 @@ impl Renderer {
             height: camera.height,
         })?;
         if buffers.len() != w * h {
-            return Err(DrError::invalid("rasteriser output", format!("{} pixels for {w}x{h}", buffers.len())));
+            return Err(DrError::invalid(
+                "rasteriser output",
+                format!("{} pixels for {w}x{h}", buffers.len()),
+            ));
         }
         let c = channels;
         let mut interp = vec![0.0; w * h * c];
@@ -209,11 +247,14 @@ impl Renderer {
             Some(t) => {
                 let taps = self.texture_taps(t, &buffers, &projection);
                 let mut tex = vec![0.0; w * h * c];
-                tex.par_chunks_mut(c).zip(&taps).enumerate().for_each(|(p, (out, tp))| {
-                    if buffers.tri_id[p] != 0 {
-                        t.texture.sample(tp, out);
-                    }
-                });
+                tex.par_chunks_mut(c)
+                    .zip(&taps)
+                    .enumerate()
+                    .for_each(|(p, (out, tp))| {
+                        if buffers.tri_id[p] != 0 {
+                            t.texture.sample(tp, out);
+                        }
+                    });
                 (taps, Some(tex))
             }
             None => (Vec::new(), None),
@@ -229,7 +270,12 @@ impl Renderer {
             })
             .collect();
         Ok(Frame {
-            image: Image { width: w, height: h, channels: c, data },
+            image: Image {
+                width: w,
+                height: h,
+                channels: c,
+                data,
+            },
             buffers,
             projection,
             camera: camera.clone(),
@@ -243,24 +289,34 @@ impl Renderer {
     /// Background value per pixel and channel.
     fn background_values(&self, w: usize, h: usize, c: usize) -> Result<Vec<f64>, DrError> {
         match &self.background {
-            Background::Constant(v) if v.len() == 1 || v.len() == c => {
-                Ok((0..w * h * c).map(|i| v[if v.len() == 1 { 0 } else { i % c }]).collect())
-            }
+            Background::Constant(v) if v.len() == 1 || v.len() == c => Ok((0..w * h * c)
+                .map(|i| v[if v.len() == 1 { 0 } else { i % c }])
+                .collect()),
             Background::Constant(v) => Err(DrError::invalid(
                 "background",
                 format!("expected 1 or {c} values, found {}", v.len()),
             )),
-            Background::Image(img) if (img.width, img.height, img.channels) == (w, h, c) => Ok(img.data.clone()),
+            Background::Image(img) if (img.width, img.height, img.channels) == (w, h, c) => {
+                Ok(img.data.clone())
+            }
             Background::Image(img) => Err(DrError::invalid(
                 "background image",
-                format!("expected {w}x{h}x{c}, found {}x{}x{}", img.width, img.height, img.channels),
+                format!(
+                    "expected {w}x{h}x{c}, found {}x{}x{}",
+                    img.width, img.height, img.channels
+                ),
             )),
         }
     }
 
     /// Trilinear taps per pixel: perspective-correct texture coordinates, level of detail from
     /// the triangle's screen-to-texel scale (constant per triangle).
-    fn texture_taps(&self, t: &TexturedSurface, buf: &RasterBuffers, proj: &Projection) -> Vec<texture::Taps> {
+    fn texture_taps(
+        &self,
+        t: &TexturedSurface,
+        buf: &RasterBuffers,
+        proj: &Projection,
+    ) -> Vec<texture::Taps> {
         let base = t.texture.base();
         let (tw, th) = (base.width as f64, base.height as f64);
         let lod: Vec<f64> = self
@@ -270,7 +326,10 @@ impl Renderer {
             .map(|(f, ft)| {
                 let s = f.map(|v| proj.uv[v as usize]);
                 let q = ft.map(|i| t.vt[i as usize]);
-                let (a, b) = ([s[1][0] - s[0][0], s[1][1] - s[0][1]], [s[2][0] - s[0][0], s[2][1] - s[0][1]]);
+                let (a, b) = (
+                    [s[1][0] - s[0][0], s[1][1] - s[0][1]],
+                    [s[2][0] - s[0][0], s[2][1] - s[0][1]],
+                );
                 let det = a[0] * b[1] - a[1] * b[0];
                 if det.abs() < 1e-12 {
                     return 0.0;
@@ -278,8 +337,14 @@ impl Renderer {
                 // texel-space edges; J = E_tex · E_screen⁻¹, columns ∂tex/∂x and ∂tex/∂y
                 let ea = [(q[1][0] - q[0][0]) * tw, (q[1][1] - q[0][1]) * th];
                 let eb = [(q[2][0] - q[0][0]) * tw, (q[2][1] - q[0][1]) * th];
-                let jx = [(ea[0] * b[1] - eb[0] * a[1]) / det, (ea[1] * b[1] - eb[1] * a[1]) / det];
-                let jy = [(eb[0] * a[0] - ea[0] * b[0]) / det, (eb[1] * a[0] - ea[1] * b[0]) / det];
+                let jx = [
+                    (ea[0] * b[1] - eb[0] * a[1]) / det,
+                    (ea[1] * b[1] - eb[1] * a[1]) / det,
+                ];
+                let jy = [
+                    (eb[0] * a[0] - ea[0] * b[0]) / det,
+                    (eb[1] * a[0] - ea[1] * b[0]) / det,
+                ];
                 let rho = jx[0].hypot(jx[1]).max(jy[0].hypot(jy[1]));
                 rho.max(1e-12).log2()
             })
@@ -289,7 +354,11 @@ impl Renderer {
             .map(|p| match buf.face(p) {
                 Some(f) => {
                     let b = buf.bary[p];
-                    let uv = std::array::from_fn(|d| (0..3).map(|k| b[k] as f64 * t.vt[t.ft[f][k] as usize][d]).sum());
+                    let uv = std::array::from_fn(|d| {
+                        (0..3)
+                            .map(|k| b[k] as f64 * t.vt[t.ft[f][k] as usize][d])
+                            .sum()
+                    });
                     t.texture.taps(uv, lod[f])
                 }
                 None => ([0; 8], [0.0; 8]),
@@ -298,12 +367,19 @@ impl Renderer {
     }
 
     /// Jacobians of `frame` (rendered from `verts`) as selected by `wrt`.
-    pub fn jacobians(&self, frame: &Frame, verts: &[[f64; 3]], wrt: Wrt) -> Result<Jacobians, DrError> {
+    pub fn jacobians(
+        &self,
+        frame: &Frame,
+        verts: &[[f64; 3]],
+        wrt: Wrt,
+    ) -> Result<Jacobians, DrError> {
         let c = frame.image.channels;
         let n = verts.len();
-        let grad = (wrt.vertices || wrt.camera).then(|| ScreenGradient::new(&frame.image, &frame.buffers));
+        let grad =
+            (wrt.vertices || wrt.camera).then(|| ScreenGradient::new(&frame.image, &frame.buffers));
         let per_vertex = frame.kind == Kind::PerVertex;
-        let attr = (wrt.attributes && per_vertex || frame.kind == Kind::Depth && (wrt.vertices || wrt.camera))
+        let attr = (wrt.attributes && per_vertex
+            || frame.kind == Kind::Depth && (wrt.vertices || wrt.camera))
             .then(|| wrt_attributes(&frame.buffers, &self.faces, c, n, frame.tex.as_deref()));
         let mut out = Jacobians::default();
         if let Some(g) = &grad {
@@ -312,7 +388,9 @@ impl Renderer {
                 if let (Kind::Depth, Some(a)) = (frame.kind, &attr) {
                     // depth is also an attribute: ∂f/∂A · ∂z/∂V
                     let dz: Vec<_> = (0..n)
-                        .flat_map(|v| (0..3).map(move |d| (v, 3 * v + d, frame.projection.dz_dp[v][d])))
+                        .flat_map(|v| {
+                            (0..3).map(move |d| (v, 3 * v + d, frame.projection.dz_dp[v][d]))
+                        })
                         .collect();
                     j = j.add(&a.matmul(&Csr::from_triplets(n, 3 * n, &dz)?)?)?;
                 }
@@ -351,10 +429,19 @@ impl Renderer {
             }
             for ch in 0..c {
                 let a = frame.interp[p * c + ch];
-                trip.extend(idx.iter().zip(wts).filter(|(_, &w)| w != 0.0).map(|(&i, &w)| (p * c + ch, i * c + ch, w * a)));
+                trip.extend(
+                    idx.iter()
+                        .zip(wts)
+                        .filter(|(_, &w)| w != 0.0)
+                        .map(|(&i, &w)| (p * c + ch, i * c + ch, w * a)),
+                );
             }
         }
-        let all = Csr::from_triplets(frame.buffers.len() * c, t.texture.num_texels_all_levels() * c, &trip)?;
+        let all = Csr::from_triplets(
+            frame.buffers.len() * c,
+            t.texture.num_texels_all_levels() * c,
+            &trip,
+        )?;
         Ok(Some(all.matmul(&t.texture.mip_operator()?)?))
     }
 }

@@ -63,9 +63,15 @@ impl SceneNode<'_> {
     pub fn render(&self, x: &[f64], jacobian: bool) -> Result<(Image, Option<Csr>), DrError> {
         let n = self.num_vertices;
         if x.len() != self.input_len() {
-            return Err(DrError::invalid("scene input", format!("expected {} values, found {}", self.input_len(), x.len())));
+            return Err(DrError::invalid(
+                "scene input",
+                format!("expected {} values, found {}", self.input_len(), x.len()),
+            ));
         }
-        let verts: Vec<[f64; 3]> = x[..3 * n].chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let verts: Vec<[f64; 3]> = x[..3 * n]
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
         let nl = self.num_light_params();
         let camera = if self.camera_is_input {
             self.camera.with_params(&x[3 * n + nl..])?
@@ -84,26 +90,44 @@ impl SceneNode<'_> {
         let attrs = match &self.appearance {
             Appearance::Depth => Attributes::Depth,
             Appearance::Silhouette => Attributes::Silhouette,
-            _ => Attributes::PerVertex { values: &values, channels: 3 },
+            _ => Attributes::PerVertex {
+                values: &values,
+                channels: 3,
+            },
         };
         let frame = self.renderer.render(&camera, &verts, attrs)?;
         let mut image = frame.image.clone();
         if let Some(obs) = &self.observed {
-            if (obs.width, obs.height, obs.channels) != (image.width, image.height, image.channels) {
+            if (obs.width, obs.height, obs.channels) != (image.width, image.height, image.channels)
+            {
                 return Err(DrError::invalid(
                     "observed image",
                     format!(
                         "expected {}x{}x{}, found {}x{}x{}",
-                        image.width, image.height, image.channels, obs.width, obs.height, obs.channels
+                        image.width,
+                        image.height,
+                        image.channels,
+                        obs.width,
+                        obs.height,
+                        obs.channels
                     ),
                 ));
             }
-            image.data.iter_mut().zip(&obs.data).for_each(|(a, b)| *a -= b);
+            image
+                .data
+                .iter_mut()
+                .zip(&obs.data)
+                .for_each(|(a, b)| *a -= b);
         }
         if !jacobian {
             return Ok((image, None));
         }
-        let wrt = Wrt { vertices: true, camera: self.camera_is_input, attributes: lit.is_some(), texture: false };
+        let wrt = Wrt {
+            vertices: true,
+            camera: self.camera_is_input,
+            attributes: lit.is_some(),
+            texture: false,
+        };
         let j = self.renderer.jacobians(&frame, &verts, wrt)?;
         let mut dv = j.vertices.expect("requested");
         let mut blocks = Vec::new();
@@ -129,7 +153,13 @@ fn with_params(light: &dyn Light, p: &[f64]) -> Result<Box<dyn Light>, DrError> 
 
 impl Node for SceneNode<'_> {
     fn input_len(&self) -> usize {
-        3 * self.num_vertices + self.num_light_params() + if self.camera_is_input { NUM_CAMERA_PARAMS } else { 0 }
+        3 * self.num_vertices
+            + self.num_light_params()
+            + if self.camera_is_input {
+                NUM_CAMERA_PARAMS
+            } else {
+                0
+            }
     }
     fn output_len(&self) -> usize {
         let c = match self.appearance {

@@ -22,7 +22,10 @@ pub type Taps = ([usize; 8], [f64; 8]);
 impl Texture {
     /// Builds the mip chain of `base`; errors on an empty image or non-finite texels.
     pub fn new(base: Image) -> Result<Self, DrError> {
-        if base.width == 0 || base.height == 0 || base.data.len() != base.width * base.height * base.channels {
+        if base.width == 0
+            || base.height == 0
+            || base.data.len() != base.width * base.height * base.channels
+        {
             return Err(DrError::invalid(
                 "texture",
                 format!(
@@ -35,11 +38,18 @@ impl Texture {
             ));
         }
         if let Some(i) = base.data.iter().position(|v| !v.is_finite()) {
-            return Err(DrError::invalid("texture", format!("value {i} is not finite")));
+            return Err(DrError::invalid(
+                "texture",
+                format!("value {i} is not finite"),
+            ));
         }
         let mut levels = vec![base];
         while let Some(prev) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
-            let (w, h, c) = ((prev.width / 2).max(1), (prev.height / 2).max(1), prev.channels);
+            let (w, h, c) = (
+                (prev.width / 2).max(1),
+                (prev.height / 2).max(1),
+                prev.channels,
+            );
             let mut next = Image::filled(w, h, c, 0.0);
             for y in 0..h {
                 for x in 0..w {
@@ -86,7 +96,11 @@ impl Texture {
     /// [0, 1]; u wraps, v clamps) and level of detail `lod` (log2 texels per pixel).
     pub fn taps(&self, uv: [f64; 2], lod: f64) -> Taps {
         let max = (self.levels.len() - 1) as f64;
-        let lod = if lod.is_finite() { lod.clamp(0.0, max) } else { 0.0 };
+        let lod = if lod.is_finite() {
+            lod.clamp(0.0, max)
+        } else {
+            0.0
+        };
         let l0 = lod.floor() as usize;
         let (l1, t) = ((l0 + 1).min(self.levels.len() - 1), lod - lod.floor());
         let mut idx = [0usize; 8];
@@ -99,8 +113,12 @@ impl Texture {
             let (fx, fy) = (x - x0, y - y0);
             let wrap = |i: f64| (i as i64).rem_euclid(img.width as i64) as usize;
             let clamp = |j: f64| (j.max(0.0) as usize).min(img.height - 1);
-            let corners = [(x0, y0, (1.0 - fx) * (1.0 - fy)), (x0 + 1.0, y0, fx * (1.0 - fy)),
-                (x0, y0 + 1.0, (1.0 - fx) * fy), (x0 + 1.0, y0 + 1.0, fx * fy)];
+            let corners = [
+                (x0, y0, (1.0 - fx) * (1.0 - fy)),
+                (x0 + 1.0, y0, fx * (1.0 - fy)),
+                (x0, y0 + 1.0, (1.0 - fx) * fy),
+                (x0 + 1.0, y0 + 1.0, fx * fy),
+            ];
             for (c, (cx, cy, w)) in corners.into_iter().enumerate() {
                 idx[4 * k + c] = self.offsets[level] + clamp(cy) * img.width + wrap(cx);
                 wts[4 * k + c] = lw * w;
@@ -118,7 +136,12 @@ impl Texture {
     /// Sampled colour for `taps` into `out` (length = channels).
     pub fn sample(&self, (idx, wts): &Taps, out: &mut [f64]) {
         for (c, o) in out.iter_mut().enumerate() {
-            *o = idx.iter().zip(wts).filter(|(_, &w)| w != 0.0).map(|(&i, w)| w * self.texel(i, c)).sum();
+            *o = idx
+                .iter()
+                .zip(wts)
+                .filter(|(_, &w)| w != 0.0)
+                .map(|(&i, w)| w * self.texel(i, c))
+                .sum();
         }
     }
 
@@ -150,6 +173,10 @@ impl Texture {
 /// The four texels of `prev` averaged into texel `(x, y)` of the next level (clamped where a
 /// side is already 1).
 fn box_sources(prev: &Image, x: usize, y: usize) -> [(usize, usize); 4] {
-    [(0, 0), (1, 0), (0, 1), (1, 1)]
-        .map(|(dx, dy)| ((2 * x + dx).min(prev.width - 1), (2 * y + dy).min(prev.height - 1)))
+    [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(dx, dy)| {
+        (
+            (2 * x + dx).min(prev.width - 1),
+            (2 * y + dy).min(prev.height - 1),
+        )
+    })
 }

@@ -10,25 +10,43 @@ use bodykit_dr::{Camera, CpuRasterizer, PixelClass, RasterBuffers, SphericalHarm
 /// A unit sphere 3 m in front of a slightly rotated, distorted 64×48 camera.
 pub fn sphere_scene(rings: u32, segments: u32) -> (Vec<[f64; 3]>, Renderer, Camera) {
     let mesh = uv_sphere(rings, segments);
-    let verts = mesh.verts.iter().map(|v| [v[0] + 0.1, v[1] - 0.05, v[2]]).collect();
+    let verts = mesh
+        .verts
+        .iter()
+        .map(|v| [v[0] + 0.1, v[1] - 0.05, v[2]])
+        .collect();
     let mut camera = Camera::pinhole(60.0, 64, 48);
     camera.dist = [-0.1, 0.05, 0.002, -0.003, 0.01];
     camera.rt = [0.05, -0.1, 0.02];
     camera.t = [0.0, 0.0, 3.0];
-    (verts, Renderer::new(mesh.faces, Box::new(CpuRasterizer)), camera)
+    (
+        verts,
+        Renderer::new(mesh.faces, Box::new(CpuRasterizer)),
+        camera,
+    )
 }
 
 /// Smoothly varying albedo.
 pub fn albedo(verts: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    verts.iter().map(|v| [0.5 + 0.3 * v[0], 0.5 + 0.2 * v[1], 0.6 - 0.25 * v[2]]).collect()
+    verts
+        .iter()
+        .map(|v| [0.5 + 0.3 * v[0], 0.5 + 0.2 * v[1], 0.6 - 0.25 * v[2]])
+        .collect()
 }
 
 pub fn sh_light() -> SphericalHarmonics {
-    SphericalHarmonics { coeffs: [0.9, 0.3, -0.4, 0.35, 0.1, -0.05, 0.08, 0.02, 0.1], color: [1.0, 0.9, 0.8] }
+    SphericalHarmonics {
+        coeffs: [0.9, 0.3, -0.4, 0.35, 0.1, -0.05, 0.08, 0.02, 0.1],
+        color: [1.0, 0.9, 0.8],
+    }
 }
 
 /// A node rendering the lit sphere: x = [V | 12 SH params | 15 camera params].
-pub fn lit_node<'a>(renderer: &'a Renderer, camera: &Camera, verts: &[[f64; 3]]) -> (SceneNode<'a>, Vec<f64>) {
+pub fn lit_node<'a>(
+    renderer: &'a Renderer,
+    camera: &Camera,
+    verts: &[[f64; 3]],
+) -> (SceneNode<'a>, Vec<f64>) {
     let light = sh_light();
     let mut x: Vec<f64> = verts.concat();
     x.extend(bodykit_dr::Light::params(&light));
@@ -36,7 +54,10 @@ pub fn lit_node<'a>(renderer: &'a Renderer, camera: &Camera, verts: &[[f64; 3]])
     let node = SceneNode {
         renderer,
         camera: camera.clone(),
-        appearance: Appearance::Lit { light: Box::new(light), albedo: albedo(verts) },
+        appearance: Appearance::Lit {
+            light: Box::new(light),
+            albedo: albedo(verts),
+        },
         num_vertices: verts.len(),
         camera_is_input: true,
         observed: None,
@@ -53,7 +74,11 @@ pub fn smooth_mask(buf: &RasterBuffers, r: i64) -> Vec<bool> {
             (-r..=r).all(|dj| {
                 (-r..=r).all(|di| {
                     let (x, y) = (i + di, j + dj);
-                    x >= 0 && y >= 0 && x < w && y < h && buf.class[(y * w + x) as usize] == PixelClass::Interior
+                    x >= 0
+                        && y >= 0
+                        && x < w
+                        && y < h
+                        && buf.class[(y * w + x) as usize] == PixelClass::Interior
                 })
             })
         })
@@ -80,21 +105,33 @@ pub fn directional(node: &dyn Node, x: &[f64], d: &[f64], eps: f64) -> (Vec<f64>
         node.eval(&xs, false).unwrap().0
     };
     let (p, m) = (at(eps), at(-eps));
-    let fd = p.iter().zip(&m).map(|(a, b)| (a - b) / (2.0 * eps)).collect();
+    let fd = p
+        .iter()
+        .zip(&m)
+        .map(|(a, b)| (a - b) / (2.0 * eps))
+        .collect();
     (analytic, fd)
 }
 
 /// Keeps the entries of per-pixel-channel vectors whose pixel is in `mask`.
 pub fn masked(v: &[f64], mask: &[bool], channels: usize) -> Vec<f64> {
-    v.iter().enumerate().filter(|(i, _)| mask[i / channels]).map(|(_, x)| *x).collect()
+    v.iter()
+        .enumerate()
+        .filter(|(i, _)| mask[i / channels])
+        .map(|(_, x)| *x)
+        .collect()
 }
 
 /// Deterministic pseudo-random numbers in [-1, 1].
 pub fn noise(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut s = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (0..n)
         .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         })
         .collect()
