@@ -44,6 +44,11 @@ enum Fwd {
     Sparse(Csr),
 }
 
+/// Takes a shared Jacobian out of its `Rc`, copying only if still shared.
+fn owned(j: Rc<Fwd>) -> Fwd {
+    Rc::try_unwrap(j).unwrap_or_else(|shared| (*shared).clone())
+}
+
 impl Fwd {
     fn add(self, other: Fwd) -> Result<Fwd, AutodiffError> {
         match (self, other) {
@@ -53,14 +58,17 @@ impl Fwd {
                 Ok(Fwd::Dense(a))
             }
             (Fwd::Sparse(a), Fwd::Sparse(b)) => Ok(Fwd::Sparse(a.add(&b)?)),
-            _ => Err(AutodiffError::invalid("Array jacobian", "mixed representations")),
+            _ => Err(AutodiffError::invalid(
+                "Array jacobian",
+                "mixed representations",
+            )),
         }
     }
 }
 
 /// A local Jacobian ∂out/∂operand; the structured cases skip sparse products.
 enum Local {
-    /// Same length, ∂out_i/∂in_i = 1 (reshape).
+    /// Same length, ∂out_i/∂in_i = 1 (reshape, addition); shares the operand's Jacobian.
     Identity,
     /// Same length, ∂out_i/∂in_i = d_i (element-wise maps and ops).
     Diagonal(Vec<f64>),
@@ -70,7 +78,14 @@ enum Local {
 
 impl Local {
     /// `self · j` for the operand's forward Jacobian `j` (`ncols` columns).
-    fn chain(&self, j: &Fwd, ncols: usize) -> Result<Fwd, AutodiffError> {
+    fn chain(&self, j: &Rc<Fwd>, ncols: usize) -> Result<Rc<Fwd>, AutodiffError> {
+        if let Local::Identity = self {
+            return Ok(Rc::clone(j));
+        }
+        self.chain_owned(j, ncols).map(Rc::new)
+    }
+
+    fn chain_owned(&self, j: &Fwd, ncols: usize) -> Result<Fwd, AutodiffError> {
         match (self, j) {
             (Local::Identity, j) => Ok(j.clone()),
             (Local::Diagonal(d), Fwd::Sparse(j)) => {
@@ -297,6 +312,7 @@ impl Array {
             }
         }
         let local = |b: Bcast, len: usize, d: Vec<f64>| match b {
+            Bcast::Same if d.iter().all(|&v| v == 1.0) => Local::Identity,
             Bcast::Same => Local::Diagonal(d),
             _ => Local::Sparse(one_per_row(len, (0..n).map(|i| b.index(i)), d)),
         };
@@ -565,7 +581,11 @@ impl Array {
         let parents = if self.is_live() {
             vec![(
                 self.clone(),
-                Local::Sparse(one_per_row(self.len(), src.iter().copied(), vec![1.0; src.len()])),
+                Local::Sparse(one_per_row(
+                    self.len(),
+                    src.iter().copied(),
+                    vec![1.0; src.len()],
+                )),
             )]
         } else {
             Vec::new()
@@ -608,14 +628,19 @@ impl Array {
     /// `ch.concatenate([a.ravel(), ...])`.
     pub fn concat(parts: &[&Array]) -> Array {
         let n: usize = parts.iter().map(|p| p.len()).sum();
-        let value: Vec<f64> = parts.iter().flat_map(|p| p.value().iter().copied()).collect();
+        let value: Vec<f64> = parts
+            .iter()
+            .flat_map(|p| p.value().iter().copied())
+            .collect();
         let mut parents = Vec::new();
         let mut offset = 0;
         for p in parts {
             if p.is_live() {
                 // Output rows offset..offset+len each pick one input element.
                 let len = p.len();
-                let indptr = (0..=n).map(|r| r.clamp(offset, offset + len) - offset).collect();
+                let indptr = (0..=n)
+                    .map(|r| r.clamp(offset, offset + len) - offset)
+                    .collect();
                 let j = Csr {
                     nrows: n,
                     ncols: len,
@@ -639,11 +664,21 @@ impl Array {
             let (r, c) = match *p.shape() {
                 [r, c] => (r, c),
                 [c] => (1, c),
-                _ => return Err(AutodiffError::shape("Array::vstack", "1-D or 2-D", shape_str(p.shape()))),
+                _ => {
+                    return Err(AutodiffError::shape(
+                        "Array::vstack",
+                        "1-D or 2-D",
+                        shape_str(p.shape()),
+                    ))
+                }
             };
             let want = *cols.get_or_insert(c);
             if want != c {
-                return Err(AutodiffError::shape("Array::vstack", format!("{want} columns"), shape_str(p.shape())));
+                return Err(AutodiffError::shape(
+                    "Array::vstack",
+                    format!("{want} columns"),
+                    shape_str(p.shape()),
+                ));
             }
             rows += r;
         }
@@ -691,11 +726,17 @@ impl Array {
 
     /// A small vector function written with [`DynJet`]s (dense local Jacobian), for
     /// custom operations on few inputs.
-    pub fn map_dyn(&self, f: impl FnOnce(&[DynJet]) -> Vec<DynJet>) -> Result<Array, AutodiffError> {
+    pub fn map_dyn(
+        &self,
+        f: impl FnOnce(&[DynJet]) -> Vec<DynJet>,
+    ) -> Result<Array, AutodiffError> {
         let (value, jac) = DynJet::jacobian(self.value(), f);
         let m = value.len();
         let parents = if self.is_live() {
-            vec![(self.clone(), Local::Sparse(Csr::from_dense(m, self.len(), &jac)?))]
+            vec![(
+                self.clone(),
+                Local::Sparse(Csr::from_dense(m, self.len(), &jac)?),
+            )]
         } else {
             Vec::new()
         };
@@ -781,7 +822,7 @@ impl Array {
     pub fn jacobian(&self, wrt: &[&Array]) -> Result<Csr, AutodiffError> {
         let (offsets, ncols) = Self::column_offsets(wrt)?;
         let dense = ncols <= DENSE_JACOBIAN_COLS;
-        let mut jac: HashMap<*const Inner, Fwd> = HashMap::new();
+        let mut jac: HashMap<*const Inner, Rc<Fwd>> = HashMap::new();
         for node in self.topo_order() {
             let j = match &node.0.kind {
                 Kind::Constant => None,
@@ -790,19 +831,19 @@ impl Array {
                     if dense {
                         let mut d = vec![0.0; n * ncols];
                         (0..n).for_each(|i| d[i * ncols + off + i] = 1.0);
-                        Fwd::Dense(d)
+                        Rc::new(Fwd::Dense(d))
                     } else {
-                        Fwd::Sparse(one_per_row(ncols, off..off + n, vec![1.0; n]))
+                        Rc::new(Fwd::Sparse(one_per_row(ncols, off..off + n, vec![1.0; n])))
                     }
                 }),
                 Kind::Op(parents) => {
-                    let mut acc: Option<Fwd> = None;
+                    let mut acc: Option<Rc<Fwd>> = None;
                     for (p, local) in parents {
                         if let Some(jp) = jac.get(&p.id()) {
                             let term = local.chain(jp, ncols)?;
                             acc = Some(match acc {
                                 None => term,
-                                Some(a) => a.add(term)?,
+                                Some(a) => Rc::new(owned(a).add(owned(term))?),
                             });
                         }
                     }
@@ -813,7 +854,7 @@ impl Array {
                 jac.insert(node.id(), j);
             }
         }
-        match jac.remove(&self.id()) {
+        match jac.remove(&self.id()).map(owned) {
             None => Ok(Csr::zeros(self.len(), ncols)),
             Some(Fwd::Sparse(j)) => Ok(j),
             Some(Fwd::Dense(d)) => Csr::from_dense(self.len(), ncols, &d),

@@ -168,7 +168,9 @@ fn not_pd(context: &str, detail: impl std::fmt::Debug) -> AutodiffError {
 
 fn dense_cholesky(gram: &[f64], damp: &[f64], b: &[f64]) -> Result<Vec<f64>, AutodiffError> {
     let n = b.len();
-    let m = Mat::<f64>::from_fn(n, n, |r, c| gram[r * n + c] + if r == c { damp[r] } else { 0.0 });
+    let m = Mat::<f64>::from_fn(n, n, |r, c| {
+        gram[r * n + c] + if r == c { damp[r] } else { 0.0 }
+    });
     let llt = m
         .llt(Side::Lower)
         .map_err(|e| not_pd("dense cholesky", e))?;

@@ -280,3 +280,31 @@ fn array_bad_input_is_typed() {
     assert_eq!(j.to_dense(), vec![0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]);
     assert_eq!(b.jacobian(&[&a]).unwrap().nnz(), 0);
 }
+
+#[test]
+fn wide_variables_use_the_sparse_forward_path() {
+    // 40 + 3 columns (> 32): forward accumulation keeps CSR Jacobians throughout.
+    let x = seq(40 + 3, 1.0);
+    let m = Csr::from_triplets(
+        5,
+        10,
+        &[(0, 9, 1.0), (1, 0, -2.0), (4, 4, 0.5), (4, 5, 1.5)],
+    )
+    .unwrap();
+    check(&[&[10, 4], &[3]], &x, &|v| {
+        let (a, r) = (&v[0], &v[1]);
+        let rows = a
+            .rows(&[1, 7, 7])?
+            .matmul(&Array::constant(seq(12, 0.5), &[4, 3])?)?;
+        let mixed = rows
+            .mul(r)?
+            .add(&r.rodrigues()?.reshape(&[9])?.take(&[0, 4, 8])?)?;
+        let y = Array::sparse_matmul(&m, a)?.map(|t| t.sin());
+        Ok(Array::concat(&[
+            &mixed,
+            &y,
+            &a.sum(),
+            &a.transpose()?.reshape(&[40])?.sq(),
+        ]))
+    });
+}
