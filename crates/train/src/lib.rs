@@ -1,1 +1,17 @@
-//! bodykit-train
+//! bodykit-train: training body models (thesis Sec 5.4). Builds the embedded default models from
+//! the CC0 MakeHuman assets: macro-parameter sampling, NNLS joint regressor, PCA shape space.
+
+pub mod default_model;
+pub mod error;
+pub mod makehuman;
+pub mod nnls;
+pub mod pca;
+pub mod preview;
+pub mod regressor;
+pub mod report;
+pub mod sampling;
+pub mod shape_family;
+pub mod skeleton;
+
+pub use default_model::{build, DefaultModels, ModelReport, Settings};
+pub use error::{Result, TrainError};

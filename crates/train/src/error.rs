@@ -1,0 +1,43 @@
+//! Typed errors of the training crate: each names the file or setting at fault.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while loading assets or building a model.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// An asset file could not be opened or read (missing, unreadable, not gzip).
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// An asset file was read but its content is not what FORMAT.md describes.
+    #[error("malformed {path}{}: {what}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    Malformed {
+        path: PathBuf,
+        line: Option<usize>,
+        what: String,
+    },
+    /// A build setting is out of range or inconsistent with another one.
+    #[error("invalid setting `{setting}`: {what}")]
+    Setting { setting: &'static str, what: String },
+    /// A numerical step failed (PCA eigen-decomposition, NNLS solve).
+    #[error("numerical failure in {stage}: {what}")]
+    Numerical { stage: &'static str, what: String },
+    /// The assembled model failed bodykit-smpl's validation or encoding.
+    #[error("model: {0}")]
+    Model(String),
+}
+
+impl TrainError {
+    pub(crate) fn malformed(path: impl Into<PathBuf>, line: Option<usize>, what: impl Into<String>) -> Self {
+        TrainError::Malformed { path: path.into(), line, what: what.into() }
+    }
+
+    pub(crate) fn setting(setting: &'static str, what: impl Into<String>) -> Self {
+        TrainError::Setting { setting, what: what.into() }
+    }
+}
+
+pub type Result<T> = std::result::Result<T, TrainError>;

@@ -1,0 +1,125 @@
+//! Report files of a default-model build: CSV of explained variance and held-out errors, CSV of joint
+//! errors, PNG of the first shape components at ±2σ (thesis Fig 5-9) and of the skin-weight segmentation.
+
+use crate::default_model::ModelReport;
+use crate::preview::{self, Image, View};
+use bodykit_smpl::{Model, SmplError};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+/// One row per model and number of components.
+pub fn components_csv(reports: &[ModelReport]) -> String {
+    let mut s = String::from("model,components,explained_variance,heldout_explained_variance,heldout_mean_vertex_error_mm,heldout_max_vertex_error_mm\n");
+    for r in reports {
+        for (k, h) in r.held_out.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "{},{k},{:.6},{:.6},{:.4},{:.3}",
+                r.gender.as_str(),
+                r.explained[k],
+                h.explained,
+                h.mean * 1e3,
+                h.max * 1e3
+            );
+        }
+    }
+    s
+}
+
+/// One row per model: joint-regressor accuracy on held-out bodies.
+pub fn joints_csv(reports: &[ModelReport]) -> String {
+    let mut s = String::from("model,training_samples,heldout_samples,regressor_nonzeros,heldout_joint_error_mean_mm,heldout_joint_error_max_mm\n");
+    for r in reports {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{:.3},{:.3}",
+            r.gender.as_str(),
+            r.training_samples,
+            r.held_out_samples,
+            r.regressor_nnz,
+            r.joint_error_mean * 1e3,
+            r.joint_error_max * 1e3
+        );
+    }
+    s
+}
+
+/// Rest-pose body T̄ + B_S(β).
+fn shaped(model: &Model, betas: &[f64]) -> Vec<[f64; 3]> {
+    let nb = model.num_betas;
+    model
+        .v_template
+        .iter()
+        .enumerate()
+        .map(|(v, p)| std::array::from_fn(|c| p[c] + betas.iter().enumerate().map(|(b, x)| x * model.shapedirs[(3 * v + c) * nb + b]).sum::<f64>()))
+        .collect()
+}
+
+/// Framing shared by all panels: the template's bounding square with a margin.
+fn frame(model: &Model) -> (f64, f64, f64) {
+    let (lo, hi) = model.v_template.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| {
+        (std::array::from_fn(|c| lo[c].min(p[c])), std::array::from_fn(|c| hi[c].max(p[c])))
+    });
+    let half = 0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1]) * 1.2;
+    (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), half)
+}
+
+/// Rows: the first `rows` components; columns: −2σ, mean, +2σ (front view).
+pub fn components_figure(model: &Model, rows: usize, size: usize) -> Image {
+    let rows = rows.min(model.num_betas);
+    let grey = |_| [0.75, 0.75, 0.78];
+    let frame = frame(model);
+    let mut img = Image::new(3 * size, rows * size);
+    for k in 0..rows {
+        for (col, x) in [-2.0, 0.0, 2.0].into_iter().enumerate() {
+            let mut betas = vec![0.0; model.num_betas];
+            betas[k] = x;
+            let panel = preview::render(&shaped(model, &betas), &model.faces, &grey, View::Front, frame, size);
+            img.paste(&panel, col * size, k * size);
+        }
+    }
+    img
+}
+
+/// Front and back views coloured by each face's dominant joint (largest skin weight of its first vertex).
+pub fn segmentation_figure(model: &Model, size: usize) -> Image {
+    let k = model.num_joints();
+    let dominant: Vec<usize> = model
+        .weights
+        .chunks_exact(k)
+        .map(|row| (0..k).max_by(|&a, &b| row[a].total_cmp(&row[b])).unwrap_or(0))
+        .collect();
+    let color = |f: usize| preview::palette(dominant[model.faces[f][0] as usize]);
+    let frame = frame(model);
+    let mut img = Image::new(2 * size, size);
+    for (i, view) in [View::Front, View::Back].into_iter().enumerate() {
+        img.paste(&preview::render(&model.v_template, &model.faces, &color, view, frame, size), i * size, 0);
+    }
+    img
+}
+
+/// Writes `text` to `path` atomically.
+pub fn save_text(path: &Path, text: &str) -> Result<(), SmplError> {
+    bodykit_smpl::atomic::write_with(path, |mut w| {
+        w.write_all(text.as_bytes())?;
+        w.flush()
+    })
+}
+
+/// Writes `image` as PNG to `path` atomically.
+pub fn save_png(path: &Path, image: &Image) -> Result<(), SmplError> {
+    let mut png = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut png),
+        &image.rgb,
+        image.width as u32,
+        image.height as u32,
+        image::ExtendedColorType::Rgb8,
+    )
+    .map_err(|e| SmplError::format(path.display().to_string(), e.to_string()))?;
+    bodykit_smpl::atomic::write_with(path, |mut w| {
+        w.write_all(&png)?;
+        w.flush()
+    })
+}
