@@ -172,3 +172,114 @@ pub(crate) fn classify_cpu(buf: &mut RasterBuffers, input: &RasterInput, table: 
     buf.blocked = blocked;
 }
 
+
+/// The GPU version of [`classify_cpu`]: compute pipelines of `shaders/boundary.wgsl`.
+pub(crate) struct BoundaryPass {
+    edges: wgpu::ComputePipeline,
+    classify: wgpu::ComputePipeline,
+}
+
+/// Buffers and bind groups the boundary passes use; `verts`, `faces` and `edges` are written by the
+/// caller, `output` holds the packed per-pixel result (see the shader).
+pub(crate) struct BoundaryResources {
+    pub verts: wgpu::Buffer,
+    pub faces: wgpu::Buffer,
+    pub edges: wgpu::Buffer,
+    pub output: wgpu::Buffer,
+    params: wgpu::Buffer,
+    marks: wgpu::Buffer,
+    edges_bind_group: wgpu::BindGroup,
+    classify_bind_group: wgpu::BindGroup,
+    size: [u32; 2],
+}
+
+/// Workgroups along x of the edge dispatch (the y dimension takes the rest).
+const EDGE_GROUPS_X: u32 = 65535;
+const EDGE_GROUP_SIZE: u32 = 64;
+
+impl BoundaryPass {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let module = device.create_shader_module(wgpu::include_wgsl!("../../../shaders/boundary.wgsl"));
+        let pipeline = |entry| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        BoundaryPass { edges: pipeline("edges_main"), classify: pipeline("classify_main") }
+    }
+
+    /// Allocates marks, edge table (`edge_capacity` entries) and output for a `size` image, binding the
+    /// caller's vertex and face buffers and the raster pass's textures.
+    #[allow(clippy::too_many_arguments)]
+    pub fn resources(
+        &self,
+        device: &wgpu::Device,
+        verts: wgpu::Buffer,
+        faces: wgpu::Buffer,
+        edge_capacity: usize,
+        tri: &wgpu::TextureView,
+        bary_depth: &wgpu::TextureView,
+        size: [u32; 2],
+    ) -> BoundaryResources {
+        let pixels = size[0] as u64 * size[1] as u64;
+        let buffer = |label, bytes: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: bytes, usage, mapped_at_creation: false })
+        };
+        use wgpu::BufferUsages as U;
+        let edges = buffer("edges", 16 * edge_capacity.max(1) as u64, U::STORAGE | U::COPY_DST);
+        let marks = buffer("marks", 8 * pixels, U::STORAGE | U::COPY_DST);
+        let output = buffer("raster output", 24 * pixels, U::STORAGE | U::COPY_SRC);
+        let params = buffer("boundary params", 32, U::UNIFORM | U::COPY_DST);
+        let bind = |pipeline: &wgpu::ComputePipeline, bindings: &[u32]| {
+            let resource = |b| match b {
+                0 => params.as_entire_binding(),
+                1 => verts.as_entire_binding(),
+                2 => faces.as_entire_binding(),
+                3 => edges.as_entire_binding(),
+                4 => wgpu::BindingResource::TextureView(tri),
+                5 => wgpu::BindingResource::TextureView(bary_depth),
+                6 => marks.as_entire_binding(),
+                _ => output.as_entire_binding(),
+            };
+            let entries: Vec<_> =
+                bindings.iter().map(|&binding| wgpu::BindGroupEntry { binding, resource: resource(binding) }).collect();
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &entries,
+            })
+        };
+        let edges_bind_group = bind(&self.edges, &[0, 1, 2, 3, 4, 5, 6]);
+        let classify_bind_group = bind(&self.classify, &[0, 3, 4, 5, 6, 7]);
+        BoundaryResources { verts, faces, edges, output, params, marks, edges_bind_group, classify_bind_group, size }
+    }
+
+    /// Records: clear marks, mark visible silhouette edges, classify and pack every pixel.
+    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder, res: &BoundaryResources, num_edges: u32) {
+        encoder.clear_buffer(&res.marks, 0, None);
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        if num_edges > 0 {
+            let groups = num_edges.div_ceil(EDGE_GROUP_SIZE);
+            pass.set_pipeline(&self.edges);
+            pass.set_bind_group(0, &res.edges_bind_group, &[]);
+            pass.dispatch_workgroups(groups.min(EDGE_GROUPS_X), groups.div_ceil(EDGE_GROUPS_X), 1);
+        }
+        pass.set_pipeline(&self.classify);
+        pass.set_bind_group(0, &res.classify_bind_group, &[]);
+        pass.dispatch_workgroups(res.size[0].div_ceil(8), res.size[1].div_ceil(8), 1);
+    }
+}
+
+impl BoundaryResources {
+    /// Writes the uniform parameters for `num_edges` uploaded edges.
+    pub fn write_params(&self, queue: &wgpu::Queue, num_edges: u32) {
+        let [w, h] = self.size;
+        let words = [w, h, num_edges, EDGE_GROUPS_X, EDGE_DEPTH_TOLERANCE.to_bits(), 0, 0, 0];
+        queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&words));
+    }
+}

@@ -16,6 +16,7 @@ pub mod boundary;
 pub mod camera;
 pub mod deriv;
 pub mod error;
+pub mod gpu;
 pub mod image_ops;
 pub mod light;
 pub mod normals;
@@ -24,6 +25,7 @@ pub mod render;
 
 pub use camera::Camera;
 pub use error::DrError;
+pub use gpu::GpuContext;
 pub use image_ops::{gaussian_pyramid, Image, Normalization};
 pub use light::{Light, PointLight, SphericalHarmonics};
-pub use raster::{CpuRasterizer, PixelClass, RasterBuffers, RasterInput, Rasterizer};
+pub use raster::{CpuRasterizer, GpuRasterizer, PixelClass, RasterBuffers, RasterInput, Rasterizer};

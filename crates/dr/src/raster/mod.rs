@@ -10,9 +10,11 @@
 //! - faces using a vertex with z ≤ [`NEAR`] are rejected with [`DrError::BehindCamera`] (no clipping).
 
 mod cpu;
+mod gpu;
 pub mod meshes;
 
 pub use cpu::CpuRasterizer;
+pub use gpu::GpuRasterizer;
 
 use crate::DrError;
 

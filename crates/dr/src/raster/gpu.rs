@@ -1,0 +1,314 @@
+//! wgpu rasteriser: one render pass (`shaders/raster.wgsl`) writes triangle id, barycentrics and depth;
+//! the boundary compute passes ([`crate::boundary::BoundaryPass`]) mark occlusion boundaries, classify
+//! pixels and pack everything into one buffer that is read back. Pipelines are built once; buffers and
+//! textures are kept and reused while the image size and mesh capacity fit, and the edge table is
+//! rebuilt only when the faces change.
+
+use std::sync::{Arc, Mutex};
+
+use wgpu::util::DeviceExt;
+
+use super::{PixelClass, RasterBuffers, RasterInput, Rasterizer, NEAR};
+use crate::boundary::{BoundaryPass, BoundaryResources, EdgeTable};
+use crate::gpu::GpuContext;
+use crate::DrError;
+
+/// u32 words per pixel in the packed output: tri, b0, b1, b2, depth, meta.
+const WORDS_PER_PIXEL: usize = 6;
+
+const TRI_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+const BARY_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Rasteriser on a wgpu device (see [`crate::raster`] for the conventions it shares with the CPU one).
+pub struct GpuRasterizer {
+    ctx: Arc<GpuContext>,
+    pipeline: wgpu::RenderPipeline,
+    boundary: BoundaryPass,
+    frame: Mutex<Option<Frame>>,
+}
+
+impl GpuRasterizer {
+    /// Opens a headless device ([`DrError::NoAdapter`] if there is none) and builds the pipelines.
+    pub fn new() -> Result<Self, DrError> {
+        Self::with_context(Arc::new(GpuContext::new()?))
+    }
+
+    /// Builds the pipelines on an existing device.
+    pub fn with_context(ctx: Arc<GpuContext>) -> Result<Self, DrError> {
+        let (pipeline, boundary) = ctx.checked("building the raster pipelines", || {
+            let device = &ctx.device;
+            let module = device.create_shader_module(wgpu::include_wgsl!("../../../../shaders/raster.wgsl"));
+            let target = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
+            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("raster"),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Greater),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[target(TRI_FORMAT), target(BARY_DEPTH_FORMAT)],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            Ok((pipeline, BoundaryPass::new(device)))
+        })?;
+        Ok(GpuRasterizer { ctx, pipeline, boundary, frame: Mutex::new(None) })
+    }
+
+    /// The device this rasteriser runs on.
+    pub fn context(&self) -> &Arc<GpuContext> {
+        &self.ctx
+    }
+
+    /// Rejects inputs beyond the device limits before any GPU work.
+    fn check_limits(&self, input: &RasterInput) -> Result<(), DrError> {
+        let limits = self.ctx.device.limits();
+        let max = limits.max_texture_dimension_2d;
+        if input.width > max || input.height > max {
+            return Err(DrError::ImageSize { width: input.width, height: input.height, max });
+        }
+        let storage = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let pixels = input.width as u64 * input.height as u64;
+        for (what, found) in [
+            ("vertex buffer bytes", 12 * input.verts.len() as u64),
+            ("face buffer bytes", 12 * input.faces.len() as u64),
+            ("edge table bytes", 16 * 3 * input.faces.len() as u64),
+            ("output buffer bytes", 4 * WORDS_PER_PIXEL as u64 * pixels),
+        ] {
+            if found > storage {
+                return Err(DrError::TooLarge { what, found, limit: storage });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Rasterizer for GpuRasterizer {
+    fn rasterize(&self, input: &RasterInput) -> Result<RasterBuffers, DrError> {
+        input.validate()?;
+        self.check_limits(input)?;
+        let mut guard = self.frame.lock().unwrap_or_else(|e| e.into_inner());
+        let (w, h) = (input.width, input.height);
+        let fits = guard.as_ref().is_some_and(|f| f.fits(input));
+        let words = self.ctx.checked("rasterising", || {
+            if !fits {
+                *guard = Some(Frame::new(&self.ctx.device, self, input));
+            }
+            let frame = guard.as_mut().expect("frame was just created");
+            frame.upload(&self.ctx, input);
+            let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+            {
+                let clear = |view| {
+                    Some(wgpu::RenderPassColorAttachment {
+                        view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                    })
+                };
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("raster"),
+                    color_attachments: &[clear(&frame.tri_view), clear(&frame.bary_depth_view)],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &frame.depth_view,
+                        depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &frame.raster_bind_group, &[]);
+                pass.draw(0..3 * input.faces.len() as u32, 0..1);
+            }
+            self.boundary.encode(&mut encoder, &frame.boundary, frame.num_edges);
+            let bytes = (4 * WORDS_PER_PIXEL) as u64 * w as u64 * h as u64;
+            encoder.copy_buffer_to_buffer(&frame.boundary.output, 0, &frame.readback, 0, bytes);
+            self.ctx.queue.submit([encoder.finish()]);
+            read_back(&self.ctx, &frame.readback, bytes)
+        })?;
+        Ok(unpack(&words, w, h))
+    }
+}
+
+/// Maps `buffer`, waits for the GPU and copies its first `bytes` out as u32 words.
+fn read_back(ctx: &GpuContext, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>, DrError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, 0..bytes, move |r| drop(tx.send(r)));
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| DrError::Gpu(format!("waiting for the GPU: {e}")))?;
+    rx.recv()
+        .map_err(|e| DrError::Gpu(format!("mapping the readback buffer: {e}")))?
+        .map_err(|e| DrError::Gpu(format!("mapping the readback buffer: {e}")))?;
+    let words = {
+        let view = buffer
+            .get_mapped_range(0..bytes)
+            .map_err(|e| DrError::Gpu(format!("reading the readback buffer: {e}")))?;
+        bytemuck::cast_slice::<u8, u32>(&view).to_vec()
+    };
+    buffer.unmap();
+    Ok(words)
+}
+
+/// Splits the packed `[tri, b0, b1, b2, depth, meta]` words into [`RasterBuffers`].
+fn unpack(words: &[u32], width: u32, height: u32) -> RasterBuffers {
+    let n = width as usize * height as usize;
+    let mut buf = RasterBuffers {
+        width,
+        height,
+        tri_id: Vec::with_capacity(n),
+        bary: Vec::with_capacity(n),
+        depth: Vec::with_capacity(n),
+        boundary: Vec::with_capacity(n),
+        class: Vec::with_capacity(n),
+        blocked: Vec::with_capacity(n),
+    };
+    for px in words.chunks_exact(WORDS_PER_PIXEL) {
+        let meta = px[5];
+        buf.tri_id.push(px[0]);
+        buf.bary.push([1, 2, 3].map(|k| f32::from_bits(px[k])));
+        buf.depth.push(f32::from_bits(px[4]));
+        buf.boundary.push((meta & 1) as u8);
+        buf.class.push(PixelClass::from_bits((meta >> 1) & 3));
+        buf.blocked.push((meta >> 3) as u8 & 0xf);
+    }
+    buf
+}
+
+/// GPU resources for one image size and mesh capacity, reused across calls.
+struct Frame {
+    width: u32,
+    height: u32,
+    vert_capacity: usize,
+    face_capacity: usize,
+    tri_view: wgpu::TextureView,
+    bary_depth_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    raster_bind_group: wgpu::BindGroup,
+    boundary: BoundaryResources,
+    readback: wgpu::Buffer,
+    /// Faces whose edge table is uploaded, and its length.
+    faces: Vec<[u32; 3]>,
+    num_edges: u32,
+}
+
+impl Frame {
+    fn new(device: &wgpu::Device, raster: &GpuRasterizer, input: &RasterInput) -> Self {
+        let (width, height) = (input.width, input.height);
+        // Grow mesh capacity geometrically so slowly growing meshes do not reallocate every call.
+        let vert_capacity = input.verts.len().next_power_of_two().max(16);
+        let face_capacity = input.faces.len().next_power_of_two().max(16);
+        let texture = |label, format, usage| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        let sampled = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+        let tri_view = texture("tri_id", TRI_FORMAT, sampled);
+        let bary_depth_view = texture("bary_depth", BARY_DEPTH_FORMAT, sampled);
+        let depth_view = texture("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let storage = |label, bytes: usize| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let verts = storage("verts", 12 * vert_capacity);
+        let faces = storage("faces", 12 * face_capacity);
+        let params = [width as f32, height as f32, NEAR, 0.0];
+        let raster_params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("raster params"),
+            contents: bytemuck::cast_slice(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+        let raster_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("raster"),
+            layout: &raster.pipeline.get_bind_group_layout(0),
+            entries: &[
+                entry(0, raster_params.as_entire_binding()),
+                entry(1, verts.as_entire_binding()),
+                entry(2, faces.as_entire_binding()),
+            ],
+        });
+        let pixels = width as usize * height as usize;
+        let boundary = raster.boundary.resources(
+            device,
+            verts,
+            faces,
+            3 * face_capacity,
+            &tri_view,
+            &bary_depth_view,
+            [width, height],
+        );
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: (4 * WORDS_PER_PIXEL * pixels) as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Frame {
+            width,
+            height,
+            vert_capacity,
+            face_capacity,
+            tri_view,
+            bary_depth_view,
+            depth_view,
+            raster_bind_group,
+            boundary,
+            readback,
+            faces: Vec::new(),
+            num_edges: 0,
+        }
+    }
+
+    fn fits(&self, input: &RasterInput) -> bool {
+        (self.width, self.height) == (input.width, input.height)
+            && input.verts.len() <= self.vert_capacity
+            && input.faces.len() <= self.face_capacity
+    }
+
+    /// Writes the vertices and, when the faces changed, the faces and their edge table.
+    fn upload(&mut self, ctx: &GpuContext, input: &RasterInput) {
+        ctx.queue.write_buffer(&self.boundary.verts, 0, bytemuck::cast_slice(input.verts));
+        if self.faces != input.faces {
+            let table = EdgeTable::new(input.faces);
+            ctx.queue.write_buffer(&self.boundary.faces, 0, bytemuck::cast_slice(input.faces));
+            ctx.queue.write_buffer(&self.boundary.edges, 0, bytemuck::cast_slice(&table.edges));
+            self.faces = input.faces.to_vec();
+            self.num_edges = table.edges.len() as u32;
+            self.boundary.write_params(&ctx.queue, self.num_edges);
+        }
+    }
+}
