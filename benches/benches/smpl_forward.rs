@@ -1,0 +1,104 @@
+//! SMPL forward pass and pose Jacobian on a full-size model (6890 vertices, 24 joints,
+//! 10 betas, 207 pose blend shapes, 4 influences per vertex) with random dense blend shapes.
+//! `BODYKIT_BENCH_MODEL=path.npz` benchmarks that model file instead (bench/peers/smplx_forward.py
+//! uses it to time bodykit and smplx on the same model).
+
+use bodykit_smpl::layout::SMPL_JOINT_NAMES;
+use bodykit_smpl::{BatchModel, Gender, Model, Skinning};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+const SMPL_PARENTS: [usize; 24] = [0, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21];
+
+/// Uniform numbers in [-1, 1) from a xorshift generator (benchmark data only).
+struct Noise(u64);
+
+impl Noise {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        2.0 * (self.0 >> 11) as f64 / (1u64 << 53) as f64 - 1.0
+    }
+}
+
+fn synthetic_model() -> Model {
+    let (n, k, nb) = (6890, 24, 10);
+    let mut rng = Noise(0x5eed);
+    let v_template: Vec<[f64; 3]> = (0..n).map(|_| [rng.next() * 0.4, rng.next() * 0.9, rng.next() * 0.2]).collect();
+    let mut weights = vec![0.0; n * k];
+    for v in 0..n {
+        let first = (v * k) / n;
+        let mut sum = 0.0;
+        for i in 0..4 {
+            let w = 1.0 + rng.next();
+            weights[v * k + (first + i * 5) % k] += w;
+            sum += w;
+        }
+        weights[v * k..(v + 1) * k].iter_mut().for_each(|w| *w /= sum);
+    }
+    let model = Model {
+        faces: (0..n as u32 - 2).step_by(2).map(|i| [i, i + 1, i + 2]).collect(),
+        shapedirs: (0..3 * n * nb).map(|_| 0.01 * rng.next()).collect(),
+        num_betas: nb,
+        posedirs: (0..3 * n * 9 * (k - 1)).map(|_| 0.001 * rng.next()).collect(),
+        j_regressor: (0..k).map(|j| (0..20).map(|i| (((j * 283 + i * 37) % n) as u32, 0.05)).collect()).collect(),
+        weights,
+        parents: SMPL_PARENTS.iter().enumerate().map(|(j, &p)| (j > 0).then_some(p)).collect(),
+        joint_names: SMPL_JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+        gender: Gender::Neutral,
+        source: "synthetic benchmark model".into(),
+        v_template,
+    };
+    model.validate().expect("synthetic model is valid");
+    model
+}
+
+fn bench_model() -> Model {
+    match std::env::var("BODYKIT_BENCH_MODEL") {
+        Ok(path) => Model::load(&path).expect("BODYKIT_BENCH_MODEL loads"),
+        Err(_) => synthetic_model(),
+    }
+}
+
+fn forward_batches(c: &mut Criterion) {
+    let model = bench_model();
+    let k3 = 3 * model.num_joints();
+    let nb = model.num_betas.min(10);
+    let batch = BatchModel::<f32>::new(&model);
+    let mut group = c.benchmark_group("smpl_forward_f32");
+    group.sample_size(10);
+    for b in [1usize, 16, 256, 1024] {
+        let mut rng = Noise(b as u64 + 1);
+        let betas: Vec<f64> = (0..b * nb).map(|_| 2.0 * rng.next()).collect();
+        let poses: Vec<f64> = (0..b * k3).map(|_| 0.5 * rng.next()).collect();
+        let trans: Vec<f64> = (0..b * 3).map(|_| rng.next()).collect();
+        group.throughput(Throughput::Elements(b as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(b), &b, |bench, _| {
+            bench.iter(|| batch.forward(&betas, nb, &poses, &trans, Skinning::Lbs).unwrap())
+        });
+    }
+    group.finish();
+}
+
+fn pose_jacobian(c: &mut Criterion) {
+    let model = bench_model();
+    let mut rng = Noise(99);
+    let betas: Vec<f64> = (0..model.num_betas.min(10)).map(|_| rng.next()).collect();
+    let pose: Vec<f64> = (0..3 * model.num_joints()).map(|_| 0.5 * rng.next()).collect();
+    let mut group = c.benchmark_group("smpl_jacobian_f64");
+    group.sample_size(20);
+    group.bench_function("all_vertices", |b| {
+        b.iter(|| model.forward_jacobian(&betas, &pose, [0.0; 3], None).unwrap())
+    });
+    let markers: Vec<u32> = (0..41).map(|i| (i * 167) as u32).collect();
+    group.bench_function("41_vertices", |b| {
+        b.iter(|| model.forward_jacobian(&betas, &pose, [0.0; 3], Some(&markers)).unwrap())
+    });
+    group.bench_function("forward_single_body", |b| {
+        b.iter(|| model.forward(&betas, &pose, [0.0; 3], Skinning::Lbs).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, forward_batches, pose_jacobian);
+criterion_main!(benches);
