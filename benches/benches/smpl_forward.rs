@@ -7,7 +7,9 @@ use bodykit_smpl::layout::SMPL_JOINT_NAMES;
 use bodykit_smpl::{BatchModel, Gender, Model, Skinning};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
-const SMPL_PARENTS: [usize; 24] = [0, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21];
+const SMPL_PARENTS: [usize; 24] = [
+    0, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
+];
 
 /// Uniform numbers in [-1, 1) from a xorshift generator (benchmark data only).
 struct Noise(u64);
@@ -24,7 +26,9 @@ impl Noise {
 fn synthetic_model() -> Model {
     let (n, k, nb) = (6890, 24, 10);
     let mut rng = Noise(0x5eed);
-    let v_template: Vec<[f64; 3]> = (0..n).map(|_| [rng.next() * 0.4, rng.next() * 0.9, rng.next() * 0.2]).collect();
+    let v_template: Vec<[f64; 3]> = (0..n)
+        .map(|_| [rng.next() * 0.4, rng.next() * 0.9, rng.next() * 0.2])
+        .collect();
     let mut weights = vec![0.0; n * k];
     for v in 0..n {
         let first = (v * k) / n;
@@ -34,16 +38,33 @@ fn synthetic_model() -> Model {
             weights[v * k + (first + i * 5) % k] += w;
             sum += w;
         }
-        weights[v * k..(v + 1) * k].iter_mut().for_each(|w| *w /= sum);
+        weights[v * k..(v + 1) * k]
+            .iter_mut()
+            .for_each(|w| *w /= sum);
     }
     let model = Model {
-        faces: (0..n as u32 - 2).step_by(2).map(|i| [i, i + 1, i + 2]).collect(),
+        faces: (0..n as u32 - 2)
+            .step_by(2)
+            .map(|i| [i, i + 1, i + 2])
+            .collect(),
         shapedirs: (0..3 * n * nb).map(|_| 0.01 * rng.next()).collect(),
         num_betas: nb,
-        posedirs: (0..3 * n * 9 * (k - 1)).map(|_| 0.001 * rng.next()).collect(),
-        j_regressor: (0..k).map(|j| (0..20).map(|i| (((j * 283 + i * 37) % n) as u32, 0.05)).collect()).collect(),
+        posedirs: (0..3 * n * 9 * (k - 1))
+            .map(|_| 0.001 * rng.next())
+            .collect(),
+        j_regressor: (0..k)
+            .map(|j| {
+                (0..20)
+                    .map(|i| (((j * 283 + i * 37) % n) as u32, 0.05))
+                    .collect()
+            })
+            .collect(),
         weights,
-        parents: SMPL_PARENTS.iter().enumerate().map(|(j, &p)| (j > 0).then_some(p)).collect(),
+        parents: SMPL_PARENTS
+            .iter()
+            .enumerate()
+            .map(|(j, &p)| (j > 0).then_some(p))
+            .collect(),
         joint_names: SMPL_JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
         gender: Gender::Neutral,
         source: "synthetic benchmark model".into(),
@@ -74,7 +95,11 @@ fn forward_batches(c: &mut Criterion) {
         let trans: Vec<f64> = (0..b * 3).map(|_| rng.next()).collect();
         group.throughput(Throughput::Elements(b as u64));
         group.bench_with_input(BenchmarkId::from_parameter(b), &b, |bench, _| {
-            bench.iter(|| batch.forward(&betas, nb, &poses, &trans, Skinning::Lbs).unwrap())
+            bench.iter(|| {
+                batch
+                    .forward(&betas, nb, &poses, &trans, Skinning::Lbs)
+                    .unwrap()
+            })
         });
     }
     group.finish();
@@ -84,18 +109,32 @@ fn pose_jacobian(c: &mut Criterion) {
     let model = bench_model();
     let mut rng = Noise(99);
     let betas: Vec<f64> = (0..model.num_betas.min(10)).map(|_| rng.next()).collect();
-    let pose: Vec<f64> = (0..3 * model.num_joints()).map(|_| 0.5 * rng.next()).collect();
+    let pose: Vec<f64> = (0..3 * model.num_joints())
+        .map(|_| 0.5 * rng.next())
+        .collect();
     let mut group = c.benchmark_group("smpl_jacobian_f64");
     group.sample_size(20);
     group.bench_function("all_vertices", |b| {
-        b.iter(|| model.forward_jacobian(&betas, &pose, [0.0; 3], None).unwrap())
+        b.iter(|| {
+            model
+                .forward_jacobian(&betas, &pose, [0.0; 3], None)
+                .unwrap()
+        })
     });
     let markers: Vec<u32> = (0..41).map(|i| (i * 167) as u32).collect();
     group.bench_function("41_vertices", |b| {
-        b.iter(|| model.forward_jacobian(&betas, &pose, [0.0; 3], Some(&markers)).unwrap())
+        b.iter(|| {
+            model
+                .forward_jacobian(&betas, &pose, [0.0; 3], Some(&markers))
+                .unwrap()
+        })
     });
     group.bench_function("forward_single_body", |b| {
-        b.iter(|| model.forward(&betas, &pose, [0.0; 3], Skinning::Lbs).unwrap())
+        b.iter(|| {
+            model
+                .forward(&betas, &pose, [0.0; 3], Skinning::Lbs)
+                .unwrap()
+        })
     });
     group.finish();
 }

@@ -38,7 +38,11 @@ pub fn shape_str(shape: &[usize]) -> String {
         [n] => format!("({n},)"),
         _ => format!(
             "({})",
-            shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     }
 }
@@ -73,10 +77,15 @@ pub fn decode_array(
         .ok_or_else(|| "array shape overflows".to_string())?;
     let size: usize = code.get(1..).and_then(|s| s.parse().ok()).unwrap_or(0);
     let kind = code.as_bytes().first().copied().unwrap_or(b'?');
-    if !matches!((kind, size), (b'f', 4 | 8) | (b'i' | b'u', 1 | 2 | 4 | 8) | (b'b', 1)) {
+    if !matches!(
+        (kind, size),
+        (b'f', 4 | 8) | (b'i' | b'u', 1 | 2 | 4 | 8) | (b'b', 1)
+    ) {
         return Err(format!("unsupported dtype `{descr}`"));
     }
-    let expected = count.checked_mul(size).ok_or_else(|| "array size overflows".to_string())?;
+    let expected = count
+        .checked_mul(size)
+        .ok_or_else(|| "array size overflows".to_string())?;
     if raw.len() != expected {
         return Err(format!(
             "declared shape {} of {descr} needs {expected} bytes, found {}",
@@ -131,4 +140,3 @@ fn fortran_to_c(data: &[f64], shape: &[usize]) -> Vec<f64> {
     }
     out
 }
-

@@ -109,12 +109,18 @@ impl<'a, T: Real> BatchModel<'a, T> {
             for (i, rig) in rigs.iter().enumerate() {
                 for (j, p) in rig.world_trans.iter().enumerate() {
                     for d in 0..3 {
-                        joints[((start + i) * k + j) * 3 + d] = T::from_f64(p[d] + trans[(start + i) * 3 + d]);
+                        joints[((start + i) * k + j) * 3 + d] =
+                            T::from_f64(p[d] + trans[(start + i) * 3 + d]);
                     }
                 }
             }
             let rest = &mut rest[..c * 3 * n];
-            self.rest_meshes(&rigs, &betas[start * num_betas..(start + c) * num_betas], num_betas, rest);
+            self.rest_meshes(
+                &rigs,
+                &betas[start * num_betas..(start + c) * num_betas],
+                num_betas,
+                rest,
+            );
             let out = &mut vertices[start * 3 * n..(start + c) * 3 * n];
             let tr = &trans[start * 3..(start + c) * 3];
             match skinning {
@@ -125,18 +131,35 @@ impl<'a, T: Real> BatchModel<'a, T> {
         Ok(BatchOutput { vertices, joints })
     }
 
-    fn check(&self, betas: &[f64], nbu: usize, poses: &[f64], trans: &[f64], b: usize) -> Result<(), SmplError> {
+    fn check(
+        &self,
+        betas: &[f64],
+        nbu: usize,
+        poses: &[f64],
+        trans: &[f64],
+        b: usize,
+    ) -> Result<(), SmplError> {
         let m = self.model;
         let k = m.num_joints();
-        let shape = |key: &str, exp: String, found: String| Err(SmplError::shape("parameters", key, exp, found));
+        let shape = |key: &str, exp: String, found: String| {
+            Err(SmplError::shape("parameters", key, exp, found))
+        };
         if trans.len() % 3 != 0 {
             return shape("trans", "(B, 3)".into(), format!("{} values", trans.len()));
         }
         if nbu > m.num_betas || betas.len() != b * nbu {
-            return shape("betas", format!("({b}, <= {})", m.num_betas), format!("{} values of width {nbu}", betas.len()));
+            return shape(
+                "betas",
+                format!("({b}, <= {})", m.num_betas),
+                format!("{} values of width {nbu}", betas.len()),
+            );
         }
         if poses.len() != b * 3 * k {
-            return shape("poses", format!("({b}, {})", 3 * k), format!("{} values", poses.len()));
+            return shape(
+                "poses",
+                format!("({b}, {})", 3 * k),
+                format!("{} values", poses.len()),
+            );
         }
         check_finite("parameters", "betas", betas.iter())?;
         check_finite("parameters", "poses", poses.iter())?;
@@ -196,7 +219,9 @@ impl<'a, T: Real> BatchModel<'a, T> {
             .zip(rest.par_chunks(3 * n))
             .zip(blended.par_chunks(12 * n))
             .zip(trans.par_chunks(3))
-            .for_each(|(((out, p), m), t)| apply_blended(n, m, p, [t[0], t[1], t[2]].map(T::from_f64), out));
+            .for_each(|(((out, p), m), t)| {
+                apply_blended(n, m, p, [t[0], t[1], t[2]].map(T::from_f64), out)
+            });
     }
 
     /// DQBS per vertex over the sparse influences.
@@ -207,10 +232,16 @@ impl<'a, T: Real> BatchModel<'a, T> {
             .zip(rigs.par_iter())
             .zip(trans.par_chunks(3))
             .for_each(|(((out, p), rig), t)| {
-                let dq: Vec<dqbs::DualQuat<T>> =
-                    rel_dual_quats(rig).iter().map(|q| q.map(T::from_f64)).collect();
+                let dq: Vec<dqbs::DualQuat<T>> = rel_dual_quats(rig)
+                    .iter()
+                    .map(|q| q.map(T::from_f64))
+                    .collect();
                 for v in 0..n {
-                    let q = dqbs::skin_vertex(self.influences.of(v), &dq, [p[v], p[n + v], p[2 * n + v]]);
+                    let q = dqbs::skin_vertex(
+                        self.influences.of(v),
+                        &dq,
+                        [p[v], p[n + v], p[2 * n + v]],
+                    );
                     for d in 0..3 {
                         out[3 * v + d] = q[d] + T::from_f64(t[d]);
                     }

@@ -59,5 +59,7 @@ impl<T: Real> BlendData<'_, T> {
 }
 
 fn dot<T: Real>(a: &[T], b: &[T]) -> T {
-    a.iter().zip(b).fold(T::zero_impl(), |acc, (&x, &y)| acc + x * y)
+    a.iter()
+        .zip(b)
+        .fold(T::zero_impl(), |acc, (&x, &y)| acc + x * y)
 }

@@ -55,7 +55,11 @@ impl SmplError {
     }
 
     /// Shorthand for [`SmplError::Value`].
-    pub fn value(file: impl Into<String>, key: impl Into<String>, message: impl Into<String>) -> Self {
+    pub fn value(
+        file: impl Into<String>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
         SmplError::Value {
             file: file.into(),
             key: key.into(),

@@ -99,13 +99,21 @@ impl Model {
                     .filter(|(_, &w)| w != 0.0)
                     .map(|(j, &w)| (j as u32, w))
                     .collect();
-                add_t(lbs::skin_vertex(&influences, &g, data.rest_vertex(v, betas, &feats)), trans)
+                add_t(
+                    lbs::skin_vertex(&influences, &g, data.rest_vertex(v, betas, &feats)),
+                    trans,
+                )
             })
             .collect())
     }
 
     /// Checks parameter lengths (|β| ≤ num_betas, |θ| = 3K) and finiteness.
-    pub fn check_params(&self, betas: &[f64], pose: &[f64], trans: &[f64; 3]) -> Result<(), SmplError> {
+    pub fn check_params(
+        &self,
+        betas: &[f64],
+        pose: &[f64],
+        trans: &[f64; 3],
+    ) -> Result<(), SmplError> {
         if betas.len() > self.num_betas {
             return Err(SmplError::shape(
                 "parameters",
@@ -118,7 +126,11 @@ impl Model {
             return Err(SmplError::shape(
                 "parameters",
                 "pose",
-                format!("({},) = 3 x {} joints", 3 * self.num_joints(), self.num_joints()),
+                format!(
+                    "({},) = 3 x {} joints",
+                    3 * self.num_joints(),
+                    self.num_joints()
+                ),
                 format!("({},)", pose.len()),
             ));
         }
@@ -175,7 +187,9 @@ impl Model {
         Output {
             vertices,
             joints: rig.world_trans.iter().map(|&j| add_t(j, trans)).collect(),
-            transforms: (0..self.num_joints()).map(|k| rig.rel_transform(k)).collect(),
+            transforms: (0..self.num_joints())
+                .map(|k| rig.rel_transform(k))
+                .collect(),
             rest_vertices,
         }
     }

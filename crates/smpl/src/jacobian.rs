@@ -77,7 +77,16 @@ impl Model {
                     let v = v as usize;
                     *rest = data.rest_vertex(v, betas, &feats);
                     *posed = self.vertex_rows(
-                        v, *rest, betas, trans, &rig.world_trans, &g, &rates, sub_p, sub_w, rows,
+                        v,
+                        *rest,
+                        betas,
+                        trans,
+                        &rig.world_trans,
+                        &g,
+                        &rates,
+                        sub_p,
+                        sub_w,
+                        rows,
                     );
                 },
             );
@@ -102,7 +111,9 @@ impl Model {
                 let u = [jl[0][c], jl[1][c], jl[2][c]];
                 om[c] = mat_vec(&parent_rot, u);
                 let d = mat_mul(&skew(u), &rig.local[j]);
-                dl[c] = [d[0][0], d[0][1], d[0][2], d[1][0], d[1][1], d[1][2], d[2][0], d[2][1], d[2][2]];
+                dl[c] = [
+                    d[0][0], d[0][1], d[0][2], d[1][0], d[1][1], d[1][2], d[2][0], d[2][1], d[2][2],
+                ];
             }
             omega.push(om);
             d_local.push(dl);
@@ -117,7 +128,8 @@ impl Model {
                         let mut d = [0.0; 3];
                         for &(v, w) in row {
                             for (c, dc) in d.iter_mut().enumerate() {
-                                *dc += w * self.shapedirs[(3 * v as usize + c) * self.num_betas + b];
+                                *dc +=
+                                    w * self.shapedirs[(3 * v as usize + c) * self.num_betas + b];
                             }
                         }
                         d
@@ -228,7 +240,11 @@ impl Model {
                 for r in 0..3 {
                     let pd = &self.posedirs[(3 * v + r) * npf + 9 * (j - 1)..][..9];
                     for c in 0..3 {
-                        q[c][r] = pd.iter().zip(&rates.d_local[j][c]).map(|(a, b)| a * b).sum();
+                        q[c][r] = pd
+                            .iter()
+                            .zip(&rates.d_local[j][c])
+                            .map(|(a, b)| a * b)
+                            .sum();
                     }
                 }
             }
@@ -244,6 +260,10 @@ impl Model {
         for c in 0..3 {
             rows[c * ncols + nb + 3 * k + c] = 1.0;
         }
-        [posed[0] + trans[0], posed[1] + trans[1], posed[2] + trans[2]]
+        [
+            posed[0] + trans[0],
+            posed[1] + trans[1],
+            posed[2] + trans[2],
+        ]
     }
 }

@@ -8,10 +8,30 @@ use crate::model::{Gender, Model};
 
 /// SMPL's 24 joint names, root first.
 pub const SMPL_JOINT_NAMES: [&str; 24] = [
-    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle",
-    "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar", "right_collar", "head",
-    "left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist",
-    "left_hand", "right_hand",
+    "pelvis",
+    "left_hip",
+    "right_hip",
+    "spine1",
+    "left_knee",
+    "right_knee",
+    "spine2",
+    "left_ankle",
+    "right_ankle",
+    "spine3",
+    "left_foot",
+    "right_foot",
+    "neck",
+    "left_collar",
+    "right_collar",
+    "head",
+    "left_shoulder",
+    "right_shoulder",
+    "left_elbow",
+    "right_elbow",
+    "left_wrist",
+    "right_wrist",
+    "left_hand",
+    "right_hand",
 ];
 
 /// SMPL+H finger chains (15 per hand after the 22 body joints), in AMASS order.
@@ -22,7 +42,10 @@ pub fn default_joint_names(k: usize) -> Vec<String> {
     match k {
         24 => SMPL_JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
         52 => {
-            let mut names: Vec<String> = SMPL_JOINT_NAMES[..22].iter().map(|s| s.to_string()).collect();
+            let mut names: Vec<String> = SMPL_JOINT_NAMES[..22]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
             for side in ["left", "right"] {
                 for finger in SMPLH_FINGERS {
                     for link in 1..=3 {
@@ -59,17 +82,27 @@ pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<
     let array = |key: &str| -> Result<&Array, SmplError> {
         match get(key)? {
             Field::Array(a) => Ok(a),
-            other => Err(SmplError::shape(file, key, "a dense numeric array", other.describe())),
+            other => Err(SmplError::shape(
+                file,
+                key,
+                "a dense numeric array",
+                other.describe(),
+            )),
         }
     };
-    let expect = |key: &str, a: &Array, dims: &[Option<usize>], text: &str| -> Result<(), SmplError> {
-        let ok = a.shape.len() == dims.len() && a.shape.iter().zip(dims).all(|(&s, d)| d.is_none_or(|d| d == s));
-        if ok {
-            Ok(())
-        } else {
-            Err(SmplError::shape(file, key, text, a.shape_str()))
-        }
-    };
+    let expect =
+        |key: &str, a: &Array, dims: &[Option<usize>], text: &str| -> Result<(), SmplError> {
+            let ok = a.shape.len() == dims.len()
+                && a.shape
+                    .iter()
+                    .zip(dims)
+                    .all(|(&s, d)| d.is_none_or(|d| d == s));
+            if ok {
+                Ok(())
+            } else {
+                Err(SmplError::shape(file, key, text, a.shape_str()))
+            }
+        };
 
     let vt = array("v_template")?;
     expect("v_template", vt, &[None, Some(3)], "(N, 3)")?;
@@ -82,17 +115,32 @@ pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<
     let f = array("f")?;
     expect("f", f, &[None, Some(3)], "(F, 3)")?;
     let sd = array("shapedirs")?;
-    expect("shapedirs", sd, &[Some(n), Some(3), None], &format!("({n}, 3, num_betas)"))?;
+    expect(
+        "shapedirs",
+        sd,
+        &[Some(n), Some(3), None],
+        &format!("({n}, 3, num_betas)"),
+    )?;
     let pd = array("posedirs")?;
     let npf = 9 * k.saturating_sub(1);
-    expect("posedirs", pd, &[Some(n), Some(3), Some(npf)], &format!("({n}, 3, {npf}) for {k} joints"))?;
+    expect(
+        "posedirs",
+        pd,
+        &[Some(n), Some(3), Some(npf)],
+        &format!("({n}, 3, {npf}) for {k} joints"),
+    )?;
     let w = array("weights")?;
     expect("weights", w, &[Some(n), Some(k)], &format!("({n}, {k})"))?;
 
     let j_regressor = match get("J_regressor")? {
         Field::Sparse(m) => {
             if m.shape != (k, n) {
-                return Err(SmplError::shape(file, "J_regressor", format!("({k}, {n})"), format!("({}, {})", m.shape.0, m.shape.1)));
+                return Err(SmplError::shape(
+                    file,
+                    "J_regressor",
+                    format!("({k}, {n})"),
+                    format!("({}, {})", m.shape.0, m.shape.1),
+                ));
             }
             let mut rows = vec![Vec::new(); k];
             for col in 0..n {
@@ -105,13 +153,31 @@ pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<
             rows
         }
         Field::Array(a) => {
-            expect("J_regressor", a, &[Some(k), Some(n)], &format!("({k}, {n})"))?;
+            expect(
+                "J_regressor",
+                a,
+                &[Some(k), Some(n)],
+                &format!("({k}, {n})"),
+            )?;
             a.data
                 .chunks_exact(n)
-                .map(|row| row.iter().enumerate().filter(|(_, &x)| x != 0.0).map(|(v, &x)| (v as u32, x)).collect())
+                .map(|row| {
+                    row.iter()
+                        .enumerate()
+                        .filter(|(_, &x)| x != 0.0)
+                        .map(|(v, &x)| (v as u32, x))
+                        .collect()
+                })
                 .collect()
         }
-        other => return Err(SmplError::shape(file, "J_regressor", format!("({k}, {n})"), other.describe())),
+        other => {
+            return Err(SmplError::shape(
+                file,
+                "J_regressor",
+                format!("({k}, {n})"),
+                other.describe(),
+            ))
+        }
     };
 
     let faces = f
@@ -122,7 +188,11 @@ pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<
                 if x >= 0.0 && x < n as f64 && x.fract() == 0.0 {
                     Ok(x as u32)
                 } else {
-                    Err(SmplError::value(file, "f", format!("face index {x} is not a vertex index < {n}")))
+                    Err(SmplError::value(
+                        file,
+                        "f",
+                        format!("face index {x} is not a vertex index < {n}"),
+                    ))
                 }
             };
             Ok([idx(c[0])?, idx(c[1])?, idx(c[2])?])
@@ -132,17 +202,29 @@ pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<
     let joint_names = match fields.get("joint_names") {
         Some(Field::Text(t)) if t.len() == k => t.clone(),
         Some(Field::Text(t)) => {
-            return Err(SmplError::shape(file, "joint_names", format!("({k},)"), format!("({},)", t.len())))
+            return Err(SmplError::shape(
+                file,
+                "joint_names",
+                format!("({k},)"),
+                format!("({},)", t.len()),
+            ))
         }
         _ => default_joint_names(k),
     };
     let gender = match fields.get("gender") {
-        Some(Field::Text(t)) => t.first().and_then(|g| Gender::parse(g)).unwrap_or_else(|| gender_from_name(file)),
+        Some(Field::Text(t)) => t
+            .first()
+            .and_then(|g| Gender::parse(g))
+            .unwrap_or_else(|| gender_from_name(file)),
         _ => gender_from_name(file),
     };
 
     let model = Model {
-        v_template: vt.data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        v_template: vt
+            .data
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect(),
         faces,
         shapedirs: sd.data.clone(),
         num_betas: sd.shape[2],
@@ -163,7 +245,11 @@ fn parents_from_kintree(kt: &Array, file: &str) -> Result<Vec<Option<usize>>, Sm
     let k = kt.shape[1];
     let (par, ids) = kt.data.split_at(k);
     if ids.iter().enumerate().any(|(i, &x)| x != i as f64) {
-        return Err(SmplError::value(file, "kintree_table", "row 1 must list the joints 0..K in order"));
+        return Err(SmplError::value(
+            file,
+            "kintree_table",
+            "row 1 must list the joints 0..K in order",
+        ));
     }
     par.iter()
         .enumerate()
@@ -172,12 +258,20 @@ fn parents_from_kintree(kt: &Array, file: &str) -> Result<Vec<Option<usize>>, Sm
                 if p == -1.0 || p == 4294967295.0 {
                     Ok(None)
                 } else {
-                    Err(SmplError::value(file, "kintree_table", format!("root parent is {p}, expected 4294967295 or -1")))
+                    Err(SmplError::value(
+                        file,
+                        "kintree_table",
+                        format!("root parent is {p}, expected 4294967295 or -1"),
+                    ))
                 }
             } else if p >= 0.0 && p < j as f64 && p.fract() == 0.0 {
                 Ok(Some(p as usize))
             } else {
-                Err(SmplError::value(file, "kintree_table", format!("joint {j} has parent {p}; need an index < {j}")))
+                Err(SmplError::value(
+                    file,
+                    "kintree_table",
+                    format!("joint {j} has parent {p}; need an index < {j}"),
+                ))
             }
         })
         .collect()

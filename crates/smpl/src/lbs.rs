@@ -7,7 +7,11 @@ pub type Affine<T> = [T; 12];
 
 /// Blends the transforms of a vertex's influences and applies the result to `p`.
 #[inline]
-pub fn skin_vertex<T: Real>(influences: &[(u32, T)], transforms: &[Affine<T>], p: [T; 3]) -> [T; 3] {
+pub fn skin_vertex<T: Real>(
+    influences: &[(u32, T)],
+    transforms: &[Affine<T>],
+    p: [T; 3],
+) -> [T; 3] {
     let m = blend(influences, transforms);
     apply(&m, p)
 }

@@ -106,7 +106,12 @@ impl Model {
             }
         };
         expect_len("shapedirs", self.shapedirs.len(), 3 * n, self.num_betas)?;
-        expect_len("posedirs", self.posedirs.len(), 3 * n, self.num_pose_features())?;
+        expect_len(
+            "posedirs",
+            self.posedirs.len(),
+            3 * n,
+            self.num_pose_features(),
+        )?;
         expect_len("weights", self.weights.len(), n, k)?;
         if self.j_regressor.len() != k {
             return Err(SmplError::shape(

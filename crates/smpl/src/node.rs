@@ -16,7 +16,11 @@ pub struct BodyNode<'a> {
 
 impl<'a> BodyNode<'a> {
     /// A node over the first `num_betas` shape components and the given vertex subset.
-    pub fn new(model: &'a Model, num_betas: usize, vertices: Option<Vec<u32>>) -> Result<Self, SmplError> {
+    pub fn new(
+        model: &'a Model,
+        num_betas: usize,
+        vertices: Option<Vec<u32>>,
+    ) -> Result<Self, SmplError> {
         if num_betas > model.num_betas {
             return Err(SmplError::shape(
                 &model.source,
@@ -27,7 +31,11 @@ impl<'a> BodyNode<'a> {
         }
         let n = model.num_vertices();
         if let Some(&bad) = vertices.iter().flatten().find(|&&v| v as usize >= n) {
-            return Err(SmplError::value(&model.source, "vertices", format!("index {bad} >= {n}")));
+            return Err(SmplError::value(
+                &model.source,
+                "vertices",
+                format!("index {bad} >= {n}"),
+            ));
         }
         Ok(BodyNode {
             model,
@@ -39,7 +47,11 @@ impl<'a> BodyNode<'a> {
     /// Splits x into (betas, pose, trans).
     fn split<'x>(&self, x: &'x [f64]) -> Result<(&'x [f64], &'x [f64], [f64; 3]), AutodiffError> {
         if x.len() != self.input_len() {
-            return Err(AutodiffError::shape("BodyNode input", self.input_len(), x.len()));
+            return Err(AutodiffError::shape(
+                "BodyNode input",
+                self.input_len(),
+                x.len(),
+            ));
         }
         let k3 = 3 * self.model.num_joints();
         let (betas, rest) = x.split_at(self.num_betas);
@@ -54,7 +66,10 @@ impl Node for BodyNode<'_> {
     }
 
     fn output_len(&self) -> usize {
-        3 * self.vertices.as_ref().map_or(self.model.num_vertices(), Vec::len)
+        3 * self
+            .vertices
+            .as_ref()
+            .map_or(self.model.num_vertices(), Vec::len)
     }
 
     fn eval(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
@@ -62,13 +77,19 @@ impl Node for BodyNode<'_> {
         let to_ad = |e: SmplError| AutodiffError::invalid("BodyNode", e);
         let sel = self.vertices.as_deref();
         if jacobian {
-            let (out, jac) = self.model.forward_jacobian(betas, pose, trans, sel).map_err(to_ad)?;
+            let (out, jac) = self
+                .model
+                .forward_jacobian(betas, pose, trans, sel)
+                .map_err(to_ad)?;
             let y: Vec<f64> = out.vertices.iter().flatten().copied().collect();
             let csr = Csr::from_dense(y.len(), self.input_len(), &jac)?;
             Ok((y, Some(csr)))
         } else {
             let verts = match sel {
-                Some(s) => self.model.posed_vertices(betas, pose, trans, s).map_err(to_ad)?,
+                Some(s) => self
+                    .model
+                    .posed_vertices(betas, pose, trans, s)
+                    .map_err(to_ad)?,
                 None => {
                     self.model
                         .forward(betas, pose, trans, crate::Skinning::Lbs)

@@ -47,7 +47,8 @@ fn parse_npy(bytes: &[u8], file: &str, key: &str) -> Result<Option<Field>, SmplE
         return Ok(None);
     }
     let mut cursor = std::io::Cursor::new(bytes);
-    let header = npyz::NpyHeader::from_reader(&mut cursor).map_err(|e| bad(format!("bad npy header: {e}")))?;
+    let header = npyz::NpyHeader::from_reader(&mut cursor)
+        .map_err(|e| bad(format!("bad npy header: {e}")))?;
     let raw = &bytes[cursor.position() as usize..];
     let shape: Vec<usize> = header.shape().iter().map(|&d| d as usize).collect();
     let fortran = header.order() == npyz::Order::Fortran;
@@ -59,9 +60,18 @@ fn parse_npy(bytes: &[u8], file: &str, key: &str) -> Result<Option<Field>, SmplE
     match ts.type_char() {
         npyz::TypeChar::UnicodeStr | npyz::TypeChar::ByteStr => {
             let width = ts.size_field() as usize;
-            let unit = if ts.type_char() == npyz::TypeChar::UnicodeStr { 4 } else { 1 };
+            let unit = if ts.type_char() == npyz::TypeChar::UnicodeStr {
+                4
+            } else {
+                1
+            };
             if raw.len() != count * width * unit {
-                return Err(bad(format!("string array {} needs {} bytes, found {}", shape_str(&shape), count * width * unit, raw.len())));
+                return Err(bad(format!(
+                    "string array {} needs {} bytes, found {}",
+                    shape_str(&shape),
+                    count * width * unit,
+                    raw.len()
+                )));
             }
             let strings = raw
                 .chunks_exact((width * unit).max(1))
@@ -74,7 +84,9 @@ fn parse_npy(bytes: &[u8], file: &str, key: &str) -> Result<Option<Field>, SmplE
                             .filter_map(char::from_u32)
                             .collect()
                     } else {
-                        String::from_utf8_lossy(c).trim_end_matches('\0').to_string()
+                        String::from_utf8_lossy(c)
+                            .trim_end_matches('\0')
+                            .to_string()
                     };
                     s
                 })
@@ -109,7 +121,10 @@ pub fn write_model_npz(model: &Model, path: &Path) -> Result<(), SmplError> {
         ("v_template", npy(&[n, 3], model.v_template.as_flattened())?),
         ("f", npy(&[model.faces.len() as u64, 3], &faces)?),
         ("shapedirs", npy(&[n, 3, nb], &model.shapedirs)?),
-        ("posedirs", npy(&[n, 3, model.num_pose_features() as u64], &model.posedirs)?),
+        (
+            "posedirs",
+            npy(&[n, 3, model.num_pose_features() as u64], &model.posedirs)?,
+        ),
         ("J_regressor", npy(&[k, n], &dense_j)?),
         ("weights", npy(&[n, k], &model.weights)?),
         ("kintree_table", npy(&[2, k], &parents)?),
@@ -144,14 +159,20 @@ fn npy<T: npyz::AutoSerialize + Copy>(shape: &[u64], data: &[T]) -> Result<Vec<u
         .writer(&mut buf)
         .begin_nd()
         .map_err(io_err(Path::new("<npy>")))?;
-    w.extend(data.iter().copied()).map_err(io_err(Path::new("<npy>")))?;
+    w.extend(data.iter().copied())
+        .map_err(io_err(Path::new("<npy>")))?;
     w.finish().map_err(io_err(Path::new("<npy>")))?;
     Ok(buf)
 }
 
 /// Serialises strings as a numpy `<U` array (what `np.array(list_of_str)` gives).
 fn npy_strings(items: &[String]) -> Result<Vec<u8>, SmplError> {
-    let width = items.iter().map(|s| s.chars().count()).max().unwrap_or(0).max(1);
+    let width = items
+        .iter()
+        .map(|s| s.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(1);
     let dtype = npyz::DType::Plain(format!("<U{width}").parse().expect("valid type string"));
     let mut buf = Vec::new();
     let mut w = npyz::WriteOptions::<str>::new()
@@ -173,7 +194,9 @@ fn write_npz_entries(path: &Path, entries: &[(&str, Vec<u8>)]) -> Result<(), Smp
         let mut zip = zip::ZipWriter::new(file);
         let opts = zip::write::SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Stored)
-            .large_file(entries.iter().map(|(_, b)| b.len()).sum::<usize>() > u32::MAX as usize / 2);
+            .large_file(
+                entries.iter().map(|(_, b)| b.len()).sum::<usize>() > u32::MAX as usize / 2,
+            );
         for (name, bytes) in entries {
             zip.start_file(format!("{name}.npy"), opts)
                 .map_err(std::io::Error::other)?;
@@ -184,10 +207,19 @@ fn write_npz_entries(path: &Path, entries: &[(&str, Vec<u8>)]) -> Result<(), Smp
 }
 
 /// Field as a numeric array or a shape error naming `key`.
-pub fn expect_array<'a>(fields: &'a HashMap<String, Field>, file: &str, key: &str) -> Result<&'a Array, SmplError> {
+pub fn expect_array<'a>(
+    fields: &'a HashMap<String, Field>,
+    file: &str,
+    key: &str,
+) -> Result<&'a Array, SmplError> {
     match fields.get(key) {
         Some(Field::Array(a)) => Ok(a),
-        Some(other) => Err(SmplError::shape(file, key, "a numeric array", other.describe())),
+        Some(other) => Err(SmplError::shape(
+            file,
+            key,
+            "a numeric array",
+            other.describe(),
+        )),
         None => Err(SmplError::MissingKey {
             file: file.to_string(),
             key: key.to_string(),

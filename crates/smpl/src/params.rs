@@ -33,7 +33,14 @@ impl Params {
         let (b, pose_dim) = match poses.shape[..] {
             [b, d] => (b, d),
             [d] => (1, d),
-            _ => return Err(SmplError::shape(&file, "poses", "(B, 72) or (72,)", poses.shape_str())),
+            _ => {
+                return Err(SmplError::shape(
+                    &file,
+                    "poses",
+                    "(B, 72) or (72,)",
+                    poses.shape_str(),
+                ))
+            }
         };
         check_finite(&file, "poses", poses.data.iter())?;
         let (betas, num_betas) = match fields.get("betas") {
@@ -46,7 +53,12 @@ impl Params {
                     [rows, nb] if rows == b => (a.data.clone(), nb),
                     [1, nb] => (a.data.repeat(b), nb),
                     _ => {
-                        return Err(SmplError::shape(&file, "betas", format!("(|β|,) or ({b}, |β|)"), a.shape_str()))
+                        return Err(SmplError::shape(
+                            &file,
+                            "betas",
+                            format!("(|β|,) or ({b}, |β|)"),
+                            a.shape_str(),
+                        ))
                     }
                 }
             }
@@ -56,17 +68,25 @@ impl Params {
             Some(_) => {
                 let a = expect_array(&fields, &file, "trans")?;
                 check_finite(&file, "trans", a.data.iter())?;
-                let ok = matches!(a.shape[..], [rows, 3] if rows == b) || (b == 1 && a.shape == [3]);
+                let ok =
+                    matches!(a.shape[..], [rows, 3] if rows == b) || (b == 1 && a.shape == [3]);
                 if !ok {
-                    return Err(SmplError::shape(&file, "trans", format!("({b}, 3)"), a.shape_str()));
+                    return Err(SmplError::shape(
+                        &file,
+                        "trans",
+                        format!("({b}, 3)"),
+                        a.shape_str(),
+                    ));
                 }
                 a.data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
             }
         };
-        let framerate = ["mocap_framerate", "fps"].iter().find_map(|k| match fields.get(*k) {
-            Some(Field::Array(a)) if a.data.len() == 1 => Some(a.data[0]),
-            _ => None,
-        });
+        let framerate = ["mocap_framerate", "fps"]
+            .iter()
+            .find_map(|k| match fields.get(*k) {
+                Some(Field::Array(a)) if a.data.len() == 1 => Some(a.data[0]),
+                _ => None,
+            });
         Ok(Params {
             betas,
             num_betas,
@@ -96,7 +116,11 @@ impl Params {
             return Err(SmplError::shape(
                 &self.source,
                 "poses",
-                format!("({}, >= {need}) for a {}-joint model", self.num_bodies(), model.num_joints()),
+                format!(
+                    "({}, >= {need}) for a {}-joint model",
+                    self.num_bodies(),
+                    model.num_joints()
+                ),
                 format!("({}, {})", self.num_bodies(), self.pose_dim),
             ));
         }

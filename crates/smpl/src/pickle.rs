@@ -26,7 +26,9 @@ enum Class {
 impl Class {
     fn resolve(module: &str, name: &str) -> Option<Class> {
         Some(match (module, name) {
-            ("numpy.core.multiarray" | "numpy._core.multiarray", "_reconstruct") => Class::Reconstruct,
+            ("numpy.core.multiarray" | "numpy._core.multiarray", "_reconstruct") => {
+                Class::Reconstruct
+            }
             ("numpy", "ndarray") => Class::NdArray,
             ("numpy", "dtype") => Class::Dtype,
             ("chumpy.ch" | "chumpy", "Ch") => Class::Ch,
@@ -124,7 +126,12 @@ impl<'a> Machine<'a> {
             .pos
             .checked_add(n)
             .filter(|&e| e <= self.data.len())
-            .ok_or_else(|| self.err(format!("truncated: {n} more bytes declared, {} present", self.data.len() - self.pos)))?;
+            .ok_or_else(|| {
+                self.err(format!(
+                    "truncated: {n} more bytes declared, {} present",
+                    self.data.len() - self.pos
+                ))
+            })?;
         let s = &self.data[self.pos..end];
         self.pos = end;
         Ok(s)
@@ -135,7 +142,9 @@ impl<'a> Machine<'a> {
     }
 
     fn u32(&mut self) -> Result<u32, SmplError> {
-        Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
+        Ok(u32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
     }
 
     fn line(&mut self) -> Result<&'a str, SmplError> {
@@ -205,7 +214,8 @@ impl<'a> Machine<'a> {
                 }
                 b'M' => {
                     let b = self.take(2)?;
-                    self.stack.push(Value::Int(u16::from_le_bytes([b[0], b[1]]) as i64));
+                    self.stack
+                        .push(Value::Int(u16::from_le_bytes([b[0], b[1]]) as i64));
                 }
                 b'J' => {
                     let v = self.u32()? as i32;
@@ -217,7 +227,11 @@ impl<'a> Machine<'a> {
                     if n > 8 {
                         return Err(self.err(format!("LONG1 of {n} bytes does not fit 64 bits")));
                     }
-                    let mut buf = if b.last().is_some_and(|&x| x & 0x80 != 0) { [0xff; 8] } else { [0; 8] };
+                    let mut buf = if b.last().is_some_and(|&x| x & 0x80 != 0) {
+                        [0xff; 8]
+                    } else {
+                        [0; 8]
+                    };
                     buf[..n].copy_from_slice(b);
                     self.stack.push(Value::Int(i64::from_le_bytes(buf)));
                 }
@@ -226,12 +240,20 @@ impl<'a> Machine<'a> {
                     self.stack.push(Value::Float);
                 }
                 b'U' | b'T' | b'C' | b'B' => {
-                    let n = if op == b'U' || op == b'C' { self.u8()? as usize } else { self.u32()? as usize };
+                    let n = if op == b'U' || op == b'C' {
+                        self.u8()? as usize
+                    } else {
+                        self.u32()? as usize
+                    };
                     let b = self.take(n)?;
                     self.stack.push(Value::Bytes(Rc::new(b.to_vec())));
                 }
                 b'X' | 0x8c => {
-                    let n = if op == b'X' { self.u32()? as usize } else { self.u8()? as usize };
+                    let n = if op == b'X' {
+                        self.u32()? as usize
+                    } else {
+                        self.u8()? as usize
+                    };
                     let b = self.take(n)?;
                     let s = std::str::from_utf8(b).map_err(|_| self.err("invalid UTF-8 string"))?;
                     self.stack.push(Value::Str(Rc::from(s)));
@@ -245,13 +267,25 @@ impl<'a> Machine<'a> {
                     self.stack.push(Value::Global(class));
                 }
                 b'q' | b'r' => {
-                    let id = if op == b'q' { self.u8()? as u32 } else { self.u32()? };
+                    let id = if op == b'q' {
+                        self.u8()? as u32
+                    } else {
+                        self.u32()?
+                    };
                     let v = self.top()?.clone();
                     self.memo.insert(id, v);
                 }
                 b'h' | b'j' => {
-                    let id = if op == b'h' { self.u8()? as u32 } else { self.u32()? };
-                    let v = self.memo.get(&id).cloned().ok_or_else(|| self.err(format!("memo {id} undefined")))?;
+                    let id = if op == b'h' {
+                        self.u8()? as u32
+                    } else {
+                        self.u32()?
+                    };
+                    let v = self
+                        .memo
+                        .get(&id)
+                        .cloned()
+                        .ok_or_else(|| self.err(format!("memo {id} undefined")))?;
                     self.stack.push(v);
                 }
                 b'R' | 0x81 => {
@@ -321,7 +355,13 @@ impl<'a> Machine<'a> {
             return Err(self.err("call arguments are not a tuple"));
         };
         let args = args.as_ref().clone();
-        let obj = |class| Value::Obj(Rc::new(RefCell::new(Obj { class, args: args.clone(), state: None })));
+        let obj = |class| {
+            Value::Obj(Rc::new(RefCell::new(Obj {
+                class,
+                args: args.clone(),
+                state: None,
+            })))
+        };
         match (class, newobj) {
             (Class::Reconstruct, false) => Ok(obj(Class::NdArray)),
             (Class::Dtype, false) => Ok(obj(Class::Dtype)),
@@ -332,7 +372,8 @@ impl<'a> Machine<'a> {
             },
             (Class::CodecsEncode, false) => match args.as_slice() {
                 [Value::Str(s), Value::Str(enc)] if enc.as_ref() == "latin1" => {
-                    let bytes: Option<Vec<u8>> = s.chars().map(|c| u8::try_from(c as u32).ok()).collect();
+                    let bytes: Option<Vec<u8>> =
+                        s.chars().map(|c| u8::try_from(c as u32).ok()).collect();
                     bytes
                         .map(|b| Value::Bytes(Rc::new(b)))
                         .ok_or_else(|| self.err("_codecs.encode of a non-latin1 string"))
@@ -349,7 +390,9 @@ fn to_field(v: &Value, file: &str, key: &str) -> Result<Option<Field>, SmplError
     let bad = |m: &str| SmplError::value(file, key, m.to_string());
     match v {
         Value::Str(s) => Ok(Some(Field::Text(vec![s.to_string()]))),
-        Value::Bytes(b) => Ok(Some(Field::Text(vec![String::from_utf8_lossy(b).into_owned()]))),
+        Value::Bytes(b) => Ok(Some(Field::Text(vec![
+            String::from_utf8_lossy(b).into_owned()
+        ]))),
         Value::List(l) => {
             let names: Option<Vec<String>> = l
                 .borrow()
@@ -367,7 +410,8 @@ fn to_field(v: &Value, file: &str, key: &str) -> Result<Option<Field>, SmplError
             match o.class {
                 Class::NdArray => Ok(Some(Field::Array(ndarray(&o, file, key)?))),
                 Class::Ch => {
-                    let x = dict_get(o.state.as_ref(), "x").ok_or_else(|| bad("chumpy Ch without `x` state"))?;
+                    let x = dict_get(o.state.as_ref(), "x")
+                        .ok_or_else(|| bad("chumpy Ch without `x` state"))?;
                     match x {
                         Value::Obj(a) if a.borrow().class == Class::NdArray => {
                             Ok(Some(Field::Array(ndarray(&a.borrow(), file, key)?)))
@@ -384,7 +428,9 @@ fn to_field(v: &Value, file: &str, key: &str) -> Result<Option<Field>, SmplError
 }
 
 fn dict_get<'v>(state: Option<&'v Value>, name: &str) -> Option<Value> {
-    let Some(Value::Dict(d)) = state else { return None };
+    let Some(Value::Dict(d)) = state else {
+        return None;
+    };
     d.borrow()
         .iter()
         .find(|(k, _)| match k {
@@ -403,7 +449,11 @@ fn ndarray(o: &Obj, file: &str, key: &str) -> Result<Array, SmplError> {
     };
     let (shape, dtype, fortran, raw) = match st.as_slice() {
         [Value::Int(_), s, d, f, r] => (s, d, f, r),
-        _ => return Err(bad("ndarray state is not (version, shape, dtype, fortran, data)".into())),
+        _ => {
+            return Err(bad(
+                "ndarray state is not (version, shape, dtype, fortran, data)".into(),
+            ))
+        }
     };
     let Value::Tuple(shape) = shape else {
         return Err(bad("ndarray shape is not a tuple".into()));
@@ -433,7 +483,9 @@ fn ndarray(o: &Obj, file: &str, key: &str) -> Result<Array, SmplError> {
         _ => "<".into(),
     };
     let Value::Bytes(raw) = raw else {
-        return Err(bad(format!("ndarray of dtype {descr} has non-byte data (object arrays are not supported)")));
+        return Err(bad(format!(
+            "ndarray of dtype {descr} has non-byte data (object arrays are not supported)"
+        )));
     };
     let fortran = matches!(fortran, Value::Bool(true));
     crate::array::decode_array(&descr, &endian, shape, fortran, raw).map_err(bad)
@@ -444,7 +496,9 @@ fn csc(o: &Obj, file: &str, key: &str) -> Result<Csc, SmplError> {
     let bad = |m: &str| SmplError::value(file, key, m.to_string());
     let arr = |name: &str| -> Result<Array, SmplError> {
         match dict_get(o.state.as_ref(), name) {
-            Some(Value::Obj(a)) if a.borrow().class == Class::NdArray => ndarray(&a.borrow(), file, key),
+            Some(Value::Obj(a)) if a.borrow().class == Class::NdArray => {
+                ndarray(&a.borrow(), file, key)
+            }
             _ => Err(bad(&format!("csc_matrix without `{name}` array"))),
         }
     };
@@ -473,12 +527,23 @@ fn csc(o: &Obj, file: &str, key: &str) -> Result<Csc, SmplError> {
 pub(crate) fn check_csc(m: &Csc) -> Result<(), String> {
     let (rows, cols) = m.shape;
     if m.indptr.len() != cols + 1 {
-        return Err(format!("indptr has {} entries, expected {}", m.indptr.len(), cols + 1));
+        return Err(format!(
+            "indptr has {} entries, expected {}",
+            m.indptr.len(),
+            cols + 1
+        ));
     }
     if m.indices.len() != m.data.len() {
-        return Err(format!("{} indices but {} values", m.indices.len(), m.data.len()));
+        return Err(format!(
+            "{} indices but {} values",
+            m.indices.len(),
+            m.data.len()
+        ));
     }
-    if m.indptr[0] != 0 || m.indptr.windows(2).any(|w| w[0] > w[1]) || m.indptr[cols] != m.data.len() {
+    if m.indptr[0] != 0
+        || m.indptr.windows(2).any(|w| w[0] > w[1])
+        || m.indptr[cols] != m.data.len()
+    {
         return Err("indptr is not a non-decreasing 0..nnz sequence".into());
     }
     if let Some(&r) = m.indices.iter().find(|&&r| r >= rows) {

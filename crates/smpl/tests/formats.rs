@@ -44,10 +44,14 @@ fn python2_and_python3_pickles_and_smplx_npz_agree() {
 fn pickle_values_match_the_npz_arrays_numpy_wrote() {
     let model = load("synth_py2.pkl");
     let fields = read_npz(&fixture("synth_smplx.npz")).unwrap();
-    let Some(Field::Array(vt)) = fields.get("v_template") else { panic!() };
+    let Some(Field::Array(vt)) = fields.get("v_template") else {
+        panic!()
+    };
     assert_eq!(vt.shape, vec![model.num_vertices(), 3]);
     assert_eq!(model.v_template.as_flattened(), vt.data.as_slice());
-    let Some(Field::Array(jr)) = fields.get("J_regressor") else { panic!() };
+    let Some(Field::Array(jr)) = fields.get("J_regressor") else {
+        panic!()
+    };
     let n = model.num_vertices();
     for (j, row) in model.j_regressor.iter().enumerate() {
         let dense = &jr.data[j * n..(j + 1) * n];
@@ -73,8 +77,12 @@ fn smplh_npz_loads_all_joints_and_body_part() {
     let mut pose_full = pose_body.clone();
     pose_full.resize(156, 0.0);
     let betas = common::noise(16, 4, 1.0);
-    let a = m.forward(&betas, &pose_full, [0.0; 3], bodykit_smpl::Skinning::Lbs).unwrap();
-    let b = body.forward(&betas, &pose_body, [0.0; 3], bodykit_smpl::Skinning::Lbs).unwrap();
+    let a = m
+        .forward(&betas, &pose_full, [0.0; 3], bodykit_smpl::Skinning::Lbs)
+        .unwrap();
+    let b = body
+        .forward(&betas, &pose_body, [0.0; 3], bodykit_smpl::Skinning::Lbs)
+        .unwrap();
     assert!(common::max_dist(&a.vertices, &b.vertices) < 1e-12);
 }
 
@@ -94,10 +102,22 @@ fn npz_writer_round_trips() {
 
 #[test]
 fn gender_comes_from_file_name() {
-    assert_eq!(bodykit_smpl::layout::gender_from_name("basicModel_f_lbs_10_207_0_v1.0.0.pkl"), Gender::Female);
-    assert_eq!(bodykit_smpl::layout::gender_from_name("basicmodel_m_lbs_10_207_0_v1.1.0.pkl"), Gender::Male);
-    assert_eq!(bodykit_smpl::layout::gender_from_name("basicmodel_neutral_lbs_10_207_0_v1.1.0.pkl"), Gender::Neutral);
-    assert_eq!(bodykit_smpl::layout::gender_from_name("smplh/female/model.npz"), Gender::Female);
+    assert_eq!(
+        bodykit_smpl::layout::gender_from_name("basicModel_f_lbs_10_207_0_v1.0.0.pkl"),
+        Gender::Female
+    );
+    assert_eq!(
+        bodykit_smpl::layout::gender_from_name("basicmodel_m_lbs_10_207_0_v1.1.0.pkl"),
+        Gender::Male
+    );
+    assert_eq!(
+        bodykit_smpl::layout::gender_from_name("basicmodel_neutral_lbs_10_207_0_v1.1.0.pkl"),
+        Gender::Neutral
+    );
+    assert_eq!(
+        bodykit_smpl::layout::gender_from_name("smplh/female/model.npz"),
+        Gender::Female
+    );
 }
 
 fn tmp(name: &str) -> std::path::PathBuf {
@@ -134,15 +154,25 @@ fn pickle_array_with_wrong_byte_count_is_rejected() {
     let mut bytes = std::fs::read(fixture("synth_py2.pkl")).unwrap();
     let mut prefix = vec![b'T'];
     prefix.extend_from_slice(&(24 * n).to_le_bytes());
-    let pos = bytes.windows(5).position(|w| w == prefix.as_slice()).expect("v_template bytes");
+    let pos = bytes
+        .windows(5)
+        .position(|w| w == prefix.as_slice())
+        .expect("v_template bytes");
     bytes[pos + 1..pos + 5].copy_from_slice(&(24 * n - 8).to_le_bytes());
     let data_end = pos + 5 + 24 * n as usize;
     bytes.drain(data_end - 8..data_end);
     let path = tmp("short_array.pkl");
     std::fs::write(&path, &bytes).unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err().to_string();
-    assert!(err.contains("short_array.pkl") && err.contains("`v_template`"), "{err}");
-    assert!(err.contains(&format!("({n}, 3)")) && err.contains(&format!("needs {} bytes, found {}", 24 * n, 24 * n - 8)), "{err}");
+    assert!(
+        err.contains("short_array.pkl") && err.contains("`v_template`"),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!("({n}, 3)"))
+            && err.contains(&format!("needs {} bytes, found {}", 24 * n, 24 * n - 8)),
+        "{err}"
+    );
 }
 
 #[test]
@@ -159,7 +189,10 @@ fn missing_key_and_wrong_shape_name_key_and_shapes() {
     let path = tmp("missing.npz");
     write_f32_npz(&path, &[("v_template", &[10, 3], &vt)]).unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err();
-    assert!(matches!(&err, SmplError::MissingKey { key, .. } if key == "kintree_table"), "{err}");
+    assert!(
+        matches!(&err, SmplError::MissingKey { key, .. } if key == "kintree_table"),
+        "{err}"
+    );
 
     let kt: Vec<f32> = vec![-1.0, 0.0, 1.0];
     let kt = [kt, vec![0.0, 1.0, 2.0]].concat();
@@ -176,8 +209,14 @@ fn missing_key_and_wrong_shape_name_key_and_shapes() {
     )
     .unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err().to_string();
-    assert!(err.contains("wrong_shape.npz") && err.contains("`posedirs`"), "{err}");
-    assert!(err.contains("(10, 3, 17)") && err.contains("(10, 3, 18)"), "{err}");
+    assert!(
+        err.contains("wrong_shape.npz") && err.contains("`posedirs`"),
+        "{err}"
+    );
+    assert!(
+        err.contains("(10, 3, 17)") && err.contains("(10, 3, 18)"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -191,5 +230,9 @@ fn validate_names_field_and_sizes() {
     assert!(m.validate().unwrap_err().to_string().contains("NaN"));
     let mut m = load("synth_py2.pkl");
     m.parents[5] = Some(7);
-    assert!(m.validate().unwrap_err().to_string().contains("kintree_table"));
+    assert!(m
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("kintree_table"));
 }

@@ -9,7 +9,11 @@ use common::{max_dist, noise, synth};
 
 fn params(model: &Model, seed: u64) -> (Vec<f64>, Vec<f64>, [f64; 3]) {
     let t = noise(3, seed + 2, 0.5);
-    (noise(model.num_betas, seed, 1.5), noise(3 * model.num_joints(), seed + 1, 0.6), [t[0], t[1], t[2]])
+    (
+        noise(model.num_betas, seed, 1.5),
+        noise(3 * model.num_joints(), seed + 1, 0.6),
+        [t[0], t[1], t[2]],
+    )
 }
 
 #[test]
@@ -17,19 +21,26 @@ fn pose_blend_shapes_vanish_at_rest() {
     let model = synth();
     let (betas, _, _) = params(&model, 1);
     let rest = vec![0.0; 72];
-    let out = model.forward(&betas, &rest, [0.0; 3], Skinning::Lbs).unwrap();
+    let out = model
+        .forward(&betas, &rest, [0.0; 3], Skinning::Lbs)
+        .unwrap();
     // T̄ + B_S(β) computed independently, straight from eq 5.8.
     let nb = model.num_betas;
     let shaped: Vec<[f64; 3]> = (0..model.num_vertices())
         .map(|v| {
             std::array::from_fn(|c| {
                 model.v_template[v][c]
-                    + (0..nb).map(|b| model.shapedirs[(3 * v + c) * nb + b] * betas[b]).sum::<f64>()
+                    + (0..nb)
+                        .map(|b| model.shapedirs[(3 * v + c) * nb + b] * betas[b])
+                        .sum::<f64>()
             })
         })
         .collect();
     assert!(max_dist(&out.rest_vertices, &shaped) < 1e-12);
-    assert!(max_dist(&out.vertices, &shaped) < 1e-12, "rest pose must not move vertices");
+    assert!(
+        max_dist(&out.vertices, &shaped) < 1e-12,
+        "rest pose must not move vertices"
+    );
     assert!(max_dist(&out.joints, &model.regress_joints(&shaped)) < 1e-12);
     for g in &out.transforms {
         for (i, row) in g.iter().enumerate() {
@@ -45,7 +56,9 @@ fn pose_blend_shapes_are_active_off_rest() {
     let model = synth();
     let (betas, pose, t) = params(&model, 2);
     let posed = model.forward(&betas, &pose, t, Skinning::Lbs).unwrap();
-    let rest = model.forward(&betas, &vec![0.0; 72], t, Skinning::Lbs).unwrap();
+    let rest = model
+        .forward(&betas, &vec![0.0; 72], t, Skinning::Lbs)
+        .unwrap();
     assert!(max_dist(&posed.rest_vertices, &rest.rest_vertices) > 1e-4);
 }
 
@@ -76,7 +89,9 @@ fn rigidly_rotated_limb_keeps_edge_lengths() {
         .collect();
     let mut pose = vec![0.0; 72];
     pose[3 * elbow..3 * elbow + 3].copy_from_slice(&[0.3, 1.2, -0.4]);
-    let rest = model.forward(&[], &vec![0.0; 72], [0.0; 3], Skinning::Lbs).unwrap();
+    let rest = model
+        .forward(&[], &vec![0.0; 72], [0.0; 3], Skinning::Lbs)
+        .unwrap();
     let mut edges = 0;
     for skinning in [Skinning::Lbs, Skinning::Dqbs] {
         let out = model.forward(&[], &pose, [0.0; 3], skinning).unwrap();
@@ -86,13 +101,19 @@ fn rigidly_rotated_limb_keeps_edge_lengths() {
                 if rigid[a] && rigid[b] {
                     let d0 = max_dist(&[rest.vertices[a]], &[rest.vertices[b]]);
                     let d1 = max_dist(&[out.vertices[a]], &[out.vertices[b]]);
-                    assert!((d0 - d1).abs() < 1e-12, "{skinning:?} edge {a}-{b}: {d0} -> {d1}");
+                    assert!(
+                        (d0 - d1).abs() < 1e-12,
+                        "{skinning:?} edge {a}-{b}: {d0} -> {d1}"
+                    );
                     edges += 1;
                 }
             }
         }
     }
-    assert!(edges > 10, "the fixture must have a rigid forearm ({edges} edges)");
+    assert!(
+        edges > 10,
+        "the fixture must have a rigid forearm ({edges} edges)"
+    );
 }
 
 #[test]
@@ -103,24 +124,37 @@ fn dqbs_blends_stay_rigid_where_lbs_collapses() {
     let elbow = 18;
     let mut pose = vec![0.0; 72];
     pose[3 * elbow + 1] = 150f64.to_radians();
-    let rest = model.forward(&[], &vec![0.0; 72], [0.0; 3], Skinning::Lbs).unwrap();
+    let rest = model
+        .forward(&[], &vec![0.0; 72], [0.0; 3], Skinning::Lbs)
+        .unwrap();
     let centre = rest.joints[elbow];
     let k = model.num_joints();
     let moved: Vec<usize> = (0..model.num_vertices())
-        .filter(|&v| (0..k).all(|j| model.weights[v * k + j] == 0.0 || [16, 18, 20, 22].contains(&j)))
+        .filter(|&v| {
+            (0..k).all(|j| model.weights[v * k + j] == 0.0 || [16, 18, 20, 22].contains(&j))
+        })
         .filter(|&v| model.weights[v * k + 16] > 1e-3 && model.weights[v * k + 18] > 1e-3)
         .collect();
-    assert!(!moved.is_empty(), "fixture needs vertices blended across the elbow");
+    assert!(
+        !moved.is_empty(),
+        "fixture needs vertices blended across the elbow"
+    );
     let dist = |p: [f64; 3]| max_dist(&[p], &[centre]);
     let lbs = model.forward(&[], &pose, [0.0; 3], Skinning::Lbs).unwrap();
     let dqbs = model.forward(&[], &pose, [0.0; 3], Skinning::Dqbs).unwrap();
     let mut worst_lbs: f64 = 0.0;
     for &v in &moved {
         let d0 = dist(rest.vertices[v]);
-        assert!((dist(dqbs.vertices[v]) - d0).abs() < 1e-12, "DQBS moved vertex {v} radially");
+        assert!(
+            (dist(dqbs.vertices[v]) - d0).abs() < 1e-12,
+            "DQBS moved vertex {v} radially"
+        );
         worst_lbs = worst_lbs.max(d0 - dist(lbs.vertices[v]));
     }
-    assert!(worst_lbs > 1e-4, "LBS should collapse blended vertices (worst {worst_lbs})");
+    assert!(
+        worst_lbs > 1e-4,
+        "LBS should collapse blended vertices (worst {worst_lbs})"
+    );
 }
 
 #[test]
@@ -129,14 +163,19 @@ fn lbs_equals_dqbs_with_one_influence_per_vertex() {
     let k = model.num_joints();
     for row in model.weights.chunks_exact_mut(k) {
         let best = (0..k).max_by(|&a, &b| row[a].total_cmp(&row[b])).unwrap();
-        row.iter_mut().enumerate().for_each(|(j, w)| *w = if j == best { 1.0 } else { 0.0 });
+        row.iter_mut()
+            .enumerate()
+            .for_each(|(j, w)| *w = if j == best { 1.0 } else { 0.0 });
     }
     let (betas, pose, t) = params(&model, 3);
     let lbs = model.forward(&betas, &pose, t, Skinning::Lbs).unwrap();
     let dqbs = model.forward(&betas, &pose, t, Skinning::Dqbs).unwrap();
     assert!(max_dist(&lbs.vertices, &dqbs.vertices) < 1e-12);
     let plain = synth().forward(&betas, &pose, t, Skinning::Lbs).unwrap();
-    assert!(max_dist(&plain.vertices, &dqbs.vertices) > 1e-4, "the weights change must matter");
+    assert!(
+        max_dist(&plain.vertices, &dqbs.vertices) > 1e-4,
+        "the weights change must matter"
+    );
 }
 
 #[test]
@@ -151,10 +190,23 @@ fn batch_equals_single_body_for_both_skinnings() {
         let out = batch.forward(&betas, 10, &poses, &trans, skinning).unwrap();
         for i in 0..b {
             let t = [trans[3 * i], trans[3 * i + 1], trans[3 * i + 2]];
-            let one = model.forward(&betas[10 * i..10 * i + 10], &poses[72 * i..72 * i + 72], t, skinning).unwrap();
+            let one = model
+                .forward(
+                    &betas[10 * i..10 * i + 10],
+                    &poses[72 * i..72 * i + 72],
+                    t,
+                    skinning,
+                )
+                .unwrap();
             let n = model.num_vertices();
-            let got: Vec<[f64; 3]> = out.vertices[i * 3 * n..(i + 1) * 3 * n].chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
-            assert!(max_dist(&got, &one.vertices) < 1e-12, "{skinning:?} body {i}");
+            let got: Vec<[f64; 3]> = out.vertices[i * 3 * n..(i + 1) * 3 * n]
+                .chunks(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect();
+            assert!(
+                max_dist(&got, &one.vertices) < 1e-12,
+                "{skinning:?} body {i}"
+            );
         }
     }
 }
@@ -163,7 +215,9 @@ fn flat_vertices(model: &Model, x: &[f64], sel: Option<&[u32]>) -> Vec<f64> {
     let nb = model.num_betas;
     let k = model.num_joints();
     let t = [x[nb + 3 * k], x[nb + 3 * k + 1], x[nb + 3 * k + 2]];
-    let out = model.forward(&x[..nb], &x[nb..nb + 3 * k], t, Skinning::Lbs).unwrap();
+    let out = model
+        .forward(&x[..nb], &x[nb..nb + 3 * k], t, Skinning::Lbs)
+        .unwrap();
     match sel {
         None => out.vertices.iter().flatten().copied().collect(),
         Some(s) => s.iter().flat_map(|&v| out.vertices[v as usize]).collect(),
@@ -190,12 +244,17 @@ fn jacobian_of_a_vertex_subset_is_the_matching_rows() {
     let model = synth();
     let (betas, pose, t) = params(&model, 13);
     let sel = [5u32, 77, 130, 131, 250, 5];
-    let (out, jac) = model.forward_jacobian(&betas, &pose, t, Some(&sel)).unwrap();
+    let (out, jac) = model
+        .forward_jacobian(&betas, &pose, t, Some(&sel))
+        .unwrap();
     let (full_out, full) = model.forward_jacobian(&betas, &pose, t, None).unwrap();
     let cols = 10 + 72 + 3;
     for (i, &v) in sel.iter().enumerate() {
         assert_eq!(out.vertices[i], full_out.vertices[v as usize]);
-        assert_eq!(jac[3 * i * cols..3 * (i + 1) * cols], full[3 * v as usize * cols..3 * (v as usize + 1) * cols]);
+        assert_eq!(
+            jac[3 * i * cols..3 * (i + 1) * cols],
+            full[3 * v as usize * cols..3 * (v as usize + 1) * cols]
+        );
     }
     let x = [betas.clone(), pose.clone(), t.to_vec()].concat();
     let fd = fd_jacobian(|x| flat_vertices(&model, x, Some(&sel)), &x, 1e-6);
@@ -205,18 +264,39 @@ fn jacobian_of_a_vertex_subset_is_the_matching_rows() {
 #[test]
 fn bad_parameters_are_errors_naming_the_field() {
     let model = synth();
-    let err = model.forward(&[0.0; 10], &[0.0; 69], [0.0; 3], Skinning::Lbs).unwrap_err().to_string();
-    assert!(err.contains("`pose`") && err.contains("(72,)") && err.contains("(69,)"), "{err}");
-    let err = model.forward(&[0.0; 11], &[0.0; 72], [0.0; 3], Skinning::Lbs).unwrap_err().to_string();
+    let err = model
+        .forward(&[0.0; 10], &[0.0; 69], [0.0; 3], Skinning::Lbs)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("`pose`") && err.contains("(72,)") && err.contains("(69,)"),
+        "{err}"
+    );
+    let err = model
+        .forward(&[0.0; 11], &[0.0; 72], [0.0; 3], Skinning::Lbs)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("`betas`"), "{err}");
     let mut pose = [0.0; 72];
     pose[40] = f64::NAN;
-    let err = model.forward(&[0.0; 10], &pose, [0.0; 3], Skinning::Lbs).unwrap_err().to_string();
+    let err = model
+        .forward(&[0.0; 10], &pose, [0.0; 3], Skinning::Lbs)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("`pose`") && err.contains("NaN"), "{err}");
-    let err = model.forward_jacobian(&[], &[0.0; 72], [0.0; 3], Some(&[100_000])).unwrap_err().to_string();
+    let err = model
+        .forward_jacobian(&[], &[0.0; 72], [0.0; 3], Some(&[100_000]))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("out of range"), "{err}");
     let err = BatchModel::<f32>::new(&model)
-        .forward(&[0.0; 20], 10, &[0.0; 144], &[f64::INFINITY; 6], Skinning::Lbs)
+        .forward(
+            &[0.0; 20],
+            10,
+            &[0.0; 144],
+            &[f64::INFINITY; 6],
+            Skinning::Lbs,
+        )
         .unwrap_err()
         .to_string();
     assert!(err.contains("`trans`"), "{err}");

@@ -44,11 +44,25 @@ fn forward_f64_matches_smplx_to_1e6() {
     for b in 0..r.bodies {
         let t = [r.trans[3 * b], r.trans[3 * b + 1], r.trans[3 * b + 2]];
         let out = model
-            .forward(&r.betas[10 * b..10 * b + 10], &r.poses[72 * b..72 * b + 72], t, Skinning::Lbs)
+            .forward(
+                &r.betas[10 * b..10 * b + 10],
+                &r.poses[72 * b..72 * b + 72],
+                t,
+                Skinning::Lbs,
+            )
             .unwrap();
-        let ev = max_abs(out.vertices.iter().flatten().copied(), &r.vertices[b * 3 * n..(b + 1) * 3 * n]);
-        let ej = max_abs(out.joints.iter().flatten().copied(), &r.joints[b * 3 * k..(b + 1) * 3 * k]);
-        assert!(ev < 1e-6 && ej < 1e-6, "body {b}: vertex error {ev}, joint error {ej}");
+        let ev = max_abs(
+            out.vertices.iter().flatten().copied(),
+            &r.vertices[b * 3 * n..(b + 1) * 3 * n],
+        );
+        let ej = max_abs(
+            out.joints.iter().flatten().copied(),
+            &r.joints[b * 3 * k..(b + 1) * 3 * k],
+        );
+        assert!(
+            ev < 1e-6 && ej < 1e-6,
+            "body {b}: vertex error {ev}, joint error {ej}"
+        );
     }
 }
 
