@@ -44,15 +44,19 @@ fn obj_round_trips_through_tobj() {
     let (models, _) = tobj::load_obj(&path, &tobj::LoadOptions { triangulate: false, ..Default::default() }).unwrap();
     assert_eq!(models.len(), 1);
     let mesh = &models[0].mesh;
+    // tobj renumbers vertices in order of first use, so compare the corners of each face.
+    assert_eq!(mesh.indices.len(), 3 * faces.len());
     assert_eq!(mesh.positions.len(), 3 * vertices.len());
-    for (read, v) in mesh.positions.chunks_exact(3).zip(&vertices) {
-        for c in 0..3 {
-            // tobj parses into f32; the file holds the exact f64 decimal.
-            assert!((f64::from(read[c]) - v[c]).abs() <= 1e-7 * v[c].abs().max(1.0), "{read:?} vs {v:?}");
+    for (corners, face) in mesh.indices.chunks_exact(3).zip(&faces) {
+        for (&read_index, &index) in corners.iter().zip(face) {
+            let read = &mesh.positions[3 * read_index as usize..][..3];
+            let v = vertices[index as usize];
+            for c in 0..3 {
+                // tobj parses into f32; the file holds the exact f64 decimal.
+                assert!((f64::from(read[c]) - v[c]).abs() <= 1e-7 * v[c].abs().max(1.0), "{read:?} vs {v:?}");
+            }
         }
     }
-    let read_faces: Vec<u32> = mesh.indices.clone();
-    assert_eq!(read_faces, faces.iter().flatten().copied().collect::<Vec<_>>());
     assert_only(&dir, &["body.obj"]);
 }
 

@@ -30,7 +30,8 @@ gltf.scene.traverse((o) => {
 if (!mesh) throw new Error('no skinned mesh in the file');
 const clip = gltf.animations[0];
 const mixer = new THREE.AnimationMixer(gltf.scene);
-mixer.clipAction(clip).play();
+// Play once and hold the last pose: a looping action wraps the final keyframe to time 0.
+mixer.clipAction(clip).setLoop(THREE.LoopOnce, 1).play().clampWhenFinished = true;
 const times = clip.tracks[0].times;
 
 const n = ref.num_vertices;
