@@ -46,13 +46,25 @@ impl Fixture {
         fs::create_dir_all(&dir).unwrap();
         let model = export_support::model(4, 0.01);
         let (betas, poses, trans) = export_support::motion(FRAMES);
-        let motion = Motion { betas: &betas, poses: &poses, trans: &trans, fps: FPS };
+        let motion = Motion {
+            betas: &betas,
+            poses: &poses,
+            trans: &trans,
+            fps: FPS,
+        };
         let doc = GltfDocument::animated(&model, &motion, &GltfOptions::default()).unwrap();
         doc.write(&dir.join("body.glb")).unwrap();
         doc.write(&dir.join("body.gltf")).unwrap();
         let mut reference = Vec::new();
         for &t in &CHECKED_FRAMES {
-            let out = model.forward(&betas, &poses[72 * t..72 * (t + 1)], trans[t], Skinning::Lbs).unwrap();
+            let out = model
+                .forward(
+                    &betas,
+                    &poses[72 * t..72 * (t + 1)],
+                    trans[t],
+                    Skinning::Lbs,
+                )
+                .unwrap();
             reference.extend(out.vertices.iter().flatten().flat_map(|x| x.to_le_bytes()));
             if t == CHECKED_FRAMES[1] {
                 export::write_mesh(&dir.join("frame.glb"), &out.vertices, &model.faces).unwrap();
@@ -104,7 +116,9 @@ fn khronos_validator_reports_no_errors_or_warnings() {
     let fixture = Fixture::new("validator");
     for file in ["body.glb", "body.gltf", "frame.glb"] {
         let mut command = Command::new("node");
-        command.arg(check_dir().join("validate.mjs")).arg(fixture.path(file));
+        command
+            .arg(check_dir().join("validate.mjs"))
+            .arg(fixture.path(file));
         let out = command.output().unwrap();
         let report = json_line(&String::from_utf8_lossy(&out.stdout), "");
         println!("gltf-validator {file}: {report}");
@@ -129,7 +143,10 @@ fn blender_import_matches_the_forward_pass() {
     let result = json_line(&stdout, "BODYKIT_BLENDER ");
     println!("blender: {result}");
     let deviation = result["max_deviation_m"].as_f64().unwrap();
-    assert!(deviation < 1e-3, "Blender deviates {deviation} m (limit 1 mm)");
+    assert!(
+        deviation < 1e-3,
+        "Blender deviates {deviation} m (limit 1 mm)"
+    );
 }
 
 #[test]

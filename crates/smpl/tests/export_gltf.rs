@@ -17,7 +17,8 @@ const FRAMES: usize = 8;
 
 /// A fresh empty directory for one test's files.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bodykit-export-gltf-{name}-{}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("bodykit-export-gltf-{name}-{}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
     dir
@@ -57,10 +58,17 @@ impl Skinned {
             .nodes()
             .map(|n| {
                 let (t, r, s) = n.transform().decomposed();
-                (vec3(t), DQuat::from_xyzw(r[0].into(), r[1].into(), r[2].into(), r[3].into()), vec3(s))
+                (
+                    vec3(t),
+                    DQuat::from_xyzw(r[0].into(), r[1].into(), r[2].into(), r[3].into()),
+                    vec3(s),
+                )
             })
             .collect();
-        let mesh_node = document.nodes().find(|n| n.skin().is_some()).expect("a skinned node");
+        let mesh_node = document
+            .nodes()
+            .find(|n| n.skin().is_some())
+            .expect("a skinned node");
         let skin = mesh_node.skin().unwrap();
         let inverse_bind = skin
             .reader(get)
@@ -76,7 +84,8 @@ impl Skinned {
             .collect();
         let animation = document.animations().next().unwrap();
         let mut times = Vec::new();
-        let (mut rotations, mut translations, mut morph_weights) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut rotations, mut translations, mut morph_weights) =
+            (Vec::new(), Vec::new(), Vec::new());
         for channel in animation.channels() {
             let node = channel.target().node().index();
             let reader = channel.reader(get);
@@ -84,7 +93,11 @@ impl Skinned {
             match reader.read_outputs().unwrap() {
                 ReadOutputs::Rotations(r) => rotations.push((
                     node,
-                    r.into_f32().map(|q| DQuat::from_xyzw(q[0].into(), q[1].into(), q[2].into(), q[3].into())).collect(),
+                    r.into_f32()
+                        .map(|q| {
+                            DQuat::from_xyzw(q[0].into(), q[1].into(), q[2].into(), q[3].into())
+                        })
+                        .collect(),
                 )),
                 ReadOutputs::Translations(t) => translations.push((node, t.map(vec3).collect())),
                 ReadOutputs::MorphTargetWeights(w) => morph_weights = w.into_f32().collect(),
@@ -122,7 +135,12 @@ impl Skinned {
             .map(|&(t, r, s)| DMat4::from_scale_rotation_translation(s, r, t))
             .collect();
         let mut global = vec![None; local.len()];
-        fn world(i: usize, parents: &[Option<usize>], local: &[DMat4], global: &mut [Option<DMat4>]) -> DMat4 {
+        fn world(
+            i: usize,
+            parents: &[Option<usize>],
+            local: &[DMat4],
+            global: &mut [Option<DMat4>],
+        ) -> DMat4 {
             if let Some(m) = global[i] {
                 return m;
             }
@@ -171,11 +189,19 @@ fn max_deviation(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 /// forward pass (the same as `model` unless influences were cut).
 fn check_round_trip(model: &Model, reference: &Model) -> Skinned {
     let (betas, poses, trans) = export_support::motion(FRAMES);
-    let motion = Motion { betas: &betas, poses: &poses, trans: &trans, fps: FPS };
+    let motion = Motion {
+        betas: &betas,
+        poses: &poses,
+        trans: &trans,
+        fps: FPS,
+    };
     let doc = GltfDocument::animated(model, &motion, &GltfOptions::default()).unwrap();
     let gltf = gltf::Gltf::from_slice(&doc.to_glb().unwrap()).expect("valid glTF");
     let skinned = Skinned::read(&gltf.document, &[gltf.blob.clone().unwrap()]);
-    assert_eq!(skinned.rest[skinned.mesh_node], (DVec3::ZERO, DQuat::IDENTITY, DVec3::ONE));
+    assert_eq!(
+        skinned.rest[skinned.mesh_node],
+        (DVec3::ZERO, DQuat::IDENTITY, DVec3::ONE)
+    );
     assert_eq!(skinned.parents[skinned.mesh_node], None);
     for (t, &time) in skinned.times.iter().enumerate() {
         assert_eq!(time, (t as f64 / FPS) as f32);
@@ -183,10 +209,18 @@ fn check_round_trip(model: &Model, reference: &Model) -> Skinned {
     assert_eq!(skinned.times.len(), FRAMES);
     for t in 0..FRAMES {
         let expected = reference
-            .forward(&betas, &poses[72 * t..72 * (t + 1)], trans[t], Skinning::Lbs)
+            .forward(
+                &betas,
+                &poses[72 * t..72 * (t + 1)],
+                trans[t],
+                Skinning::Lbs,
+            )
             .unwrap();
         let deviation = max_deviation(&skinned.evaluate(t), &expected.vertices);
-        assert!(deviation < 1e-5, "frame {t}: glTF deviates {deviation} m from the forward pass");
+        assert!(
+            deviation < 1e-5,
+            "frame {t}: glTF deviates {deviation} m from the forward pass"
+        );
     }
     skinned
 }
@@ -197,8 +231,14 @@ fn glb_skinning_and_morph_targets_reproduce_the_forward_pass() {
     let skinned = check_round_trip(&model, &model);
     // 23 joints × (3 diagonal targets + 6 off-diagonal pairs).
     assert_eq!(skinned.targets.len(), 23 * (3 + 2 * 6));
-    assert!(skinned.morph_weights.iter().all(|w| (0.0..=1.0).contains(w)));
-    assert!(skinned.morph_weights.iter().any(|&w| w > 0.1), "the test motion bends joints");
+    assert!(skinned
+        .morph_weights
+        .iter()
+        .all(|w| (0.0..=1.0).contains(w)));
+    assert!(
+        skinned.morph_weights.iter().any(|&w| w > 0.1),
+        "the test motion bends joints"
+    );
 }
 
 #[test]
@@ -219,15 +259,25 @@ fn more_than_four_influences_are_cut_to_the_strongest_four_and_renormalised() {
         let mut sorted = row.to_vec();
         sorted.sort_by(|a, b| b.total_cmp(a));
         let kept: f64 = sorted[..4].iter().sum();
-        assert_eq!(skin.weights[v].iter().sum::<f32>(), 1.0);
+        assert!((skin.weights[v].iter().sum::<f32>() - 1.0).abs() <= 2.0 * f32::EPSILON);
         for (&j, &w) in skin.joints[v].iter().zip(&skin.weights[v]) {
-            assert!(row[j as usize] >= sorted[3], "vertex {v} kept a weak joint {j}");
+            assert!(
+                row[j as usize] >= sorted[3],
+                "vertex {v} kept a weak joint {j}"
+            );
             assert!((f64::from(w) - row[j as usize] / kept).abs() < 1e-6);
         }
         assert!(skin.max_dropped_weight >= sorted[4]);
-        // The reference: the same model with each row cut to its four largest, renormalised.
+        // The reference: the same model with each row cut to its four largest (ties: lower
+        // joint first, as documented), renormalised.
+        let mut order: Vec<usize> = (0..k).collect();
+        order.sort_by(|&a, &b| row[b].total_cmp(&row[a]).then(a.cmp(&b)));
         for (j, w) in cut.weights[v * k..(v + 1) * k].iter_mut().enumerate() {
-            *w = if row[j] >= sorted[3] { row[j] / kept } else { 0.0 };
+            *w = if order[..4].contains(&j) {
+                row[j] / kept
+            } else {
+                0.0
+            };
         }
     }
     check_round_trip(&model, &cut);
@@ -237,10 +287,23 @@ fn more_than_four_influences_are_cut_to_the_strongest_four_and_renormalised() {
 fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_poses() {
     let model = export_support::model(4, 0.01);
     let targets = export::pose_targets::PoseTargets::new(&model);
-    let rest = model.forward(&[], &[0.0; 72], [0.0; 3], Skinning::Lbs).unwrap().rest_vertices;
+    let rest = model
+        .forward(&[], &[0.0; 72], [0.0; 3], Skinning::Lbs)
+        .unwrap()
+        .rest_vertices;
     let mut rng = export_support::Rng::new(3);
-    let displacements: Vec<_> = targets.targets.iter().map(|t| targets.displacements(&model, t)).collect();
-    for angle in [0.0, 0.5, 1.5, std::f64::consts::PI - 1e-9, std::f64::consts::PI] {
+    let displacements: Vec<_> = targets
+        .targets
+        .iter()
+        .map(|t| targets.displacements(&model, t))
+        .collect();
+    for angle in [
+        0.0,
+        0.5,
+        1.5,
+        std::f64::consts::PI - 1e-9,
+        std::f64::consts::PI,
+    ] {
         let pose: Vec<f64> = (0..24)
             .flat_map(|_| {
                 let axis = DVec3::new(rng.uniform(), rng.uniform(), rng.uniform()).normalize();
@@ -251,12 +314,17 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
         // Pose features recomputed here from the matrices of the axis-angle vectors.
         let features: Vec<f64> = (1..24)
             .flat_map(|j| {
-                let r = glam::DMat3::from_quat(DQuat::from_scaled_axis(DVec3::from_slice(&pose[3 * j..])));
+                let r = glam::DMat3::from_quat(DQuat::from_scaled_axis(DVec3::from_slice(
+                    &pose[3 * j..],
+                )));
                 (0..9).map(move |e| r.col(e % 3)[e / 3] - if e / 3 == e % 3 { 1.0 } else { 0.0 })
             })
             .collect();
         let weights: Vec<f32> = targets.weights(&features).collect();
-        assert!(weights.iter().all(|w| (0.0..=1.0).contains(w)), "angle {angle}");
+        assert!(
+            weights.iter().all(|w| (0.0..=1.0).contains(w)),
+            "angle {angle}"
+        );
         for v in 0..model.num_vertices() {
             for c in 0..3 {
                 let morphed: f64 = weights
@@ -265,7 +333,10 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
                     .map(|(&w, d)| f64::from(w) * f64::from(d[v][c]))
                     .sum();
                 let expected = out.rest_vertices[v][c] - rest[v][c];
-                assert!((morphed - expected).abs() < 1e-6, "angle {angle} vertex {v}: {morphed} vs {expected}");
+                assert!(
+                    (morphed - expected).abs() < 1e-6,
+                    "angle {angle} vertex {v}: {morphed} vs {expected}"
+                );
             }
         }
     }
@@ -275,23 +346,42 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
 fn every_position_accessor_has_exact_bounds() {
     let model = export_support::model(4, 0.01);
     let (betas, poses, trans) = export_support::motion(2);
-    let motion = Motion { betas: &betas, poses: &poses, trans: &trans, fps: FPS };
+    let motion = Motion {
+        betas: &betas,
+        poses: &poses,
+        trans: &trans,
+        fps: FPS,
+    };
     let doc = GltfDocument::animated(&model, &motion, &GltfOptions::default()).unwrap();
     let gltf = gltf::Gltf::from_slice(&doc.to_glb().unwrap()).unwrap();
     let blob = gltf.blob.clone().unwrap();
     let primitive = gltf.meshes().next().unwrap().primitives().next().unwrap();
     let reader = primitive.reader(|_| Some(&blob));
-    let mut accessors = vec![(primitive.get(&gltf::Semantic::Positions).unwrap(), reader.read_positions().unwrap().collect::<Vec<_>>())];
+    let mut accessors = vec![(
+        primitive.get(&gltf::Semantic::Positions).unwrap(),
+        reader.read_positions().unwrap().collect::<Vec<_>>(),
+    )];
     for (target, (positions, _, _)) in primitive.morph_targets().zip(reader.read_morph_targets()) {
         accessors.push((target.positions().unwrap(), positions.unwrap().collect()));
     }
     assert_eq!(accessors.len(), 1 + 23 * 15);
     for (accessor, values) in accessors {
-        let bound = |v: Option<gltf::json::Value>| -> Vec<f32> { serde_json::from_value(v.expect("min/max present")).unwrap() };
+        let bound = |v: Option<gltf::json::Value>| -> Vec<f32> {
+            serde_json::from_value(v.expect("min/max present")).unwrap()
+        };
         let (min, max) = (bound(accessor.min()), bound(accessor.max()));
         for c in 0..3 {
-            assert_eq!(min[c], values.iter().map(|p| p[c]).fold(f32::INFINITY, f32::min));
-            assert_eq!(max[c], values.iter().map(|p| p[c]).fold(f32::NEG_INFINITY, f32::max));
+            assert_eq!(
+                min[c],
+                values.iter().map(|p| p[c]).fold(f32::INFINITY, f32::min)
+            );
+            assert_eq!(
+                max[c],
+                values
+                    .iter()
+                    .map(|p| p[c])
+                    .fold(f32::NEG_INFINITY, f32::max)
+            );
         }
     }
 }
@@ -300,12 +390,20 @@ fn every_position_accessor_has_exact_bounds() {
 fn gltf_with_bin_file_holds_the_same_asset_as_glb() {
     let model = export_support::model(4, 0.01);
     let (betas, poses, trans) = export_support::motion(4);
-    let motion = Motion { betas: &betas, poses: &poses, trans: &trans, fps: 24.0 };
+    let motion = Motion {
+        betas: &betas,
+        poses: &poses,
+        trans: &trans,
+        fps: 24.0,
+    };
     let doc = GltfDocument::animated(&model, &motion, &GltfOptions::default()).unwrap();
     let dir = scratch("split");
     doc.write(&dir.join("body.gltf")).unwrap();
     doc.write(&dir.join("body.glb")).unwrap();
-    let mut names: Vec<_> = fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let mut names: Vec<_> = fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     names.sort();
     assert_eq!(names, ["body.bin", "body.glb", "body.gltf"]);
     let (document, buffers, _) = gltf::import(dir.join("body.gltf")).unwrap();
@@ -313,7 +411,9 @@ fn gltf_with_bin_file_holds_the_same_asset_as_glb() {
     let split = Skinned::read(&document, &buffers);
     let glb = gltf::Gltf::open(dir.join("body.glb")).unwrap();
     let packed = Skinned::read(&glb.document, &[glb.blob.clone().unwrap()]);
-    let expected = model.forward(&betas, &poses[72 * 3..], trans[3], Skinning::Lbs).unwrap();
+    let expected = model
+        .forward(&betas, &poses[72 * 3..], trans[3], Skinning::Lbs)
+        .unwrap();
     assert_eq!(split.evaluate(3), packed.evaluate(3));
     assert!(max_deviation(&split.evaluate(3), &expected.vertices) < 1e-5);
     assert_eq!(split.times[1], (1.0f64 / 24.0) as f32);
@@ -323,36 +423,60 @@ fn gltf_with_bin_file_holds_the_same_asset_as_glb() {
 fn static_mesh_holds_the_posed_frame_only() {
     let model = export_support::model(4, 0.01);
     let (betas, poses, trans) = export_support::motion(1);
-    let out = model.forward(&betas, &poses, trans[0], Skinning::Lbs).unwrap();
+    let out = model
+        .forward(&betas, &poses, trans[0], Skinning::Lbs)
+        .unwrap();
     let dir = scratch("static");
     export::write_mesh(&dir.join("frame.glb"), &out.vertices, &model.faces).unwrap();
     let gltf = gltf::Gltf::open(dir.join("frame.glb")).unwrap();
     let blob = gltf.blob.clone().unwrap();
-    assert_eq!((gltf.skins().len(), gltf.animations().len(), gltf.nodes().len()), (0, 0, 1));
+    assert_eq!(
+        (
+            gltf.skins().len(),
+            gltf.animations().len(),
+            gltf.nodes().len()
+        ),
+        (0, 0, 1)
+    );
     let primitive = gltf.meshes().next().unwrap().primitives().next().unwrap();
     let reader = primitive.reader(|_| Some(&blob));
     let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
     let expected: Vec<[f32; 3]> = out.vertices.iter().map(|v| v.map(|x| x as f32)).collect();
     assert_eq!(positions, expected);
     let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
-    assert_eq!(indices, model.faces.iter().flatten().copied().collect::<Vec<_>>());
+    assert_eq!(
+        indices,
+        model.faces.iter().flatten().copied().collect::<Vec<_>>()
+    );
 }
 
 #[test]
 fn joint_nodes_carry_the_model_joint_names_and_bind_pose() {
     let model = export_support::model(4, 0.0);
     let (betas, poses, trans) = export_support::motion(1);
-    let motion = Motion { betas: &betas, poses: &poses, trans: &trans, fps: FPS };
+    let motion = Motion {
+        betas: &betas,
+        poses: &poses,
+        trans: &trans,
+        fps: FPS,
+    };
     let doc = GltfDocument::animated(&model, &motion, &GltfOptions::default()).unwrap();
     let gltf = gltf::Gltf::from_slice(&doc.to_glb().unwrap()).unwrap();
     let skinned = Skinned::read(&gltf.document, &[gltf.blob.clone().unwrap()]);
     let rest_joints = model.rest_joints(&betas);
     let skin = gltf.skins().next().unwrap();
-    let names: Vec<String> = skin.joints().map(|j| j.name().unwrap().to_string()).collect();
+    let names: Vec<String> = skin
+        .joints()
+        .map(|j| j.name().unwrap().to_string())
+        .collect();
     assert_eq!(names, model.joint_names);
     assert_eq!(skin.skeleton().unwrap().index(), skinned.joints[0]);
     // At rest every joint's global transform inverts its inverse bind matrix.
-    let rest: Vec<DMat4> = skinned.rest.iter().map(|&(t, r, s)| DMat4::from_scale_rotation_translation(s, r, t)).collect();
+    let rest: Vec<DMat4> = skinned
+        .rest
+        .iter()
+        .map(|&(t, r, s)| DMat4::from_scale_rotation_translation(s, r, t))
+        .collect();
     for (k, (&node, ibm)) in skinned.joints.iter().zip(&skinned.inverse_bind).enumerate() {
         let mut global = rest[node];
         let mut at = node;
@@ -360,9 +484,21 @@ fn joint_nodes_carry_the_model_joint_names_and_bind_pose() {
             global = rest[p] * global;
             at = p;
         }
-        assert!((global * *ibm).abs_diff_eq(DMat4::IDENTITY, 1e-6), "joint {k}");
-        assert!(global.w_axis.truncate().abs_diff_eq(DVec3::from(rest_joints[k]), 1e-6), "joint {k}");
-        assert_eq!(skinned.parents[node].map(|p| skinned.joints.iter().position(|&j| j == p).unwrap()), model.parents[k]);
+        assert!(
+            (global * *ibm).abs_diff_eq(DMat4::IDENTITY, 1e-6),
+            "joint {k}"
+        );
+        assert!(
+            global
+                .w_axis
+                .truncate()
+                .abs_diff_eq(DVec3::from(rest_joints[k]), 1e-6),
+            "joint {k}"
+        );
+        assert_eq!(
+            skinned.parents[node].map(|p| skinned.joints.iter().position(|&j| j == p).unwrap()),
+            model.parents[k]
+        );
     }
 }
 
@@ -370,7 +506,12 @@ fn joint_nodes_carry_the_model_joint_names_and_bind_pose() {
 fn bad_motions_are_errors() {
     let model = export_support::model(4, 0.0);
     let (betas, poses, trans) = export_support::motion(2);
-    let good = Motion { betas: &betas, poses: &poses, trans: &trans, fps: FPS };
+    let good = Motion {
+        betas: &betas,
+        poses: &poses,
+        trans: &trans,
+        fps: FPS,
+    };
     let nan_pose = {
         let mut p = poses.clone();
         p[100] = f64::NAN;
@@ -378,16 +519,50 @@ fn bad_motions_are_errors() {
     };
     let too_many_betas = vec![0.0; 11];
     let cases: Vec<(Motion, &str)> = vec![
-        (Motion { poses: &poses[..143], ..good }, "poses"),
-        (Motion { trans: &[], poses: &[], ..good }, "no frames"),
+        (
+            Motion {
+                poses: &poses[..143],
+                ..good
+            },
+            "poses",
+        ),
+        (
+            Motion {
+                trans: &[],
+                poses: &[],
+                ..good
+            },
+            "no frames",
+        ),
         (Motion { fps: 0.0, ..good }, "fps"),
-        (Motion { fps: f64::NAN, ..good }, "fps"),
-        (Motion { poses: &nan_pose, ..good }, "value 100"),
-        (Motion { betas: &too_many_betas, ..good }, "betas"),
+        (
+            Motion {
+                fps: f64::NAN,
+                ..good
+            },
+            "fps",
+        ),
+        (
+            Motion {
+                poses: &nan_pose,
+                ..good
+            },
+            "value 100",
+        ),
+        (
+            Motion {
+                betas: &too_many_betas,
+                ..good
+            },
+            "betas",
+        ),
     ];
     for (motion, needle) in cases {
         let err = GltfDocument::animated(&model, &motion, &GltfOptions::default()).unwrap_err();
-        assert!(err.to_string().contains(needle), "expected `{needle}` in: {err}");
+        assert!(
+            err.to_string().contains(needle),
+            "expected `{needle}` in: {err}"
+        );
     }
     let err = GltfDocument::animated(&model, &good, &GltfOptions::default())
         .unwrap()

@@ -4,8 +4,8 @@
 use std::io::Write;
 use std::path::Path;
 
-use crate::atomic::write_with;
 use super::{extension, ExportError, GltfDocument};
+use crate::atomic::write_with;
 
 const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
 const GLB_VERSION: u32 = 2;
@@ -24,7 +24,10 @@ impl GltfDocument {
         for word in [GLB_MAGIC, GLB_VERSION, total32] {
             out.extend_from_slice(&word.to_le_bytes());
         }
-        for (kind, data, len) in [(CHUNK_JSON, &json, json.len()), (CHUNK_BIN, &self.bin, bin_len)] {
+        for (kind, data, len) in [
+            (CHUNK_JSON, &json, json.len()),
+            (CHUNK_BIN, &self.bin, bin_len),
+        ] {
             out.extend_from_slice(&(len as u32).to_le_bytes());
             out.extend_from_slice(&kind.to_le_bytes());
             out.extend_from_slice(data);
@@ -39,7 +42,9 @@ impl GltfDocument {
         match extension(path).as_str() {
             "glb" => {
                 let glb = self.to_glb()?;
-                write_with(path, |mut out| out.write_all(&glb).and_then(|()| out.flush()))?;
+                write_with(path, |mut out| {
+                    out.write_all(&glb).and_then(|()| out.flush())
+                })?;
                 Ok(())
             }
             "gltf" => {
@@ -49,8 +54,12 @@ impl GltfDocument {
                     .file_name()
                     .map(|name| name.to_string_lossy().into_owned());
                 let json = root.to_vec_pretty()?;
-                write_with(&bin_path, |mut out| out.write_all(&self.bin).and_then(|()| out.flush()))?;
-                write_with(path, |mut out| out.write_all(&json).and_then(|()| out.flush()))?;
+                write_with(&bin_path, |mut out| {
+                    out.write_all(&self.bin).and_then(|()| out.flush())
+                })?;
+                write_with(path, |mut out| {
+                    out.write_all(&json).and_then(|()| out.flush())
+                })?;
                 Ok(())
             }
             _ => Err(ExportError::UnknownFormat(path.to_path_buf())),

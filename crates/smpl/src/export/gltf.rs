@@ -69,7 +69,11 @@ impl GltfDocument {
             bin: Vec::new(),
         };
         let primitive = skinned_primitive(&mut buf, model, &skin, &targets);
-        let ibm = buf.push(&inverse_bind_matrices(&skin.rest_joints), None, Bounds::Without);
+        let ibm = buf.push(
+            &inverse_bind_matrices(&skin.rest_joints),
+            None,
+            Bounds::Without,
+        );
         let samplers = animation_samplers(&mut buf, model, motion, &skin, &targets)?;
         let bin = buf.bin;
 
@@ -121,7 +125,10 @@ impl GltfDocument {
     }
 
     /// One static triangle mesh (a posed frame or a rest mesh) without skin or animation.
-    pub fn static_mesh(vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<GltfDocument, ExportError> {
+    pub fn static_mesh(
+        vertices: &[[f64; 3]],
+        faces: &[[u32; 3]],
+    ) -> Result<GltfDocument, ExportError> {
         if vertices.is_empty() {
             return Err(ExportError::input("vertices", "the mesh has no vertices"));
         }
@@ -140,7 +147,11 @@ impl GltfDocument {
             extensions: None,
             extras: Default::default(),
             name: Some("body".into()),
-            primitives: vec![primitive(BTreeMap::from([(Valid(Semantic::Positions), position)]), indices, None)],
+            primitives: vec![primitive(
+                BTreeMap::from([(Valid(Semantic::Positions), position)]),
+                indices,
+                None,
+            )],
             weights: None,
         });
         let node = root.push(json::Node {
@@ -163,7 +174,10 @@ impl GltfDocument {
 
     /// Number of morph targets (pose-corrective halves) on the body mesh.
     pub fn num_morph_targets(&self) -> usize {
-        self.root.meshes[0].primitives[0].targets.as_ref().map_or(0, Vec::len)
+        self.root.meshes[0].primitives[0]
+            .targets
+            .as_ref()
+            .map_or(0, Vec::len)
     }
 
     /// Largest blend weight the 4-influence skin limit dropped (see [`Skin`]).
@@ -303,11 +317,16 @@ fn animation_samplers(
 ) -> Result<Samplers, ExportError> {
     let k = model.num_joints();
     let frames = motion.num_frames();
-    let times: Vec<[f32; 1]> = (0..frames).map(|t| [(t as f64 / motion.fps) as f32]).collect();
+    let times: Vec<[f32; 1]> = (0..frames)
+        .map(|t| [(t as f64 / motion.fps) as f32])
+        .collect();
     if times.windows(2).any(|w| w[1][0] <= w[0][0]) {
         return Err(ExportError::input(
             "fps",
-            format!("{} fps over {frames} frames gives keyframe times that f32 cannot tell apart", motion.fps),
+            format!(
+                "{} fps over {frames} frames gives keyframe times that f32 cannot tell apart",
+                motion.fps
+            ),
         ));
     }
     let mut rotations = vec![Vec::with_capacity(frames); k];
@@ -379,7 +398,11 @@ fn push_animation(root: &mut json::Root, s: Samplers, mesh_node: json::Index<jso
     for (j, &rotation) in s.rotations.iter().enumerate() {
         channel(rotation, json::Index::new(j as u32), Property::Rotation);
     }
-    channel(s.root_translation, json::Index::new(0), Property::Translation);
+    channel(
+        s.root_translation,
+        json::Index::new(0),
+        Property::Translation,
+    );
     if let Some(weights) = s.morph_weights {
         channel(weights, mesh_node, Property::MorphTargetWeights);
     }

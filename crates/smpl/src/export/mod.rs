@@ -37,7 +37,10 @@ fn check_faces(num_vertices: usize, faces: &[[u32; 3]]) -> Result<(), ExportErro
 
 /// Checks that every vertex coordinate is finite (NaN/inf cannot be stored meaningfully).
 fn check_vertices(vertices: &[[f64; 3]]) -> Result<(), ExportError> {
-    match vertices.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
+    match vertices
+        .iter()
+        .position(|v| v.iter().any(|x| !x.is_finite()))
+    {
         Some(i) => Err(ExportError::Input {
             field: "vertices".into(),
             message: format!("vertex {i} = {:?} is not finite", vertices[i]),
@@ -48,7 +51,11 @@ fn check_vertices(vertices: &[[f64; 3]]) -> Result<(), ExportError> {
 
 /// Writes one static mesh (posed or rest) in the format named by the extension of `path`:
 /// `.obj`, `.ply`, `.glb` or `.gltf` (the latter with a `.bin` beside it).
-pub fn write_mesh(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), ExportError> {
+pub fn write_mesh(
+    path: &Path,
+    vertices: &[[f64; 3]],
+    faces: &[[u32; 3]],
+) -> Result<(), ExportError> {
     match extension(path).as_str() {
         "obj" => obj::write(path, vertices, faces),
         "ply" => ply::write(path, vertices, faces),

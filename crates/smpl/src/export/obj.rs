@@ -12,7 +12,12 @@ pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(
     check_vertices(vertices)?;
     check_faces(vertices.len(), faces)?;
     write_with(path, |mut out| {
-        writeln!(out, "# bodykit: {} vertices, {} faces", vertices.len(), faces.len())?;
+        writeln!(
+            out,
+            "# bodykit: {} vertices, {} faces",
+            vertices.len(),
+            faces.len()
+        )?;
         for [x, y, z] in vertices {
             writeln!(out, "v {x} {y} {z}")?;
         }

@@ -40,8 +40,14 @@ impl PoseTargets {
         let targets = (0..features)
             .filter(|&m| nonzero(m))
             .flat_map(|m| {
-                let scales: &[f64] = if is_diagonal(m) { &[-2.0] } else { &[1.0, -1.0] };
-                scales.iter().map(move |&scale| PoseTarget { feature: m, scale })
+                let scales: &[f64] = if is_diagonal(m) {
+                    &[-2.0]
+                } else {
+                    &[1.0, -1.0]
+                };
+                scales
+                    .iter()
+                    .map(move |&scale| PoseTarget { feature: m, scale })
             })
             .collect();
         PoseTargets { targets }
@@ -60,7 +66,9 @@ impl PoseTargets {
     /// Per-vertex displacements of `target` (N).
     pub fn displacements(&self, model: &Model, target: &PoseTarget) -> Vec<[f32; 3]> {
         let features = model.num_pose_features();
-        let d = |v: usize, c: usize| (target.scale * model.posedirs[(3 * v + c) * features + target.feature]) as f32;
+        let d = |v: usize, c: usize| {
+            (target.scale * model.posedirs[(3 * v + c) * features + target.feature]) as f32
+        };
         (0..model.num_vertices())
             .map(|v| [d(v, 0), d(v, 1), d(v, 2)])
             .collect()
