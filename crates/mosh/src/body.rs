@@ -97,28 +97,33 @@ impl<'m> Body<'m> {
             .collect()
     }
 
-    /// Posed positions and Jacobian of vertices `vids`.
+    /// Posed positions of vertices `vids`, with their Jacobian when `jacobian` is set (else
+    /// `PosedVertices::jacobian` is empty).
     pub fn posed(
         &self,
         betas: &[f64],
         pose: &[f64],
         trans: DVec3,
         vids: &[u32],
+        jacobian: bool,
     ) -> Result<PosedVertices, SmplError> {
-        let (out, jacobian) =
-            self.model
-                .forward_jacobian(betas, pose, trans.to_array(), Some(vids))?;
-        let positions = if out.vertices.len() == vids.len() {
-            out.vertices.iter().map(|&p| DVec3::from_array(p)).collect()
-        } else {
-            vids.iter()
-                .map(|&v| DVec3::from_array(out.vertices[v as usize]))
-                .collect()
-        };
+        let ncols = self.num_betas() + self.num_pose() + 3;
+        let to_vec = |v: &[[f64; 3]]| v.iter().map(|&p| DVec3::from_array(p)).collect();
+        if !jacobian {
+            let p = self.model.posed_vertices(betas, pose, trans.to_array(), vids)?;
+            return Ok(PosedVertices {
+                positions: to_vec(&p),
+                jacobian: Vec::new(),
+                ncols,
+            });
+        }
+        let (out, jacobian) = self
+            .model
+            .forward_jacobian(betas, pose, trans.to_array(), Some(vids))?;
         Ok(PosedVertices {
-            positions,
+            positions: to_vec(&out.vertices),
             jacobian,
-            ncols: self.num_betas() + self.num_pose() + 3,
+            ncols,
         })
     }
 }

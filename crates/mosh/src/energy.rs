@@ -275,7 +275,7 @@ impl LeastSquares for ShapeProblem<'_> {
             let off = lay.frame(f);
             let trans = DVec3::from_slice(&x[off + np..off + np + 3]);
             let posed = body
-                .posed(betas, &x[off..off + np], trans, &self.triangles.vertices)
+                .posed(betas, &x[off..off + np], trans, &self.triangles.vertices, jacobian)
                 .map_err(|e| AutodiffError::invalid("mosh stage I body model", e))?;
             for (i, obs) in frame.iter().enumerate() {
                 let Some(obs) = obs else { continue };
@@ -429,8 +429,9 @@ pub struct PoseProblem<'a> {
 }
 
 impl PoseProblem<'_> {
-    /// Simulated markers at parameters `x` and the posed triangle evaluation.
-    pub fn simulate(&self, x: &[f64]) -> Result<(Vec<DVec3>, PosedVertices), AutodiffError> {
+    /// Simulated markers at parameters `x` and the posed triangle evaluation (with its
+    /// Jacobian when `jacobian` is set).
+    pub fn simulate(&self, x: &[f64], jacobian: bool) -> Result<(Vec<DVec3>, PosedVertices), AutodiffError> {
         let np = self.body.num_pose();
         let nb = self.body.num_betas();
         let trans = DVec3::from_slice(&x[np..np + 3]);
@@ -441,7 +442,7 @@ impl PoseProblem<'_> {
         };
         let posed = self
             .body
-            .posed(&betas, &x[..np], trans, &self.triangles.vertices)
+            .posed(&betas, &x[..np], trans, &self.triangles.vertices, jacobian)
             .map_err(|e| AutodiffError::invalid("mosh stage II body model", e))?;
         let sim = self
             .attachments
@@ -478,7 +479,7 @@ impl LeastSquares for PoseProblem<'_> {
     fn evaluate(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
         let np = self.body.num_pose();
         let nb = self.body.num_betas();
-        let (_, posed) = self.simulate(x)?;
+        let (_, posed) = self.simulate(x, jacobian)?;
         let mut r = Vec::with_capacity(self.num_residuals());
         let mut trip = Vec::new();
         let mut block_f = vec![0.0; 3 * (np + 3)];

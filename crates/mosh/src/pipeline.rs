@@ -192,7 +192,7 @@ fn simulate_heldout(
                     Some(bt) => betas.iter().zip(bt).map(|(a, b)| a + b).collect(),
                     None => betas.to_vec(),
                 };
-                let posed = body.posed(&b, &f.pose, f.trans, &triangles.vertices)?;
+                let posed = body.posed(&b, &f.pose, f.trans, &triangles.vertices, false)?;
                 Ok(attachments
                     .iter()
                     .enumerate()

@@ -160,18 +160,18 @@ impl Canvas {
     }
 }
 
-/// Front and back views of a mesh with balls at `markers` (each with its colour).
-pub fn front_back(vertices: &[DVec3], faces: &[[u32; 3]], markers: &[(DVec3, [u8; 3])], up: DVec3, forward: DVec3, size: usize) -> Canvas {
-    let mut views = Vec::new();
-    for f in [forward, -forward] {
-        let view = View::fitted(vertices, f, up, size);
-        let mut c = Canvas::new(size * 3 / 5, size);
-        c.mesh(&view, vertices, faces);
-        for &(p, col) in markers {
-            c.ball(&view, p, size as f64 / 160.0, col, 0.02);
-        }
-        views.push(c);
+/// One view of a mesh with balls at `markers` (each with its colour), seen from `forward`.
+pub fn view(vertices: &[DVec3], faces: &[[u32; 3]], markers: &[(DVec3, [u8; 3])], up: DVec3, forward: DVec3, size: usize) -> Canvas {
+    let view = View::fitted(vertices, forward, up, size);
+    let mut c = Canvas::new(size * 3 / 5, size);
+    c.mesh(&view, vertices, faces);
+    for &(p, col) in markers {
+        c.ball(&view, p, size as f64 / 160.0, col, 0.02);
     }
-    let back = views.pop().expect("two views");
-    views.pop().expect("two views").beside(back)
+    c
+}
+
+/// Front and back views side by side.
+pub fn front_back(vertices: &[DVec3], faces: &[[u32; 3]], markers: &[(DVec3, [u8; 3])], up: DVec3, forward: DVec3, size: usize) -> Canvas {
+    view(vertices, faces, markers, up, forward, size).beside(view(vertices, faces, markers, up, -forward, size))
 }

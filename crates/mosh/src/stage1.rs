@@ -203,7 +203,7 @@ fn marker_errors(
     for (f, obs) in frames.iter().enumerate() {
         let off = first_frame + f * (np + 3);
         let trans = DVec3::from_slice(&x[off + np..off + np + 3]);
-        let posed = body.posed(betas, &x[off..off + np], trans, &triangles.vertices)?;
+        let posed = body.posed(betas, &x[off..off + np], trans, &triangles.vertices, false)?;
         for (i, (a, o)) in attachments.iter().zip(obs).enumerate() {
             if let Some(o) = o {
                 errors[i].push(a.simulate(triangles.corners(&posed, i)).0.distance(*o));

@@ -114,7 +114,7 @@ impl Tracker<'_> {
             history,
             soft_tissue: opts.soft_tissue,
         };
-        let (predicted, _) = problem.simulate(x0)?;
+        let (predicted, _) = problem.simulate(x0, false)?;
         let weights_now = robust::frame_weights(&self.marker_weights, &predicted, observed);
         problem.marker_weights = &weights_now;
         let dopts = DoglegOptions {
@@ -122,7 +122,7 @@ impl Tracker<'_> {
             ..DoglegOptions::default()
         };
         let report = dogleg(&problem, x0, &dopts)?;
-        let (simulated, _) = problem.simulate(&report.x)?;
+        let (simulated, _) = problem.simulate(&report.x, false)?;
         Ok(FrameFit {
             pose: report.x[..np].to_vec(),
             trans: DVec3::from_slice(&report.x[np..np + 3]),

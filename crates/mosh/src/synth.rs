@@ -132,7 +132,7 @@ pub fn generate(
     let triangles = crate::energy::MarkerTriangles::new(&body, &faces);
     let mut frames = Vec::with_capacity(opts.num_frames);
     for (pose, tr) in poses.iter().zip(&trans) {
-        let posed = body.posed(&betas, pose, *tr, &triangles.vertices)?;
+        let posed = body.posed(&betas, pose, *tr, &triangles.vertices, false)?;
         let frame = attachments
             .iter()
             .enumerate()

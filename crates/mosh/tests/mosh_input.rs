@@ -21,6 +21,7 @@ fn points(labels: &[&str], frames: usize) -> Points {
         rate: 120.0,
         first_frame: 0,
         n_frames: frames,
+        declared_frames: frames,
         units: "mm".into(),
         positions: vec![[f64::NAN; 3]; frames * m],
     }

@@ -1,0 +1,199 @@
+//! The CMU 41-marker set on the default model (`cmu41`), placed from the standard Vicon/CMU
+//! placement descriptions: each marker is where a ray from an anatomical anchor (a joint of
+//! the rest-pose skeleton, offset) in a prescribed direction first leaves the skin, e.g. LKNE
+//! on the lateral side of the left knee joint, LHEE behind the ankle, C7 at the back of the
+//! neck base. [`place`] computes the placement for any model with the SMPL-24 joint tree.
+
+use glam::DVec3;
+
+use bodykit_smpl::Model;
+
+use crate::markers::{MarkerLayout, MarkerSet};
+use crate::MoshError;
+
+/// Name of the built-in layout.
+pub const NAME: &str = "cmu41";
+
+/// Distance of a 14 mm CMU marker's centre from the skin (base plus radius), metres.
+pub const DISTANCE_FROM_SKIN: f64 = 0.0095;
+
+/// SMPL-24 joint indices used as anchors.
+mod joint {
+    pub const L_HIP: usize = 1;
+    pub const L_KNEE: usize = 4;
+    pub const SPINE2: usize = 6;
+    pub const L_ANKLE: usize = 7;
+    pub const SPINE3: usize = 9;
+    pub const L_FOOT: usize = 10;
+    pub const NECK: usize = 12;
+    pub const HEAD: usize = 15;
+    pub const L_SHOULDER: usize = 16;
+    pub const L_ELBOW: usize = 18;
+    pub const L_WRIST: usize = 20;
+    pub const L_HAND: usize = 22;
+}
+
+/// Where along a segment the anchor sits: `from + t (to - from) + offset`.
+#[derive(Clone, Copy, Debug)]
+struct Anchor {
+    from: usize,
+    to: usize,
+    t: f64,
+    offset: [f64; 3],
+}
+
+/// One marker: label of its left (or midline) version, anchor, ray direction (made
+/// perpendicular to the limb segment `limb` when given, so arm markers hold in a T- or A-pose
+/// rest), whether it is mirrored to the right side (`L…` → `R…`).
+struct Definition {
+    label: &'static str,
+    anchor: Anchor,
+    dir: [f64; 3],
+    limb: Option<(usize, usize)>,
+    mirrored: bool,
+}
+
+const fn at(j: usize, offset: [f64; 3]) -> Anchor {
+    Anchor { from: j, to: j, t: 0.0, offset }
+}
+
+const fn along(from: usize, to: usize, t: f64) -> Anchor {
+    Anchor { from, to, t, offset: [0.0; 3] }
+}
+
+const fn def(label: &'static str, anchor: Anchor, dir: [f64; 3], mirrored: bool) -> Definition {
+    Definition { label, anchor, dir, limb: None, mirrored }
+}
+
+const fn arm(label: &'static str, anchor: Anchor, dir: [f64; 3], limb: (usize, usize)) -> Definition {
+    Definition { label, anchor, dir, limb: Some(limb), mirrored: true }
+}
+
+/// The placements (T-pose rest frame: y up, +z front, +x the body's left).
+const DEFINITIONS: &[Definition] = {
+    use joint::*;
+    &[
+        def("LFHD", at(HEAD, [0.0, 0.07, 0.0]), [0.45, 0.25, 1.0], true),
+        def("LBHD", at(HEAD, [0.0, 0.07, 0.0]), [0.45, 0.25, -1.0], true),
+        def("C7", at(NECK, [0.0, 0.0, 0.0]), [0.0, 0.25, -1.0], false),
+        def("T10", along(SPINE2, SPINE3, 0.3), [0.0, 0.0, -1.0], false),
+        def("CLAV", at(NECK, [0.0, -0.04, 0.0]), [0.0, 0.0, 1.0], false),
+        def("STRN", at(SPINE3, [0.0, -0.06, 0.0]), [0.0, 0.0, 1.0], false),
+        def("RBAC", at(SPINE3, [-0.09, 0.0, 0.0]), [0.0, 0.0, -1.0], false),
+        def("LSHO", at(L_SHOULDER, [-0.01, 0.0, 0.0]), [0.0, 1.0, -0.1], true),
+        arm("LUPA", along(L_SHOULDER, L_ELBOW, 0.5), [0.0, 0.5, -1.0], (L_SHOULDER, L_ELBOW)),
+        arm("LELB", at(L_ELBOW, [0.0, 0.0, 0.0]), [0.0, 0.3, -1.0], (L_SHOULDER, L_ELBOW)),
+        arm("LFRM", along(L_ELBOW, L_WRIST, 0.5), [0.0, 1.0, -0.4], (L_ELBOW, L_WRIST)),
+        arm("LWRA", at(L_WRIST, [0.0, 0.0, 0.0]), [0.0, 0.0, 1.0], (L_ELBOW, L_WRIST)),
+        arm("LWRB", at(L_WRIST, [0.0, 0.0, 0.0]), [0.0, 0.0, -1.0], (L_ELBOW, L_WRIST)),
+        arm("LFIN", along(L_WRIST, L_HAND, 1.2), [0.0, 1.0, 0.0], (L_WRIST, L_HAND)),
+        def("LFWT", at(L_HIP, [0.03, 0.08, 0.0]), [0.3, 0.0, 1.0], true),
+        def("LBWT", at(L_HIP, [-0.03, 0.08, 0.0]), [0.25, 0.0, -1.0], true),
+        def("LTHI", along(L_HIP, L_KNEE, 0.55), [1.0, 0.0, 0.2], true),
+        def("LKNE", at(L_KNEE, [0.0, 0.0, 0.0]), [1.0, 0.0, 0.0], true),
+        def("LSHN", along(L_KNEE, L_ANKLE, 0.5), [1.0, 0.0, 0.3], true),
+        def("LANK", at(L_ANKLE, [0.0, 0.0, 0.0]), [1.0, 0.0, 0.0], true),
+        def("LHEE", at(L_ANKLE, [0.0, -0.04, 0.0]), [0.0, 0.0, -1.0], true),
+        def("LTOE", at(L_FOOT, [0.0, 0.0, 0.04]), [0.0, 1.0, 0.3], true),
+        def("LMT5", at(L_FOOT, [0.0, 0.0, 0.0]), [1.0, 0.3, 0.0], true),
+    ]
+};
+
+/// The mirror image of joint `j` in the SMPL-24 tree (left ↔ right).
+fn mirror_joint(j: usize) -> usize {
+    match j {
+        1 | 4 | 7 | 10 | 13 | 16 | 18 | 20 | 22 => j + 1,
+        2 | 5 | 8 | 11 | 14 | 17 | 19 | 21 | 23 => j - 1,
+        _ => j,
+    }
+}
+
+/// Ray parameter of the first crossing of `origin + s dir` (s > 0) with triangle `p`
+/// (Möller–Trumbore).
+fn ray_hit(origin: DVec3, dir: DVec3, p: [DVec3; 3]) -> Option<f64> {
+    let e1 = p[1] - p[0];
+    let e2 = p[2] - p[0];
+    let h = dir.cross(e2);
+    let det = e1.dot(h);
+    if det.abs() < 1e-14 {
+        return None;
+    }
+    let s = origin - p[0];
+    let u = s.dot(h) / det;
+    let q = s.cross(e1);
+    let v = dir.dot(q) / det;
+    let t = e2.dot(q) / det;
+    (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0).then_some(t)
+}
+
+/// Places the CMU 41 markers on `model` (SMPL-24 joint tree) from [`DEFINITIONS`]: each is the
+/// vertex nearest to where its ray first leaves the rest-pose mesh.
+pub fn place(model: &Model) -> Result<MarkerLayout, MoshError> {
+    if model.num_joints() != 24 {
+        return Err(MoshError::Input(format!(
+            "{}: cmu41 placement needs the 24-joint SMPL tree, found {} joints",
+            model.source,
+            model.num_joints()
+        )));
+    }
+    let verts: Vec<DVec3> = model.v_template.iter().map(|&v| DVec3::from_array(v)).collect();
+    let joints: Vec<DVec3> = model
+        .regress_joints(&model.v_template)
+        .into_iter()
+        .map(DVec3::from_array)
+        .collect();
+    let mut indices = std::collections::BTreeMap::new();
+    for d in DEFINITIONS {
+        let sides: &[bool] = if d.mirrored { &[false, true] } else { &[false] };
+        for &right in sides {
+            let flip = |v: [f64; 3]| DVec3::new(if right { -v[0] } else { v[0] }, v[1], v[2]);
+            let (from, to) = if right {
+                (mirror_joint(d.anchor.from), mirror_joint(d.anchor.to))
+            } else {
+                (d.anchor.from, d.anchor.to)
+            };
+            let origin = joints[from].lerp(joints[to], d.anchor.t) + flip(d.anchor.offset);
+            let mut dir = flip(d.dir);
+            if let Some((a, b)) = d.limb {
+                let (a, b) = if right { (mirror_joint(a), mirror_joint(b)) } else { (a, b) };
+                let axis = (joints[b] - joints[a]).normalize();
+                dir -= axis * dir.dot(axis);
+            }
+            let dir = dir.normalize();
+            let hit = model
+                .faces
+                .iter()
+                .filter_map(|f| {
+                    let p = f.map(|v| verts[v as usize]);
+                    ray_hit(origin, dir, p).map(|s| (s, *f))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let Some((s, face)) = hit else {
+                return Err(MoshError::Input(format!("{}: ray of marker {} misses the mesh", model.source, d.label)));
+            };
+            let point = origin + dir * s;
+            let vertex = *face
+                .iter()
+                .min_by(|a, b| verts[**a as usize].distance(point).total_cmp(&verts[**b as usize].distance(point)))
+                .expect("a face has three corners");
+            let label = if right {
+                format!("R{}", &d.label[1..])
+            } else {
+                d.label.to_string()
+            };
+            indices.insert(label, vertex);
+        }
+    }
+    let mut extra = serde_json::Map::new();
+    extra.insert("type".into(), "ball".into());
+    extra.insert("template".into(), format!("{} ({} vertices)", model.source, model.num_vertices()).into());
+    Ok(MarkerLayout {
+        markersets: vec![MarkerSet {
+            distance_from_skin: DISTANCE_FROM_SKIN,
+            marker_radius: DISTANCE_FROM_SKIN,
+            indices,
+            extra,
+        }],
+        extra: serde_json::Map::new(),
+    })
+}
