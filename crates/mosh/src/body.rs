@@ -110,16 +110,18 @@ impl<'m> Body<'m> {
         let ncols = self.num_betas() + self.num_pose() + 3;
         let to_vec = |v: &[[f64; 3]]| v.iter().map(|&p| DVec3::from_array(p)).collect();
         if !jacobian {
-            let p = self.model.posed_vertices(betas, pose, trans.to_array(), vids)?;
+            let p = self
+                .model
+                .posed_vertices(betas, pose, trans.to_array(), vids)?;
             return Ok(PosedVertices {
                 positions: to_vec(&p),
                 jacobian: Vec::new(),
                 ncols,
             });
         }
-        let (out, jacobian) = self
-            .model
-            .forward_jacobian(betas, pose, trans.to_array(), Some(vids))?;
+        let (out, jacobian) =
+            self.model
+                .forward_jacobian(betas, pose, trans.to_array(), Some(vids))?;
         Ok(PosedVertices {
             positions: to_vec(&out.vertices),
             jacobian,

@@ -95,10 +95,7 @@ pub struct MarkerTriangles {
 impl MarkerTriangles {
     /// Collects the corners of `faces` (one face per marker).
     pub fn new(body: &Body, faces: &[usize]) -> Self {
-        let mut vertices: Vec<u32> = faces
-            .iter()
-            .flat_map(|&f| body.model.faces[f])
-            .collect();
+        let mut vertices: Vec<u32> = faces.iter().flat_map(|&f| body.model.faces[f]).collect();
         vertices.sort_unstable();
         vertices.dedup();
         let slot = |v: u32| vertices.binary_search(&v).expect("corner collected above");
@@ -137,7 +134,13 @@ fn chain_corners<'r>(
 }
 
 /// Pushes the 3×n block `block·scale` at (`row0`, `col0`).
-fn push_block(out: &mut Vec<(usize, usize, f64)>, row0: usize, col0: usize, block: &[f64], scale: f64) {
+fn push_block(
+    out: &mut Vec<(usize, usize, f64)>,
+    row0: usize,
+    col0: usize,
+    block: &[f64],
+    scale: f64,
+) {
     let n = block.len() / 3;
     for (k, &v) in block.iter().enumerate() {
         if v != 0.0 {
@@ -253,10 +256,17 @@ impl LeastSquares for ShapeProblem<'_> {
 
     fn num_residuals(&self) -> usize {
         let m = self.placements.len();
-        3 * self.num_observed() + 4 * m + self.layout.num_betas + self.frames.len() * self.prior.dim()
+        3 * self.num_observed()
+            + 4 * m
+            + self.layout.num_betas
+            + self.frames.len() * self.prior.dim()
     }
 
-    fn evaluate(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+    fn evaluate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
         let lay = self.layout;
         let nb = lay.num_betas;
         let np = lay.num_pose;
@@ -275,23 +285,34 @@ impl LeastSquares for ShapeProblem<'_> {
             let off = lay.frame(f);
             let trans = DVec3::from_slice(&x[off + np..off + np + 3]);
             let posed = body
-                .posed(betas, &x[off..off + np], trans, &self.triangles.vertices, jacobian)
+                .posed(
+                    betas,
+                    &x[off..off + np],
+                    trans,
+                    &self.triangles.vertices,
+                    jacobian,
+                )
                 .map_err(|e| AutodiffError::invalid("mosh stage I body model", e))?;
             for (i, obs) in frame.iter().enumerate() {
                 let Some(obs) = obs else { continue };
                 let s = sd * self.marker_weights[i];
                 let tri = self.body.model.faces[self.faces[i]];
-                let t = latent::transfer(tri.map(rest), self.triangles.corners(&posed, i), latent(i));
+                let t =
+                    latent::transfer(tri.map(rest), self.triangles.corners(&posed, i), latent(i));
                 let row0 = r.len();
                 push3(&mut r, t.position - *obs, s);
                 if jacobian {
                     let slots = self.triangles.slots[i];
                     block_b.fill(0.0);
                     chain_corners(&mut block_b, &t.d_rest, |k, j| body.rest_row(tri[k], j));
-                    chain_corners(&mut block_b, &t.d_posed, |k, j| &posed.row(slots[k], j)[..nb]);
+                    chain_corners(&mut block_b, &t.d_posed, |k, j| {
+                        &posed.row(slots[k], j)[..nb]
+                    });
                     push_block(&mut trip, row0, 0, &block_b, s);
                     block_f.fill(0.0);
-                    chain_corners(&mut block_f, &t.d_posed, |k, j| &posed.row(slots[k], j)[nb..]);
+                    chain_corners(&mut block_f, &t.d_posed, |k, j| {
+                        &posed.row(slots[k], j)[nb..]
+                    });
                     push_block(&mut trip, row0, off, &block_f, s);
                     let dl = t.d_latent.transpose().to_cols_array();
                     push_block(&mut trip, row0, lay.latent(i), &dl, s);
@@ -342,7 +363,10 @@ impl LeastSquares for ShapeProblem<'_> {
                 }
                 block_b.fill(0.0);
                 for c in 0..3 {
-                    for (o, s) in block_b[c * nb..(c + 1) * nb].iter_mut().zip(body.rest_row(p.vertex, c)) {
+                    for (o, s) in block_b[c * nb..(c + 1) * nb]
+                        .iter_mut()
+                        .zip(body.rest_row(p.vertex, c))
+                    {
                         *o -= s;
                     }
                 }
@@ -350,7 +374,10 @@ impl LeastSquares for ShapeProblem<'_> {
                     for (j, gj) in g.iter().enumerate() {
                         for c in 0..3 {
                             let w = -p.distance * gj[c];
-                            for (o, s) in block_b[c * nb..(c + 1) * nb].iter_mut().zip(body.rest_row(*vid, j)) {
+                            for (o, s) in block_b[c * nb..(c + 1) * nb]
+                                .iter_mut()
+                                .zip(body.rest_row(*vid, j))
+                            {
                                 *o += w * s;
                             }
                         }
@@ -431,12 +458,20 @@ pub struct PoseProblem<'a> {
 impl PoseProblem<'_> {
     /// Simulated markers at parameters `x` and the posed triangle evaluation (with its
     /// Jacobian when `jacobian` is set).
-    pub fn simulate(&self, x: &[f64], jacobian: bool) -> Result<(Vec<DVec3>, PosedVertices), AutodiffError> {
+    pub fn simulate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<DVec3>, PosedVertices), AutodiffError> {
         let np = self.body.num_pose();
         let nb = self.body.num_betas();
         let trans = DVec3::from_slice(&x[np..np + 3]);
         let betas: Vec<f64> = if self.soft_tissue {
-            self.betas.iter().zip(&x[np + 3..np + 3 + nb]).map(|(a, b)| a + b).collect()
+            self.betas
+                .iter()
+                .zip(&x[np + 3..np + 3 + nb])
+                .map(|(a, b)| a + b)
+                .collect()
         } else {
             self.betas.to_vec()
         };
@@ -476,7 +511,11 @@ impl LeastSquares for PoseProblem<'_> {
         n
     }
 
-    fn evaluate(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+    fn evaluate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
         let np = self.body.num_pose();
         let nb = self.body.num_betas();
         let (_, posed) = self.simulate(x, jacobian)?;

@@ -44,11 +44,18 @@ impl<'a> NeutralProjection<'a> {
             .collect();
         let s = Mat::<f64>::from_fn(rows.len(), nb, |r, b| neutral.shapedirs[rows[r] * nb + b]);
         let sts = s.transpose() * &s;
-        let llt = sts
-            .llt(Side::Lower)
-            .map_err(|_| MoshError::Input(format!("{}: shape directions are degenerate", neutral.source)))?;
+        let llt = sts.llt(Side::Lower).map_err(|_| {
+            MoshError::Input(format!(
+                "{}: shape directions are degenerate",
+                neutral.source
+            ))
+        })?;
         let pinv = llt.solve(s.transpose());
-        Ok(NeutralProjection { neutral, rows, pinv })
+        Ok(NeutralProjection {
+            neutral,
+            rows,
+            pinv,
+        })
     }
 
     /// Neutral β best reproducing `other`'s rest mesh at `betas`.
@@ -75,7 +82,13 @@ impl<'a> NeutralProjection<'a> {
 
 impl GenderClassifier {
     /// Trains on `samples` bodies of each of `female` and `male`, all models sharing topology.
-    pub fn train(neutral: &Model, female: &Model, male: &Model, samples: usize, seed: u64) -> Result<Self, MoshError> {
+    pub fn train(
+        neutral: &Model,
+        female: &Model,
+        male: &Model,
+        samples: usize,
+        seed: u64,
+    ) -> Result<Self, MoshError> {
         for m in [female, male] {
             if m.num_vertices() != neutral.num_vertices() {
                 return Err(MoshError::Input(format!(
@@ -92,7 +105,9 @@ impl GenderClassifier {
         let mut sample = |m: &Model| -> Vec<Vec<f64>> {
             (0..samples.max(2))
                 .map(|_| {
-                    let b: Vec<f64> = (0..m.num_betas).map(|_| StandardNormal.sample(&mut rng)).collect();
+                    let b: Vec<f64> = (0..m.num_betas)
+                        .map(|_| StandardNormal.sample(&mut rng))
+                        .collect();
                     proj.project(m, &b)
                 })
                 .collect()
@@ -106,7 +121,9 @@ impl GenderClassifier {
     fn lda(a: &[Vec<f64>], b: &[Vec<f64>]) -> Self {
         let n = a[0].len();
         let mean = |s: &[Vec<f64>]| -> Vec<f64> {
-            (0..n).map(|k| s.iter().map(|x| x[k]).sum::<f64>() / s.len() as f64).collect()
+            (0..n)
+                .map(|k| s.iter().map(|x| x[k]).sum::<f64>() / s.len() as f64)
+                .collect()
         };
         let (ma, mb) = (mean(a), mean(b));
         let mut cov = Mat::<f64>::zeros(n, n);
@@ -152,12 +169,21 @@ impl GenderClassifier {
 
     /// Fraction of `betas` (per gendered model) classified correctly, after projection: the
     /// training-free check used by tests.
-    pub fn accuracy(&self, neutral: &Model, model: &Model, truth: Gender, samples: usize, seed: u64) -> Result<f64, MoshError> {
+    pub fn accuracy(
+        &self,
+        neutral: &Model,
+        model: &Model,
+        truth: Gender,
+        samples: usize,
+        seed: u64,
+    ) -> Result<f64, MoshError> {
         let proj = NeutralProjection::new(neutral)?;
         let mut rng = StdRng::seed_from_u64(seed);
         let correct = (0..samples)
             .filter(|_| {
-                let b: Vec<f64> = (0..model.num_betas).map(|_| StandardNormal.sample(&mut rng)).collect();
+                let b: Vec<f64> = (0..model.num_betas)
+                    .map(|_| StandardNormal.sample(&mut rng))
+                    .collect();
                 self.predict(&proj.project(model, &b)) == truth
             })
             .count();

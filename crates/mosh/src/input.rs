@@ -27,10 +27,22 @@ pub struct Input {
 
 /// Parses `A:B` (either end optional) into a frame range of a `n`-frame file.
 pub fn parse_frames(spec: &str, n: usize) -> Result<Range<usize>, MoshError> {
-    let bad = || MoshError::Input(format!("--frames {spec}: expected A:B with 0 <= A < B <= {n}"));
+    let bad = || {
+        MoshError::Input(format!(
+            "--frames {spec}: expected A:B with 0 <= A < B <= {n}"
+        ))
+    };
     let (a, b) = spec.split_once(':').ok_or_else(bad)?;
-    let a = if a.is_empty() { 0 } else { a.trim().parse().map_err(|_| bad())? };
-    let b = if b.is_empty() { n } else { b.trim().parse().map_err(|_| bad())? };
+    let a = if a.is_empty() {
+        0
+    } else {
+        a.trim().parse().map_err(|_| bad())?
+    };
+    let b = if b.is_empty() {
+        n
+    } else {
+        b.trim().parse().map_err(|_| bad())?
+    };
     if a >= b || b > n {
         return Err(bad());
     }
@@ -54,14 +66,27 @@ pub fn from_points(
             layout_size: layout.len(),
             matched: matched.matched.len(),
             needed: MIN_MATCHED,
-            seen: if seen.is_empty() { "none".into() } else { seen.join(", ") },
+            seen: if seen.is_empty() {
+                "none".into()
+            } else {
+                seen.join(", ")
+            },
         });
     }
     for h in holdout {
-        if !matched.matched.iter().any(|(_, l)| l.eq_ignore_ascii_case(h)) {
+        if !matched
+            .matched
+            .iter()
+            .any(|(_, l)| l.eq_ignore_ascii_case(h))
+        {
             return Err(MoshError::Input(format!(
                 "--holdout {h}: not a matched marker (matched: {})",
-                matched.matched.iter().map(|(_, l)| l.as_str()).collect::<Vec<_>>().join(", ")
+                matched
+                    .matched
+                    .iter()
+                    .map(|(_, l)| l.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )));
         }
     }
@@ -77,7 +102,8 @@ pub fn from_points(
         .map(|i| format!("{} ({})", i.label, i.reason))
         .collect();
     let collect = |keep: &dyn Fn(&str) -> bool| -> Result<Option<MarkerData>, MoshError> {
-        let chosen: Vec<&(usize, String)> = matched.matched.iter().filter(|(_, l)| keep(l)).collect();
+        let chosen: Vec<&(usize, String)> =
+            matched.matched.iter().filter(|(_, l)| keep(l)).collect();
         if chosen.is_empty() {
             return Ok(None);
         }
@@ -102,7 +128,8 @@ pub fn from_points(
         MarkerData::from_array(labels, placements, &xyz).map(Some)
     };
     let is_held = |l: &str| holdout.iter().any(|h| h.eq_ignore_ascii_case(l));
-    let fit = collect(&|l| !is_held(l))?.ok_or_else(|| MoshError::Input("every matched marker is held out".into()))?;
+    let fit = collect(&|l| !is_held(l))?
+        .ok_or_else(|| MoshError::Input("every matched marker is held out".into()))?;
     if fit.labels.len() < MIN_MATCHED {
         return Err(MoshError::Input(format!(
             "only {} markers remain for fitting after holding out {}; need at least {MIN_MATCHED}",

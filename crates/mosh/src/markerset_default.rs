@@ -54,19 +54,46 @@ struct Definition {
 }
 
 const fn at(j: usize, offset: [f64; 3]) -> Anchor {
-    Anchor { from: j, to: j, t: 0.0, offset }
+    Anchor {
+        from: j,
+        to: j,
+        t: 0.0,
+        offset,
+    }
 }
 
 const fn along(from: usize, to: usize, t: f64) -> Anchor {
-    Anchor { from, to, t, offset: [0.0; 3] }
+    Anchor {
+        from,
+        to,
+        t,
+        offset: [0.0; 3],
+    }
 }
 
 const fn def(label: &'static str, anchor: Anchor, dir: [f64; 3], mirrored: bool) -> Definition {
-    Definition { label, anchor, dir, limb: None, mirrored }
+    Definition {
+        label,
+        anchor,
+        dir,
+        limb: None,
+        mirrored,
+    }
 }
 
-const fn arm(label: &'static str, anchor: Anchor, dir: [f64; 3], limb: (usize, usize)) -> Definition {
-    Definition { label, anchor, dir, limb: Some(limb), mirrored: true }
+const fn arm(
+    label: &'static str,
+    anchor: Anchor,
+    dir: [f64; 3],
+    limb: (usize, usize),
+) -> Definition {
+    Definition {
+        label,
+        anchor,
+        dir,
+        limb: Some(limb),
+        mirrored: true,
+    }
 }
 
 /// The placements (T-pose rest frame: y up, +z front, +x the body's left).
@@ -78,22 +105,77 @@ const DEFINITIONS: &[Definition] = {
         def("C7", at(NECK, [0.0, 0.0, 0.0]), [0.0, 0.25, -1.0], false),
         def("T10", along(SPINE2, SPINE3, 0.3), [0.0, 0.0, -1.0], false),
         def("CLAV", at(NECK, [0.0, -0.04, 0.0]), [0.0, 0.0, 1.0], false),
-        def("STRN", at(SPINE3, [0.0, -0.06, 0.0]), [0.0, 0.0, 1.0], false),
-        def("RBAC", at(SPINE3, [-0.09, 0.0, 0.0]), [0.0, 0.0, -1.0], false),
-        def("LSHO", at(L_SHOULDER, [-0.01, 0.0, 0.0]), [0.0, 1.0, -0.1], true),
-        arm("LUPA", along(L_SHOULDER, L_ELBOW, 0.5), [0.0, 0.5, -1.0], (L_SHOULDER, L_ELBOW)),
-        arm("LELB", at(L_ELBOW, [0.0, 0.0, 0.0]), [0.0, 0.3, -1.0], (L_SHOULDER, L_ELBOW)),
-        arm("LFRM", along(L_ELBOW, L_WRIST, 0.5), [0.0, 1.0, -0.4], (L_ELBOW, L_WRIST)),
-        arm("LWRA", at(L_WRIST, [0.0, 0.0, 0.0]), [0.0, 0.0, 1.0], (L_ELBOW, L_WRIST)),
-        arm("LWRB", at(L_WRIST, [0.0, 0.0, 0.0]), [0.0, 0.0, -1.0], (L_ELBOW, L_WRIST)),
-        arm("LFIN", along(L_WRIST, L_HAND, 1.2), [0.0, 1.0, 0.0], (L_WRIST, L_HAND)),
+        def(
+            "STRN",
+            at(SPINE3, [0.0, -0.06, 0.0]),
+            [0.0, 0.0, 1.0],
+            false,
+        ),
+        def(
+            "RBAC",
+            at(SPINE3, [-0.09, 0.0, 0.0]),
+            [0.0, 0.0, -1.0],
+            false,
+        ),
+        def(
+            "LSHO",
+            at(L_SHOULDER, [-0.01, 0.0, 0.0]),
+            [0.0, 1.0, -0.1],
+            true,
+        ),
+        arm(
+            "LUPA",
+            along(L_SHOULDER, L_ELBOW, 0.5),
+            [0.0, 0.5, -1.0],
+            (L_SHOULDER, L_ELBOW),
+        ),
+        arm(
+            "LELB",
+            at(L_ELBOW, [0.0, 0.0, 0.0]),
+            [0.0, 0.3, -1.0],
+            (L_SHOULDER, L_ELBOW),
+        ),
+        arm(
+            "LFRM",
+            along(L_ELBOW, L_WRIST, 0.5),
+            [0.0, 1.0, -0.4],
+            (L_ELBOW, L_WRIST),
+        ),
+        arm(
+            "LWRA",
+            at(L_WRIST, [0.0, 0.0, 0.0]),
+            [0.0, 0.0, 1.0],
+            (L_ELBOW, L_WRIST),
+        ),
+        arm(
+            "LWRB",
+            at(L_WRIST, [0.0, 0.0, 0.0]),
+            [0.0, 0.0, -1.0],
+            (L_ELBOW, L_WRIST),
+        ),
+        arm(
+            "LFIN",
+            along(L_WRIST, L_HAND, 1.2),
+            [0.0, 1.0, 0.0],
+            (L_WRIST, L_HAND),
+        ),
         def("LFWT", at(L_HIP, [0.03, 0.08, 0.0]), [0.3, 0.0, 1.0], true),
-        def("LBWT", at(L_HIP, [-0.03, 0.08, 0.0]), [0.25, 0.0, -1.0], true),
+        def(
+            "LBWT",
+            at(L_HIP, [-0.03, 0.08, 0.0]),
+            [0.25, 0.0, -1.0],
+            true,
+        ),
         def("LTHI", along(L_HIP, L_KNEE, 0.55), [1.0, 0.0, 0.2], true),
         def("LKNE", at(L_KNEE, [0.0, 0.0, 0.0]), [1.0, 0.0, 0.0], true),
         def("LSHN", along(L_KNEE, L_ANKLE, 0.5), [1.0, 0.0, 0.3], true),
         def("LANK", at(L_ANKLE, [0.0, 0.0, 0.0]), [1.0, 0.0, 0.0], true),
-        def("LHEE", at(L_ANKLE, [0.0, -0.04, 0.0]), [0.0, 0.0, -1.0], true),
+        def(
+            "LHEE",
+            at(L_ANKLE, [0.0, -0.04, 0.0]),
+            [0.0, 0.0, -1.0],
+            true,
+        ),
         def("LTOE", at(L_FOOT, [0.0, 0.0, 0.04]), [0.0, 1.0, 0.3], true),
         def("LMT5", at(L_FOOT, [0.0, 0.0, 0.0]), [1.0, 0.3, 0.0], true),
     ]
@@ -136,7 +218,11 @@ pub fn place(model: &Model) -> Result<MarkerLayout, MoshError> {
             model.num_joints()
         )));
     }
-    let verts: Vec<DVec3> = model.v_template.iter().map(|&v| DVec3::from_array(v)).collect();
+    let verts: Vec<DVec3> = model
+        .v_template
+        .iter()
+        .map(|&v| DVec3::from_array(v))
+        .collect();
     let joints: Vec<DVec3> = model
         .regress_joints(&model.v_template)
         .into_iter()
@@ -155,7 +241,11 @@ pub fn place(model: &Model) -> Result<MarkerLayout, MoshError> {
             let origin = joints[from].lerp(joints[to], d.anchor.t) + flip(d.anchor.offset);
             let mut dir = flip(d.dir);
             if let Some((a, b)) = d.limb {
-                let (a, b) = if right { (mirror_joint(a), mirror_joint(b)) } else { (a, b) };
+                let (a, b) = if right {
+                    (mirror_joint(a), mirror_joint(b))
+                } else {
+                    (a, b)
+                };
                 let axis = (joints[b] - joints[a]).normalize();
                 dir -= axis * dir.dot(axis);
             }
@@ -169,12 +259,19 @@ pub fn place(model: &Model) -> Result<MarkerLayout, MoshError> {
                 })
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             let Some((s, face)) = hit else {
-                return Err(MoshError::Input(format!("{}: ray of marker {} misses the mesh", model.source, d.label)));
+                return Err(MoshError::Input(format!(
+                    "{}: ray of marker {} misses the mesh",
+                    model.source, d.label
+                )));
             };
             let point = origin + dir * s;
             let vertex = *face
                 .iter()
-                .min_by(|a, b| verts[**a as usize].distance(point).total_cmp(&verts[**b as usize].distance(point)))
+                .min_by(|a, b| {
+                    verts[**a as usize]
+                        .distance(point)
+                        .total_cmp(&verts[**b as usize].distance(point))
+                })
                 .expect("a face has three corners");
             let label = if right {
                 format!("R{}", &d.label[1..])
@@ -186,7 +283,10 @@ pub fn place(model: &Model) -> Result<MarkerLayout, MoshError> {
     }
     let mut extra = serde_json::Map::new();
     extra.insert("type".into(), "ball".into());
-    extra.insert("template".into(), format!("{} ({} vertices)", model.source, model.num_vertices()).into());
+    extra.insert(
+        "template".into(),
+        format!("{} ({} vertices)", model.source, model.num_vertices()).into(),
+    );
     Ok(MarkerLayout {
         markersets: vec![MarkerSet {
             distance_from_skin: DISTANCE_FROM_SKIN,

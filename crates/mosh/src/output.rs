@@ -18,7 +18,10 @@ pub enum NpyArray {
     /// `<f8` data, row-major.
     F64 { shape: Vec<usize>, data: Vec<f64> },
     /// `<U{n}` strings (`shape` empty for a 0-d scalar string).
-    Str { shape: Vec<usize>, data: Vec<String> },
+    Str {
+        shape: Vec<usize>,
+        data: Vec<String>,
+    },
 }
 
 impl NpyArray {
@@ -53,10 +56,17 @@ impl NpyArray {
             NpyArray::F64 { shape, data } => (
                 "<f8".to_string(),
                 shape,
-                data.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>(),
+                data.iter()
+                    .flat_map(|v| v.to_le_bytes())
+                    .collect::<Vec<u8>>(),
             ),
             NpyArray::Str { shape, data } => {
-                let width = data.iter().map(|s| s.chars().count()).max().unwrap_or(0).max(1);
+                let width = data
+                    .iter()
+                    .map(|s| s.chars().count())
+                    .max()
+                    .unwrap_or(0)
+                    .max(1);
                 let mut body = Vec::with_capacity(4 * width * data.len());
                 for s in data {
                     let n = s.chars().count();
@@ -70,9 +80,14 @@ impl NpyArray {
         let dims = match shape.len() {
             0 => String::new(),
             1 => format!("{},", shape[0]),
-            _ => shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", "),
+            _ => shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
         };
-        let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({dims}), }}");
+        let mut header =
+            format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({dims}), }}");
         let total = 10 + header.len() + 1;
         header.extend(std::iter::repeat_n(' ', total.next_multiple_of(64) - total));
         header.push('\n');
@@ -109,11 +124,21 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MoshError> {
         path: path.display().to_string(),
         source,
     };
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let name = path.file_name().ok_or_else(|| {
-        err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"))
+        err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a file path",
+        ))
     })?;
-    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let result = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
@@ -176,7 +201,11 @@ pub fn amass_arrays(
     let t = fit.num_frames();
     let m = fit.labels.len();
     let fits: Vec<&FrameFit> = (0..t)
-        .map(|i| result.fit_or_nearest(i).expect("stage II fitted at least one frame"))
+        .map(|i| {
+            result
+                .fit_or_nearest(i)
+                .expect("stage II fitted at least one frame")
+        })
         .collect();
     let np = fits.first().map_or(0, |f| f.pose.len());
     let nb = result.shape.betas.len();
@@ -194,9 +223,19 @@ pub fn amass_arrays(
         }
     }
     let mut latent = Vec::with_capacity(3 * m);
-    result.shape.latent.iter().for_each(|&p| flat3(&mut latent, p));
+    result
+        .shape
+        .latent
+        .iter()
+        .for_each(|&p| flat3(&mut latent, p));
     let mut arrays = vec![
-        ("poses", NpyArray::f64(&[t, np], fits.iter().flat_map(|f| f.pose.iter().copied()).collect())),
+        (
+            "poses",
+            NpyArray::f64(
+                &[t, np],
+                fits.iter().flat_map(|f| f.pose.iter().copied()).collect(),
+            ),
+        ),
         ("trans", NpyArray::f64(&[t, 3], trans)),
         ("betas", NpyArray::f64(&[nb], result.shape.betas.clone())),
         ("gender", NpyArray::scalar_str(gender)),
@@ -208,7 +247,10 @@ pub fn amass_arrays(
         ("markers_sim", NpyArray::f64(&[t, m, 3], sim)),
     ];
     if fits.iter().all(|f| f.betas_t.is_some()) && !fits.is_empty() {
-        let bt = fits.iter().flat_map(|f| f.betas_t.clone().unwrap_or_default()).collect();
+        let bt = fits
+            .iter()
+            .flat_map(|f| f.betas_t.clone().unwrap_or_default())
+            .collect();
         arrays.push(("betas_t", NpyArray::f64(&[t, nb], bt)));
     }
     arrays
@@ -225,7 +267,12 @@ pub fn report(
     let sims: Vec<Vec<DVec3>> = result
         .fits
         .iter()
-        .map(|f| f.as_ref().map_or_else(|| vec![DVec3::NAN; fit.labels.len()], |f| f.simulated.clone()))
+        .map(|f| {
+            f.as_ref().map_or_else(
+                || vec![DVec3::NAN; fit.labels.len()],
+                |f| f.simulated.clone(),
+            )
+        })
         .collect();
     let (per_marker, mean) = marker_errors(&sims, &fit.frames);
     let per_label = |labels: &[String], per: &[Option<f64>]| {

@@ -26,7 +26,11 @@ pub struct MarkerData {
 
 impl MarkerData {
     /// Builds from a `(T, M, 3)` row-major array with NaN where missing.
-    pub fn from_array(labels: Vec<String>, placements: Vec<Placement>, xyz: &[f64]) -> Result<Self, MoshError> {
+    pub fn from_array(
+        labels: Vec<String>,
+        placements: Vec<Placement>,
+        xyz: &[f64],
+    ) -> Result<Self, MoshError> {
         let m = labels.len();
         if placements.len() != m || m == 0 || xyz.len() % (3 * m) != 0 {
             return Err(MoshError::Input(format!(
@@ -87,7 +91,9 @@ pub struct MoshResult {
 impl MoshResult {
     /// Frames stage II skipped.
     pub fn skipped_frames(&self) -> Vec<usize> {
-        (0..self.fits.len()).filter(|&t| self.fits[t].is_none()).collect()
+        (0..self.fits.len())
+            .filter(|&t| self.fits[t].is_none())
+            .collect()
     }
 
     /// The fit of frame `t`, or of the nearest fitted frame for a skipped one.
@@ -132,7 +138,11 @@ pub fn run(
     opts: &MoshOptions,
 ) -> Result<MoshResult, MoshError> {
     let body = Body::new(model);
-    for p in fit.placements.iter().chain(heldout.iter().flat_map(|h| &h.placements)) {
+    for p in fit
+        .placements
+        .iter()
+        .chain(heldout.iter().flat_map(|h| &h.placements))
+    {
         if p.vertex as usize >= model.num_vertices() {
             return Err(MoshError::Input(format!(
                 "marker layout uses vertex {} but model {} has {} vertices",

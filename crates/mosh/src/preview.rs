@@ -58,7 +58,11 @@ impl View {
     /// Pixel coordinates and depth (larger = nearer) of `p` on a `w×h` canvas.
     fn project(&self, p: DVec3, w: usize, h: usize) -> DVec3 {
         let q = DVec3::new(p.dot(self.right), p.dot(self.up), p.dot(self.forward)) - self.centre;
-        DVec3::new(w as f64 * 0.5 + q.x * self.scale, h as f64 * 0.5 - q.y * self.scale, q.z)
+        DVec3::new(
+            w as f64 * 0.5 + q.x * self.scale,
+            h as f64 * 0.5 - q.y * self.scale,
+            q.z,
+        )
     }
 }
 
@@ -81,19 +85,44 @@ impl Canvas {
             let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
             let shade = 0.25 + 0.7 * n.dot(view.forward).abs();
             let q = p.map(|x| view.project(x, w, h));
-            let area = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[2].x - q[0].x) * (q[1].y - q[0].y);
+            let area =
+                (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[2].x - q[0].x) * (q[1].y - q[0].y);
             if area.abs() < 1e-12 {
                 continue;
             }
-            let x0 = q.iter().map(|v| v.x).fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
-            let x1 = (q.iter().map(|v| v.x).fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(w.saturating_sub(1));
-            let y0 = q.iter().map(|v| v.y).fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
-            let y1 = (q.iter().map(|v| v.y).fold(f64::NEG_INFINITY, f64::max).ceil() as usize).min(h.saturating_sub(1));
+            let x0 = q
+                .iter()
+                .map(|v| v.x)
+                .fold(f64::INFINITY, f64::min)
+                .floor()
+                .max(0.0) as usize;
+            let x1 = (q
+                .iter()
+                .map(|v| v.x)
+                .fold(f64::NEG_INFINITY, f64::max)
+                .ceil() as usize)
+                .min(w.saturating_sub(1));
+            let y0 = q
+                .iter()
+                .map(|v| v.y)
+                .fold(f64::INFINITY, f64::min)
+                .floor()
+                .max(0.0) as usize;
+            let y1 = (q
+                .iter()
+                .map(|v| v.y)
+                .fold(f64::NEG_INFINITY, f64::max)
+                .ceil() as usize)
+                .min(h.saturating_sub(1));
             for y in y0..=y1 {
                 for x in x0..=x1 {
                     let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
-                    let b1 = ((px - q[0].x) * (q[2].y - q[0].y) - (q[2].x - q[0].x) * (py - q[0].y)) / area;
-                    let b2 = ((q[1].x - q[0].x) * (py - q[0].y) - (px - q[0].x) * (q[1].y - q[0].y)) / area;
+                    let b1 = ((px - q[0].x) * (q[2].y - q[0].y)
+                        - (q[2].x - q[0].x) * (py - q[0].y))
+                        / area;
+                    let b2 = ((q[1].x - q[0].x) * (py - q[0].y)
+                        - (px - q[0].x) * (q[1].y - q[0].y))
+                        / area;
                     let b0 = 1.0 - b1 - b2;
                     if b0 < 0.0 || b1 < 0.0 || b2 < 0.0 {
                         continue;
@@ -119,7 +148,12 @@ impl Canvas {
         for dy in -r..=r {
             for dx in -r..=r {
                 let (x, y) = (q.x as i64 + dx, q.y as i64 + dy);
-                if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 || (dx * dx + dy * dy) as f64 > radius * radius {
+                if x < 0
+                    || y < 0
+                    || x >= w as i64
+                    || y >= h as i64
+                    || (dx * dx + dy * dy) as f64 > radius * radius
+                {
                     continue;
                 }
                 let k = y as usize * w + x as usize;
@@ -151,17 +185,27 @@ impl Canvas {
         let img = image::RgbImage::from_raw(self.width as u32, self.height as u32, raw)
             .ok_or_else(|| MoshError::Input("preview: canvas size mismatch".into()))?;
         let mut bytes = Vec::new();
-        img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
-            .map_err(|e| MoshError::Io {
-                path: path.display().to_string(),
-                source: std::io::Error::other(e),
-            })?;
+        img.write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| MoshError::Io {
+            path: path.display().to_string(),
+            source: std::io::Error::other(e),
+        })?;
         write_atomic(path, &bytes)
     }
 }
 
 /// One view of a mesh with balls at `markers` (each with its colour), seen from `forward`.
-pub fn view(vertices: &[DVec3], faces: &[[u32; 3]], markers: &[(DVec3, [u8; 3])], up: DVec3, forward: DVec3, size: usize) -> Canvas {
+pub fn view(
+    vertices: &[DVec3],
+    faces: &[[u32; 3]],
+    markers: &[(DVec3, [u8; 3])],
+    up: DVec3,
+    forward: DVec3,
+    size: usize,
+) -> Canvas {
     let view = View::fitted(vertices, forward, up, size);
     let mut c = Canvas::new(size * 3 / 5, size);
     c.mesh(&view, vertices, faces);
@@ -172,6 +216,14 @@ pub fn view(vertices: &[DVec3], faces: &[[u32; 3]], markers: &[(DVec3, [u8; 3])]
 }
 
 /// Front and back views side by side.
-pub fn front_back(vertices: &[DVec3], faces: &[[u32; 3]], markers: &[(DVec3, [u8; 3])], up: DVec3, forward: DVec3, size: usize) -> Canvas {
-    view(vertices, faces, markers, up, forward, size).beside(view(vertices, faces, markers, up, -forward, size))
+pub fn front_back(
+    vertices: &[DVec3],
+    faces: &[[u32; 3]],
+    markers: &[(DVec3, [u8; 3])],
+    up: DVec3,
+    forward: DVec3,
+    size: usize,
+) -> Canvas {
+    view(vertices, faces, markers, up, forward, size)
+        .beside(view(vertices, faces, markers, up, -forward, size))
 }

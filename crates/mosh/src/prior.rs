@@ -128,13 +128,19 @@ impl PosePrior {
         let p = Mat::<f64>::from_fn(n, n, |i, j| self.whitening[i * n + j]);
         let mut l = Mat::<f64>::identity(n, n);
         p.as_ref().solve_lower_triangular_in_place(l.as_mut());
-        (0..n).map(|i| (0..n).map(|j| l[(i, j)].powi(2)).sum::<f64>().sqrt()).collect()
+        (0..n)
+            .map(|i| (0..n).map(|j| l[(i, j)].powi(2)).sum::<f64>().sqrt())
+            .collect()
     }
 
     /// Residual `P (θ_body - μ)` scaled by `scale`, where `pose` is the full `3K` vector.
     pub fn residuals(&self, pose: &[f64], scale: f64, out: &mut Vec<f64>) {
         let n = self.dim();
-        let d: Vec<f64> = pose[3..3 + n].iter().zip(&self.mean).map(|(x, m)| x - m).collect();
+        let d: Vec<f64> = pose[3..3 + n]
+            .iter()
+            .zip(&self.mean)
+            .map(|(x, m)| x - m)
+            .collect();
         for i in 0..n {
             let row = &self.whitening[i * n..i * n + i + 1];
             out.push(scale * row.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>());
@@ -143,7 +149,13 @@ impl PosePrior {
 
     /// Jacobian triplets of [`PosePrior::residuals`]: residual rows from `row0`, pose columns
     /// from `col0` (column `col0 + 3` is the first body-joint parameter).
-    pub fn jacobian(&self, scale: f64, row0: usize, col0: usize, out: &mut Vec<(usize, usize, f64)>) {
+    pub fn jacobian(
+        &self,
+        scale: f64,
+        row0: usize,
+        col0: usize,
+        out: &mut Vec<(usize, usize, f64)>,
+    ) {
         let n = self.dim();
         for i in 0..n {
             for j in 0..=i {

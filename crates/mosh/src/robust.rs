@@ -24,7 +24,11 @@ pub fn cauchy_scale(error: f64) -> f64 {
 
 /// Per-frame data weights: the persistent weight of each marker times the Cauchy scale of its
 /// predicted error.
-pub fn frame_weights(persistent: &[f64], predicted: &[DVec3], observed: &[Option<DVec3>]) -> Vec<f64> {
+pub fn frame_weights(
+    persistent: &[f64],
+    predicted: &[DVec3],
+    observed: &[Option<DVec3>],
+) -> Vec<f64> {
     persistent
         .iter()
         .zip(predicted.iter().zip(observed))
@@ -55,7 +59,10 @@ pub fn suspects(errors_per_marker: &[Vec<f64>]) -> Vec<bool> {
     let medians: Vec<Option<f64>> = errors_per_marker.iter().map(|e| median(e)).collect();
     let typical = median(&medians.iter().flatten().copied().collect::<Vec<_>>()).unwrap_or(0.0);
     let limit = SUSPECT_ABS.max(SUSPECT_REL * typical);
-    medians.iter().map(|m| m.is_some_and(|m| m > limit)).collect()
+    medians
+        .iter()
+        .map(|m| m.is_some_and(|m| m > limit))
+        .collect()
 }
 
 /// Persistent data weights from [`suspects`].

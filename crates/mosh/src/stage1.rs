@@ -87,7 +87,13 @@ pub fn attach(body: &Body, betas: &[f64], latent: &[DVec3]) -> Vec<Attachment> {
     faces
         .iter()
         .zip(latent)
-        .map(|(&f, &m)| Attachment::new(f, body.model.faces[f].map(|v| body.rest_vertex(betas, v)), m))
+        .map(|(&f, &m)| {
+            Attachment::new(
+                f,
+                body.model.faces[f].map(|v| body.rest_vertex(betas, v)),
+                m,
+            )
+        })
         .collect()
 }
 
@@ -128,7 +134,10 @@ pub fn fit_shape(
     let tracker = Tracker {
         body,
         betas: &betas,
-        triangles: MarkerTriangles::new(body, &attachments.iter().map(|a| a.face).collect::<Vec<_>>()),
+        triangles: MarkerTriangles::new(
+            body,
+            &attachments.iter().map(|a| a.face).collect::<Vec<_>>(),
+        ),
         attachments: &attachments,
         prior,
         marker_weights: vec![1.0; m],
@@ -175,7 +184,9 @@ pub fn fit_shape(
     let off = |f: usize| nb + 3 * m + f * (np + 3);
     Ok(ShapeFit {
         attachments: attach(body, &betas, &latent),
-        poses: (0..frames.len()).map(|f| x[off(f)..off(f) + np].to_vec()).collect(),
+        poses: (0..frames.len())
+            .map(|f| x[off(f)..off(f) + np].to_vec())
+            .collect(),
         trans: (0..frames.len())
             .map(|f| DVec3::from_slice(&x[off(f) + np..off(f) + np + 3]))
             .collect(),

@@ -133,14 +133,19 @@ impl Tracker<'_> {
 
     /// Fits a frame with no previous solution: rigid alignment of the rest-pose markers, then
     /// a short graduated solve.
-    pub fn cold_start(&self, observed: &[Option<DVec3>], opts: &Stage2Options) -> Result<FrameFit, MoshError> {
+    pub fn cold_start(
+        &self,
+        observed: &[Option<DVec3>],
+        opts: &Stage2Options,
+    ) -> Result<FrameFit, MoshError> {
         let np = self.body.num_pose();
         let nb = self.body.num_betas();
         let rest: Vec<DVec3> = self
             .attachments
             .iter()
             .map(|a| {
-                let tri = self.body.model.faces[a.face].map(|v| self.body.rest_vertex(self.betas, v));
+                let tri =
+                    self.body.model.faces[a.face].map(|v| self.body.rest_vertex(self.betas, v));
                 crate::latent::TriangleFrame::new(tri).to_world(a.coords)
             })
             .collect();
@@ -154,7 +159,14 @@ impl Tracker<'_> {
         }
         let mut fit = None;
         for factor in COLD_SCHEDULE {
-            let f = self.solve(observed, &x, None, opts.weights.regularised(factor), opts, 15)?;
+            let f = self.solve(
+                observed,
+                &x,
+                None,
+                opts.weights.regularised(factor),
+                opts,
+                15,
+            )?;
             x = f.params();
             fit = Some(f);
         }
@@ -182,8 +194,12 @@ impl Tracker<'_> {
                 Some(prev) => {
                     let prev: &FrameFit = prev;
                     let x0 = prev.params();
-                    let history = (hist.len() >= 2)
-                        .then(|| [hist[hist.len() - 1].as_slice(), hist[hist.len() - 2].as_slice()]);
+                    let history = (hist.len() >= 2).then(|| {
+                        [
+                            hist[hist.len() - 1].as_slice(),
+                            hist[hist.len() - 2].as_slice(),
+                        ]
+                    });
                     self.solve(obs, &x0, history, opts.weights, opts, opts.max_iter)?
                 }
             };
@@ -199,9 +215,15 @@ impl Tracker<'_> {
     /// Fits every frame of `data`: `None` for frames with fewer than `min_markers` observed
     /// markers. Frames are split into one chunk per worker thread; each chunk starts
     /// `overlap` frames early and drops those.
-    pub fn run(&self, data: &[Frame], opts: &Stage2Options) -> Result<Vec<Option<FrameFit>>, MoshError> {
+    pub fn run(
+        &self,
+        data: &[Frame],
+        opts: &Stage2Options,
+    ) -> Result<Vec<Option<FrameFit>>, MoshError> {
         let n = data.len();
-        let chunks = rayon::current_num_threads().max(1).min(n.div_ceil(4 * opts.overlap.max(1)).max(1));
+        let chunks = rayon::current_num_threads()
+            .max(1)
+            .min(n.div_ceil(4 * opts.overlap.max(1)).max(1));
         let len = n.div_ceil(chunks);
         let parts: Vec<Result<Vec<Option<FrameFit>>, MoshError>> = (0..chunks)
             .into_par_iter()
@@ -246,7 +268,8 @@ pub fn rigid_init(
     for (a, b) in &pairs {
         let a = a - ca;
         let b = b - cb;
-        h += nalgebra::Vector3::new(b.x, b.y, b.z) * nalgebra::Vector3::new(a.x, a.y, a.z).transpose();
+        h += nalgebra::Vector3::new(b.x, b.y, b.z)
+            * nalgebra::Vector3::new(a.x, a.y, a.z).transpose();
     }
     let svd = h.svd(true, true);
     let (u, vt) = (svd.u.expect("requested"), svd.v_t.expect("requested"));
@@ -257,7 +280,15 @@ pub fn rigid_init(
     let r = u * d * vt;
     let rot = nalgebra::Rotation3::from_matrix_unchecked(r).scaled_axis();
     let rg = DMat3::from_cols_array(&[
-        r[(0, 0)], r[(1, 0)], r[(2, 0)], r[(0, 1)], r[(1, 1)], r[(2, 1)], r[(0, 2)], r[(1, 2)], r[(2, 2)],
+        r[(0, 0)],
+        r[(1, 0)],
+        r[(2, 0)],
+        r[(0, 1)],
+        r[(1, 1)],
+        r[(2, 1)],
+        r[(0, 2)],
+        r[(1, 2)],
+        r[(2, 2)],
     ]);
     // Observed ≈ R (rest - root) + root + t with the centroids aligned.
     let trans = cb - rg * (ca - root) - root;

@@ -94,7 +94,8 @@ pub fn generate(
         .iter()
         .zip(placements)
         .map(|(&m, p)| {
-            let (n, _) = latent::vertex_normal(&|v| body.rest_vertex(&betas, v), &body.ring(p.vertex));
+            let (n, _) =
+                latent::vertex_normal(&|v| body.rest_vertex(&betas, v), &body.ring(p.vertex));
             let t1 = n.any_orthonormal_vector();
             let t2 = n.cross(t1);
             let e = opts.placement_error;
@@ -109,7 +110,9 @@ pub fn generate(
     let k = model.num_joints();
     let spread = prior.marginal_std();
     let freqs: Vec<f64> = (0..3 * k).map(|_| rng.gen_range(0.3..1.2)).collect();
-    let phases: Vec<f64> = (0..3 * k).map(|_| rng.gen_range(0.0..std::f64::consts::TAU)).collect();
+    let phases: Vec<f64> = (0..3 * k)
+        .map(|_| rng.gen_range(0.0..std::f64::consts::TAU))
+        .collect();
     let mut poses = Vec::with_capacity(opts.num_frames);
     let mut trans = Vec::with_capacity(opts.num_frames);
     let up = nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::from(Y_UP_TO_Z_UP));
@@ -120,14 +123,16 @@ pub fn generate(
             let wave = (std::f64::consts::TAU * freqs[c] * time + phases[c]).sin();
             pose[c] = prior.mean[c - 3] + opts.amplitude * spread[c - 3] * wave;
         }
-        let yaw = nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::new(0.0, 0.6 * time, 0.0));
+        let yaw =
+            nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::new(0.0, 0.6 * time, 0.0));
         let root = (up * yaw).scaled_axis();
         pose[..3].copy_from_slice(&[root.x, root.y, root.z]);
         poses.push(pose);
         trans.push(DVec3::new(0.8 * time, 0.1 * (time * 2.0).sin(), 0.0));
     }
 
-    let noise = Normal::new(0.0, opts.noise.max(0.0)).map_err(|e| MoshError::Input(e.to_string()))?;
+    let noise =
+        Normal::new(0.0, opts.noise.max(0.0)).map_err(|e| MoshError::Input(e.to_string()))?;
     let faces: Vec<usize> = attachments.iter().map(|a| a.face).collect();
     let triangles = crate::energy::MarkerTriangles::new(&body, &faces);
     let mut frames = Vec::with_capacity(opts.num_frames);
@@ -138,7 +143,11 @@ pub fn generate(
             .enumerate()
             .map(|(i, a)| {
                 let p = a.simulate(triangles.corners(&posed, i)).0;
-                let jitter = DVec3::new(noise.sample(&mut rng), noise.sample(&mut rng), noise.sample(&mut rng));
+                let jitter = DVec3::new(
+                    noise.sample(&mut rng),
+                    noise.sample(&mut rng),
+                    noise.sample(&mut rng),
+                );
                 (!rng.gen_bool(opts.missing.clamp(0.0, 1.0))).then_some(p + jitter)
             })
             .collect();
@@ -173,8 +182,12 @@ pub fn posed_v2v(
     a: (&[f64], &[f64], DVec3),
     b: (&[f64], &[f64], DVec3),
 ) -> Result<f64, MoshError> {
-    let va = model.forward(a.0, a.1, a.2.to_array(), Skinning::Lbs)?.vertices;
-    let vb = model.forward(b.0, b.1, b.2.to_array(), Skinning::Lbs)?.vertices;
+    let va = model
+        .forward(a.0, a.1, a.2.to_array(), Skinning::Lbs)?
+        .vertices;
+    let vb = model
+        .forward(b.0, b.1, b.2.to_array(), Skinning::Lbs)?
+        .vertices;
     Ok(va
         .iter()
         .zip(&vb)

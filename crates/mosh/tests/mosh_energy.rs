@@ -6,7 +6,9 @@ mod common;
 
 use bodykit_autodiff::{compare, fd_jacobian, LeastSquares};
 use bodykit_mosh::body::Body;
-use bodykit_mosh::energy::{nearest_faces, Frame, MarkerTriangles, PoseProblem, ShapeProblem, Weights};
+use bodykit_mosh::energy::{
+    nearest_faces, Frame, MarkerTriangles, PoseProblem, ShapeProblem, Weights,
+};
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::stage1;
 use glam::DVec3;
@@ -16,7 +18,10 @@ fn check(problem: &dyn LeastSquares, x: &[f64], tol: f64) {
     let (r, j) = problem.evaluate(x, true).unwrap();
     assert_eq!(r.len(), problem.num_residuals());
     let j = j.unwrap();
-    assert_eq!((j.nrows, j.ncols), (problem.num_residuals(), problem.num_params()));
+    assert_eq!(
+        (j.nrows, j.ncols),
+        (problem.num_residuals(), problem.num_params())
+    );
     let fd = fd_jacobian(|x| problem.evaluate(x, false).unwrap().0, x, 1e-6);
     let diff = compare(&j.to_dense(), &fd);
     assert!(diff.max_rel < tol, "{diff:?}");
@@ -28,7 +33,11 @@ fn correlated_prior(k: usize) -> PosePrior {
     let mut cov = vec![0.0; n * n];
     for i in 0..n {
         for j in 0..n {
-            cov[i * n + j] = if i == j { 0.3 } else { 0.05 * (-((i as f64 - j as f64).abs())).exp() };
+            cov[i * n + j] = if i == j {
+                0.3
+            } else {
+                0.05 * (-((i as f64 - j as f64).abs())).exp()
+            };
         }
     }
     PosePrior::from_covariance((0..n).map(|i| 0.01 * i as f64).collect(), &cov).unwrap()
@@ -41,23 +50,42 @@ fn stage1_residual_jacobian_matches_finite_differences() {
     let (_, placements) = common::toy_markers(&model);
     let m = placements.len();
     let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-    let betas: Vec<f64> = (0..model.num_betas).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let betas: Vec<f64> = (0..model.num_betas)
+        .map(|_| rng.gen_range(-1.0..1.0))
+        .collect();
     let latent: Vec<DVec3> = stage1::initial_markers(&body, &betas, &placements)
         .into_iter()
-        .map(|p| p + DVec3::new(rng.gen_range(-0.005..0.005), rng.gen_range(-0.005..0.005), 0.002))
+        .map(|p| {
+            p + DVec3::new(
+                rng.gen_range(-0.005..0.005),
+                rng.gen_range(-0.005..0.005),
+                0.002,
+            )
+        })
         .collect();
     let faces = nearest_faces(&body, &betas, &latent);
     let np = body.num_pose();
     let frames: Vec<Frame> = (0..2)
         .map(|f| {
             (0..m)
-                .map(|i| (i % 5 != f).then(|| DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(0.0..2.0), 0.1)))
+                .map(|i| {
+                    (i % 5 != f)
+                        .then(|| DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(0.0..2.0), 0.1))
+                })
                 .collect()
         })
         .collect();
     let prior = correlated_prior(model.num_joints());
     let w = vec![1.0; m];
-    let problem = ShapeProblem::new(&body, &placements, &frames, &w, &prior, Weights::STAGE1.regularised(2.0), faces);
+    let problem = ShapeProblem::new(
+        &body,
+        &placements,
+        &frames,
+        &w,
+        &prior,
+        Weights::STAGE1.regularised(2.0),
+        faces,
+    );
     let mut x = betas.clone();
     x.extend(latent.iter().flat_map(|p| p.to_array()));
     for _ in 0..2 {
@@ -75,14 +103,18 @@ fn stage2_residual_jacobian_matches_finite_differences_with_soft_tissue_and_velo
     let (_, placements) = common::toy_markers(&model);
     let m = placements.len();
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
-    let betas: Vec<f64> = (0..model.num_betas).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let betas: Vec<f64> = (0..model.num_betas)
+        .map(|_| rng.gen_range(-1.0..1.0))
+        .collect();
     let latent = stage1::initial_markers(&body, &betas, &placements);
     let attachments = stage1::attach(&body, &betas, &latent);
     let faces: Vec<usize> = attachments.iter().map(|a| a.face).collect();
     let triangles = MarkerTriangles::new(&body, &faces);
     let np = body.num_pose();
     let observed: Frame = (0..m)
-        .map(|i| (i % 4 != 0).then(|| DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(0.0..2.0), 0.0)))
+        .map(|i| {
+            (i % 4 != 0).then(|| DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(0.0..2.0), 0.0))
+        })
         .collect();
     let prior = correlated_prior(model.num_joints());
     let weights: Vec<f64> = (0..m).map(|i| if i == 3 { 0.2 } else { 1.0 }).collect();

@@ -19,9 +19,16 @@ const P: [f64; 9] = [0.1, 0.2, -0.05, 0.35, 0.18, 0.02, 0.15, 0.45, 0.07];
 fn frame_is_orthonormal_and_its_derivatives_match_finite_differences() {
     let (f, d) = TriangleFrame::with_derivatives(tri(&P));
     let a = f.axes;
-    assert!((a.transpose() * a - glam::DMat3::IDENTITY).to_cols_array().iter().all(|v| v.abs() < 1e-12));
+    assert!((a.transpose() * a - glam::DMat3::IDENTITY)
+        .to_cols_array()
+        .iter()
+        .all(|v| v.abs() < 1e-12));
     assert!((a.determinant() - 1.0).abs() < 1e-12);
-    let fd = fd_jacobian(|x| TriangleFrame::new(tri(x)).axes.to_cols_array().to_vec(), &P, 1e-6);
+    let fd = fd_jacobian(
+        |x| TriangleFrame::new(tri(x)).axes.to_cols_array().to_vec(),
+        &P,
+        1e-6,
+    );
     let mut an = vec![0.0; 9 * 9];
     for k in 0..3 {
         for j in 0..3 {
@@ -86,7 +93,9 @@ fn attachment_round_trip_is_identity_and_follows_rigid_motion() {
 fn vertex_normal_derivatives_match_finite_differences() {
     // A fan of four triangles around vertex 0.
     let ring = [[0u32, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]];
-    let x0 = [0.0, 0.0, 0.1, 1.0, 0.0, 0.0, 0.1, 1.0, 0.05, -1.0, 0.1, -0.1, 0.0, -1.0, 0.02];
+    let x0 = [
+        0.0, 0.0, 0.1, 1.0, 0.0, 0.0, 0.1, 1.0, 0.05, -1.0, 0.1, -0.1, 0.0, -1.0, 0.02,
+    ];
     let f = |x: &[f64]| {
         let look = |v: u32| DVec3::from_slice(&x[3 * v as usize..3 * v as usize + 3]);
         latent::vertex_normal(&look, &ring).0.to_array().to_vec()
@@ -112,15 +121,17 @@ fn signed_distance_matches_finite_differences_in_every_region() {
     let centroid = (p[0] + p[1] + p[2]) / 3.0;
     let normal = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
     let queries = [
-        centroid + normal * 0.02,           // face, outside
-        centroid - normal * 0.03,           // face, inside
+        centroid + normal * 0.02, // face, outside
+        centroid - normal * 0.03, // face, inside
         (p[0] + p[1]) * 0.5 + (p[0] + p[1] - 2.0 * p[2]) * 0.2 + normal * 0.01, // edge region
         p[0] + (p[0] - centroid) * 0.5 + normal * 0.01, // vertex region
     ];
     for q in queries {
         let mut x = q.to_array().to_vec();
         x.extend_from_slice(&P);
-        let f = |x: &[f64]| vec![surface::signed_distance(DVec3::from_slice(&x[0..3]), tri(&x[3..12])).value];
+        let f = |x: &[f64]| {
+            vec![surface::signed_distance(DVec3::from_slice(&x[0..3]), tri(&x[3..12])).value]
+        };
         let d = surface::signed_distance(q, p);
         let mut an = d.d_point.to_array().to_vec();
         for k in 0..3 {
@@ -138,7 +149,11 @@ fn signed_distance_matches_finite_differences_in_every_region() {
 #[test]
 fn closest_point_is_never_farther_than_any_sampled_triangle_point() {
     let p = tri(&P);
-    let queries = [DVec3::new(0.5, 0.5, 0.5), DVec3::new(-0.2, 0.1, 0.0), DVec3::new(0.3, 0.9, -0.2)];
+    let queries = [
+        DVec3::new(0.5, 0.5, 0.5),
+        DVec3::new(-0.2, 0.1, 0.0),
+        DVec3::new(0.3, 0.9, -0.2),
+    ];
     for q in queries {
         let cp = surface::closest_point(q, p);
         for i in 0..=20 {

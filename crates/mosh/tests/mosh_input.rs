@@ -33,9 +33,17 @@ fn too_few_matched_markers_names_the_count_and_the_labels_seen() {
     let p = points(&["Male:LFHD", "Male:RFHD", "*3", "Wand1"], 3);
     let err = input::from_points(&p, &layout, "cmu41-smpl", &[], 0..3).unwrap_err();
     match &err {
-        MoshError::TooFewMarkers { matched, needed, seen, .. } => {
+        MoshError::TooFewMarkers {
+            matched,
+            needed,
+            seen,
+            ..
+        } => {
             assert_eq!((*matched, *needed), (2, MIN_MATCHED));
-            assert!(seen.contains("Male:LFHD") && seen.contains("Wand1"), "{seen}");
+            assert!(
+                seen.contains("Male:LFHD") && seen.contains("Wand1"),
+                "{seen}"
+            );
         }
         e => panic!("unexpected error {e}"),
     }

@@ -22,7 +22,10 @@ fn synthetic_sequence_is_recovered() {
 
     let shape = synth::shape_v2v(&model, &result.shape.betas, &seq.betas);
     let zero = synth::shape_v2v(&model, &vec![0.0; model.num_betas], &seq.betas);
-    assert!(shape < 0.3 * zero, "shape v2v {shape} m (mean shape: {zero} m)");
+    assert!(
+        shape < 0.3 * zero,
+        "shape v2v {shape} m (mean shape: {zero} m)"
+    );
     eprintln!("shape v2v {shape} m (mean shape {zero} m)");
 
     let mut v2v = 0.0;
@@ -39,7 +42,11 @@ fn synthetic_sequence_is_recovered() {
     eprintln!("per-frame v2v {v2v} m");
     assert!(v2v < 0.02, "per-frame v2v {v2v} m");
 
-    let sim: Vec<_> = result.fits.iter().map(|f| f.as_ref().unwrap().simulated.clone()).collect();
+    let sim: Vec<_> = result
+        .fits
+        .iter()
+        .map(|f| f.as_ref().unwrap().simulated.clone())
+        .collect();
     let (_, observed) = pipeline::marker_errors(&sim, &seq.data.frames);
     let observed = observed.unwrap();
     eprintln!("observed marker error {observed} m");

@@ -8,7 +8,9 @@ use bodykit_smpl::{Gender, Model};
 use glam::DVec3;
 
 /// SMPL-24 parents.
-const PARENTS: [i32; 24] = [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21];
+const PARENTS: [i32; 24] = [
+    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
+];
 
 /// Rest joint positions (metres, y up, facing +z, +x the body's left).
 const JOINTS: [[f64; 3]; 24] = [
@@ -100,8 +102,17 @@ pub fn toy_model() -> Model {
                 let p = centre + radial * radius(j);
                 verts.push(p.to_array());
                 let leg = if p.y < 0.9 { (p.y - 0.9) / 0.9 } else { 0.0 };
-                let shoulder = if p.y > 1.35 && p.x.abs() > 0.07 { p.x.signum() } else { 0.0 };
-                let dirs = [p * 0.04, radial * 0.01, DVec3::new(0.0, 0.05 * leg, 0.0), DVec3::new(0.02 * shoulder, 0.0, 0.0)];
+                let shoulder = if p.y > 1.35 && p.x.abs() > 0.07 {
+                    p.x.signum()
+                } else {
+                    0.0
+                };
+                let dirs = [
+                    p * 0.04,
+                    radial * 0.01,
+                    DVec3::new(0.0, 0.05 * leg, 0.0),
+                    DVec3::new(0.02 * shoulder, 0.0, 0.0),
+                ];
                 for c in 0..3 {
                     shapedirs.extend(dirs.iter().map(|d| d[c]));
                 }
@@ -111,7 +122,9 @@ pub fn toy_model() -> Model {
             }
         }
         if regressor[j].is_empty() {
-            regressor[j] = (0..RING as u32).map(|s| (base + s, 1.0 / RING as f64)).collect();
+            regressor[j] = (0..RING as u32)
+                .map(|s| (base + s, 1.0 / RING as f64))
+                .collect();
         }
         for r in 0..RINGS as u32 - 1 {
             for s in 0..RING as u32 {
@@ -134,7 +147,10 @@ pub fn toy_model() -> Model {
         posedirs: vec![0.0; 3 * n * 9 * 23],
         j_regressor: regressor,
         weights,
-        parents: PARENTS.iter().map(|&p| (p >= 0).then_some(p as usize)).collect(),
+        parents: PARENTS
+            .iter()
+            .map(|&p| (p >= 0).then_some(p as usize))
+            .collect(),
         joint_names: (0..24).map(|j| format!("joint{j}")).collect(),
         gender: Gender::Neutral,
         source: "toy".into(),
