@@ -5,6 +5,7 @@ pub mod array;
 pub mod atomic;
 pub mod batch;
 pub mod blend;
+pub mod builtin;
 pub mod compact;
 pub mod dqbs;
 pub mod error;

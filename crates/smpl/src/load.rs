@@ -11,6 +11,9 @@ impl Model {
     /// Loads an official SMPL `.pkl`, an smplx/AMASS `.npz`, or a built-in model by name.
     pub fn load(path_or_builtin_name: &str) -> Result<Model, SmplError> {
         let path = Path::new(path_or_builtin_name);
+        if let Some(builtin) = crate::builtin::load(path_or_builtin_name) {
+            return builtin;
+        }
         if !path.is_file() {
             return Err(SmplError::UnknownModel(path_or_builtin_name.to_string()));
         }
@@ -29,6 +32,7 @@ impl Model {
             })?;
         let fields = match &magic[..head] {
             b"PK" => npz::read_npz(path)?,
+            b"BK" => return crate::compact::load(path),
             [0x80, _] => pickle::read_pickle(path)?,
             _ => {
                 return Err(SmplError::format(
