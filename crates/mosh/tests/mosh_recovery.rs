@@ -20,6 +20,12 @@ fn synthetic_sequence_is_recovered() {
     let seq = synth::generate(&model, &labels, &placements, &prior, &opts).unwrap();
     let result = pipeline::run(&model, &seq.data, None, &prior, &MoshOptions::default()).unwrap();
 
+    eprintln!(
+        "stage I {:.2} s, stage II {:.3} s for {} frames",
+        result.stage1_s,
+        result.stage2_s,
+        result.fits.len()
+    );
     let shape = synth::shape_v2v(&model, &result.shape.betas, &seq.betas);
     let zero = synth::shape_v2v(&model, &vec![0.0; model.num_betas], &seq.betas);
     assert!(

@@ -1,0 +1,258 @@
+//! `bodykit mosh`: body shape, pose and (optionally) soft tissue from a C3D file (thesis ch. 3).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use bodykit_mosh::c3d::C3d;
+use bodykit_mosh::gender::GenderClassifier;
+use bodykit_mosh::input::{self, Input};
+use bodykit_mosh::markers::MarkerLayout;
+use bodykit_mosh::markerset_default;
+use bodykit_mosh::output::{self, npz_bytes};
+use bodykit_mosh::pipeline::{self, MoshOptions, MoshResult};
+use bodykit_mosh::preview;
+use bodykit_mosh::prior::PosePrior;
+use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
+use bodykit_smpl::{Gender, Model, Skinning};
+use glam::{DQuat, DVec3};
+
+/// Fit a body model to labelled mocap markers (MoSh).
+#[derive(clap::Args)]
+pub struct Args {
+    /// C3D file with labelled markers.
+    pub c3d: PathBuf,
+    /// Marker layout: a built-in name (cmu41 for the default model, cmu41-smpl for SMPL files)
+    /// or a moshpp JSON file. Defaults to the model's CMU 41-marker set.
+    #[arg(long)]
+    pub markerset: Option<String>,
+    /// Body model: `default` or a path to an SMPL .pkl/.npz file.
+    #[arg(long, default_value = "default")]
+    pub model: String,
+    /// Gender of the default model; `auto` fits the neutral model and classifies its shape.
+    #[arg(long, default_value = "auto")]
+    pub gender: String,
+    /// Also estimate per-frame soft-tissue shape deviations β_t.
+    #[arg(long)]
+    pub soft_tissue: bool,
+    /// Frame range `A:B` (0-based, end exclusive; either end may be omitted).
+    #[arg(long)]
+    pub frames: Option<String>,
+    /// Comma-separated labels to hold out: not fitted, only used to measure error.
+    #[arg(long, value_delimiter = ',')]
+    pub holdout: Vec<String>,
+    /// Output `.npz` (AMASS layout).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also write the animated body as GLB.
+    #[arg(long)]
+    pub glb: Option<PathBuf>,
+    /// Also write a JSON report with errors and timings.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Also write a PNG of observed (green) and simulated (red) markers on the body at a few
+    /// frames.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+/// Observed (green) vs simulated (red) markers on the fitted body at three frames (Fig 3-10).
+fn markers_png(
+    model: &Model,
+    result: &MoshResult,
+    inp: &Input,
+    path: &std::path::Path,
+) -> anyhow::Result<()> {
+    let t_all = inp.fit.num_frames();
+    let mut canvas: Option<preview::Canvas> = None;
+    for q in [1, 2, 3] {
+        let t = q * t_all / 4;
+        let Some(f) = result.fit_or_nearest(t) else {
+            continue;
+        };
+        let betas: Vec<f64> = match &f.betas_t {
+            Some(bt) => result
+                .shape
+                .betas
+                .iter()
+                .zip(bt)
+                .map(|(a, b)| a + b)
+                .collect(),
+            None => result.shape.betas.clone(),
+        };
+        let out = model.forward(&betas, &f.pose, f.trans.to_array(), Skinning::Lbs)?;
+        let verts: Vec<DVec3> = out.vertices.iter().map(|&v| DVec3::from_array(v)).collect();
+        let joint = |j: usize| DVec3::from_array(out.joints[j.min(out.joints.len() - 1)]);
+        let up = (joint(15) - joint(0)).normalize_or(DVec3::Z);
+        let root = DVec3::from_slice(&f.pose[..3]);
+        let facing = DQuat::from_scaled_axis(root) * DVec3::Z;
+        let forward = (facing - up * facing.dot(up)).normalize_or(DVec3::X);
+        let mut balls: Vec<(DVec3, [u8; 3])> = inp.fit.frames[t]
+            .iter()
+            .flatten()
+            .map(|&o| (o, preview::GREEN))
+            .collect();
+        balls.extend(f.simulated.iter().map(|&p| (p, preview::RED)));
+        let c = preview::view(&verts, &model.faces, &balls, up, forward, 700);
+        canvas = Some(match canvas {
+            None => c,
+            Some(prev) => prev.beside(c),
+        });
+    }
+    if let Some(c) = canvas {
+        c.save_png(path)?;
+    }
+    Ok(())
+}
+
+/// Loads the layout named `name` (or the model's default CMU set).
+fn layout_for(name: Option<&str>, model_arg: &str) -> anyhow::Result<(MarkerLayout, String)> {
+    let name = name.unwrap_or(if model_arg == "default" {
+        markerset_default::NAME
+    } else {
+        "cmu41-smpl"
+    });
+    if name == markerset_default::NAME {
+        let model = Model::load(if model_arg == "default" {
+            "default"
+        } else {
+            model_arg
+        })?;
+        return Ok((markerset_default::place(&model)?, name.to_string()));
+    }
+    Ok((MarkerLayout::load(name)?, name.to_string()))
+}
+
+/// Runs the pipeline with the model the gender options ask for.
+fn fit(
+    args: &Args,
+    inp: &Input,
+    opts: &MoshOptions,
+) -> anyhow::Result<(Model, MoshResult, String)> {
+    let run = |model: &Model| -> anyhow::Result<MoshResult> {
+        let prior = PosePrior::for_joints(model.num_joints());
+        Ok(pipeline::run(
+            model,
+            &inp.fit,
+            inp.heldout.as_ref(),
+            &prior,
+            opts,
+        )?)
+    };
+    if args.model != "default" {
+        let model =
+            Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
+        let result = run(&model)?;
+        let g = model.gender.as_str().to_string();
+        return Ok((model, result, g));
+    }
+    let builtin = |g: Gender| -> anyhow::Result<Model> {
+        let name = match g {
+            Gender::Female => "default-female",
+            Gender::Male => "default-male",
+            Gender::Neutral => "default",
+        };
+        Model::load(name).with_context(|| format!("loading built-in model {name}"))
+    };
+    match args.gender.as_str() {
+        "auto" => {
+            let neutral = builtin(Gender::Neutral)?;
+            let first = run(&neutral)?;
+            let (female, male) = (builtin(Gender::Female)?, builtin(Gender::Male)?);
+            let classifier = GenderClassifier::train(&neutral, &female, &male, 2000, 0)?;
+            let g = classifier.predict(&first.shape.betas);
+            eprintln!(
+                "gender: {} (score {:.2})",
+                g.as_str(),
+                classifier.score(&first.shape.betas)
+            );
+            let model = if g == Gender::Female { female } else { male };
+            let result = run(&model)?;
+            Ok((model, result, format!("{} (auto)", g.as_str())))
+        }
+        other => {
+            let Some(g) = Gender::parse(other) else {
+                bail!("--gender {other}: expected auto, female, male or neutral");
+            };
+            let model = builtin(g)?;
+            let result = run(&model)?;
+            Ok((model, result, g.as_str().to_string()))
+        }
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let c3d = C3d::read(&args.c3d)?;
+    let points = &c3d.points;
+    let frames = match &args.frames {
+        Some(spec) => input::parse_frames(spec, points.n_frames)?,
+        None => 0..points.n_frames,
+    };
+    let (layout, layout_name) = layout_for(args.markerset.as_deref(), &args.model)?;
+    let inp = input::from_points(points, &layout, &layout_name, &args.holdout, frames)?;
+    eprintln!(
+        "{}: {} frames at {} Hz, {} markers fitted, {} held out, {} labels ignored",
+        args.c3d.display(),
+        inp.fit.num_frames(),
+        points.rate,
+        inp.fit.labels.len(),
+        inp.heldout.as_ref().map_or(0, |h| h.labels.len()),
+        inp.ignored.len()
+    );
+    let mut opts = MoshOptions::default();
+    opts.stage2.soft_tissue = args.soft_tissue;
+    let (model, result, gender) = fit(&args, &inp, &opts)?;
+
+    let gender_name = gender.split(' ').next().unwrap_or("neutral").to_string();
+    let arrays = output::amass_arrays(&result, &inp.fit, &gender_name, points.rate);
+    output::write_atomic(&args.output, &npz_bytes(&arrays)?)?;
+    let report = output::report(
+        &result,
+        &inp.fit,
+        inp.heldout.as_ref(),
+        inp.ignored.clone(),
+        gender,
+    );
+    eprintln!(
+        "observed error {:.2} cm{}, stage I {:.2} s, stage II {:.2} s ({:.0} frames/s)",
+        report.observed_error_cm,
+        report
+            .heldout_error_cm
+            .map_or(String::new(), |h| format!(", held-out {h:.2} cm")),
+        report.timings_s.stage1,
+        report.timings_s.stage2,
+        report.frames_per_s
+    );
+    if !report.skipped_frames.is_empty() {
+        eprintln!(
+            "skipped {} frames with too few markers",
+            report.skipped_frames.len()
+        );
+    }
+    if let Some(path) = &args.report {
+        output::write_atomic(path, report.to_json().as_bytes())?;
+    }
+    if let Some(path) = &args.glb {
+        let poses: Vec<f64> = (0..inp.fit.num_frames())
+            .flat_map(|t| {
+                result
+                    .fit_or_nearest(t)
+                    .map(|f| f.pose.clone())
+                    .unwrap_or_default()
+            })
+            .collect();
+        let trans: Vec<[f64; 3]> = (0..inp.fit.num_frames())
+            .filter_map(|t| result.fit_or_nearest(t).map(|f| f.trans.to_array()))
+            .collect();
+        let motion = Motion {
+            betas: &result.shape.betas,
+            poses: &poses,
+            trans: &trans,
+            fps: points.rate,
+        };
+        GltfDocument::animated(&model, &motion, &GltfOptions::default())?.write(path)?;
+    }
+    if let Some(path) = &args.png {
+        markers_png(&model, &result, &inp, path)?;
+    }
+    Ok(())
+}
