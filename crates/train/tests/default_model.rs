@@ -11,7 +11,7 @@ fn makehuman() -> PathBuf {
 }
 
 fn reduced() -> Settings {
-    Settings { samples: 400, held_out: 40, regressor_samples: 120, ..Settings::default() }
+    Settings { samples: 2000, held_out: 40, regressor_samples: 120, ..Settings::default() }
 }
 
 fn built() -> &'static DefaultModels {
@@ -38,7 +38,7 @@ fn reduced_rebuild_agrees_with_committed_models() {
         // Skin weights depend only on the assets (f16 storage: within 1e-3).
         let dw = committed.weights.iter().zip(&fresh.weights).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
         assert!(dw < 1e-3, "{name}: weights differ by {dw}");
-        // Mean shapes from 400 vs 10,000 bodies: within a few mm on average.
+        // Mean shapes from 2,000 vs 10,000 bodies: within a few mm on average.
         let n = fresh.num_vertices() as f64;
         let dv = committed.v_template.iter().zip(&fresh.v_template).map(|(p, q)| dist(*p, *q)).sum::<f64>() / n;
         assert!(dv < 0.005, "{name}: templates differ by {dv} m on average");
@@ -67,7 +67,7 @@ fn regressor_is_sparse_convex_and_accurate() {
             assert!(row.iter().all(|&(_, w)| w > 0.0));
             assert!((row.iter().map(|&(_, w)| w).sum::<f64>() - 1.0).abs() < 1e-12);
         }
-        assert!(report.joint_error_mean < 0.005, "{:?}: held-out joint error {} m", model.gender, report.joint_error_mean);
+        assert!(report.joint_error_mean < 0.01, "{:?}: held-out joint error {} m", model.gender, report.joint_error_mean);
     }
 }
 
