@@ -155,7 +155,7 @@ const DEFINITIONS: &[Definition] = {
         ),
         arm(
             "LFIN",
-            along(L_WRIST, L_HAND, 1.2),
+            along(L_WRIST, L_HAND, 0.5),
             [0.0, 1.0, 0.0],
             (L_WRIST, L_HAND),
         ),
