@@ -55,7 +55,7 @@ impl BufferBuilder<'_> {
         target: Option<Target>,
         bounds: Bounds,
     ) -> json::Index<json::Accessor> {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();

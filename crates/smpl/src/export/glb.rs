@@ -69,7 +69,7 @@ impl GltfDocument {
 
 /// Pads `data` with `byte` to a multiple of 4 bytes, as GLB chunks require.
 fn pad(data: &mut Vec<u8>, byte: u8) {
-    while data.len() % 4 != 0 {
+    while !data.len().is_multiple_of(4) {
         data.push(byte);
     }
 }

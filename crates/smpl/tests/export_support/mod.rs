@@ -11,10 +11,30 @@ pub const PARENTS: [i32; 24] = [
 ];
 
 pub const NAMES: [&str; 24] = [
-    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2",
-    "left_ankle", "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar",
-    "right_collar", "head", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
-    "left_wrist", "right_wrist", "left_hand", "right_hand",
+    "pelvis",
+    "left_hip",
+    "right_hip",
+    "spine1",
+    "left_knee",
+    "right_knee",
+    "spine2",
+    "left_ankle",
+    "right_ankle",
+    "spine3",
+    "left_foot",
+    "right_foot",
+    "neck",
+    "left_collar",
+    "right_collar",
+    "head",
+    "left_shoulder",
+    "right_shoulder",
+    "left_elbow",
+    "right_elbow",
+    "left_wrist",
+    "right_wrist",
+    "left_hand",
+    "right_hand",
 ];
 
 /// Rough SMPL rest joint locations (metres, y up, facing +z).
@@ -70,31 +90,32 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
     let mut rng = Rng::new(7);
     let k = JOINTS.len();
     // Ring centres: one per joint, then one half-way along each bone.
-    let mut centres: Vec<([f64; 3], [f64; 3])> = (0..k)
-        .map(|j| (JOINTS[j], bone_direction(j)))
-        .collect();
+    let mut centres: Vec<([f64; 3], [f64; 3])> =
+        (0..k).map(|j| (JOINTS[j], bone_direction(j))).collect();
     for j in 1..k {
         let p = PARENTS[j] as usize;
         centres.push((lerp(JOINTS[p], JOINTS[j], 0.5), bone_direction(j)));
     }
-    let v_template: Vec<[f64; 3]> = centres
-        .iter()
-        .flat_map(|&(c, d)| ring(c, d))
-        .collect();
+    let v_template: Vec<[f64; 3]> = centres.iter().flat_map(|&(c, d)| ring(c, d)).collect();
     let n = v_template.len();
     let mut faces = Vec::new();
-    for j in 1..k {
-        let p = PARENTS[j] as usize;
+    for (j, &parent) in PARENTS.iter().enumerate().skip(1) {
         let mid = k + j - 1;
-        strip(&mut faces, p, mid);
+        strip(&mut faces, parent as usize, mid);
         strip(&mut faces, mid, j);
     }
     let j_regressor = (0..k)
-        .map(|j| (0..RING).map(|i| ((j * RING + i) as u32, 1.0 / RING as f64)).collect())
+        .map(|j| {
+            (0..RING)
+                .map(|i| ((j * RING + i) as u32, 1.0 / RING as f64))
+                .collect()
+        })
         .collect();
     let weights = skin_weights(&v_template, max_influences);
     let num_betas = 10;
-    let shapedirs = (0..3 * n * num_betas).map(|_| 0.02 * rng.uniform()).collect();
+    let shapedirs = (0..3 * n * num_betas)
+        .map(|_| 0.02 * rng.uniform())
+        .collect();
     let posedirs = (0..3 * n * 9 * (k - 1))
         .map(|_| posedir_scale * rng.uniform())
         .collect();
@@ -125,7 +146,9 @@ pub fn motion(frames: usize) -> (Vec<f64>, Vec<f64>, Vec<[f64; 3]>) {
     let mut trans = Vec::with_capacity(frames);
     for t in 0..frames {
         let s = t as f64 * 0.35;
-        poses.extend((0..72).map(|i| amplitude[i] * (s + phase[i]).sin() + if i < 3 { 1.2 * (0.5 * s).cos() } else { 0.0 }));
+        poses.extend((0..72).map(|i| {
+            amplitude[i] * (s + phase[i]).sin() + if i < 3 { 1.2 * (0.5 * s).cos() } else { 0.0 }
+        }));
         trans.push([0.3 * s.sin(), 0.05 * s, -0.2 * s.cos()]);
     }
     (betas, poses, trans)
@@ -142,7 +165,11 @@ fn bone_direction(j: usize) -> [f64; 3] {
 
 /// `RING` vertices on a circle of `RADIUS` around `centre`, perpendicular to `dir`.
 fn ring(centre: [f64; 3], dir: [f64; 3]) -> Vec<[f64; 3]> {
-    let helper = if dir[1].abs() < 0.9 { [0.0, 1.0, 0.0] } else { [1.0, 0.0, 0.0] };
+    let helper = if dir[1].abs() < 0.9 {
+        [0.0, 1.0, 0.0]
+    } else {
+        [1.0, 0.0, 0.0]
+    };
     let u = normalize(cross(dir, helper));
     let w = cross(dir, u);
     (0..RING)
