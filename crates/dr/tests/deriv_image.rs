@@ -254,8 +254,9 @@ fn depth_jacobian_matches_finite_differences_inside() {
     let c = correlation(&masked(&a, &mask, 1), &masked(&f, &mask, 1));
     assert!(c >= 0.99, "depth vertex derivative: correlation {c}");
     let mut d = vec![0.0; x.len()];
-    d[n + 14] = 1.0; // t_z moves every depth by one
+    d[n + 14] = 1.0; // t_z moves every depth by about one: compare values, not correlation
     let (a, f) = directional(&node, &x, &d, 1e-3);
-    let c = correlation(&masked(&a, &mask, 1), &masked(&f, &mask, 1));
-    assert!(c >= 0.99, "depth camera t_z derivative: correlation {c}");
+    let (a, f) = (masked(&a, &mask, 1), masked(&f, &mask, 1));
+    let err = a.iter().zip(&f).map(|(p, q)| (p - q).abs()).sum::<f64>() / a.len() as f64;
+    assert!(err < 0.05, "depth camera t_z derivative: mean error {err}");
 }
