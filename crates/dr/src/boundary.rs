@@ -77,7 +77,13 @@ fn is_silhouette(input: &RasterInput, e: [u32; 4]) -> bool {
 /// major image axis between the rounded endpoints, calls `step` with the two pixels (column, row) whose
 /// centres bracket the edge and the edge's perspective-correct depth there. Pixels may lie just outside
 /// the image.
-fn walk_edge(p: [f32; 3], q: [f32; 3], width: u32, height: u32, mut step: impl FnMut([[i32; 2]; 2], f32)) {
+fn walk_edge(
+    p: [f32; 3],
+    q: [f32; 3],
+    width: u32,
+    height: u32,
+    mut step: impl FnMut([[i32; 2]; 2], f32),
+) {
     let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
     let x_major = dx.abs() >= dy.abs();
     // Major/minor start, major end, major/minor delta, major/minor image extent.
@@ -92,10 +98,21 @@ fn walk_edge(p: [f32; 3], q: [f32; 3], width: u32, height: u32, mut step: impl F
         return;
     }
     for a in lo as i32..=hi as i32 {
-        let t = if da != 0.0 { ((a as f32 - pa) / da).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if da != 0.0 {
+            ((a as f32 - pa) / da).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let b = (pb + t * db).floor().clamp(-2.0, minor as f32) as i32;
         let z = 1.0 / ((1.0 - t) / p[2] + t / q[2]);
-        step(if x_major { [[a, b], [a, b + 1]] } else { [[b, a], [b + 1, a]] }, z);
+        step(
+            if x_major {
+                [[a, b], [a, b + 1]]
+            } else {
+                [[b, a], [b + 1, a]]
+            },
+            z,
+        );
     }
 }
 
@@ -114,7 +131,10 @@ pub(crate) fn classify_cpu(buf: &mut RasterBuffers, input: &RasterInput, table: 
         let [v0, v1, fa, fb] = edge;
         let hides = |q: [i32; 2], z: f32| {
             let t = buf.tri_id[at(q)];
-            t != 0 && t - 1 != fa && t - 1 != fb && buf.depth[at(q)] < z * (1.0 - EDGE_DEPTH_TOLERANCE)
+            t != 0
+                && t - 1 != fa
+                && t - 1 != fb
+                && buf.depth[at(q)] < z * (1.0 - EDGE_DEPTH_TOLERANCE)
         };
         let (p, q) = (input.verts[v0 as usize], input.verts[v1 as usize]);
         walk_edge(p, q, buf.width, buf.height, |pair, z| {
@@ -136,7 +156,9 @@ pub(crate) fn classify_cpu(buf: &mut RasterBuffers, input: &RasterInput, table: 
             let (i, j) = ((p as i32) % w, (p as i32) / w);
             let bg = tri[p] == 0;
             let edge_or_bg = marks[p][0] != 0
-                || nbrs(i, j).into_iter().any(|q| inside(q) && (tri[at(q)] == 0) != bg);
+                || nbrs(i, j)
+                    .into_iter()
+                    .any(|q| inside(q) && (tri[at(q)] == 0) != bg);
             edge_or_bg as u8
         })
         .collect();
@@ -172,7 +194,6 @@ pub(crate) fn classify_cpu(buf: &mut RasterBuffers, input: &RasterInput, table: 
     buf.blocked = blocked;
 }
 
-
 /// The GPU version of [`classify_cpu`]: compute pipelines of `shaders/boundary.wgsl`.
 pub(crate) struct BoundaryPass {
     edges: wgpu::ComputePipeline,
@@ -199,7 +220,8 @@ const EDGE_GROUP_SIZE: u32 = 64;
 
 impl BoundaryPass {
     pub fn new(device: &wgpu::Device) -> Self {
-        let module = device.create_shader_module(wgpu::include_wgsl!("../../../shaders/boundary.wgsl"));
+        let module =
+            device.create_shader_module(wgpu::include_wgsl!("../../../shaders/boundary.wgsl"));
         let pipeline = |entry| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
@@ -210,7 +232,10 @@ impl BoundaryPass {
                 cache: None,
             })
         };
-        BoundaryPass { edges: pipeline("edges_main"), classify: pipeline("classify_main") }
+        BoundaryPass {
+            edges: pipeline("edges_main"),
+            classify: pipeline("classify_main"),
+        }
     }
 
     /// Allocates marks, edge table (`edge_capacity` entries) and output for a `size` image, binding the
@@ -228,10 +253,19 @@ impl BoundaryPass {
     ) -> BoundaryResources {
         let pixels = size[0] as u64 * size[1] as u64;
         let buffer = |label, bytes: u64, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: bytes, usage, mapped_at_creation: false })
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage,
+                mapped_at_creation: false,
+            })
         };
         use wgpu::BufferUsages as U;
-        let edges = buffer("edges", 16 * edge_capacity.max(1) as u64, U::STORAGE | U::COPY_DST);
+        let edges = buffer(
+            "edges",
+            16 * edge_capacity.max(1) as u64,
+            U::STORAGE | U::COPY_DST,
+        );
         let marks = buffer("marks", 8 * pixels, U::STORAGE | U::COPY_DST);
         let output = buffer("raster output", 24 * pixels, U::STORAGE | U::COPY_SRC);
         let params = buffer("boundary params", 32, U::UNIFORM | U::COPY_DST);
@@ -246,8 +280,13 @@ impl BoundaryPass {
                 6 => marks.as_entire_binding(),
                 _ => output.as_entire_binding(),
             };
-            let entries: Vec<_> =
-                bindings.iter().map(|&binding| wgpu::BindGroupEntry { binding, resource: resource(binding) }).collect();
+            let entries: Vec<_> = bindings
+                .iter()
+                .map(|&binding| wgpu::BindGroupEntry {
+                    binding,
+                    resource: resource(binding),
+                })
+                .collect();
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: None,
                 layout: &pipeline.get_bind_group_layout(0),
@@ -256,11 +295,26 @@ impl BoundaryPass {
         };
         let edges_bind_group = bind(&self.edges, &[0, 1, 2, 3, 4, 5, 6]);
         let classify_bind_group = bind(&self.classify, &[0, 3, 4, 5, 6, 7]);
-        BoundaryResources { verts, faces, edges, output, params, marks, edges_bind_group, classify_bind_group, size }
+        BoundaryResources {
+            verts,
+            faces,
+            edges,
+            output,
+            params,
+            marks,
+            edges_bind_group,
+            classify_bind_group,
+            size,
+        }
     }
 
     /// Records: clear marks, mark visible silhouette edges, classify and pack every pixel.
-    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder, res: &BoundaryResources, num_edges: u32) {
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        res: &BoundaryResources,
+        num_edges: u32,
+    ) {
         encoder.clear_buffer(&res.marks, 0, None);
         let mut pass = encoder.begin_compute_pass(&Default::default());
         if num_edges > 0 {
@@ -279,7 +333,16 @@ impl BoundaryResources {
     /// Writes the uniform parameters for `num_edges` uploaded edges.
     pub fn write_params(&self, queue: &wgpu::Queue, num_edges: u32) {
         let [w, h] = self.size;
-        let words = [w, h, num_edges, EDGE_GROUPS_X, EDGE_DEPTH_TOLERANCE.to_bits(), 0, 0, 0];
+        let words = [
+            w,
+            h,
+            num_edges,
+            EDGE_GROUPS_X,
+            EDGE_DEPTH_TOLERANCE.to_bits(),
+            0,
+            0,
+            0,
+        ];
         queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&words));
     }
 }

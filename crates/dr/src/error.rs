@@ -22,16 +22,30 @@ pub enum DrError {
     NonFiniteVertex { vertex: usize, value: [f32; 3] },
     /// A face refers to a vertex that does not exist.
     #[error("face {face} corner {corner} refers to vertex {vertex}, but there are only {num_vertices} vertices")]
-    FaceIndex { face: usize, corner: usize, vertex: u32, num_vertices: usize },
+    FaceIndex {
+        face: usize,
+        corner: usize,
+        vertex: u32,
+        num_vertices: usize,
+    },
     /// A vertex used by a face lies on or behind the near plane (the rasteriser rejects, it does not clip).
     #[error(
         "vertex {vertex} (face {face}) has camera-space depth z = {z}, expected z > near plane {near}; \
          vertices behind the camera are rejected, not clipped"
     )]
-    BehindCamera { face: usize, vertex: u32, z: f32, near: f32 },
+    BehindCamera {
+        face: usize,
+        vertex: u32,
+        z: f32,
+        near: f32,
+    },
     /// The input exceeds a size limit of the device.
     #[error("{what}: {found} exceeds the limit {limit}")]
-    TooLarge { what: &'static str, found: u64, limit: u64 },
+    TooLarge {
+        what: &'static str,
+        found: u64,
+        limit: u64,
+    },
     /// A sparse-matrix operation of the autodiff crate failed (shape mismatch in a chain rule).
     #[error(transparent)]
     Autodiff(#[from] bodykit_autodiff::AutodiffError),
@@ -43,6 +57,9 @@ pub enum DrError {
 impl DrError {
     /// Shorthand for [`DrError::Invalid`].
     pub fn invalid(context: &str, detail: impl Into<String>) -> Self {
-        DrError::Invalid { context: context.to_string(), detail: detail.into() }
+        DrError::Invalid {
+            context: context.to_string(),
+            detail: detail.into(),
+        }
     }
 }

@@ -6,13 +6,25 @@ use bodykit_dr::raster::{BLOCKED_DOWN, BLOCKED_LEFT, BLOCKED_RIGHT, BLOCKED_UP};
 use bodykit_dr::{CpuRasterizer, PixelClass, RasterBuffers, RasterInput, Rasterizer};
 
 fn raster(verts: &[[f32; 3]], faces: &[[u32; 3]], width: u32, height: u32) -> RasterBuffers {
-    CpuRasterizer.rasterize(&RasterInput { verts, faces, width, height }).unwrap()
+    CpuRasterizer
+        .rasterize(&RasterInput {
+            verts,
+            faces,
+            width,
+            height,
+        })
+        .unwrap()
 }
 
 /// Axis-aligned rectangle [x0, x1] × [y0, y1] at depth z as two triangles appended to a mesh.
 fn push_rect(verts: &mut Vec<[f32; 3]>, faces: &mut Vec<[u32; 3]>, r: [f32; 4], z: f32) {
     let b = verts.len() as u32;
-    verts.extend([[r[0], r[1], z], [r[2], r[1], z], [r[2], r[3], z], [r[0], r[3], z]]);
+    verts.extend([
+        [r[0], r[1], z],
+        [r[2], r[1], z],
+        [r[2], r[3], z],
+        [r[0], r[3], z],
+    ]);
     faces.extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
 }
 
@@ -20,7 +32,10 @@ fn push_rect(verts: &mut Vec<[f32; 3]>, faces: &mut Vec<[u32; 3]>, r: [f32; 4], 
 fn dist_to_rect_outline(p: [f32; 2], r: [f32; 4]) -> f32 {
     let inside = p[0] >= r[0] && p[0] <= r[2] && p[1] >= r[1] && p[1] <= r[3];
     if inside {
-        (p[0] - r[0]).min(r[2] - p[0]).min(p[1] - r[1]).min(r[3] - p[1])
+        (p[0] - r[0])
+            .min(r[2] - p[0])
+            .min(p[1] - r[1])
+            .min(r[3] - p[1])
     } else {
         let dx = (r[0] - p[0]).max(p[0] - r[2]).max(0.0);
         let dy = (r[1] - p[1]).max(p[1] - r[3]).max(0.0);
@@ -29,7 +44,15 @@ fn dist_to_rect_outline(p: [f32; 2], r: [f32; 4]) -> f32 {
 }
 
 fn pixels(buf: &RasterBuffers) -> impl Iterator<Item = (usize, [f32; 2])> + '_ {
-    (0..buf.len()).map(|p| (p, [(p % buf.width as usize) as f32, (p / buf.width as usize) as f32]))
+    (0..buf.len()).map(|p| {
+        (
+            p,
+            [
+                (p % buf.width as usize) as f32,
+                (p / buf.width as usize) as f32,
+            ],
+        )
+    })
 }
 
 #[test]
@@ -42,10 +65,16 @@ fn quad_on_background_marks_its_outline_only() {
     for (p, xy) in pixels(&buf) {
         let d = dist_to_rect_outline(xy, rect);
         let fg = buf.tri_id[p] != 0;
-        let bg_neighbour = [(-1i32, 0i32), (1, 0), (0, -1), (0, 1)].iter().any(|&(di, dj)| {
-            let (i, j) = (xy[0] as i32 + di, xy[1] as i32 + dj);
-            i >= 0 && j >= 0 && (i as usize) < w && (j as usize) < h && (buf.tri_id[j as usize * w + i as usize] != 0) != fg
-        });
+        let bg_neighbour = [(-1i32, 0i32), (1, 0), (0, -1), (0, 1)]
+            .iter()
+            .any(|&(di, dj)| {
+                let (i, j) = (xy[0] as i32 + di, xy[1] as i32 + dj);
+                i >= 0
+                    && j >= 0
+                    && (i as usize) < w
+                    && (j as usize) < h
+                    && (buf.tri_id[j as usize * w + i as usize] != 0) != fg
+            });
         if bg_neighbour {
             assert_eq!(buf.boundary[p], 1, "pixel {xy:?} next to background");
         }
@@ -53,19 +82,35 @@ fn quad_on_background_marks_its_outline_only() {
             assert!(d <= 1.0, "boundary pixel {xy:?} is {d} px from the outline");
             assert_eq!(buf.class[p], PixelClass::InteriorBoundary);
         } else {
-            assert_eq!(buf.class[p], if fg { PixelClass::Interior } else { PixelClass::Background });
+            assert_eq!(
+                buf.class[p],
+                if fg {
+                    PixelClass::Interior
+                } else {
+                    PixelClass::Background
+                }
+            );
         }
         if d > 1.5 {
-            assert_eq!(buf.boundary[p], 0, "pixel {xy:?} far from the outline (the diagonal is not a boundary)");
+            assert_eq!(
+                buf.boundary[p], 0,
+                "pixel {xy:?} far from the outline (the diagonal is not a boundary)"
+            );
         }
     }
     // Column 6 is the first interior column: its left neighbour (column 5) is a boundary pixel.
     let p = buf.index(7, 10);
     assert_eq!(buf.class[p], PixelClass::Interior);
     assert_eq!(buf.blocked[p], BLOCKED_LEFT);
-    assert_eq!(buf.derivative_kernels(p), ([0.0, -1.0, 1.0], [-0.5, 0.0, 0.5]));
+    assert_eq!(
+        buf.derivative_kernels(p),
+        ([0.0, -1.0, 1.0], [-0.5, 0.0, 0.5])
+    );
     let p = buf.index(16, 10);
-    assert_eq!((buf.blocked[p], buf.derivative_kernels(p).0), (0, [-0.5, 0.0, 0.5]));
+    assert_eq!(
+        (buf.blocked[p], buf.derivative_kernels(p).0),
+        (0, [-0.5, 0.0, 0.5])
+    );
     // Boundary pixels filter across the boundary; the image border blocks everything.
     let p = buf.index(5, 10);
     assert_eq!((buf.boundary[p], buf.blocked[p]), (1, 0));
@@ -80,11 +125,19 @@ fn sphere(f: f32, c: [f32; 2], z: f32, scale: f32) -> (Vec<[f32; 3]>, Vec<[u32; 
         .verts
         .iter()
         .map(|p| {
-            let q = [p[0] as f32 * scale, p[1] as f32 * scale, p[2] as f32 * scale + z];
+            let q = [
+                p[0] as f32 * scale,
+                p[1] as f32 * scale,
+                p[2] as f32 * scale + z,
+            ];
             [f * q[0] / q[2] + c[0], f * q[1] / q[2] + c[1], q[2]]
         })
         .collect();
-    (verts, mesh.faces, f * scale / (z * z - scale * scale).sqrt())
+    (
+        verts,
+        mesh.faces,
+        f * scale / (z * z - scale * scale).sqrt(),
+    )
 }
 
 #[test]
@@ -97,14 +150,20 @@ fn closed_sphere_boundary_is_its_silhouette() {
         let r = (xy[0] - c[0]).hypot(xy[1] - c[1]);
         if buf.boundary[p] == 1 {
             on_rim += 1;
-            assert!((r - radius).abs() < 1.6, "boundary pixel {xy:?} at r = {r}, rim at {radius}");
+            assert!(
+                (r - radius).abs() < 1.6,
+                "boundary pixel {xy:?} at r = {r}, rim at {radius}"
+            );
         } else if buf.tri_id[p] != 0 {
             assert_eq!(buf.class[p], PixelClass::Interior);
         }
     }
     // The rim is about 2 · 2πR pixels long (both sides of the silhouette).
     let rim = 4.0 * std::f32::consts::PI * radius;
-    assert!(on_rim as f32 > 0.8 * rim, "{on_rim} boundary pixels, rim {rim}");
+    assert!(
+        on_rim as f32 > 0.8 * rim,
+        "{on_rim} boundary pixels, rim {rim}"
+    );
 }
 
 #[test]
@@ -119,14 +178,20 @@ fn self_occlusion_silhouette_is_found_by_edges_and_hidden_edges_are_not() {
     verts.extend(hidden);
     faces.extend(hidden_faces.iter().map(|f| f.map(|v| v + base)));
     let buf = raster(&verts, &faces, 80, 64);
-    assert!(buf.tri_id.iter().all(|&t| t != 0), "the quad fills the image");
+    assert!(
+        buf.tri_id.iter().all(|&t| t != 0),
+        "the quad fills the image"
+    );
     for (p, xy) in pixels(&buf) {
         let r = (xy[0] - c[0]).hypot(xy[1] - c[1]);
         if (r - radius).abs() < 0.5 {
             assert_eq!(buf.boundary[p], 1, "rim pixel {xy:?}");
         }
         if (r - radius).abs() > 1.6 {
-            assert_eq!(buf.boundary[p], 0, "pixel {xy:?} at r = {r}, rim at {radius}");
+            assert_eq!(
+                buf.boundary[p], 0,
+                "pixel {xy:?} at r = {r}, rim at {radius}"
+            );
             assert_eq!(buf.class[p], PixelClass::Interior);
         }
     }
@@ -144,7 +209,10 @@ fn t_junctions_of_two_outlines_are_many_boundary() {
     for (p, xy) in pixels(&buf) {
         if buf.class[p] == PixelClass::ManyBoundary {
             let d = junctions.map(|q| (xy[0] - q[0]).hypot(xy[1] - q[1]));
-            assert!(d[0].min(d[1]) < 2.0, "many-boundary pixel {xy:?} away from the junctions");
+            assert!(
+                d[0].min(d[1]) < 2.0,
+                "many-boundary pixel {xy:?} away from the junctions"
+            );
             near_junction[(d[1] < d[0]) as usize] += 1;
         }
         // The far quad's outline behind the near quad is hidden.
@@ -153,8 +221,15 @@ fn t_junctions_of_two_outlines_are_many_boundary() {
             assert_eq!(buf.boundary[p], 0, "hidden outline at {xy:?}");
         }
     }
-    assert!(near_junction.iter().all(|&n| n > 0), "many-boundary pixels per junction: {near_junction:?}");
+    assert!(
+        near_junction.iter().all(|&n| n > 0),
+        "many-boundary pixels per junction: {near_junction:?}"
+    );
     let p = buf.index(38, 15);
-    assert_eq!(buf.class[p], PixelClass::InteriorBoundary, "visible far outline");
+    assert_eq!(
+        buf.class[p],
+        PixelClass::InteriorBoundary,
+        "visible far outline"
+    );
     assert_eq!(buf.blocked[buf.index(38, 17)] & BLOCKED_UP, BLOCKED_UP);
 }

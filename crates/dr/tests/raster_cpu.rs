@@ -6,18 +6,34 @@ use bodykit_dr::{CpuRasterizer, DrError, RasterBuffers, RasterInput, Rasterizer}
 use rand::{Rng, SeedableRng};
 
 fn raster(verts: &[[f32; 3]], faces: &[[u32; 3]], width: u32, height: u32) -> RasterBuffers {
-    CpuRasterizer.rasterize(&RasterInput { verts, faces, width, height }).unwrap()
+    CpuRasterizer
+        .rasterize(&RasterInput {
+            verts,
+            faces,
+            width,
+            height,
+        })
+        .unwrap()
 }
 
 /// Pinhole projection with focal length `f` and principal point `c`.
 fn project(p: [f64; 3], f: f64, c: [f64; 2]) -> [f32; 3] {
-    [(f * p[0] / p[2] + c[0]) as f32, (f * p[1] / p[2] + c[1]) as f32, p[2] as f32]
+    [
+        (f * p[0] / p[2] + c[0]) as f32,
+        (f * p[1] / p[2] + c[1]) as f32,
+        p[2] as f32,
+    ]
 }
 
 #[test]
 fn axis_aligned_quad_covers_half_open_pixel_range() {
     // Corners on pixel centres: the top-left rule covers columns 2..=9 and rows 3..=7 exactly once.
-    let verts = [[2.0, 3.0, 1.0], [10.0, 3.0, 1.0], [10.0, 8.0, 1.0], [2.0, 8.0, 1.0]];
+    let verts = [
+        [2.0, 3.0, 1.0],
+        [10.0, 3.0, 1.0],
+        [10.0, 8.0, 1.0],
+        [2.0, 8.0, 1.0],
+    ];
     for faces in [[[0, 1, 2], [0, 2, 3]], [[0, 2, 1], [0, 3, 2]]] {
         let buf = raster(&verts, &faces, 12, 10);
         for j in 0..10 {
@@ -37,12 +53,18 @@ fn triangle_fan_is_watertight_without_double_coverage() {
     // by exactly one triangle when the triangles are rasterised one at a time.
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
     let n = 23;
-    let mut angles: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..std::f64::consts::TAU)).collect();
+    let mut angles: Vec<f64> = (0..n)
+        .map(|_| rng.gen_range(0.0..std::f64::consts::TAU))
+        .collect();
     angles.sort_by(f64::total_cmp);
     let mut verts = vec![[32.37f32, 30.61, 2.0]];
     for &a in &angles {
         let r = rng.gen_range(20.0..28.0);
-        verts.push([32.37 + (r * a.cos()) as f32, 30.61 + (r * a.sin()) as f32, 2.0]);
+        verts.push([
+            32.37 + (r * a.cos()) as f32,
+            30.61 + (r * a.sin()) as f32,
+            2.0,
+        ]);
     }
     let faces: Vec<[u32; 3]> = (0..n).map(|k| [0, 1 + k, 1 + (k + 1) % n]).collect();
     let mut count = vec![0u32; 64 * 64];
@@ -81,7 +103,10 @@ fn barycentrics_and_depth_back_project_to_the_pixel_centre() {
             assert!(b.iter().all(|&x| x >= -1e-6));
             let q = [0, 1, 2].map(|k| (0..3).map(|v| b[v] * world[v][k]).sum::<f64>());
             let uv = project(q, f, c);
-            assert!((uv[0] - i as f32).abs() < 1e-3 && (uv[1] - j as f32).abs() < 1e-3, "{uv:?} vs ({i}, {j})");
+            assert!(
+                (uv[0] - i as f32).abs() < 1e-3 && (uv[1] - j as f32).abs() < 1e-3,
+                "{uv:?} vs ({i}, {j})"
+            );
             assert!(((q[2] as f32) - buf.depth[p]).abs() < 1e-5 * buf.depth[p]);
         }
     }
@@ -103,7 +128,12 @@ fn nearer_triangle_wins_in_either_order() {
 
 #[test]
 fn degenerate_triangles_are_skipped() {
-    let verts = [[1.0, 1.0, 1.0], [8.0, 8.0, 1.0], [15.0, 15.0, 1.0], [3.0, 12.0, 1.0]];
+    let verts = [
+        [1.0, 1.0, 1.0],
+        [8.0, 8.0, 1.0],
+        [15.0, 15.0, 1.0],
+        [3.0, 12.0, 1.0],
+    ];
     let buf = raster(&verts, &[[0, 1, 2], [0, 0, 3], [0, 2, 3]], 16, 16);
     assert!(!buf.tri_id.contains(&1) && !buf.tri_id.contains(&2));
     assert!(buf.tri_id.contains(&3));
@@ -114,7 +144,11 @@ fn sphere_covers_its_projected_disc() {
     // Unit sphere at depth 4: its image is the disc of radius f / sqrt(4² − 1) (closed form).
     let (f, c) = (100.0, [63.7, 47.2]);
     let mesh = uv_sphere(40, 64);
-    let verts: Vec<[f32; 3]> = mesh.verts.iter().map(|p| project([p[0], p[1], p[2] + 4.0], f, c)).collect();
+    let verts: Vec<[f32; 3]> = mesh
+        .verts
+        .iter()
+        .map(|p| project([p[0], p[1], p[2] + 4.0], f, c))
+        .collect();
     let buf = raster(&verts, &mesh.faces, 128, 96);
     let radius = f / 15f64.sqrt();
     for j in 0..96 {
@@ -133,24 +167,75 @@ fn sphere_covers_its_projected_disc() {
 
 #[test]
 fn bad_input_is_rejected_with_named_culprits() {
-    let verts = [[1.0, 1.0, 1.0], [5.0, 1.0, 1.0], [1.0, 5.0, 1.0], [f32::NAN, 0.0, 1.0], [2.0, 2.0, -1.0]];
-    let input = |faces: &'static [[u32; 3]], width, height| RasterInput { verts: &verts, faces, width, height };
+    let verts = [
+        [1.0, 1.0, 1.0],
+        [5.0, 1.0, 1.0],
+        [1.0, 5.0, 1.0],
+        [f32::NAN, 0.0, 1.0],
+        [2.0, 2.0, -1.0],
+    ];
+    let input = |faces: &'static [[u32; 3]], width, height| RasterInput {
+        verts: &verts,
+        faces,
+        width,
+        height,
+    };
     let err = |i: RasterInput| CpuRasterizer.rasterize(&i).unwrap_err();
 
-    assert!(matches!(err(input(&[[0, 1, 2]], 0, 8)), DrError::ImageSize { width: 0, .. }));
-    assert!(matches!(err(input(&[[0, 1, 2]], 8, 0)), DrError::ImageSize { height: 0, .. }));
+    assert!(matches!(
+        err(input(&[[0, 1, 2]], 0, 8)),
+        DrError::ImageSize { width: 0, .. }
+    ));
+    assert!(matches!(
+        err(input(&[[0, 1, 2]], 8, 0)),
+        DrError::ImageSize { height: 0, .. }
+    ));
     let nan = err(input(&[[0, 1, 2]], 8, 8));
-    assert!(matches!(nan, DrError::NonFiniteVertex { vertex: 3, .. }), "{nan}");
+    assert!(
+        matches!(nan, DrError::NonFiniteVertex { vertex: 3, .. }),
+        "{nan}"
+    );
     assert!(nan.to_string().contains("vertex 3"));
 
     let finite = &verts[..3];
     let behind = [[1.0, 1.0, 1.0], [5.0, 1.0, 1.0], [1.0, 5.0, 0.0]];
     let e = CpuRasterizer
-        .rasterize(&RasterInput { verts: &behind, faces: &[[0, 1, 2]], width: 8, height: 8 })
+        .rasterize(&RasterInput {
+            verts: &behind,
+            faces: &[[0, 1, 2]],
+            width: 8,
+            height: 8,
+        })
         .unwrap_err();
-    assert!(matches!(e, DrError::BehindCamera { face: 0, vertex: 2, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            DrError::BehindCamera {
+                face: 0,
+                vertex: 2,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let e = CpuRasterizer
-        .rasterize(&RasterInput { verts: finite, faces: &[[0, 1, 7]], width: 8, height: 8 })
+        .rasterize(&RasterInput {
+            verts: finite,
+            faces: &[[0, 1, 7]],
+            width: 8,
+            height: 8,
+        })
         .unwrap_err();
-    assert!(matches!(e, DrError::FaceIndex { face: 0, corner: 2, vertex: 7, num_vertices: 3 }), "{e}");
+    assert!(
+        matches!(
+            e,
+            DrError::FaceIndex {
+                face: 0,
+                corner: 2,
+                vertex: 7,
+                num_vertices: 3
+            }
+        ),
+        "{e}"
+    );
 }

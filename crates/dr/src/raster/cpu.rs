@@ -38,7 +38,9 @@ impl Rasterizer for CpuRasterizer {
                     let (j0, j1) = (s.rows.0.max(rows.start), s.rows.1.min(rows.end - 1));
                     for j in j0..=j1 {
                         for i in s.cols.0..=s.cols.1 {
-                            let Some((b, inv_z)) = s.sample(i, j) else { continue };
+                            let Some((b, inv_z)) = s.sample(i, j) else {
+                                continue;
+                            };
                             let p = (j - rows.start) as usize * w + i as usize;
                             if inv_z > inv[p] {
                                 inv[p] = inv_z;
@@ -70,7 +72,12 @@ impl Edge {
         let top_left = (p[1] == q[1] && q[0] > p[0]) || q[1] < p[1];
         let canonical = (p[1], p[0]) < (q[1], q[0]);
         let (a, b, sign) = if canonical { (p, q, 1.0) } else { (q, p, -1.0) };
-        Edge { a, d: [b[0] - a[0], b[1] - a[1]], sign, top_left }
+        Edge {
+            a,
+            d: [b[0] - a[0], b[1] - a[1]],
+            sign,
+            top_left,
+        }
     }
 
     fn eval(&self, x: [f64; 2]) -> f64 {
@@ -108,10 +115,23 @@ impl Setup {
         }
         let corner = if area > 0.0 { [0, 1, 2] } else { [0, 2, 1] };
         let p = corner.map(|k| xy[k]);
-        let edges = [Edge::new(p[1], p[2]), Edge::new(p[2], p[0]), Edge::new(p[0], p[1])];
+        let edges = [
+            Edge::new(p[1], p[2]),
+            Edge::new(p[2], p[0]),
+            Edge::new(p[0], p[1]),
+        ];
         let range = |c: usize, n: u32| {
-            let lo = p.iter().map(|q| q[c]).fold(f64::INFINITY, f64::min).ceil().max(0.0);
-            let hi = p.iter().map(|q| q[c]).fold(f64::NEG_INFINITY, f64::max).floor();
+            let lo = p
+                .iter()
+                .map(|q| q[c])
+                .fold(f64::INFINITY, f64::min)
+                .ceil()
+                .max(0.0);
+            let hi = p
+                .iter()
+                .map(|q| q[c])
+                .fold(f64::NEG_INFINITY, f64::max)
+                .floor();
             (lo.min(n as f64) as i32, hi.min(n as f64 - 1.0) as i32)
         };
         Some(Setup {

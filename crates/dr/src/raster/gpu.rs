@@ -38,8 +38,15 @@ impl GpuRasterizer {
     pub fn with_context(ctx: Arc<GpuContext>) -> Result<Self, DrError> {
         let (pipeline, boundary) = ctx.checked("building the raster pipelines", || {
             let device = &ctx.device;
-            let module = device.create_shader_module(wgpu::include_wgsl!("../../../../shaders/raster.wgsl"));
-            let target = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
+            let module =
+                device.create_shader_module(wgpu::include_wgsl!("../../../../shaders/raster.wgsl"));
+            let target = |format| {
+                Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })
+            };
             let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("raster"),
                 layout: None,
@@ -69,7 +76,12 @@ impl GpuRasterizer {
             });
             Ok((pipeline, BoundaryPass::new(device)))
         })?;
-        Ok(GpuRasterizer { ctx, pipeline, boundary, frame: Mutex::new(None) })
+        Ok(GpuRasterizer {
+            ctx,
+            pipeline,
+            boundary,
+            frame: Mutex::new(None),
+        })
     }
 
     /// The device this rasteriser runs on.
@@ -82,9 +94,15 @@ impl GpuRasterizer {
         let limits = self.ctx.device.limits();
         let max = limits.max_texture_dimension_2d;
         if input.width > max || input.height > max {
-            return Err(DrError::ImageSize { width: input.width, height: input.height, max });
+            return Err(DrError::ImageSize {
+                width: input.width,
+                height: input.height,
+                max,
+            });
         }
-        let storage = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let storage = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
         let pixels = input.width as u64 * input.height as u64;
         for (what, found) in [
             ("vertex buffer bytes", 12 * input.verts.len() as u64),
@@ -93,7 +111,11 @@ impl GpuRasterizer {
             ("output buffer bytes", 4 * WORDS_PER_PIXEL as u64 * pixels),
         ] {
             if found > storage {
-                return Err(DrError::TooLarge { what, found, limit: storage });
+                return Err(DrError::TooLarge {
+                    what,
+                    found,
+                    limit: storage,
+                });
             }
         }
         Ok(())
@@ -120,7 +142,10 @@ impl Rasterizer for GpuRasterizer {
                         view,
                         depth_slice: None,
                         resolve_target: None,
-                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                            store: wgpu::StoreOp::Store,
+                        },
                     })
                 };
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -128,7 +153,10 @@ impl Rasterizer for GpuRasterizer {
                     color_attachments: &[clear(&frame.tri_view), clear(&frame.bary_depth_view)],
                     depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                         view: &frame.depth_view,
-                        depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(0.0),
+                            store: wgpu::StoreOp::Discard,
+                        }),
                         stencil_ops: None,
                     }),
                     timestamp_writes: None,
@@ -139,7 +167,8 @@ impl Rasterizer for GpuRasterizer {
                 pass.set_bind_group(0, &frame.raster_bind_group, &[]);
                 pass.draw(0..3 * input.faces.len() as u32, 0..1);
             }
-            self.boundary.encode(&mut encoder, &frame.boundary, frame.num_edges);
+            self.boundary
+                .encode(&mut encoder, &frame.boundary, frame.num_edges);
             let bytes = (4 * WORDS_PER_PIXEL) as u64 * w as u64 * h as u64;
             encoder.copy_buffer_to_buffer(&frame.boundary.output, 0, &frame.readback, 0, bytes);
             self.ctx.queue.submit([encoder.finish()]);
@@ -221,7 +250,11 @@ impl Frame {
             device
                 .create_texture(&wgpu::TextureDescriptor {
                     label: Some(label),
-                    size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                    size: wgpu::Extent3d {
+                        width,
+                        height,
+                        depth_or_array_layers: 1,
+                    },
                     mip_level_count: 1,
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,
@@ -234,7 +267,11 @@ impl Frame {
         let sampled = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
         let tri_view = texture("tri_id", TRI_FORMAT, sampled);
         let bary_depth_view = texture("bary_depth", BARY_DEPTH_FORMAT, sampled);
-        let depth_view = texture("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let depth_view = texture(
+            "depth",
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         let storage = |label, bytes: usize| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -301,11 +338,14 @@ impl Frame {
 
     /// Writes the vertices and, when the faces changed, the faces and their edge table.
     fn upload(&mut self, ctx: &GpuContext, input: &RasterInput) {
-        ctx.queue.write_buffer(&self.boundary.verts, 0, bytemuck::cast_slice(input.verts));
+        ctx.queue
+            .write_buffer(&self.boundary.verts, 0, bytemuck::cast_slice(input.verts));
         if self.faces != input.faces {
             let table = EdgeTable::new(input.faces);
-            ctx.queue.write_buffer(&self.boundary.faces, 0, bytemuck::cast_slice(input.faces));
-            ctx.queue.write_buffer(&self.boundary.edges, 0, bytemuck::cast_slice(&table.edges));
+            ctx.queue
+                .write_buffer(&self.boundary.faces, 0, bytemuck::cast_slice(input.faces));
+            ctx.queue
+                .write_buffer(&self.boundary.edges, 0, bytemuck::cast_slice(&table.edges));
             self.faces = input.faces.to_vec();
             self.num_edges = table.edges.len() as u32;
             self.boundary.write_params(&ctx.queue, self.num_edges);

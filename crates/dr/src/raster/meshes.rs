@@ -33,7 +33,11 @@ pub fn uv_sphere(rings: u32, segments: u32) -> Mesh {
         let theta = std::f64::consts::PI * r as f64 / rings as f64;
         for s in 0..segments {
             let phi = std::f64::consts::TAU * s as f64 / segments as f64;
-            verts.push([theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()]);
+            verts.push([
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            ]);
         }
     }
     verts.push([0.0, -1.0, 0.0]);
@@ -43,7 +47,12 @@ pub fn uv_sphere(rings: u32, segments: u32) -> Mesh {
     for s in 0..segments {
         faces.push([0, ring(1, s), ring(1, s + 1)]);
         for r in 1..rings - 1 {
-            let (a, b, c, d) = (ring(r, s), ring(r, s + 1), ring(r + 1, s), ring(r + 1, s + 1));
+            let (a, b, c, d) = (
+                ring(r, s),
+                ring(r, s + 1),
+                ring(r + 1, s),
+                ring(r + 1, s + 1),
+            );
             faces.push([a, c, b]);
             faces.push([b, c, d]);
         }
@@ -75,9 +84,18 @@ fn subdivide(mesh: &Mesh) -> Mesh {
 fn orient_outward(mut mesh: Mesh) -> Mesh {
     for f in &mut mesh.faces {
         let [p, q, r] = f.map(|v| mesh.verts[v as usize]);
-        let (u, w) = ([0, 1, 2].map(|k| q[k] - p[k]), [0, 1, 2].map(|k| r[k] - p[k]));
-        let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
-        if n[0] * (p[0] + q[0] + r[0]) + n[1] * (p[1] + q[1] + r[1]) + n[2] * (p[2] + q[2] + r[2]) < 0.0 {
+        let (u, w) = (
+            [0, 1, 2].map(|k| q[k] - p[k]),
+            [0, 1, 2].map(|k| r[k] - p[k]),
+        );
+        let n = [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ];
+        if n[0] * (p[0] + q[0] + r[0]) + n[1] * (p[1] + q[1] + r[1]) + n[2] * (p[2] + q[2] + r[2])
+            < 0.0
+        {
             f.swap(1, 2);
         }
     }

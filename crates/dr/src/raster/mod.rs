@@ -51,19 +51,40 @@ impl RasterInput<'_> {
     pub fn validate(&self) -> Result<(), DrError> {
         let (width, height) = (self.width, self.height);
         if width == 0 || height == 0 || width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
-            return Err(DrError::ImageSize { width, height, max: MAX_IMAGE_SIDE });
+            return Err(DrError::ImageSize {
+                width,
+                height,
+                max: MAX_IMAGE_SIDE,
+            });
         }
-        if let Some(vertex) = self.verts.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
-            return Err(DrError::NonFiniteVertex { vertex, value: self.verts[vertex] });
+        if let Some(vertex) = self
+            .verts
+            .iter()
+            .position(|v| !v.iter().all(|c| c.is_finite()))
+        {
+            return Err(DrError::NonFiniteVertex {
+                vertex,
+                value: self.verts[vertex],
+            });
         }
         let num_vertices = self.verts.len();
         for (face, f) in self.faces.iter().enumerate() {
             for (corner, &vertex) in f.iter().enumerate() {
                 let Some(v) = self.verts.get(vertex as usize) else {
-                    return Err(DrError::FaceIndex { face, corner, vertex, num_vertices });
+                    return Err(DrError::FaceIndex {
+                        face,
+                        corner,
+                        vertex,
+                        num_vertices,
+                    });
                 };
                 if v[2] <= NEAR {
-                    return Err(DrError::BehindCamera { face, vertex, z: v[2], near: NEAR });
+                    return Err(DrError::BehindCamera {
+                        face,
+                        vertex,
+                        z: v[2],
+                        near: NEAR,
+                    });
                 }
             }
         }
@@ -166,7 +187,10 @@ impl RasterBuffers {
             (false, true) => [-1.0, 1.0, 0.0],
             (true, true) => [0.0; 3],
         };
-        (kernel(BLOCKED_LEFT, BLOCKED_RIGHT), kernel(BLOCKED_UP, BLOCKED_DOWN))
+        (
+            kernel(BLOCKED_LEFT, BLOCKED_RIGHT),
+            kernel(BLOCKED_UP, BLOCKED_DOWN),
+        )
     }
 }
 
