@@ -32,10 +32,10 @@ def ensure_venv():
     os.execv(VENV_PY, [VENV_PY] + sys.argv)
 
 
-def run_bodykit(n, repeat, data_path):
+def run_bodykit(n, repeat, data_path, api):
     """Builds and runs the Rust example; returns its key/value output lines."""
     cmd = ["cargo", "run", "--release", "-q", "-p", "bodykit-autodiff", "--example", "align",
-           "--", "--n", str(n), "--repeat", str(repeat), "--write", data_path]
+           "--", "--n", str(n), "--repeat", str(repeat), "--write", data_path, "--api", api]
     out = subprocess.check_output(cmd, cwd=ROOT, text=True)
     return dict(line.split(" ", 1) for line in out.strip().splitlines())
 
@@ -78,16 +78,17 @@ def main():
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         data = os.path.join(tmp, "align.bin")
-        bk = run_bodykit(args.n, 20, data)
+        runs = {api: run_bodykit(args.n, 20, data, api) for api in ("array", "scalar")}
         ch_time, (ch_x, ch_cost) = run_chumpy(data, args.repeat)
-    bk_time = float(bk["median_seconds"])
-    bk_x = [float(v) for v in bk["x"].split()]
     print(f"points            {args.n}")
     print(f"chumpy  median    {ch_time:.4f} s   cost {ch_cost:.9e}  x {' '.join(f'{v:.6f}' for v in ch_x)}")
-    print(f"bodykit median    {bk_time:.6f} s   cost {float(bk['final_cost']):.9e}  x {' '.join(f'{v:.6f}' for v in bk_x)}"
-          f"  ({bk['iterations']} iterations, {bk['termination']})")
-    print(f"max |x_chumpy - x_bodykit| {max(abs(a - b) for a, b in zip(ch_x, bk_x)):.3e}")
-    print(f"speed-up (chumpy / bodykit) {ch_time / bk_time:.1f}x")
+    for api, bk in runs.items():
+        bk_time = float(bk["median_seconds"])
+        bk_x = [float(v) for v in bk["x"].split()]
+        print(f"bodykit {api:<6}    {bk_time:.6f} s   cost {float(bk['final_cost']):.9e}"
+              f"  x {' '.join(f'{v:.6f}' for v in bk_x)}  ({bk['iterations']} iterations, {bk['termination']})")
+        print(f"  max |x_chumpy - x_bodykit| {max(abs(a - b) for a, b in zip(ch_x, bk_x)):.3e}")
+        print(f"  speed-up (chumpy / bodykit {api}) {ch_time / bk_time:.1f}x")
 
 
 if __name__ == "__main__":

@@ -2,9 +2,11 @@
 //! `bench/peers/chumpy_align.py`.
 //!
 //! `cargo run --release -p bodykit-autodiff --example align -- [--n N] [--seed S]
-//! [--repeat K] [--write FILE]` generates the data (deterministic), optionally writes
+//! [--repeat K] [--write FILE] [--api array|scalar]` generates the data (deterministic), optionally writes
 //! it for the peer (little-endian f64: N, source N×3, target N×3), solves it K times and
-//! prints the median wall time, iterations and the solution.
+//! prints the median wall time, iterations and the solution. `--api array` (default)
+//! writes the residuals as a chumpy-style [`Array`](bodykit_autodiff::Array) expression,
+//! `--api scalar` once over `Scalar` for dual numbers (Ceres style).
 
 use bodykit_autodiff::problems::AlignmentData;
 use bodykit_autodiff::{dogleg, DoglegOptions};
@@ -21,6 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n: usize = arg(&args, "--n").map_or(Ok(10_000), |v| v.parse())?;
     let seed: u64 = arg(&args, "--seed").map_or(Ok(1), |v| v.parse())?;
     let repeat: usize = arg(&args, "--repeat").map_or(Ok(20), |v| v.parse())?;
+    let api = arg(&args, "--api").unwrap_or_else(|| "array".into());
     let data = AlignmentData::synthetic(seed, n);
     if let Some(path) = arg(&args, "--write") {
         let mut bytes = Vec::with_capacity(8 * (1 + 6 * n));
@@ -41,8 +44,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut report = None;
     for _ in 0..repeat.max(1) {
         let start = Instant::now();
-        let problem = data.problem()?;
-        let r = dogleg(&problem, &AlignmentData::x0(), &opts)?;
+        let r = match api.as_str() {
+            "array" => dogleg(&data.problem()?, &AlignmentData::x0(), &opts)?,
+            "scalar" => dogleg(&data.problem_scalar(), &AlignmentData::x0(), &opts)?,
+            other => return Err(format!("--api must be array or scalar, not {other}").into()),
+        };
         times.push(start.elapsed().as_secs_f64());
         report = Some(r);
     }

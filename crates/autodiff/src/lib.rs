@@ -35,7 +35,7 @@ pub use linsolve::{solve_spd, LinearSolver};
 pub use loss::RobustLoss;
 pub use node::Node;
 pub use problem::{cost, evaluate_checked, LeastSquares, NodeResiduals};
-pub use residual_fn::{AutoDiff, ResidualFn};
+pub use residual_fn::{AutoDiff, FixedAutoDiff, ResidualFn};
 pub use scalar::Scalar;
 pub use solve::{dogleg, levenberg_marquardt, DoglegOptions, LmOptions, SolveReport, Termination};
 pub use sparse::Csr;

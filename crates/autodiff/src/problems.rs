@@ -3,7 +3,9 @@
 //! deterministically from a seed (SplitMix64), so every consumer sees the same numbers.
 
 use crate::rotation::{mat3_vec, rodrigues};
-use crate::{Array, ArrayProblem, AutodiffError, Csr, Jet, LeastSquares};
+use crate::{
+    Array, ArrayProblem, AutodiffError, Csr, FixedAutoDiff, Jet, LeastSquares, ResidualFn, Scalar,
+};
 
 /// SplitMix64: a tiny deterministic generator (no dependency, same stream everywhere).
 #[derive(Clone, Debug)]
@@ -238,5 +240,36 @@ impl AlignmentData {
             },
             &Self::x0(),
         )
+    }
+}
+
+/// The alignment residuals written once over [`Scalar`] (Ceres style) instead of as an
+/// [`Array`] expression: the Jacobian comes from one pass of `Jet<7>`s.
+pub struct AlignmentResiduals<'a>(pub &'a AlignmentData);
+
+impl ResidualFn for AlignmentResiduals<'_> {
+    fn num_params(&self) -> usize {
+        7
+    }
+    fn num_residuals(&self) -> usize {
+        3 * self.0.source.len()
+    }
+    fn residuals<S: Scalar>(&self, x: &[S]) -> Vec<S> {
+        let rot = rodrigues(&[x[0], x[1], x[2]]);
+        let mut r = Vec::with_capacity(self.num_residuals());
+        for (p, q) in self.0.source.iter().zip(&self.0.target) {
+            for k in 0..3 {
+                let rp = rot[3 * k] * p[0] + rot[3 * k + 1] * p[1] + rot[3 * k + 2] * p[2];
+                r.push(rp * x[6] + x[3 + k] - q[k]);
+            }
+        }
+        r
+    }
+}
+
+impl AlignmentData {
+    /// The same problem as [`AlignmentData::problem`], with [`AlignmentResiduals`].
+    pub fn problem_scalar(&self) -> FixedAutoDiff<7, AlignmentResiduals<'_>> {
+        FixedAutoDiff(AlignmentResiduals(self))
     }
 }

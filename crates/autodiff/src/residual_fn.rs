@@ -39,3 +39,33 @@ impl<F: ResidualFn> LeastSquares for AutoDiff<F> {
         Ok((r, Some(j)))
     }
 }
+
+/// Like [`AutoDiff`] for exactly `N` parameters, evaluated with stack-allocated
+/// [`Jet<N>`](crate::Jet)s instead of arena-backed [`DynJet`]s: the fast path for
+/// small problems such as rigid alignment or camera calibration.
+pub struct FixedAutoDiff<const N: usize, F>(pub F);
+
+impl<const N: usize, F: ResidualFn> LeastSquares for FixedAutoDiff<N, F> {
+    fn num_params(&self) -> usize {
+        N
+    }
+    fn num_residuals(&self) -> usize {
+        self.0.num_residuals()
+    }
+    fn evaluate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+        crate::error::check_len("FixedAutoDiff x", N, x.len())?;
+        crate::error::check_len("FixedAutoDiff num_params", N, self.0.num_params())?;
+        if !jacobian {
+            return Ok((self.0.residuals(x), None));
+        }
+        let mut xa = [0.0; N];
+        xa.copy_from_slice(x);
+        let (r, j) = crate::jet_jacobian(|v| self.0.residuals(v), xa);
+        let j = Csr::from_dense(r.len(), N, &j)?;
+        Ok((r, Some(j)))
+    }
+}

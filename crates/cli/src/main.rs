@@ -31,6 +31,8 @@ enum Command {
     /// Train body models.
     #[command(subcommand)]
     Train(cmd::train::Command),
+    /// Fit body shape, pose and soft tissue to labelled mocap markers (MoSh).
+    Mosh(cmd::mosh::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -42,5 +44,6 @@ fn main() -> anyhow::Result<()> {
         Command::Render(args) => cmd::render::run(args),
         Command::C3d(command) => cmd::c3d::run(command),
         Command::Train(command) => cmd::train::run(command),
+        Command::Mosh(args) => cmd::mosh::run(args),
     }
 }

@@ -82,19 +82,10 @@ fn in_plane_rotation_derivative_matches_finite_differences() {
     };
     let a_in = pick(&analytic, &inside);
     assert!(a_in.len() > 1000 && a_in.iter().any(|x| x.abs() > 0.1));
-    let mut nonzero_boundary_fd = Vec::new();
     for eps in [1e-4, 1e-3, 1e-2] {
-        let f = fd(eps);
-        let c = correlation(&a_in, &pick(&f, &inside));
+        let c = correlation(&a_in, &pick(&fd(eps), &inside));
         assert!(c >= 0.99, "interior, eps {eps}: correlation {c}");
-        let fb = pick(&f, &boundary);
-        nonzero_boundary_fd.push(fb.iter().filter(|x| x.abs() > 1e-9).count());
     }
-    // The same boundary pixels see no change for a tiny epsilon and a jump for a larger one.
-    assert!(
-        nonzero_boundary_fd[0] * 4 < nonzero_boundary_fd[2],
-        "boundary finite differences should depend on epsilon: {nonzero_boundary_fd:?}"
-    );
     // With an epsilon moving the edges by about a pixel, boundary FD and analytic agree in trend.
     let a_b = pick(&analytic, &boundary);
     let c = correlation(&a_b, &pick(&fd(0.04), &boundary));

@@ -9,6 +9,7 @@ pub mod builtin;
 pub mod compact;
 pub mod dqbs;
 pub mod error;
+pub mod export;
 pub mod forward;
 pub mod influences;
 pub mod jacobian;

@@ -11,7 +11,8 @@ use bodykit_smpl::{Skinning, SmplError};
 
 /// A fresh empty directory for one test's files.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bodykit-export-mesh-{name}-{}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("bodykit-export-mesh-{name}-{}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
     dir
@@ -21,7 +22,9 @@ fn scratch(name: &str) -> PathBuf {
 fn posed_body() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     let model = export_support::model(4, 0.01);
     let (betas, poses, trans) = export_support::motion(3);
-    let out = model.forward(&betas, &poses[144..216], trans[2], Skinning::Lbs).unwrap();
+    let out = model
+        .forward(&betas, &poses[144..216], trans[2], Skinning::Lbs)
+        .unwrap();
     (out.vertices, model.faces)
 }
 
@@ -41,7 +44,14 @@ fn obj_round_trips_through_tobj() {
     let dir = scratch("obj");
     let path = dir.join("body.obj");
     export::obj::write(&path, &vertices, &faces).unwrap();
-    let (models, _) = tobj::load_obj(&path, &tobj::LoadOptions { triangulate: false, ..Default::default() }).unwrap();
+    let (models, _) = tobj::load_obj(
+        &path,
+        &tobj::LoadOptions {
+            triangulate: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_eq!(models.len(), 1);
     let mesh = &models[0].mesh;
     // tobj renumbers vertices in order of first use, so compare the corners of each face.
@@ -53,7 +63,10 @@ fn obj_round_trips_through_tobj() {
             let v = vertices[index as usize];
             for c in 0..3 {
                 // tobj parses into f32; the file holds the exact f64 decimal.
-                assert!((f64::from(read[c]) - v[c]).abs() <= 1e-7 * v[c].abs().max(1.0), "{read:?} vs {v:?}");
+                assert!(
+                    (f64::from(read[c]) - v[c]).abs() <= 1e-7 * v[c].abs().max(1.0),
+                    "{read:?} vs {v:?}"
+                );
             }
         }
     }
@@ -62,7 +75,11 @@ fn obj_round_trips_through_tobj() {
 
 #[test]
 fn obj_keeps_full_f64_precision() {
-    let vertices = vec![[0.1, -1.0 / 3.0, 1e-17], [12345.678901234567, 2.0, -0.0], [1.0, 1.0, 1.0]];
+    let vertices = vec![
+        [0.1, -1.0 / 3.0, 1e-17],
+        [12345.678901234567, 2.0, -0.0],
+        [1.0, 1.0, 1.0],
+    ];
     let dir = scratch("obj-precision");
     let path = dir.join("tri.obj");
     export::obj::write(&path, &vertices, &[[0, 1, 2]]).unwrap();
@@ -94,10 +111,18 @@ fn read_ply(bytes: &[u8]) -> (Vec<[f32; 3]>, Vec<[i32; 3]>) {
             .parse()
             .unwrap()
     };
-    let props: Vec<&str> = header.lines().filter(|l| l.starts_with("property")).collect();
+    let props: Vec<&str> = header
+        .lines()
+        .filter(|l| l.starts_with("property"))
+        .collect();
     assert_eq!(
         props,
-        ["property float x", "property float y", "property float z", "property list uchar int vertex_indices"]
+        [
+            "property float x",
+            "property float y",
+            "property float z",
+            "property list uchar int vertex_indices"
+        ]
     );
     let (nv, nf) = (count("vertex"), count("face"));
     let mut body = &bytes[header_len..];
@@ -142,7 +167,9 @@ fn write_mesh_dispatches_on_extension_and_overwrites() {
     export::write_mesh(&ply, &vertices, &faces).unwrap();
     assert_eq!(read_ply(&fs::read(&ply).unwrap()).0.len(), vertices.len());
     export::write_mesh(&dir.join("a.obj"), &vertices, &faces).unwrap();
-    assert!(fs::read_to_string(dir.join("a.obj")).unwrap().contains("\nf "));
+    assert!(fs::read_to_string(dir.join("a.obj"))
+        .unwrap()
+        .contains("\nf "));
     let err = export::write_mesh(&dir.join("a.stl"), &vertices, &faces).unwrap_err();
     assert!(matches!(err, ExportError::UnknownFormat(_)), "{err}");
     assert_only(&dir, &["a.PLY", "a.obj"]);
@@ -160,6 +187,10 @@ fn bad_meshes_are_errors_and_write_nothing() {
         assert!(err.to_string().contains("vertex 1"), "{err}");
     }
     let err = export::write_mesh(&dir.join("missing/x.obj"), &tri, &[[0, 1, 2]]).unwrap_err();
-    assert!(matches!(err, ExportError::Model(SmplError::Io { .. })) && err.to_string().contains("missing"), "{err}");
+    assert!(
+        matches!(err, ExportError::Model(SmplError::Io { .. }))
+            && err.to_string().contains("missing"),
+        "{err}"
+    );
     assert_only(&dir, &[]);
 }

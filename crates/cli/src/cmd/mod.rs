@@ -5,5 +5,6 @@ pub mod demo;
 pub mod export;
 pub mod forward;
 pub mod model;
+pub mod mosh;
 pub mod render;
 pub mod train;
