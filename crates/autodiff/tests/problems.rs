@@ -24,7 +24,12 @@ fn alignment_scalar_and_array_forms_agree_and_match_finite_differences() {
 #[test]
 fn alignment_scalar_form_recovers_the_generating_transform() {
     let data = AlignmentData::synthetic(3, 500);
-    let report = dogleg(&data.problem_scalar(), &AlignmentData::x0(), &DoglegOptions::default()).unwrap();
+    let report = dogleg(
+        &data.problem_scalar(),
+        &AlignmentData::x0(),
+        &DoglegOptions::default(),
+    )
+    .unwrap();
     for (x, t) in report.x.iter().zip(&data.truth) {
         assert!((x - t).abs() < 1e-3, "recovered {x}, truth {t}");
     }

@@ -28,4 +28,6 @@ pub use error::DrError;
 pub use gpu::GpuContext;
 pub use image_ops::{gaussian_pyramid, Image, Normalization};
 pub use light::{Light, PointLight, SphericalHarmonics};
-pub use raster::{CpuRasterizer, GpuRasterizer, PixelClass, RasterBuffers, RasterInput, Rasterizer};
+pub use raster::{
+    CpuRasterizer, GpuRasterizer, PixelClass, RasterBuffers, RasterInput, Rasterizer,
+};

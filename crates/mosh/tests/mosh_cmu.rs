@@ -10,22 +10,44 @@ use bodykit_smpl::Model;
 
 #[test]
 fn cmu_85_02_with_held_out_markers() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/mocap/cmu_85_02.c3d");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/mocap/cmu_85_02.c3d"
+    );
     let c3d = C3d::read(path).unwrap();
     let model = Model::load("default").unwrap();
     let layout = markerset_default::place(&model).unwrap();
-    let holdout: Vec<String> = ["LUPA", "RUPA", "LTHI", "RTHI", "T10"].map(String::from).to_vec();
+    let holdout: Vec<String> = ["LUPA", "RUPA", "LTHI", "RTHI", "T10"]
+        .map(String::from)
+        .to_vec();
     let n = c3d.points.n_frames;
     let inp = input::from_points(&c3d.points, &layout, "cmu41", &holdout, 0..n).unwrap();
     assert_eq!(inp.fit.labels.len(), 36);
     let prior = PosePrior::for_joints(model.num_joints());
-    let result = pipeline::run(&model, &inp.fit, inp.heldout.as_ref(), &prior, &MoshOptions::default()).unwrap();
-    let report = output::report(&result, &inp.fit, inp.heldout.as_ref(), inp.ignored.clone(), "neutral".into());
+    let result = pipeline::run(
+        &model,
+        &inp.fit,
+        inp.heldout.as_ref(),
+        &prior,
+        &MoshOptions::default(),
+    )
+    .unwrap();
+    let report = output::report(
+        &result,
+        &inp.fit,
+        inp.heldout.as_ref(),
+        inp.ignored.clone(),
+        "neutral".into(),
+    );
     eprintln!(
         "cmu_85_02: observed {:.2} cm, held-out {:?} cm, suspects {:?}, stage I {:.2} s, stage II {:.2} s ({:.0} frames/s)",
         report.observed_error_cm, report.heldout_error_cm, report.suspect_labels, report.timings_s.stage1, report.timings_s.stage2, report.frames_per_s
     );
-    assert!(report.observed_error_cm < 2.0, "{}", report.observed_error_cm);
+    assert!(
+        report.observed_error_cm < 2.0,
+        "{}",
+        report.observed_error_cm
+    );
     // Measured 9.8 cm (thesis: 3.4 cm with 67 markers): held-out placement is not optimised.
     assert!(report.heldout_error_cm.unwrap() < 15.0);
 }

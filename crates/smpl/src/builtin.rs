@@ -18,8 +18,14 @@ static BYTES: [&[u8]; 3] = [
 
 /// The built-in model `name`, or None when `name` is not a built-in name.
 pub fn load(name: &str) -> Option<Result<Model, SmplError>> {
-    static DECODED: [OnceLock<Result<Model, String>>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+    static DECODED: [OnceLock<Result<Model, String>>; 3] =
+        [OnceLock::new(), OnceLock::new(), OnceLock::new()];
     let i = NAMES.iter().position(|n| *n == name)?;
-    let model = DECODED[i].get_or_init(|| compact::decode(BYTES[i], name).map_err(|e| e.to_string()));
-    Some(model.clone().map_err(|message| SmplError::format(name, message)))
+    let model =
+        DECODED[i].get_or_init(|| compact::decode(BYTES[i], name).map_err(|e| e.to_string()));
+    Some(
+        model
+            .clone()
+            .map_err(|message| SmplError::format(name, message)),
+    )
 }

@@ -24,7 +24,11 @@ pub fn encode(model: &Model) -> Result<Vec<u8>, SmplError> {
     let src = model.source.as_str();
     let (n, k, nb) = (model.num_vertices(), model.num_joints(), model.num_betas);
     if k > 256 {
-        return Err(SmplError::value(src, "weights", format!("{k} joints; the compact format stores at most 256")));
+        return Err(SmplError::value(
+            src,
+            "weights",
+            format!("{k} joints; the compact format stores at most 256"),
+        ));
     }
     let mut out = Vec::with_capacity(64 + n * (12 + 6 * nb + 12));
     out.extend_from_slice(MAGIC);
@@ -38,8 +42,13 @@ pub fn encode(model: &Model) -> Result<Vec<u8>, SmplError> {
         put_u32(&mut out, x as u32);
     }
     for name in &model.joint_names {
-        let len = u16::try_from(name.len())
-            .map_err(|_| SmplError::value(src, "joint_names", format!("name of {} bytes is too long", name.len())))?;
+        let len = u16::try_from(name.len()).map_err(|_| {
+            SmplError::value(
+                src,
+                "joint_names",
+                format!("name of {} bytes is too long", name.len()),
+            )
+        })?;
         out.extend_from_slice(&len.to_le_bytes());
         out.extend_from_slice(name.as_bytes());
     }
@@ -64,7 +73,11 @@ pub fn encode(model: &Model) -> Result<Vec<u8>, SmplError> {
     let nnz = model.posedirs.iter().filter(|&&x| x != 0.0).count();
     if nnz * 6 + 4 < model.posedirs.len() * 2 {
         if model.posedirs.len() > u32::MAX as usize {
-            return Err(SmplError::value(src, "posedirs", "too large for sparse u32 indices"));
+            return Err(SmplError::value(
+                src,
+                "posedirs",
+                "too large for sparse u32 indices",
+            ));
         }
         out.push(0);
         put_u32(&mut out, nnz as u32);
@@ -79,7 +92,12 @@ pub fn encode(model: &Model) -> Result<Vec<u8>, SmplError> {
         }
     }
     for row in model.weights.chunks_exact(k) {
-        let nz: Vec<(usize, f64)> = row.iter().copied().enumerate().filter(|(_, w)| *w != 0.0).collect();
+        let nz: Vec<(usize, f64)> = row
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|(_, w)| *w != 0.0)
+            .collect();
         out.push(nz.len() as u8);
         for (j, w) in nz {
             out.push(j as u8);
@@ -98,19 +116,35 @@ pub fn encode(model: &Model) -> Result<Vec<u8>, SmplError> {
 
 /// Decodes a compact model; `source` names it in errors and becomes `Model::source`.
 pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
-    let mut r = Reader { bytes, pos: 0, src: source };
+    let mut r = Reader {
+        bytes,
+        pos: 0,
+        src: source,
+    };
     if r.take(8, "magic")? != MAGIC {
-        return Err(SmplError::format(source, "not a bodykit compact model (bad magic)"));
+        return Err(SmplError::format(
+            source,
+            "not a bodykit compact model (bad magic)",
+        ));
     }
     let version = r.u32("version")?;
     if version != VERSION {
-        return Err(SmplError::format(source, format!("compact format version {version}, expected {VERSION}")));
+        return Err(SmplError::format(
+            source,
+            format!("compact format version {version}, expected {VERSION}"),
+        ));
     }
     let gender = match r.u8("gender")? {
         0 => Gender::Female,
         1 => Gender::Male,
         2 => Gender::Neutral,
-        g => return Err(SmplError::value(source, "gender", format!("code {g}, expected 0, 1 or 2"))),
+        g => {
+            return Err(SmplError::value(
+                source,
+                "gender",
+                format!("code {g}, expected 0, 1 or 2"),
+            ))
+        }
     };
     let n = r.u32("N")? as usize;
     let f = r.u32("F")? as usize;
@@ -119,7 +153,10 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
     // Refuse sizes the remaining bytes cannot possibly hold before allocating anything.
     let needed = 12 * n + 6 * f + 6 * n * nb + 4 * k;
     if needed > bytes.len() {
-        return Err(SmplError::format(source, format!("header sizes need {needed} bytes, file has {}", bytes.len())));
+        return Err(SmplError::format(
+            source,
+            format!("header sizes need {needed} bytes, file has {}", bytes.len()),
+        ));
     }
     let joint_names = (0..k)
         .map(|_| {
@@ -140,11 +177,19 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
         match width {
             2 => Ok(u16::from_le_bytes(r.array("faces")?) as u32),
             4 => r.u32("faces"),
-            w => Err(SmplError::value(source, "faces", format!("index width {w}, expected 2 or 4"))),
+            w => Err(SmplError::value(
+                source,
+                "faces",
+                format!("index width {w}, expected 2 or 4"),
+            )),
         }
     };
-    let faces = (0..f).map(|_| Ok([index(&mut r)?, index(&mut r)?, index(&mut r)?])).collect::<Result<Vec<_>, SmplError>>()?;
-    let shapedirs = (0..3 * n * nb).map(|_| r.f16("shapedirs")).collect::<Result<Vec<_>, _>>()?;
+    let faces = (0..f)
+        .map(|_| Ok([index(&mut r)?, index(&mut r)?, index(&mut r)?]))
+        .collect::<Result<Vec<_>, SmplError>>()?;
+    let shapedirs = (0..3 * n * nb)
+        .map(|_| r.f16("shapedirs"))
+        .collect::<Result<Vec<_>, _>>()?;
     let pose_len = 3 * n * 9 * k.saturating_sub(1);
     let posedirs = match r.u8("posedirs")? {
         0 => {
@@ -152,19 +197,31 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
             for _ in 0..r.u32("posedirs")? {
                 let i = r.u32("posedirs")? as usize;
                 let x = r.f16("posedirs")?;
-                *p.get_mut(i).ok_or_else(|| SmplError::value(source, "posedirs", format!("index {i} ≥ {pose_len}")))? = x;
+                *p.get_mut(i).ok_or_else(|| {
+                    SmplError::value(source, "posedirs", format!("index {i} ≥ {pose_len}"))
+                })? = x;
             }
             p
         }
-        1 => (0..pose_len).map(|_| r.f16("posedirs")).collect::<Result<Vec<_>, _>>()?,
-        c => return Err(SmplError::value(source, "posedirs", format!("storage code {c}, expected 0 or 1"))),
+        1 => (0..pose_len)
+            .map(|_| r.f16("posedirs"))
+            .collect::<Result<Vec<_>, _>>()?,
+        c => {
+            return Err(SmplError::value(
+                source,
+                "posedirs",
+                format!("storage code {c}, expected 0 or 1"),
+            ))
+        }
     };
     let mut weights = vec![0.0; n * k];
     for row in weights.chunks_exact_mut(k.max(1)).take(n) {
         for _ in 0..r.u8("weights")? {
             let j = r.u8("weights")? as usize;
             let w = r.f16("weights")?;
-            *row.get_mut(j).ok_or_else(|| SmplError::value(source, "weights", format!("joint {j} ≥ {k}")))? = w;
+            *row.get_mut(j)
+                .ok_or_else(|| SmplError::value(source, "weights", format!("joint {j} ≥ {k}")))? =
+                w;
         }
         let sum: f64 = row.iter().sum();
         if sum > 0.0 {
@@ -175,12 +232,20 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
         .map(|_| {
             let count = r.u32("J_regressor")? as usize;
             (0..count)
-                .map(|_| Ok((r.u32("J_regressor")?, f32::from_le_bytes(r.array("J_regressor")?) as f64)))
+                .map(|_| {
+                    Ok((
+                        r.u32("J_regressor")?,
+                        f32::from_le_bytes(r.array("J_regressor")?) as f64,
+                    ))
+                })
                 .collect::<Result<Vec<_>, SmplError>>()
         })
         .collect::<Result<Vec<_>, _>>()?;
     if r.pos != bytes.len() {
-        return Err(SmplError::format(source, format!("{} trailing bytes after the model", bytes.len() - r.pos)));
+        return Err(SmplError::format(
+            source,
+            format!("{} trailing bytes after the model", bytes.len() - r.pos),
+        ));
     }
     Model::new(Model {
         v_template,
@@ -208,7 +273,10 @@ pub fn save(model: &Model, path: &Path) -> Result<(), SmplError> {
 
 /// Reads a compact model file.
 pub fn load(path: &Path) -> Result<Model, SmplError> {
-    let bytes = std::fs::read(path).map_err(|source| SmplError::Io { path: path.to_path_buf(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| SmplError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     decode(&bytes, &path.display().to_string())
 }
 
@@ -220,7 +288,11 @@ fn put_u32(out: &mut Vec<u8>, x: u32) {
 fn put_f16(out: &mut Vec<u8>, src: &str, key: &str, x: f64) -> Result<(), SmplError> {
     let h = f16::from_f64(x);
     if !h.is_finite() {
-        return Err(SmplError::value(src, key, format!("value {x} does not fit in f16")));
+        return Err(SmplError::value(
+            src,
+            key,
+            format!("value {x} does not fit in f16"),
+        ));
     }
     out.extend_from_slice(&h.to_le_bytes());
     Ok(())
@@ -235,9 +307,20 @@ struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     fn take(&mut self, len: usize, key: &str) -> Result<&'a [u8], SmplError> {
-        let end = self.pos.checked_add(len).filter(|&e| e <= self.bytes.len()).ok_or_else(|| {
-            SmplError::format(self.src, format!("truncated in `{key}` at byte {} (file has {})", self.pos, self.bytes.len()))
-        })?;
+        let end = self
+            .pos
+            .checked_add(len)
+            .filter(|&e| e <= self.bytes.len())
+            .ok_or_else(|| {
+                SmplError::format(
+                    self.src,
+                    format!(
+                        "truncated in `{key}` at byte {} (file has {})",
+                        self.pos,
+                        self.bytes.len()
+                    ),
+                )
+            })?;
         let s = &self.bytes[self.pos..end];
         self.pos = end;
         Ok(s)

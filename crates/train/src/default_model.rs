@@ -57,20 +57,32 @@ impl Settings {
         if self.samples <= self.components {
             return Err(TrainError::setting(
                 "samples",
-                format!("{} samples per gender must exceed the {} components", self.samples, self.components),
+                format!(
+                    "{} samples per gender must exceed the {} components",
+                    self.samples, self.components
+                ),
             ));
         }
         if self.held_out == 0 {
-            return Err(TrainError::setting("held_out", "need at least one held-out sample"));
+            return Err(TrainError::setting(
+                "held_out",
+                "need at least one held-out sample",
+            ));
         }
         if self.regressor_samples == 0 || self.regressor_samples > self.samples {
             return Err(TrainError::setting(
                 "regressor_samples",
-                format!("{} must be within 1..={} (the training samples)", self.regressor_samples, self.samples),
+                format!(
+                    "{} must be within 1..={} (the training samples)",
+                    self.regressor_samples, self.samples
+                ),
             ));
         }
         if !(1..=NUM_JOINTS).contains(&self.max_influences) {
-            return Err(TrainError::setting("max_influences", format!("{} is not within 1..={NUM_JOINTS}", self.max_influences)));
+            return Err(TrainError::setting(
+                "max_influences",
+                format!("{} is not within 1..={NUM_JOINTS}", self.max_influences),
+            ));
         }
         self.female.validate()?;
         self.male.validate()
@@ -110,7 +122,11 @@ pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
 pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Result<DefaultModels> {
     settings.validate()?;
     let (f, m) = (settings.female, settings.male);
-    let assets = Assets::load(makehuman, |fac| f.can_weight(fac) || m.can_weight(fac), &|d, t| progress("loading targets", d, t))?;
+    let assets = Assets::load(
+        makehuman,
+        |fac| f.can_weight(fac) || m.can_weight(fac),
+        &|d, t| progress("loading targets", d, t),
+    )?;
     progress("building shape family", 0, 1);
     let family = ShapeFamily::new(&assets)?;
     let span = TargetSpan::new(&family);
@@ -119,7 +135,12 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
     let faces = assets.mesh.body_triangles();
 
     let mut rng = SplitMix64::new(settings.seed);
-    let mut draw = |r: &Ranges| (r.sample(settings.samples, &mut rng), r.sample(settings.held_out, &mut rng));
+    let mut draw = |r: &Ranges| {
+        (
+            r.sample(settings.samples, &mut rng),
+            r.sample(settings.held_out, &mut rng),
+        )
+    };
     let (f_train, f_test) = draw(&f);
     let (m_train, m_test) = draw(&m);
     let both = |a: &[_], b: &[_]| [a, b].concat();
@@ -139,21 +160,31 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
         let pca = Pca::fit(&family, &span, &w_train, settings.components)?;
         // The regressor sees a spread of both genders for the neutral model: every k-th training body.
         let step = (train.len() / settings.regressor_samples).max(1);
-        let w_reg = Mat::from_fn(settings.regressor_samples.min(train.len()), w_train.ncols(), |r, t| w_train[(r * step, t)]);
+        let w_reg = Mat::from_fn(
+            settings.regressor_samples.min(train.len()),
+            w_train.ncols(),
+            |r, t| w_train[(r * step, t)],
+        );
         let j_regressor = regressor::fit(&family, &w_reg, &settings.regressor)?;
         let (joint_error_mean, joint_error_max) = joint_errors(&family, &j_regressor, &w_test);
         reports.push(ModelReport {
             gender,
             training_samples: train.len(),
             held_out_samples: test.len(),
-            explained: (0..=settings.components).map(|k| pca.explained_variance(k)).collect(),
+            explained: (0..=settings.components)
+                .map(|k| pca.explained_variance(k))
+                .collect(),
             held_out: pca.held_out_errors(&w_test),
             joint_error_mean,
             joint_error_max,
             regressor_nnz: j_regressor.iter().map(Vec::len).sum(),
         });
         let model = Model {
-            v_template: pca.mean.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
+            v_template: pca
+                .mean
+                .chunks_exact(3)
+                .map(|p| [p[0], p[1], p[2]])
+                .collect(),
             faces: faces.clone(),
             shapedirs: pca.shapedirs(),
             num_betas: settings.components,
@@ -168,9 +199,18 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
         models.push(Model::new(model).map_err(|e| TrainError::Model(e.to_string()))?);
     }
     progress("fitting models", 3, 3);
-    let [female, male, neutral]: [Model; 3] = models.try_into().unwrap_or_else(|_| unreachable!("three models built"));
-    let reports: [ModelReport; 3] = reports.try_into().unwrap_or_else(|_| unreachable!("three reports built"));
-    Ok(DefaultModels { female, male, neutral, reports })
+    let [female, male, neutral]: [Model; 3] = models
+        .try_into()
+        .unwrap_or_else(|_| unreachable!("three models built"));
+    let reports: [ModelReport; 3] = reports
+        .try_into()
+        .unwrap_or_else(|_| unreachable!("three reports built"));
+    Ok(DefaultModels {
+        female,
+        male,
+        neutral,
+        reports,
+    })
 }
 
 /// Mean and max Euclidean error of the regressed joints of bodies `w` against their joint-cube centres,
@@ -184,7 +224,10 @@ fn joint_errors(family: &ShapeFamily, j_regressor: &[Vec<(u32, f64)>], w: &Mat<f
         let truth = family.joints(&chunk);
         for i in 0..rows {
             for j in 0..NUM_JOINTS {
-                let e = (0..3).map(|c| (predicted[(i, 3 * j + c)] - truth[(i, 3 * j + c)]).powi(2)).sum::<f64>().sqrt();
+                let e = (0..3)
+                    .map(|c| (predicted[(i, 3 * j + c)] - truth[(i, 3 * j + c)]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
                 sum += e;
                 max = max.max(e);
                 count += 1;

@@ -31,12 +31,23 @@ pub enum TrainError {
 }
 
 impl TrainError {
-    pub(crate) fn malformed(path: impl Into<PathBuf>, line: Option<usize>, what: impl Into<String>) -> Self {
-        TrainError::Malformed { path: path.into(), line, what: what.into() }
+    pub(crate) fn malformed(
+        path: impl Into<PathBuf>,
+        line: Option<usize>,
+        what: impl Into<String>,
+    ) -> Self {
+        TrainError::Malformed {
+            path: path.into(),
+            line,
+            what: what.into(),
+        }
     }
 
     pub(crate) fn setting(setting: &'static str, what: impl Into<String>) -> Self {
-        TrainError::Setting { setting, what: what.into() }
+        TrainError::Setting {
+            setting,
+            what: what.into(),
+        }
     }
 }
 

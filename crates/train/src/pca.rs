@@ -17,7 +17,10 @@ pub struct TargetSpan {
 impl TargetSpan {
     pub fn new(family: &ShapeFamily) -> TargetSpan {
         let qr = family.targets.transpose().qr();
-        TargetSpan { q: qr.compute_thin_Q(), r: qr.thin_R().to_owned() }
+        TargetSpan {
+            q: qr.compute_thin_Q(),
+            r: qr.thin_R().to_owned(),
+        }
     }
 }
 
@@ -50,7 +53,12 @@ pub struct HeldOutError {
 
 impl<'a> Pca<'a> {
     /// Fits mean and the first `num_components` directions to the bodies of target weights `w` (S × T).
-    pub fn fit(family: &ShapeFamily, span: &'a TargetSpan, w: &Mat<f64>, num_components: usize) -> Result<Pca<'a>> {
+    pub fn fit(
+        family: &ShapeFamily,
+        span: &'a TargetSpan,
+        w: &Mat<f64>,
+        num_components: usize,
+    ) -> Result<Pca<'a>> {
         let (s, t) = (w.nrows(), w.ncols());
         if num_components == 0 {
             return Err(TrainError::setting("components", "must be at least 1"));
@@ -62,31 +70,55 @@ impl<'a> Pca<'a> {
             ));
         }
         if num_components > t {
-            return Err(TrainError::setting("components", format!("{num_components} exceeds the {t} targets spanning the shapes")));
+            return Err(TrainError::setting(
+                "components",
+                format!("{num_components} exceeds the {t} targets spanning the shapes"),
+            ));
         }
-        let mean_weights: Vec<f64> = (0..t).map(|j| (0..s).map(|i| w[(i, j)]).sum::<f64>() / s as f64).collect();
+        let mean_weights: Vec<f64> = (0..t)
+            .map(|j| (0..s).map(|i| w[(i, j)]).sum::<f64>() / s as f64)
+            .collect();
         let wc = Mat::from_fn(s, t, |i, j| w[(i, j)] - mean_weights[j]);
         let cov_w = wc.transpose() * &wc * faer::Scale(1.0 / (s - 1) as f64);
 
         let cov = &span.r * &cov_w * span.r.transpose();
-        let eig = cov.self_adjoint_eigen(Side::Lower).map_err(|e| TrainError::Numerical { stage: "PCA", what: format!("{e:?}") })?;
+        let eig = cov
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| TrainError::Numerical {
+                stage: "PCA",
+                what: format!("{e:?}"),
+            })?;
         let order: Vec<usize> = (0..t).rev().collect();
-        let variances: Vec<f64> = order.iter().map(|&i| eig.S().column_vector()[i].max(0.0)).collect();
+        let variances: Vec<f64> = order
+            .iter()
+            .map(|&i| eig.S().column_vector()[i].max(0.0))
+            .collect();
         let mut v = Mat::from_fn(t, num_components, |i, k| eig.U()[(i, order[k])]);
 
         let mean_w = Mat::from_fn(1, t, |_, j| mean_weights[j]);
         let mean: Vec<f64> = family.vertices(&mean_w).row(0).iter().copied().collect();
         let mut components = &span.q * &v;
         // Sign convention: each direction points outwards on average (positive dot with T̄ − centroid).
-        let centroid: [f64; 3] = std::array::from_fn(|c| mean.iter().skip(c).step_by(3).sum::<f64>() / (mean.len() / 3) as f64);
+        let centroid: [f64; 3] = std::array::from_fn(|c| {
+            mean.iter().skip(c).step_by(3).sum::<f64>() / (mean.len() / 3) as f64
+        });
         for k in 0..num_components {
-            let dot: f64 = (0..mean.len()).map(|i| components[(i, k)] * (mean[i] - centroid[i % 3])).sum();
+            let dot: f64 = (0..mean.len())
+                .map(|i| components[(i, k)] * (mean[i] - centroid[i % 3]))
+                .sum();
             if dot < 0.0 {
                 components.col_mut(k).iter_mut().for_each(|x| *x = -*x);
                 v.col_mut(k).iter_mut().for_each(|x| *x = -*x);
             }
         }
-        Ok(Pca { mean, components, variances, mean_weights, span, v })
+        Ok(Pca {
+            mean,
+            components,
+            variances,
+            mean_weights,
+            span,
+            v,
+        })
     }
 
     /// Number of stored directions K.
@@ -128,7 +160,11 @@ impl<'a> Pca<'a> {
                 let a = self.v.col(k - 1).transpose() * &coords; // 1 × H
                 for j in 0..h {
                     let ak = a[j];
-                    for (r, u) in resid.col_mut(j).iter_mut().zip(self.components.col(k - 1).iter()) {
+                    for (r, u) in resid
+                        .col_mut(j)
+                        .iter_mut()
+                        .zip(self.components.col(k - 1).iter())
+                    {
                         *r -= ak * u;
                     }
                 }
@@ -137,13 +173,23 @@ impl<'a> Pca<'a> {
             for j in 0..h {
                 let col = resid.col(j);
                 for v in 0..col.nrows() / 3 {
-                    let e = (col[3 * v].powi(2) + col[3 * v + 1].powi(2) + col[3 * v + 2].powi(2)).sqrt();
+                    let e = (col[3 * v].powi(2) + col[3 * v + 1].powi(2) + col[3 * v + 2].powi(2))
+                        .sqrt();
                     sum += e;
                     max = max.max(e);
                 }
             }
-            let explained = if total > 0.0 { 1.0 - resid.squared_norm_l2() / total } else { 1.0 };
-            rows.push(HeldOutError { components: k, mean: sum / (h * resid.nrows() / 3) as f64, max, explained });
+            let explained = if total > 0.0 {
+                1.0 - resid.squared_norm_l2() / total
+            } else {
+                1.0
+            };
+            rows.push(HeldOutError {
+                components: k,
+                mean: sum / (h * resid.nrows() / 3) as f64,
+                max,
+                explained,
+            });
         }
         rows
     }

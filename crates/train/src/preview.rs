@@ -10,7 +10,11 @@ pub struct Image {
 impl Image {
     /// A white image.
     pub fn new(width: usize, height: usize) -> Image {
-        Image { width, height, rgb: vec![255; width * height * 3] }
+        Image {
+            width,
+            height,
+            rgb: vec![255; width * height * 3],
+        }
     }
 
     /// Copies `panel` into this image with its top-left corner at (x, y).
@@ -18,7 +22,8 @@ impl Image {
         for row in 0..panel.height.min(self.height.saturating_sub(y)) {
             let w = panel.width.min(self.width.saturating_sub(x));
             let dst = ((y + row) * self.width + x) * 3;
-            self.rgb[dst..dst + 3 * w].copy_from_slice(&panel.rgb[row * panel.width * 3..][..3 * w]);
+            self.rgb[dst..dst + 3 * w]
+                .copy_from_slice(&panel.rgb[row * panel.width * 3..][..3 * w]);
         }
     }
 }
@@ -44,7 +49,13 @@ pub fn render(
 ) -> Image {
     let flip = if view == View::Front { 1.0 } else { -1.0 };
     let scale = size as f64 / (2.0 * half);
-    let project = |p: [f64; 3]| [((flip * (p[0] - cx)) + half) * scale, (half - (p[1] - cy)) * scale, flip * p[2]];
+    let project = |p: [f64; 3]| {
+        [
+            ((flip * (p[0] - cx)) + half) * scale,
+            (half - (p[1] - cy)) * scale,
+            flip * p[2],
+        ]
+    };
     let mut image = Image::new(size, size);
     let mut depth = vec![f64::NEG_INFINITY; size * size];
     for (f, tri) in faces.iter().enumerate() {
@@ -56,8 +67,14 @@ pub fn render(
         }
         let e1 = [0, 1, 2].map(|k| vertices[tri[1] as usize][k] - vertices[tri[0] as usize][k]);
         let e2 = [0, 1, 2].map(|k| vertices[tri[2] as usize][k] - vertices[tri[0] as usize][k]);
-        let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
-        let shade = 0.25 + 0.75 * (flip * n[2] / (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()).clamp(0.0, 1.0);
+        let n = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
+        let shade = 0.25
+            + 0.75
+                * (flip * n[2] / (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()).clamp(0.0, 1.0);
         let rgb = color(f).map(|c| (c * shade * 255.0).round().clamp(0.0, 255.0) as u8);
         let x0 = a[0].min(b[0]).min(c[0]).floor().max(0.0) as usize;
         let x1 = (a[0].max(b[0]).max(c[0]).ceil() as usize).min(size);

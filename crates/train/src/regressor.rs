@@ -24,15 +24,26 @@ pub struct RegressorSettings {
 
 impl Default for RegressorSettings {
     fn default() -> Self {
-        RegressorSettings { max_candidates: 400, radius_factor: 2.5, min_radius: 0.05, sum_to_one_weight: 1.0 }
+        RegressorSettings {
+            max_candidates: 400,
+            radius_factor: 2.5,
+            min_radius: 0.05,
+            sum_to_one_weight: 1.0,
+        }
     }
 }
 
 /// Fits one sparse regressor row per joint from the bodies with target weights `w` (S × T); candidate
 /// vertices are picked around each joint of the mean body.
-pub fn fit(family: &ShapeFamily, w: &Mat<f64>, settings: &RegressorSettings) -> Result<Vec<Vec<(u32, f64)>>> {
+pub fn fit(
+    family: &ShapeFamily,
+    w: &Mat<f64>,
+    settings: &RegressorSettings,
+) -> Result<Vec<Vec<(u32, f64)>>> {
     let s = w.nrows();
-    let mean_w = Mat::from_fn(1, w.ncols(), |_, t| (0..s).map(|i| w[(i, t)]).sum::<f64>() / s as f64);
+    let mean_w = Mat::from_fn(1, w.ncols(), |_, t| {
+        (0..s).map(|i| w[(i, t)]).sum::<f64>() / s as f64
+    });
     let mean_body = family.vertices(&mean_w);
     let mean_joints = family.joints(&mean_w);
     let joints = family.joints(w);
@@ -49,13 +60,26 @@ pub fn fit(family: &ShapeFamily, w: &Mat<f64>, settings: &RegressorSettings) -> 
 /// Vertices within the candidate ball around `centre`, evenly thinned to at most `max_candidates`.
 fn candidates(body: &Mat<f64>, centre: [f64; 3], settings: &RegressorSettings) -> Vec<u32> {
     let n = body.ncols() / 3;
-    let dist = |v: usize| (0..3).map(|c| (body[(0, 3 * v + c)] - centre[c]).powi(2)).sum::<f64>().sqrt();
+    let dist = |v: usize| {
+        (0..3)
+            .map(|c| (body[(0, 3 * v + c)] - centre[c]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
     let mut by_dist: Vec<(f64, u32)> = (0..n).map(|v| (dist(v), v as u32)).collect();
     by_dist.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let radius = (by_dist[0].0 * settings.radius_factor).max(settings.min_radius);
-    let inside = by_dist.iter().take_while(|(d, _)| *d <= radius).count().max(1);
+    let inside = by_dist
+        .iter()
+        .take_while(|(d, _)| *d <= radius)
+        .count()
+        .max(1);
     let step = inside.div_ceil(settings.max_candidates.max(1));
-    let mut cand: Vec<u32> = by_dist[..inside].iter().step_by(step).map(|&(_, v)| v).collect();
+    let mut cand: Vec<u32> = by_dist[..inside]
+        .iter()
+        .step_by(step)
+        .map(|&(_, v)| v)
+        .collect();
     cand.sort_unstable();
     cand
 }
@@ -72,11 +96,18 @@ fn fit_joint(
     sum_to_one_weight: f64,
 ) -> Result<Vec<(u32, f64)>> {
     let (s, m) = (w.nrows(), cand.len());
-    let cols: Vec<usize> = cand.iter().flat_map(|&v| (0..3).map(move |c| 3 * v as usize + c)).collect();
-    let sub = Mat::from_fn(family.num_targets(), cols.len(), |t, k| family.targets[(t, cols[k])]);
+    let cols: Vec<usize> = cand
+        .iter()
+        .flat_map(|&v| (0..3).map(move |c| 3 * v as usize + c))
+        .collect();
+    let sub = Mat::from_fn(family.num_targets(), cols.len(), |t, k| {
+        family.targets[(t, cols[k])]
+    });
     let mut pos = w * &sub; // S × 3m
     for (k, &col) in cols.iter().enumerate() {
-        pos.col_mut(k).iter_mut().for_each(|p| *p += family.base[col]);
+        pos.col_mut(k)
+            .iter_mut()
+            .for_each(|p| *p += family.base[col]);
     }
     let rows = 3 * s;
     let lambda = (sum_to_one_weight * rows as f64).sqrt();
@@ -99,12 +130,20 @@ fn fit_joint(
     let x = nnls::solve(&g, &h)?;
     // Normalise to exactly one so regressed joints are convex combinations of surface points.
     let sum: f64 = x.iter().sum();
-    Ok(cand.iter().zip(&x).filter(|(_, &xi)| xi > 0.0).map(|(&v, &xi)| (v, xi / sum)).collect())
+    Ok(cand
+        .iter()
+        .zip(&x)
+        .filter(|(_, &xi)| xi > 0.0)
+        .map(|(&v, &xi)| (v, xi / sum))
+        .collect())
 }
 
 /// Regresses the joints of each row of `bodies` (S × 3N) with `regressor`, S × 72.
 pub fn apply(regressor: &[Vec<(u32, f64)>], bodies: &Mat<f64>) -> Mat<f64> {
     Mat::from_fn(bodies.nrows(), 3 * regressor.len(), |i, k| {
-        regressor[k / 3].iter().map(|&(v, x)| x * bodies[(i, 3 * v as usize + k % 3)]).sum()
+        regressor[k / 3]
+            .iter()
+            .map(|&(v, x)| x * bodies[(i, 3 * v as usize + k % 3)])
+            .sum()
     })
 }

@@ -52,15 +52,29 @@ fn shaped(model: &Model, betas: &[f64]) -> Vec<[f64; 3]> {
         .v_template
         .iter()
         .enumerate()
-        .map(|(v, p)| std::array::from_fn(|c| p[c] + betas.iter().enumerate().map(|(b, x)| x * model.shapedirs[(3 * v + c) * nb + b]).sum::<f64>()))
+        .map(|(v, p)| {
+            std::array::from_fn(|c| {
+                p[c] + betas
+                    .iter()
+                    .enumerate()
+                    .map(|(b, x)| x * model.shapedirs[(3 * v + c) * nb + b])
+                    .sum::<f64>()
+            })
+        })
         .collect()
 }
 
 /// Framing shared by all panels: the template's bounding square with a margin.
 fn frame(model: &Model) -> (f64, f64, f64) {
-    let (lo, hi) = model.v_template.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| {
-        (std::array::from_fn(|c| lo[c].min(p[c])), std::array::from_fn(|c| hi[c].max(p[c])))
-    });
+    let (lo, hi) = model
+        .v_template
+        .iter()
+        .fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| {
+            (
+                std::array::from_fn(|c| lo[c].min(p[c])),
+                std::array::from_fn(|c| hi[c].max(p[c])),
+            )
+        });
     let half = 0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1]) * 1.2;
     (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), half)
 }
@@ -75,7 +89,14 @@ pub fn components_figure(model: &Model, rows: usize, size: usize) -> Image {
         for (col, x) in [-2.0, 0.0, 2.0].into_iter().enumerate() {
             let mut betas = vec![0.0; model.num_betas];
             betas[k] = x;
-            let panel = preview::render(&shaped(model, &betas), &model.faces, &grey, View::Front, frame, size);
+            let panel = preview::render(
+                &shaped(model, &betas),
+                &model.faces,
+                &grey,
+                View::Front,
+                frame,
+                size,
+            );
             img.paste(&panel, col * size, k * size);
         }
     }
@@ -88,13 +109,21 @@ pub fn segmentation_figure(model: &Model, size: usize) -> Image {
     let dominant: Vec<usize> = model
         .weights
         .chunks_exact(k)
-        .map(|row| (0..k).max_by(|&a, &b| row[a].total_cmp(&row[b])).unwrap_or(0))
+        .map(|row| {
+            (0..k)
+                .max_by(|&a, &b| row[a].total_cmp(&row[b]))
+                .unwrap_or(0)
+        })
         .collect();
     let color = |f: usize| preview::palette(dominant[model.faces[f][0] as usize]);
     let frame = frame(model);
     let mut img = Image::new(2 * size, size);
     for (i, view) in [View::Front, View::Back].into_iter().enumerate() {
-        img.paste(&preview::render(&model.v_template, &model.faces, &color, view, frame, size), i * size, 0);
+        img.paste(
+            &preview::render(&model.v_template, &model.faces, &color, view, frame, size),
+            i * size,
+            0,
+        );
     }
     img
 }

@@ -45,7 +45,14 @@ impl Ranges {
     /// Realistic adults (FORMAT.md, "Realism"): age 25–90 years (0.5–1), height within [0.25, 0.75]
     /// (no 2.3 m women), everything else over its full range; `gender` picks the population.
     pub fn adult(gender: (f64, f64)) -> Ranges {
-        Ranges { gender, age: (0.5, 1.0), muscle: (0.0, 1.0), weight: (0.0, 1.0), height: (0.25, 0.75), proportions: (0.0, 1.0) }
+        Ranges {
+            gender,
+            age: (0.5, 1.0),
+            muscle: (0.0, 1.0),
+            weight: (0.0, 1.0),
+            height: (0.25, 0.75),
+            proportions: (0.0, 1.0),
+        }
     }
 
     /// Female population: gender variable within [0, 0.15].
@@ -70,7 +77,10 @@ impl Ranges {
         ];
         for (name, (lo, hi)) in all {
             if !(0.0..=1.0).contains(&lo) || !(0.0..=1.0).contains(&hi) || lo > hi {
-                return Err(TrainError::setting(name, format!("[{lo}, {hi}] is not an interval within [0, 1]")));
+                return Err(TrainError::setting(
+                    name,
+                    format!("[{lo}, {hi}] is not an interval within [0, 1]"),
+                ));
             }
         }
         Ok(())
@@ -80,7 +90,10 @@ impl Ranges {
     /// (only the age factors depend on a range here: adults never weight baby or child targets).
     pub fn can_weight(&self, factors: &[Factor]) -> bool {
         let young_only = self.age.0 >= 0.5;
-        !(young_only && factors.iter().any(|f| matches!(f, Factor::Baby | Factor::Child)))
+        !(young_only
+            && factors
+                .iter()
+                .any(|f| matches!(f, Factor::Baby | Factor::Child)))
     }
 
     /// Draws `n` parameter sets.

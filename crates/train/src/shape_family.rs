@@ -28,11 +28,16 @@ impl ShapeFamily {
     /// Gathers the body part and joint centres of every target that moves anything.
     pub fn new(assets: &Assets) -> Result<ShapeFamily> {
         let n = assets.mesh.body_vertex_count();
-        let cubes: Vec<&[u32]> = JOINT_CUBES.iter().map(|c| assets.groups.get(c)).collect::<Result<_>>()?;
+        let cubes: Vec<&[u32]> = JOINT_CUBES
+            .iter()
+            .map(|c| assets.groups.get(c))
+            .collect::<Result<_>>()?;
         let body = assets.groups.get("body")?;
         if body.len() != n || body.iter().enumerate().any(|(i, &v)| v as usize != i) {
             return Err(TrainError::malformed(
-                assets.dir.join("mesh_metadata/basemesh_vertex_groups.json.gz"),
+                assets
+                    .dir
+                    .join("mesh_metadata/basemesh_vertex_groups.json.gz"),
                 None,
                 format!("group `body` is not the vertices 0..{n} the body faces use"),
             ));
@@ -46,9 +51,16 @@ impl ShapeFamily {
         };
         let verts = &assets.mesh.vertices;
         let base: Vec<f64> = verts[..n].iter().flatten().copied().collect();
-        let base_joints: Vec<f64> = cubes.iter().flat_map(|c| centre(&|v| verts[v as usize], c)).collect();
+        let base_joints: Vec<f64> = cubes
+            .iter()
+            .flat_map(|c| centre(&|v| verts[v as usize], c))
+            .collect();
 
-        let moving: Vec<_> = assets.targets.iter().filter(|t| t.target.offsets.iter().any(|(_, d)| d != &[0.0; 3])).collect();
+        let moving: Vec<_> = assets
+            .targets
+            .iter()
+            .filter(|t| t.target.offsets.iter().any(|(_, d)| d != &[0.0; 3]))
+            .collect();
         let mut targets = Mat::zeros(moving.len(), 3 * n);
         let mut target_joints = Mat::zeros(moving.len(), 3 * NUM_JOINTS);
         let mut dense = vec![[0.0; 3]; verts.len()];
@@ -83,7 +95,12 @@ impl ShapeFamily {
 
     /// Target weights of each parameter set, S × T.
     pub fn weights(&self, params: &[MacroParams]) -> Mat<f64> {
-        Mat::from_fn(params.len(), self.num_targets(), |s, t| self.factors[t].iter().map(|&f| params[s].factor(f)).product())
+        Mat::from_fn(params.len(), self.num_targets(), |s, t| {
+            self.factors[t]
+                .iter()
+                .map(|&f| params[s].factor(f))
+                .product()
+        })
     }
 
     /// Body vertices of each row of `w`, S × 3N.

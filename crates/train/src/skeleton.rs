@@ -9,9 +9,30 @@ pub const NUM_JOINTS: usize = 24;
 
 /// SMPL joint names in SMPL order.
 pub const JOINT_NAMES: [&str; NUM_JOINTS] = [
-    "pelvis", "L_hip", "R_hip", "spine1", "L_knee", "R_knee", "spine2", "L_ankle", "R_ankle", "spine3", "L_foot",
-    "R_foot", "neck", "L_collar", "R_collar", "head", "L_shoulder", "R_shoulder", "L_elbow", "R_elbow", "L_wrist",
-    "R_wrist", "L_hand", "R_hand",
+    "pelvis",
+    "L_hip",
+    "R_hip",
+    "spine1",
+    "L_knee",
+    "R_knee",
+    "spine2",
+    "L_ankle",
+    "R_ankle",
+    "spine3",
+    "L_foot",
+    "R_foot",
+    "neck",
+    "L_collar",
+    "R_collar",
+    "head",
+    "L_shoulder",
+    "R_shoulder",
+    "L_elbow",
+    "R_elbow",
+    "L_wrist",
+    "R_wrist",
+    "L_hand",
+    "R_hand",
 ];
 
 /// SMPL kinematic tree: parent of each joint (root = None), parents precede children.
@@ -104,11 +125,20 @@ pub fn joint_of_bone(bone: &str) -> Option<usize> {
 
 /// Merges per-bone weights into dense SMPL weights for vertices `0..num_vertices` ((N, 24) row-major),
 /// keeps each vertex's `max_influences` largest joints and renormalises rows to sum to 1.
-pub fn merge_weights(bw: &BoneWeights, num_vertices: usize, max_influences: usize) -> Result<Vec<f64>> {
+pub fn merge_weights(
+    bw: &BoneWeights,
+    num_vertices: usize,
+    max_influences: usize,
+) -> Result<Vec<f64>> {
     let mut w = vec![0.0; num_vertices * NUM_JOINTS];
     for (bone, entries) in &bw.bones {
-        let j = joint_of_bone(bone)
-            .ok_or_else(|| TrainError::malformed(&bw.path, None, format!("bone {bone:?} is not in the SMPL joint mapping")))?;
+        let j = joint_of_bone(bone).ok_or_else(|| {
+            TrainError::malformed(
+                &bw.path,
+                None,
+                format!("bone {bone:?} is not in the SMPL joint mapping"),
+            )
+        })?;
         for &(v, x) in entries.iter().filter(|(v, _)| (*v as usize) < num_vertices) {
             w[v as usize * NUM_JOINTS + j] += x;
         }
@@ -121,7 +151,11 @@ pub fn merge_weights(bw: &BoneWeights, num_vertices: usize, max_influences: usiz
         }
         let sum: f64 = row.iter().sum();
         if sum <= 0.0 {
-            return Err(TrainError::malformed(&bw.path, None, format!("body vertex {v} has no skin weight")));
+            return Err(TrainError::malformed(
+                &bw.path,
+                None,
+                format!("body vertex {v} has no skin weight"),
+            ));
         }
         row.iter_mut().for_each(|x| *x /= sum);
     }

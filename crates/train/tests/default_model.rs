@@ -7,11 +7,19 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 fn makehuman() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/makehuman"))
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/makehuman"
+    ))
 }
 
 fn reduced() -> Settings {
-    Settings { samples: 2000, held_out: 40, regressor_samples: 120, ..Settings::default() }
+    Settings {
+        samples: 2000,
+        held_out: 40,
+        regressor_samples: 120,
+        ..Settings::default()
+    }
 }
 
 fn built() -> &'static DefaultModels {
@@ -20,7 +28,11 @@ fn built() -> &'static DefaultModels {
 }
 
 fn cosine(a: &Model, b: &Model, k: usize) -> f64 {
-    let col = |m: &Model| (0..3 * m.num_vertices()).map(|i| m.shapedirs[i * m.num_betas + k]).collect::<Vec<_>>();
+    let col = |m: &Model| {
+        (0..3 * m.num_vertices())
+            .map(|i| m.shapedirs[i * m.num_betas + k])
+            .collect::<Vec<_>>()
+    };
     let (x, y) = (col(a), col(b));
     let dot: f64 = x.iter().zip(&y).map(|(p, q)| p * q).sum();
     dot / (x.iter().map(|p| p * p).sum::<f64>() * y.iter().map(|q| q * q).sum::<f64>()).sqrt()
@@ -29,18 +41,33 @@ fn cosine(a: &Model, b: &Model, k: usize) -> f64 {
 #[test]
 fn reduced_rebuild_agrees_with_committed_models() {
     let b = built();
-    for (name, fresh) in [("default", &b.neutral), ("default-female", &b.female), ("default-male", &b.male)] {
+    for (name, fresh) in [
+        ("default", &b.neutral),
+        ("default-female", &b.female),
+        ("default-male", &b.male),
+    ] {
         let committed = Model::load(name).unwrap();
         assert_eq!(committed.gender, fresh.gender);
         assert_eq!(committed.faces, fresh.faces);
         assert_eq!(committed.parents, fresh.parents);
         assert_eq!(committed.num_betas, fresh.num_betas);
         // Skin weights depend only on the assets (f16 storage: within 1e-3).
-        let dw = committed.weights.iter().zip(&fresh.weights).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        let dw = committed
+            .weights
+            .iter()
+            .zip(&fresh.weights)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
         assert!(dw < 1e-3, "{name}: weights differ by {dw}");
         // Mean shapes from 2,000 vs 10,000 bodies: within a few mm on average.
         let n = fresh.num_vertices() as f64;
-        let dv = committed.v_template.iter().zip(&fresh.v_template).map(|(p, q)| dist(*p, *q)).sum::<f64>() / n;
+        let dv = committed
+            .v_template
+            .iter()
+            .zip(&fresh.v_template)
+            .map(|(p, q)| dist(*p, *q))
+            .sum::<f64>()
+            / n;
         assert!(dv < 0.005, "{name}: templates differ by {dv} m on average");
         // The first components agree up to sign, and so does their scale (σ).
         for k in 0..2 {
@@ -48,8 +75,15 @@ fn reduced_rebuild_agrees_with_committed_models() {
             assert!(c.abs() > 0.95, "{name}: component {k} cosine {c}");
         }
         // Joints regressed from the same template agree.
-        let (jc, jf) = (committed.regress_joints(&fresh.v_template), fresh.regress_joints(&fresh.v_template));
-        let dj = jc.iter().zip(&jf).map(|(p, q)| dist(*p, *q)).fold(0.0, f64::max);
+        let (jc, jf) = (
+            committed.regress_joints(&fresh.v_template),
+            fresh.regress_joints(&fresh.v_template),
+        );
+        let dj = jc
+            .iter()
+            .zip(&jf)
+            .map(|(p, q)| dist(*p, *q))
+            .fold(0.0, f64::max);
         assert!(dj < 0.01, "{name}: regressed joints differ by up to {dj} m");
     }
 }
@@ -61,13 +95,26 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[test]
 fn regressor_is_sparse_convex_and_accurate() {
     let b = built();
-    for (model, report) in [(&b.female, &b.reports[0]), (&b.male, &b.reports[1]), (&b.neutral, &b.reports[2])] {
+    for (model, report) in [
+        (&b.female, &b.reports[0]),
+        (&b.male, &b.reports[1]),
+        (&b.neutral, &b.reports[2]),
+    ] {
         for (j, row) in model.j_regressor.iter().enumerate() {
-            assert!(!row.is_empty() && row.len() < 200, "joint {j}: {} non-zeros", row.len());
+            assert!(
+                !row.is_empty() && row.len() < 200,
+                "joint {j}: {} non-zeros",
+                row.len()
+            );
             assert!(row.iter().all(|&(_, w)| w > 0.0));
             assert!((row.iter().map(|&(_, w)| w).sum::<f64>() - 1.0).abs() < 1e-12);
         }
-        assert!(report.joint_error_mean < 0.01, "{:?}: held-out joint error {} m", model.gender, report.joint_error_mean);
+        assert!(
+            report.joint_error_mean < 0.01,
+            "{:?}: held-out joint error {} m",
+            model.gender,
+            report.joint_error_mean
+        );
     }
 }
 
@@ -76,9 +123,22 @@ fn shape_space_explains_the_held_out_bodies() {
     let b = built();
     for r in &b.reports {
         assert!(r.explained.windows(2).all(|p| p[1] >= p[0]));
-        assert!(r.held_out.windows(2).all(|p| p[1].mean <= p[0].mean + 1e-12));
-        assert!(r.explained[16] > 0.99, "{:?}: {}", r.gender, r.explained[16]);
-        assert!(r.held_out[16].mean < 0.003, "{:?}: held-out error {} m with 16 components", r.gender, r.held_out[16].mean);
+        assert!(r
+            .held_out
+            .windows(2)
+            .all(|p| p[1].mean <= p[0].mean + 1e-12));
+        assert!(
+            r.explained[16] > 0.99,
+            "{:?}: {}",
+            r.gender,
+            r.explained[16]
+        );
+        assert!(
+            r.held_out[16].mean < 0.003,
+            "{:?}: held-out error {} m with 16 components",
+            r.gender,
+            r.held_out[16].mean
+        );
     }
     // The neutral model spans both genders: its first direction is not that of either gender alone.
     assert_eq!(b.neutral.gender, Gender::Neutral);
@@ -86,9 +146,19 @@ fn shape_space_explains_the_held_out_bodies() {
 
 #[test]
 fn degenerate_settings_are_refused_by_name() {
-    let too_few = Settings { samples: 10, components: 20, ..reduced() };
-    let err = build(&makehuman(), &too_few, &|_, _, _| {}).err().unwrap().to_string();
+    let too_few = Settings {
+        samples: 10,
+        components: 20,
+        ..reduced()
+    };
+    let err = build(&makehuman(), &too_few, &|_, _, _| {})
+        .err()
+        .unwrap()
+        .to_string();
     assert!(err.contains("samples"), "{err}");
-    let missing = build(&makehuman().join("nowhere"), &reduced(), &|_, _, _| {}).err().unwrap().to_string();
+    let missing = build(&makehuman().join("nowhere"), &reduced(), &|_, _, _| {})
+        .err()
+        .unwrap()
+        .to_string();
     assert!(missing.contains("nowhere"), "{missing}");
 }

@@ -48,7 +48,10 @@ fn nnls_matches_brute_force() {
         assert!(x.iter().all(|&v| v >= 0.0));
         let xm = Mat::from_fn(n, 1, |i, _| x[i]);
         let c = (&a * &xm - &b).squared_norm_l2();
-        assert!((c - cr).abs() <= 1e-9 * (1.0 + cr), "trial {trial}: cost {c} vs brute force {cr}");
+        assert!(
+            (c - cr).abs() <= 1e-9 * (1.0 + cr),
+            "trial {trial}: cost {c} vs brute force {cr}"
+        );
         for (p, q) in x.iter().zip(&xr) {
             assert!((p - q).abs() < 1e-6, "trial {trial}: {x:?} vs {xr:?}");
         }
@@ -59,9 +62,25 @@ fn nnls_matches_brute_force() {
 fn nnls_recovers_a_sparse_nonnegative_solution() {
     let mut rng = SplitMix64::new(11);
     let a = random(&mut rng, 60, 30);
-    let truth: Vec<f64> = (0..30).map(|i| if i % 7 == 0 { 1.0 + i as f64 / 10.0 } else { 0.0 }).collect();
+    let truth: Vec<f64> = (0..30)
+        .map(|i| {
+            if i % 7 == 0 {
+                1.0 + i as f64 / 10.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
     let b = &a * Mat::from_fn(30, 1, |i, _| truth[i]);
-    let x = nnls::solve(&(a.transpose() * &a), &(a.transpose() * &b).col(0).iter().copied().collect::<Vec<_>>()).unwrap();
+    let x = nnls::solve(
+        &(a.transpose() * &a),
+        &(a.transpose() * &b)
+            .col(0)
+            .iter()
+            .copied()
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
     for (p, q) in x.iter().zip(&truth) {
         assert!((p - q).abs() < 1e-8, "{x:?}");
     }
@@ -90,7 +109,9 @@ fn pca_matches_explicit_svd() {
     let w = Mat::from_fn(s, 6, |_, t| (rng.uniform() - 0.5) * (1.0 + t as f64));
     let pca = Pca::fit(&fam, &span, &w, k).unwrap();
     let x = fam.vertices(&w);
-    let mean: Vec<f64> = (0..x.ncols()).map(|c| (0..s).map(|r| x[(r, c)]).sum::<f64>() / s as f64).collect();
+    let mean: Vec<f64> = (0..x.ncols())
+        .map(|c| (0..s).map(|r| x[(r, c)]).sum::<f64>() / s as f64)
+        .collect();
     for (a, b) in pca.mean.iter().zip(&mean) {
         assert!((a - b).abs() < 1e-12);
     }
@@ -99,15 +120,23 @@ fn pca_matches_explicit_svd() {
     for i in 0..k {
         let var = svd.S().column_vector()[i].powi(2) / (s - 1) as f64;
         assert!((pca.variances[i] - var).abs() < 1e-9 * var, "variance {i}");
-        let dot: f64 = (0..x.ncols()).map(|r| pca.components[(r, i)] * svd.V()[(r, i)]).sum();
-        assert!((dot.abs() - 1.0).abs() < 1e-8, "component {i}: |cos| = {}", dot.abs());
+        let dot: f64 = (0..x.ncols())
+            .map(|r| pca.components[(r, i)] * svd.V()[(r, i)])
+            .sum();
+        assert!(
+            (dot.abs() - 1.0).abs() < 1e-8,
+            "component {i}: |cos| = {}",
+            dot.abs()
+        );
     }
     // β = Sᵀ(x − T̄)/‖S_k‖² has unit variance per component over the training set.
     let sd = pca.shapedirs();
     for b in 0..k {
         let col: Vec<f64> = (0..x.ncols()).map(|r| sd[r * k + b]).collect();
         let n2: f64 = col.iter().map(|v| v * v).sum();
-        let betas: Vec<f64> = (0..s).map(|r| (0..x.ncols()).map(|c| xc[(r, c)] * col[c]).sum::<f64>() / n2).collect();
+        let betas: Vec<f64> = (0..s)
+            .map(|r| (0..x.ncols()).map(|c| xc[(r, c)] * col[c]).sum::<f64>() / n2)
+            .collect();
         let var = betas.iter().map(|b| b * b).sum::<f64>() / (s - 1) as f64;
         assert!((var - 1.0).abs() < 1e-9, "β_{b} variance {var}");
     }
@@ -123,11 +152,16 @@ fn pca_matches_explicit_svd() {
                 let a: f64 = (0..x.ncols()).map(|c| r[c] * pca.components[(c, i)]).sum();
                 (0..x.ncols()).for_each(|c| r[c] -= a * pca.components[(c, i)]);
             }
-            sum += r.chunks(3).map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()).sum::<f64>();
+            sum += r
+                .chunks(3)
+                .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
+                .sum::<f64>();
         }
         assert!((row.mean - sum / (5.0 * 25.0)).abs() < 1e-10, "k = {kk}");
     }
-    assert!(rows.windows(2).all(|p| p[1].explained >= p[0].explained - 1e-12));
+    assert!(rows
+        .windows(2)
+        .all(|p| p[1].explained >= p[0].explained - 1e-12));
 }
 
 #[test]

@@ -45,7 +45,10 @@ pub fn run(command: Command) -> anyhow::Result<()> {
 
 /// `dir/<stem><suffix>` for the output file's stem.
 fn beside(output: &Path, suffix: &str) -> PathBuf {
-    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "default".into());
+    let stem = output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "default".into());
     output.with_file_name(format!("{stem}{suffix}"))
 }
 
@@ -66,15 +69,22 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
                 b.finish();
             }
             let b = ProgressBar::new(total as u64).with_message(stage.to_string());
-            b.set_style(ProgressStyle::with_template("{msg:24} [{bar:40}] {pos}/{len} {elapsed}").unwrap_or(ProgressStyle::default_bar()));
+            b.set_style(
+                ProgressStyle::with_template("{msg:24} [{bar:40}] {pos}/{len} {elapsed}")
+                    .unwrap_or(ProgressStyle::default_bar()),
+            );
             *bar = Some((stage.to_string(), b));
         }
         if let Some((_, b)) = bar.as_ref() {
             b.set_position(done as u64);
         }
     };
-    let built = bodykit_train::build(&args.makehuman, &settings, &progress)
-        .with_context(|| format!("building the default models from {}", args.makehuman.display()))?;
+    let built = bodykit_train::build(&args.makehuman, &settings, &progress).with_context(|| {
+        format!(
+            "building the default models from {}",
+            args.makehuman.display()
+        )
+    })?;
     if let Some((_, b)) = bar.lock().unwrap_or_else(|e| e.into_inner()).take() {
         b.finish();
     }
@@ -86,7 +96,12 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
     for (model, path) in &outputs {
         bodykit_smpl::compact::save(model, path)?;
         let size = std::fs::metadata(path)?.len();
-        println!("wrote {} ({:.2} MiB, {} betas)", path.display(), size as f64 / (1 << 20) as f64, model.num_betas);
+        println!(
+            "wrote {} ({:.2} MiB, {} betas)",
+            path.display(),
+            size as f64 / (1 << 20) as f64,
+            model.num_betas
+        );
     }
     let csv = beside(&args.output, "-components.csv");
     report::save_text(&csv, &report::components_csv(&built.reports))?;
@@ -96,7 +111,13 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
     report::save_png(&comps, &report::components_figure(&built.neutral, 3, 256))?;
     let seg = beside(&args.output, "-segmentation.png");
     report::save_png(&seg, &report::segmentation_figure(&built.neutral, 384))?;
-    println!("wrote {}, {}, {}, {}", csv.display(), joints.display(), comps.display(), seg.display());
+    println!(
+        "wrote {}, {}, {}, {}",
+        csv.display(),
+        joints.display(),
+        comps.display(),
+        seg.display()
+    );
     for r in &built.reports {
         let at = |k: usize| r.explained.get(k).copied().unwrap_or(f64::NAN) * 100.0;
         let err = |k: usize| r.held_out.get(k).map_or(f64::NAN, |h| h.mean * 1e3);

@@ -75,7 +75,15 @@ pub struct MacroParams {
 impl Default for MacroParams {
     /// MakeHuman's default human: all variables 0.5, races 1/3 each.
     fn default() -> Self {
-        MacroParams { gender: 0.5, age: 0.5, muscle: 0.5, weight: 0.5, height: 0.5, proportions: 0.5, race: [1.0 / 3.0; 3] }
+        MacroParams {
+            gender: 0.5,
+            age: 0.5,
+            muscle: 0.5,
+            weight: 0.5,
+            height: 0.5,
+            proportions: 0.5,
+            race: [1.0 / 3.0; 3],
+        }
     }
 }
 
@@ -153,7 +161,13 @@ pub fn parse_factors(path: &Path) -> Result<Vec<Factor>> {
         match Factor::from_token(token) {
             Ok(Some(f)) => factors.push(f),
             Ok(None) => {}
-            Err(()) => return Err(TrainError::malformed(path, None, format!("unknown macro factor {token:?} in file name"))),
+            Err(()) => {
+                return Err(TrainError::malformed(
+                    path,
+                    None,
+                    format!("unknown macro factor {token:?} in file name"),
+                ))
+            }
         }
     }
     Ok(factors)
@@ -170,7 +184,10 @@ pub(super) fn load_targets(
     let mut wanted = Vec::new();
     for sub in ["", "height", "proportions"] {
         let folder = dir.join(sub);
-        let entries = std::fs::read_dir(&folder).map_err(|source| TrainError::Io { path: folder.clone(), source })?;
+        let entries = std::fs::read_dir(&folder).map_err(|source| TrainError::Io {
+            path: folder.clone(),
+            source,
+        })?;
         let mut names: Vec<String> = entries
             .filter_map(|e| e.ok()?.file_name().into_string().ok())
             .filter(|n| n.ends_with(".target.gz"))
@@ -180,7 +197,11 @@ pub(super) fn load_targets(
             let path = folder.join(&n);
             let factors = parse_factors(&path)?;
             if keep(&factors) {
-                let name = if sub.is_empty() { n } else { format!("{sub}/{n}") };
+                let name = if sub.is_empty() {
+                    n
+                } else {
+                    format!("{sub}/{n}")
+                };
                 wanted.push((name, path, factors));
             }
         }
@@ -194,7 +215,11 @@ pub(super) fn load_targets(
         .map(|(name, path, factors)| {
             let target = Target::parse(&path, num_vertices)?;
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            Ok(MacroTarget { name, factors, target })
+            Ok(MacroTarget {
+                name,
+                factors,
+                target,
+            })
         })
         .collect()
 }

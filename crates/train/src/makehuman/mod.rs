@@ -44,25 +44,44 @@ impl Assets {
         let mesh = BaseMesh::parse(&dir.join("3dobjs/base.obj.gz"))?;
         let groups = VertexGroups::load(&dir.join("mesh_metadata/basemesh_vertex_groups.json.gz"))?;
         let weights = BoneWeights::load(&dir.join("rigs/standard/weights.game_engine.json.gz"))?;
-        let targets = macros::load_targets(&dir.join("targets/macrodetails"), mesh.vertices.len(), keep, progress)?;
-        Ok(Assets { dir: dir.to_path_buf(), mesh, groups, weights, targets })
+        let targets = macros::load_targets(
+            &dir.join("targets/macrodetails"),
+            mesh.vertices.len(),
+            keep,
+            progress,
+        )?;
+        Ok(Assets {
+            dir: dir.to_path_buf(),
+            mesh,
+            groups,
+            weights,
+            targets,
+        })
     }
 }
 
 /// Reads a whole file, gunzipping it when its name ends in `.gz`.
 pub(crate) fn read_text(path: &Path) -> Result<String> {
-    let io = |source| TrainError::Io { path: path.to_path_buf(), source };
+    let io = |source| TrainError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     let file = std::fs::File::open(path).map_err(io)?;
     let mut text = String::new();
     if path.extension().is_some_and(|e| e == "gz") {
-        flate2::read::GzDecoder::new(std::io::BufReader::new(file)).read_to_string(&mut text).map_err(io)?;
+        flate2::read::GzDecoder::new(std::io::BufReader::new(file))
+            .read_to_string(&mut text)
+            .map_err(io)?;
     } else {
-        std::io::BufReader::new(file).read_to_string(&mut text).map_err(io)?;
+        std::io::BufReader::new(file)
+            .read_to_string(&mut text)
+            .map_err(io)?;
     }
     Ok(text)
 }
 
 /// Parses a whole (gzipped) JSON file.
 pub(crate) fn read_json(path: &Path) -> Result<serde_json::Value> {
-    serde_json::from_str(&read_text(path)?).map_err(|e| TrainError::malformed(path, Some(e.line()), e.to_string()))
+    serde_json::from_str(&read_text(path)?)
+        .map_err(|e| TrainError::malformed(path, Some(e.line()), e.to_string()))
 }

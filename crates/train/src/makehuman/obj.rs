@@ -24,8 +24,13 @@ impl BaseMesh {
                 Some("v") => {
                     let mut p = [0.0; 3];
                     for c in &mut p {
-                        let s = tok.next().ok_or_else(|| bad(n, "vertex with fewer than 3 coordinates".into()))?;
-                        *c = s.parse::<f64>().map_err(|e| bad(n, format!("vertex coordinate {s:?}: {e}")))? * DM_TO_M;
+                        let s = tok
+                            .next()
+                            .ok_or_else(|| bad(n, "vertex with fewer than 3 coordinates".into()))?;
+                        *c = s
+                            .parse::<f64>()
+                            .map_err(|e| bad(n, format!("vertex coordinate {s:?}: {e}")))?
+                            * DM_TO_M;
                     }
                     vertices.push(p);
                 }
@@ -36,33 +41,60 @@ impl BaseMesh {
                             let v = t.split('/').next().unwrap_or("");
                             match v.parse::<u32>() {
                                 Ok(i) if i >= 1 => Ok(i - 1),
-                                _ => Err(bad(n, format!("face index {t:?} is not a positive integer"))),
+                                _ => Err(bad(
+                                    n,
+                                    format!("face index {t:?} is not a positive integer"),
+                                )),
                             }
                         })
                         .collect::<Result<_>>()?;
-                    let quad: [u32; 4] =
-                        idx.try_into().map_err(|v: Vec<u32>| bad(n, format!("body face has {} corners, expected 4", v.len())))?;
+                    let quad: [u32; 4] = idx.try_into().map_err(|v: Vec<u32>| {
+                        bad(n, format!("body face has {} corners, expected 4", v.len()))
+                    })?;
                     body_quads.push(quad);
                 }
                 _ => {}
             }
         }
         if body_quads.is_empty() {
-            return Err(TrainError::malformed(path, None, "no faces in group `body`"));
+            return Err(TrainError::malformed(
+                path,
+                None,
+                "no faces in group `body`",
+            ));
         }
-        if let Some(&i) = body_quads.iter().flatten().find(|&&i| i as usize >= vertices.len()) {
-            return Err(TrainError::malformed(path, None, format!("face index {i} ≥ vertex count {}", vertices.len())));
+        if let Some(&i) = body_quads
+            .iter()
+            .flatten()
+            .find(|&&i| i as usize >= vertices.len())
+        {
+            return Err(TrainError::malformed(
+                path,
+                None,
+                format!("face index {i} ≥ vertex count {}", vertices.len()),
+            ));
         }
-        Ok(BaseMesh { vertices, body_quads })
+        Ok(BaseMesh {
+            vertices,
+            body_quads,
+        })
     }
 
     /// Number of body vertices: the body group is the contiguous prefix 0..=max index of its quads.
     pub fn body_vertex_count(&self) -> usize {
-        self.body_quads.iter().flatten().map(|&i| i as usize + 1).max().unwrap_or(0)
+        self.body_quads
+            .iter()
+            .flatten()
+            .map(|&i| i as usize + 1)
+            .max()
+            .unwrap_or(0)
     }
 
     /// The body quads split into two counter-clockwise triangles each.
     pub fn body_triangles(&self) -> Vec<[u32; 3]> {
-        self.body_quads.iter().flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]]).collect()
+        self.body_quads
+            .iter()
+            .flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]])
+            .collect()
     }
 }

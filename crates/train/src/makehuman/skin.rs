@@ -15,7 +15,10 @@ impl BoneWeights {
     pub fn load(path: &Path) -> Result<BoneWeights> {
         let json = read_json(path)?;
         let bad = |what: String| TrainError::malformed(path, None, what);
-        let map = json.get("weights").and_then(|w| w.as_object()).ok_or_else(|| bad("no object `weights`".into()))?;
+        let map = json
+            .get("weights")
+            .and_then(|w| w.as_object())
+            .ok_or_else(|| bad("no object `weights`".into()))?;
         let mut bones = BTreeMap::new();
         for (bone, list) in map {
             let entries = list
@@ -23,13 +26,23 @@ impl BoneWeights {
                 .ok_or_else(|| bad(format!("weights.{bone} is not a list")))?
                 .iter()
                 .map(|e| {
-                    let pair = e.as_array().filter(|p| p.len() == 2).and_then(|p| Some((p[0].as_u64()? as u32, p[1].as_f64()?)));
+                    let pair = e
+                        .as_array()
+                        .filter(|p| p.len() == 2)
+                        .and_then(|p| Some((p[0].as_u64()? as u32, p[1].as_f64()?)));
                     pair.filter(|(_, w)| w.is_finite() && *w >= 0.0)
-                        .ok_or_else(|| bad(format!("weights.{bone}: entry {e} is not [vertex, weight ≥ 0]")))
+                        .ok_or_else(|| {
+                            bad(format!(
+                                "weights.{bone}: entry {e} is not [vertex, weight ≥ 0]"
+                            ))
+                        })
                 })
                 .collect::<Result<Vec<_>>>()?;
             bones.insert(bone.clone(), entries);
         }
-        Ok(BoneWeights { path: path.to_path_buf(), bones })
+        Ok(BoneWeights {
+            path: path.to_path_buf(),
+            bones,
+        })
     }
 }

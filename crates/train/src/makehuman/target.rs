@@ -25,10 +25,17 @@ impl Target {
                 .next()
                 .and_then(|s| s.parse().ok())
                 .filter(|&i: &u32| (i as usize) < num_vertices)
-                .ok_or_else(|| bad(format!("expected a vertex index < {num_vertices}, found {line:?}")))?;
+                .ok_or_else(|| {
+                    bad(format!(
+                        "expected a vertex index < {num_vertices}, found {line:?}"
+                    ))
+                })?;
             let mut d = [0.0; 3];
             for c in &mut d {
-                *c = tok.next().and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| bad(format!("expected `index dx dy dz`, found {line:?}")))?
+                *c = tok
+                    .next()
+                    .and_then(|s| s.parse::<f64>().ok())
+                    .ok_or_else(|| bad(format!("expected `index dx dy dz`, found {line:?}")))?
                     * DM_TO_M;
             }
             offsets.push((index, d));
