@@ -123,7 +123,7 @@ impl Image {
                     0
                 }
             })
-            .flat_map(u16::to_be_bytes)
+            .flat_map(u16::to_ne_bytes)
             .collect();
         write_png_atomic(
             path,

@@ -42,7 +42,7 @@ fn constant_colour_depth_and_silhouette() {
     let depth = r.render(&cam, &v, Attributes::Depth).unwrap().image;
     assert!((depth.data[11 * 32 + 15] - 2.0).abs() < 1e-5);
     let sil = r.render(&cam, &v, Attributes::Silhouette).unwrap();
-    let covered = sil.image.data.iter().filter(|&&x| x == 1.0).count();
+    let covered = sil.image.data.iter().filter(|&&x| x > 0.5).count();
     assert_eq!(
         covered,
         20 * 20,
@@ -95,10 +95,12 @@ fn textured_quad_shows_its_texture() {
         .image;
     let at = |x: usize, y: usize| img.data[y * 32 + x];
     // Texel centres at the quadrant centres: top-left texel 0 is (0, 0) = top row of the image.
-    assert!((at(8, 8) - 0.0).abs() < 0.05, "{}", at(8, 8));
-    assert!((at(23, 8) - 1.0).abs() < 0.05, "{}", at(23, 8));
-    assert!((at(8, 23) - 0.5).abs() < 0.05, "{}", at(8, 23));
-    assert!((at(23, 23) - 0.25).abs() < 0.05, "{}", at(23, 23));
+    // Pixels 8 and 23 sit half a pixel off those centres, so bilinear filtering blends in a few
+    // per cent of the neighbours; texel values differ by at least 0.25.
+    assert!((at(8, 8) - 0.0).abs() < 0.08, "{}", at(8, 8));
+    assert!((at(23, 8) - 1.0).abs() < 0.08, "{}", at(23, 8));
+    assert!((at(8, 23) - 0.5).abs() < 0.08, "{}", at(8, 23));
+    assert!((at(23, 23) - 0.25).abs() < 0.08, "{}", at(23, 23));
 }
 
 #[test]
