@@ -14,15 +14,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 fn bench(c: &mut Criterion) {
     let model = Model::load("default").expect("default model");
     let layout = markerset_default::place(&model).expect("cmu41 layout");
-    let markers = layout.markers();
-    let labels: Vec<String> = markers.iter().map(|m| m.label.clone()).collect();
-    let placements: Vec<Placement> = markers
-        .iter()
-        .map(|m| Placement {
-            vertex: m.vertex,
-            distance: m.distance_from_skin,
-        })
-        .collect();
+    let (labels, placements) = Placement::from_layout(&layout);
     let prior = PosePrior::for_joints(model.num_joints());
     let seq = synth::generate(
         &model,

@@ -104,8 +104,8 @@ impl VertexNormals {
                 let dc = cross(wr, e1);
                 let da = [-db[0] - dc[0], -db[1] - dc[1], -db[2] - dc[2]];
                 for (&col, d) in face.iter().zip([da, db, dc]) {
-                    for k in 0..3 {
-                        out.push((row as usize, 3 * col as usize + k, d[k]));
+                    for (k, &dk) in d.iter().enumerate() {
+                        out.push((row as usize, 3 * col as usize + k, dk));
                     }
                 }
             }

@@ -83,6 +83,23 @@ pub struct Placement {
     pub distance: f64,
 }
 
+impl Placement {
+    /// The labels and placements of every marker of `layout`, in layout order.
+    pub fn from_layout(layout: &crate::markers::MarkerLayout) -> (Vec<String>, Vec<Placement>) {
+        layout
+            .markers()
+            .into_iter()
+            .map(|m| {
+                let placement = Placement {
+                    vertex: m.vertex,
+                    distance: m.distance_from_skin,
+                };
+                (m.label, placement)
+            })
+            .unzip()
+    }
+}
+
 /// The distinct vertices of the markers' triangles and, per marker, the slots of its corners.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MarkerTriangles {

@@ -32,7 +32,7 @@ impl MarkerData {
         xyz: &[f64],
     ) -> Result<Self, MoshError> {
         let m = labels.len();
-        if placements.len() != m || m == 0 || xyz.len() % (3 * m) != 0 {
+        if placements.len() != m || m == 0 || !xyz.len().is_multiple_of(3 * m) {
             return Err(MoshError::Input(format!(
                 "marker data: {} labels, {} placements and {} coordinates do not form a (T, M, 3) array",
                 m,

@@ -13,14 +13,7 @@ fn default_model_synthetic_cmu41_is_recovered() {
     let layout = markerset_default::place(&model).unwrap();
     assert_eq!(layout.len(), 41);
     let markers = layout.markers();
-    let labels: Vec<String> = markers.iter().map(|m| m.label.clone()).collect();
-    let placements: Vec<Placement> = markers
-        .iter()
-        .map(|m| Placement {
-            vertex: m.vertex,
-            distance: m.distance_from_skin,
-        })
-        .collect();
+    let (labels, placements) = Placement::from_layout(&layout);
     // Left markers on the body's left (+x), right ones on the right.
     for m in &markers {
         let x = model.v_template[m.vertex as usize][0];

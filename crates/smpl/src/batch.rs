@@ -144,7 +144,7 @@ impl<'a, T: Real> BatchModel<'a, T> {
         let shape = |key: &str, exp: String, found: String| {
             Err(SmplError::shape("parameters", key, exp, found))
         };
-        if trans.len() % 3 != 0 {
+        if !trans.len().is_multiple_of(3) {
             return shape("trans", "(B, 3)".into(), format!("{} values", trans.len()));
         }
         if nbu > m.num_betas || betas.len() != b * nbu {

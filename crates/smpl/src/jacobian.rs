@@ -205,8 +205,9 @@ impl Model {
         for j in (1..k).rev() {
             if let Some(par) = self.parents[j] {
                 sub_w[par] += sub_w[j];
-                for c in 0..3 {
-                    sub_p[par][c] += sub_p[j][c];
+                let child = sub_p[j];
+                for (a, b) in sub_p[par].iter_mut().zip(child) {
+                    *a += b;
                 }
             }
         }
@@ -223,8 +224,8 @@ impl Model {
             let mut d = m(s);
             for (j, &w) in wrow.iter().enumerate() {
                 if w != 0.0 {
-                    for c in 0..3 {
-                        d[c] += w * rates.d_trans_beta[j][b][c];
+                    for (dc, r) in d.iter_mut().zip(&rates.d_trans_beta[j][b]) {
+                        *dc += w * r;
                     }
                 }
             }
@@ -239,8 +240,8 @@ impl Model {
             if j > 0 && npf > 0 {
                 for r in 0..3 {
                     let pd = &self.posedirs[(3 * v + r) * npf + 9 * (j - 1)..][..9];
-                    for c in 0..3 {
-                        q[c][r] = pd
+                    for (c, qc) in q.iter_mut().enumerate() {
+                        qc[r] = pd
                             .iter()
                             .zip(&rates.d_local[j][c])
                             .map(|(a, b)| a * b)

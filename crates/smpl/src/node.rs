@@ -14,6 +14,9 @@ pub struct BodyNode<'a> {
     vertices: Option<Vec<u32>>,
 }
 
+/// A parameter vector split into (betas, pose, trans).
+type Split<'x> = (&'x [f64], &'x [f64], [f64; 3]);
+
 impl<'a> BodyNode<'a> {
     /// A node over the first `num_betas` shape components and the given vertex subset.
     pub fn new(
@@ -45,7 +48,7 @@ impl<'a> BodyNode<'a> {
     }
 
     /// Splits x into (betas, pose, trans).
-    fn split<'x>(&self, x: &'x [f64]) -> Result<(&'x [f64], &'x [f64], [f64; 3]), AutodiffError> {
+    fn split<'x>(&self, x: &'x [f64]) -> Result<Split<'x>, AutodiffError> {
         if x.len() != self.input_len() {
             return Err(AutodiffError::shape(
                 "BodyNode input",

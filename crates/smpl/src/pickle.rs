@@ -324,7 +324,7 @@ impl<'a> Machine<'a> {
     }
 
     fn dict_insert(&mut self, items: Vec<Value>) -> Result<(), SmplError> {
-        if items.len() % 2 != 0 {
+        if !items.len().is_multiple_of(2) {
             return Err(self.err("odd number of dict items"));
         }
         let Value::Dict(d) = self.top()? else {
@@ -427,7 +427,7 @@ fn to_field(v: &Value, file: &str, key: &str) -> Result<Option<Field>, SmplError
     }
 }
 
-fn dict_get<'v>(state: Option<&'v Value>, name: &str) -> Option<Value> {
+fn dict_get(state: Option<&Value>, name: &str) -> Option<Value> {
     let Some(Value::Dict(d)) = state else {
         return None;
     };

@@ -35,15 +35,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("creating {}", args.out.display()))?;
     let model = Model::load("default")?;
     let layout = markerset_default::place(&model)?;
-    let markers = layout.markers();
-    let labels: Vec<String> = markers.iter().map(|m| m.label.clone()).collect();
-    let placements: Vec<Placement> = markers
-        .iter()
-        .map(|m| Placement {
-            vertex: m.vertex,
-            distance: m.distance_from_skin,
-        })
-        .collect();
+    let (labels, placements) = Placement::from_layout(&layout);
     let prior = PosePrior::for_joints(model.num_joints());
     let opts = SynthOptions {
         num_frames: args.frames,

@@ -6,12 +6,11 @@ use crate::raster::meshes::uv_sphere;
 use crate::render::{Texture, TexturedSurface};
 use crate::DrError;
 
+/// Vertices, faces and texture of a textured mesh.
+pub type TexturedMesh = (Vec<[f64; 3]>, Vec<[u32; 3]>, TexturedSurface);
+
 /// Vertices and faces of a unit sphere plus its textured surface (`width × width/2` map).
-pub fn earth(
-    rings: u32,
-    segments: u32,
-    width: usize,
-) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>, TexturedSurface), DrError> {
+pub fn earth(rings: u32, segments: u32, width: usize) -> Result<TexturedMesh, DrError> {
     let mesh = uv_sphere(rings, segments);
     let lon_lat = |p: &[f64; 3]| {
         let u = 0.5 + p[2].atan2(p[0]) / std::f64::consts::TAU;

@@ -356,7 +356,7 @@ fn point_kinds(params: &Parameters, labels: &[String]) -> Vec<PointKind> {
             continue;
         };
         for (label, k) in labels.iter().zip(kinds.iter_mut()) {
-            if !label.is_empty() && listed.iter().any(|l| *l == label.as_bytes()) {
+            if !label.is_empty() && listed.contains(&label.as_bytes()) {
                 *k = *kind;
             }
         }

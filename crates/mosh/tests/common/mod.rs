@@ -74,8 +74,8 @@ const RINGS: usize = 5;
 /// The toy model.
 pub fn toy_model() -> Model {
     let mut bones: Vec<(usize, DVec3, DVec3)> = Vec::new();
-    for j in 0..24 {
-        let start = DVec3::from_array(JOINTS[j]);
+    for (j, &joint) in JOINTS.iter().enumerate() {
+        let start = DVec3::from_array(joint);
         for c in (0..24).filter(|&c| PARENTS[c] == j as i32) {
             bones.push((j, start, DVec3::from_array(JOINTS[c])));
         }
