@@ -108,6 +108,19 @@ impl NormalEquations {
         }
     }
 
+    /// ‖J d‖²: dᵀ(JᵀJ)d when JᵀJ is held densely (O(n²), no pass over J), else J d.
+    pub(crate) fn jacobian_sq_norm(&self, j: &Csr, d: &[f64]) -> Result<f64, AutodiffError> {
+        check_len("jacobian_sq_norm", j.ncols, d.len())?;
+        Ok(match &self.gram {
+            Gram::Dense(g) => d
+                .iter()
+                .zip(g.chunks_exact(d.len().max(1)))
+                .map(|(di, row)| di * row.iter().zip(d).map(|(a, b)| a * b).sum::<f64>())
+                .sum(),
+            _ => j.mul_vec(d)?.iter().map(|v| v * v).sum(),
+        })
+    }
+
     /// Solves `(JᵀJ + diag(damp)) x = b` for the Jacobian last passed to `set_jacobian`.
     pub(crate) fn solve(
         &mut self,
@@ -134,18 +147,38 @@ impl NormalEquations {
     }
 }
 
-/// JᵀJ as a dense row-major matrix, summing the outer product of each row of J.
+/// Rows of J per parallel task in [`dense_gram`].
+const GRAM_ROWS_PER_TASK: usize = 4096;
+
+/// JᵀJ as a dense row-major matrix: each row of J adds its outer product (strict upper
+/// part by position, then mirrored), row blocks summed in parallel.
 fn dense_gram(j: &Csr) -> Vec<f64> {
+    use rayon::prelude::*;
     let n = j.ncols;
-    let mut g = vec![0.0; n * n];
-    for r in 0..j.nrows {
-        let (s, e) = (j.indptr[r], j.indptr[r + 1]);
-        let (cols, vals) = (&j.indices[s..e], &j.values[s..e]);
-        for (&ca, &va) in cols.iter().zip(vals) {
-            let row = &mut g[ca * n..ca * n + n];
-            for (&cb, &vb) in cols.iter().zip(vals) {
-                row[cb] += va * vb;
+    let add_rows = |mut g: Vec<f64>, block: usize| {
+        let rows = block * GRAM_ROWS_PER_TASK..((block + 1) * GRAM_ROWS_PER_TASK).min(j.nrows);
+        for r in rows {
+            let (s, e) = (j.indptr[r], j.indptr[r + 1]);
+            let (cols, vals) = (&j.indices[s..e], &j.values[s..e]);
+            for (a, (&ca, &va)) in cols.iter().zip(vals).enumerate() {
+                g[ca * n + ca] += 0.5 * va * va;
+                let row = &mut g[ca * n..ca * n + n];
+                for (&cb, &vb) in cols[a + 1..].iter().zip(&vals[a + 1..]) {
+                    row[cb] += va * vb;
+                }
             }
+        }
+        g
+    };
+    let half = (0..j.nrows.div_ceil(GRAM_ROWS_PER_TASK))
+        .into_par_iter()
+        .fold(|| vec![0.0; n * n], add_rows)
+        .reduce(|| vec![0.0; n * n], crate::sparse::add_assign);
+    // JᵀJ = H + Hᵀ, the diagonal having been halved in H.
+    let mut g = vec![0.0; n * n];
+    for a in 0..n {
+        for b in 0..n {
+            g[a * n + b] = half[a * n + b] + half[b * n + a];
         }
     }
     g

@@ -64,8 +64,8 @@ impl<const N: usize, F: ResidualFn> LeastSquares for FixedAutoDiff<N, F> {
         }
         let mut xa = [0.0; N];
         xa.copy_from_slice(x);
-        let (r, j) = crate::jet_jacobian(|v| self.0.residuals(v), xa);
-        let j = Csr::from_dense(r.len(), N, &j)?;
-        Ok((r, Some(j)))
+        let out = self.0.residuals(&crate::Jet::vars(xa));
+        let j = Csr::from_dense_rows(out.len(), N, |r| &out[r].d[..]);
+        Ok((out.iter().map(|v| v.v).collect(), Some(j)))
     }
 }

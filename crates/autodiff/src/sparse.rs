@@ -5,6 +5,11 @@
 //! increasing within each row and `< ncols`.
 
 use crate::error::{check_len, AutodiffError};
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Rows per parallel task in the row-parallel loops.
+const PAR_ROWS: usize = 4096;
 
 /// A sparse matrix in CSR form; row `i` holds `indices/values[indptr[i]..indptr[i+1]]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -165,27 +170,50 @@ impl Csr {
     /// Builds from a dense row-major array, storing only non-zero entries.
     pub fn from_dense(nrows: usize, ncols: usize, dense: &[f64]) -> Result<Csr, AutodiffError> {
         check_len("Csr::from_dense", nrows * ncols, dense.len())?;
+        Ok(Csr::from_dense_rows(nrows, ncols, |r| {
+            &dense[r * ncols..(r + 1) * ncols]
+        }))
+    }
+
+    /// CSR of the dense rows `row(0..nrows)`, each `ncols` long, exact zeros dropped; row
+    /// blocks are filled in parallel. A Jacobian held as per-residual gradients (Jets)
+    /// needs no intermediate dense copy.
+    pub(crate) fn from_dense_rows<'a>(
+        nrows: usize,
+        ncols: usize,
+        row: impl Fn(usize) -> &'a [f64] + Sync,
+    ) -> Csr {
         let mut indptr = Vec::with_capacity(nrows + 1);
-        let mut indices = Vec::new();
-        let mut values = Vec::new();
         indptr.push(0);
-        for r in 0..nrows {
-            for c in 0..ncols {
-                let v = dense[r * ncols + c];
-                if v != 0.0 {
-                    indices.push(c);
-                    values.push(v);
+        let counts: Vec<usize> = (0..nrows)
+            .into_par_iter()
+            .with_min_len(PAR_ROWS)
+            .map(|r| row(r).iter().filter(|v| **v != 0.0).count())
+            .collect();
+        for c in counts {
+            indptr.push(indptr.last().copied().unwrap_or(0) + c);
+        }
+        let nnz = indptr[nrows];
+        let (mut indices, mut values) = (vec![0usize; nnz], vec![0.0; nnz]);
+        let blocks = split_rows(&indptr, &mut indices, &mut values);
+        blocks.into_par_iter().for_each(|(rows, cols, vals)| {
+            let mut k = 0;
+            for r in rows {
+                for (c, &v) in row(r).iter().enumerate() {
+                    if v != 0.0 {
+                        (cols[k], vals[k]) = (c, v);
+                        k += 1;
+                    }
                 }
             }
-            indptr.push(indices.len());
-        }
-        Ok(Csr {
+        });
+        Csr {
             nrows,
             ncols,
             indptr,
             indices,
             values,
-        })
+        }
     }
 
     /// Dense row-major copy (`nrows * ncols` entries).
@@ -229,26 +257,37 @@ impl Csr {
         }
     }
 
-    /// Matrix–vector product `A x`.
+    /// Matrix–vector product `A x` (rows in parallel when there are many).
     pub fn mul_vec(&self, x: &[f64]) -> Result<Vec<f64>, AutodiffError> {
         check_len("Csr::mul_vec", self.ncols, x.len())?;
         Ok((0..self.nrows)
-            .map(|r| self.row(r).map(|(c, v)| v * x[c]).sum())
+            .into_par_iter()
+            .with_min_len(PAR_ROWS)
+            .map(|r| {
+                let (s, e) = (self.indptr[r], self.indptr[r + 1]);
+                let (cols, vals) = (&self.indices[s..e], &self.values[s..e]);
+                cols.iter().zip(vals).map(|(&c, v)| v * x[c]).sum()
+            })
             .collect())
     }
 
-    /// Transposed product `Aᵀ y` without forming the transpose (J^T r for gradients).
+    /// Transposed product `Aᵀ y` without forming the transpose (J^T r for gradients);
+    /// row blocks are summed in parallel when there are many.
     pub fn tr_mul_vec(&self, y: &[f64]) -> Result<Vec<f64>, AutodiffError> {
         check_len("Csr::tr_mul_vec", self.nrows, y.len())?;
-        let mut out = vec![0.0; self.ncols];
-        for (r, &yr) in y.iter().enumerate() {
-            if yr != 0.0 {
-                for (c, v) in self.row(r) {
-                    out[c] += v * yr;
-                }
+        let n = self.ncols;
+        let add_rows = |mut out: Vec<f64>, r: usize| {
+            let (s, e) = (self.indptr[r], self.indptr[r + 1]);
+            for (&c, v) in self.indices[s..e].iter().zip(&self.values[s..e]) {
+                out[c] += v * y[r];
             }
-        }
-        Ok(out)
+            out
+        };
+        Ok((0..self.nrows)
+            .into_par_iter()
+            .with_min_len(PAR_ROWS)
+            .fold(|| vec![0.0; n], add_rows)
+            .reduce(|| vec![0.0; n], add_assign))
     }
 
     /// Transpose (CSR of Aᵀ, i.e. the CSC of A).
@@ -475,4 +514,32 @@ impl Csr {
             .matmul(self)
             .expect("AᵀA shapes always agree")
     }
+}
+
+/// `a += b` element-wise, returning `a` (the reduction of parallel partial sums).
+pub(crate) fn add_assign(mut a: Vec<f64>, b: Vec<f64>) -> Vec<f64> {
+    a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+    a
+}
+
+/// One parallel task of [`Csr::from_dense_rows`]: its rows and their entries' slices.
+type RowBlock<'a> = (Range<usize>, &'a mut [usize], &'a mut [f64]);
+
+/// Cuts `indices`/`values` into the disjoint slices of consecutive [`PAR_ROWS`]-row blocks.
+fn split_rows<'a>(
+    indptr: &[usize],
+    mut indices: &'a mut [usize],
+    mut values: &'a mut [f64],
+) -> Vec<RowBlock<'a>> {
+    let nrows = indptr.len() - 1;
+    (0..nrows.div_ceil(PAR_ROWS))
+        .map(|b| {
+            let rows = b * PAR_ROWS..((b + 1) * PAR_ROWS).min(nrows);
+            let len = indptr[rows.end] - indptr[rows.start];
+            let (cols, rest_i) = std::mem::take(&mut indices).split_at_mut(len);
+            let (vals, rest_v) = std::mem::take(&mut values).split_at_mut(len);
+            (indices, values) = (rest_i, rest_v);
+            (rows, cols, vals)
+        })
+        .collect()
 }

@@ -1,7 +1,7 @@
 //! The built-in benchmark problems: both ways of writing the alignment agree.
 
 use bodykit_autodiff::problems::AlignmentData;
-use bodykit_autodiff::{dogleg, fd_jacobian, DoglegOptions, LeastSquares};
+use bodykit_autodiff::{dogleg, fd_jacobian, DoglegOptions, LeastSquares, LinearSolver};
 
 #[test]
 fn alignment_scalar_and_array_forms_agree_and_match_finite_differences() {
@@ -21,16 +21,30 @@ fn alignment_scalar_and_array_forms_agree_and_match_finite_differences() {
     }
 }
 
+/// 9,000 residuals: enough rows that the row-parallel Jacobian, gradient and JᵀJ
+/// paths split into several blocks; every linear solver must land on the same point.
 #[test]
-fn alignment_scalar_form_recovers_the_generating_transform() {
-    let data = AlignmentData::synthetic(3, 500);
-    let report = dogleg(
-        &data.problem_scalar(),
-        &AlignmentData::x0(),
-        &DoglegOptions::default(),
-    )
-    .unwrap();
-    for (x, t) in report.x.iter().zip(&data.truth) {
+fn alignment_scalar_form_recovers_the_generating_transform_with_every_linear_solver() {
+    let data = AlignmentData::synthetic(3, 3000);
+    let solve = |linear_solver| {
+        let opts = DoglegOptions {
+            linear_solver,
+            ..Default::default()
+        };
+        dogleg(&data.problem_scalar(), &AlignmentData::x0(), &opts).unwrap()
+    };
+    let dense = solve(LinearSolver::DenseCholesky);
+    assert!(dense.termination.converged(), "{:?}", dense.termination);
+    for (x, t) in dense.x.iter().zip(&data.truth) {
         assert!((x - t).abs() < 1e-3, "recovered {x}, truth {t}");
+    }
+    let cg = LinearSolver::ConjugateGradient {
+        max_iter: 100,
+        rel_tol: 1e-14,
+    };
+    for other in [solve(LinearSolver::SparseCholesky), solve(cg)] {
+        for (a, b) in dense.x.iter().zip(&other.x) {
+            assert!((a - b).abs() < 1e-8, "dense {a} vs {b}");
+        }
     }
 }

@@ -43,6 +43,42 @@ proptest! {
     }
 }
 
+/// A tall matrix (more rows than one parallel block) keeps every product exact.
+#[test]
+fn tall_matrix_products_match_dense_loops() {
+    let (m, n) = (10_007, 6);
+    let mut state = 12345u64;
+    let dense: Vec<f64> = (0..m * n)
+        .map(|_| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+            if u < 0.4 {
+                0.0
+            } else {
+                u - 0.7
+            }
+        })
+        .collect();
+    let a = Csr::from_dense(m, n, &dense).unwrap();
+    a.validate().unwrap();
+    assert_eq!(a.to_dense(), dense);
+    assert_eq!(a.nnz(), dense.iter().filter(|v| **v != 0.0).count());
+    let x: Vec<f64> = (0..n).map(|i| i as f64 - 2.5).collect();
+    let y: Vec<f64> = (0..m).map(|i| ((i % 17) as f64 - 8.0) / 8.0).collect();
+    let ax = a.mul_vec(&x).unwrap();
+    let aty = a.tr_mul_vec(&y).unwrap();
+    for r in 0..m {
+        let want: f64 = (0..n).map(|c| dense[r * n + c] * x[c]).sum();
+        assert!((ax[r] - want).abs() < 1e-12);
+    }
+    for c in 0..n {
+        let want: f64 = (0..m).map(|r| dense[r * n + c] * y[r]).sum();
+        assert!((aty[c] - want).abs() < 1e-9 * want.abs().max(1.0));
+    }
+}
+
 #[test]
 fn triplets_sum_duplicates_in_any_order() {
     let t = [(1, 2, 1.0), (0, 0, 2.0), (1, 2, 3.0), (1, 0, -1.0)];

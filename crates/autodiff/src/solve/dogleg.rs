@@ -1,11 +1,9 @@
 //! Powell's dogleg with the Gauss–Newton Hessian approximation, following chumpy's
 //! `_minimize_dogleg` (Lourakis & Argyros 2005) step for step.
 
-use super::{
-    check_x0, cost_at, dot, norm, norm_inf, Callback, Linearization, Progress, SolveReport,
-    Termination,
-};
-use crate::linsolve::{LinearSolver, NormalEquations};
+use super::iterate::{Iterate, Stopping};
+use super::{dot, norm, Callback, SolveReport, Termination};
+use crate::linsolve::LinearSolver;
 use crate::{AutodiffError, LeastSquares};
 
 /// Options of [`dogleg`]; names and defaults follow chumpy.
@@ -52,8 +50,6 @@ pub fn dogleg<P: LeastSquares + ?Sized>(
     x0: &[f64],
     opts: &DoglegOptions,
 ) -> Result<SolveReport, AutodiffError> {
-    let n = problem.num_params();
-    check_x0(x0, n)?;
     if let Some(d) = opts.delta_0 {
         if !(d > 0.0 && d.is_finite()) {
             return Err(AutodiffError::invalid(
@@ -62,51 +58,18 @@ pub fn dogleg<P: LeastSquares + ?Sized>(
             ));
         }
     }
-    let mut x = x0.to_vec();
-    let mut lin = Linearization::at(problem, &x)?;
-    let mut normal = NormalEquations::new(opts.linear_solver, n);
-    normal.set_jacobian(&lin.j);
-    let initial_cost = lin.cost;
-    let mut evaluations = 1;
+    let stopping = Stopping {
+        e_1: opts.e_1,
+        e_3: opts.e_3,
+        progress: &opts.progress,
+    };
+    let mut it = Iterate::start(problem, x0, opts.linear_solver, stopping)?;
+    if let Some(t) = it.stop_at_start() {
+        return Ok(it.finish(0, t));
+    }
     let mut delta = opts.delta_0;
-    let mut k = 0;
-    let progress = |k: usize, lin: &Linearization, x: &[f64]| {
-        opts.progress.call(&Progress {
-            iteration: k,
-            cost: lin.cost,
-            gradient_norm: norm_inf(&lin.g),
-            x,
-        })
-    };
-    let report = |x: Vec<f64>, k, cost, termination, evaluations| SolveReport {
-        x,
-        iterations: k,
-        initial_cost,
-        final_cost: cost,
-        termination,
-        evaluations,
-    };
-    if !progress(0, &lin, &x) {
-        return Ok(report(
-            x,
-            0,
-            lin.cost,
-            Termination::Interrupted,
-            evaluations,
-        ));
-    }
-    if norm_inf(&lin.g) < opts.e_1 {
-        return Ok(report(
-            x,
-            0,
-            lin.cost,
-            Termination::GradientTolerance,
-            evaluations,
-        ));
-    }
-    while k < opts.max_iter {
-        k += 1;
-        let d_sd = cauchy_step(&lin)?;
+    for k in 1..=opts.max_iter {
+        let d_sd = cauchy_step(&it)?;
         let mut d_gn: Option<Vec<f64>> = None;
         loop {
             let d_dl = match delta {
@@ -114,7 +77,7 @@ pub fn dogleg<P: LeastSquares + ?Sized>(
                 _ => {
                     let gn = match &d_gn {
                         Some(gn) => gn,
-                        None => d_gn.insert(gauss_newton_step(&mut normal, &lin, &d_sd)),
+                        None => d_gn.insert(gauss_newton_step(&mut it, &d_sd)),
                     };
                     match delta {
                         Some(dl) if norm(gn) > dl => blend(&d_sd, gn, dl),
@@ -126,22 +89,14 @@ pub fn dogleg<P: LeastSquares + ?Sized>(
                 }
             };
             let step = norm(&d_dl);
-            if step <= opts.e_2 * norm(&x) {
-                return Ok(report(
-                    x,
-                    k,
-                    lin.cost,
-                    Termination::StepTolerance,
-                    evaluations,
-                ));
+            if step <= opts.e_2 * norm(&it.x) {
+                return Ok(it.finish(k, Termination::StepTolerance));
             }
-            let x_new: Vec<f64> = x.iter().zip(&d_dl).map(|(a, b)| a + b).collect();
-            let new_cost = cost_at(problem, &x_new)?;
-            evaluations += 1;
-            let actual = lin.cost - new_cost;
+            let x_new: Vec<f64> = it.x.iter().zip(&d_dl).map(|(a, b)| a + b).collect();
+            let actual = it.cost - it.trial_cost(&x_new)?;
             // As in chumpy, ρ keeps the sign of the actual decrease.
             let rho = if actual > 0.0 {
-                let predicted = lin.predicted_decrease(&d_dl)?;
+                let predicted = it.predicted_decrease(&d_dl)?;
                 if predicted > 0.0 {
                     actual / predicted
                 } else {
@@ -152,78 +107,38 @@ pub fn dogleg<P: LeastSquares + ?Sized>(
             };
             let improved = rho > 0.0;
             if improved {
-                x = x_new;
-                let old_cost = lin.cost;
-                lin = Linearization::at(problem, &x)?;
-                evaluations += 1;
-                normal.set_jacobian(&lin.j);
-                if !progress(k, &lin, &x) {
-                    return Ok(report(
-                        x,
-                        k,
-                        lin.cost,
-                        Termination::Interrupted,
-                        evaluations,
-                    ));
-                }
-                if lin.cost == 0.0 {
-                    return Ok(report(x, k, lin.cost, Termination::ZeroCost, evaluations));
-                }
-                if (old_cost - lin.cost) / old_cost < opts.e_3 {
-                    return Ok(report(
-                        x,
-                        k,
-                        lin.cost,
-                        Termination::CostTolerance,
-                        evaluations,
-                    ));
-                }
-                if norm_inf(&lin.g) < opts.e_1 {
-                    return Ok(report(
-                        x,
-                        k,
-                        lin.cost,
-                        Termination::GradientTolerance,
-                        evaluations,
-                    ));
+                if let Some(t) = it.accept(x_new, k)? {
+                    return Ok(it.finish(k, t));
                 }
             }
             let dl = update_radius(rho, delta.unwrap_or(step), step);
             delta = Some(dl);
-            if dl <= opts.e_2 * norm(&x) {
-                let t = Termination::TrustRegionCollapsed;
-                return Ok(report(x, k, lin.cost, t, evaluations));
+            if dl <= opts.e_2 * norm(&it.x) {
+                return Ok(it.finish(k, Termination::TrustRegionCollapsed));
             }
             if improved {
                 break;
             }
         }
     }
-    Ok(report(
-        x,
-        k,
-        lin.cost,
-        Termination::MaxIterations,
-        evaluations,
-    ))
+    Ok(it.finish(opts.max_iter, Termination::MaxIterations))
 }
 
 /// Steepest-descent minimiser of the Gauss–Newton model: (‖g‖² / ‖J g‖²) g.
-fn cauchy_step(lin: &Linearization) -> Result<Vec<f64>, AutodiffError> {
-    let jg = lin.j.mul_vec(&lin.g)?;
-    let jg2 = dot(&jg, &jg);
+fn cauchy_step<P: LeastSquares + ?Sized>(it: &Iterate<P>) -> Result<Vec<f64>, AutodiffError> {
+    let jg2 = it.jacobian_sq_norm(&it.g)?;
     let alpha = if jg2 > 0.0 {
-        dot(&lin.g, &lin.g) / jg2
+        dot(&it.g, &it.g) / jg2
     } else {
         0.0
     };
-    Ok(scaled(&lin.g, alpha))
+    Ok(scaled(&it.g, alpha))
 }
 
 /// Solves JᵀJ d = g; if singular, retries with growing diagonal damping and finally
 /// falls back to the Cauchy step (chumpy falls back to a least-squares solve).
-fn gauss_newton_step(normal: &mut NormalEquations, lin: &Linearization, d_sd: &[f64]) -> Vec<f64> {
-    let diag = normal.gram_diagonal(&lin.j);
+fn gauss_newton_step<P: LeastSquares + ?Sized>(it: &mut Iterate<P>, d_sd: &[f64]) -> Vec<f64> {
+    let diag = it.gram_diagonal();
     let scale = diag
         .iter()
         .fold(0.0f64, |m, v| m.max(*v))
@@ -231,7 +146,7 @@ fn gauss_newton_step(normal: &mut NormalEquations, lin: &Linearization, d_sd: &[
     let mut damp = vec![0.0; diag.len()];
     for mu in [0.0, 1e-12, 1e-9, 1e-6] {
         damp.iter_mut().for_each(|d| *d = mu * scale);
-        if let Ok(d) = normal.solve(&lin.j, &damp, &lin.g) {
+        if let Ok(d) = it.solve(&damp) {
             return d;
         }
     }

@@ -1,9 +1,8 @@
 //! Levenberg–Marquardt with Marquardt's diagonal scaling and Nielsen's damping update.
 
-use super::{
-    check_x0, cost_at, norm, norm_inf, Callback, Linearization, Progress, SolveReport, Termination,
-};
-use crate::linsolve::{LinearSolver, NormalEquations};
+use super::iterate::{Iterate, Stopping};
+use super::{norm, Callback, SolveReport, Termination};
+use crate::linsolve::LinearSolver;
 use crate::{AutodiffError, LeastSquares};
 
 /// Damping above this means no step can reduce the cost any more.
@@ -50,57 +49,22 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
     x0: &[f64],
     opts: &LmOptions,
 ) -> Result<SolveReport, AutodiffError> {
-    let n = problem.num_params();
-    check_x0(x0, n)?;
-    let mut x = x0.to_vec();
-    let mut lin = Linearization::at(problem, &x)?;
-    let mut normal = NormalEquations::new(opts.linear_solver, n);
-    normal.set_jacobian(&lin.j);
-    let initial_cost = lin.cost;
-    let mut evaluations = 1;
-    let report = |x: Vec<f64>, k, cost, termination, evaluations| SolveReport {
-        x,
-        iterations: k,
-        initial_cost,
-        final_cost: cost,
-        termination,
-        evaluations,
+    let stopping = Stopping {
+        e_1: opts.e_1,
+        e_3: opts.e_3,
+        progress: &opts.progress,
     };
-    let progress = |k: usize, lin: &Linearization, x: &[f64]| {
-        opts.progress.call(&Progress {
-            iteration: k,
-            cost: lin.cost,
-            gradient_norm: norm_inf(&lin.g),
-            x,
-        })
-    };
-    if !progress(0, &lin, &x) {
-        return Ok(report(
-            x,
-            0,
-            lin.cost,
-            Termination::Interrupted,
-            evaluations,
-        ));
+    let mut it = Iterate::start(problem, x0, opts.linear_solver, stopping)?;
+    if let Some(t) = it.stop_at_start() {
+        return Ok(it.finish(0, t));
     }
-    if norm_inf(&lin.g) < opts.e_1 {
-        return Ok(report(
-            x,
-            0,
-            lin.cost,
-            Termination::GradientTolerance,
-            evaluations,
-        ));
-    }
-    let mut diag = scaling(&normal.gram_diagonal(&lin.j));
+    let mut diag = scaling(&it.gram_diagonal());
     let mut lambda = opts.tau;
     let mut nu = 2.0;
-    let mut k = 0;
-    while k < opts.max_iter {
-        k += 1;
+    for k in 1..=opts.max_iter {
         loop {
             let damp: Vec<f64> = diag.iter().map(|d| lambda * d).collect();
-            let step = normal.solve(&lin.j, &damp, &lin.g);
+            let step = it.solve(&damp);
             let Ok(d) = step else {
                 // Not positive definite at this damping: damp harder.
                 lambda *= nu;
@@ -110,21 +74,13 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
                 }
                 continue;
             };
-            if norm(&d) <= opts.e_2 * norm(&x) {
-                return Ok(report(
-                    x,
-                    k,
-                    lin.cost,
-                    Termination::StepTolerance,
-                    evaluations,
-                ));
+            if norm(&d) <= opts.e_2 * norm(&it.x) {
+                return Ok(it.finish(k, Termination::StepTolerance));
             }
-            let x_new: Vec<f64> = x.iter().zip(&d).map(|(a, b)| a + b).collect();
-            let new_cost = cost_at(problem, &x_new)?;
-            evaluations += 1;
-            let predicted = lin.predicted_decrease(&d)?;
-            let actual = lin.cost - new_cost;
+            let x_new: Vec<f64> = it.x.iter().zip(&d).map(|(a, b)| a + b).collect();
+            let actual = it.cost - it.trial_cost(&x_new)?;
             if actual > 0.0 {
+                let predicted = it.predicted_decrease(&d)?;
                 let rho = if predicted > 0.0 {
                     actual / predicted
                 } else {
@@ -132,59 +88,20 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
                 };
                 lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
                 nu = 2.0;
-                x = x_new;
-                let old_cost = lin.cost;
-                lin = Linearization::at(problem, &x)?;
-                evaluations += 1;
-                normal.set_jacobian(&lin.j);
-                diag = scaling(&normal.gram_diagonal(&lin.j));
-                if !progress(k, &lin, &x) {
-                    return Ok(report(
-                        x,
-                        k,
-                        lin.cost,
-                        Termination::Interrupted,
-                        evaluations,
-                    ));
+                if let Some(t) = it.accept(x_new, k)? {
+                    return Ok(it.finish(k, t));
                 }
-                if lin.cost == 0.0 {
-                    return Ok(report(x, k, lin.cost, Termination::ZeroCost, evaluations));
-                }
-                if actual / old_cost < opts.e_3 {
-                    return Ok(report(
-                        x,
-                        k,
-                        lin.cost,
-                        Termination::CostTolerance,
-                        evaluations,
-                    ));
-                }
-                if norm_inf(&lin.g) < opts.e_1 {
-                    return Ok(report(
-                        x,
-                        k,
-                        lin.cost,
-                        Termination::GradientTolerance,
-                        evaluations,
-                    ));
-                }
+                diag = scaling(&it.gram_diagonal());
                 break;
             }
             lambda *= nu;
             nu *= 2.0;
             if lambda > MAX_DAMPING {
-                let t = Termination::TrustRegionCollapsed;
-                return Ok(report(x, k, lin.cost, t, evaluations));
+                return Ok(it.finish(k, Termination::TrustRegionCollapsed));
             }
         }
     }
-    Ok(report(
-        x,
-        k,
-        lin.cost,
-        Termination::MaxIterations,
-        evaluations,
-    ))
+    Ok(it.finish(opts.max_iter, Termination::MaxIterations))
 }
 
 /// Marquardt's scaling diag(JᵀJ), clamped like Ceres to [1e-6, 1e32] so zero columns

@@ -7,6 +7,7 @@
 
 mod dogleg;
 mod irls;
+mod iterate;
 mod lbfgs;
 mod lm;
 
@@ -15,8 +16,6 @@ pub use irls::{irls, robust_cost, IrlsOptions};
 pub use lbfgs::{lbfgs, least_squares_objective, LbfgsOptions};
 pub use lm::{levenberg_marquardt, LmOptions};
 
-use crate::problem::{cost, evaluate_checked};
-use crate::{AutodiffError, Csr, LeastSquares};
 use std::fmt;
 use std::sync::Arc;
 
@@ -114,47 +113,8 @@ impl fmt::Debug for Callback {
     }
 }
 
-/// The least-squares state at one point: residuals, Jacobian, gradient g = −Jᵀr.
-pub(crate) struct Linearization {
-    pub r: Vec<f64>,
-    pub j: Csr,
-    pub g: Vec<f64>,
-    pub cost: f64,
-}
-
-impl Linearization {
-    /// Evaluates residuals and Jacobian at `x` (checked shapes and finiteness).
-    pub(crate) fn at<P: LeastSquares + ?Sized>(
-        problem: &P,
-        x: &[f64],
-    ) -> Result<Self, AutodiffError> {
-        let (r, j) = evaluate_checked(problem, x, true)?;
-        let j = j.ok_or_else(|| AutodiffError::invalid("evaluate", "missing jacobian"))?;
-        let mut g = j.tr_mul_vec(&r)?;
-        g.iter_mut().for_each(|v| *v = -*v);
-        let cost = cost(&r);
-        Ok(Linearization { r, j, g, cost })
-    }
-
-    /// Decrease of the Gauss–Newton model, ½‖r‖² − ½‖r + J d‖².
-    pub(crate) fn predicted_decrease(&self, d: &[f64]) -> Result<f64, AutodiffError> {
-        let jd = self.j.mul_vec(d)?;
-        let after: f64 = self.r.iter().zip(&jd).map(|(r, v)| (r + v) * (r + v)).sum();
-        Ok(self.cost - 0.5 * after)
-    }
-}
-
-/// Residual-only cost at `x`.
-pub(crate) fn cost_at<P: LeastSquares + ?Sized>(
-    problem: &P,
-    x: &[f64],
-) -> Result<f64, AutodiffError> {
-    let (r, _) = evaluate_checked(problem, x, false)?;
-    Ok(cost(&r))
-}
-
 /// Checks the starting point: length `n` and finite.
-pub(crate) fn check_x0(x0: &[f64], n: usize) -> Result<(), AutodiffError> {
+pub(crate) fn check_x0(x0: &[f64], n: usize) -> Result<(), crate::AutodiffError> {
     crate::error::check_len("x0", n, x0.len())?;
     crate::error::check_finite("x0", x0)
 }
