@@ -1,5 +1,6 @@
 //! Dogleg on a sparse bundle-adjustment problem and on rigid+scale alignment of 10,000
-//! points (the problem `bench/peers/chumpy_align.py` also runs in chumpy).
+//! points (the problem `bench/peers/chumpy_align.py` also runs in chumpy), written both
+//! as an `Array` expression and once over `Scalar` for `Jet<7>`s.
 
 use bodykit_autodiff::problems::{AlignmentData, BundleAdjustment};
 use bodykit_autodiff::{dogleg, levenberg_marquardt, DoglegOptions, LeastSquares, LmOptions};
@@ -39,6 +40,13 @@ fn alignment(c: &mut Criterion) {
             let p = data.problem().unwrap();
             dogleg(&p, &AlignmentData::x0(), &opts).unwrap()
         })
+    });
+    let scalar = data.problem_scalar();
+    g.bench_function("jet_jacobian", |b| {
+        b.iter(|| scalar.evaluate(&AlignmentData::x0(), true).unwrap())
+    });
+    g.bench_function("dogleg_jet", |b| {
+        b.iter(|| dogleg(&scalar, &AlignmentData::x0(), &opts).unwrap())
     });
     g.finish();
 }

@@ -10,6 +10,7 @@
 
 use crate::error::{check_len, AutodiffError};
 use crate::{Csr, DynJet, Jet, LeastSquares, Node};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::rc::Rc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -37,6 +38,9 @@ enum Kind {
 /// (tall-skinny problems such as rigid alignment), avoiding index bookkeeping.
 const DENSE_JACOBIAN_COLS: usize = 32;
 
+/// Dense Jacobian entries per parallel task (forward chains of long arrays).
+const PAR_ENTRIES: usize = 1 << 15;
+
 /// A Jacobian during forward accumulation: dense row-major or CSR.
 #[derive(Clone)]
 enum Fwd {
@@ -54,7 +58,10 @@ impl Fwd {
         match (self, other) {
             (Fwd::Dense(mut a), Fwd::Dense(b)) => {
                 check_len("Array jacobian sum", a.len(), b.len())?;
-                a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                a.par_iter_mut()
+                    .with_min_len(PAR_ENTRIES)
+                    .zip(&b)
+                    .for_each(|(x, y)| *x += y);
                 Ok(Fwd::Dense(a))
             }
             (Fwd::Sparse(a), Fwd::Sparse(b)) => Ok(Fwd::Sparse(a.add(&b)?)),
@@ -96,21 +103,25 @@ impl Local {
             (Local::Diagonal(d), Fwd::Dense(j)) => {
                 check_len("Array jacobian (diagonal)", d.len() * ncols, j.len())?;
                 let mut out = j.clone();
-                for (row, &s) in out.chunks_mut(ncols.max(1)).zip(d) {
-                    row.iter_mut().for_each(|v| *v *= s);
-                }
+                out.par_chunks_mut(ncols.max(1))
+                    .with_min_len(PAR_ENTRIES / ncols.max(1))
+                    .zip(d)
+                    .for_each(|(row, &s)| row.iter_mut().for_each(|v| *v *= s));
                 Ok(Fwd::Dense(out))
             }
             (Local::Sparse(m), Fwd::Sparse(j)) => Ok(Fwd::Sparse(m.matmul(j)?)),
             (Local::Sparse(m), Fwd::Dense(j)) => {
                 check_len("Array jacobian (sparse)", m.ncols * ncols, j.len())?;
                 let mut out = vec![0.0; m.nrows * ncols];
-                for (r, row) in out.chunks_mut(ncols.max(1)).enumerate().take(m.nrows) {
-                    for (k, v) in m.row(r) {
-                        let src = &j[k * ncols..k * ncols + ncols];
-                        row.iter_mut().zip(src).for_each(|(o, s)| *o += v * s);
-                    }
-                }
+                out.par_chunks_mut(ncols.max(1))
+                    .with_min_len(PAR_ENTRIES / ncols.max(1))
+                    .enumerate()
+                    .for_each(|(r, row)| {
+                        for (k, v) in m.row(r) {
+                            let src = &j[k * ncols..k * ncols + ncols];
+                            row.iter_mut().zip(src).for_each(|(o, s)| *o += v * s);
+                        }
+                    });
                 Ok(Fwd::Dense(out))
             }
         }

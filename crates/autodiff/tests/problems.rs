@@ -5,7 +5,8 @@ use bodykit_autodiff::{dogleg, fd_jacobian, DoglegOptions, LeastSquares, LinearS
 
 #[test]
 fn alignment_scalar_and_array_forms_agree_and_match_finite_differences() {
-    let data = AlignmentData::synthetic(7, 200);
+    // 15,000 residuals × 7: long enough that the dense forward chains run in parallel.
+    let data = AlignmentData::synthetic(7, 5000);
     let x = [0.2, -0.1, 0.3, 0.05, 0.1, -0.2, 1.1];
     let array = data.problem().unwrap();
     let scalar = data.problem_scalar();
