@@ -1,14 +1,15 @@
-//! A silhouette fit that needs the boundary derivatives of Sec 4.4.3: a silhouette is constant
-//! inside and outside, so every bit of its gradient lives on occlusion-boundary pixels. With
-//! them the translation is recovered; with them zeroed the solver cannot move.
+//! A silhouette fit that needs the boundary derivatives of Sec 4.4.3: a silhouette is exactly
+//! constant inside and outside, so every bit of its gradient lives on occlusion-boundary pixels
+//! (½[−1, 0, 1] across the boundary). With them the 3D translation (image shift and scale) is
+//! recovered; with their rows zeroed the solver cannot move from the start.
 
 mod deriv_support;
 
 use bodykit_autodiff::solve::{dogleg, DoglegOptions};
 use bodykit_autodiff::{Array, ArrayProblem, AutodiffError, Csr, Node};
 use bodykit_dr::raster::meshes::uv_sphere;
-use bodykit_dr::render::{Appearance, Attributes, Renderer, SceneNode};
-use bodykit_dr::{Camera, CpuRasterizer, PixelClass};
+use bodykit_dr::render::{Appearance, Attributes, Renderer, SceneNode, Wrt};
+use bodykit_dr::{Camera, CpuRasterizer};
 
 /// The silhouette node with the Jacobian rows of boundary pixels set to zero.
 struct WithoutBoundary<'a>(SceneNode<'a>);
@@ -28,14 +29,8 @@ impl Node for WithoutBoundary<'_> {
             .renderer
             .render(&self.0.camera, &verts, Attributes::Silhouette)?;
         let j = j.map(|mut j| {
-            let buffers = &frame.buffers;
-            for (p, class) in buffers.class.iter().enumerate() {
-                let on_boundary = buffers.boundary[p] != 0
-                    || matches!(
-                        class,
-                        PixelClass::InteriorBoundary | PixelClass::ManyBoundary
-                    );
-                if on_boundary {
+            for (p, &b) in frame.buffers.boundary.iter().enumerate() {
+                if b != 0 {
                     let (s, e) = (j.indptr[p], j.indptr[p + 1]);
                     j.values[s..e].iter_mut().for_each(|v| *v = 0.0);
                 }
@@ -62,35 +57,73 @@ fn fit(node: &dyn Node, v0: &[[f64; 3]], start: [f64; 3]) -> Vec<f64> {
     dogleg(&problem, &start, &opts).unwrap().x
 }
 
-#[test]
-#[ignore = "known failure: with the rows of flagged boundary pixels zeroed the fit still converges, so some silhouette gradient sits on unflagged pixels (open in issue 6)"]
-fn silhouette_fit_converges_only_with_boundary_derivatives() {
+fn scene() -> (Vec<[f64; 3]>, Renderer, Camera) {
     let mesh = uv_sphere(12, 16);
-    let renderer = Renderer::new(mesh.faces.clone(), Box::new(CpuRasterizer));
+    let renderer = Renderer::new(mesh.faces, Box::new(CpuRasterizer));
     let mut camera = Camera::pinhole(50.0, 48, 36);
     camera.t = [0.0, 0.0, 3.5];
+    (mesh.verts, renderer, camera)
+}
+
+/// Offset of the start from the optimum (t = 0): 30 % of the radius sideways, 25 % up and
+/// 0.4 m (11 %) too far, so the silhouettes overlap only partly.
+const START: [f64; 3] = [0.3, -0.25, 0.4];
+
+#[test]
+fn silhouette_gradient_lives_on_boundary_pixels_only() {
+    let (verts, renderer, camera) = scene();
+    let moved: Vec<[f64; 3]> = verts
+        .iter()
+        .map(|v| [v[0] + START[0], v[1] + START[1], v[2] + START[2]])
+        .collect();
+    let frame = renderer
+        .render(&camera, &moved, Attributes::Silhouette)
+        .unwrap();
+    let wrt = Wrt {
+        vertices: true,
+        ..Default::default()
+    };
+    let j = renderer.jacobians(&frame, &moved, wrt).unwrap();
+    let j = j.vertices.unwrap();
+    let b = &frame.buffers;
+    let row_nonzero = |p: usize| j.values[j.indptr[p]..j.indptr[p + 1]].iter().any(|&v| v != 0.0);
+    let on_boundary = (0..b.len()).filter(|&p| b.boundary[p] != 0).count();
+    let moving = (0..b.len()).filter(|&p| row_nonzero(p)).count();
+    assert!(on_boundary > 50, "{on_boundary} boundary pixels");
+    assert!(moving > on_boundary / 2, "{moving} of {on_boundary} rows move");
+    for p in 0..b.len() {
+        assert!(
+            b.boundary[p] != 0 || !row_nonzero(p),
+            "pixel {p} ({:?}) is not a boundary pixel but has a derivative",
+            b.class[p]
+        );
+    }
+}
+
+#[test]
+fn silhouette_fit_converges_only_with_boundary_derivatives() {
+    let (verts, renderer, camera) = scene();
     let observed = renderer
-        .render(&camera, &mesh.verts, Attributes::Silhouette)
+        .render(&camera, &verts, Attributes::Silhouette)
         .unwrap()
         .image;
     let node = SceneNode {
         renderer: &renderer,
         camera,
         appearance: Appearance::Silhouette,
-        num_vertices: mesh.verts.len(),
+        num_vertices: verts.len(),
         camera_is_input: false,
         observed: Some(observed),
     };
-    // Start 30 % of the radius off sideways and 0.4 m too far.
-    let start = [0.3, -0.25, 0.4];
-    let with = fit(&node, &mesh.verts, start);
+    let start = START;
+    let with = fit(&node, &verts, start);
     let err = with.iter().map(|v| v * v).sum::<f64>().sqrt();
     assert!(
         err < 0.03,
         "with boundary derivatives the fit must converge: t = {with:?}"
     );
 
-    let without = fit(&WithoutBoundary(node), &mesh.verts, start);
+    let without = fit(&WithoutBoundary(node), &verts, start);
     let moved = without
         .iter()
         .zip(&start)
@@ -101,4 +134,6 @@ fn silhouette_fit_converges_only_with_boundary_derivatives() {
         moved < 1e-9,
         "without boundary derivatives nothing may move: t = {without:?}"
     );
+    let left = without.iter().map(|v| v * v).sum::<f64>().sqrt();
+    assert!(left > 0.4, "without boundary derivatives the fit stays far off: {left}");
 }

@@ -234,7 +234,11 @@ impl Renderer {
         let c = channels;
         let mut interp = vec![0.0; w * h * c];
         interp.par_chunks_mut(c).enumerate().for_each(|(p, out)| {
-            if let Some(f) = buffers.face(p) {
+            if kind == Kind::Silhouette {
+                // exactly 1: f32 barycentrics summing to 1 ± 1e-7 would give flat regions a
+                // noise gradient, and Gauss-Newton steps are scale-free
+                out[0] = (buffers.tri_id[p] != 0) as u8 as f64;
+            } else if let Some(f) = buffers.face(p) {
                 let b = buffers.bary[p];
                 for (k, &vi) in self.faces[f].iter().enumerate() {
                     for (ch, o) in out.iter_mut().enumerate() {
