@@ -8,7 +8,8 @@
 //! - [`normals`], [`light`]: per-vertex brightness `A` (spherical harmonics, point lights);
 //! - [`render`]: colour / textured / depth / silhouette images `f(V, C, A)` and a [`Node`] of them;
 //! - [`deriv`]: `∂f/∂U` by the thesis filters, chained to vertices, camera, `A`, texture;
-//! - [`image_ops`]: images, Gaussian pyramids, edge images, moments with derivatives.
+//! - [`image_ops`]: images, Gaussian pyramids, edge images, moments with derivatives;
+//! - [`hello_world`]: the Fig 4-2/4-3 earth fit.
 //!
 //! [`Node`]: bodykit_autodiff::Node
 
@@ -17,6 +18,7 @@ pub mod camera;
 pub mod deriv;
 pub mod error;
 pub mod gpu;
+pub mod hello_world;
 pub mod image_ops;
 pub mod light;
 pub mod normals;
