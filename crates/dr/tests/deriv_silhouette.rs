@@ -86,11 +86,18 @@ fn silhouette_gradient_lives_on_boundary_pixels_only() {
     let j = renderer.jacobians(&frame, &moved, wrt).unwrap();
     let j = j.vertices.unwrap();
     let b = &frame.buffers;
-    let row_nonzero = |p: usize| j.values[j.indptr[p]..j.indptr[p + 1]].iter().any(|&v| v != 0.0);
+    let row_nonzero = |p: usize| {
+        j.values[j.indptr[p]..j.indptr[p + 1]]
+            .iter()
+            .any(|&v| v != 0.0)
+    };
     let on_boundary = (0..b.len()).filter(|&p| b.boundary[p] != 0).count();
     let moving = (0..b.len()).filter(|&p| row_nonzero(p)).count();
     assert!(on_boundary > 50, "{on_boundary} boundary pixels");
-    assert!(moving > on_boundary / 2, "{moving} of {on_boundary} rows move");
+    assert!(
+        moving > on_boundary / 2,
+        "{moving} of {on_boundary} rows move"
+    );
     for p in 0..b.len() {
         assert!(
             b.boundary[p] != 0 || !row_nonzero(p),
@@ -135,5 +142,8 @@ fn silhouette_fit_converges_only_with_boundary_derivatives() {
         "without boundary derivatives nothing may move: t = {without:?}"
     );
     let left = without.iter().map(|v| v * v).sum::<f64>().sqrt();
-    assert!(left > 0.4, "without boundary derivatives the fit stays far off: {left}");
+    assert!(
+        left > 0.4,
+        "without boundary derivatives the fit stays far off: {left}"
+    );
 }
