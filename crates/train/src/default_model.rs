@@ -12,6 +12,7 @@ use crate::shape_family::ShapeFamily;
 use crate::skeleton::{self, JOINT_NAMES, NUM_JOINTS, PARENTS};
 use bodykit_smpl::{Gender, Model};
 use faer::Mat;
+use std::ops::ControlFlow;
 use std::path::Path;
 
 /// What to sample and fit.
@@ -99,9 +100,12 @@ pub struct ModelReport {
     pub explained: Vec<f64>,
     /// Held-out vertex errors with k = 0..=K components.
     pub held_out: Vec<HeldOutError>,
-    /// Held-out joint error of 𝒥 applied to the true held-out bodies (m): mean and max over joints.
+    /// Held-out joint error of 𝒥 applied to the true held-out bodies (m): mean and max over all
+    /// joints and bodies.
     pub joint_error_mean: f64,
     pub joint_error_max: f64,
+    /// The same per joint (SMPL order): (mean, max) over the held-out bodies (m).
+    pub joint_errors: Vec<(f64, f64)>,
     /// Non-zero entries of 𝒥.
     pub regressor_nnz: usize,
 }
@@ -115,8 +119,17 @@ pub struct DefaultModels {
     pub reports: [ModelReport; 3],
 }
 
-/// Progress callback: (stage, done, total).
-pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
+/// Progress callback: (stage, done, total). Returning `ControlFlow::Break(())` stops the build at
+/// its next step with [`TrainError::Interrupted`]; nothing is returned half built.
+pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) -> ControlFlow<()> + Sync);
+
+/// Reports a step and turns a requested stop into an error.
+fn report_step(progress: Progress, stage: &str, done: usize, total: usize) -> Result<()> {
+    match progress(stage, done, total) {
+        ControlFlow::Continue(()) => Ok(()),
+        ControlFlow::Break(()) => Err(TrainError::Interrupted),
+    }
+}
 
 /// Builds the models from the assets in `makehuman` (the `shared/makehuman` folder).
 pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Result<DefaultModels> {
@@ -127,7 +140,7 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
         |fac| f.can_weight(fac) || m.can_weight(fac),
         &|d, t| progress("loading targets", d, t),
     )?;
-    progress("building shape family", 0, 1);
+    report_step(progress, "building shape family", 0, 1)?;
     let family = ShapeFamily::new(&assets)?;
     let span = TargetSpan::new(&family);
     let n = family.num_vertices;
@@ -153,8 +166,9 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
     ];
     let mut models = Vec::new();
     let mut reports = Vec::new();
-    for (i, (gender, name, train, test)) in parts.into_iter().enumerate() {
-        progress("fitting models", i, 3);
+    for (gender, name, train, test) in parts {
+        let stage = format!("fitting {name}");
+        report_step(progress, &stage, 0, 3)?;
         let w_train = family.weights(&train);
         let w_test = family.weights(&test);
         let pca = Pca::fit(&family, &span, &w_train, settings.components)?;
@@ -165,8 +179,10 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
             w_train.ncols(),
             |r, t| w_train[(r * step, t)],
         );
-        let j_regressor = regressor::fit(&family, &w_reg, &settings.regressor)?;
-        let (joint_error_mean, joint_error_max) = joint_errors(&family, &j_regressor, &w_test);
+        report_step(progress, &stage, 1, 3)?;
+        let j_regressor = regressor::fit(&family, &w_reg, &skin, &settings.regressor)?;
+        report_step(progress, &stage, 2, 3)?;
+        let per_joint = joint_errors(&family, &j_regressor, &w_test);
         reports.push(ModelReport {
             gender,
             training_samples: train.len(),
@@ -175,8 +191,9 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
                 .map(|k| pca.explained_variance(k))
                 .collect(),
             held_out: pca.held_out_errors(&w_test),
-            joint_error_mean,
-            joint_error_max,
+            joint_error_mean: per_joint.iter().map(|e| e.0).sum::<f64>() / NUM_JOINTS as f64,
+            joint_error_max: per_joint.iter().map(|e| e.1).fold(0.0, f64::max),
+            joint_errors: per_joint,
             regressor_nnz: j_regressor.iter().map(Vec::len).sum(),
         });
         let model = Model {
@@ -197,8 +214,8 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
             source: name.to_string(),
         };
         models.push(Model::new(model).map_err(|e| TrainError::Model(e.to_string()))?);
+        report_step(progress, &stage, 3, 3)?;
     }
-    progress("fitting models", 3, 3);
     let [female, male, neutral]: [Model; 3] = models
         .try_into()
         .unwrap_or_else(|_| unreachable!("three models built"));
@@ -213,26 +230,30 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
     })
 }
 
-/// Mean and max Euclidean error of the regressed joints of bodies `w` against their joint-cube centres,
-/// in chunks so that no more than 64 bodies are expanded at a time.
-fn joint_errors(family: &ShapeFamily, j_regressor: &[Vec<(u32, f64)>], w: &Mat<f64>) -> (f64, f64) {
-    let (mut sum, mut max, mut count) = (0.0, 0.0f64, 0usize);
+/// Per joint, mean and max Euclidean error of the regressed joints of bodies `w` against their
+/// joint-cube centres, in chunks so that no more than 64 bodies are expanded at a time.
+fn joint_errors(
+    family: &ShapeFamily,
+    j_regressor: &[Vec<(u32, f64)>],
+    w: &Mat<f64>,
+) -> Vec<(f64, f64)> {
+    let mut errors = vec![(0.0, 0.0f64); NUM_JOINTS];
     for start in (0..w.nrows()).step_by(64) {
         let rows = (w.nrows() - start).min(64);
         let chunk = Mat::from_fn(rows, w.ncols(), |i, t| w[(start + i, t)]);
         let predicted = regressor::apply(j_regressor, &family.vertices(&chunk));
         let truth = family.joints(&chunk);
         for i in 0..rows {
-            for j in 0..NUM_JOINTS {
+            for (j, (sum, max)) in errors.iter_mut().enumerate() {
                 let e = (0..3)
                     .map(|c| (predicted[(i, 3 * j + c)] - truth[(i, 3 * j + c)]).powi(2))
                     .sum::<f64>()
                     .sqrt();
-                sum += e;
-                max = max.max(e);
-                count += 1;
+                *sum += e;
+                *max = max.max(e);
             }
         }
     }
-    (sum / count as f64, max)
+    let n = w.nrows().max(1) as f64;
+    errors.into_iter().map(|(s, m)| (s / n, m)).collect()
 }

@@ -25,6 +25,9 @@ pub enum TrainError {
     /// A numerical step failed (PCA eigen-decomposition, NNLS solve).
     #[error("numerical failure in {stage}: {what}")]
     Numerical { stage: &'static str, what: String },
+    /// The progress callback asked the build to stop.
+    #[error("interrupted")]
+    Interrupted,
     /// The assembled model failed bodykit-smpl's validation or encoding.
     #[error("model: {0}")]
     Model(String),

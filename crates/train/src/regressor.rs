@@ -2,22 +2,25 @@
 //! with a sum-to-one term, fitted by NNLS so that 𝒥 x_s ≈ j_s over the training bodies. Non-negative
 //! weights summing to one keep every regressed joint inside the convex hull of surface points.
 
-use crate::error::Result;
+use crate::error::{Result, TrainError};
 use crate::nnls;
 use crate::shape_family::ShapeFamily;
-use crate::skeleton::NUM_JOINTS;
+use crate::skeleton::{JOINT_NAMES, NUM_JOINTS, PARENTS};
 use faer::Mat;
 use rayon::prelude::*;
 
 /// How candidate vertices are chosen and how strongly the weights are pulled to sum to one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RegressorSettings {
-    /// At most this many candidate vertices per joint (spread over the candidate ball).
+    /// At most this many candidate vertices per joint (evenly thinned by distance).
     pub max_candidates: usize,
-    /// Candidate ball radius as a multiple of the joint's distance to the nearest surface vertex.
-    pub radius_factor: f64,
-    /// Smallest candidate ball radius (m).
-    pub min_radius: f64,
+    /// Candidate ball radius around the joint of the mean body (m). It must reach the surface on all
+    /// sides of the joint: a ball that only touches the nearest skin (the back, for the spine joints)
+    /// has no convex combination that follows the joint when bodies change shape.
+    pub radius: f64,
+    /// Smallest skin weight a candidate gives the joint and its parent and children together, so that
+    /// candidates belong to the limb segments meeting at the joint (no thigh vertices for a wrist).
+    pub min_segment_weight: f64,
     /// Weight of the sum-to-one term relative to one data row with a 1 m lever.
     pub sum_to_one_weight: f64,
 }
@@ -25,19 +28,21 @@ pub struct RegressorSettings {
 impl Default for RegressorSettings {
     fn default() -> Self {
         RegressorSettings {
-            max_candidates: 400,
-            radius_factor: 2.5,
-            min_radius: 0.05,
+            max_candidates: 600,
+            radius: 0.2,
+            min_segment_weight: 0.5,
             sum_to_one_weight: 1.0,
         }
     }
 }
 
 /// Fits one sparse regressor row per joint from the bodies with target weights `w` (S × T); candidate
-/// vertices are picked around each joint of the mean body.
+/// vertices are picked around each joint of the mean body among those that `skin` ((N, 24) row-major
+/// weights) binds to the joint's segments.
 pub fn fit(
     family: &ShapeFamily,
     w: &Mat<f64>,
+    skin: &[f64],
     settings: &RegressorSettings,
 ) -> Result<Vec<Vec<(u32, f64)>>> {
     let s = w.nrows();
@@ -51,14 +56,36 @@ pub fn fit(
         .into_par_iter()
         .map(|j| {
             let centre = [0, 1, 2].map(|c| mean_joints[(0, 3 * j + c)]);
-            let cand = candidates(&mean_body, centre, settings);
+            let cand = candidates(&mean_body, skin, j, centre, settings);
+            if cand.is_empty() {
+                return Err(TrainError::Numerical {
+                    stage: "joint regressor",
+                    what: format!(
+                        "no candidate vertex for joint {} within {} m",
+                        JOINT_NAMES[j], settings.radius
+                    ),
+                });
+            }
             fit_joint(family, w, &joints, j, &cand, settings.sum_to_one_weight)
         })
         .collect()
 }
 
-/// Vertices within the candidate ball around `centre`, evenly thinned to at most `max_candidates`.
-fn candidates(body: &Mat<f64>, centre: [f64; 3], settings: &RegressorSettings) -> Vec<u32> {
+/// The joint itself, its parent and its children: the segments that meet at joint `j`.
+fn segments(j: usize) -> impl Iterator<Item = usize> {
+    let children = (0..NUM_JOINTS).filter(move |&k| PARENTS[k] == Some(j));
+    std::iter::once(j).chain(PARENTS[j]).chain(children)
+}
+
+/// Vertices within `settings.radius` of `centre` bound to joint `j`'s segments, evenly thinned by
+/// distance to at most `max_candidates`, sorted by index.
+fn candidates(
+    body: &Mat<f64>,
+    skin: &[f64],
+    j: usize,
+    centre: [f64; 3],
+    settings: &RegressorSettings,
+) -> Vec<u32> {
     let n = body.ncols() / 3;
     let dist = |v: usize| {
         (0..3)
@@ -66,20 +93,15 @@ fn candidates(body: &Mat<f64>, centre: [f64; 3], settings: &RegressorSettings) -
             .sum::<f64>()
             .sqrt()
     };
-    let mut by_dist: Vec<(f64, u32)> = (0..n).map(|v| (dist(v), v as u32)).collect();
-    by_dist.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let radius = (by_dist[0].0 * settings.radius_factor).max(settings.min_radius);
-    let inside = by_dist
-        .iter()
-        .take_while(|(d, _)| *d <= radius)
-        .count()
-        .max(1);
-    let step = inside.div_ceil(settings.max_candidates.max(1));
-    let mut cand: Vec<u32> = by_dist[..inside]
-        .iter()
-        .step_by(step)
-        .map(|&(_, v)| v)
+    let bound = |v: usize| segments(j).map(|k| skin[v * NUM_JOINTS + k]).sum::<f64>();
+    let mut inside: Vec<(f64, u32)> = (0..n)
+        .map(|v| (dist(v), v))
+        .filter(|&(d, v)| d <= settings.radius && bound(v) >= settings.min_segment_weight)
+        .map(|(d, v)| (d, v as u32))
         .collect();
+    inside.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let step = inside.len().div_ceil(settings.max_candidates.max(1)).max(1);
+    let mut cand: Vec<u32> = inside.iter().step_by(step).map(|&(_, v)| v).collect();
     cand.sort_unstable();
     cand
 }

@@ -3,6 +3,7 @@
 
 use crate::default_model::ModelReport;
 use crate::preview::{self, Image, View};
+use crate::skeleton::JOINT_NAMES;
 use bodykit_smpl::{Model, SmplError};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -27,20 +28,28 @@ pub fn components_csv(reports: &[ModelReport]) -> String {
     s
 }
 
-/// One row per model: joint-regressor accuracy on held-out bodies.
+/// One row per model and joint, then one `all` row per model: joint-regressor accuracy on held-out
+/// bodies.
 pub fn joints_csv(reports: &[ModelReport]) -> String {
-    let mut s = String::from("model,training_samples,heldout_samples,regressor_nonzeros,heldout_joint_error_mean_mm,heldout_joint_error_max_mm\n");
+    let mut s = String::from("model,joint,training_samples,heldout_samples,regressor_nonzeros,heldout_joint_error_mean_mm,heldout_joint_error_max_mm\n");
     for r in reports {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{:.3},{:.3}",
-            r.gender.as_str(),
-            r.training_samples,
-            r.held_out_samples,
-            r.regressor_nnz,
-            r.joint_error_mean * 1e3,
-            r.joint_error_max * 1e3
-        );
+        let rows = JOINT_NAMES
+            .iter()
+            .zip(&r.joint_errors)
+            .map(|(name, &e)| (*name, e))
+            .chain([("all", (r.joint_error_mean, r.joint_error_max))]);
+        for (joint, (mean, max)) in rows {
+            let _ = writeln!(
+                s,
+                "{},{joint},{},{},{},{:.3},{:.3}",
+                r.gender.as_str(),
+                r.training_samples,
+                r.held_out_samples,
+                r.regressor_nnz,
+                mean * 1e3,
+                max * 1e3
+            );
+        }
     }
     s
 }
@@ -64,41 +73,40 @@ fn shaped(model: &Model, betas: &[f64]) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// Framing shared by all panels: the template's bounding square with a margin.
-fn frame(model: &Model) -> (f64, f64, f64) {
-    let (lo, hi) = model
-        .v_template
-        .iter()
-        .fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| {
-            (
-                std::array::from_fn(|c| lo[c].min(p[c])),
-                std::array::from_fn(|c| hi[c].max(p[c])),
-            )
-        });
-    let half = 0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1]) * 1.2;
+/// Framing shared by all panels: the bounding square of all `bodies` (x and y) with a margin.
+fn frame<'a>(bodies: impl IntoIterator<Item = &'a [[f64; 3]]>) -> (f64, f64, f64) {
+    let (lo, hi) =
+        bodies
+            .into_iter()
+            .flatten()
+            .fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| {
+                (
+                    std::array::from_fn(|c| lo[c].min(p[c])),
+                    std::array::from_fn(|c| hi[c].max(p[c])),
+                )
+            });
+    let half = 0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1]) * 1.05;
     (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), half)
 }
 
-/// Rows: the first `rows` components; columns: −2σ, mean, +2σ (front view).
+/// Rows: the first `rows` components; columns: −2σ, mean, +2σ (front view), all at one scale.
 pub fn components_figure(model: &Model, rows: usize, size: usize) -> Image {
     let rows = rows.min(model.num_betas);
     let grey = |_| [0.75, 0.75, 0.78];
-    let frame = frame(model);
+    let bodies: Vec<Vec<[f64; 3]>> = (0..rows)
+        .flat_map(|k| {
+            [-2.0, 0.0, 2.0].map(|x| {
+                let mut betas = vec![0.0; model.num_betas];
+                betas[k] = x;
+                shaped(model, &betas)
+            })
+        })
+        .collect();
+    let frame = frame(bodies.iter().map(Vec::as_slice));
     let mut img = Image::new(3 * size, rows * size);
-    for k in 0..rows {
-        for (col, x) in [-2.0, 0.0, 2.0].into_iter().enumerate() {
-            let mut betas = vec![0.0; model.num_betas];
-            betas[k] = x;
-            let panel = preview::render(
-                &shaped(model, &betas),
-                &model.faces,
-                &grey,
-                View::Front,
-                frame,
-                size,
-            );
-            img.paste(&panel, col * size, k * size);
-        }
+    for (i, body) in bodies.iter().enumerate() {
+        let panel = preview::render(body, &model.faces, &grey, View::Front, frame, size);
+        img.paste(&panel, (i % 3) * size, (i / 3) * size);
     }
     img
 }
@@ -116,7 +124,7 @@ pub fn segmentation_figure(model: &Model, size: usize) -> Image {
         })
         .collect();
     let color = |f: usize| preview::palette(dominant[model.faces[f][0] as usize]);
-    let frame = frame(model);
+    let frame = frame([model.v_template.as_slice()]);
     let mut img = Image::new(2 * size, size);
     for (i, view) in [View::Front, View::Back].into_iter().enumerate() {
         img.paste(

@@ -3,6 +3,7 @@
 
 use bodykit_smpl::{Gender, Model};
 use bodykit_train::{build, DefaultModels, Settings};
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -24,7 +25,12 @@ fn reduced() -> Settings {
 
 fn built() -> &'static DefaultModels {
     static BUILT: OnceLock<DefaultModels> = OnceLock::new();
-    BUILT.get_or_init(|| build(&makehuman(), &reduced(), &|_, _, _| {}).unwrap())
+    BUILT.get_or_init(|| {
+        build(&makehuman(), &reduced(), &|_, _, _| {
+            ControlFlow::Continue(())
+        })
+        .unwrap()
+    })
 }
 
 fn cosine(a: &Model, b: &Model, k: usize) -> f64 {
@@ -151,14 +157,63 @@ fn degenerate_settings_are_refused_by_name() {
         components: 20,
         ..reduced()
     };
-    let err = build(&makehuman(), &too_few, &|_, _, _| {})
+    let err = build(&makehuman(), &too_few, &|_, _, _| ControlFlow::Continue(()))
         .err()
         .unwrap()
         .to_string();
     assert!(err.contains("samples"), "{err}");
-    let missing = build(&makehuman().join("nowhere"), &reduced(), &|_, _, _| {})
-        .err()
-        .unwrap()
-        .to_string();
+    let missing = build(&makehuman().join("nowhere"), &reduced(), &|_, _, _| {
+        ControlFlow::Continue(())
+    })
+    .err()
+    .unwrap()
+    .to_string();
     assert!(missing.contains("nowhere"), "{missing}");
+}
+
+/// Generalised winding number of the closed triangle mesh around `p` (1 inside, 0 outside):
+/// the sum of the triangles' signed solid angles (Van Oosterom & Strackee 1983) over 4π.
+fn winding_number(vertices: &[[f64; 3]], faces: &[[u32; 3]], p: [f64; 3]) -> f64 {
+    let sub = |a: [f64; 3]| [a[0] - p[0], a[1] - p[1], a[2] - p[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let norm = |a: [f64; 3]| dot(a, a).sqrt();
+    let omega: f64 = faces
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|i| sub(vertices[i as usize]));
+            let cross = [
+                b[1] * c[2] - b[2] * c[1],
+                b[2] * c[0] - b[0] * c[2],
+                b[0] * c[1] - b[1] * c[0],
+            ];
+            let (la, lb, lc) = (norm(a), norm(b), norm(c));
+            let den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
+            2.0 * dot(a, cross).atan2(den)
+        })
+        .sum();
+    omega / (4.0 * std::f64::consts::PI)
+}
+
+#[test]
+fn committed_rest_joints_lie_inside_the_body() {
+    for name in ["default", "default-female", "default-male"] {
+        let m = Model::load(name).unwrap();
+        let joints = m.regress_joints(&m.v_template);
+        for (j, &p) in joints.iter().enumerate() {
+            let w = winding_number(&m.v_template, &m.faces, p);
+            assert!(
+                (w - 1.0).abs() < 1e-6,
+                "{name}: joint {} at {p:?} has winding number {w}",
+                m.joint_names[j]
+            );
+        }
+        // Rest pose (the asset's A-pose): wrists below the shoulders, in front of the elbows, the
+        // hands beyond the wrists; knees above the ankles.
+        let y = |j: usize| joints[j][1];
+        for side in 0..2 {
+            assert!(y(20 + side) < y(16 + side) && joints[20 + side][2] > joints[18 + side][2]);
+            assert!(joints[22 + side][0].abs() > joints[20 + side][0].abs());
+            assert!(y(4 + side) > y(7 + side));
+        }
+    }
 }

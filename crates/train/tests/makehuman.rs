@@ -5,6 +5,7 @@ use bodykit_train::sampling::Ranges;
 use bodykit_train::shape_family::ShapeFamily;
 use bodykit_train::skeleton::{self, JOINT_NAMES, NUM_JOINTS};
 use std::collections::HashMap;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -19,7 +20,10 @@ fn makehuman() -> PathBuf {
 fn assets() -> &'static Assets {
     static ASSETS: OnceLock<Assets> = OnceLock::new();
     ASSETS.get_or_init(|| {
-        Assets::load(&makehuman(), |f| Ranges::female().can_weight(f), &|_, _| {}).unwrap()
+        Assets::load(&makehuman(), |f| Ranges::female().can_weight(f), &|_, _| {
+            ControlFlow::Continue(())
+        })
+        .unwrap()
     })
 }
 
@@ -217,7 +221,7 @@ fn bad_assets_give_errors_naming_the_file() {
         .to_string();
     assert!(err.contains("plain.target.gz"), "{err}");
 
-    let err = Assets::load(&tmp, |_| true, &|_, _| {})
+    let err = Assets::load(&tmp, |_| true, &|_, _| ControlFlow::Continue(()))
         .err()
         .unwrap()
         .to_string();

@@ -1,10 +1,14 @@
 //! `bodykit train default-model`: rebuild the embedded default models from the MakeHuman assets.
+//! Ctrl-C stops the build at its next step; outputs are written only once all models are built,
+//! each atomically, so an interrupted run leaves the previous files untouched.
 
 use anyhow::Context;
-use bodykit_train::{report, Settings};
+use bodykit_train::{report, Settings, TrainError};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -17,9 +21,13 @@ pub struct DefaultModelArgs {
     /// The MakeHuman asset folder (shared/makehuman).
     #[arg(long)]
     makehuman: PathBuf,
-    /// Neutral model file (.bkm); `<stem>-female.bkm`, `<stem>-male.bkm` and the reports go beside it.
+    /// Neutral model file (.bkm); `<stem>-female.bkm` and `<stem>-male.bkm` go beside it.
     #[arg(short, long)]
     output: PathBuf,
+    /// Folder for the reports `<stem>-components.{csv,png}`, `<stem>-joints.csv` and
+    /// `<stem>-segmentation.png` (default: beside the output).
+    #[arg(long)]
+    reports: Option<PathBuf>,
     /// Training bodies per gender.
     #[arg(long, default_value_t = Settings::default().samples)]
     samples: usize,
@@ -61,8 +69,15 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
         regressor_samples: args.regressor_samples,
         ..Settings::default()
     };
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+        .context("installing the Ctrl-C handler")?;
     let bar: Mutex<Option<(String, ProgressBar)>> = Mutex::new(None);
     let progress = |stage: &str, done: usize, total: usize| {
+        if stop.load(Ordering::SeqCst) {
+            return ControlFlow::Break(());
+        }
         let mut bar = bar.lock().unwrap_or_else(|e| e.into_inner());
         if bar.as_ref().is_none_or(|(s, _)| s != stage) {
             if let Some((_, b)) = bar.take() {
@@ -78,16 +93,25 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
         if let Some((_, b)) = bar.as_ref() {
             b.set_position(done as u64);
         }
+        ControlFlow::Continue(())
     };
-    let built = bodykit_train::build(&args.makehuman, &settings, &progress).with_context(|| {
-        format!(
-            "building the default models from {}",
-            args.makehuman.display()
-        )
-    })?;
+    let started = std::time::Instant::now();
+    let built = bodykit_train::build(&args.makehuman, &settings, &progress);
     if let Some((_, b)) = bar.lock().unwrap_or_else(|e| e.into_inner()).take() {
-        b.finish();
+        b.abandon();
     }
+    let built = match built {
+        Err(TrainError::Interrupted) => {
+            anyhow::bail!("interrupted: nothing written")
+        }
+        other => other.with_context(|| {
+            format!(
+                "building the default models from {}",
+                args.makehuman.display()
+            )
+        })?,
+    };
+    println!("built 3 models in {:.1} s", started.elapsed().as_secs_f64());
     let outputs = [
         (&built.neutral, args.output.clone()),
         (&built.female, beside(&args.output, "-female.bkm")),
@@ -103,13 +127,20 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
             model.num_betas
         );
     }
-    let csv = beside(&args.output, "-components.csv");
+    let report_path = |suffix: &str| {
+        let path = beside(&args.output, suffix);
+        match &args.reports {
+            Some(dir) => dir.join(path.file_name().unwrap_or_default()),
+            None => path,
+        }
+    };
+    let csv = report_path("-components.csv");
     report::save_text(&csv, &report::components_csv(&built.reports))?;
-    let joints = beside(&args.output, "-joints.csv");
+    let joints = report_path("-joints.csv");
     report::save_text(&joints, &report::joints_csv(&built.reports))?;
-    let comps = beside(&args.output, "-components.png");
+    let comps = report_path("-components.png");
     report::save_png(&comps, &report::components_figure(&built.neutral, 3, 256))?;
-    let seg = beside(&args.output, "-segmentation.png");
+    let seg = report_path("-segmentation.png");
     report::save_png(&seg, &report::segmentation_figure(&built.neutral, 384))?;
     println!(
         "wrote {}, {}, {}, {}",

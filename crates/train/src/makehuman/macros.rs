@@ -3,6 +3,7 @@
 use super::Target;
 use crate::error::{Result, TrainError};
 use rayon::prelude::*;
+use std::ops::ControlFlow;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -179,7 +180,7 @@ pub(super) fn load_targets(
     dir: &Path,
     num_vertices: usize,
     keep: impl Fn(&[Factor]) -> bool,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    progress: &(dyn Fn(usize, usize) -> ControlFlow<()> + Sync),
 ) -> Result<Vec<MacroTarget>> {
     let mut wanted = Vec::new();
     for sub in ["", "height", "proportions"] {
@@ -214,7 +215,9 @@ pub(super) fn load_targets(
         .into_par_iter()
         .map(|(name, path, factors)| {
             let target = Target::parse(&path, num_vertices)?;
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            if progress(done.fetch_add(1, Ordering::Relaxed) + 1, total).is_break() {
+                return Err(TrainError::Interrupted);
+            }
             Ok(MacroTarget {
                 name,
                 factors,

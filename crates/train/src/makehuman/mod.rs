@@ -16,6 +16,7 @@ pub use target::Target;
 
 use crate::error::{Result, TrainError};
 use std::io::Read;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 /// MakeHuman lengths are decimetres; bodykit uses metres.
@@ -35,11 +36,12 @@ pub struct Assets {
 impl Assets {
     /// Loads mesh, vertex groups, game_engine skin weights and the macro targets (`macrodetails/`,
     /// `height/`, `proportions/`) for which `keep` returns true (e.g. only adult ones).
-    /// `progress(done, total)` is called after each target file.
+    /// `progress(done, total)` is called after each target file; `Break` stops loading with
+    /// [`TrainError::Interrupted`].
     pub fn load(
         dir: &Path,
         keep: impl Fn(&[Factor]) -> bool,
-        progress: &(dyn Fn(usize, usize) + Sync),
+        progress: &(dyn Fn(usize, usize) -> ControlFlow<()> + Sync),
     ) -> Result<Assets> {
         let mesh = BaseMesh::parse(&dir.join("3dobjs/base.obj.gz"))?;
         let groups = VertexGroups::load(&dir.join("mesh_metadata/basemesh_vertex_groups.json.gz"))?;
