@@ -116,11 +116,22 @@ fn regressor_is_sparse_convex_and_accurate() {
             assert!((row.iter().map(|&(_, w)| w).sum::<f64>() - 1.0).abs() < 1e-12);
         }
         assert!(
-            report.joint_error_mean < 0.01,
+            report.joint_error_mean < 0.006,
             "{:?}: held-out joint error {} m",
             model.gender,
             report.joint_error_mean
         );
+        // Every joint, the torso ones included (regressed from skin all around them): a few mm on
+        // average, never more than 5 cm (the knees are the worst: the assets' height targets move
+        // the knee cubes about half as far as the knee surface).
+        for (j, &(mean, max)) in report.joint_errors.iter().enumerate() {
+            let name = &model.joint_names[j];
+            assert!(
+                mean < 0.02 && max < 0.05,
+                "{:?} {name}: held-out error mean {mean} m, max {max} m",
+                model.gender
+            );
+        }
     }
 }
 

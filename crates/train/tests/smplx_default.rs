@@ -62,6 +62,7 @@ fn default_models_match_smplx_to_1e6_m() {
                 }
             }
         }
+        eprintln!("{name}: bodykit f64 vs smplx f64: max |dv| {dv:.2e} m, |dj| {dj:.2e} m");
         assert!(
             dv < 1e-6 && dj < 1e-6,
             "{name}: max |dv| {dv:e} m, |dj| {dj:e} m"
