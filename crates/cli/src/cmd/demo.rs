@@ -93,6 +93,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )?;
     let obj = args.out.join("fitted_rest.obj");
     export::obj::write(&obj, &rest.vertices, &model.faces)?;
+    // The fitted body posed as in the middle frame of the capture.
+    let poses = expect_array(&fields, &npz.display().to_string(), "poses")?;
+    let trans = &expect_array(&fields, &npz.display().to_string(), "trans")?.data;
+    let (frames, width) = (poses.shape[0], poses.shape[1]);
+    let mid = frames / 2;
+    let posed = model.forward(
+        betas,
+        &poses.data[mid * width..mid * width + 3 * model.num_joints()],
+        [trans[3 * mid], trans[3 * mid + 1], trans[3 * mid + 2]],
+        Skinning::Lbs,
+    )?;
+    let posed_obj = args.out.join("fitted_posed.obj");
+    export::obj::write(&posed_obj, &posed.vertices, &model.faces)?;
     let summary: serde_json::Value = serde_json::from_slice(
         &std::fs::read(&report).with_context(|| format!("reading {}", report.display()))?,
     )?;
@@ -109,12 +122,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     println!(
         "4. outputs: {} (AMASS npz), {} (animated body), {} (markers: observed green, \
-         simulated red), {} (report), {} (fitted rest mesh)",
+         simulated red), {} (report), {} (fitted rest mesh), {} (fitted body posed as in \
+         frame {mid})",
         npz.display(),
         glb.display(),
         png.display(),
         report.display(),
-        obj.display()
+        obj.display(),
+        posed_obj.display()
     );
     Ok(())
 }
