@@ -111,7 +111,8 @@ pub fn components_figure(model: &Model, rows: usize, size: usize) -> Image {
     img
 }
 
-/// Front and back views coloured by each face's dominant joint (largest skin weight of its first vertex).
+/// Front and back views coloured by each face's dominant joint (largest skin weight of its first
+/// vertex).
 pub fn segmentation_figure(model: &Model, size: usize) -> Image {
     let k = model.num_joints();
     let dominant: Vec<usize> = model
@@ -123,7 +124,19 @@ pub fn segmentation_figure(model: &Model, size: usize) -> Image {
                 .unwrap_or(0)
         })
         .collect();
-    let color = |f: usize| preview::palette(dominant[model.faces[f][0] as usize]);
+    // Neighbouring joints can get similar hues: odd tree depths are drawn darker to tell them apart.
+    let depth = |mut j: usize| {
+        let mut d = 0;
+        while let Some(p) = model.parents[j] {
+            (j, d) = (p, d + 1);
+        }
+        d
+    };
+    let color = |f: usize| {
+        let j = dominant[model.faces[f][0] as usize];
+        let dim = if depth(j) % 2 == 1 { 0.6 } else { 1.0 };
+        preview::palette(j).map(|c| c * dim)
+    };
     let frame = frame([model.v_template.as_slice()]);
     let mut img = Image::new(2 * size, size);
     for (i, view) in [View::Front, View::Back].into_iter().enumerate() {
