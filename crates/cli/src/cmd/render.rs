@@ -1,11 +1,27 @@
 //! `bodykit render`: pose a body model and render it (SH-lit grey, depth) to PNG.
+//!
+//! `CAM.json` (OpenCV conventions, metres and radians; [`EXAMPLE_CAMERA`] is a complete one):
+//! `fx fy cx cy` (pixels), distortion `k1 k2 p1 p2 k3`, image `width height`, extrinsics `rt`
+//! (Rodrigues vector) and `t` with `x_cam = R(rt) x_world + t`. The example looks at a body
+//! standing at the origin (SMPL axes, y up, facing +z) from 3 m in front of it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use bodykit_dr::render::{Attributes, Renderer};
-use bodykit_dr::{Camera, CpuRasterizer, Light, Rasterizer, SphericalHarmonics};
+use bodykit_dr::{Camera, CpuRasterizer, Image, Light, Rasterizer, SphericalHarmonics};
 use bodykit_smpl::{Model, Params, Skinning};
+
+/// A complete `CAM.json`: 640×480, 600 px focal length, turned by π about x (y down, looking
+/// at the body's front), 3 m away. (Read by the docs and the tests only.)
+#[cfg_attr(not(test), allow(dead_code))]
+pub const EXAMPLE_CAMERA: &str = r#"{
+  "fx": 600.0, "fy": 600.0, "cx": 319.5, "cy": 239.5,
+  "k1": 0.0, "k2": 0.0, "p1": 0.0, "p2": 0.0, "k3": 0.0,
+  "width": 640, "height": 480,
+  "rt": [3.141592653589793, 0.0, 0.0],
+  "t": [0.0, 0.05, 3.0]
+}"#;
 
 /// Render the first body of a parameter file.
 #[derive(clap::Args)]
@@ -16,7 +32,8 @@ pub struct Args {
     /// Parameter file (`poses`, optional `betas`, `trans`).
     #[arg(long)]
     pub params: PathBuf,
-    /// Camera JSON: fx fy cx cy k1 k2 p1 p2 k3 width height, extrinsics rt (Rodrigues) and t.
+    /// Camera JSON: fx fy cx cy k1 k2 p1 p2 k3 width height, extrinsics rt (Rodrigues) and t
+    /// (see the module docs for an example).
     #[arg(long)]
     pub camera: PathBuf,
     /// Output colour PNG.
@@ -31,9 +48,10 @@ pub struct Args {
     /// Override the image height from the camera file.
     #[arg(long)]
     pub height: Option<u32>,
-    /// Use the CPU rasteriser instead of the GPU (wgpu) one.
-    #[arg(long)]
-    pub cpu: bool,
+    /// Rasteriser: `auto` (GPU on a hardware adapter, else CPU, which beats a software adapter
+    /// such as lavapipe), `cpu` or `gpu`.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "cpu", "gpu"])]
+    pub rasterizer: String,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -52,51 +70,67 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         params.trans[0],
         Skinning::Lbs,
     )?;
-    let rasterizer: Box<dyn Rasterizer + Send + Sync> = if args.cpu {
-        Box::new(CpuRasterizer)
-    } else {
-        Box::new(bodykit_dr::raster::GpuRasterizer::new()?)
+    let rasterizer: Box<dyn Rasterizer + Send + Sync> = match args.rasterizer.as_str() {
+        "cpu" => Box::new(CpuRasterizer),
+        "gpu" => Box::new(bodykit_dr::raster::GpuRasterizer::new()?),
+        _ => bodykit_dr::raster::best_available().0,
     };
     let renderer = Renderer::new(model.faces.clone(), rasterizer);
-    let light = SphericalHarmonics {
-        coeffs: [2.2, 0.6, 0.3, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0],
-        color: [1.0; 3],
-    };
-    let shading = light.shade(
-        &out.vertices,
-        &model.faces,
-        &vec![[0.75; 3]; out.vertices.len()],
-        false,
-    )?;
-    let colors = shading.colors.concat();
-    let frame = renderer.render(
-        &camera,
-        &out.vertices,
-        Attributes::PerVertex {
-            values: &colors,
-            channels: 3,
-        },
-    )?;
-    frame.image.save_png(&args.output)?;
+    let (color, depth) = render_body(&renderer, &camera, &out.vertices, args.depth.is_some())?;
+    color.save_png(&args.output)?;
     println!(
         "wrote {} ({}x{})",
         args.output.display(),
         camera.width,
         camera.height
     );
-    if let Some(path) = &args.depth {
-        let depth = renderer.render(&camera, &out.vertices, Attributes::Depth)?;
-        depth.image.save_depth_png_mm(path)?;
+    if let (Some(path), Some(depth)) = (&args.depth, depth) {
+        depth.save_depth_png_mm(path)?;
         println!("wrote {} (16-bit depth, mm)", path.display());
     }
     Ok(())
 }
 
+/// The SH-lit grey image of `vertices` and, if asked, its depth image (metres, 0 = no body).
+fn render_body(
+    renderer: &Renderer,
+    camera: &Camera,
+    vertices: &[[f64; 3]],
+    with_depth: bool,
+) -> anyhow::Result<(Image, Option<Image>)> {
+    let light = SphericalHarmonics {
+        coeffs: [2.2, 0.6, 0.3, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0],
+        color: [1.0; 3],
+    };
+    let shading = light.shade(
+        vertices,
+        &renderer.faces,
+        &vec![[0.75; 3]; vertices.len()],
+        false,
+    )?;
+    let colors = shading.colors.concat();
+    let attrs = Attributes::PerVertex {
+        values: &colors,
+        channels: 3,
+    };
+    let color = renderer.render(camera, vertices, attrs)?.image;
+    let depth = with_depth
+        .then(|| renderer.render(camera, vertices, Attributes::Depth))
+        .transpose()?
+        .map(|f| f.image);
+    Ok((color, depth))
+}
+
 /// Reads `CAM.json`; every field is required.
-fn load_camera(path: &PathBuf) -> anyhow::Result<Camera> {
+fn load_camera(path: &Path) -> anyhow::Result<Camera> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let json: serde_json::Value = serde_json::from_str(&text)
+    parse_camera(&text, path)
+}
+
+/// Parses the text of a `CAM.json` read from `path` (named in errors).
+fn parse_camera(text: &str, path: &Path) -> anyhow::Result<Camera> {
+    let json: serde_json::Value = serde_json::from_str(text)
         .with_context(|| format!("{}: not valid JSON", path.display()))?;
     let num = |key: &str| -> anyhow::Result<f64> {
         json.get(key)
@@ -141,4 +175,63 @@ fn load_camera(path: &PathBuf) -> anyhow::Result<Camera> {
         .validate()
         .with_context(|| format!("{}", path.display()))?;
     Ok(camera)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn example_camera_parses_and_bad_fields_are_named() {
+        let path = Path::new("CAM.json");
+        let cam = parse_camera(EXAMPLE_CAMERA, path).unwrap();
+        assert_eq!((cam.width, cam.height), (640, 480));
+        assert_eq!((cam.fx, cam.cy, cam.t[2]), (600.0, 239.5, 3.0));
+        let missing = EXAMPLE_CAMERA.replace("\"k3\": 0.0,", "");
+        let err = parse_camera(&missing, path).unwrap_err().to_string();
+        assert!(err.contains("k3"), "{err}");
+        let bad = EXAMPLE_CAMERA.replace("\"width\": 640", "\"width\": 0.5");
+        let err = parse_camera(&bad, path).unwrap_err().to_string();
+        assert!(err.contains("width"), "{err}");
+    }
+
+    /// The default body seen by the example camera (reduced to 160×120): the body covers the
+    /// image centre, depth there is ~3 m (the camera distance) and 0 off the body.
+    #[test]
+    fn default_body_renders_with_depth() {
+        let model = Model::load("default").unwrap();
+        let out = model
+            .forward(
+                &vec![0.0; model.num_betas],
+                &vec![0.0; 3 * model.num_joints()],
+                [0.0; 3],
+                Skinning::Lbs,
+            )
+            .unwrap();
+        let mut cam = parse_camera(EXAMPLE_CAMERA, Path::new("CAM.json")).unwrap();
+        (cam.fx, cam.fy, cam.cx, cam.cy) = (150.0, 150.0, 79.5, 59.5);
+        (cam.width, cam.height) = (160, 120);
+        let renderer = Renderer::new(model.faces.clone(), Box::new(CpuRasterizer));
+        let (color, depth) = render_body(&renderer, &cam, &out.vertices, true).unwrap();
+        let depth = depth.unwrap();
+        let covered = depth.data.iter().filter(|&&d| d > 0.0).count();
+        assert!(
+            covered > 300 && covered < 160 * 120 / 2,
+            "{covered} body pixels"
+        );
+        let body: Vec<f64> = depth.data.iter().copied().filter(|&d| d > 0.0).collect();
+        let mean = body.iter().sum::<f64>() / body.len() as f64;
+        assert!((mean - 3.0).abs() < 0.2, "mean body depth {mean}");
+        let p = depth.index(80, 60, 0);
+        assert!(
+            depth.data[p] > 2.7 && depth.data[p] < 3.3,
+            "centre depth {}",
+            depth.data[p]
+        );
+        assert!(
+            color.data[3 * p] > 0.1,
+            "the lit body is not black at the centre"
+        );
+        assert_eq!(depth.data[0], 0.0);
+    }
 }

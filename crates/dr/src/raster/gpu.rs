@@ -129,7 +129,7 @@ impl Rasterizer for GpuRasterizer {
         let mut guard = self.frame.lock().unwrap_or_else(|e| e.into_inner());
         let (w, h) = (input.width, input.height);
         let fits = guard.as_ref().is_some_and(|f| f.fits(input));
-        let words = self.ctx.checked("rasterising", || {
+        let buffers = self.ctx.checked("rasterising", || {
             if !fits {
                 *guard = Some(Frame::new(&self.ctx.device, self, input));
             }
@@ -172,14 +172,21 @@ impl Rasterizer for GpuRasterizer {
             let bytes = (4 * WORDS_PER_PIXEL) as u64 * w as u64 * h as u64;
             encoder.copy_buffer_to_buffer(&frame.boundary.output, 0, &frame.readback, 0, bytes);
             self.ctx.queue.submit([encoder.finish()]);
-            read_back(&self.ctx, &frame.readback, bytes)
+            read_back(&self.ctx, &frame.readback, bytes, |words| {
+                unpack(words, w, h)
+            })
         })?;
-        Ok(unpack(&words, w, h))
+        Ok(buffers)
     }
 }
 
-/// Maps `buffer`, waits for the GPU and copies its first `bytes` out as u32 words.
-fn read_back(ctx: &GpuContext, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u32>, DrError> {
+/// Maps `buffer`, waits for the GPU and hands its first `bytes` as u32 words to `read` (no copy).
+fn read_back<T>(
+    ctx: &GpuContext,
+    buffer: &wgpu::Buffer,
+    bytes: u64,
+    read: impl FnOnce(&[u32]) -> T,
+) -> Result<T, DrError> {
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, 0..bytes, move |r| drop(tx.send(r)));
     ctx.device
@@ -188,14 +195,14 @@ fn read_back(ctx: &GpuContext, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<
     rx.recv()
         .map_err(|e| DrError::Gpu(format!("mapping the readback buffer: {e}")))?
         .map_err(|e| DrError::Gpu(format!("mapping the readback buffer: {e}")))?;
-    let words = {
+    let out = {
         let view = buffer
             .get_mapped_range(0..bytes)
             .map_err(|e| DrError::Gpu(format!("reading the readback buffer: {e}")))?;
-        bytemuck::cast_slice::<u8, u32>(&view).to_vec()
+        read(bytemuck::cast_slice::<u8, u32>(&view))
     };
     buffer.unmap();
-    Ok(words)
+    Ok(out)
 }
 
 /// Splits the packed `[tri, b0, b1, b2, depth, meta]` words into [`RasterBuffers`].

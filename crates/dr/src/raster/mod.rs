@@ -198,3 +198,23 @@ impl RasterBuffers {
 pub trait Rasterizer {
     fn rasterize(&self, input: &RasterInput) -> Result<RasterBuffers, DrError>;
 }
+
+/// The faster rasteriser here: the GPU one on a hardware adapter, else the CPU one (on a
+/// software adapter such as lavapipe the CPU rasteriser is about 2x faster, see
+/// `crates/dr/BENCHMARKS.md`). Returns the choice and its name for reports.
+pub fn best_available() -> (Box<dyn Rasterizer + Send + Sync>, String) {
+    match crate::gpu::GpuContext::new() {
+        Ok(ctx) if ctx.adapter_info.device_type != wgpu::DeviceType::Cpu => {
+            let name = format!("GPU ({})", ctx.adapter_info.name);
+            match GpuRasterizer::with_context(std::sync::Arc::new(ctx)) {
+                Ok(g) => (Box::new(g), name),
+                Err(_) => (Box::new(CpuRasterizer), "CPU".into()),
+            }
+        }
+        Ok(ctx) => (
+            Box::new(CpuRasterizer),
+            format!("CPU (the adapter {} is software)", ctx.adapter_info.name),
+        ),
+        Err(_) => (Box::new(CpuRasterizer), "CPU (no GPU adapter)".into()),
+    }
+}
