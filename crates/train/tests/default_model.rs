@@ -228,3 +228,24 @@ fn committed_rest_joints_lie_inside_the_body() {
         }
     }
 }
+
+#[test]
+fn a_stop_request_interrupts_the_build() {
+    use bodykit_train::TrainError;
+    // Stop as soon as the first target file has been read.
+    let err = build(&makehuman(), &reduced(), &|_, _, _| ControlFlow::Break(()))
+        .err()
+        .unwrap();
+    assert!(matches!(err, TrainError::Interrupted), "{err}");
+    // Stop once the first model is being fitted.
+    let err = build(&makehuman(), &reduced(), &|stage, _, _| {
+        if stage.starts_with("fitting") {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })
+    .err()
+    .unwrap();
+    assert!(matches!(err, TrainError::Interrupted), "{err}");
+}
