@@ -1,7 +1,9 @@
 //! Builds bodykit's default female, male and gender-neutral models from the MakeHuman assets:
 //! sample adult macro parameters, PCA the bodies into T̄ and 𝒮, fit 𝒥 by NNLS, merge the rig's skin
 //! weights into the SMPL tree. Rest pose: the asset's A-pose (no re-posing, so no skinning artefacts
-//! are baked into the template; SMPL's zero pose is therefore an A-pose here). Pose blend shapes are zero.
+//! are baked into the template; SMPL's zero pose is therefore an A-pose here, arms ~45° down with the
+//! elbows bent and the forearms pointing forwards, wrists ~0.2 m in front of the pelvis, as the base
+//! mesh is modelled). Pose blend shapes are zero.
 
 use crate::error::{Result, TrainError};
 use crate::makehuman::Assets;
