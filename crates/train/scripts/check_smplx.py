@@ -67,7 +67,6 @@ def main():
             m = np.load(npz)
             nb, k = m["shapedirs"].shape[2], m["kintree_table"].shape[1]
             assert k == 24, f"{name}: {k} joints"
-            assert not m["posedirs"].any(), f"{name}: non-zero posedirs"
             rng = np.random.default_rng(100 + i)
             betas = rng.standard_normal((BODIES, nb))
             poses = 0.4 * rng.standard_normal((BODIES, 3 * k))
@@ -83,7 +82,8 @@ def main():
             dv = np.abs(bk["vertices"].astype(np.float64) - verts).max()
             dj = np.abs(bk["joints"].astype(np.float64) - joints).max()
             worst = max(worst, dv, dj)
-            print(f"{name}: {nb} betas, {len(m['v_template'])} vertices; smplx f64 vs bodykit forward "
+            print(f"{name}: {nb} betas, {len(m['v_template'])} vertices, pose blend shapes "
+                  f"{'non-zero' if m['posedirs'].any() else 'zero'}; smplx f64 vs bodykit forward "
                   f"(f32): max |dv| {dv:.2e} m, max |dj| {dj:.2e} m")
             key = name.replace("-", "_")
             fixture.update({f"{key}_betas": betas, f"{key}_poses": poses, f"{key}_trans": trans,
