@@ -45,7 +45,8 @@ def make_model(path, n=6890, k=24, nb=10, seed=0):
 def bodykit_rate(model_path, batch):
     env = dict(os.environ, BODYKIT_BENCH_MODEL=model_path)
     subprocess.check_call(["cargo", "bench", "-p", "bodykit-benches", "--bench", "smpl_forward", "--",
-                           f"smpl_forward_f32/{batch}$"], cwd=ROOT, env=env)
+                           "--warm-up-time", "1", "--measurement-time", "3", f"smpl_forward_f32/{batch}$"],
+                          cwd=ROOT, env=env)
     target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
     est = json.load(open(os.path.join(target, "criterion", "smpl_forward_f32", str(batch), "new", "estimates.json")))
     return batch / (est["mean"]["point_estimate"] * 1e-9)

@@ -88,6 +88,8 @@ fn forward_batches(c: &mut Criterion) {
     let batch = BatchModel::<f32>::new(&model);
     let mut group = c.benchmark_group("smpl_forward_f32");
     group.sample_size(10);
+    // One output buffer reused across iterations, as a caller posing many batches would.
+    let mut out = batch.forward(&[], 0, &[], &[], Skinning::Lbs).unwrap();
     for b in [1usize, 16, 256, 1024] {
         let mut rng = Noise(b as u64 + 1);
         let betas: Vec<f64> = (0..b * nb).map(|_| 2.0 * rng.next()).collect();
@@ -97,7 +99,7 @@ fn forward_batches(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::from_parameter(b), &b, |bench, _| {
             bench.iter(|| {
                 batch
-                    .forward(&betas, nb, &poses, &trans, Skinning::Lbs)
+                    .forward_into(&betas, nb, &poses, &trans, Skinning::Lbs, &mut out)
                     .unwrap()
             })
         });
@@ -114,7 +116,15 @@ fn pose_jacobian(c: &mut Criterion) {
         .collect();
     let mut group = c.benchmark_group("smpl_jacobian_f64");
     group.sample_size(20);
+    let mut jac = Vec::new();
     group.bench_function("all_vertices", |b| {
+        b.iter(|| {
+            model
+                .forward_jacobian_into(&betas, &pose, [0.0; 3], None, &mut jac)
+                .unwrap()
+        })
+    });
+    group.bench_function("all_vertices_fresh_buffer", |b| {
         b.iter(|| {
             model
                 .forward_jacobian(&betas, &pose, [0.0; 3], None)

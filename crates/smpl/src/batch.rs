@@ -1,35 +1,49 @@
-//! Many bodies at once, in f32 or f64. Both linear stages are real GEMMs (faer):
-//! rest meshes [𝒮 | 𝒫] · [β; R(θ) − R(θ*)] for a block of bodies, and the LBS blend of the
-//! joint transforms 𝒲 · G'; then one vectorisable pass applies the blended 3×4 matrices.
-//! Rows are stored coordinate-major (x of all vertices, then y, then z) so that pass runs over
-//! contiguous arrays. Skeletons (K joints) are computed per body in f64, in parallel.
+//! Many bodies at once, in f32 or f64, LBS or DQBS.
+//!
+//! Skeletons come first, per body in f64 and in parallel, with the joints J(β) from the regressor
+//! pre-applied to T̄ and 𝒮. The mesh is then cut into chunks of [`CHUNK`] vertices, one rayon task
+//! each: a task forms its chunk's rest meshes T̄ + [𝒮 | 𝒫] · [β; R(θ) − R(θ*)] for a block of
+//! bodies as one GEMM (faer), and skins them over each vertex's sparse influences while they are
+//! still in cache. So the blend shapes are read from memory once per call, and nothing is
+//! allocated per vertex or per body block.
 
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
-use crate::dqbs;
+use crate::dqbs::{self, DualQuat};
 use crate::error::SmplError;
 use crate::forward::{rel_affines, rel_dual_quats, Skinning};
 use crate::influences::Influences;
-use crate::kinematics::Rig;
+use crate::kinematics::{JointRegressor, Rig};
+use crate::lbs::Affine;
 use crate::model::{check_finite, Model};
 use crate::real::Real;
 
-/// Bodies per GEMM block: large enough for GEMM efficiency, small enough to stay in cache.
-const BLOCK: usize = 64;
+/// Vertices per task: the chunk's blend-shape rows (3·CHUNK × 217 f32 ≈ 330 KiB for SMPL) and
+/// its rest meshes for a body block stay in L2.
+const CHUNK: usize = 128;
+/// Bodies per GEMM: wide enough for GEMM efficiency.
+const BODIES: usize = 128;
 
 /// A model laid out for batched evaluation in scalar type `T`.
 #[derive(Debug, Clone)]
 pub struct BatchModel<'a, T> {
     model: &'a Model,
-    /// T̄ coordinate-major, 3N.
+    /// T̄ chunk by chunk, coordinate-major within a chunk (x of its vertices, then y, then z).
     template: Vec<T>,
-    /// [𝒮 | 𝒫], (3N, nb + npf) column-major, rows coordinate-major.
+    /// [𝒮 | 𝒫] chunk by chunk: each chunk a (3·len, nb + npf) column-major block, rows as in
+    /// `template`.
     blend: Vec<T>,
-    /// 𝒲, (N, K) column-major.
-    weights: Vec<T>,
-    /// 𝒲 sparse, for DQBS.
+    /// The nonzero blend weights of each vertex, for DQBS.
     influences: Influences<T>,
+    /// The same weights in `slots` fixed (joint, weight) slots per vertex, for LBS; empty
+    /// slots have weight 0.
+    slot_joints: Vec<u32>,
+    slot_weights: Vec<T>,
+    slots: usize,
+    /// J(β) = 𝒥T̄ + (𝒥𝒮)β.
+    joints: JointRegressor,
 }
 
 /// Posed vertices and joints of B bodies.
@@ -41,42 +55,57 @@ pub struct BatchOutput<T> {
     pub joints: Vec<T>,
 }
 
+/// Per-body joint transforms G'_k in the form the skinning needs, (B, K).
+enum Transforms<T> {
+    /// [R | t] padded to 16.
+    Lbs(Vec<[T; 16]>),
+    Dqbs(Vec<DualQuat<T>>),
+}
+
 impl<'a, T: Real> BatchModel<'a, T> {
     /// Converts and re-lays-out the model's matrices (done once, reused for every batch).
     pub fn new(model: &'a Model) -> Self {
         let n = model.num_vertices();
-        let k = model.num_joints();
-        let nb = model.num_betas;
-        let npf = model.num_pose_features();
-        let rows = 3 * n;
-        let row_of = |r: usize| (r % 3) * n + r / 3; // vertex-major row 3v+c -> coordinate-major
-        let mut template = vec![T::zero_impl(); rows];
-        for (r, &x) in model.v_template.as_flattened().iter().enumerate() {
-            template[row_of(r)] = T::from_f64(x);
-        }
+        let (nb, npf) = (model.num_betas, model.num_pose_features());
         let cols = nb + npf;
-        let mut blend = vec![T::zero_impl(); rows * cols];
-        for r in 0..rows {
-            let dst = row_of(r);
-            for b in 0..nb {
-                blend[b * rows + dst] = T::from_f64(model.shapedirs[r * nb + b]);
-            }
-            for p in 0..npf {
-                blend[(nb + p) * rows + dst] = T::from_f64(model.posedirs[r * npf + p]);
+        let mut template = vec![T::zero_impl(); 3 * n];
+        let mut blend = vec![T::zero_impl(); 3 * n * cols];
+        for v0 in (0..n).step_by(CHUNK) {
+            let len = CHUNK.min(n - v0);
+            let block = &mut blend[3 * v0 * cols..][..3 * len * cols];
+            for v in 0..len {
+                for c in 0..3 {
+                    let (src, dst) = (3 * (v0 + v) + c, c * len + v);
+                    template[3 * v0 + dst] = T::from_f64(model.v_template[v0 + v][c]);
+                    for b in 0..nb {
+                        block[b * 3 * len + dst] = T::from_f64(model.shapedirs[src * nb + b]);
+                    }
+                    for p in 0..npf {
+                        block[(nb + p) * 3 * len + dst] =
+                            T::from_f64(model.posedirs[src * npf + p]);
+                    }
+                }
             }
         }
-        let mut weights = vec![T::zero_impl(); n * k];
+        let influences = Influences::from_dense(&model.weights, model.num_joints());
+        let slots = (0..n).map(|v| influences.of(v).len()).max().unwrap_or(0);
+        let mut slot_joints = vec![0; slots * n];
+        let mut slot_weights = vec![T::zero_impl(); slots * n];
         for v in 0..n {
-            for j in 0..k {
-                weights[j * n + v] = T::from_f64(model.weights[v * k + j]);
+            for (s, &(j, w)) in influences.of(v).iter().enumerate() {
+                slot_joints[slots * v + s] = j;
+                slot_weights[slots * v + s] = w;
             }
         }
         BatchModel {
             model,
             template,
             blend,
-            weights,
-            influences: Influences::from_dense(&model.weights, k),
+            influences,
+            slot_joints,
+            slot_weights,
+            slots,
+            joints: JointRegressor::new(model),
         }
     }
 
@@ -89,46 +118,91 @@ impl<'a, T: Real> BatchModel<'a, T> {
         trans: &[f64],
         skinning: Skinning,
     ) -> Result<BatchOutput<T>, SmplError> {
+        let mut out = BatchOutput {
+            vertices: Vec::new(),
+            joints: Vec::new(),
+        };
+        self.forward_into(betas, num_betas, poses, trans, skinning, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`forward`](Self::forward) into `out`, whose buffers are resized and reused (no page
+    /// faults on a repeated call of the same size).
+    pub fn forward_into(
+        &self,
+        betas: &[f64],
+        num_betas: usize,
+        poses: &[f64],
+        trans: &[f64],
+        skinning: Skinning,
+        out: &mut BatchOutput<T>,
+    ) -> Result<(), SmplError> {
         let m = self.model;
         let (n, k) = (m.num_vertices(), m.num_joints());
         let b = trans.len() / 3;
         self.check(betas, num_betas, poses, trans, b)?;
-        let mut vertices = vec![T::zero_impl(); b * 3 * n];
-        let mut joints = vec![T::zero_impl(); b * 3 * k];
-        let mut rest = vec![T::zero_impl(); BLOCK.min(b) * 3 * n];
-        let mut blended = vec![T::zero_impl(); BLOCK.min(b) * 12 * n];
-        for start in (0..b).step_by(BLOCK) {
-            let c = BLOCK.min(b - start);
-            let rigs: Vec<Rig> = (start..start + c)
-                .into_par_iter()
-                .map(|i| {
-                    let beta = &betas[i * num_betas..(i + 1) * num_betas];
-                    Rig::new(m, m.rest_joints(beta), &poses[i * 3 * k..(i + 1) * 3 * k])
-                })
-                .collect();
-            for (i, rig) in rigs.iter().enumerate() {
-                for (j, p) in rig.world_trans.iter().enumerate() {
-                    for d in 0..3 {
-                        joints[((start + i) * k + j) * 3 + d] =
-                            T::from_f64(p[d] + trans[(start + i) * 3 + d]);
-                    }
+        out.vertices.resize(b * 3 * n, T::zero_impl());
+        out.joints.resize(b * 3 * k, T::zero_impl());
+        if b == 0 || n == 0 {
+            return Ok(());
+        }
+        let rigs: Vec<Rig> = (0..b)
+            .into_par_iter()
+            .map(|i| {
+                let beta = &betas[i * num_betas..(i + 1) * num_betas];
+                Rig::new(
+                    m,
+                    self.joints.joints(beta),
+                    &poses[i * 3 * k..(i + 1) * 3 * k],
+                )
+            })
+            .collect();
+        for ((joints, rig), t) in out
+            .joints
+            .chunks_exact_mut(3 * k)
+            .zip(&rigs)
+            .zip(trans.chunks(3))
+        {
+            for (dst, p) in joints.chunks_exact_mut(3).zip(&rig.world_trans) {
+                for d in 0..3 {
+                    dst[d] = T::from_f64(p[d] + t[d]);
                 }
             }
-            let rest = &mut rest[..c * 3 * n];
-            self.rest_meshes(
-                &rigs,
-                &betas[start * num_betas..(start + c) * num_betas],
-                num_betas,
-                rest,
-            );
-            let out = &mut vertices[start * 3 * n..(start + c) * 3 * n];
-            let tr = &trans[start * 3..(start + c) * 3];
-            match skinning {
-                Skinning::Lbs => self.lbs(&rigs, rest, &mut blended[..c * 12 * n], tr, out),
-                Skinning::Dqbs => self.dqbs(&rigs, rest, tr, out),
+        }
+        let coef = self.coefficients(&rigs, betas, num_betas);
+        let transforms = match skinning {
+            Skinning::Lbs => Transforms::Lbs(
+                rigs.par_iter()
+                    .flat_map_iter(|rig| rel_affines(rig).into_iter().map(padded))
+                    .collect(),
+            ),
+            Skinning::Dqbs => Transforms::Dqbs(
+                rigs.par_iter()
+                    .flat_map_iter(|rig| {
+                        rel_dual_quats(rig).into_iter().map(|q| q.map(T::from_f64))
+                    })
+                    .collect(),
+            ),
+        };
+        // pieces[c][i]: body i's vertices of chunk c, so each task owns its output disjointly.
+        let mut pieces: Vec<Vec<&mut [T]>> = (0..n.div_ceil(CHUNK))
+            .map(|_| Vec::with_capacity(b))
+            .collect();
+        for body in out.vertices.chunks_exact_mut(3 * n) {
+            for (c, piece) in body.chunks_mut(3 * CHUNK).enumerate() {
+                pieces[c].push(piece);
             }
         }
-        Ok(BatchOutput { vertices, joints })
+        let task = Task {
+            coef: &coef,
+            transforms: &transforms,
+            trans,
+        };
+        pieces.into_par_iter().enumerate().for_each_init(
+            || vec![T::zero_impl(); 3 * CHUNK * BODIES.min(b)],
+            |rest, (c, mut outs)| self.chunk(c, &task, rest, &mut outs),
+        );
+        Ok(())
     }
 
     fn check(
@@ -166,99 +240,140 @@ impl<'a, T: Real> BatchModel<'a, T> {
         check_finite("parameters", "trans", trans.iter())
     }
 
-    /// Coordinate-major rest meshes of a block: T̄ + [𝒮 | 𝒫][β; f], one GEMM.
-    fn rest_meshes(&self, rigs: &[Rig], betas: &[f64], nbu: usize, rest: &mut [T]) {
-        let m = self.model;
-        let rows = 3 * m.num_vertices();
-        let (nb, npf) = (m.num_betas, m.num_pose_features());
-        let c = rigs.len();
-        let mut coef = vec![T::zero_impl(); (nb + npf) * c];
-        for (i, rig) in rigs.iter().enumerate() {
-            let col = &mut coef[i * (nb + npf)..(i + 1) * (nb + npf)];
-            for (dst, &x) in col[..nbu].iter_mut().zip(&betas[i * nbu..(i + 1) * nbu]) {
-                *dst = T::from_f64(x);
-            }
-            for (dst, x) in col[nb..].iter_mut().zip(rig.pose_feature()) {
-                *dst = T::from_f64(x);
-            }
-        }
-        for col in rest.chunks_exact_mut(rows) {
-            col.copy_from_slice(&self.template);
-        }
-        faer::linalg::matmul::matmul(
-            MatMut::from_column_major_slice_mut(rest, rows, c),
-            Accum::Add,
-            MatRef::from_column_major_slice(&self.blend, rows, nb + npf),
-            MatRef::from_column_major_slice(&coef, nb + npf, c),
-            T::one_impl(),
-            Par::rayon(0),
-        );
-    }
-
-    /// LBS: blended (N, 12c) = 𝒲 · [G'], then per vertex [R|t]·p + trans.
-    fn lbs(&self, rigs: &[Rig], rest: &[T], blended: &mut [T], trans: &[f64], out: &mut [T]) {
-        let (n, k) = (self.model.num_vertices(), self.model.num_joints());
-        let c = rigs.len();
-        let mut g = vec![T::zero_impl(); k * 12 * c];
-        for (i, rig) in rigs.iter().enumerate() {
-            for (j, a) in rel_affines(rig).iter().enumerate() {
-                for (e, &x) in a.iter().enumerate() {
-                    g[(12 * i + e) * k + j] = T::from_f64(x);
+    /// Blend coefficients [β; R(θ) − R(θ*)] of every body, (nb + npf, B) column-major.
+    fn coefficients(&self, rigs: &[Rig], betas: &[f64], nbu: usize) -> Vec<T> {
+        let cols = self.model.num_betas + self.model.num_pose_features();
+        let mut coef = vec![T::zero_impl(); cols * rigs.len()];
+        coef.par_chunks_exact_mut(cols)
+            .zip(rigs)
+            .enumerate()
+            .for_each(|(i, (col, rig))| {
+                let (beta, feat) = col.split_at_mut(self.model.num_betas);
+                for (dst, &x) in beta.iter_mut().zip(&betas[i * nbu..(i + 1) * nbu]) {
+                    *dst = T::from_f64(x);
                 }
-            }
-        }
-        faer::linalg::matmul::matmul(
-            MatMut::from_column_major_slice_mut(blended, n, 12 * c),
-            Accum::Replace,
-            MatRef::from_column_major_slice(&self.weights, n, k),
-            MatRef::from_column_major_slice(&g, k, 12 * c),
-            T::one_impl(),
-            Par::rayon(0),
-        );
-        out.par_chunks_mut(3 * n)
-            .zip(rest.par_chunks(3 * n))
-            .zip(blended.par_chunks(12 * n))
-            .zip(trans.par_chunks(3))
-            .for_each(|(((out, p), m), t)| {
-                apply_blended(n, m, p, [t[0], t[1], t[2]].map(T::from_f64), out)
+                for (dst, x) in feat.iter_mut().zip(rig.pose_feature()) {
+                    *dst = T::from_f64(x);
+                }
             });
+        coef
     }
 
-    /// DQBS per vertex over the sparse influences.
-    fn dqbs(&self, rigs: &[Rig], rest: &[T], trans: &[f64], out: &mut [T]) {
-        let n = self.model.num_vertices();
-        out.par_chunks_mut(3 * n)
-            .zip(rest.par_chunks(3 * n))
-            .zip(rigs.par_iter())
-            .zip(trans.par_chunks(3))
-            .for_each(|(((out, p), rig), t)| {
-                let dq: Vec<dqbs::DualQuat<T>> = rel_dual_quats(rig)
-                    .iter()
-                    .map(|q| q.map(T::from_f64))
-                    .collect();
-                for v in 0..n {
-                    let q = dqbs::skin_vertex(
-                        self.influences.of(v),
-                        &dq,
-                        [p[v], p[n + v], p[2 * n + v]],
-                    );
-                    for d in 0..3 {
-                        out[3 * v + d] = q[d] + T::from_f64(t[d]);
+    /// Rest meshes and skinning of vertex chunk `c` for all bodies, `BODIES` at a time.
+    fn chunk(&self, c: usize, task: &Task<T>, rest: &mut [T], outs: &mut [&mut [T]]) {
+        let m = self.model;
+        let (n, k) = (m.num_vertices(), m.num_joints());
+        let cols = m.num_betas + m.num_pose_features();
+        let v0 = c * CHUNK;
+        let len = CHUNK.min(n - v0);
+        let rows = 3 * len;
+        let blend = MatRef::from_column_major_slice(
+            &self.blend[3 * v0 * cols..][..rows * cols],
+            rows,
+            cols,
+        );
+        let template = &self.template[3 * v0..][..rows];
+        for (blk, outs) in outs.chunks_mut(BODIES).enumerate() {
+            let first = blk * BODIES;
+            let nbody = outs.len();
+            // rest: (rows, nbody) column-major, each body's chunk mesh contiguous.
+            let rest = &mut rest[..rows * nbody];
+            for col in rest.chunks_exact_mut(rows) {
+                col.copy_from_slice(template);
+            }
+            faer::linalg::matmul::matmul(
+                MatMut::from_column_major_slice_mut(rest, rows, nbody),
+                Accum::Add,
+                blend,
+                MatRef::from_column_major_slice(
+                    &task.coef[first * cols..][..cols * nbody],
+                    cols,
+                    nbody,
+                ),
+                T::one_impl(),
+                Par::Seq,
+            );
+            for (i, (out, p)) in outs.iter_mut().zip(rest.chunks_exact(rows)).enumerate() {
+                let body = first + i;
+                let t = [0, 1, 2].map(|d| T::from_f64(task.trans[3 * body + d]));
+                let (px, rest) = p.split_at(len);
+                let (py, pz) = rest.split_at(len);
+                match task.transforms {
+                    Transforms::Lbs(g) => Arch::new().dispatch(LbsChunk {
+                        joints: &self.slot_joints[self.slots * v0..][..self.slots * len],
+                        weights: &self.slot_weights[self.slots * v0..][..self.slots * len],
+                        g: &g[body * k..(body + 1) * k],
+                        p: [px, py, pz],
+                        t,
+                        out,
+                    }),
+                    Transforms::Dqbs(dq) => {
+                        let dq = &dq[body * k..(body + 1) * k];
+                        for (v, o) in out.chunks_exact_mut(3).enumerate() {
+                            let p = [px[v], py[v], pz[v]];
+                            let q = dqbs::skin_vertex(self.influences.of(v0 + v), dq, p);
+                            for d in 0..3 {
+                                o[d] = q[d] + t[d];
+                            }
+                        }
                     }
                 }
-            });
+            }
+        }
     }
 }
 
-/// out[v] = M_v · p_v + t for coordinate-major p (3N) and column-major blended matrices M (N, 12).
-fn apply_blended<T: Real>(n: usize, m: &[T], p: &[T], t: [T; 3], out: &mut [T]) {
-    let (px, rest) = p.split_at(n);
-    let (py, pz) = rest.split_at(n);
-    let col = |e: usize| &m[e * n..(e + 1) * n];
-    for (d, t) in t.into_iter().enumerate() {
-        let (a, b, c, o) = (col(4 * d), col(4 * d + 1), col(4 * d + 2), col(4 * d + 3));
-        for v in 0..n {
-            out[3 * v + d] = a[v] * px[v] + b[v] * py[v] + c[v] * pz[v] + o[v] + t;
+/// What every chunk task reads.
+struct Task<'a, T> {
+    coef: &'a [T],
+    transforms: &'a Transforms<T>,
+    trans: &'a [f64],
+}
+
+/// [R | t] padded to 16 lanes, in T.
+fn padded<T: Real>(a: Affine<f64>) -> [T; 16] {
+    core::array::from_fn(|e| T::from_f64(if e < 12 { a[e] } else { 0.0 }))
+}
+
+/// LBS of one body's chunk: per vertex, the blended matrix Σ_s w_s G'_{j_s} over its influence
+/// slots (16-wide rows: whole SIMD multiply-adds per slot), applied to the rest position.
+struct LbsChunk<'a, T> {
+    /// Per vertex `slots` (joint, weight) pairs, vertex-major.
+    joints: &'a [u32],
+    weights: &'a [T],
+    /// G'_k as [R | t] row-major padded to 16, K.
+    g: &'a [[T; 16]],
+    /// Rest positions x, y, z of the chunk's vertices.
+    p: [&'a [T]; 3],
+    t: [T; 3],
+    /// Posed vertices, (len, 3).
+    out: &'a mut [T],
+}
+
+impl<T: Real> WithSimd for LbsChunk<'_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) {
+        let [px, py, pz] = self.p;
+        let slots = self.joints.len() / px.len();
+        let pairs = self
+            .joints
+            .chunks_exact(slots)
+            .zip(self.weights.chunks_exact(slots));
+        for (v, (o, (js, ws))) in self.out.chunks_exact_mut(3).zip(pairs).enumerate() {
+            let mut m = [T::zero_impl(); 16];
+            for (&j, &w) in js.iter().zip(ws) {
+                let g = &self.g[j as usize];
+                for e in 0..16 {
+                    m[e] = w.mul_add(g[e], m[e]);
+                }
+            }
+            let (x, y, z) = (px[v], py[v], pz[v]);
+            for r in 0..3 {
+                let row = &m[4 * r..4 * r + 4];
+                o[r] = row[0].mul_add(x, row[1].mul_add(y, row[2].mul_add(z, row[3] + self.t[r])));
+            }
         }
     }
 }

@@ -4,7 +4,7 @@ use crate::blend::BlendData;
 use crate::dqbs::{self, DualQuat};
 use crate::error::SmplError;
 use crate::influences::Influences;
-use crate::kinematics::Rig;
+use crate::kinematics::{JointRegressor, Rig};
 use crate::lbs::{self, Affine};
 use crate::model::{check_finite, Model};
 
@@ -139,25 +139,9 @@ impl Model {
         check_finite("parameters", "trans", trans.iter())
     }
 
-    /// Rest joints J(β) = 𝒥(T̄ + 𝒮β) (eq 5.10), touching only the regressor's vertices.
+    /// Rest joints J(β) = 𝒥(T̄ + 𝒮β) (eq 5.10).
     pub fn rest_joints(&self, betas: &[f64]) -> Vec<[f64; 3]> {
-        let nb = self.num_betas;
-        self.j_regressor
-            .iter()
-            .map(|row| {
-                let mut j = [0.0; 3];
-                for &(v, w) in row {
-                    let v = v as usize;
-                    for (c, jc) in j.iter_mut().enumerate() {
-                        let s = &self.shapedirs[(3 * v + c) * nb..][..betas.len()];
-                        let shaped = self.v_template[v][c]
-                            + s.iter().zip(betas).map(|(a, b)| a * b).sum::<f64>();
-                        *jc += w * shaped;
-                    }
-                }
-                j
-            })
-            .collect()
+        JointRegressor::new(self).joints(betas)
     }
 
     /// Skeleton state at (β, θ); parameters must already be checked.

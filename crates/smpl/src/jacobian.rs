@@ -6,22 +6,41 @@
 //! (Σ_{k ∈ sub(j)} w_ik) g_j) + M_i 𝒫_i ∂R_j/∂θ_jc, with g_j the posed joint and M_i = Σ w_ik R_k.
 //! Shape moves both p_i (by 𝒮_i) and the joints (by 𝒥𝒮), hence the a_k.
 
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 use rayon::prelude::*;
 
 use crate::error::SmplError;
 use crate::forward::{rel_affines, Output};
-use crate::kinematics::{cross, left_jacobian, mat_mul, mat_vec, skew, sub, Mat3};
+use crate::kinematics::{
+    cross, left_jacobian, mat_mul, mat_vec, skew, sub, JointRegressor, Mat3, Rig,
+};
 use crate::lbs::{self, Affine};
 use crate::model::Model;
+
+/// Vertices per rayon task.
+const CHUNK: usize = 64;
 
 /// Per-body quantities shared by all vertex rows of the Jacobian.
 struct JointRates {
     /// ω_jc world-frame rotation rates, K×3.
     omega: Vec<[[f64; 3]; 3]>,
-    /// ∂R_j/∂θ_jc flattened row-major, K×3 (index 0 unused: the root has no pose blend shapes).
-    d_local: Vec<[[f64; 9]; 3]>,
+    /// ∂vec(R_j)/∂θ_j of the non-root joints, (K−1): row e holds element e of ∂R_j/∂θ_jc for
+    /// c = 0, 1, 2 and a zero, so a vertex's 9 pose blend shapes of joint j map to its 3 pose
+    /// columns with one 4-wide multiply-add each.
+    d_pose: Vec<[[f64; 4]; 9]>,
     /// ∂a_k/∂β_b, K×nb.
     d_trans_beta: Vec<Vec<[f64; 3]>>,
+}
+
+/// Everything a vertex's rows read.
+struct Body<'a> {
+    model: &'a Model,
+    betas: &'a [f64],
+    feats: &'a [f64],
+    trans: [f64; 3],
+    rig: &'a Rig,
+    g: &'a [Affine<f64>],
+    rates: &'a JointRates,
 }
 
 impl Model {
@@ -38,6 +57,22 @@ impl Model {
         trans: [f64; 3],
         vertices: Option<&[u32]>,
     ) -> Result<(Output, Vec<f64>), SmplError> {
+        let mut jac = Vec::new();
+        let out = self.forward_jacobian_into(betas, pose, trans, vertices, &mut jac)?;
+        Ok((out, jac))
+    }
+
+    /// [`forward_jacobian`](Self::forward_jacobian) into `jac`, which is resized and every
+    /// entry overwritten: a caller that keeps it between calls pays no allocation or page
+    /// faults for the (3N × 85 f64 = 14 MB for SMPL) matrix.
+    pub fn forward_jacobian_into(
+        &self,
+        betas: &[f64],
+        pose: &[f64],
+        trans: [f64; 3],
+        vertices: Option<&[u32]>,
+        jac: &mut Vec<f64>,
+    ) -> Result<Output, SmplError> {
         self.check_params(betas, pose, &trans)?;
         let n = self.num_vertices();
         if let Some(&bad) = vertices.and_then(|s| s.iter().find(|&&v| v as usize >= n)) {
@@ -61,44 +96,48 @@ impl Model {
         let feats = rig.pose_feature();
         let g = rel_affines(&rig);
         let rates = self.joint_rates(&rig, betas, pose);
-        let data = self.blend_data();
-
-        let mut jac = vec![0.0; 3 * sel.len() * ncols];
+        let body = Body {
+            model: self,
+            betas,
+            feats: &feats,
+            trans,
+            rig: &rig,
+            g: &g,
+            rates: &rates,
+        };
+        jac.resize(3 * sel.len() * ncols, 0.0);
         let mut rest = vec![[0.0; 3]; sel.len()];
         let mut posed = vec![[0.0; 3]; sel.len()];
-        jac.par_chunks_mut(3 * ncols)
-            .zip(rest.par_iter_mut())
-            .zip(posed.par_iter_mut())
-            .zip(sel.par_iter())
-            .with_min_len(64)
+        jac.par_chunks_mut(3 * ncols * CHUNK)
+            .zip(rest.par_chunks_mut(CHUNK))
+            .zip(posed.par_chunks_mut(CHUNK))
+            .zip(sel.par_chunks(CHUNK))
             .for_each_init(
-                || (vec![[0.0; 3]; k], vec![0.0; k]),
-                |(sub_p, sub_w), (((rows, rest), posed), &v)| {
-                    let v = v as usize;
-                    *rest = data.rest_vertex(v, betas, &feats);
-                    *posed = self.vertex_rows(
-                        v,
-                        *rest,
-                        betas,
-                        trans,
-                        &rig.world_trans,
-                        &g,
-                        &rates,
-                        sub_p,
-                        sub_w,
+                || Scratch {
+                    influences: Vec::with_capacity(k),
+                    sub_p: vec![[0.0; 3]; k],
+                    sub_w: vec![0.0; k],
+                },
+                |scratch, (((rows, rest), posed), sel)| {
+                    Arch::new().dispatch(Rows {
+                        body: &body,
+                        sel,
                         rows,
-                    );
+                        rest,
+                        posed,
+                        scratch,
+                    })
                 },
             );
-        Ok((self.output(&rig, trans, posed, rest), jac))
+        Ok(self.output(&rig, trans, posed, rest))
     }
 
     /// ω, ∂R/∂θ and ∂a/∂β of every joint.
-    fn joint_rates(&self, rig: &crate::kinematics::Rig, betas: &[f64], pose: &[f64]) -> JointRates {
+    fn joint_rates(&self, rig: &Rig, betas: &[f64], pose: &[f64]) -> JointRates {
         let k = self.num_joints();
         let nb = betas.len();
         let mut omega = Vec::with_capacity(k);
-        let mut d_local = Vec::with_capacity(k);
+        let mut d_pose = Vec::with_capacity(k.saturating_sub(1));
         for j in 0..k {
             let jl = left_jacobian([pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]]);
             let parent_rot: Mat3 = match self.parents[j] {
@@ -106,165 +145,238 @@ impl Model {
                 None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             };
             let mut om = [[0.0; 3]; 3];
-            let mut dl = [[0.0; 9]; 3];
+            let mut dp = [[0.0; 4]; 9];
             for c in 0..3 {
                 let u = [jl[0][c], jl[1][c], jl[2][c]];
                 om[c] = mat_vec(&parent_rot, u);
                 let d = mat_mul(&skew(u), &rig.local[j]);
-                dl[c] = [
-                    d[0][0], d[0][1], d[0][2], d[1][0], d[1][1], d[1][2], d[2][0], d[2][1], d[2][2],
-                ];
+                for (e, row) in dp.iter_mut().enumerate() {
+                    row[c] = d[e / 3][e % 3];
+                }
             }
             omega.push(om);
-            d_local.push(dl);
+            if j > 0 {
+                d_pose.push(dp);
+            }
         }
-        // ∂J_k/∂β_b = Σ_v 𝒥_kv 𝒮_v,b, then chain through the tree like the joints themselves.
-        let d_joint: Vec<Vec<[f64; 3]>> = self
-            .j_regressor
-            .iter()
-            .map(|row| {
-                (0..nb)
-                    .map(|b| {
-                        let mut d = [0.0; 3];
-                        for &(v, w) in row {
-                            for (c, dc) in d.iter_mut().enumerate() {
-                                *dc +=
-                                    w * self.shapedirs[(3 * v as usize + c) * self.num_betas + b];
-                            }
-                        }
-                        d
-                    })
-                    .collect()
-            })
-            .collect();
+        // ∂J_k/∂β_b = (𝒥𝒮)_kb, then chained through the tree like the joints themselves.
+        let regressor = JointRegressor::new(self);
+        let d_joint = |j: usize, b: usize| -> [f64; 3] {
+            core::array::from_fn(|c| regressor.shapedirs[(3 * j + c) * self.num_betas + b])
+        };
         let mut d_world: Vec<Vec<[f64; 3]>> = Vec::with_capacity(k);
         for j in 0..k {
-            let dw = match self.parents[j] {
-                None => d_joint[j].clone(),
-                Some(p) => (0..nb)
-                    .map(|b| {
-                        let r = mat_vec(&rig.world_rot[p], sub(d_joint[j][b], d_joint[p][b]));
+            let dw = (0..nb)
+                .map(|b| match self.parents[j] {
+                    None => d_joint(j, b),
+                    Some(p) => {
+                        let r = mat_vec(&rig.world_rot[p], sub(d_joint(j, b), d_joint(p, b)));
                         crate::kinematics::add(r, d_world[p][b])
-                    })
-                    .collect(),
-            };
+                    }
+                })
+                .collect();
             d_world.push(dw);
         }
         let d_trans_beta = (0..k)
             .map(|j| {
                 (0..nb)
-                    .map(|b| sub(d_world[j][b], mat_vec(&rig.world_rot[j], d_joint[j][b])))
+                    .map(|b| sub(d_world[j][b], mat_vec(&rig.world_rot[j], d_joint(j, b))))
                     .collect()
             })
             .collect();
         JointRates {
             omega,
-            d_local,
+            d_pose,
             d_trans_beta,
         }
     }
+}
+
+/// Per-task buffers, reused across its vertices.
+struct Scratch {
+    /// The nonzero (joint, weight) pairs of the current vertex.
+    influences: Vec<(usize, f64)>,
+    /// Subtree sums Σ_{k ∈ sub(j)} w_k G'_k p and Σ_{k ∈ sub(j)} w_k, K.
+    sub_p: Vec<[f64; 3]>,
+    sub_w: Vec<f64>,
+}
+
+/// The Jacobian rows, rest and posed positions of a run of selected vertices (compiled for the
+/// CPU's SIMD level, so the multiply-adds over the pose blend shapes vectorise).
+struct Rows<'a, 'b> {
+    body: &'a Body<'a>,
+    sel: &'b [u32],
+    rows: &'b mut [f64],
+    rest: &'b mut [[f64; 3]],
+    posed: &'b mut [[f64; 3]],
+    scratch: &'b mut Scratch,
+}
+
+impl WithSimd for Rows<'_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) {
+        let ncols = self.rows.len() / (3 * self.sel.len());
+        for (((rows, rest), posed), &v) in self
+            .rows
+            .chunks_exact_mut(3 * ncols)
+            .zip(self.rest.iter_mut())
+            .zip(self.posed.iter_mut())
+            .zip(self.sel)
+        {
+            *rest = self.body.rest_vertex(v as usize);
+            *posed = self.body.vertex_rows(v as usize, *rest, self.scratch, rows);
+        }
+    }
+}
+
+impl Body<'_> {
+    /// T̄_v + 𝒮_v β + 𝒫_v f.
+    #[inline(always)]
+    fn rest_vertex(&self, v: usize) -> [f64; 3] {
+        let m = self.model;
+        let (nb, npf) = (m.num_betas, m.num_pose_features());
+        let mut p = m.v_template[v];
+        for (c, pc) in p.iter_mut().enumerate() {
+            let row = 3 * v + c;
+            *pc += dot(&m.shapedirs[row * nb..][..self.betas.len()], self.betas)
+                + dot(&m.posedirs[row * npf..][..npf], self.feats);
+        }
+        p
+    }
 
     /// Fills the 3 Jacobian rows of vertex `v` (rest position `p`) and returns its posed position.
-    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn vertex_rows(
         &self,
         v: usize,
         p: [f64; 3],
-        betas: &[f64],
-        trans: [f64; 3],
-        posed_joints: &[[f64; 3]],
-        g: &[Affine<f64>],
-        rates: &JointRates,
-        sub_p: &mut [[f64; 3]],
-        sub_w: &mut [f64],
+        scratch: &mut Scratch,
         rows: &mut [f64],
     ) -> [f64; 3] {
-        let k = self.num_joints();
-        let nb = betas.len();
+        let m = self.model;
+        let k = m.num_joints();
+        let nb = self.betas.len();
         let ncols = nb + 3 * k + 3;
-        let npf = self.num_pose_features();
-        let wrow = &self.weights[v * k..(v + 1) * k];
-        // Subtree sums of w_ik G'_k p and w_ik, leaves to root.
-        for j in 0..k {
-            sub_w[j] = wrow[j];
-            sub_p[j] = if wrow[j] != 0.0 {
-                lbs::apply(&g[j], p).map(|x| x * wrow[j])
-            } else {
-                [0.0; 3]
-            };
-        }
+        let npf = m.num_pose_features();
+        let (g, rates) = (self.g, self.rates);
+        let Scratch {
+            influences,
+            sub_p,
+            sub_w,
+        } = scratch;
+        influences.clear();
+        influences.extend(
+            m.weights[v * k..(v + 1) * k]
+                .iter()
+                .enumerate()
+                .filter(|(_, &w)| w != 0.0)
+                .map(|(j, &w)| (j, w)),
+        );
+        // Blended [R | t] and subtree sums of w_k G'_k p and w_k along each influence's chain.
+        sub_p.fill([0.0; 3]);
+        sub_w.fill(0.0);
         let mut blended: Affine<f64> = [0.0; 12];
-        for j in 0..k {
-            if wrow[j] != 0.0 {
-                for (m, &gj) in blended.iter_mut().zip(&g[j]) {
-                    *m += wrow[j] * gj;
+        for &(j, w) in influences.iter() {
+            for (b, &gj) in blended.iter_mut().zip(&g[j]) {
+                *b += w * gj;
+            }
+            let h = lbs::apply(&g[j], p).map(|x| x * w);
+            let mut a = Some(j);
+            while let Some(i) = a {
+                sub_w[i] += w;
+                for (s, hc) in sub_p[i].iter_mut().zip(h) {
+                    *s += hc;
                 }
+                a = m.parents[i];
             }
         }
         let posed = lbs::apply(&blended, p);
-        for j in (1..k).rev() {
-            if let Some(par) = self.parents[j] {
-                sub_w[par] += sub_w[j];
-                let child = sub_p[j];
-                for (a, b) in sub_p[par].iter_mut().zip(child) {
-                    *a += b;
-                }
-            }
-        }
-        let m = |x: [f64; 3]| {
+        let rot = |x: [f64; 3]| -> [f64; 3] {
+            let b = &blended;
             [
-                blended[0] * x[0] + blended[1] * x[1] + blended[2] * x[2],
-                blended[4] * x[0] + blended[5] * x[1] + blended[6] * x[2],
-                blended[8] * x[0] + blended[9] * x[1] + blended[10] * x[2],
+                b[0] * x[0] + b[1] * x[1] + b[2] * x[2],
+                b[4] * x[0] + b[5] * x[1] + b[6] * x[2],
+                b[8] * x[0] + b[9] * x[1] + b[10] * x[2],
             ]
         };
         // Shape columns.
         for b in 0..nb {
-            let s = core::array::from_fn(|c| self.shapedirs[(3 * v + c) * self.num_betas + b]);
-            let mut d = m(s);
-            for (j, &w) in wrow.iter().enumerate() {
-                if w != 0.0 {
-                    for (dc, r) in d.iter_mut().zip(&rates.d_trans_beta[j][b]) {
-                        *dc += w * r;
-                    }
+            let sd = |c: usize| m.shapedirs[(3 * v + c) * m.num_betas + b];
+            let s = [sd(0), sd(1), sd(2)];
+            let mut d = rot(s);
+            for &(j, w) in influences.iter() {
+                for (dc, r) in d.iter_mut().zip(&rates.d_trans_beta[j][b]) {
+                    *dc += w * r;
                 }
             }
             for c in 0..3 {
                 rows[c * ncols + b] = d[c];
             }
         }
-        // Pose columns.
+        // Pose columns: rotation of the subtree about joint j, plus M_v 𝒫_v ∂R_j/∂θ_j.
         for j in 0..k {
-            let arm = sub(sub_p[j], posed_joints[j].map(|x| x * sub_w[j]));
-            let mut q = [[0.0; 3]; 3]; // q[c] = 𝒫_i ∂R_j/∂θ_jc (rest offset rate)
+            let mut col = [[0.0; 3]; 3]; // col[c][r]
+            if sub_w[j] != 0.0 {
+                let arm = sub(sub_p[j], self.rig.world_trans[j].map(|x| x * sub_w[j]));
+                for (c, cc) in col.iter_mut().enumerate() {
+                    *cc = cross(rates.omega[j][c], arm);
+                }
+            }
             if j > 0 && npf > 0 {
-                for r in 0..3 {
-                    let pd = &self.posedirs[(3 * v + r) * npf + 9 * (j - 1)..][..9];
-                    for (c, qc) in q.iter_mut().enumerate() {
-                        qc[r] = pd
-                            .iter()
-                            .zip(&rates.d_local[j][c])
-                            .map(|(a, b)| a * b)
-                            .sum();
+                let d = &rates.d_pose[j - 1];
+                let mut q = [[0.0; 4]; 3]; // q[r][c] = Σ_e 𝒫[3v + r, 9(j − 1) + e] d[e][c]
+                for (r, qr) in q.iter_mut().enumerate() {
+                    let pd = &m.posedirs[(3 * v + r) * npf + 9 * (j - 1)..][..9];
+                    for (&x, de) in pd.iter().zip(d) {
+                        for c in 0..4 {
+                            qr[c] = x.mul_add(de[c], qr[c]);
+                        }
+                    }
+                }
+                for (c, cc) in col.iter_mut().enumerate() {
+                    let corr = rot([q[0][c], q[1][c], q[2][c]]);
+                    for r in 0..3 {
+                        cc[r] += corr[r];
                     }
                 }
             }
-            for c in 0..3 {
-                let rot = cross(rates.omega[j][c], arm);
-                let corr = m(q[c]);
+            for (c, cc) in col.iter().enumerate() {
                 for r in 0..3 {
-                    rows[r * ncols + nb + 3 * j + c] = rot[r] + corr[r];
+                    rows[r * ncols + nb + 3 * j + c] = cc[r];
                 }
             }
         }
         // Translation columns.
-        for c in 0..3 {
-            rows[c * ncols + nb + 3 * k + c] = 1.0;
+        for r in 0..3 {
+            for c in 0..3 {
+                rows[r * ncols + nb + 3 * k + c] = if r == c { 1.0 } else { 0.0 };
+            }
         }
         [
-            posed[0] + trans[0],
-            posed[1] + trans[1],
-            posed[2] + trans[2],
+            posed[0] + self.trans[0],
+            posed[1] + self.trans[1],
+            posed[2] + self.trans[2],
         ]
     }
+}
+
+/// Dot product with four partial sums (so it vectorises).
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ac
+        .remainder()
+        .iter()
+        .zip(bc.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ac.zip(bc) {
+        for i in 0..4 {
+            acc[i] = x[i].mul_add(y[i], acc[i]);
+        }
+    }
+    acc.iter().sum::<f64>() + tail
 }

@@ -81,6 +81,60 @@ impl Rig {
     }
 }
 
+/// The joint regressor pre-applied to the template and the shape blend shapes, so that
+/// J(β) = 𝒥T̄ + (𝒥𝒮)β (eq 5.10) costs O(K·|β|) per body.
+#[derive(Debug, Clone)]
+pub struct JointRegressor {
+    /// 𝒥T̄, K.
+    pub template: Vec<[f64; 3]>,
+    /// ∂J/∂β = 𝒥𝒮, (3K, nb) row-major: `[(3k + c) * nb + b]`.
+    pub shapedirs: Vec<f64>,
+    num_betas: usize,
+}
+
+impl JointRegressor {
+    /// Applies the model's sparse regressor to T̄ and to every shape direction.
+    pub fn new(model: &Model) -> Self {
+        let nb = model.num_betas;
+        let k = model.num_joints();
+        let mut template = vec![[0.0; 3]; k];
+        let mut shapedirs = vec![0.0; 3 * k * nb];
+        for (j, row) in model.j_regressor.iter().enumerate() {
+            for &(v, w) in row {
+                let v = v as usize;
+                for c in 0..3 {
+                    template[j][c] += w * model.v_template[v][c];
+                    let src = &model.shapedirs[(3 * v + c) * nb..][..nb];
+                    let dst = &mut shapedirs[(3 * j + c) * nb..][..nb];
+                    for (d, &s) in dst.iter_mut().zip(src) {
+                        *d += w * s;
+                    }
+                }
+            }
+        }
+        JointRegressor {
+            template,
+            shapedirs,
+            num_betas: nb,
+        }
+    }
+
+    /// Rest joints J(β) for `betas` (≤ num_betas values, missing ones are 0).
+    pub fn joints(&self, betas: &[f64]) -> Vec<[f64; 3]> {
+        let nb = self.num_betas;
+        self.template
+            .iter()
+            .enumerate()
+            .map(|(j, t)| {
+                core::array::from_fn(|c| {
+                    let s = &self.shapedirs[(3 * j + c) * nb..][..betas.len()];
+                    t[c] + s.iter().zip(betas).map(|(a, b)| a * b).sum::<f64>()
+                })
+            })
+            .collect()
+    }
+}
+
 /// Rodrigues' formula (eq 5.1): rotation matrix of an axis-angle vector.
 pub fn rodrigues(w: [f64; 3]) -> Mat3 {
     let theta2 = dot(w, w);
