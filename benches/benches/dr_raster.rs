@@ -51,7 +51,7 @@ fn bench(c: &mut Criterion) {
             };
             let id = format!("{}x{}", size[0], size[1]);
             group.bench_with_input(BenchmarkId::new("cpu", &id), &input, |b, i| {
-                b.iter(|| CpuRasterizer.rasterize(i).unwrap())
+                b.iter(|| CpuRasterizer::default().rasterize(i).unwrap())
             });
             if let Some(gpu) = &gpu {
                 group.bench_with_input(BenchmarkId::new("gpu", &id), &input, |b, i| {

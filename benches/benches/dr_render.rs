@@ -19,7 +19,7 @@ fn rasterizer(gpu: bool) -> Box<dyn Rasterizer + Send + Sync> {
     if gpu {
         Box::new(GpuRasterizer::new().expect("a wgpu adapter (lavapipe) for the GPU benches"))
     } else {
-        Box::new(CpuRasterizer)
+        Box::new(CpuRasterizer::default())
     }
 }
 

@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let rasterizer: Box<dyn Rasterizer + Send + Sync> = if args.iter().any(|a| a == "--gpu") {
         Box::new(GpuRasterizer::new()?)
     } else {
-        Box::new(CpuRasterizer)
+        Box::new(CpuRasterizer::default())
     };
     let t0 = std::time::Instant::now();
     let o = HelloWorld::default().run(rasterizer)?;

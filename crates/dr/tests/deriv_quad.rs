@@ -26,7 +26,10 @@ fn rotated(theta: f64) -> Vec<[f64; 3]> {
 
 #[test]
 fn in_plane_rotation_derivative_matches_finite_differences() {
-    let renderer = Renderer::new(vec![[0, 1, 2], [0, 2, 3]], Box::new(CpuRasterizer));
+    let renderer = Renderer::new(
+        vec![[0, 1, 2], [0, 2, 3]],
+        Box::new(CpuRasterizer::default()),
+    );
     let camera = Camera::pinhole(80.0, 64, 64);
     let attrs = Attributes::PerVertex {
         values: &COLORS,

@@ -59,7 +59,7 @@ fn fit(node: &dyn Node, v0: &[[f64; 3]], start: [f64; 3]) -> Vec<f64> {
 
 fn scene() -> (Vec<[f64; 3]>, Renderer, Camera) {
     let mesh = uv_sphere(12, 16);
-    let renderer = Renderer::new(mesh.faces, Box::new(CpuRasterizer));
+    let renderer = Renderer::new(mesh.faces, Box::new(CpuRasterizer::default()));
     let mut camera = Camera::pinhole(50.0, 48, 36);
     camera.t = [0.0, 0.0, 3.5];
     (mesh.verts, renderer, camera)

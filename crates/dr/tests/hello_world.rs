@@ -31,7 +31,7 @@ fn earth_fit_converges_from_an_offset_start() {
         max_iter: 40,
         ..Default::default()
     };
-    let o = cfg.run(Box::new(CpuRasterizer)).unwrap();
+    let o = cfg.run(Box::new(CpuRasterizer::default())).unwrap();
     let f = o.fitted;
     let (dt, dr) = (
         dist(&f.translation, &truth.translation),

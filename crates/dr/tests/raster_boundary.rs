@@ -6,7 +6,7 @@ use bodykit_dr::raster::{BLOCKED_DOWN, BLOCKED_LEFT, BLOCKED_RIGHT, BLOCKED_UP};
 use bodykit_dr::{CpuRasterizer, PixelClass, RasterBuffers, RasterInput, Rasterizer};
 
 fn raster(verts: &[[f32; 3]], faces: &[[u32; 3]], width: u32, height: u32) -> RasterBuffers {
-    CpuRasterizer
+    CpuRasterizer::default()
         .rasterize(&RasterInput {
             verts,
             faces,

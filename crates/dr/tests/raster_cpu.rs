@@ -6,7 +6,7 @@ use bodykit_dr::{CpuRasterizer, DrError, RasterBuffers, RasterInput, Rasterizer}
 use rand::{Rng, SeedableRng};
 
 fn raster(verts: &[[f32; 3]], faces: &[[u32; 3]], width: u32, height: u32) -> RasterBuffers {
-    CpuRasterizer
+    CpuRasterizer::default()
         .rasterize(&RasterInput {
             verts,
             faces,
@@ -180,7 +180,7 @@ fn bad_input_is_rejected_with_named_culprits() {
         width,
         height,
     };
-    let err = |i: RasterInput| CpuRasterizer.rasterize(&i).unwrap_err();
+    let err = |i: RasterInput| CpuRasterizer::default().rasterize(&i).unwrap_err();
 
     assert!(matches!(
         err(input(&[[0, 1, 2]], 0, 8)),
@@ -199,7 +199,7 @@ fn bad_input_is_rejected_with_named_culprits() {
 
     let finite = &verts[..3];
     let behind = [[1.0, 1.0, 1.0], [5.0, 1.0, 1.0], [1.0, 5.0, 0.0]];
-    let e = CpuRasterizer
+    let e = CpuRasterizer::default()
         .rasterize(&RasterInput {
             verts: &behind,
             faces: &[[0, 1, 2]],
@@ -218,7 +218,7 @@ fn bad_input_is_rejected_with_named_culprits() {
         ),
         "{e}"
     );
-    let e = CpuRasterizer
+    let e = CpuRasterizer::default()
         .rasterize(&RasterInput {
             verts: finite,
             faces: &[[0, 1, 7]],

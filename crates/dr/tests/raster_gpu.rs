@@ -79,7 +79,7 @@ fn check_scene(gpu: &GpuRasterizer, verts: &[[f32; 3]], faces: &[[u32; 3]], size
         height: size[1],
     };
     let (c, g) = (
-        CpuRasterizer.rasterize(&input).unwrap(),
+        CpuRasterizer::default().rasterize(&input).unwrap(),
         gpu.rasterize(&input).unwrap(),
     );
     let (tri, boundary, class) = compare(&c, &g);
@@ -150,7 +150,7 @@ fn integer_aligned_quads_agree_exactly_with_the_top_left_rule() {
         height: 10,
     };
     let (c, g) = (
-        CpuRasterizer.rasterize(&input).unwrap(),
+        CpuRasterizer::default().rasterize(&input).unwrap(),
         gpu.rasterize(&input).unwrap(),
     );
     assert_eq!(c.tri_id, g.tri_id);
@@ -239,7 +239,9 @@ fn gpu_rejects_bad_input_and_keeps_working() {
     let one = gpu.rasterize(&input(&[[0, 1, 2]], 8)).unwrap();
     assert_eq!(
         compare(
-            &CpuRasterizer.rasterize(&input(&[[0, 1, 2]], 8)).unwrap(),
+            &CpuRasterizer::default()
+                .rasterize(&input(&[[0, 1, 2]], 8))
+                .unwrap(),
             &one
         ),
         (0, 0, 0)

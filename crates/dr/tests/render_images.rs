@@ -9,7 +9,10 @@ use bodykit_dr::render::{
 use bodykit_dr::{gaussian_pyramid, Camera, CpuRasterizer, Image, Normalization};
 
 fn quad_renderer() -> Renderer {
-    Renderer::new(vec![[0, 1, 2], [0, 2, 3]], Box::new(CpuRasterizer))
+    Renderer::new(
+        vec![[0, 1, 2], [0, 2, 3]],
+        Box::new(CpuRasterizer::default()),
+    )
 }
 
 /// A fronto-parallel square at depth `z` covering ±`s` metres.

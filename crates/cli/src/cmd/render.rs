@@ -71,7 +71,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Skinning::Lbs,
     )?;
     let rasterizer: Box<dyn Rasterizer + Send + Sync> = match args.rasterizer.as_str() {
-        "cpu" => Box::new(CpuRasterizer),
+        "cpu" => Box::new(CpuRasterizer::default()),
         "gpu" => Box::new(bodykit_dr::raster::GpuRasterizer::new()?),
         _ => bodykit_dr::raster::best_available().0,
     };
@@ -211,7 +211,7 @@ mod tests {
         let mut cam = parse_camera(EXAMPLE_CAMERA, Path::new("CAM.json")).unwrap();
         (cam.fx, cam.fy, cam.cx, cam.cy) = (150.0, 150.0, 79.5, 59.5);
         (cam.width, cam.height) = (160, 120);
-        let renderer = Renderer::new(model.faces.clone(), Box::new(CpuRasterizer));
+        let renderer = Renderer::new(model.faces.clone(), Box::new(CpuRasterizer::default()));
         let (color, depth) = render_body(&renderer, &cam, &out.vertices, true).unwrap();
         let depth = depth.unwrap();
         let covered = depth.data.iter().filter(|&&d| d > 0.0).count();

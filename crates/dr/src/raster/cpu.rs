@@ -1,6 +1,9 @@
 //! CPU reference rasteriser: f64 edge functions evaluated in a canonical vertex order (so faces sharing
 //! an edge never both cover a pixel), top-left fill rule, perspective-correct barycentrics; row bands
 //! are rasterised in parallel, faces in input order within a band (the earlier face wins depth ties).
+//! The edge table of the boundary pass is kept while the faces stay the same.
+
+use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
@@ -12,8 +15,26 @@ use crate::DrError;
 const BAND_ROWS: usize = 16;
 
 /// Reference rasteriser on the CPU (see [`crate::raster`] for the conventions).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct CpuRasterizer;
+#[derive(Default)]
+pub struct CpuRasterizer {
+    /// The faces last rasterised and their edge table.
+    edges: Mutex<Option<(Vec<[u32; 3]>, Arc<EdgeTable>)>>,
+}
+
+impl CpuRasterizer {
+    /// The edge table of `faces`, rebuilt only when they differ from the last call's.
+    fn edge_table(&self, faces: &[[u32; 3]]) -> Arc<EdgeTable> {
+        let mut cache = self.edges.lock().unwrap_or_else(|e| e.into_inner());
+        match cache.as_ref() {
+            Some((f, table)) if f.as_slice() == faces => table.clone(),
+            _ => {
+                let table = Arc::new(EdgeTable::new(faces));
+                *cache = Some((faces.to_vec(), table.clone()));
+                table
+            }
+        }
+    }
+}
 
 impl Rasterizer for CpuRasterizer {
     fn rasterize(&self, input: &RasterInput) -> Result<RasterBuffers, DrError> {
@@ -52,7 +73,7 @@ impl Rasterizer for CpuRasterizer {
                     }
                 }
             });
-        classify_cpu(&mut buf, input, &EdgeTable::new(input.faces));
+        classify_cpu(&mut buf, input, &self.edge_table(input.faces));
         Ok(buf)
     }
 }

@@ -208,13 +208,16 @@ pub fn best_available() -> (Box<dyn Rasterizer + Send + Sync>, String) {
             let name = format!("GPU ({})", ctx.adapter_info.name);
             match GpuRasterizer::with_context(std::sync::Arc::new(ctx)) {
                 Ok(g) => (Box::new(g), name),
-                Err(_) => (Box::new(CpuRasterizer), "CPU".into()),
+                Err(_) => (Box::new(CpuRasterizer::default()), "CPU".into()),
             }
         }
         Ok(ctx) => (
-            Box::new(CpuRasterizer),
+            Box::new(CpuRasterizer::default()),
             format!("CPU (the adapter {} is software)", ctx.adapter_info.name),
         ),
-        Err(_) => (Box::new(CpuRasterizer), "CPU (no GPU adapter)".into()),
+        Err(_) => (
+            Box::new(CpuRasterizer::default()),
+            "CPU (no GPU adapter)".into(),
+        ),
     }
 }

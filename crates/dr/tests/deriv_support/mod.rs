@@ -21,7 +21,7 @@ pub fn sphere_scene(rings: u32, segments: u32) -> (Vec<[f64; 3]>, Renderer, Came
     camera.t = [0.0, 0.0, 3.0];
     (
         verts,
-        Renderer::new(mesh.faces, Box::new(CpuRasterizer)),
+        Renderer::new(mesh.faces, Box::new(CpuRasterizer::default())),
         camera,
     )
 }
