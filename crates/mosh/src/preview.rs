@@ -90,30 +90,8 @@ impl Canvas {
             if area.abs() < 1e-12 {
                 continue;
             }
-            let x0 = q
-                .iter()
-                .map(|v| v.x)
-                .fold(f64::INFINITY, f64::min)
-                .floor()
-                .max(0.0) as usize;
-            let x1 = (q
-                .iter()
-                .map(|v| v.x)
-                .fold(f64::NEG_INFINITY, f64::max)
-                .ceil() as usize)
-                .min(w.saturating_sub(1));
-            let y0 = q
-                .iter()
-                .map(|v| v.y)
-                .fold(f64::INFINITY, f64::min)
-                .floor()
-                .max(0.0) as usize;
-            let y1 = (q
-                .iter()
-                .map(|v| v.y)
-                .fold(f64::NEG_INFINITY, f64::max)
-                .ceil() as usize)
-                .min(h.saturating_sub(1));
+            let (x0, x1) = pixel_span(q.map(|v| v.x), w);
+            let (y0, y1) = pixel_span(q.map(|v| v.y), h);
             for y in y0..=y1 {
                 for x in x0..=x1 {
                     let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
@@ -226,4 +204,16 @@ pub fn front_back(
 ) -> Canvas {
     view(vertices, faces, markers, up, forward, size)
         .beside(view(vertices, faces, markers, up, -forward, size))
+}
+
+/// The pixel range `lo..=hi` covering coordinates `c`, clipped to `0..len`.
+fn pixel_span(c: [f64; 3], len: usize) -> (usize, usize) {
+    let lo = c
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+        .floor()
+        .max(0.0) as usize;
+    let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max).ceil() as usize;
+    (lo, hi.min(len.saturating_sub(1)))
 }
