@@ -14,11 +14,14 @@ use crate::DrError;
 /// Rows per parallel band.
 const BAND_ROWS: usize = 16;
 
+/// Faces and the edge table built from them.
+type CachedEdges = Option<(Vec<[u32; 3]>, Arc<EdgeTable>)>;
+
 /// Reference rasteriser on the CPU (see [`crate::raster`] for the conventions).
 #[derive(Default)]
 pub struct CpuRasterizer {
     /// The faces last rasterised and their edge table.
-    edges: Mutex<Option<(Vec<[u32; 3]>, Arc<EdgeTable>)>>,
+    edges: Mutex<CachedEdges>,
 }
 
 impl CpuRasterizer {

@@ -13,6 +13,8 @@ pub mod texture;
 pub use node::{Appearance, SceneNode};
 pub use texture::Texture;
 
+use std::borrow::Cow;
+
 use bodykit_autodiff::sparse::Csr;
 use rayon::prelude::*;
 
@@ -176,7 +178,7 @@ impl Renderer {
     ) -> Result<Frame, DrError> {
         check_faces(&self.faces, verts.len())?;
         let projection = camera.project(verts)?;
-        let (kind, channels, values): (Kind, usize, std::borrow::Cow<[f64]>) = match attrs {
+        let (kind, channels, values): (Kind, usize, Cow<[f64]>) = match attrs {
             Attributes::PerVertex { values, channels } => {
                 if channels == 0 || values.len() != verts.len() * channels {
                     return Err(DrError::invalid(
@@ -267,7 +269,7 @@ impl Renderer {
             .into_par_iter()
             .map(|i| {
                 if buffers.tri_id[i / c] == 0 {
-                    bg[i]
+                    bg[i % bg.len()]
                 } else {
                     interp[i] * tex.as_ref().map_or(1.0, |t| t[i])
                 }
@@ -290,18 +292,18 @@ impl Renderer {
         })
     }
 
-    /// Background value per pixel and channel.
-    fn background_values(&self, w: usize, h: usize, c: usize) -> Result<Vec<f64>, DrError> {
+    /// Background values: one per channel (constant) or per pixel and channel (image); value
+    /// `i` of the image is `bg[i % bg.len()]` either way.
+    fn background_values(&self, w: usize, h: usize, c: usize) -> Result<Cow<'_, [f64]>, DrError> {
         match &self.background {
-            Background::Constant(v) if v.len() == 1 || v.len() == c => Ok((0..w * h * c)
-                .map(|i| v[if v.len() == 1 { 0 } else { i % c }])
-                .collect()),
+            Background::Constant(v) if v.len() == c => Ok(Cow::Borrowed(v)),
+            Background::Constant(v) if v.len() == 1 => Ok(Cow::Owned(vec![v[0]; c])),
             Background::Constant(v) => Err(DrError::invalid(
                 "background",
                 format!("expected 1 or {c} values, found {}", v.len()),
             )),
             Background::Image(img) if (img.width, img.height, img.channels) == (w, h, c) => {
-                Ok(img.data.clone())
+                Ok(Cow::Borrowed(&img.data))
             }
             Background::Image(img) => Err(DrError::invalid(
                 "background image",
