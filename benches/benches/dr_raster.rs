@@ -39,6 +39,7 @@ fn bench(c: &mut Criterion) {
         ("sphere_26k", uv_sphere(103, 128)),
     ];
     for (name, mesh) in &meshes {
+        let cpu = CpuRasterizer::default();
         let mut group = c.benchmark_group(format!("raster/{name}"));
         group.sample_size(10);
         for size in SIZES {
@@ -51,7 +52,7 @@ fn bench(c: &mut Criterion) {
             };
             let id = format!("{}x{}", size[0], size[1]);
             group.bench_with_input(BenchmarkId::new("cpu", &id), &input, |b, i| {
-                b.iter(|| CpuRasterizer::default().rasterize(i).unwrap())
+                b.iter(|| cpu.rasterize(i).unwrap())
             });
             if let Some(gpu) = &gpu {
                 group.bench_with_input(BenchmarkId::new("gpu", &id), &input, |b, i| {

@@ -1,15 +1,15 @@
 //! Fig 4-6 and Sec 4.6: render only vs render + derivatives over resolutions for a
 //! 1024-triangle subdivided tetrahedron lit by spherical harmonics and moved by 6 pose
-//! parameters; analytic vs forward finite differences (6 parameters, vertices); a 26k-triangle
-//! mesh at 640×480 with the Jacobian w.r.t. all vertices, split into rasterisation (GPU or CPU)
-//! and the CPU side (projection, shading, derivative filters, sparse Jacobian).
+//! parameters; analytic vs forward finite differences (6 parameters, vertices); the default
+//! body (26,756 triangles) at 640×480 with the Jacobian w.r.t. all vertices, split into
+//! rasterisation (GPU or CPU) and the CPU side (projection, derivative filters, sparse Jacobian).
 //!
 //! Short runs: `cargo bench -p bodykit-benches --bench dr_render`.
 
 use std::time::Duration;
 
 use bodykit_autodiff::{Array, Node};
-use bodykit_dr::raster::meshes::{subdivided_tetrahedron, uv_sphere};
+use bodykit_dr::raster::meshes::subdivided_tetrahedron;
 use bodykit_dr::raster::{GpuRasterizer, RasterInput};
 use bodykit_dr::render::{Appearance, Attributes, Renderer, SceneNode, Wrt};
 use bodykit_dr::{Camera, CpuRasterizer, Rasterizer, SphericalHarmonics};
@@ -128,19 +128,18 @@ fn tetrahedron(c: &mut Criterion) {
     g.finish();
 }
 
-fn mesh_26k(c: &mut Criterion) {
-    let mesh = uv_sphere(103, 128);
-    let verts: Vec<[f64; 3]> = mesh
-        .verts
-        .iter()
-        .map(|v| [0.6 * v[0], 1.2 * v[1], 0.4 * v[2]])
-        .collect();
+fn body_26k(c: &mut Criterion) {
+    let model = bodykit_smpl::Model::load("default").expect("the built-in default model");
+    let faces = model.faces.clone();
+    let verts = model.v_template.clone();
     let colors: Vec<f64> = verts
         .iter()
         .flat_map(|v| [0.5 + 0.3 * v[0], 0.6, 0.5 - 0.2 * v[1]])
         .collect();
-    let cam = camera(640, 480);
-    let mut g = c.benchmark_group("dr_render/mesh_26k_640x480");
+    // 3 m in front of the body, turned by π about x (image y down).
+    let mut cam = Camera::pinhole(600.0, 640, 480);
+    (cam.rt, cam.t) = ([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.05, 3.0]);
+    let mut g = c.benchmark_group("dr_render/body_26k_640x480");
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(3));
@@ -153,7 +152,7 @@ fn mesh_26k(c: &mut Criterion) {
         .collect();
     let input = RasterInput {
         verts: &pix,
-        faces: &mesh.faces,
+        faces: &faces,
         width: 640,
         height: 480,
     };
@@ -163,7 +162,7 @@ fn mesh_26k(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("rasterize_only", tag), |b| {
             b.iter(|| r.rasterize(&input).unwrap())
         });
-        let renderer = Renderer::new(mesh.faces.clone(), r);
+        let renderer = Renderer::new(faces.clone(), r);
         let attrs = Attributes::PerVertex {
             values: &colors,
             channels: 3,
@@ -207,5 +206,5 @@ fn mesh_26k(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, tetrahedron, mesh_26k);
+criterion_group!(benches, tetrahedron, body_26k);
 criterion_main!(benches);
