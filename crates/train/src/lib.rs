@@ -1,6 +1,7 @@
 //! bodykit-train: training body models (thesis Sec 5.4). Builds the embedded default models from
 //! the CC0 MakeHuman assets: macro-parameter sampling, NNLS joint regressor, PCA shape space.
 
+pub mod chart;
 pub mod default_model;
 pub mod error;
 pub mod makehuman;

@@ -1,10 +1,10 @@
-//! Report files of a default-model build: CSV of explained variance and held-out errors, CSV of joint
-//! errors, PNG of the first shape components at ±2σ (thesis Fig 5-9) and of the skin-weight segmentation.
+//! Report files of a default-model build: CSV and chart of explained variance and held-out
+//! errors, CSV of joint errors, PNG of the first shape components at ±2σ (thesis Fig 5-9) and of the skin-weight segmentation.
 
 use crate::default_model::ModelReport;
 use crate::preview::{self, Image, View};
 use crate::skeleton::JOINT_NAMES;
-use bodykit_smpl::{Model, SmplError};
+use bodykit_smpl::{Gender, Model, SmplError};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
@@ -26,6 +26,28 @@ pub fn components_csv(reports: &[ModelReport]) -> String {
         }
     }
     s
+}
+
+/// Line colour of each model in [`components_chart`]: female red, male blue, neutral green.
+pub fn model_colour(gender: Gender) -> [u8; 3] {
+    match gender {
+        Gender::Female => [210, 40, 40],
+        Gender::Male => [40, 80, 210],
+        Gender::Neutral => [30, 150, 60],
+    }
+}
+
+/// PNG companion of [`components_csv`]: held-out mean vertex error (mm, log scale) against
+/// the number of components (x ticks every 5), one line per model in [`model_colour`].
+pub fn components_chart(reports: &[ModelReport]) -> Image {
+    let series: Vec<([u8; 3], Vec<f64>)> = reports
+        .iter()
+        .map(|r| {
+            let mm = r.held_out.iter().map(|h| h.mean * 1e3).collect();
+            (model_colour(r.gender), mm)
+        })
+        .collect();
+    crate::chart::log_lines(&series, 0.1, 1000.0, (640, 400))
 }
 
 /// One row per model and joint, then one `all` row per model: joint-regressor accuracy on held-out

@@ -2,7 +2,7 @@
 //! against the properties the thesis asks of 𝒥 and 𝒮.
 
 use bodykit_smpl::{Gender, Model};
-use bodykit_train::{build, DefaultModels, Settings};
+use bodykit_train::{build, report, DefaultModels, Settings};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -159,6 +159,31 @@ fn shape_space_explains_the_held_out_bodies() {
     }
     // The neutral model spans both genders: its first direction is not that of either gender alone.
     assert_eq!(b.neutral.gender, Gender::Neutral);
+    // The chart draws each model's falling error curve: its pixels sit lower (larger y) on the
+    // right (many components) than on the left.
+    let chart = report::components_chart(&b.reports);
+    for r in &b.reports {
+        let colour = report::model_colour(r.gender);
+        let ys = |cols: std::ops::Range<usize>| -> Vec<usize> {
+            (0..chart.height)
+                .flat_map(|y| cols.clone().map(move |x| (x, y)))
+                .filter(|&(x, y)| chart.rgb[3 * (y * chart.width + x)..][..3] == colour)
+                .map(|(_, y)| y)
+                .collect()
+        };
+        let mean = |v: &[usize]| v.iter().sum::<usize>() as f64 / v.len().max(1) as f64;
+        let (left, right) = (ys(0..chart.width / 3), ys(2 * chart.width / 3..chart.width));
+        assert!(
+            left.len() > 20 && right.len() > 20,
+            "{:?}: line missing",
+            r.gender
+        );
+        assert!(
+            mean(&left) < mean(&right),
+            "{:?}: curve does not fall",
+            r.gender
+        );
+    }
 }
 
 #[test]

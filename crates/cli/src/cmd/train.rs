@@ -138,13 +138,16 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
     report::save_text(&csv, &report::components_csv(&built.reports))?;
     let joints = report_path("-joints.csv");
     report::save_text(&joints, &report::joints_csv(&built.reports))?;
+    let chart = report_path("-components-error.png");
+    report::save_png(&chart, &report::components_chart(&built.reports))?;
     let comps = report_path("-components.png");
     report::save_png(&comps, &report::components_figure(&built.neutral, 3, 256))?;
     let seg = report_path("-segmentation.png");
     report::save_png(&seg, &report::segmentation_figure(&built.neutral, 384))?;
     println!(
-        "wrote {}, {}, {}, {}",
+        "wrote {}, {}, {}, {}, {}",
         csv.display(),
+        chart.display(),
         joints.display(),
         comps.display(),
         seg.display()
