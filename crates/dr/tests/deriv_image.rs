@@ -12,10 +12,7 @@ use deriv_support::*;
 fn vertex_jacobian_matches_finite_differences_inside() {
     let (verts, renderer, camera) = sphere_scene(12, 16);
     let (node, x) = lit_node(&renderer, &camera, &verts);
-    let frame = renderer
-        .render(&camera, &verts, Attributes::Silhouette)
-        .unwrap();
-    let mask = smooth_mask(&frame.buffers, 2);
+    let mask = interior_mask(&renderer, &camera, &verts);
     assert!(mask.iter().filter(|&&m| m).count() > 300, "scene too small");
     let n = 3 * verts.len();
     for (seed, eps) in [(1, 1e-3), (2, 3e-4)] {
@@ -35,10 +32,7 @@ fn vertex_jacobian_matches_finite_differences_inside() {
 fn translation_derivative_matches_finite_differences_inside() {
     let (verts, renderer, camera) = sphere_scene(12, 16);
     let (node, x) = lit_node(&renderer, &camera, &verts);
-    let frame = renderer
-        .render(&camera, &verts, Attributes::Silhouette)
-        .unwrap();
-    let mask = smooth_mask(&frame.buffers, 2);
+    let mask = interior_mask(&renderer, &camera, &verts);
     for axis in 0..3 {
         let mut d = vec![0.0; x.len()];
         (0..verts.len()).for_each(|v| d[3 * v + axis] = 1.0);
@@ -53,10 +47,7 @@ fn translation_derivative_matches_finite_differences_inside() {
 fn camera_jacobian_matches_finite_differences_inside() {
     let (verts, renderer, camera) = sphere_scene(12, 16);
     let (node, x) = lit_node(&renderer, &camera, &verts);
-    let frame = renderer
-        .render(&camera, &verts, Attributes::Silhouette)
-        .unwrap();
-    let mask = smooth_mask(&frame.buffers, 2);
+    let mask = interior_mask(&renderer, &camera, &verts);
     let off = x.len() - NUM_CAMERA_PARAMS;
     // An epsilon per parameter that moves the fastest vertex by ~0.05 px.
     let cj = camera.param_jacobian(&verts);
@@ -93,11 +84,7 @@ fn light_jacobian_matches_finite_differences() {
         let (a, f) = directional(&node, &x, &d, 1e-4);
         let (a, f) = (masked(&a, &fg, 3), masked(&f, &fg, 3));
         let c = correlation(&a, &f);
-        let err = a
-            .iter()
-            .zip(&f)
-            .map(|(p, q)| (p - q).abs())
-            .fold(0.0, f64::max);
+        let err = max_abs_diff(&a, &f);
         assert!(
             c >= 0.99 && err < 1e-3,
             "light parameter {k}: correlation {c}, max error {err}"
@@ -172,18 +159,8 @@ fn colour_and_texture_jacobians_match_finite_differences() {
             },
         )
         .unwrap();
-    let fd: Vec<f64> = f1
-        .image
-        .data
-        .iter()
-        .zip(&frame.image.data)
-        .map(|(a, b)| (a - b) / 1e-3)
-        .collect();
-    let err = analytic
-        .iter()
-        .zip(&fd)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let fd = forward_difference(&f1.image, &frame.image, 1e-3);
+    let err = max_abs_diff(&analytic, &fd);
     assert!(
         err < 1e-6 && correlation(&analytic, &fd) > 0.999,
         "colour jacobian error {err}"
@@ -208,18 +185,8 @@ fn colour_and_texture_jacobians_match_finite_differences() {
             },
         )
         .unwrap();
-    let fd: Vec<f64> = f1
-        .image
-        .data
-        .iter()
-        .zip(&frame.image.data)
-        .map(|(a, b)| (a - b) / 1e-3)
-        .collect();
-    let err = analytic
-        .iter()
-        .zip(&fd)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let fd = forward_difference(&f1.image, &frame.image, 1e-3);
+    let err = max_abs_diff(&analytic, &fd);
     let c = correlation(&analytic, &fd);
     assert!(
         err < 1e-6 && c > 0.999,

@@ -4,8 +4,8 @@
 
 use bodykit_autodiff::{Csr, Node};
 use bodykit_dr::raster::meshes::uv_sphere;
-use bodykit_dr::render::{Appearance, Renderer, SceneNode};
-use bodykit_dr::{Camera, CpuRasterizer, PixelClass, RasterBuffers, SphericalHarmonics};
+use bodykit_dr::render::{Appearance, Attributes, Renderer, SceneNode};
+use bodykit_dr::{Camera, CpuRasterizer, Image, PixelClass, RasterBuffers, SphericalHarmonics};
 
 /// A unit sphere 3 m in front of a slightly rotated, distorted 64×48 camera.
 pub fn sphere_scene(rings: u32, segments: u32) -> (Vec<[f64; 3]>, Renderer, Camera) {
@@ -83,6 +83,32 @@ pub fn smooth_mask(buf: &RasterBuffers, r: i64) -> Vec<bool> {
             })
         })
         .collect()
+}
+
+/// The smooth interior (radius 2, see [`smooth_mask`]) of the silhouette of `verts`.
+pub fn interior_mask(renderer: &Renderer, camera: &Camera, verts: &[[f64; 3]]) -> Vec<bool> {
+    let frame = renderer
+        .render(camera, verts, Attributes::Silhouette)
+        .unwrap();
+    smooth_mask(&frame.buffers, 2)
+}
+
+/// `(shifted − base) / eps` per image value: the forward difference of two renders.
+pub fn forward_difference(shifted: &Image, base: &Image, eps: f64) -> Vec<f64> {
+    shifted
+        .data
+        .iter()
+        .zip(&base.data)
+        .map(|(a, b)| (a - b) / eps)
+        .collect()
+}
+
+/// Largest `|a_i − b_i|`.
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Pearson correlation.
