@@ -10,7 +10,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use bodykit_smpl::export::{self, GltfDocument, GltfOptions, Motion};
+use bodykit_smpl::export;
 use bodykit_smpl::Skinning;
 
 const FPS: f64 = 30.0;
@@ -45,14 +45,7 @@ impl Fixture {
         let _ = fs::remove_dir_all(&dir);
         fs::create_dir_all(&dir).unwrap();
         let model = export_support::model(4, 0.01);
-        let (betas, poses, trans) = export_support::motion(FRAMES);
-        let motion = Motion {
-            betas: &betas,
-            poses: &poses,
-            trans: &trans,
-            fps: FPS,
-        };
-        let doc = GltfDocument::animated(&model, &motion, &GltfOptions::default()).unwrap();
+        let (doc, (betas, poses, trans)) = export_support::animated(&model, FRAMES, FPS);
         doc.write(&dir.join("body.glb")).unwrap();
         doc.write(&dir.join("body.gltf")).unwrap();
         let mut reference = Vec::new();

@@ -188,14 +188,7 @@ fn max_deviation(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 /// Exports `model` over the test motion and checks every keyframe against `reference`'s
 /// forward pass (the same as `model` unless influences were cut).
 fn check_round_trip(model: &Model, reference: &Model) -> Skinned {
-    let (betas, poses, trans) = export_support::motion(FRAMES);
-    let motion = Motion {
-        betas: &betas,
-        poses: &poses,
-        trans: &trans,
-        fps: FPS,
-    };
-    let doc = GltfDocument::animated(model, &motion, &GltfOptions::default()).unwrap();
+    let (doc, (betas, poses, trans)) = export_support::animated(model, FRAMES, FPS);
     let gltf = gltf::Gltf::from_slice(&doc.to_glb().unwrap()).expect("valid glTF");
     let skinned = Skinned::read(&gltf.document, &[gltf.blob.clone().unwrap()]);
     assert_eq!(
@@ -345,14 +338,7 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
 #[test]
 fn every_position_accessor_has_exact_bounds() {
     let model = export_support::model(4, 0.01);
-    let (betas, poses, trans) = export_support::motion(2);
-    let motion = Motion {
-        betas: &betas,
-        poses: &poses,
-        trans: &trans,
-        fps: FPS,
-    };
-    let doc = GltfDocument::animated(&model, &motion, &GltfOptions::default()).unwrap();
+    let (doc, _) = export_support::animated(&model, 2, FPS);
     let gltf = gltf::Gltf::from_slice(&doc.to_glb().unwrap()).unwrap();
     let blob = gltf.blob.clone().unwrap();
     let primitive = gltf.meshes().next().unwrap().primitives().next().unwrap();
@@ -389,14 +375,7 @@ fn every_position_accessor_has_exact_bounds() {
 #[test]
 fn gltf_with_bin_file_holds_the_same_asset_as_glb() {
     let model = export_support::model(4, 0.01);
-    let (betas, poses, trans) = export_support::motion(4);
-    let motion = Motion {
-        betas: &betas,
-        poses: &poses,
-        trans: &trans,
-        fps: 24.0,
-    };
-    let doc = GltfDocument::animated(&model, &motion, &GltfOptions::default()).unwrap();
+    let (doc, (betas, poses, trans)) = export_support::animated(&model, 4, 24.0);
     let dir = scratch("split");
     doc.write(&dir.join("body.gltf")).unwrap();
     doc.write(&dir.join("body.glb")).unwrap();
@@ -453,14 +432,7 @@ fn static_mesh_holds_the_posed_frame_only() {
 #[test]
 fn joint_nodes_carry_the_model_joint_names_and_bind_pose() {
     let model = export_support::model(4, 0.0);
-    let (betas, poses, trans) = export_support::motion(1);
-    let motion = Motion {
-        betas: &betas,
-        poses: &poses,
-        trans: &trans,
-        fps: FPS,
-    };
-    let doc = GltfDocument::animated(&model, &motion, &GltfOptions::default()).unwrap();
+    let (doc, (betas, _, _)) = export_support::animated(&model, 1, FPS);
     let gltf = gltf::Gltf::from_slice(&doc.to_glb().unwrap()).unwrap();
     let skinned = Skinned::read(&gltf.document, &[gltf.blob.clone().unwrap()]);
     let rest_joints = model.rest_joints(&betas);

@@ -4,6 +4,7 @@
 
 #![allow(dead_code)] // each test file uses a different part
 
+use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Gender, Model};
 
 pub const PARENTS: [i32; 24] = [
@@ -210,4 +211,21 @@ fn normalize(a: [f64; 3]) -> [f64; 3] {
 
 fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
     [0, 1, 2].map(|d| a[d] + t * (b[d] - a[d]))
+}
+
+/// The test motion of [`motion`], as `(betas, poses, trans)`.
+pub type TestMotion = (Vec<f64>, Vec<f64>, Vec<[f64; 3]>);
+
+/// [`motion`]`(frames)` exported by `GltfDocument::animated` at `fps` with default options:
+/// the document and the motion it animates.
+pub fn animated(model: &Model, frames: usize, fps: f64) -> (GltfDocument, TestMotion) {
+    let (betas, poses, trans) = motion(frames);
+    let m = Motion {
+        betas: &betas,
+        poses: &poses,
+        trans: &trans,
+        fps,
+    };
+    let doc = GltfDocument::animated(model, &m, &GltfOptions::default()).unwrap();
+    (doc, (betas, poses, trans))
 }
