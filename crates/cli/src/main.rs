@@ -28,11 +28,20 @@ enum Command {
     /// Read and convert C3D motion-capture files.
     #[command(subcommand)]
     C3d(cmd::c3d::Command),
+    /// Show a marker layout on a body model (table, moshpp JSON, front/back PNG).
+    #[command(subcommand)]
+    Markers(cmd::markers::Command),
     /// Train body models.
     #[command(subcommand)]
     Train(cmd::train::Command),
     /// Fit body shape, pose and soft tissue to labelled mocap markers (MoSh).
     Mosh(cmd::mosh::Args),
+    /// Measure MoSh's shape, pose and marker errors on synthetic captures of known bodies.
+    MoshSynthetic(cmd::mosh_synthetic::Args),
+    /// Pose a MoSh result with soft tissue exaggerated or retargeted to another character.
+    Animate(cmd::animate::Args),
+    /// Estimate MoSh's Gaussian pose prior from poses fitted to C3D files.
+    PosePrior(cmd::pose_prior::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -43,7 +52,11 @@ fn main() -> anyhow::Result<()> {
         Command::Export(args) => cmd::export::run(args),
         Command::Render(args) => cmd::render::run(args),
         Command::C3d(command) => cmd::c3d::run(command),
+        Command::Markers(command) => cmd::markers::run(command),
         Command::Train(command) => cmd::train::run(command),
         Command::Mosh(args) => cmd::mosh::run(args),
+        Command::MoshSynthetic(args) => cmd::mosh_synthetic::run(args),
+        Command::Animate(args) => cmd::animate::run(args),
+        Command::PosePrior(args) => cmd::pose_prior::run(args),
     }
 }

@@ -14,6 +14,7 @@ pub mod output;
 pub mod pipeline;
 pub mod preview;
 pub mod prior;
+pub mod retarget;
 pub mod robust;
 pub mod stage1;
 pub mod stage2;

@@ -1,8 +1,14 @@
-//! The CMU 41-marker set on the default model (`cmu41`), placed from the standard Vicon/CMU
-//! placement descriptions: each marker is where a ray from an anatomical anchor (a joint of
-//! the rest-pose skeleton, offset) in a prescribed direction first leaves the skin, e.g. LKNE
-//! on the lateral side of the left knee joint, LHEE behind the ankle, C7 at the back of the
-//! neck base. [`place`] computes the placement for any model with the SMPL-24 joint tree.
+//! Marker sets on the default model, placed from the standard Vicon/CMU placement descriptions:
+//! each marker is where a ray from an anatomical anchor (a joint of the rest-pose skeleton,
+//! offset) in a prescribed direction first leaves the skin, e.g. LKNE on the lateral side of the
+//! left knee joint, LHEE behind the ankle, C7 at the back of the neck base.
+//!
+//! - `cmu41`: the CMU 41-marker set.
+//! - `ext67`: `cmu41` plus 13 mirrored pairs on the soft and medial sites the thesis' 67-marker
+//!   set adds (front upper arm and forearm, medial elbow, knee and ankle, front and back thigh,
+//!   calf, first metatarsal, chest, scapula, abdomen, greater trochanter).
+//!
+//! [`place_named`] computes either for any model with the SMPL-24 joint tree.
 
 use glam::DVec3;
 
@@ -11,8 +17,14 @@ use bodykit_smpl::Model;
 use crate::markers::{MarkerLayout, MarkerSet};
 use crate::MoshError;
 
-/// Name of the built-in layout.
+/// Name of the built-in CMU 41-marker layout.
 pub const NAME: &str = "cmu41";
+
+/// Name of the built-in 67-marker layout.
+pub const NAME_67: &str = "ext67";
+
+/// Names [`place_named`] knows.
+pub const NAMES: [&str; 2] = [NAME, NAME_67];
 
 /// Distance of a 14 mm CMU marker's centre from the skin (base plus radius), metres.
 pub const DISTANCE_FROM_SKIN: f64 = 0.0095;
@@ -20,8 +32,8 @@ pub const DISTANCE_FROM_SKIN: f64 = 0.0095;
 /// SMPL-24 joint indices used as anchors.
 mod joint {
     pub const L_HIP: usize = 1;
+    pub const SPINE1: usize = 3;
     pub const L_KNEE: usize = 4;
-    pub const SPINE2: usize = 6;
     pub const L_ANKLE: usize = 7;
     pub const SPINE3: usize = 9;
     pub const L_FOOT: usize = 10;
@@ -63,11 +75,15 @@ const fn at(j: usize, offset: [f64; 3]) -> Anchor {
 }
 
 const fn along(from: usize, to: usize, t: f64) -> Anchor {
+    between(from, to, t, [0.0; 3])
+}
+
+const fn between(from: usize, to: usize, t: f64, offset: [f64; 3]) -> Anchor {
     Anchor {
         from,
         to,
         t,
-        offset: [0.0; 3],
+        offset,
     }
 }
 
@@ -100,20 +116,18 @@ const fn arm(
 const DEFINITIONS: &[Definition] = {
     use joint::*;
     &[
-        def("LFHD", at(HEAD, [0.0, 0.07, 0.0]), [0.45, 0.25, 1.0], true),
-        def("LBHD", at(HEAD, [0.0, 0.07, 0.0]), [0.45, 0.25, -1.0], true),
+        // A head band sits high on the forehead and low on the back of the head.
+        def("LFHD", at(HEAD, [0.0, 0.07, 0.0]), [0.45, 0.1, 1.0], true),
+        def("LBHD", at(HEAD, [0.0, 0.0, 0.0]), [0.45, 0.1, -1.0], true),
         def("C7", at(NECK, [0.0, 0.0, 0.0]), [0.0, 0.25, -1.0], false),
-        def("T10", along(SPINE2, SPINE3, 0.3), [0.0, 0.0, -1.0], false),
+        // The trunk markers are placed between the neck and spine3 joints, which sit far apart
+        // in the default skeleton: the sternum and T10 about 60 % of the way down.
+        def("T10", along(NECK, SPINE3, 0.6), [0.0, 0.0, -1.0], false),
         def("CLAV", at(NECK, [0.0, -0.04, 0.0]), [0.0, 0.0, 1.0], false),
-        def(
-            "STRN",
-            at(SPINE3, [0.0, -0.06, 0.0]),
-            [0.0, 0.0, 1.0],
-            false,
-        ),
+        def("STRN", along(NECK, SPINE3, 0.6), [0.0, 0.0, 1.0], false),
         def(
             "RBAC",
-            at(SPINE3, [-0.09, 0.0, 0.0]),
+            between(NECK, SPINE3, 0.33, [-0.1, 0.0, 0.0]),
             [0.0, 0.0, -1.0],
             false,
         ),
@@ -181,6 +195,51 @@ const DEFINITIONS: &[Definition] = {
     ]
 };
 
+/// The markers `ext67` adds to [`DEFINITIONS`], all mirrored.
+const EXTRA_67: &[Definition] = {
+    use joint::*;
+    &[
+        arm(
+            "LUPF",
+            along(L_SHOULDER, L_ELBOW, 0.45),
+            [0.0, 0.2, 1.0],
+            (L_SHOULDER, L_ELBOW),
+        ),
+        arm(
+            "LFRF",
+            along(L_ELBOW, L_WRIST, 0.4),
+            [0.0, -0.3, 1.0],
+            (L_ELBOW, L_WRIST),
+        ),
+        arm(
+            "LELM",
+            at(L_ELBOW, [0.0, 0.0, 0.0]),
+            [0.0, -0.2, 1.0],
+            (L_SHOULDER, L_ELBOW),
+        ),
+        def("LTHF", along(L_HIP, L_KNEE, 0.4), [0.0, 0.0, 1.0], true),
+        def("LTHB", along(L_HIP, L_KNEE, 0.5), [0.0, 0.0, -1.0], true),
+        def("LKNM", at(L_KNEE, [0.0, 0.0, 0.0]), [-1.0, 0.0, 0.0], true),
+        def("LSHB", along(L_KNEE, L_ANKLE, 0.35), [0.0, 0.0, -1.0], true),
+        def("LANM", at(L_ANKLE, [0.0, 0.0, 0.0]), [-1.0, 0.0, 0.0], true),
+        def("LMT1", at(L_FOOT, [0.0, 0.0, 0.0]), [-1.0, 0.3, 0.0], true),
+        def(
+            "LCHE",
+            between(NECK, SPINE3, 0.5, [0.1, 0.0, 0.0]),
+            [0.0, 0.0, 1.0],
+            true,
+        ),
+        def(
+            "LSCA",
+            between(NECK, SPINE3, 0.45, [0.09, 0.0, 0.0]),
+            [0.0, 0.0, -1.0],
+            true,
+        ),
+        def("LABD", at(SPINE1, [0.07, 0.0, 0.0]), [0.0, 0.0, 1.0], true),
+        def("LGTR", at(L_HIP, [0.0, -0.02, 0.0]), [1.0, 0.0, 0.0], true),
+    ]
+};
+
 /// The mirror image of joint `j` in the SMPL-24 tree (left ↔ right).
 fn mirror_joint(j: usize) -> usize {
     match j {
@@ -208,9 +267,23 @@ fn ray_hit(origin: DVec3, dir: DVec3, p: [DVec3; 3]) -> Option<f64> {
     (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0).then_some(t)
 }
 
-/// Places the CMU 41 markers on `model` (SMPL-24 joint tree) from [`DEFINITIONS`]: each is the
-/// vertex nearest to where its ray first leaves the rest-pose mesh.
+/// Places the CMU 41 markers on `model` (SMPL-24 joint tree).
 pub fn place(model: &Model) -> Result<MarkerLayout, MoshError> {
+    place_definitions(model, &[DEFINITIONS])
+}
+
+/// Places the set called `name` (one of [`NAMES`]) on `model`; `None` for other names.
+pub fn place_named(model: &Model, name: &str) -> Option<Result<MarkerLayout, MoshError>> {
+    match name {
+        NAME => Some(place(model)),
+        NAME_67 => Some(place_definitions(model, &[DEFINITIONS, EXTRA_67])),
+        _ => None,
+    }
+}
+
+/// Places every definition of `lists` on `model`: each marker is the vertex nearest to where
+/// its ray first leaves the rest-pose mesh.
+fn place_definitions(model: &Model, lists: &[&[Definition]]) -> Result<MarkerLayout, MoshError> {
     if model.num_joints() != 24 {
         return Err(MoshError::Input(format!(
             "{}: cmu41 placement needs the 24-joint SMPL tree, found {} joints",
@@ -229,7 +302,7 @@ pub fn place(model: &Model) -> Result<MarkerLayout, MoshError> {
         .map(DVec3::from_array)
         .collect();
     let mut indices = std::collections::BTreeMap::new();
-    for d in DEFINITIONS {
+    for d in lists.iter().flat_map(|l| l.iter()) {
         let sides: &[bool] = if d.mirrored { &[false, true] } else { &[false] };
         for &right in sides {
             let flip = |v: [f64; 3]| DVec3::new(if right { -v[0] } else { v[0] }, v[1], v[2]);

@@ -62,6 +62,22 @@ impl MarkerData {
     pub fn num_frames(&self) -> usize {
         self.frames.len()
     }
+
+    /// The markers whose label satisfies `keep`, in the same order.
+    pub fn select(&self, keep: impl Fn(&str) -> bool) -> MarkerData {
+        let idx: Vec<usize> = (0..self.labels.len())
+            .filter(|&i| keep(&self.labels[i]))
+            .collect();
+        MarkerData {
+            labels: idx.iter().map(|&i| self.labels[i].clone()).collect(),
+            placements: idx.iter().map(|&i| self.placements[i]).collect(),
+            frames: self
+                .frames
+                .iter()
+                .map(|f| idx.iter().map(|&i| f[i]).collect())
+                .collect(),
+        }
+    }
 }
 
 /// Options of the whole method.

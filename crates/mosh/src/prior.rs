@@ -36,6 +36,9 @@ const GENERIC_STD: f64 = 0.6;
 /// statistics were obtained).
 const DEFAULT_PRIOR_JSON: &str = include_str!("../data/pose_prior_default.json");
 
+/// Hand-set ranges-of-motion prior that `bodykit pose-prior` fits real mocap under.
+const HANDSET_PRIOR_JSON: &str = include_str!("../data/pose_prior_handset.json");
+
 impl PosePrior {
     /// Number of prior dimensions `3(K-1)`.
     pub fn dim(&self) -> usize {
@@ -63,6 +66,15 @@ impl PosePrior {
             .ok()
             .filter(|p| p.dim() == 3 * num_joints.saturating_sub(1))
             .unwrap_or_else(|| Self::generic(num_joints))
+    }
+
+    /// The hand-set diagonal prior (zero mean, ranges of motion) for the SMPL-24 tree, with
+    /// every standard deviation multiplied by `widen`: the prior real mocap is fitted under to
+    /// estimate the default one.
+    pub fn handset(widen: f64) -> Self {
+        let mut prior = Self::from_json(HANDSET_PRIOR_JSON).expect("the embedded prior is valid");
+        prior.whitening.iter_mut().for_each(|w| *w /= widen);
+        prior
     }
 
     /// Parses a [`PosePriorFile`] JSON document.

@@ -1,7 +1,7 @@
 //! `bodykit forward --model MODEL --params P.npz -o OUT.npz [--skinning lbs|dqbs]`:
 //! posed vertices (B, N, 3) and joints (B, K, 3) as f32.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use bodykit_smpl::npz::write_f32_npz;
@@ -39,10 +39,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         SkinningArg::Lbs => Skinning::Lbs,
         SkinningArg::Dqbs => Skinning::Dqbs,
     };
+    write_posed(&model, &params, skinning, &args.output)
+}
+
+/// Poses every body of `params` (batched, f32) and writes `vertices` (B, N, 3) and `joints`
+/// (B, K, 3) to `output`.
+pub fn write_posed(
+    model: &Model,
+    params: &Params,
+    skinning: Skinning,
+    output: &Path,
+) -> anyhow::Result<()> {
     let (n, k) = (model.num_vertices(), model.num_joints());
     let b = params.num_bodies();
     let nb = params.num_betas.min(model.num_betas);
-    let batch = BatchModel::<f32>::new(&model);
+    let batch = BatchModel::<f32>::new(model);
     let mut vertices = Vec::with_capacity(b * n * 3);
     let mut joints = Vec::with_capacity(b * k * 3);
     for start in (0..b).step_by(CHUNK) {
@@ -50,8 +61,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let mut betas = Vec::with_capacity((end - start) * nb);
         let mut poses = Vec::with_capacity((end - start) * 3 * k);
         for i in start..end {
-            betas.extend_from_slice(params.betas_for(i, &model));
-            poses.extend_from_slice(params.pose_for(i, &model)?);
+            betas.extend_from_slice(params.betas_for(i, model));
+            poses.extend_from_slice(params.pose_for(i, model)?);
         }
         let trans: Vec<f64> = params.trans[start..end].iter().flatten().copied().collect();
         let out = batch.forward(&betas, nb, &poses, &trans, skinning)?;
@@ -60,16 +71,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let (b64, n64, k64) = (b as u64, n as u64, k as u64);
     write_f32_npz(
-        &args.output,
+        output,
         &[
             ("vertices", &[b64, n64, 3], &vertices),
             ("joints", &[b64, k64, 3], &joints),
         ],
     )
-    .with_context(|| format!("writing {}", args.output.display()))?;
+    .with_context(|| format!("writing {}", output.display()))?;
     println!(
         "wrote {} ({b} bodies, {n} vertices, {k} joints)",
-        args.output.display()
+        output.display()
     );
     Ok(())
 }

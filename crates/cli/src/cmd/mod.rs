@@ -1,10 +1,14 @@
 //! One module per subcommand; each has `Args` (or `Command`) and `run`.
 
+pub mod animate;
 pub mod c3d;
 pub mod demo;
 pub mod export;
 pub mod forward;
+pub mod markers;
 pub mod model;
 pub mod mosh;
+pub mod mosh_synthetic;
+pub mod pose_prior;
 pub mod render;
 pub mod train;

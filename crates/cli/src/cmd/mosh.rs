@@ -21,8 +21,8 @@ use glam::{DQuat, DVec3};
 pub struct Args {
     /// C3D file with labelled markers.
     pub c3d: PathBuf,
-    /// Marker layout: a built-in name (cmu41 for the default model, cmu41-smpl for SMPL files)
-    /// or a moshpp JSON file. Defaults to the model's CMU 41-marker set.
+    /// Marker layout: a set placed on the model (cmu41, ext67), a built-in layout (cmu41-smpl for
+    /// SMPL files) or a moshpp JSON file. Defaults to the model's CMU 41-marker set.
     #[arg(long)]
     pub markerset: Option<String>,
     /// Body model: `default` or a path to an SMPL .pkl/.npz file.
@@ -104,20 +104,18 @@ fn markers_png(
     Ok(())
 }
 
-/// Loads the layout named `name` (or the model's default CMU set).
-fn layout_for(name: Option<&str>, model_arg: &str) -> anyhow::Result<(MarkerLayout, String)> {
+/// Loads the layout named `name` (or the model's default CMU set): a set placed on the model
+/// (`cmu41`, `ext67`), a built-in file layout or a moshpp JSON path.
+pub fn layout_for(name: Option<&str>, model_arg: &str) -> anyhow::Result<(MarkerLayout, String)> {
     let name = name.unwrap_or(if model_arg == "default" {
         markerset_default::NAME
     } else {
         "cmu41-smpl"
     });
-    if name == markerset_default::NAME {
-        let model = Model::load(if model_arg == "default" {
-            "default"
-        } else {
-            model_arg
-        })?;
-        return Ok((markerset_default::place(&model)?, name.to_string()));
+    if markerset_default::NAMES.contains(&name) {
+        let model = Model::load(model_arg)?;
+        let layout = markerset_default::place_named(&model, name).expect("a known set name")?;
+        return Ok((layout, name.to_string()));
     }
     Ok((MarkerLayout::load(name)?, name.to_string()))
 }

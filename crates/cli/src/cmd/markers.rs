@@ -1,0 +1,96 @@
+//! `bodykit markers`: look at a marker layout on a body model (table, moshpp JSON, PNG).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use bodykit_mosh::body::Body;
+use bodykit_mosh::energy::Placement;
+use bodykit_mosh::preview;
+use bodykit_mosh::stage1;
+use bodykit_smpl::Model;
+use glam::DVec3;
+
+use super::mosh::layout_for;
+
+#[derive(clap::Subcommand)]
+pub enum Command {
+    /// Each marker's label, vertex, distance from the skin, rest position and nearest joint;
+    /// optionally the layout as moshpp JSON and a front/back PNG of the placement.
+    Show {
+        /// A set placed on the model (cmu41, ext67), a built-in layout or a moshpp JSON file.
+        layout: String,
+        /// Body model: `default` or a path to an SMPL .pkl/.npz file.
+        #[arg(long, default_value = "default")]
+        model: String,
+        /// Write the layout (vertex ids and distance_from_skin per marker set) as moshpp JSON.
+        #[arg(long, value_name = "LAYOUT.json")]
+        json: Option<PathBuf>,
+        /// Write front and back views of the rest body with the markers (red balls).
+        #[arg(long, value_name = "OUT.png")]
+        png: Option<PathBuf>,
+    },
+}
+
+pub fn run(command: Command) -> anyhow::Result<()> {
+    let Command::Show {
+        layout,
+        model,
+        json,
+        png,
+    } = command;
+    let model_arg = model;
+    let model = Model::load(&model_arg).with_context(|| format!("loading model {model_arg}"))?;
+    let (layout, name) = layout_for(Some(&layout), &model_arg)?;
+    layout
+        .check_vertices(model.num_vertices())
+        .with_context(|| format!("layout {name} on model {}", model.source))?;
+    let body = Body::new(&model);
+    let (labels, placements) = Placement::from_layout(&layout);
+    let betas = vec![0.0; model.num_betas];
+    let markers = stage1::initial_markers(&body, &betas, &placements);
+    let joints: Vec<DVec3> = model
+        .rest_joints(&betas)
+        .into_iter()
+        .map(DVec3::from_array)
+        .collect();
+    println!(
+        "{name} on {}: {} markers\n{:<6} {:>6} {:>9} {:>8} {:>8} {:>8}  nearest joint",
+        model.source,
+        labels.len(),
+        "label",
+        "vertex",
+        "skin (m)",
+        "x",
+        "y",
+        "z"
+    );
+    for ((label, p), m) in labels.iter().zip(&placements).zip(&markers) {
+        let (j, _) = joints
+            .iter()
+            .enumerate()
+            .map(|(j, q)| (j, q.distance(*m)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((0, 0.0));
+        println!(
+            "{label:<6} {:>6} {:>9.4} {:>8.3} {:>8.3} {:>8.3}  {}",
+            p.vertex, p.distance, m.x, m.y, m.z, model.joint_names[j]
+        );
+    }
+    if let Some(path) = &json {
+        layout
+            .save(path)
+            .with_context(|| format!("{}: cannot write the layout", path.display()))?;
+    }
+    if let Some(path) = &png {
+        let verts: Vec<DVec3> = model
+            .v_template
+            .iter()
+            .map(|&v| DVec3::from_array(v))
+            .collect();
+        let balls: Vec<(DVec3, [u8; 3])> = markers.iter().map(|&m| (m, preview::RED)).collect();
+        preview::front_back(&verts, &model.faces, &balls, DVec3::Y, DVec3::Z, 800)
+            .save_png(path)?;
+        eprintln!("{}: front and back views", path.display());
+    }
+    Ok(())
+}

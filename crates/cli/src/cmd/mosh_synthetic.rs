@@ -1,0 +1,189 @@
+//! `bodykit mosh-synthetic`: MoSh's accuracy on synthetic captures of known bodies
+//! (`bodykit_mosh::synth`: a random default-model shape, a smooth motion drawn from the pose
+//! prior, markers 9.5 mm off the skin with ±1 cm placement error, 1 mm noise, 2 % dropouts).
+//! Shape error on the rest-pose vertices, per-frame vertex error of the posed body, observed and
+//! held-out marker error, per subject and on average.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use bodykit_mosh::energy::Placement;
+use bodykit_mosh::markerset_default;
+use bodykit_mosh::output::write_atomic;
+use bodykit_mosh::pipeline::{self, MoshOptions};
+use bodykit_mosh::prior::PosePrior;
+use bodykit_mosh::synth::{self, SynthOptions};
+use bodykit_smpl::Model;
+use serde::Serialize;
+
+/// Measure MoSh's shape, pose and marker errors on synthetic captures of known bodies.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Marker set placed on the default model: cmu41 or ext67.
+    #[arg(long, default_value = "cmu41")]
+    pub markerset: String,
+    /// Number of synthetic subjects (seeds 1..=N).
+    #[arg(long, default_value_t = 3)]
+    pub subjects: u64,
+    /// Frames per capture (120 Hz).
+    #[arg(long, default_value_t = 240)]
+    pub frames: usize,
+    /// Labels held out of the fit, only used to measure prediction error.
+    #[arg(long, value_delimiter = ',', default_value = "LUPA,RTHI,T10,LSHN,RFRM")]
+    pub holdout: Vec<String>,
+    /// Also estimate soft-tissue deviations β_t.
+    #[arg(long)]
+    pub soft_tissue: bool,
+    /// Write the per-subject and mean errors as JSON.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// Errors of one subject, millimetres.
+#[derive(Clone, Debug, Default, Serialize)]
+struct SubjectErrors {
+    seed: u64,
+    shape_v2v_mm: f64,
+    mean_shape_v2v_mm: f64,
+    per_frame_v2v_mm: f64,
+    observed_mm: f64,
+    heldout_mm: f64,
+    stage1_s: f64,
+    stage2_frames_per_s: f64,
+}
+
+#[derive(Serialize)]
+struct Report<'a> {
+    markerset: &'a str,
+    fitted_markers: usize,
+    heldout_labels: &'a [String],
+    frames: usize,
+    soft_tissue: bool,
+    subjects: Vec<SubjectErrors>,
+    mean: SubjectErrors,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let model = Model::load("default")?;
+    let Some(layout) = markerset_default::place_named(&model, &args.markerset) else {
+        bail!(
+            "--markerset {}: expected one of {}",
+            args.markerset,
+            markerset_default::NAMES.join(", ")
+        );
+    };
+    let (labels, placements) = Placement::from_layout(&layout?);
+    if let Some(bad) = args.holdout.iter().find(|h| !labels.contains(h)) {
+        bail!("--holdout {bad}: not a marker of {}", args.markerset);
+    }
+    let prior = PosePrior::for_joints(model.num_joints());
+    let mut opts = MoshOptions::default();
+    opts.stage2.soft_tissue = args.soft_tissue;
+    let mut subjects = Vec::new();
+    println!(
+        "{:>4} {:>10} {:>10} {:>12} {:>10} {:>10} {:>8} {:>9}",
+        "seed", "shape mm", "(mean)", "per-frame mm", "obs mm", "held mm", "stage I", "frames/s"
+    );
+    for seed in 1..=args.subjects {
+        let synth_opts = SynthOptions {
+            num_frames: args.frames,
+            fps: 120.0,
+            seed,
+            ..SynthOptions::default()
+        };
+        let truth = synth::generate(&model, &labels, &placements, &prior, &synth_opts)?;
+        let fit = truth.data.select(|l| !args.holdout.iter().any(|h| h == l));
+        let held = truth.data.select(|l| args.holdout.iter().any(|h| h == l));
+        let result = pipeline::run(&model, &fit, Some(&held), &prior, &opts)
+            .with_context(|| format!("MoSh on synthetic subject {seed}"))?;
+        let zero = vec![0.0; model.num_betas];
+        let mut frame_err = Vec::new();
+        for (t, f) in result.fits.iter().enumerate() {
+            let Some(f) = f else { continue };
+            let betas: Vec<f64> = match &f.betas_t {
+                Some(bt) => result
+                    .shape
+                    .betas
+                    .iter()
+                    .zip(bt)
+                    .map(|(a, b)| a + b)
+                    .collect(),
+                None => result.shape.betas.clone(),
+            };
+            frame_err.push(synth::posed_v2v(
+                &model,
+                (&betas, &f.pose, f.trans),
+                (&truth.betas, &truth.poses[t], truth.trans[t]),
+            )?);
+        }
+        let sim: Vec<_> = result
+            .fits
+            .iter()
+            .map(|f| f.as_ref().map_or_else(Vec::new, |f| f.simulated.clone()))
+            .collect();
+        let mm = |m: Option<f64>| 1000.0 * m.unwrap_or(f64::NAN);
+        let e = SubjectErrors {
+            seed,
+            shape_v2v_mm: 1000.0 * synth::shape_v2v(&model, &result.shape.betas, &truth.betas),
+            mean_shape_v2v_mm: 1000.0 * synth::shape_v2v(&model, &zero, &truth.betas),
+            per_frame_v2v_mm: 1000.0 * frame_err.iter().sum::<f64>()
+                / frame_err.len().max(1) as f64,
+            observed_mm: mm(pipeline::marker_errors(&sim, &fit.frames).1),
+            heldout_mm: mm(pipeline::marker_errors(&result.heldout_sim, &held.frames).1),
+            stage1_s: result.stage1_s,
+            stage2_frames_per_s: result.fits.len() as f64 / result.stage2_s.max(1e-9),
+        };
+        println!(
+            "{:>4} {:>10.2} {:>10.1} {:>12.2} {:>10.2} {:>10.2} {:>7.2}s {:>9.0}",
+            seed,
+            e.shape_v2v_mm,
+            e.mean_shape_v2v_mm,
+            e.per_frame_v2v_mm,
+            e.observed_mm,
+            e.heldout_mm,
+            e.stage1_s,
+            e.stage2_frames_per_s
+        );
+        subjects.push(e);
+    }
+    let n = subjects.len().max(1) as f64;
+    let avg = |f: fn(&SubjectErrors) -> f64| subjects.iter().map(f).sum::<f64>() / n;
+    let mean = SubjectErrors {
+        seed: 0,
+        shape_v2v_mm: avg(|e| e.shape_v2v_mm),
+        mean_shape_v2v_mm: avg(|e| e.mean_shape_v2v_mm),
+        per_frame_v2v_mm: avg(|e| e.per_frame_v2v_mm),
+        observed_mm: avg(|e| e.observed_mm),
+        heldout_mm: avg(|e| e.heldout_mm),
+        stage1_s: avg(|e| e.stage1_s),
+        stage2_frames_per_s: avg(|e| e.stage2_frames_per_s),
+    };
+    println!(
+        "mean {:>10.2} {:>10.1} {:>12.2} {:>10.2} {:>10.2} {:>7.2}s {:>9.0}   ({} fitted markers, {} held out)",
+        mean.shape_v2v_mm,
+        mean.mean_shape_v2v_mm,
+        mean.per_frame_v2v_mm,
+        mean.observed_mm,
+        mean.heldout_mm,
+        mean.stage1_s,
+        mean.stage2_frames_per_s,
+        labels.len() - args.holdout.len(),
+        args.holdout.len()
+    );
+    if let Some(path) = &args.output {
+        let report = Report {
+            markerset: &args.markerset,
+            fitted_markers: labels.len() - args.holdout.len(),
+            heldout_labels: &args.holdout,
+            frames: args.frames,
+            soft_tissue: args.soft_tissue,
+            subjects,
+            mean,
+        };
+        write_atomic(
+            path,
+            (serde_json::to_string_pretty(&report)? + "\n").as_bytes(),
+        )?;
+    }
+    Ok(())
+}
