@@ -43,11 +43,15 @@ fn cmu_85_02_with_held_out_markers() {
         "cmu_85_02: observed {:.2} cm, held-out {:?} cm, suspects {:?}, stage I {:.2} s, stage II {:.2} s ({:.0} frames/s)",
         report.observed_error_cm, report.heldout_error_cm, report.suspect_labels, report.timings_s.stage1, report.timings_s.stage2, report.frames_per_s
     );
+    // Measured 0.67 cm (thesis: 0.79 cm); 1.27 cm before the trunk and head-band placement fix.
     assert!(
-        report.observed_error_cm < 2.0,
+        report.observed_error_cm < 1.0,
         "{}",
         report.observed_error_cm
     );
-    // Measured 9.8 cm (thesis: 3.4 cm with 67 markers): held-out placement is not optimised.
-    assert!(report.heldout_error_cm.unwrap() < 15.0);
+    // No marker is flagged once the placement matches CMU's (STRN and RBAC were, 7-9 cm off).
+    assert!(report.suspect_labels.is_empty(), "{:?}", report.suspect_labels);
+    // Measured 6.5 cm (thesis: 3.4 cm with 67 markers): held-out placement is not optimised,
+    // and CMU places the upper-arm and thigh markers asymmetrically on purpose.
+    assert!(report.heldout_error_cm.unwrap() < 8.0);
 }
