@@ -40,6 +40,8 @@ enum Command {
     MoshSynthetic(cmd::mosh_synthetic::Args),
     /// Pose a MoSh result with soft tissue exaggerated or retargeted to another character.
     Animate(cmd::animate::Args),
+    /// Greedy marker-set selection: RMSE of estimated shapes against marker count (CSV, PNG).
+    MarkerSelection(cmd::marker_selection::Args),
     /// Estimate MoSh's Gaussian pose prior from poses fitted to C3D files.
     PosePrior(cmd::pose_prior::Args),
 }
@@ -57,6 +59,7 @@ fn main() -> anyhow::Result<()> {
         Command::Mosh(args) => cmd::mosh::run(args),
         Command::MoshSynthetic(args) => cmd::mosh_synthetic::run(args),
         Command::Animate(args) => cmd::animate::run(args),
+        Command::MarkerSelection(args) => cmd::marker_selection::run(args),
         Command::PosePrior(args) => cmd::pose_prior::run(args),
     }
 }

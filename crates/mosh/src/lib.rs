@@ -16,6 +16,7 @@ pub mod preview;
 pub mod prior;
 pub mod retarget;
 pub mod robust;
+pub mod selection;
 pub mod stage1;
 pub mod stage2;
 pub mod surface;

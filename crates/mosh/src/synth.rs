@@ -195,3 +195,51 @@ pub fn posed_v2v(
         .sum::<f64>()
         / va.len() as f64)
 }
+
+/// Registered meshes for marker selection (Sec 3.7): `subjects` random shapes (β ~ N(0, I))
+/// each in `poses` random poses (every body-joint axis drawn from the prior's marginal with
+/// half its spread, root at rest), every vertex coordinate perturbed by Gaussian `noise`
+/// (metres) to stand for a registration's departure from the model's span.
+pub fn registrations(
+    model: &Model,
+    prior: &PosePrior,
+    subjects: usize,
+    poses: usize,
+    noise: f64,
+    seed: u64,
+) -> Result<Vec<Vec<DVec3>>, MoshError> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let noise = Normal::new(0.0, noise.max(0.0)).map_err(|e| MoshError::Input(e.to_string()))?;
+    let spread = prior.marginal_std();
+    let k = model.num_joints();
+    let mut out = Vec::with_capacity(subjects * poses);
+    for _ in 0..subjects {
+        let betas: Vec<f64> = (0..model.num_betas)
+            .map(|_| StandardNormal.sample(&mut rng))
+            .collect();
+        for _ in 0..poses {
+            let mut pose = vec![0.0; 3 * k];
+            for (c, p) in pose.iter_mut().enumerate().skip(3).take(prior.dim()) {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                *p = prior.mean[c - 3] + 0.5 * spread[c - 3] * z;
+            }
+            let verts = model
+                .forward(&betas, &pose, [0.0; 3], Skinning::Lbs)?
+                .vertices;
+            out.push(
+                verts
+                    .iter()
+                    .map(|v| {
+                        DVec3::from_array(*v)
+                            + DVec3::new(
+                                noise.sample(&mut rng),
+                                noise.sample(&mut rng),
+                                noise.sample(&mut rng),
+                            )
+                    })
+                    .collect(),
+            );
+        }
+    }
+    Ok(out)
+}

@@ -22,7 +22,8 @@ const DOT: usize = 2;
 const MARGIN: usize = 48;
 
 /// `series` as (colour, y values at x = 0, 1, …) on log₁₀ y axes from `y_min` to `y_max`;
-/// grid lines at the decades (labelled) and every 5 on x (labelled).
+/// grid lines at the decades (labelled) and every 5 on x (labelled). Non-finite values leave
+/// gaps.
 pub fn log_lines(
     series: &[([u8; 3], Vec<f64>)],
     y_min: f64,
@@ -65,6 +66,9 @@ pub fn log_lines(
     );
     for (colour, ys) in series {
         for (k, pair) in ys.windows(2).enumerate() {
+            if !pair.iter().all(|v| v.is_finite()) {
+                continue;
+            }
             let a = (px(k as f64), py(pair[0]));
             let b = (px(k as f64 + 1.0), py(pair[1]));
             for d in [-1.0, 0.0, 1.0] {

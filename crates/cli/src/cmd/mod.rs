@@ -5,6 +5,7 @@ pub mod c3d;
 pub mod demo;
 pub mod export;
 pub mod forward;
+pub mod marker_selection;
 pub mod markers;
 pub mod model;
 pub mod mosh;
