@@ -77,14 +77,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     ));
     let steps = selection::greedy_elimination(&body, &prior, &candidates, &regs, args.min, |s| {
         bar.inc(1);
-        bar.println(format!(
+        let line = format!(
             "{:>3} markers, RMSE {:6.2} mm{}",
             s.count,
             1e3 * s.rmse,
             s.removed
                 .as_deref()
                 .map_or(String::new(), |l| format!(" (removed {l})"))
-        ));
+        );
+        // A hidden bar (no terminal) drops `println`; logs still get every step.
+        if bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            bar.println(line);
+        }
     })?;
     bar.finish_and_clear();
     write_atomic(&args.output, csv(&steps).as_bytes())?;
