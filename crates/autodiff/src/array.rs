@@ -9,7 +9,7 @@
 //! one row. Operations return `Result` because shapes are checked at run time.
 
 use crate::error::{check_len, AutodiffError};
-use crate::{Csr, DynJet, Jet, LeastSquares, Node};
+use crate::{Csr, DenseNormal, DynJet, Jet, LeastSquares, Node};
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::rc::Rc;
@@ -53,26 +53,6 @@ fn owned(j: Rc<Fwd>) -> Fwd {
     Rc::try_unwrap(j).unwrap_or_else(|shared| (*shared).clone())
 }
 
-impl Fwd {
-    fn add(self, other: Fwd) -> Result<Fwd, AutodiffError> {
-        match (self, other) {
-            (Fwd::Dense(mut a), Fwd::Dense(b)) => {
-                check_len("Array jacobian sum", a.len(), b.len())?;
-                a.par_iter_mut()
-                    .with_min_len(PAR_ENTRIES)
-                    .zip(&b)
-                    .for_each(|(x, y)| *x += y);
-                Ok(Fwd::Dense(a))
-            }
-            (Fwd::Sparse(a), Fwd::Sparse(b)) => Ok(Fwd::Sparse(a.add(&b)?)),
-            _ => Err(AutodiffError::invalid(
-                "Array jacobian",
-                "mixed representations",
-            )),
-        }
-    }
-}
-
 /// A local Jacobian ∂out/∂operand; the structured cases skip sparse products.
 enum Local {
     /// Same length, ∂out_i/∂in_i = 1 (reshape, addition); shares the operand's Jacobian.
@@ -83,47 +63,106 @@ enum Local {
     Sparse(Csr),
 }
 
+/// Rows of `ncols` entries per parallel task in the dense forward loops.
+fn rows_per_task(ncols: usize) -> usize {
+    (PAR_ENTRIES / ncols.max(1)).max(1)
+}
+
+/// `out += m · j` for a CSR `m` and dense row-major `j` (`ncols` columns).
+fn add_sparse_dense(
+    m: &Csr,
+    j: &[f64],
+    out: &mut [f64],
+    ncols: usize,
+) -> Result<(), AutodiffError> {
+    check_len("Array jacobian (sparse)", m.ncols * ncols, j.len())?;
+    check_len("Array jacobian (sparse) rows", m.nrows * ncols, out.len())?;
+    out.par_chunks_mut(ncols.max(1))
+        .with_min_len(rows_per_task(ncols))
+        .enumerate()
+        .for_each(|(r, row)| {
+            for (k, v) in m.row(r) {
+                let src = &j[k * ncols..k * ncols + ncols];
+                row.iter_mut().zip(src).for_each(|(o, s)| *o += v * s);
+            }
+        });
+    Ok(())
+}
+
 impl Local {
-    /// `self · j` for the operand's forward Jacobian `j` (`ncols` columns).
-    fn chain(&self, j: &Rc<Fwd>, ncols: usize) -> Result<Rc<Fwd>, AutodiffError> {
-        if let Local::Identity = self {
-            return Ok(Rc::clone(j));
-        }
-        self.chain_owned(j, ncols).map(Rc::new)
+    /// `self · j` for the operand's forward Jacobian `j` (`ncols` columns), reusing
+    /// `j`'s storage when no other node still needs it.
+    fn chain(&self, j: Rc<Fwd>, ncols: usize) -> Result<Rc<Fwd>, AutodiffError> {
+        let out = match (self, &*j) {
+            (Local::Identity, _) => return Ok(j),
+            (Local::Diagonal(d), _) => match owned(j) {
+                Fwd::Sparse(mut m) => {
+                    m.scale_rows(d)?;
+                    Fwd::Sparse(m)
+                }
+                Fwd::Dense(mut v) => {
+                    check_len("Array jacobian (diagonal)", d.len() * ncols, v.len())?;
+                    v.par_chunks_mut(ncols.max(1))
+                        .with_min_len(rows_per_task(ncols))
+                        .zip(d)
+                        .for_each(|(row, &s)| row.iter_mut().for_each(|v| *v *= s));
+                    Fwd::Dense(v)
+                }
+            },
+            (Local::Sparse(m), Fwd::Sparse(js)) => Fwd::Sparse(m.matmul(js)?),
+            (Local::Sparse(m), Fwd::Dense(jd)) => {
+                let mut out = vec![0.0; m.nrows * ncols];
+                add_sparse_dense(m, jd, &mut out, ncols)?;
+                Fwd::Dense(out)
+            }
+        };
+        Ok(Rc::new(out))
     }
 
-    fn chain_owned(&self, j: &Fwd, ncols: usize) -> Result<Fwd, AutodiffError> {
-        match (self, j) {
-            (Local::Identity, j) => Ok(j.clone()),
-            (Local::Diagonal(d), Fwd::Sparse(j)) => {
-                let mut out = j.clone();
-                out.scale_rows(d)?;
-                Ok(Fwd::Sparse(out))
+    /// `acc += self · j`, with no temporary for dense Jacobians.
+    fn chain_add(&self, j: &Fwd, acc: &mut Fwd, ncols: usize) -> Result<(), AutodiffError> {
+        match (j, acc) {
+            (Fwd::Dense(j), Fwd::Dense(acc)) => {
+                let len = acc.len();
+                let rows = acc
+                    .par_chunks_mut(ncols.max(1))
+                    .with_min_len(rows_per_task(ncols));
+                match self {
+                    Local::Identity => {
+                        check_len("Array jacobian sum", len, j.len())?;
+                        rows.zip(j.par_chunks(ncols.max(1))).for_each(|(a, b)| {
+                            a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+                        });
+                    }
+                    Local::Diagonal(d) => {
+                        check_len("Array jacobian sum", len, j.len())?;
+                        check_len("Array jacobian (diagonal)", d.len() * ncols, j.len())?;
+                        rows.zip(j.par_chunks(ncols.max(1)))
+                            .zip(d)
+                            .for_each(|((a, b), &s)| {
+                                a.iter_mut().zip(b).for_each(|(x, y)| *x += s * y);
+                            });
+                    }
+                    Local::Sparse(m) => add_sparse_dense(m, j, acc, ncols)?,
+                }
+                Ok(())
             }
-            (Local::Diagonal(d), Fwd::Dense(j)) => {
-                check_len("Array jacobian (diagonal)", d.len() * ncols, j.len())?;
-                let mut out = j.clone();
-                out.par_chunks_mut(ncols.max(1))
-                    .with_min_len(PAR_ENTRIES / ncols.max(1))
-                    .zip(d)
-                    .for_each(|(row, &s)| row.iter_mut().for_each(|v| *v *= s));
-                Ok(Fwd::Dense(out))
+            (Fwd::Sparse(j), Fwd::Sparse(acc)) => {
+                *acc = match self {
+                    Local::Identity => acc.add(j)?,
+                    Local::Diagonal(d) => {
+                        let mut t = j.clone();
+                        t.scale_rows(d)?;
+                        acc.add(&t)?
+                    }
+                    Local::Sparse(m) => acc.add(&m.matmul(j)?)?,
+                };
+                Ok(())
             }
-            (Local::Sparse(m), Fwd::Sparse(j)) => Ok(Fwd::Sparse(m.matmul(j)?)),
-            (Local::Sparse(m), Fwd::Dense(j)) => {
-                check_len("Array jacobian (sparse)", m.ncols * ncols, j.len())?;
-                let mut out = vec![0.0; m.nrows * ncols];
-                out.par_chunks_mut(ncols.max(1))
-                    .with_min_len(PAR_ENTRIES / ncols.max(1))
-                    .enumerate()
-                    .for_each(|(r, row)| {
-                        for (k, v) in m.row(r) {
-                            let src = &j[k * ncols..k * ncols + ncols];
-                            row.iter_mut().zip(src).for_each(|(o, s)| *o += v * s);
-                        }
-                    });
-                Ok(Fwd::Dense(out))
-            }
+            _ => Err(AutodiffError::invalid(
+                "Array jacobian",
+                "mixed representations",
+            )),
         }
     }
 
@@ -831,10 +870,31 @@ impl Array {
     /// Sparse Jacobian of the flattened value with respect to the concatenated
     /// flattened variables `wrt` (forward accumulation of sparse products).
     pub fn jacobian(&self, wrt: &[&Array]) -> Result<Csr, AutodiffError> {
+        match self.forward_jacobian(wrt)? {
+            (ncols, None) => Ok(Csr::zeros(self.len(), ncols)),
+            (_, Some(Fwd::Sparse(j))) => Ok(j),
+            (ncols, Some(Fwd::Dense(d))) => Csr::from_dense(self.len(), ncols, &d),
+        }
+    }
+
+    /// The forward-accumulated Jacobian with its column count (`None`: constant),
+    /// dense rows when there are few columns.
+    fn forward_jacobian(&self, wrt: &[&Array]) -> Result<(usize, Option<Fwd>), AutodiffError> {
         let (offsets, ncols) = Self::column_offsets(wrt)?;
         let dense = ncols <= DENSE_JACOBIAN_COLS;
+        let order = self.topo_order();
+        // How many operations still read each node's Jacobian: the last one takes it,
+        // so element-wise chains scale or add in place instead of copying.
+        let mut uses: HashMap<*const Inner, usize> = HashMap::new();
+        for node in &order {
+            if let Kind::Op(parents) = &node.0.kind {
+                for (p, _) in parents {
+                    *uses.entry(p.id()).or_default() += 1;
+                }
+            }
+        }
         let mut jac: HashMap<*const Inner, Rc<Fwd>> = HashMap::new();
-        for node in self.topo_order() {
+        for node in order {
             let j = match &node.0.kind {
                 Kind::Constant => None,
                 Kind::Variable(id) => offsets.get(id).map(|&off| {
@@ -850,13 +910,17 @@ impl Array {
                 Kind::Op(parents) => {
                     let mut acc: Option<Rc<Fwd>> = None;
                     for (p, local) in parents {
-                        if let Some(jp) = jac.get(&p.id()) {
-                            let term = local.chain(jp, ncols)?;
-                            acc = Some(match acc {
-                                None => term,
-                                Some(a) => Rc::new(owned(a).add(owned(term))?),
-                            });
-                        }
+                        let Some(jp) = take_use(&mut jac, &mut uses, p.id()) else {
+                            continue;
+                        };
+                        acc = Some(match acc {
+                            None => local.chain(jp, ncols)?,
+                            Some(a) => {
+                                let mut a = owned(a);
+                                local.chain_add(&jp, &mut a, ncols)?;
+                                Rc::new(a)
+                            }
+                        });
                     }
                     acc
                 }
@@ -865,11 +929,7 @@ impl Array {
                 jac.insert(node.id(), j);
             }
         }
-        match jac.remove(&self.id()).map(owned) {
-            None => Ok(Csr::zeros(self.len(), ncols)),
-            Some(Fwd::Sparse(j)) => Ok(j),
-            Some(Fwd::Dense(d)) => Csr::from_dense(self.len(), ncols, &d),
-        }
+        Ok((ncols, jac.remove(&self.id()).map(owned)))
     }
 
     /// Vector–Jacobian product vᵀ J with respect to `wrt` by reverse accumulation.
@@ -913,6 +973,23 @@ impl Array {
     pub fn gradient(&self, wrt: &[&Array]) -> Result<Vec<f64>, AutodiffError> {
         check_len("Array::gradient (scalar output)", 1, self.len())?;
         self.vjp(&[1.0], wrt)
+    }
+}
+
+/// A node's forward Jacobian for one more reader: moved out on its last use.
+fn take_use(
+    jac: &mut HashMap<*const Inner, Rc<Fwd>>,
+    uses: &mut HashMap<*const Inner, usize>,
+    id: *const Inner,
+) -> Option<Rc<Fwd>> {
+    let left = uses.get_mut(&id).map(|u| {
+        *u = u.saturating_sub(1);
+        *u
+    });
+    if left == Some(0) {
+        jac.remove(&id)
+    } else {
+        jac.get(&id).cloned()
     }
 }
 
@@ -977,5 +1054,17 @@ impl<F: Fn(&[Array]) -> Result<Array, AutodiffError>> LeastSquares for ArrayProb
             None
         };
         Ok((r.value().to_vec(), j))
+    }
+
+    /// With few parameters the forward Jacobian is dense rows, summed straight into
+    /// JᵀJ and Jᵀr (no CSR copy).
+    fn normal_equations(&self, x: &[f64]) -> Result<DenseNormal, AutodiffError> {
+        let (r, vars) = self.residual_array(x, true)?;
+        let wrt: Vec<&Array> = vars.iter().collect();
+        match r.forward_jacobian(&wrt)? {
+            (ncols, Some(Fwd::Dense(d))) => DenseNormal::from_dense(r.value(), ncols, &d),
+            (_, Some(Fwd::Sparse(j))) => DenseNormal::from_jacobian(r.value(), &j),
+            (ncols, None) => DenseNormal::from_jacobian(r.value(), &Csr::zeros(r.len(), ncols)),
+        }
     }
 }

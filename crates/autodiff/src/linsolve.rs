@@ -1,6 +1,7 @@
 //! Normal-equation solves `(JᵀJ + diag(d)) x = b` for the Gauss–Newton family.
 //!
-//! Three paths: dense Cholesky (faer) for few parameters, sparse Cholesky (faer, with the
+//! Three paths: dense Cholesky (faer) of a JᵀJ the problem sums without storing J
+//! ([`crate::DenseNormal`]) for few parameters, sparse Cholesky (faer, with the
 //! symbolic factorisation reused while the sparsity pattern stays fixed) for many, and
 //! matrix-free Jacobi-preconditioned conjugate gradients that never form JᵀJ for very
 //! many. Failures (singular or indefinite matrices) are typed [`AutodiffError::LinearSolve`].
@@ -59,24 +60,29 @@ pub fn solve_spd(a: &Csr, b: &[f64]) -> Result<Vec<f64>, AutodiffError> {
     sparse_cholesky(&mut cache, a, b)
 }
 
-/// The normal equations of one Jacobian, solved repeatedly with different dampings.
+/// The normal equations of one linearisation, solved repeatedly with different dampings.
 ///
-/// Holds JᵀJ (dense or sparse; nothing for CG) and keeps the sparse symbolic
-/// factorisation across Jacobians with an identical pattern.
+/// Holds JᵀJ densely (the dense path never sees J), or J with its sparse JᵀJ, or J
+/// alone for CG, and keeps the sparse symbolic factorisation across Jacobians with an
+/// identical pattern.
 pub(crate) struct NormalEquations {
     kind: LinearSolver,
-    gram: Gram,
+    n: usize,
+    system: System,
     symbolic: Option<(Vec<usize>, Vec<usize>, SymbolicLlt<usize>)>,
 }
 
-/// JᵀJ in the form the chosen solver wants.
-enum Gram {
+/// The linearisation in the form the chosen solver wants.
+enum System {
     Unset,
-    /// Row-major n×n, accumulated row by row from J without forming Jᵀ.
+    /// Row-major n×n JᵀJ.
     Dense(Vec<f64>),
-    Sparse(Csr),
+    Sparse {
+        j: Csr,
+        gram: Csr,
+    },
     /// CG applies Jᵀ(J v) and never forms JᵀJ.
-    MatrixFree,
+    MatrixFree(Csr),
 }
 
 impl NormalEquations {
@@ -84,104 +90,78 @@ impl NormalEquations {
     pub(crate) fn new(kind: LinearSolver, nparams: usize) -> Self {
         NormalEquations {
             kind: kind.resolve(nparams),
-            gram: Gram::Unset,
+            n: nparams,
+            system: System::Unset,
             symbolic: None,
         }
     }
 
-    /// Prepares for solves with Jacobian `j`.
-    pub(crate) fn set_jacobian(&mut self, j: &Csr) {
-        self.gram = match self.kind {
-            LinearSolver::ConjugateGradient { .. } => Gram::MatrixFree,
-            LinearSolver::DenseCholesky => Gram::Dense(dense_gram(j)),
-            _ => Gram::Sparse(j.gram()),
+    /// True when solves need only JᵀJ (dense), so linearisations may skip J.
+    pub(crate) fn is_dense(&self) -> bool {
+        self.kind == LinearSolver::DenseCholesky
+    }
+
+    /// Prepares for solves with the dense JᵀJ `gram` (n×n row-major).
+    pub(crate) fn set_dense(&mut self, gram: Vec<f64>) -> Result<(), AutodiffError> {
+        check_len("normal equations JᵀJ", self.n * self.n, gram.len())?;
+        self.system = System::Dense(gram);
+        Ok(())
+    }
+
+    /// Prepares for solves with Jacobian `j` (the sparse and CG kinds).
+    pub(crate) fn set_jacobian(&mut self, j: Csr) {
+        self.system = match self.kind {
+            LinearSolver::ConjugateGradient { .. } => System::MatrixFree(j),
+            _ => System::Sparse { gram: j.gram(), j },
         };
     }
 
     /// The diagonal of JᵀJ (squared column norms of J).
-    pub(crate) fn gram_diagonal(&self, j: &Csr) -> Vec<f64> {
-        let n = j.ncols;
-        match &self.gram {
-            Gram::Dense(g) => (0..n).map(|i| g[i * n + i]).collect(),
-            Gram::Sparse(g) => (0..n).map(|i| g.get(i, i)).collect(),
-            Gram::Unset | Gram::MatrixFree => column_sq_norms(j),
+    pub(crate) fn gram_diagonal(&self) -> Vec<f64> {
+        match &self.system {
+            System::Unset => Vec::new(),
+            System::Dense(g) => (0..self.n).map(|i| g[i * self.n + i]).collect(),
+            System::Sparse { gram, .. } => (0..gram.nrows).map(|i| gram.get(i, i)).collect(),
+            System::MatrixFree(j) => column_sq_norms(j),
         }
     }
 
     /// ‖J d‖²: dᵀ(JᵀJ)d when JᵀJ is held densely (O(n²), no pass over J), else J d.
-    pub(crate) fn jacobian_sq_norm(&self, j: &Csr, d: &[f64]) -> Result<f64, AutodiffError> {
-        check_len("jacobian_sq_norm", j.ncols, d.len())?;
-        Ok(match &self.gram {
-            Gram::Dense(g) => d
+    pub(crate) fn jacobian_sq_norm(&self, d: &[f64]) -> Result<f64, AutodiffError> {
+        check_len("jacobian_sq_norm", self.n, d.len())?;
+        match &self.system {
+            System::Dense(g) => Ok(d
                 .iter()
-                .zip(g.chunks_exact(d.len().max(1)))
+                .zip(g.chunks_exact(self.n.max(1)))
                 .map(|(di, row)| di * row.iter().zip(d).map(|(a, b)| a * b).sum::<f64>())
-                .sum(),
-            _ => j.mul_vec(d)?.iter().map(|v| v * v).sum(),
-        })
+                .sum()),
+            System::Sparse { j, .. } | System::MatrixFree(j) => {
+                Ok(j.mul_vec(d)?.iter().map(|v| v * v).sum())
+            }
+            System::Unset => Err(unset()),
+        }
     }
 
-    /// Solves `(JᵀJ + diag(damp)) x = b` for the Jacobian last passed to `set_jacobian`.
-    pub(crate) fn solve(
-        &mut self,
-        j: &Csr,
-        damp: &[f64],
-        b: &[f64],
-    ) -> Result<Vec<f64>, AutodiffError> {
-        check_len("normal equations rhs", j.ncols, b.len())?;
-        check_len("normal equations damping", j.ncols, damp.len())?;
-        match (&self.gram, self.kind) {
-            (Gram::MatrixFree, LinearSolver::ConjugateGradient { max_iter, rel_tol }) => {
+    /// Solves `(JᵀJ + diag(damp)) x = b` for the linearisation last set.
+    pub(crate) fn solve(&mut self, damp: &[f64], b: &[f64]) -> Result<Vec<f64>, AutodiffError> {
+        check_len("normal equations rhs", self.n, b.len())?;
+        check_len("normal equations damping", self.n, damp.len())?;
+        match (&self.system, self.kind) {
+            (System::MatrixFree(j), LinearSolver::ConjugateGradient { max_iter, rel_tol }) => {
                 conjugate_gradient(j, damp, b, max_iter, rel_tol)
             }
-            (Gram::Dense(g), _) => dense_cholesky(g, damp, b),
-            (Gram::Sparse(g), _) => {
-                let a = g.add(&Csr::diagonal(damp))?;
+            (System::Dense(g), _) => dense_cholesky(g, damp, b),
+            (System::Sparse { gram, .. }, _) => {
+                let a = gram.add(&Csr::diagonal(damp))?;
                 sparse_cholesky(&mut self.symbolic, &a, b)
             }
-            _ => Err(AutodiffError::invalid(
-                "normal equations",
-                "set_jacobian was not called",
-            )),
+            _ => Err(unset()),
         }
     }
 }
 
-/// Rows of J per parallel task in [`dense_gram`].
-const GRAM_ROWS_PER_TASK: usize = 4096;
-
-/// JᵀJ as a dense row-major matrix: each row of J adds its outer product (strict upper
-/// part by position, then mirrored), row blocks summed in parallel.
-fn dense_gram(j: &Csr) -> Vec<f64> {
-    use rayon::prelude::*;
-    let n = j.ncols;
-    let add_rows = |mut g: Vec<f64>, block: usize| {
-        let rows = block * GRAM_ROWS_PER_TASK..((block + 1) * GRAM_ROWS_PER_TASK).min(j.nrows);
-        for r in rows {
-            let (s, e) = (j.indptr[r], j.indptr[r + 1]);
-            let (cols, vals) = (&j.indices[s..e], &j.values[s..e]);
-            for (a, (&ca, &va)) in cols.iter().zip(vals).enumerate() {
-                g[ca * n + ca] += 0.5 * va * va;
-                let row = &mut g[ca * n..ca * n + n];
-                for (&cb, &vb) in cols[a + 1..].iter().zip(&vals[a + 1..]) {
-                    row[cb] += va * vb;
-                }
-            }
-        }
-        g
-    };
-    let half = (0..j.nrows.div_ceil(GRAM_ROWS_PER_TASK))
-        .into_par_iter()
-        .fold(|| vec![0.0; n * n], add_rows)
-        .reduce(|| vec![0.0; n * n], crate::sparse::add_assign);
-    // JᵀJ = H + Hᵀ, the diagonal having been halved in H.
-    let mut g = vec![0.0; n * n];
-    for a in 0..n {
-        for b in 0..n {
-            g[a * n + b] = half[a * n + b] + half[b * n + a];
-        }
-    }
-    g
+fn unset() -> AutodiffError {
+    AutodiffError::invalid("normal equations", "no linearisation was set")
 }
 
 fn column_sq_norms(j: &Csr) -> Vec<f64> {

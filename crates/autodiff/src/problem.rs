@@ -1,7 +1,7 @@
 //! `LeastSquares`: the residual-vector interface every solver minimises (cost = ½‖r‖²).
 
 use crate::error::{check_finite, check_len};
-use crate::{AutodiffError, Csr, Node};
+use crate::{AutodiffError, Csr, DenseNormal, Node};
 
 /// A nonlinear least-squares problem: residuals `r(x)` and their Jacobian `∂r/∂x`.
 pub trait LeastSquares {
@@ -13,6 +13,15 @@ pub trait LeastSquares {
     /// Jacobian.
     fn evaluate(&self, x: &[f64], jacobian: bool)
         -> Result<(Vec<f64>, Option<Csr>), AutodiffError>;
+
+    /// Cost, JᵀJ and Jᵀr at `x`, for the dense solvers of problems with few parameters.
+    /// The default sums them from [`LeastSquares::evaluate`]'s Jacobian; problems that
+    /// can evaluate residual blocks in parallel override it and never store J.
+    fn normal_equations(&self, x: &[f64]) -> Result<DenseNormal, AutodiffError> {
+        let (r, j) = evaluate_checked(self, x, true)?;
+        let j = j.ok_or_else(|| AutodiffError::invalid("evaluate", "missing jacobian"))?;
+        DenseNormal::from_jacobian(&r, &j)
+    }
 }
 
 /// Wraps a [`Node`] as a least-squares problem whose residuals are its outputs.
@@ -60,6 +69,23 @@ pub fn evaluate_checked<P: LeastSquares + ?Sized>(
         ));
     }
     Ok((r, j))
+}
+
+/// [`LeastSquares::normal_equations`] checked like [`evaluate_checked`]: sizes as
+/// declared and every value finite (non-finite residuals show as a non-finite cost).
+pub fn normal_equations_checked<P: LeastSquares + ?Sized>(
+    problem: &P,
+    x: &[f64],
+) -> Result<DenseNormal, AutodiffError> {
+    let ne = problem.normal_equations(x)?;
+    let n = problem.num_params();
+    check_len("normal equations size", n, ne.n)?;
+    check_len("normal equations JᵀJ", n * n, ne.jtj.len())?;
+    check_len("normal equations Jᵀr", n, ne.jtr.len())?;
+    check_finite("residuals (cost)", &[ne.cost])?;
+    check_finite("JᵀJ", &ne.jtj)?;
+    check_finite("Jᵀr", &ne.jtr)?;
+    Ok(ne)
 }
 
 /// Cost ½‖r‖².

@@ -6,6 +6,7 @@ use crate::rotation::{mat3_vec, rodrigues};
 use crate::{
     Array, ArrayProblem, AutodiffError, Csr, FixedAutoDiff, Jet, LeastSquares, ResidualFn, Scalar,
 };
+use std::ops::Range;
 
 /// SplitMix64: a tiny deterministic generator (no dependency, same stream everywhere).
 #[derive(Clone, Debug)]
@@ -255,15 +256,23 @@ impl ResidualFn for AlignmentResiduals<'_> {
         3 * self.0.source.len()
     }
     fn residuals<S: Scalar>(&self, x: &[S]) -> Vec<S> {
-        let rot = rodrigues(&[x[0], x[1], x[2]]);
         let mut r = Vec::with_capacity(self.num_residuals());
-        for (p, q) in self.0.source.iter().zip(&self.0.target) {
+        self.block_residuals(x, 0..self.num_blocks(), &mut r);
+        r
+    }
+    /// One block (3 residuals) per point.
+    fn num_blocks(&self) -> usize {
+        self.0.source.len()
+    }
+    fn block_residuals<S: Scalar>(&self, x: &[S], points: Range<usize>, out: &mut Vec<S>) {
+        let rot = rodrigues(&[x[0], x[1], x[2]]);
+        let (src, dst) = (&self.0.source[points.clone()], &self.0.target[points]);
+        for (p, q) in src.iter().zip(dst) {
             for k in 0..3 {
                 let rp = rot[3 * k] * p[0] + rot[3 * k + 1] * p[1] + rot[3 * k + 2] * p[2];
-                r.push(rp * x[6] + x[3 + k] - q[k]);
+                out.push(rp * x[6] + x[3 + k] - q[k]);
             }
         }
-        r
     }
 }
 

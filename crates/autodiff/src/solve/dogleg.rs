@@ -93,7 +93,8 @@ pub fn dogleg<P: LeastSquares + ?Sized>(
                 return Ok(it.finish(k, Termination::StepTolerance));
             }
             let x_new: Vec<f64> = it.x.iter().zip(&d_dl).map(|(a, b)| a + b).collect();
-            let actual = it.cost - it.trial_cost(&x_new)?;
+            let trial = it.trial_cost(&x_new)?;
+            let actual = it.cost - trial;
             // As in chumpy, ρ keeps the sign of the actual decrease.
             let rho = if actual > 0.0 {
                 let predicted = it.predicted_decrease(&d_dl)?;
@@ -107,7 +108,7 @@ pub fn dogleg<P: LeastSquares + ?Sized>(
             };
             let improved = rho > 0.0;
             if improved {
-                if let Some(t) = it.accept(x_new, k)? {
+                if let Some(t) = it.accept(x_new, trial, k)? {
                     return Ok(it.finish(k, t));
                 }
             }

@@ -3,8 +3,8 @@
 
 use super::{check_x0, dot, norm_inf, Callback, Progress, SolveReport, Termination};
 use crate::linsolve::{LinearSolver, NormalEquations};
-use crate::problem::{cost, evaluate_checked};
-use crate::{AutodiffError, Csr, LeastSquares};
+use crate::problem::{cost, evaluate_checked, normal_equations_checked};
+use crate::{AutodiffError, LeastSquares};
 
 /// The tolerances and callback checked after every accepted step.
 pub(crate) struct Stopping<'a> {
@@ -16,15 +16,14 @@ pub(crate) struct Stopping<'a> {
     pub progress: &'a Callback,
 }
 
-/// The current point `x` with residuals, Jacobian, gradient g = −Jᵀr and the normal
-/// equations of that Jacobian (their symbolic factorisation survives accepted steps).
+/// The current point `x` with its gradient g = −Jᵀr, cost and normal equations (their
+/// symbolic factorisation survives accepted steps).
 pub(crate) struct Iterate<'a, P: ?Sized> {
     problem: &'a P,
     stopping: Stopping<'a>,
     normal: NormalEquations,
     initial_cost: f64,
     pub x: Vec<f64>,
-    pub j: Csr,
     pub g: Vec<f64>,
     pub cost: f64,
     /// Residual evaluations so far, rejected trial points included.
@@ -41,14 +40,13 @@ impl<'a, P: LeastSquares + ?Sized> Iterate<'a, P> {
     ) -> Result<Self, AutodiffError> {
         check_x0(x0, problem.num_params())?;
         let mut normal = NormalEquations::new(solver, problem.num_params());
-        let (j, g, cost) = linearise(problem, x0, &mut normal)?;
+        let (g, cost) = linearise(problem, x0, &mut normal)?;
         Ok(Iterate {
             problem,
             stopping,
             normal,
             initial_cost: cost,
             x: x0.to_vec(),
-            j,
             g,
             cost,
             evaluations: 1,
@@ -73,22 +71,36 @@ impl<'a, P: LeastSquares + ?Sized> Iterate<'a, P> {
         Ok(cost(&r))
     }
 
-    /// Moves to `x` after iteration `k` accepted it; returns why to stop, if at all.
+    /// Moves to `x` (cost `cost`, from [`Iterate::trial_cost`]) after iteration `k`
+    /// accepted it; returns why to stop, if at all. As in chumpy, a step that stops on
+    /// its cost (zero, or a relative decrease below e_3) is not linearised again, so the
+    /// progress callback then sees a NaN gradient norm.
     pub(crate) fn accept(
         &mut self,
         x: Vec<f64>,
+        cost: f64,
         k: usize,
     ) -> Result<Option<Termination>, AutodiffError> {
-        let (j, g, cost) = linearise(self.problem, &x, &mut self.normal)?;
         let old_cost = self.cost;
-        (self.x, self.j, self.g, self.cost) = (x, j, g, cost);
-        self.evaluations += 1;
-        Ok(if !self.report_progress(k) {
-            Some(Termination::Interrupted)
-        } else if cost == 0.0 {
+        let stop = if cost == 0.0 {
             Some(Termination::ZeroCost)
         } else if (old_cost - cost) / old_cost < self.stopping.e_3 {
             Some(Termination::CostTolerance)
+        } else {
+            None
+        };
+        if stop.is_some() {
+            (self.x, self.cost) = (x, cost);
+            self.g.fill(f64::NAN);
+        } else {
+            let (g, cost) = linearise(self.problem, &x, &mut self.normal)?;
+            (self.x, self.g, self.cost) = (x, g, cost);
+            self.evaluations += 1;
+        }
+        Ok(if !self.report_progress(k) {
+            Some(Termination::Interrupted)
+        } else if stop.is_some() {
+            stop
         } else if norm_inf(&self.g) < self.stopping.e_1 {
             Some(Termination::GradientTolerance)
         } else {
@@ -98,17 +110,17 @@ impl<'a, P: LeastSquares + ?Sized> Iterate<'a, P> {
 
     /// Solves `(JᵀJ + diag(damp)) d = g`.
     pub(crate) fn solve(&mut self, damp: &[f64]) -> Result<Vec<f64>, AutodiffError> {
-        self.normal.solve(&self.j, damp, &self.g)
+        self.normal.solve(damp, &self.g)
     }
 
     /// The diagonal of JᵀJ.
     pub(crate) fn gram_diagonal(&self) -> Vec<f64> {
-        self.normal.gram_diagonal(&self.j)
+        self.normal.gram_diagonal()
     }
 
     /// ‖J d‖², from JᵀJ when it is held densely (no pass over J).
     pub(crate) fn jacobian_sq_norm(&self, d: &[f64]) -> Result<f64, AutodiffError> {
-        self.normal.jacobian_sq_norm(&self.j, d)
+        self.normal.jacobian_sq_norm(d)
     }
 
     /// Decrease of the Gauss–Newton model, ½‖r‖² − ½‖r + J d‖² = gᵀd − ½‖J d‖².
@@ -138,16 +150,22 @@ impl<'a, P: LeastSquares + ?Sized> Iterate<'a, P> {
     }
 }
 
-/// The Jacobian (checked), g = −Jᵀr and the cost at `x`, with `normal` set to J.
+/// g = −Jᵀr and the cost at `x`, with `normal` set to the new linearisation: dense
+/// normal equations straight from the problem, or its (checked) Jacobian.
 fn linearise<P: LeastSquares + ?Sized>(
     problem: &P,
     x: &[f64],
     normal: &mut NormalEquations,
-) -> Result<(Csr, Vec<f64>, f64), AutodiffError> {
+) -> Result<(Vec<f64>, f64), AutodiffError> {
+    if normal.is_dense() {
+        let ne = normal_equations_checked(problem, x)?;
+        normal.set_dense(ne.jtj)?;
+        return Ok((ne.jtr.iter().map(|v| -v).collect(), ne.cost));
+    }
     let (r, j) = evaluate_checked(problem, x, true)?;
     let j = j.ok_or_else(|| AutodiffError::invalid("evaluate", "missing jacobian"))?;
     let mut g = j.tr_mul_vec(&r)?;
     g.iter_mut().for_each(|v| *v = -*v);
-    normal.set_jacobian(&j);
-    Ok((j, g, cost(&r)))
+    normal.set_jacobian(j);
+    Ok((g, cost(&r)))
 }

@@ -78,7 +78,8 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
                 return Ok(it.finish(k, Termination::StepTolerance));
             }
             let x_new: Vec<f64> = it.x.iter().zip(&d).map(|(a, b)| a + b).collect();
-            let actual = it.cost - it.trial_cost(&x_new)?;
+            let trial = it.trial_cost(&x_new)?;
+            let actual = it.cost - trial;
             if actual > 0.0 {
                 let predicted = it.predicted_decrease(&d)?;
                 let rho = if predicted > 0.0 {
@@ -88,7 +89,7 @@ pub fn levenberg_marquardt<P: LeastSquares + ?Sized>(
                 };
                 lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
                 nu = 2.0;
-                if let Some(t) = it.accept(x_new, k)? {
+                if let Some(t) = it.accept(x_new, trial, k)? {
                     return Ok(it.finish(k, t));
                 }
                 diag = scaling(&it.gram_diagonal());

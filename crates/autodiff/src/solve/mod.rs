@@ -26,7 +26,8 @@ pub struct Progress<'a> {
     pub iteration: usize,
     /// Current cost (½‖r‖² for least squares, f for scalar objectives).
     pub cost: f64,
-    /// ‖g‖∞ of the current gradient.
+    /// ‖g‖∞ of the current gradient; NaN at a final point that stopped on its cost
+    /// (zero or below e_3) and so was not linearised again.
     pub gradient_norm: f64,
     /// Current parameters.
     pub x: &'a [f64],
