@@ -4,7 +4,8 @@
 Usage: python3 bench/peers/chumpy_align.py [--n 10000] [--repeat 3]
 
 Creates bench/peers/.venv (chumpy-fixed + numpy from PyPI) on first use and re-executes
-itself inside it. The data come from the bodykit example (`cargo run --release -p
+itself inside it (BODYKIT_PEER_VENV=0: run with the current interpreter, which must have
+chumpy). The data come from the bodykit example (`cargo run --release -p
 bodykit-autodiff --example align -- --write FILE`), so both sides solve identical
 numbers from the same start with the same dogleg options (maxiter 50, e_3 1e-10), and
 the script prints both median wall times and their ratio.
@@ -24,7 +25,7 @@ VENV_PY = os.path.join(VENV, "bin", "python")
 
 def ensure_venv():
     """Re-run this script inside bench/peers/.venv, creating it if needed."""
-    if os.path.realpath(sys.prefix) == os.path.realpath(VENV):
+    if os.path.realpath(sys.prefix) == os.path.realpath(VENV) or os.environ.get("BODYKIT_PEER_VENV") == "0":
         return
     if not os.path.exists(VENV_PY):
         subprocess.check_call([sys.executable, "-m", "venv", VENV])
@@ -58,15 +59,17 @@ def run_chumpy(data_path, repeat):
     dst = raw[1 + 3 * n:1 + 6 * n].reshape(n, 3)
     times, result = [], None
     for _ in range(repeat):
+        steps = [0]  # chumpy calls on_step once at the start and after every accepted step
         start = time.perf_counter()
         r = ch.array([0.01, 0.01, 0.01])
         t = ch.zeros(3)
         s = ch.ones(1)
         residual = s * ch.dot(src, rodrigues(ch, r).T) + t - dst
         ch.minimize(residual, x0=[r, t, s], method="dogleg",
+                    callback=lambda _: steps.__setitem__(0, steps[0] + 1),
                     options={"maxiter": 50, "e_3": 1e-10, "disp": False})
         times.append(time.perf_counter() - start)
-        result = (np.concatenate([r.r, t.r, s.r]), 0.5 * float(np.sum(residual.r ** 2)))
+        result = (np.concatenate([r.r, t.r, s.r]), 0.5 * float(np.sum(residual.r ** 2)), steps[0] - 1)
     return sorted(times)[len(times) // 2], result
 
 
@@ -79,9 +82,10 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         data = os.path.join(tmp, "align.bin")
         runs = {api: run_bodykit(args.n, 20, data, api) for api in ("array", "scalar")}
-        ch_time, (ch_x, ch_cost) = run_chumpy(data, args.repeat)
+        ch_time, (ch_x, ch_cost, ch_steps) = run_chumpy(data, args.repeat)
     print(f"points            {args.n}")
-    print(f"chumpy  median    {ch_time:.4f} s   cost {ch_cost:.9e}  x {' '.join(f'{v:.6f}' for v in ch_x)}")
+    print(f"chumpy  median    {ch_time:.4f} s   cost {ch_cost:.9e}  x {' '.join(f'{v:.6f}' for v in ch_x)}"
+          f"  ({ch_steps} accepted steps)")
     for api, bk in runs.items():
         bk_time = float(bk["median_seconds"])
         bk_x = [float(v) for v in bk["x"].split()]

@@ -59,8 +59,101 @@ enum Local {
     Identity,
     /// Same length, ∂out_i/∂in_i = d_i (element-wise maps and ops).
     Diagonal(Vec<f64>),
+    /// One factor of a matrix product (its entries are the other factor's values).
+    Matmul(MatmulLocal),
     /// Anything else.
     Sparse(Csr),
+}
+
+/// ∂C/∂X of C = A·B (A: m×k, B: k×n) for one factor X, reading the other factor's
+/// values in place instead of materialising the (m·n × size of X) CSR each evaluation.
+struct MatmulLocal {
+    /// The other factor (B when X = A, A when X = B).
+    other: Array,
+    dims: MatmulDims,
+}
+
+/// Sizes of a product and which factor it is differentiated by.
+#[derive(Clone, Copy)]
+struct MatmulDims {
+    m: usize,
+    k: usize,
+    n: usize,
+    /// True for X = B (∂C_ij/∂B_lj = A_il), false for X = A (∂C_ij/∂A_il = B_lj).
+    wrt_rhs: bool,
+}
+
+/// A [`MatmulLocal`] borrowed for (parallel) reading.
+struct MatmulRows<'a> {
+    other: &'a [f64],
+    dims: MatmulDims,
+}
+
+impl MatmulLocal {
+    fn rows(&self) -> MatmulRows<'_> {
+        MatmulRows {
+            other: self.other.value(),
+            dims: self.dims,
+        }
+    }
+}
+
+/// A local Jacobian read row by row: CSR or structured.
+trait Rows: Sync {
+    /// (rows, columns).
+    fn shape(&self) -> (usize, usize);
+    /// Calls `f(column, value)` for the entries of row `r`.
+    fn for_row(&self, r: usize, f: impl FnMut(usize, f64));
+}
+
+impl Rows for Csr {
+    fn shape(&self) -> (usize, usize) {
+        (self.nrows, self.ncols)
+    }
+    fn for_row(&self, r: usize, mut f: impl FnMut(usize, f64)) {
+        self.row(r).for_each(|(c, v)| f(c, v));
+    }
+}
+
+impl Rows for MatmulRows<'_> {
+    fn shape(&self) -> (usize, usize) {
+        let MatmulDims { m, k, n, wrt_rhs } = self.dims;
+        (m * n, if wrt_rhs { k * n } else { m * k })
+    }
+    #[inline]
+    fn for_row(&self, r: usize, mut f: impl FnMut(usize, f64)) {
+        let MatmulDims { k, n, wrt_rhs, .. } = self.dims;
+        let (i, j) = (r / n.max(1), r % n.max(1));
+        for l in 0..k {
+            if wrt_rhs {
+                f(l * n + j, self.other[i * k + l]);
+            } else {
+                f(i * k + l, self.other[l * n + j]);
+            }
+        }
+    }
+}
+
+impl MatmulRows<'_> {
+    fn to_csr(&self) -> Csr {
+        let (nrows, ncols) = self.shape();
+        let k = self.dims.k;
+        let mut indices = Vec::with_capacity(nrows * k);
+        let mut values = Vec::with_capacity(nrows * k);
+        for r in 0..nrows {
+            self.for_row(r, |c, v| {
+                indices.push(c);
+                values.push(v);
+            });
+        }
+        Csr {
+            nrows,
+            ncols,
+            indptr: (0..=nrows).map(|r| r * k).collect(),
+            indices,
+            values,
+        }
+    }
 }
 
 /// Rows of `ncols` entries per parallel task in the dense forward loops.
@@ -68,25 +161,37 @@ fn rows_per_task(ncols: usize) -> usize {
     (PAR_ENTRIES / ncols.max(1)).max(1)
 }
 
-/// `out += m · j` for a CSR `m` and dense row-major `j` (`ncols` columns).
-fn add_sparse_dense(
-    m: &Csr,
+/// `out += m · j` for a row-readable `m` and dense row-major `j` (`ncols` columns).
+fn add_rows_dense(
+    m: &impl Rows,
     j: &[f64],
     out: &mut [f64],
     ncols: usize,
 ) -> Result<(), AutodiffError> {
-    check_len("Array jacobian (sparse)", m.ncols * ncols, j.len())?;
-    check_len("Array jacobian (sparse) rows", m.nrows * ncols, out.len())?;
+    let (nrows, mcols) = m.shape();
+    check_len("Array jacobian (sparse)", mcols * ncols, j.len())?;
+    check_len("Array jacobian (sparse) rows", nrows * ncols, out.len())?;
     out.par_chunks_mut(ncols.max(1))
         .with_min_len(rows_per_task(ncols))
         .enumerate()
         .for_each(|(r, row)| {
-            for (k, v) in m.row(r) {
+            m.for_row(r, |k, v| {
                 let src = &j[k * ncols..k * ncols + ncols];
                 row.iter_mut().zip(src).for_each(|(o, s)| *o += v * s);
-            }
+            });
         });
     Ok(())
+}
+
+/// `mᵀ · adj` for a row-readable `m`.
+fn tr_rows(m: &impl Rows, adj: &[f64]) -> Result<Vec<f64>, AutodiffError> {
+    let (nrows, ncols) = m.shape();
+    check_len("Array vjp", nrows, adj.len())?;
+    let mut out = vec![0.0; ncols];
+    for (r, &a) in adj.iter().enumerate() {
+        m.for_row(r, |c, v| out[c] += v * a);
+    }
+    Ok(out)
 }
 
 impl Local {
@@ -110,9 +215,16 @@ impl Local {
                 }
             },
             (Local::Sparse(m), Fwd::Sparse(js)) => Fwd::Sparse(m.matmul(js)?),
+            (Local::Matmul(m), Fwd::Sparse(js)) => Fwd::Sparse(m.rows().to_csr().matmul(js)?),
             (Local::Sparse(m), Fwd::Dense(jd)) => {
                 let mut out = vec![0.0; m.nrows * ncols];
-                add_sparse_dense(m, jd, &mut out, ncols)?;
+                add_rows_dense(m, jd, &mut out, ncols)?;
+                Fwd::Dense(out)
+            }
+            (Local::Matmul(m), Fwd::Dense(jd)) => {
+                let m = m.rows();
+                let mut out = vec![0.0; m.shape().0 * ncols];
+                add_rows_dense(&m, jd, &mut out, ncols)?;
                 Fwd::Dense(out)
             }
         };
@@ -143,7 +255,8 @@ impl Local {
                                 a.iter_mut().zip(b).for_each(|(x, y)| *x += s * y);
                             });
                     }
-                    Local::Sparse(m) => add_sparse_dense(m, j, acc, ncols)?,
+                    Local::Sparse(m) => add_rows_dense(m, j, acc, ncols)?,
+                    Local::Matmul(m) => add_rows_dense(&m.rows(), j, acc, ncols)?,
                 }
                 Ok(())
             }
@@ -156,6 +269,7 @@ impl Local {
                         acc.add(&t)?
                     }
                     Local::Sparse(m) => acc.add(&m.matmul(j)?)?,
+                    Local::Matmul(m) => acc.add(&m.rows().to_csr().matmul(j)?)?,
                 };
                 Ok(())
             }
@@ -174,6 +288,7 @@ impl Local {
                 check_len("Array vjp", d.len(), adj.len())?;
                 Ok(d.iter().zip(adj).map(|(a, b)| a * b).collect())
             }
+            Local::Matmul(m) => tr_rows(&m.rows(), adj),
             Local::Sparse(m) => m.tr_mul_vec(adj),
         }
     }
@@ -478,53 +593,17 @@ impl Array {
             }
         }
         let mut parents = Vec::new();
+        let local = |other: &Array, wrt_rhs| {
+            Local::Matmul(MatmulLocal {
+                other: other.clone(),
+                dims: MatmulDims { m, k, n, wrt_rhs },
+            })
+        };
         if self.is_live() {
-            // ∂C_ij/∂A_il = B_lj: row (i,j) has columns i*k + l.
-            let mut indices = Vec::with_capacity(m * n * k);
-            let mut values = Vec::with_capacity(m * n * k);
-            for i in 0..m {
-                for j in 0..n {
-                    for l in 0..k {
-                        indices.push(i * k + l);
-                        values.push(b[l * n + j]);
-                    }
-                }
-            }
-            let indptr = (0..=m * n).map(|r| r * k).collect();
-            parents.push((
-                self.clone(),
-                Local::Sparse(Csr {
-                    nrows: m * n,
-                    ncols: m * k,
-                    indptr,
-                    indices,
-                    values,
-                }),
-            ));
+            parents.push((self.clone(), local(other, false)));
         }
         if other.is_live() {
-            // ∂C_ij/∂B_lj = A_il: row (i,j) has columns l*n + j.
-            let mut indices = Vec::with_capacity(m * n * k);
-            let mut values = Vec::with_capacity(m * n * k);
-            for i in 0..m {
-                for j in 0..n {
-                    for l in 0..k {
-                        indices.push(l * n + j);
-                        values.push(a[i * k + l]);
-                    }
-                }
-            }
-            let indptr = (0..=m * n).map(|r| r * k).collect();
-            parents.push((
-                other.clone(),
-                Local::Sparse(Csr {
-                    nrows: m * n,
-                    ncols: k * n,
-                    indptr,
-                    indices,
-                    values,
-                }),
-            ));
+            parents.push((other.clone(), local(self, true)));
         }
         let shape = if other.shape().len() == 1 {
             vec![m]

@@ -3,7 +3,7 @@
 //! itself is never stored (Ceres' `DENSE_NORMAL_CHOLESKY` evaluation).
 
 use crate::error::check_len;
-use crate::{AutodiffError, Csr};
+use crate::{AutodiffError, Csr, Jet};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -54,6 +54,67 @@ impl NormalRows {
             *g += da * r;
         }
         self.sq += r * r;
+    }
+
+    /// Adds residuals held as [`Jet`]s (value and gradient).
+    pub fn add_jets<const N: usize>(&mut self, jets: &[Jet<N>]) {
+        self.add_fixed(jets.iter().map(|j| (j.v, &j.d)));
+    }
+
+    /// Adds rows `(r, ∂r/∂x)` of a width known at compile time through a kernel the
+    /// compiler unrolls and vectorises: full N×N outer products summed on the stack,
+    /// folded into the upper triangle once per call.
+    fn add_fixed<'a, const N: usize>(&mut self, rows: impl Iterator<Item = (f64, &'a [f64; N])>) {
+        if self.n != N {
+            rows.for_each(|(r, d)| self.add_row(r, d));
+            return;
+        }
+        let mut g = [[0.0; N]; N];
+        let mut t = [0.0; N];
+        let mut sq = 0.0;
+        for (r, d) in rows {
+            for ((ga, ta), &da) in g.iter_mut().zip(&mut t).zip(d) {
+                ga.iter_mut().zip(d).for_each(|(u, &db)| *u += da * db);
+                *ta += da * r;
+            }
+            sq += r * r;
+        }
+        for (a, (ga, ta)) in g.iter().zip(&t).enumerate() {
+            let row = &mut self.upper[a * N..a * N + N];
+            row[a..].iter_mut().zip(&ga[a..]).for_each(|(u, v)| *u += v);
+            self.jtr[a] += ta;
+        }
+        self.sq += sq;
+    }
+
+    /// Adds dense rows `j` (row-major, n wide) with residuals `r`, through
+    /// [`NormalRows::add_fixed`] for the widths of small problems.
+    fn add_dense(&mut self, r: &[f64], j: &[f64]) {
+        fn fixed<const N: usize>(acc: &mut NormalRows, r: &[f64], j: &[f64]) {
+            let rows = j
+                .chunks_exact(N)
+                .filter_map(|c| <&[f64; N]>::try_from(c).ok());
+            acc.add_fixed(r.iter().copied().zip(rows));
+        }
+        let n = self.n;
+        match n {
+            1 => fixed::<1>(self, r, j),
+            2 => fixed::<2>(self, r, j),
+            3 => fixed::<3>(self, r, j),
+            4 => fixed::<4>(self, r, j),
+            5 => fixed::<5>(self, r, j),
+            6 => fixed::<6>(self, r, j),
+            7 => fixed::<7>(self, r, j),
+            8 => fixed::<8>(self, r, j),
+            9 => fixed::<9>(self, r, j),
+            10 => fixed::<10>(self, r, j),
+            11 => fixed::<11>(self, r, j),
+            12 => fixed::<12>(self, r, j),
+            _ => r
+                .iter()
+                .zip(j.chunks_exact(n.max(1)))
+                .for_each(|(&ri, d)| self.add_row(ri, d)),
+        }
     }
 
     /// Adds residual `r` with the sparse gradient `(cols, vals)`, columns increasing.
@@ -134,9 +195,7 @@ impl DenseNormal {
     pub fn from_dense(r: &[f64], n: usize, j: &[f64]) -> Result<DenseNormal, AutodiffError> {
         check_len("DenseNormal jacobian", r.len() * n, j.len())?;
         Ok(Self::accumulate(n, r.len(), ROWS_PER_TASK, |rows, acc| {
-            for i in rows {
-                acc.add_row(r[i], &j[i * n..i * n + n]);
-            }
+            acc.add_dense(&r[rows.clone()], &j[rows.start * n..rows.end * n]);
         }))
     }
 

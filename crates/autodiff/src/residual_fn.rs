@@ -104,7 +104,7 @@ impl<const N: usize, F: ResidualFn + Sync> LeastSquares for FixedAutoDiff<N, F> 
         Ok(DenseNormal::accumulate(N, blocks, per_task, |run, acc| {
             let mut out = Vec::with_capacity(run.len() * rows_per_block);
             self.0.block_residuals(&vars, run, &mut out);
-            out.iter().for_each(|j| acc.add_row(j.v, &j.d));
+            acc.add_jets(&out);
         }))
     }
 }

@@ -308,3 +308,18 @@ fn wide_variables_use_the_sparse_forward_path() {
         ]))
     });
 }
+
+#[test]
+fn shared_subexpressions_keep_their_jacobians() {
+    // u is read by an identity, a diagonal, a product with itself and the output, so
+    // reusing a Jacobian's storage must wait for its last reader; 4 columns take the
+    // dense forward path, 40 the sparse one.
+    for n in [4, 40] {
+        let x = seq(n, 1.0);
+        check(&[&[n]], &x, &|v| {
+            let u = v[0].map(|t| t.sin());
+            let w = u.reshape(&[n])?.add(&u.scale(2.0))?;
+            Ok(Array::concat(&[&w, &u.mul(&u)?, &u, &w.sq()]))
+        });
+    }
+}

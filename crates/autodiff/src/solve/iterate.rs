@@ -55,7 +55,7 @@ impl<'a, P: LeastSquares + ?Sized> Iterate<'a, P> {
 
     /// Why to stop before the first step, if at all.
     pub(crate) fn stop_at_start(&self) -> Option<Termination> {
-        if !self.report_progress(0) {
+        if !self.report_progress(0, norm_inf(&self.g)) {
             Some(Termination::Interrupted)
         } else if norm_inf(&self.g) < self.stopping.e_1 {
             Some(Termination::GradientTolerance)
@@ -91,13 +91,17 @@ impl<'a, P: LeastSquares + ?Sized> Iterate<'a, P> {
         };
         if stop.is_some() {
             (self.x, self.cost) = (x, cost);
-            self.g.fill(f64::NAN);
         } else {
             let (g, cost) = linearise(self.problem, &x, &mut self.normal)?;
             (self.x, self.g, self.cost) = (x, g, cost);
             self.evaluations += 1;
         }
-        Ok(if !self.report_progress(k) {
+        let gradient_norm = if stop.is_some() {
+            f64::NAN
+        } else {
+            norm_inf(&self.g)
+        };
+        Ok(if !self.report_progress(k, gradient_norm) {
             Some(Termination::Interrupted)
         } else if stop.is_some() {
             stop
@@ -140,11 +144,11 @@ impl<'a, P: LeastSquares + ?Sized> Iterate<'a, P> {
         }
     }
 
-    fn report_progress(&self, k: usize) -> bool {
+    fn report_progress(&self, k: usize, gradient_norm: f64) -> bool {
         self.stopping.progress.call(&Progress {
             iteration: k,
             cost: self.cost,
-            gradient_norm: norm_inf(&self.g),
+            gradient_norm,
             x: &self.x,
         })
     }
