@@ -42,12 +42,40 @@ def run_bodykit(n, repeat, data_path, api):
 
 
 def rodrigues(ch, r):
-    """R = I + sin θ/θ K + (1 − cos θ)/θ² K², written with chumpy operations."""
+    """R = I + sin θ/θ K + (1 − cos θ)/θ² K², written with chumpy operations.
+
+    K² multiplies two separately built K: chumpy's ch.dot(k, k) with one object on
+    both sides drops one of the two terms of its derivative (see jacobian_error), which
+    leaves chumpy a wrong Jacobian and linear convergence (15 steps instead of 5 here).
+    """
     import numpy as np
     theta = ch.sqrt(ch.sum(r ** 2))
-    zero = r[0] * 0.0
-    k = ch.concatenate([zero, -r[2], r[1], r[2], zero, -r[0], -r[1], r[0], zero]).reshape((3, 3))
-    return np.eye(3) + (ch.sin(theta) / theta) * k + ((1.0 - ch.cos(theta)) / theta ** 2) * ch.dot(k, k)
+
+    def skew():
+        zero = r[0] * 0.0
+        return ch.concatenate([zero, -r[2], r[1], r[2], zero, -r[0], -r[1], r[0], zero]).reshape((3, 3))
+
+    k = skew()
+    return np.eye(3) + (ch.sin(theta) / theta) * k + ((1.0 - ch.cos(theta)) / theta ** 2) * ch.dot(k, skew())
+
+
+def jacobian_error(ch, src, dst):
+    """Max |chumpy Jacobian − central differences| of the residuals on a few points."""
+    import numpy as np
+    src, dst = src[:50], dst[:50]
+    x0 = np.array([0.3, -0.8, 0.25, 0.4, -0.2, 0.5, 1.2])
+
+    def residual(x):
+        free = [ch.array(x[:3]), ch.array(x[3:6]), ch.array(x[6:])]
+        return free, free[2] * ch.dot(src, rodrigues(ch, free[0]).T) + free[1] - dst
+
+    free, res = residual(x0)
+    dense = lambda m: np.asarray(m.todense() if hasattr(m, "todense") else m)
+    jac = np.hstack([dense(res.dr_wrt(v)) for v in free])
+    step = 1e-6
+    fd = np.stack([(residual(x0 + e)[1].r - residual(x0 - e)[1].r).ravel() / (2 * step)
+                   for e in np.eye(7) * step], axis=1)
+    return float(np.abs(jac - fd).max())
 
 
 def run_chumpy(data_path, repeat):
@@ -57,6 +85,7 @@ def run_chumpy(data_path, repeat):
     n = int(raw[0])
     src = raw[1:1 + 3 * n].reshape(n, 3)
     dst = raw[1 + 3 * n:1 + 6 * n].reshape(n, 3)
+    jac_err = jacobian_error(ch, src, dst)
     times, result = [], None
     for _ in range(repeat):
         steps = [0]  # chumpy calls on_step once at the start and after every accepted step
@@ -70,7 +99,7 @@ def run_chumpy(data_path, repeat):
                     options={"maxiter": 50, "e_3": 1e-10, "disp": False})
         times.append(time.perf_counter() - start)
         result = (np.concatenate([r.r, t.r, s.r]), 0.5 * float(np.sum(residual.r ** 2)), steps[0] - 1)
-    return sorted(times)[len(times) // 2], result
+    return sorted(times)[len(times) // 2], result, jac_err
 
 
 def main():
@@ -82,8 +111,9 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         data = os.path.join(tmp, "align.bin")
         runs = {api: run_bodykit(args.n, 20, data, api) for api in ("array", "scalar")}
-        ch_time, (ch_x, ch_cost, ch_steps) = run_chumpy(data, args.repeat)
+        ch_time, (ch_x, ch_cost, ch_steps), ch_jac_err = run_chumpy(data, args.repeat)
     print(f"points            {args.n}")
+    print(f"chumpy  jacobian  max |J - central differences| {ch_jac_err:.1e}")
     print(f"chumpy  median    {ch_time:.4f} s   cost {ch_cost:.9e}  x {' '.join(f'{v:.6f}' for v in ch_x)}"
           f"  ({ch_steps} accepted steps)")
     for api, bk in runs.items():
