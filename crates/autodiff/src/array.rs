@@ -314,12 +314,16 @@ enum Bcast {
 }
 
 impl Bcast {
-    fn index(self, i: usize) -> usize {
-        match self {
-            Bcast::Same => i,
-            Bcast::Scalar => 0,
-            Bcast::Row(k) => i % k,
-        }
+    /// The operand indices of outputs 0, 1, 2, … (no division per element).
+    fn indices(self) -> impl Iterator<Item = usize> {
+        std::iter::successors(Some(0), move |&i| {
+            Some(match self {
+                Bcast::Same => i + 1,
+                Bcast::Scalar => 0,
+                Bcast::Row(k) if i + 1 >= k => 0,
+                Bcast::Row(_) => i + 1,
+            })
+        })
     }
 }
 
@@ -466,8 +470,8 @@ impl Array {
         let (va, vb) = (self.value(), other.value());
         let mut value = Vec::with_capacity(n);
         let (mut da, mut db) = (Vec::new(), Vec::new());
-        for i in 0..n {
-            let (v, a, b) = f(va[ba.index(i)], vb[bb.index(i)]);
+        for (ia, ib) in ba.indices().zip(bb.indices()).take(n) {
+            let (v, a, b) = f(va[ia], vb[ib]);
             value.push(v);
             if self.is_live() {
                 da.push(a);
@@ -479,7 +483,7 @@ impl Array {
         let local = |b: Bcast, len: usize, d: Vec<f64>| match b {
             Bcast::Same if d.iter().all(|&v| v == 1.0) => Local::Identity,
             Bcast::Same => Local::Diagonal(d),
-            _ => Local::Sparse(one_per_row(len, (0..n).map(|i| b.index(i)), d)),
+            _ => Local::Sparse(one_per_row(len, b.indices().take(n), d)),
         };
         let mut parents = Vec::new();
         if self.is_live() {
@@ -584,12 +588,15 @@ impl Array {
         }
         let (a, b) = (self.value(), other.value());
         let mut value = vec![0.0; m * n];
-        for i in 0..m {
-            for l in 0..k {
-                let ail = a[i * k + l];
-                for j in 0..n {
-                    value[i * n + j] += ail * b[l * n + j];
-                }
+        for (c_row, a_row) in value
+            .chunks_exact_mut(n.max(1))
+            .zip(a.chunks_exact(k.max(1)))
+        {
+            for (&ail, b_row) in a_row.iter().zip(b.chunks_exact(n.max(1))) {
+                c_row
+                    .iter_mut()
+                    .zip(b_row)
+                    .for_each(|(c, &bv)| *c += ail * bv);
             }
         }
         let mut parents = Vec::new();
