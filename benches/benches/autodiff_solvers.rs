@@ -1,6 +1,8 @@
 //! Dogleg on a sparse bundle-adjustment problem and on rigid+scale alignment of 10,000
 //! points (the problem `bench/peers/chumpy_align.py` also runs in chumpy), written both
-//! as an `Array` expression and once over `Scalar` for `Jet<7>`s.
+//! as an `Array` expression and once over `Scalar` for `Jet<7>`s. `*_jacobian` time the
+//! CSR Jacobian, `*_normal_equations` the JᵀJ/Jᵀr summed without storing J (what the
+//! dense dogleg path uses).
 
 use bodykit_autodiff::problems::{AlignmentData, BundleAdjustment};
 use bodykit_autodiff::{dogleg, levenberg_marquardt, DoglegOptions, LeastSquares, LmOptions};
@@ -35,6 +37,10 @@ fn alignment(c: &mut Criterion) {
         let p = data.problem().unwrap();
         b.iter(|| p.evaluate(&AlignmentData::x0(), true).unwrap())
     });
+    g.bench_function("array_normal_equations", |b| {
+        let p = data.problem().unwrap();
+        b.iter(|| p.normal_equations(&AlignmentData::x0()).unwrap())
+    });
     g.bench_function("dogleg", |b| {
         b.iter(|| {
             let p = data.problem().unwrap();
@@ -44,6 +50,9 @@ fn alignment(c: &mut Criterion) {
     let scalar = data.problem_scalar();
     g.bench_function("jet_jacobian", |b| {
         b.iter(|| scalar.evaluate(&AlignmentData::x0(), true).unwrap())
+    });
+    g.bench_function("jet_normal_equations", |b| {
+        b.iter(|| scalar.normal_equations(&AlignmentData::x0()).unwrap())
     });
     g.bench_function("dogleg_jet", |b| {
         b.iter(|| dogleg(&scalar, &AlignmentData::x0(), &opts).unwrap())

@@ -4,6 +4,8 @@
 //!   projections) are written once and differentiated exactly.
 //! - [`sparse::Csr`]: sparse Jacobians and the chain rule.
 //! - [`LeastSquares`] / [`Node`]: residuals or sub-functions with their Jacobians.
+//! - [`DenseNormal`]: JᵀJ and Jᵀr summed from residual rows in parallel, never storing
+//!   J, for the dense solvers of problems with few parameters (Ceres style).
 //! - [`solve`]: Powell's dogleg (chumpy's method), Levenberg–Marquardt, L-BFGS.
 //! - [`check`]: central finite-difference Jacobian checks for every crate's tests.
 
