@@ -89,23 +89,20 @@ impl<'a, P: LeastSquares + ?Sized> Iterate<'a, P> {
         } else {
             None
         };
-        if stop.is_some() {
+        let gradient_norm = if stop.is_some() {
             (self.x, self.cost) = (x, cost);
+            f64::NAN
         } else {
             let (g, cost) = linearise(self.problem, &x, &mut self.normal)?;
             (self.x, self.g, self.cost) = (x, g, cost);
             self.evaluations += 1;
-        }
-        let gradient_norm = if stop.is_some() {
-            f64::NAN
-        } else {
             norm_inf(&self.g)
         };
         Ok(if !self.report_progress(k, gradient_norm) {
             Some(Termination::Interrupted)
         } else if stop.is_some() {
             stop
-        } else if norm_inf(&self.g) < self.stopping.e_1 {
+        } else if gradient_norm < self.stopping.e_1 {
             Some(Termination::GradientTolerance)
         } else {
             None
