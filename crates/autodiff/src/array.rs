@@ -59,6 +59,10 @@ enum Local {
     Identity,
     /// Same length, ∂out_i/∂in_i = d_i (element-wise maps and ops).
     Diagonal(Vec<f64>),
+    /// An operand broadcast over the output (a scalar, or a row repeated along the
+    /// leading axes): ∂out_i/∂in_(i mod period) = d_i, the operand having `period`
+    /// elements.
+    Broadcast { period: usize, d: Vec<f64> },
     /// One factor of a matrix product (its entries are the other factor's values).
     Matmul(MatmulLocal),
     /// Anything else.
@@ -194,6 +198,38 @@ fn tr_rows(m: &impl Rows, adj: &[f64]) -> Result<Vec<f64>, AutodiffError> {
     Ok(out)
 }
 
+/// `out += B · j` for a broadcast local B: out row i adds d_i × row (i mod period) of
+/// `j`, walking both in step (no index arithmetic per row).
+fn add_broadcast_dense(
+    period: usize,
+    d: &[f64],
+    j: &[f64],
+    out: &mut [f64],
+    ncols: usize,
+) -> Result<(), AutodiffError> {
+    let (period, w) = (period.max(1), ncols.max(1));
+    check_len("Array jacobian (broadcast)", period * ncols, j.len())?;
+    check_len(
+        "Array jacobian (broadcast) rows",
+        d.len() * ncols,
+        out.len(),
+    )?;
+    out.par_chunks_mut(period * w)
+        .with_min_len((rows_per_task(ncols) / period).max(1))
+        .zip(d.par_chunks(period))
+        .for_each(|(o, d)| {
+            for ((orow, &s), jrow) in o.chunks_exact_mut(w).zip(d).zip(j.chunks_exact(w)) {
+                orow.iter_mut().zip(jrow).for_each(|(o, v)| *o += s * v);
+            }
+        });
+    Ok(())
+}
+
+/// The CSR form of a broadcast local (for sparse forward Jacobians).
+fn broadcast_csr(period: usize, d: &[f64]) -> Csr {
+    one_per_row(period, (0..period.max(1)).cycle().take(d.len()), d.to_vec())
+}
+
 impl Local {
     /// `self · j` for the operand's forward Jacobian `j` (`ncols` columns), reusing
     /// `j`'s storage when no other node still needs it.
@@ -215,6 +251,14 @@ impl Local {
                 }
             },
             (Local::Sparse(m), Fwd::Sparse(js)) => Fwd::Sparse(m.matmul(js)?),
+            (Local::Broadcast { period, d }, Fwd::Sparse(js)) => {
+                Fwd::Sparse(broadcast_csr(*period, d).matmul(js)?)
+            }
+            (Local::Broadcast { period, d }, Fwd::Dense(jd)) => {
+                let mut out = vec![0.0; d.len() * ncols];
+                add_broadcast_dense(*period, d, jd, &mut out, ncols)?;
+                Fwd::Dense(out)
+            }
             (Local::Matmul(m), Fwd::Sparse(js)) => Fwd::Sparse(m.rows().to_csr().matmul(js)?),
             (Local::Sparse(m), Fwd::Dense(jd)) => {
                 let mut out = vec![0.0; m.nrows * ncols];
@@ -256,6 +300,9 @@ impl Local {
                             });
                     }
                     Local::Sparse(m) => add_rows_dense(m, j, acc, ncols)?,
+                    Local::Broadcast { period, d } => {
+                        add_broadcast_dense(*period, d, j, acc, ncols)?
+                    }
                     Local::Matmul(m) => add_rows_dense(&m.rows(), j, acc, ncols)?,
                 }
                 Ok(())
@@ -269,6 +316,9 @@ impl Local {
                         acc.add(&t)?
                     }
                     Local::Sparse(m) => acc.add(&m.matmul(j)?)?,
+                    Local::Broadcast { period, d } => {
+                        acc.add(&broadcast_csr(*period, d).matmul(j)?)?
+                    }
                     Local::Matmul(m) => acc.add(&m.rows().to_csr().matmul(j)?)?,
                 };
                 Ok(())
@@ -287,6 +337,14 @@ impl Local {
             Local::Diagonal(d) => {
                 check_len("Array vjp", d.len(), adj.len())?;
                 Ok(d.iter().zip(adj).map(|(a, b)| a * b).collect())
+            }
+            Local::Broadcast { period, d } => {
+                check_len("Array vjp", d.len(), adj.len())?;
+                let mut out = vec![0.0; *period];
+                for (o, (&di, &a)) in (0..*period).cycle().zip(d.iter().zip(adj)) {
+                    out[o] += di * a;
+                }
+                Ok(out)
             }
             Local::Matmul(m) => tr_rows(&m.rows(), adj),
             Local::Sparse(m) => m.tr_mul_vec(adj),
@@ -483,7 +541,7 @@ impl Array {
         let local = |b: Bcast, len: usize, d: Vec<f64>| match b {
             Bcast::Same if d.iter().all(|&v| v == 1.0) => Local::Identity,
             Bcast::Same => Local::Diagonal(d),
-            _ => Local::Sparse(one_per_row(len, b.indices().take(n), d)),
+            _ => Local::Broadcast { period: len, d },
         };
         let mut parents = Vec::new();
         if self.is_live() {
