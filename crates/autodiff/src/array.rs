@@ -9,7 +9,7 @@
 //! one row. Operations return `Result` because shapes are checked at run time.
 
 use crate::error::{check_len, AutodiffError};
-use crate::{Csr, DynJet, Jet, LeastSquares, Node};
+use crate::{Csr, DenseNormal, DynJet, Jet, LeastSquares, Node};
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::rc::Rc;
@@ -53,77 +53,280 @@ fn owned(j: Rc<Fwd>) -> Fwd {
     Rc::try_unwrap(j).unwrap_or_else(|shared| (*shared).clone())
 }
 
-impl Fwd {
-    fn add(self, other: Fwd) -> Result<Fwd, AutodiffError> {
-        match (self, other) {
-            (Fwd::Dense(mut a), Fwd::Dense(b)) => {
-                check_len("Array jacobian sum", a.len(), b.len())?;
-                a.par_iter_mut()
-                    .with_min_len(PAR_ENTRIES)
-                    .zip(&b)
-                    .for_each(|(x, y)| *x += y);
-                Ok(Fwd::Dense(a))
-            }
-            (Fwd::Sparse(a), Fwd::Sparse(b)) => Ok(Fwd::Sparse(a.add(&b)?)),
-            _ => Err(AutodiffError::invalid(
-                "Array jacobian",
-                "mixed representations",
-            )),
-        }
-    }
-}
-
 /// A local Jacobian ∂out/∂operand; the structured cases skip sparse products.
 enum Local {
     /// Same length, ∂out_i/∂in_i = 1 (reshape, addition); shares the operand's Jacobian.
     Identity,
     /// Same length, ∂out_i/∂in_i = d_i (element-wise maps and ops).
     Diagonal(Vec<f64>),
+    /// An operand broadcast over the output (a scalar, or a row repeated along the
+    /// leading axes): ∂out_i/∂in_(i mod period) = d_i, the operand having `period`
+    /// elements.
+    Broadcast { period: usize, d: Vec<f64> },
+    /// One factor of a matrix product (its entries are the other factor's values).
+    Matmul(MatmulLocal),
     /// Anything else.
     Sparse(Csr),
 }
 
-impl Local {
-    /// `self · j` for the operand's forward Jacobian `j` (`ncols` columns).
-    fn chain(&self, j: &Rc<Fwd>, ncols: usize) -> Result<Rc<Fwd>, AutodiffError> {
-        if let Local::Identity = self {
-            return Ok(Rc::clone(j));
+/// ∂C/∂X of C = A·B (A: m×k, B: k×n) for one factor X, reading the other factor's
+/// values in place instead of materialising the (m·n × size of X) CSR each evaluation.
+struct MatmulLocal {
+    /// The other factor (B when X = A, A when X = B).
+    other: Array,
+    dims: MatmulDims,
+}
+
+/// Sizes of a product and which factor it is differentiated by.
+#[derive(Clone, Copy)]
+struct MatmulDims {
+    m: usize,
+    k: usize,
+    n: usize,
+    /// True for X = B (∂C_ij/∂B_lj = A_il), false for X = A (∂C_ij/∂A_il = B_lj).
+    wrt_rhs: bool,
+}
+
+/// A [`MatmulLocal`] borrowed for (parallel) reading.
+struct MatmulRows<'a> {
+    other: &'a [f64],
+    dims: MatmulDims,
+}
+
+impl MatmulLocal {
+    fn rows(&self) -> MatmulRows<'_> {
+        MatmulRows {
+            other: self.other.value(),
+            dims: self.dims,
         }
-        self.chain_owned(j, ncols).map(Rc::new)
+    }
+}
+
+/// A local Jacobian read row by row: CSR or structured.
+trait Rows: Sync {
+    /// (rows, columns).
+    fn shape(&self) -> (usize, usize);
+    /// Calls `f(column, value)` for the entries of row `r`.
+    fn for_row(&self, r: usize, f: impl FnMut(usize, f64));
+}
+
+impl Rows for Csr {
+    fn shape(&self) -> (usize, usize) {
+        (self.nrows, self.ncols)
+    }
+    fn for_row(&self, r: usize, mut f: impl FnMut(usize, f64)) {
+        self.row(r).for_each(|(c, v)| f(c, v));
+    }
+}
+
+impl Rows for MatmulRows<'_> {
+    fn shape(&self) -> (usize, usize) {
+        let MatmulDims { m, k, n, wrt_rhs } = self.dims;
+        (m * n, if wrt_rhs { k * n } else { m * k })
+    }
+    #[inline]
+    fn for_row(&self, r: usize, mut f: impl FnMut(usize, f64)) {
+        let MatmulDims { k, n, wrt_rhs, .. } = self.dims;
+        let (i, j) = (r / n.max(1), r % n.max(1));
+        for l in 0..k {
+            if wrt_rhs {
+                f(l * n + j, self.other[i * k + l]);
+            } else {
+                f(i * k + l, self.other[l * n + j]);
+            }
+        }
+    }
+}
+
+impl MatmulRows<'_> {
+    fn to_csr(&self) -> Csr {
+        let (nrows, ncols) = self.shape();
+        let k = self.dims.k;
+        let mut indices = Vec::with_capacity(nrows * k);
+        let mut values = Vec::with_capacity(nrows * k);
+        for r in 0..nrows {
+            self.for_row(r, |c, v| {
+                indices.push(c);
+                values.push(v);
+            });
+        }
+        Csr {
+            nrows,
+            ncols,
+            indptr: (0..=nrows).map(|r| r * k).collect(),
+            indices,
+            values,
+        }
+    }
+}
+
+/// Rows of `ncols` entries per parallel task in the dense forward loops.
+fn rows_per_task(ncols: usize) -> usize {
+    (PAR_ENTRIES / ncols.max(1)).max(1)
+}
+
+/// `out += m · j` for a row-readable `m` and dense row-major `j` (`ncols` columns).
+fn add_rows_dense(
+    m: &impl Rows,
+    j: &[f64],
+    out: &mut [f64],
+    ncols: usize,
+) -> Result<(), AutodiffError> {
+    let (nrows, mcols) = m.shape();
+    check_len("Array jacobian (sparse)", mcols * ncols, j.len())?;
+    check_len("Array jacobian (sparse) rows", nrows * ncols, out.len())?;
+    out.par_chunks_mut(ncols.max(1))
+        .with_min_len(rows_per_task(ncols))
+        .enumerate()
+        .for_each(|(r, row)| {
+            m.for_row(r, |k, v| {
+                let src = &j[k * ncols..k * ncols + ncols];
+                row.iter_mut().zip(src).for_each(|(o, s)| *o += v * s);
+            });
+        });
+    Ok(())
+}
+
+/// `mᵀ · adj` for a row-readable `m`.
+fn tr_rows(m: &impl Rows, adj: &[f64]) -> Result<Vec<f64>, AutodiffError> {
+    let (nrows, ncols) = m.shape();
+    check_len("Array vjp", nrows, adj.len())?;
+    let mut out = vec![0.0; ncols];
+    for (r, &a) in adj.iter().enumerate() {
+        m.for_row(r, |c, v| out[c] += v * a);
+    }
+    Ok(out)
+}
+
+/// `out += B · j` for a broadcast local B: out row i adds d_i × row (i mod period) of
+/// `j`, walking both in step (no index arithmetic per row).
+fn add_broadcast_dense(
+    period: usize,
+    d: &[f64],
+    j: &[f64],
+    out: &mut [f64],
+    ncols: usize,
+) -> Result<(), AutodiffError> {
+    let (period, w) = (period.max(1), ncols.max(1));
+    check_len("Array jacobian (broadcast)", period * ncols, j.len())?;
+    check_len(
+        "Array jacobian (broadcast) rows",
+        d.len() * ncols,
+        out.len(),
+    )?;
+    out.par_chunks_mut(period * w)
+        .with_min_len((rows_per_task(ncols) / period).max(1))
+        .zip(d.par_chunks(period))
+        .for_each(|(o, d)| {
+            for ((orow, &s), jrow) in o.chunks_exact_mut(w).zip(d).zip(j.chunks_exact(w)) {
+                orow.iter_mut().zip(jrow).for_each(|(o, v)| *o += s * v);
+            }
+        });
+    Ok(())
+}
+
+/// The CSR form of a broadcast local (for sparse forward Jacobians).
+fn broadcast_csr(period: usize, d: &[f64]) -> Csr {
+    one_per_row(period, (0..period.max(1)).cycle().take(d.len()), d.to_vec())
+}
+
+impl Local {
+    /// `self · j` for the operand's forward Jacobian `j` (`ncols` columns), reusing
+    /// `j`'s storage when no other node still needs it.
+    fn chain(&self, j: Rc<Fwd>, ncols: usize) -> Result<Rc<Fwd>, AutodiffError> {
+        let out = match (self, &*j) {
+            (Local::Identity, _) => return Ok(j),
+            (Local::Diagonal(d), _) => match owned(j) {
+                Fwd::Sparse(mut m) => {
+                    m.scale_rows(d)?;
+                    Fwd::Sparse(m)
+                }
+                Fwd::Dense(mut v) => {
+                    check_len("Array jacobian (diagonal)", d.len() * ncols, v.len())?;
+                    v.par_chunks_mut(ncols.max(1))
+                        .with_min_len(rows_per_task(ncols))
+                        .zip(d)
+                        .for_each(|(row, &s)| row.iter_mut().for_each(|v| *v *= s));
+                    Fwd::Dense(v)
+                }
+            },
+            (Local::Sparse(m), Fwd::Sparse(js)) => Fwd::Sparse(m.matmul(js)?),
+            (Local::Broadcast { period, d }, Fwd::Sparse(js)) => {
+                Fwd::Sparse(broadcast_csr(*period, d).matmul(js)?)
+            }
+            (Local::Broadcast { period, d }, Fwd::Dense(jd)) => {
+                let mut out = vec![0.0; d.len() * ncols];
+                add_broadcast_dense(*period, d, jd, &mut out, ncols)?;
+                Fwd::Dense(out)
+            }
+            (Local::Matmul(m), Fwd::Sparse(js)) => Fwd::Sparse(m.rows().to_csr().matmul(js)?),
+            (Local::Sparse(m), Fwd::Dense(jd)) => {
+                let mut out = vec![0.0; m.nrows * ncols];
+                add_rows_dense(m, jd, &mut out, ncols)?;
+                Fwd::Dense(out)
+            }
+            (Local::Matmul(m), Fwd::Dense(jd)) => {
+                let m = m.rows();
+                let mut out = vec![0.0; m.shape().0 * ncols];
+                add_rows_dense(&m, jd, &mut out, ncols)?;
+                Fwd::Dense(out)
+            }
+        };
+        Ok(Rc::new(out))
     }
 
-    fn chain_owned(&self, j: &Fwd, ncols: usize) -> Result<Fwd, AutodiffError> {
-        match (self, j) {
-            (Local::Identity, j) => Ok(j.clone()),
-            (Local::Diagonal(d), Fwd::Sparse(j)) => {
-                let mut out = j.clone();
-                out.scale_rows(d)?;
-                Ok(Fwd::Sparse(out))
+    /// `acc += self · j`, with no temporary for dense Jacobians.
+    fn chain_add(&self, j: &Fwd, acc: &mut Fwd, ncols: usize) -> Result<(), AutodiffError> {
+        match (j, acc) {
+            (Fwd::Dense(j), Fwd::Dense(acc)) => {
+                let len = acc.len();
+                let rows = acc
+                    .par_chunks_mut(ncols.max(1))
+                    .with_min_len(rows_per_task(ncols));
+                match self {
+                    Local::Identity => {
+                        check_len("Array jacobian sum", len, j.len())?;
+                        rows.zip(j.par_chunks(ncols.max(1))).for_each(|(a, b)| {
+                            a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+                        });
+                    }
+                    Local::Diagonal(d) => {
+                        check_len("Array jacobian sum", len, j.len())?;
+                        check_len("Array jacobian (diagonal)", d.len() * ncols, j.len())?;
+                        rows.zip(j.par_chunks(ncols.max(1)))
+                            .zip(d)
+                            .for_each(|((a, b), &s)| {
+                                a.iter_mut().zip(b).for_each(|(x, y)| *x += s * y);
+                            });
+                    }
+                    Local::Sparse(m) => add_rows_dense(m, j, acc, ncols)?,
+                    Local::Broadcast { period, d } => {
+                        add_broadcast_dense(*period, d, j, acc, ncols)?
+                    }
+                    Local::Matmul(m) => add_rows_dense(&m.rows(), j, acc, ncols)?,
+                }
+                Ok(())
             }
-            (Local::Diagonal(d), Fwd::Dense(j)) => {
-                check_len("Array jacobian (diagonal)", d.len() * ncols, j.len())?;
-                let mut out = j.clone();
-                out.par_chunks_mut(ncols.max(1))
-                    .with_min_len(PAR_ENTRIES / ncols.max(1))
-                    .zip(d)
-                    .for_each(|(row, &s)| row.iter_mut().for_each(|v| *v *= s));
-                Ok(Fwd::Dense(out))
+            (Fwd::Sparse(j), Fwd::Sparse(acc)) => {
+                *acc = match self {
+                    Local::Identity => acc.add(j)?,
+                    Local::Diagonal(d) => {
+                        let mut t = j.clone();
+                        t.scale_rows(d)?;
+                        acc.add(&t)?
+                    }
+                    Local::Sparse(m) => acc.add(&m.matmul(j)?)?,
+                    Local::Broadcast { period, d } => {
+                        acc.add(&broadcast_csr(*period, d).matmul(j)?)?
+                    }
+                    Local::Matmul(m) => acc.add(&m.rows().to_csr().matmul(j)?)?,
+                };
+                Ok(())
             }
-            (Local::Sparse(m), Fwd::Sparse(j)) => Ok(Fwd::Sparse(m.matmul(j)?)),
-            (Local::Sparse(m), Fwd::Dense(j)) => {
-                check_len("Array jacobian (sparse)", m.ncols * ncols, j.len())?;
-                let mut out = vec![0.0; m.nrows * ncols];
-                out.par_chunks_mut(ncols.max(1))
-                    .with_min_len(PAR_ENTRIES / ncols.max(1))
-                    .enumerate()
-                    .for_each(|(r, row)| {
-                        for (k, v) in m.row(r) {
-                            let src = &j[k * ncols..k * ncols + ncols];
-                            row.iter_mut().zip(src).for_each(|(o, s)| *o += v * s);
-                        }
-                    });
-                Ok(Fwd::Dense(out))
-            }
+            _ => Err(AutodiffError::invalid(
+                "Array jacobian",
+                "mixed representations",
+            )),
         }
     }
 
@@ -135,6 +338,15 @@ impl Local {
                 check_len("Array vjp", d.len(), adj.len())?;
                 Ok(d.iter().zip(adj).map(|(a, b)| a * b).collect())
             }
+            Local::Broadcast { period, d } => {
+                check_len("Array vjp", d.len(), adj.len())?;
+                let mut out = vec![0.0; *period];
+                for (o, (&di, &a)) in (0..*period).cycle().zip(d.iter().zip(adj)) {
+                    out[o] += di * a;
+                }
+                Ok(out)
+            }
+            Local::Matmul(m) => tr_rows(&m.rows(), adj),
             Local::Sparse(m) => m.tr_mul_vec(adj),
         }
     }
@@ -160,12 +372,16 @@ enum Bcast {
 }
 
 impl Bcast {
-    fn index(self, i: usize) -> usize {
-        match self {
-            Bcast::Same => i,
-            Bcast::Scalar => 0,
-            Bcast::Row(k) => i % k,
-        }
+    /// The operand indices of outputs 0, 1, 2, … (no division per element).
+    fn indices(self) -> impl Iterator<Item = usize> {
+        std::iter::successors(Some(0), move |&i| {
+            Some(match self {
+                Bcast::Same => i + 1,
+                Bcast::Scalar => 0,
+                Bcast::Row(k) if i + 1 >= k => 0,
+                Bcast::Row(_) => i + 1,
+            })
+        })
     }
 }
 
@@ -312,8 +528,8 @@ impl Array {
         let (va, vb) = (self.value(), other.value());
         let mut value = Vec::with_capacity(n);
         let (mut da, mut db) = (Vec::new(), Vec::new());
-        for i in 0..n {
-            let (v, a, b) = f(va[ba.index(i)], vb[bb.index(i)]);
+        for (ia, ib) in ba.indices().zip(bb.indices()).take(n) {
+            let (v, a, b) = f(va[ia], vb[ib]);
             value.push(v);
             if self.is_live() {
                 da.push(a);
@@ -325,7 +541,7 @@ impl Array {
         let local = |b: Bcast, len: usize, d: Vec<f64>| match b {
             Bcast::Same if d.iter().all(|&v| v == 1.0) => Local::Identity,
             Bcast::Same => Local::Diagonal(d),
-            _ => Local::Sparse(one_per_row(len, (0..n).map(|i| b.index(i)), d)),
+            _ => Local::Broadcast { period: len, d },
         };
         let mut parents = Vec::new();
         if self.is_live() {
@@ -430,62 +646,29 @@ impl Array {
         }
         let (a, b) = (self.value(), other.value());
         let mut value = vec![0.0; m * n];
-        for i in 0..m {
-            for l in 0..k {
-                let ail = a[i * k + l];
-                for j in 0..n {
-                    value[i * n + j] += ail * b[l * n + j];
-                }
+        for (c_row, a_row) in value
+            .chunks_exact_mut(n.max(1))
+            .zip(a.chunks_exact(k.max(1)))
+        {
+            for (&ail, b_row) in a_row.iter().zip(b.chunks_exact(n.max(1))) {
+                c_row
+                    .iter_mut()
+                    .zip(b_row)
+                    .for_each(|(c, &bv)| *c += ail * bv);
             }
         }
         let mut parents = Vec::new();
+        let local = |other: &Array, wrt_rhs| {
+            Local::Matmul(MatmulLocal {
+                other: other.clone(),
+                dims: MatmulDims { m, k, n, wrt_rhs },
+            })
+        };
         if self.is_live() {
-            // ∂C_ij/∂A_il = B_lj: row (i,j) has columns i*k + l.
-            let mut indices = Vec::with_capacity(m * n * k);
-            let mut values = Vec::with_capacity(m * n * k);
-            for i in 0..m {
-                for j in 0..n {
-                    for l in 0..k {
-                        indices.push(i * k + l);
-                        values.push(b[l * n + j]);
-                    }
-                }
-            }
-            let indptr = (0..=m * n).map(|r| r * k).collect();
-            parents.push((
-                self.clone(),
-                Local::Sparse(Csr {
-                    nrows: m * n,
-                    ncols: m * k,
-                    indptr,
-                    indices,
-                    values,
-                }),
-            ));
+            parents.push((self.clone(), local(other, false)));
         }
         if other.is_live() {
-            // ∂C_ij/∂B_lj = A_il: row (i,j) has columns l*n + j.
-            let mut indices = Vec::with_capacity(m * n * k);
-            let mut values = Vec::with_capacity(m * n * k);
-            for i in 0..m {
-                for j in 0..n {
-                    for l in 0..k {
-                        indices.push(l * n + j);
-                        values.push(a[i * k + l]);
-                    }
-                }
-            }
-            let indptr = (0..=m * n).map(|r| r * k).collect();
-            parents.push((
-                other.clone(),
-                Local::Sparse(Csr {
-                    nrows: m * n,
-                    ncols: k * n,
-                    indptr,
-                    indices,
-                    values,
-                }),
-            ));
+            parents.push((other.clone(), local(self, true)));
         }
         let shape = if other.shape().len() == 1 {
             vec![m]
@@ -831,10 +1014,31 @@ impl Array {
     /// Sparse Jacobian of the flattened value with respect to the concatenated
     /// flattened variables `wrt` (forward accumulation of sparse products).
     pub fn jacobian(&self, wrt: &[&Array]) -> Result<Csr, AutodiffError> {
+        match self.forward_jacobian(wrt)? {
+            (ncols, None) => Ok(Csr::zeros(self.len(), ncols)),
+            (_, Some(Fwd::Sparse(j))) => Ok(j),
+            (ncols, Some(Fwd::Dense(d))) => Csr::from_dense(self.len(), ncols, &d),
+        }
+    }
+
+    /// The forward-accumulated Jacobian with its column count (`None`: constant),
+    /// dense rows when there are few columns.
+    fn forward_jacobian(&self, wrt: &[&Array]) -> Result<(usize, Option<Fwd>), AutodiffError> {
         let (offsets, ncols) = Self::column_offsets(wrt)?;
         let dense = ncols <= DENSE_JACOBIAN_COLS;
+        let order = self.topo_order();
+        // How many operations still read each node's Jacobian: the last one takes it,
+        // so element-wise chains scale or add in place instead of copying.
+        let mut uses: HashMap<*const Inner, usize> = HashMap::new();
+        for node in &order {
+            if let Kind::Op(parents) = &node.0.kind {
+                for (p, _) in parents {
+                    *uses.entry(p.id()).or_default() += 1;
+                }
+            }
+        }
         let mut jac: HashMap<*const Inner, Rc<Fwd>> = HashMap::new();
-        for node in self.topo_order() {
+        for node in order {
             let j = match &node.0.kind {
                 Kind::Constant => None,
                 Kind::Variable(id) => offsets.get(id).map(|&off| {
@@ -850,13 +1054,17 @@ impl Array {
                 Kind::Op(parents) => {
                     let mut acc: Option<Rc<Fwd>> = None;
                     for (p, local) in parents {
-                        if let Some(jp) = jac.get(&p.id()) {
-                            let term = local.chain(jp, ncols)?;
-                            acc = Some(match acc {
-                                None => term,
-                                Some(a) => Rc::new(owned(a).add(owned(term))?),
-                            });
-                        }
+                        let Some(jp) = take_use(&mut jac, &mut uses, p.id()) else {
+                            continue;
+                        };
+                        acc = Some(match acc {
+                            None => local.chain(jp, ncols)?,
+                            Some(a) => {
+                                let mut a = owned(a);
+                                local.chain_add(&jp, &mut a, ncols)?;
+                                Rc::new(a)
+                            }
+                        });
                     }
                     acc
                 }
@@ -865,11 +1073,7 @@ impl Array {
                 jac.insert(node.id(), j);
             }
         }
-        match jac.remove(&self.id()).map(owned) {
-            None => Ok(Csr::zeros(self.len(), ncols)),
-            Some(Fwd::Sparse(j)) => Ok(j),
-            Some(Fwd::Dense(d)) => Csr::from_dense(self.len(), ncols, &d),
-        }
+        Ok((ncols, jac.remove(&self.id()).map(owned)))
     }
 
     /// Vector–Jacobian product vᵀ J with respect to `wrt` by reverse accumulation.
@@ -913,6 +1117,23 @@ impl Array {
     pub fn gradient(&self, wrt: &[&Array]) -> Result<Vec<f64>, AutodiffError> {
         check_len("Array::gradient (scalar output)", 1, self.len())?;
         self.vjp(&[1.0], wrt)
+    }
+}
+
+/// A node's forward Jacobian for one more reader: moved out on its last use.
+fn take_use(
+    jac: &mut HashMap<*const Inner, Rc<Fwd>>,
+    uses: &mut HashMap<*const Inner, usize>,
+    id: *const Inner,
+) -> Option<Rc<Fwd>> {
+    let left = uses.get_mut(&id).map(|u| {
+        *u = u.saturating_sub(1);
+        *u
+    });
+    if left == Some(0) {
+        jac.remove(&id)
+    } else {
+        jac.get(&id).cloned()
     }
 }
 
@@ -977,5 +1198,17 @@ impl<F: Fn(&[Array]) -> Result<Array, AutodiffError>> LeastSquares for ArrayProb
             None
         };
         Ok((r.value().to_vec(), j))
+    }
+
+    /// With few parameters the forward Jacobian is dense rows, summed straight into
+    /// JᵀJ and Jᵀr (no CSR copy).
+    fn normal_equations(&self, x: &[f64]) -> Result<DenseNormal, AutodiffError> {
+        let (r, vars) = self.residual_array(x, true)?;
+        let wrt: Vec<&Array> = vars.iter().collect();
+        match r.forward_jacobian(&wrt)? {
+            (ncols, Some(Fwd::Dense(d))) => DenseNormal::from_dense(r.value(), ncols, &d),
+            (_, Some(Fwd::Sparse(j))) => DenseNormal::from_jacobian(r.value(), &j),
+            (ncols, None) => DenseNormal::from_jacobian(r.value(), &Csr::zeros(r.len(), ncols)),
+        }
     }
 }

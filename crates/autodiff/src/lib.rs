@@ -4,6 +4,8 @@
 //!   projections) are written once and differentiated exactly.
 //! - [`sparse::Csr`]: sparse Jacobians and the chain rule.
 //! - [`LeastSquares`] / [`Node`]: residuals or sub-functions with their Jacobians.
+//! - [`DenseNormal`]: JᵀJ and Jᵀr summed from residual rows in parallel, never storing
+//!   J, for the dense solvers of problems with few parameters (Ceres style).
 //! - [`solve`]: Powell's dogleg (chumpy's method), Levenberg–Marquardt, L-BFGS.
 //! - [`check`]: central finite-difference Jacobian checks for every crate's tests.
 
@@ -18,6 +20,7 @@ mod jet;
 pub mod linsolve;
 pub mod loss;
 mod node;
+mod normal;
 mod problem;
 pub mod problems;
 mod residual_fn;
@@ -34,7 +37,8 @@ pub use jet::{jet_jacobian, Jet};
 pub use linsolve::{solve_spd, LinearSolver};
 pub use loss::RobustLoss;
 pub use node::Node;
-pub use problem::{cost, evaluate_checked, LeastSquares, NodeResiduals};
+pub use normal::{DenseNormal, NormalRows};
+pub use problem::{cost, evaluate_checked, normal_equations_checked, LeastSquares, NodeResiduals};
 pub use residual_fn::{AutoDiff, FixedAutoDiff, ResidualFn};
 pub use scalar::Scalar;
 pub use solve::{dogleg, levenberg_marquardt, DoglegOptions, LmOptions, SolveReport, Termination};
