@@ -1,8 +1,14 @@
 // Occlusion-boundary marking and pixel classes (thesis Sec 4.4.3); the same steps as the CPU
-// reference in crates/dr/src/boundary.rs, whose doc comment defines them.
+// reference in crates/dr/src/boundary.rs, whose doc comment defines them. The per-pixel passes run
+// over `region` only (the faces' bounding box with a margin, see RasterInput::active_region): outside
+// it every pixel is plain background. The raster pass's output is read from a storage-buffer copy of
+// that region (`raster`, rows `params.pitch` texels apart): texture loads are several times slower
+// than buffer loads on software adapters such as lavapipe. `out` covers the region too.
 // `edges_main`: one thread per mesh edge; visible silhouette edges atomically record their id in the
-// pixels of their footprint. `classify_main`: one thread per pixel; writes the packed output
-// [tri, b0, b1, b2, depth, meta] with meta = boundary | class << 1 | blocked << 3.
+// pixels of their footprint. `boundary_main`: one thread per pixel; stores boundary | class << 1 in
+// `flags`. `classify_main`: one thread per pixel; adds the blocked bits from the neighbours' flags
+// and writes the packed output [tri | meta << 25, b0, b1] with meta = boundary | class << 1 |
+// blocked << 3 (b2 = 1 − b0 − b1 and depth = Σ b_k z_k are left to the reader).
 
 struct Params {
     width: u32,
@@ -10,9 +16,13 @@ struct Params {
     num_edges: u32,
     groups_x: u32,
     tolerance: f32,
+    pitch: u32,
+    region_x: u32,
+    region_y: u32,
+    region_w: u32,
+    region_h: u32,
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 const NO_FACE: u32 = 0xffffffffu;
@@ -22,11 +32,17 @@ const NO_FACE: u32 = 0xffffffffu;
 @group(0) @binding(2) var<storage, read> faces: array<u32>;
 // [v0, v1, face_a, face_b]
 @group(0) @binding(3) var<storage, read> edges: array<vec4<u32>>;
-@group(0) @binding(4) var tri_tex: texture_2d<u32>;
-@group(0) @binding(5) var bary_depth_tex: texture_2d<f32>;
+// Per pixel [tri, b0, b1, depth] (f32 bits) of shaders/raster.wgsl.
+@group(0) @binding(4) var<storage, read> raster: array<vec4<u32>>;
 // Per pixel [max(edge + 1), max(!edge)]; zero = no visible edge.
 @group(0) @binding(6) var<storage, read_write> marks: array<atomic<u32>>;
+// Per region pixel (row-major in the region) the packed output.
 @group(0) @binding(7) var<storage, read_write> out: array<u32>;
+// Per image pixel boundary | class << 1 (written inside the region only).
+@group(0) @binding(8) var<storage, read_write> flags: array<u32>;
+
+// Bit position of meta in the first output word; triangle ids are below it.
+const META_SHIFT: u32 = 25u;
 
 fn vert(v: u32) -> vec3<f32> {
     return vec3<f32>(verts[3u * v], verts[3u * v + 1u], verts[3u * v + 2u]);
@@ -45,15 +61,28 @@ fn inside(q: vec2<i32>) -> bool {
     return q.x >= 0 && q.y >= 0 && q.x < i32(params.width) && q.y < i32(params.height);
 }
 
+fn in_region(q: vec2<i32>) -> bool {
+    let r = vec2<i32>(q.x - i32(params.region_x), q.y - i32(params.region_y));
+    return r.x >= 0 && r.y >= 0 && r.x < i32(params.region_w) && r.y < i32(params.region_h);
+}
+
+// The raster texel at q; zero (background) outside the region.
+fn raster_at(q: vec2<i32>) -> vec4<u32> {
+    if !in_region(q) {
+        return vec4<u32>(0u);
+    }
+    return raster[(u32(q.y) - params.region_y) * params.pitch + u32(q.x) - params.region_x];
+}
+
 fn tri_at(q: vec2<i32>) -> u32 {
-    return textureLoad(tri_tex, q, 0).x;
+    return raster_at(q).x;
 }
 
 // True when pixel q shows a surface clearly in front of edge (fa, fb) at depth z.
 fn hides(q: vec2<i32>, fa: u32, fb: u32, z: f32) -> bool {
-    let t = tri_at(q);
-    return t != 0u && t - 1u != fa && t - 1u != fb
-        && textureLoad(bary_depth_tex, q, 0).w < z * (1.0 - params.tolerance);
+    let r = raster_at(q);
+    return r.x != 0u && r.x - 1u != fa && r.x - 1u != fb
+        && bitcast<f32>(r.w) < z * (1.0 - params.tolerance);
 }
 
 fn mark(q: vec2<i32>, e: u32) {
@@ -111,10 +140,6 @@ fn edges_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
-fn edge_hi(q: vec2<i32>) -> u32 {
-    return atomicLoad(&marks[2u * (u32(q.y) * params.width + u32(q.x))]);
-}
-
 fn neighbour(q: vec2<i32>, k: u32) -> vec2<i32> {
     switch k {
         case 0u: { return q + vec2<i32>(-1, 0); }
@@ -124,64 +149,68 @@ fn neighbour(q: vec2<i32>, k: u32) -> vec2<i32> {
     }
 }
 
-fn is_boundary(q: vec2<i32>) -> bool {
-    if edge_hi(q) != 0u {
-        return true;
-    }
-    let bg = tri_at(q) == 0u;
-    for (var k = 0u; k < 4u; k++) {
-        let n = neighbour(q, k);
-        if inside(n) && (tri_at(n) == 0u) != bg {
-            return true;
-        }
-    }
-    return false;
-}
-
 fn shares_vertex(a: u32, b: u32) -> bool {
     let ea = edges[a];
     let eb = edges[b];
     return ea.x == eb.x || ea.x == eb.y || ea.y == eb.x || ea.y == eb.y;
 }
 
+// The pixel of invocation gid in the region, or (-1, -1) beyond it.
+fn region_pixel(gid: vec3<u32>) -> vec2<i32> {
+    if gid.x >= params.region_w || gid.y >= params.region_h {
+        return vec2<i32>(-1);
+    }
+    return vec2<i32>(gid.xy + vec2<u32>(params.region_x, params.region_y));
+}
+
 @compute @workgroup_size(8, 8)
-fn classify_main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if gid.x >= params.width || gid.y >= params.height {
+fn boundary_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let q = region_pixel(gid);
+    if q.x < 0 {
         return;
     }
-    let q = vec2<i32>(gid.xy);
-    let p = gid.y * params.width + gid.x;
-    let tri = tri_at(q);
-    let boundary = is_boundary(q);
-    var cls = 0u;
+    let p = u32(q.y) * params.width + u32(q.x);
+    let hi = atomicLoad(&marks[2u * p]);
+    let bg = tri_at(q) == 0u;
+    var boundary = hi != 0u;
+    for (var k = 0u; k < 4u && !boundary; k++) {
+        let n = neighbour(q, k);
+        boundary = inside(n) && (tri_at(n) == 0u) != bg;
+    }
+    var cls = select(1u, 0u, bg);
     if boundary {
-        let hi = atomicLoad(&marks[2u * p]);
         let lo = ~atomicLoad(&marks[2u * p + 1u]);
         cls = 2u;
         if hi != 0u && hi - 1u != lo && !shares_vertex(hi - 1u, lo) {
             cls = 3u;
         }
-    } else if tri != 0u {
-        cls = 1u;
     }
+    flags[p] = u32(boundary) | (cls << 1u);
+}
+
+// True when pixel n (inside the image) is a boundary pixel; those outside the region are not.
+fn flagged(n: vec2<i32>) -> bool {
+    return in_region(n) && (flags[u32(n.y) * params.width + u32(n.x)] & 1u) != 0u;
+}
+
+@compute @workgroup_size(8, 8)
+fn classify_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let q = region_pixel(gid);
+    if q.x < 0 {
+        return;
+    }
+    let f = flags[u32(q.y) * params.width + u32(q.x)];
+    let boundary = (f & 1u) != 0u;
     var blocked = 0u;
     for (var k = 0u; k < 4u; k++) {
         let n = neighbour(q, k);
-        if !inside(n) || (!boundary && is_boundary(n)) {
+        if !inside(n) || (!boundary && flagged(n)) {
             blocked |= 1u << k;
         }
     }
-    var bd = vec4<f32>(0.0);
-    var depth = 0x7f800000u; // +infinity
-    if tri != 0u {
-        bd = textureLoad(bary_depth_tex, q, 0);
-        depth = bitcast<u32>(bd.w);
-    }
-    let o = 6u * p;
-    out[o] = tri;
-    out[o + 1u] = bitcast<u32>(bd.x);
-    out[o + 2u] = bitcast<u32>(bd.y);
-    out[o + 3u] = bitcast<u32>(bd.z);
-    out[o + 4u] = depth;
-    out[o + 5u] = u32(boundary) | (cls << 1u) | (blocked << 3u);
+    let r = raster_at(q);
+    let o = 3u * (gid.y * params.region_w + gid.x);
+    out[o] = r.x | ((f | (blocked << 3u)) << META_SHIFT);
+    out[o + 1u] = r.y;
+    out[o + 2u] = r.z;
 }

@@ -1,4 +1,5 @@
-// Rasterisation pass: per pixel the triangle id, perspective-correct barycentrics and camera depth.
+// Rasterisation pass: per pixel the triangle id, perspective-correct barycentrics and camera depth
+// as [tri, b0, b1, depth] (f32 bits; b2 = 1 − b0 − b1).
 // Non-indexed draw over `faces` (flattened): vertex_index / 3 is the face. Vertices are projected
 // pixels (pixel (i, j) centred at (i, j)) with camera depth z; clip w = z and the depth buffer holds
 // near / z (reversed: larger is nearer). The fragment stage recomputes barycentrics from the exact
@@ -32,17 +33,12 @@ fn vs_main(@builtin(vertex_index) vi: u32) -> VsOut {
     return VsOut(vec4<f32>(ndc * p.z, params.near, p.z), vi / 3u + 1u);
 }
 
-struct FsOut {
-    @location(0) tri: u32,
-    @location(1) bary_depth: vec4<f32>,
-}
-
 fn cross2(a: vec2<f32>, b: vec2<f32>) -> f32 {
     return a.x * b.y - a.y * b.x;
 }
 
 @fragment
-fn fs_main(in: VsOut) -> FsOut {
+fn fs_main(in: VsOut) -> @location(0) vec4<u32> {
     let f = in.tri - 1u;
     let p0 = vert(faces[3u * f]);
     let p1 = vert(faces[3u * f + 1u]);
@@ -52,5 +48,6 @@ fn fs_main(in: VsOut) -> FsOut {
     let e = vec3<f32>(cross2(p1.xy - x, p2.xy - x), cross2(p2.xy - x, p0.xy - x), cross2(p0.xy - x, p1.xy - x));
     let w = e / vec3<f32>(p0.z, p1.z, p2.z);
     let s = w.x + w.y + w.z;
-    return FsOut(in.tri, vec4<f32>(w / s, (e.x + e.y + e.z) / s));
+    let b = w / s;
+    return vec4<u32>(in.tri, bitcast<u32>(b.x), bitcast<u32>(b.y), bitcast<u32>((e.x + e.y + e.z) / s));
 }

@@ -1,10 +1,12 @@
-//! Fig 4-6 and Sec 4.6: render only vs render + derivatives over resolutions for a
-//! 1024-triangle subdivided tetrahedron lit by spherical harmonics and moved by 6 pose
-//! parameters; analytic vs forward finite differences (6 parameters, vertices); the default
-//! body (26,756 triangles) at 640×480 with the Jacobian w.r.t. all vertices, split into
-//! rasterisation (GPU or CPU) and the CPU side (projection, derivative filters, sparse Jacobian).
+//! Fig 4-6 and Sec 4.6: render only vs render + derivatives over resolutions (160×120 …
+//! 1920×1080) for a 1024-triangle subdivided tetrahedron lit by spherical harmonics and moved by
+//! 6 pose parameters, and for the default body (26,756 triangles) with the Jacobian w.r.t. all
+//! vertices, split into rasterisation (GPU or CPU, readback included) and the CPU side
+//! (shading, derivative filters, sparse Jacobian); analytic vs forward finite differences
+//! (6 parameters, and all vertices extrapolated from 16 columns) at 640×480.
 //!
-//! Short runs: `cargo bench -p bodykit-benches --bench dr_render`.
+//! Short runs: `cargo bench -p bodykit-benches --bench dr_render -- --warm-up-time 1
+//! --measurement-time 3` (append `body` or `tetrahedron` to run one scene).
 
 use std::time::Duration;
 
@@ -64,7 +66,7 @@ fn tetrahedron(c: &mut Criterion) {
     for gpu in [true, false] {
         let renderer = Renderer::new(mesh.faces.clone(), rasterizer(gpu));
         let tag = if gpu { "gpu" } else { "cpu" };
-        for (w, h) in [(160, 120), (640, 480), (1920, 1080)] {
+        for (w, h) in SIZES {
             let node = SceneNode {
                 renderer: &renderer,
                 camera: camera(w, h),
@@ -128,6 +130,15 @@ fn tetrahedron(c: &mut Criterion) {
     g.finish();
 }
 
+/// Image sizes of the resolution sweep.
+const SIZES: [(u32, u32); 5] = [
+    (160, 120),
+    (320, 240),
+    (640, 480),
+    (1280, 720),
+    (1920, 1080),
+];
+
 fn body_26k(c: &mut Criterion) {
     let model = bodykit_smpl::Model::load("default").expect("the built-in default model");
     let faces = model.faces.clone();
@@ -136,71 +147,77 @@ fn body_26k(c: &mut Criterion) {
         .iter()
         .flat_map(|v| [0.5 + 0.3 * v[0], 0.6, 0.5 - 0.2 * v[1]])
         .collect();
-    // 3 m in front of the body, turned by π about x (image y down).
-    let mut cam = Camera::pinhole(600.0, 640, 480);
-    (cam.rt, cam.t) = ([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.05, 3.0]);
-    let mut g = c.benchmark_group("dr_render/body_26k_640x480");
+    let attrs = Attributes::PerVertex {
+        values: &colors,
+        channels: 3,
+    };
+    let dv = Wrt {
+        vertices: true,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("dr_render/body_26k");
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(3));
-    let proj = cam.project(&verts).unwrap();
-    let pix: Vec<[f32; 3]> = proj
-        .uv
-        .iter()
-        .zip(&proj.depth)
-        .map(|(u, &z)| [u[0] as f32, u[1] as f32, z as f32])
-        .collect();
-    let input = RasterInput {
-        verts: &pix,
-        faces: &faces,
-        width: 640,
-        height: 480,
-    };
     for gpu in [true, false] {
         let tag = if gpu { "gpu" } else { "cpu" };
+        let renderer = Renderer::new(faces.clone(), rasterizer(gpu));
         let r = rasterizer(gpu);
-        g.bench_function(BenchmarkId::new("rasterize_only", tag), |b| {
-            b.iter(|| r.rasterize(&input).unwrap())
-        });
-        let renderer = Renderer::new(faces.clone(), r);
-        let attrs = Attributes::PerVertex {
-            values: &colors,
-            channels: 3,
-        };
-        g.bench_function(BenchmarkId::new("render", tag), |b| {
-            b.iter(|| renderer.render(&cam, &verts, attrs).unwrap())
-        });
-        g.bench_function(BenchmarkId::new("render+dV_all_vertices", tag), |b| {
-            b.iter(|| {
-                let f = renderer.render(&cam, &verts, attrs).unwrap();
-                renderer
-                    .jacobians(
-                        &f,
-                        &verts,
-                        Wrt {
-                            vertices: true,
-                            ..Default::default()
-                        },
-                    )
-                    .unwrap()
-            })
-        });
-        if !gpu {
-            let frame = renderer.render(&cam, &verts, attrs).unwrap();
-            g.bench_function("jacobian_only_dV_all_vertices", |b| {
+        for (w, h) in SIZES {
+            // 3 m in front of the body, turned by π about x (image y down); f = 600 px at 640×480.
+            let mut cam = Camera::pinhole(600.0 * w as f64 / 640.0, w, h);
+            (cam.rt, cam.t) = ([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.05, 3.0]);
+            let id = format!("{tag}/{w}x{h}");
+            let proj = cam.project(&verts).unwrap();
+            let pix: Vec<[f32; 3]> = proj
+                .uv
+                .iter()
+                .zip(&proj.depth)
+                .map(|(u, &z)| [u[0] as f32, u[1] as f32, z as f32])
+                .collect();
+            let input = RasterInput {
+                verts: &pix,
+                faces: &faces,
+                width: w,
+                height: h,
+            };
+            g.bench_function(BenchmarkId::new("rasterize_only", &id), |b| {
+                b.iter(|| r.rasterize(&input).unwrap())
+            });
+            g.bench_function(BenchmarkId::new("render", &id), |b| {
+                b.iter(|| renderer.render(&cam, &verts, attrs).unwrap())
+            });
+            g.bench_function(BenchmarkId::new("render+dV_all_vertices", &id), |b| {
                 b.iter(|| {
-                    renderer
-                        .jacobians(
-                            &frame,
-                            &verts,
-                            Wrt {
-                                vertices: true,
-                                ..Default::default()
-                            },
-                        )
-                        .unwrap()
+                    let f = renderer.render(&cam, &verts, attrs).unwrap();
+                    renderer.jacobians(&f, &verts, dv).unwrap()
                 })
             });
+            let frame = renderer.render(&cam, &verts, attrs).unwrap();
+            g.bench_function(
+                BenchmarkId::new("jacobian_only_dV_all_vertices", &id),
+                |b| b.iter(|| renderer.jacobians(&frame, &verts, dv).unwrap()),
+            );
+            if (w, h) == (640, 480) {
+                // Forward differences for all vertices, measured on 16 columns (one base render
+                // plus one per column); the full cost is (3N + 1) / 17 times this.
+                g.bench_function(
+                    BenchmarkId::new("render+dV_forward_fd_16_columns", &id),
+                    |b| {
+                        b.iter(|| {
+                            let f0 = renderer.render(&cam, &verts, attrs).unwrap().image.data;
+                            (0..16)
+                                .map(|k| {
+                                    let mut vk = verts.clone();
+                                    vk[k / 3][k % 3] += 1e-4;
+                                    let f = renderer.render(&cam, &vk, attrs).unwrap().image.data;
+                                    f[0] - f0[0]
+                                })
+                                .sum::<f64>()
+                        })
+                    },
+                );
+            }
         }
     }
     g.finish();

@@ -18,7 +18,8 @@
 use rayon::prelude::*;
 
 use crate::raster::{
-    PixelClass, RasterBuffers, RasterInput, BLOCKED_DOWN, BLOCKED_LEFT, BLOCKED_RIGHT, BLOCKED_UP,
+    border_blocked, PixelClass, PixelRect, RasterBuffers, RasterInput, BLOCKED_DOWN, BLOCKED_LEFT,
+    BLOCKED_RIGHT, BLOCKED_UP,
 };
 
 /// Relative depth margin by which a surface must be in front of a silhouette edge to hide it.
@@ -66,11 +67,9 @@ fn winding(verts: &[[f32; 3]], f: [u32; 3]) -> i32 {
     (area > 0.0) as i32 - (area < 0.0) as i32
 }
 
-/// True when the edge separates faces of opposite winding or borders the mesh.
-fn is_silhouette(input: &RasterInput, e: [u32; 4]) -> bool {
-    e[3] == NO_FACE
-        || winding(input.verts, input.faces[e[2] as usize])
-            != winding(input.verts, input.faces[e[3] as usize])
+/// True when the edge separates faces of opposite winding (`windings[f]`) or borders the mesh.
+fn is_silhouette(windings: &[i8], e: [u32; 4]) -> bool {
+    e[3] == NO_FACE || windings[e[2] as usize] != windings[e[3] as usize]
 }
 
 /// Walks one edge from `p` to `q` (x, y in pixels, z camera depth): for each integer position along its
@@ -116,16 +115,29 @@ fn walk_edge(
     }
 }
 
-/// Fills `boundary`, `class` and `blocked` of `buf` (whose `tri_id` and `depth` are set) for `input`.
-pub(crate) fn classify_cpu(buf: &mut RasterBuffers, input: &RasterInput, table: &EdgeTable) {
+/// Fills `boundary`, `class` and `blocked` of `buf` (whose `tri_id` and `depth` are set, and whose
+/// other buffers are those of [`RasterBuffers::background`]) for `input`; `marks` is working memory.
+pub(crate) fn classify_cpu(
+    buf: &mut RasterBuffers,
+    input: &RasterInput,
+    table: &EdgeTable,
+    marks: &mut Vec<[u32; 2]>,
+) {
     let (w, h) = (buf.width as i32, buf.height as i32);
     let inside = |[i, j]: [i32; 2]| i >= 0 && j >= 0 && i < w && j < h;
     let at = |[i, j]: [i32; 2]| (j * w + i) as usize;
 
     // hi = max(edge + 1), lo = max(!edge): 0 means "no visible edge"; min edge = !lo.
-    let mut marks = vec![[0u32; 2]; buf.len()];
+    marks.clear();
+    marks.resize(buf.len(), [0; 2]);
+    let windings: Vec<i8> = input
+        .faces
+        .par_iter()
+        .with_min_len(4096)
+        .map(|&f| winding(input.verts, f) as i8)
+        .collect();
     for (e, &edge) in table.edges.iter().enumerate() {
-        if !is_silhouette(input, edge) {
+        if !is_silhouette(&windings, edge) {
             continue;
         }
         let [v0, v1, fa, fb] = edge;
@@ -148,70 +160,112 @@ pub(crate) fn classify_cpu(buf: &mut RasterBuffers, input: &RasterInput, table: 
         });
     }
 
+    // Row by row in parallel over the active region (outside it all is plain background);
+    // `nbrs(i, j)`: left, right, upper, lower neighbour (None outside the image).
+    let region = input.active_region();
+    let (cols, rows) = (
+        region.x0 as usize..region.x1 as usize,
+        region.y0 as usize..region.y1 as usize,
+    );
+    let (wu, hu) = (w as usize, h as usize);
+    let nbrs = |i: usize, j: usize| {
+        [
+            (i > 0).then(|| j * wu + i - 1),
+            (i + 1 < wu).then(|| j * wu + i + 1),
+            (j > 0).then(|| (j - 1) * wu + i),
+            (j + 1 < hu).then(|| (j + 1) * wu + i),
+        ]
+    };
     let tri = &buf.tri_id;
-    let nbrs = |i: i32, j: i32| [[i - 1, j], [i + 1, j], [i, j - 1], [i, j + 1]];
-    let boundary: Vec<u8> = (0..buf.len())
-        .into_par_iter()
-        .map(|p| {
-            let (i, j) = ((p as i32) % w, (p as i32) / w);
-            let bg = tri[p] == 0;
-            let edge_or_bg = marks[p][0] != 0
-                || nbrs(i, j)
+    buf.boundary
+        .par_chunks_mut(wu)
+        .enumerate()
+        .filter(|(j, _)| rows.contains(j))
+        .for_each(|(j, row)| {
+            for i in cols.clone() {
+                let p = j * wu + i;
+                let bg = tri[p] == 0;
+                let differs = nbrs(i, j)
                     .into_iter()
-                    .any(|q| inside(q) && (tri[at(q)] == 0) != bg);
-            edge_or_bg as u8
-        })
-        .collect();
+                    .any(|q| q.is_some_and(|q| (tri[q] == 0) != bg));
+                row[i] = (marks[p][0] != 0 || differs) as u8;
+            }
+        });
 
     let shares_vertex = |a: u32, b: u32| {
         let (ea, eb) = (table.edges[a as usize], table.edges[b as usize]);
         ea[..2].iter().any(|v| eb[..2].contains(v))
     };
-    let (class, blocked): (Vec<PixelClass>, Vec<u8>) = (0..buf.len())
-        .into_par_iter()
-        .map(|p| {
-            let (i, j) = ((p as i32) % w, (p as i32) / w);
-            let [hi, lo] = marks[p];
-            let class = match (boundary[p] != 0, tri[p] != 0) {
-                (false, false) => PixelClass::Background,
-                (false, true) => PixelClass::Interior,
-                (true, _) if hi != 0 && hi - 1 != !lo && !shares_vertex(hi - 1, !lo) => {
-                    PixelClass::ManyBoundary
+    let boundary = &buf.boundary;
+    let bits = [BLOCKED_LEFT, BLOCKED_RIGHT, BLOCKED_UP, BLOCKED_DOWN];
+    buf.class
+        .par_chunks_mut(wu)
+        .zip(buf.blocked.par_chunks_mut(wu))
+        .enumerate()
+        .for_each(|(j, (class_row, blocked_row))| {
+            for (i, (class, blocked)) in class_row.iter_mut().zip(blocked_row).enumerate() {
+                if !rows.contains(&j) || !cols.contains(&i) {
+                    *blocked = border_blocked(i as u32, j as u32, buf.width, buf.height);
+                    continue;
                 }
-                (true, _) => PixelClass::InteriorBoundary,
-            };
-            let bits = [BLOCKED_LEFT, BLOCKED_RIGHT, BLOCKED_UP, BLOCKED_DOWN];
-            let blocked = nbrs(i, j)
-                .into_iter()
-                .zip(bits)
-                .filter(|&(q, _)| !inside(q) || (boundary[p] == 0 && boundary[at(q)] != 0))
-                .fold(0u8, |acc, (_, bit)| acc | bit);
-            (class, blocked)
-        })
-        .unzip();
-    buf.boundary = boundary;
-    buf.class = class;
-    buf.blocked = blocked;
+                let p = j * wu + i;
+                let [hi, lo] = marks[p];
+                let on_boundary = boundary[p] != 0;
+                *class = match (on_boundary, tri[p] != 0) {
+                    (false, false) => PixelClass::Background,
+                    (false, true) => PixelClass::Interior,
+                    (true, _) if hi != 0 && hi - 1 != !lo && !shares_vertex(hi - 1, !lo) => {
+                        PixelClass::ManyBoundary
+                    }
+                    (true, _) => PixelClass::InteriorBoundary,
+                };
+                *blocked = nbrs(i, j)
+                    .into_iter()
+                    .zip(bits)
+                    .filter(|&(q, _)| q.is_none_or(|q| !on_boundary && boundary[q] != 0))
+                    .fold(0u8, |acc, (_, bit)| acc | bit);
+            }
+        });
 }
 
 /// The GPU version of [`classify_cpu`]: compute pipelines of `shaders/boundary.wgsl`.
 pub(crate) struct BoundaryPass {
     edges: wgpu::ComputePipeline,
+    boundary: wgpu::ComputePipeline,
     classify: wgpu::ComputePipeline,
 }
 
-/// Buffers and bind groups the boundary passes use; `verts`, `faces` and `edges` are written by the
-/// caller, `output` holds the packed per-pixel result (see the shader).
+/// u32 words per pixel in the packed output `[tri | meta << OUTPUT_META_SHIFT, b0, b1]`, meta =
+/// boundary | class << 1 | blocked << 3.
+pub(crate) const OUTPUT_WORDS_PER_PIXEL: usize = 3;
+/// Bit position of meta in the first output word (`META_SHIFT` in the shader); triangle ids must be
+/// below `1 << OUTPUT_META_SHIFT`.
+pub(crate) const OUTPUT_META_SHIFT: u32 = 25;
+
+/// Buffers and bind groups the boundary passes use; `verts`, `faces`, `edges` and `raster` are
+/// written by the caller, `output` holds the packed per-pixel result (see the shader).
 pub(crate) struct BoundaryResources {
     pub verts: wgpu::Buffer,
     pub faces: wgpu::Buffer,
+    /// The raster pass's `[tri, b0, b1, depth]` texels of the region, copied here with rows
+    /// [`raster_row_bytes`] apart.
+    pub raster: wgpu::Buffer,
     pub edges: wgpu::Buffer,
     pub output: wgpu::Buffer,
     params: wgpu::Buffer,
     marks: wgpu::Buffer,
     edges_bind_group: wgpu::BindGroup,
+    boundary_bind_group: wgpu::BindGroup,
     classify_bind_group: wgpu::BindGroup,
     size: [u32; 2],
+}
+
+/// Bytes per texel of the raster pass's `Rgba32Uint` target.
+pub(crate) const RASTER_TEXEL_BYTES: u32 = 16;
+
+/// Bytes between rows of a `width`-texel raster copy (the copy alignment of wgpu).
+pub(crate) fn raster_row_bytes(width: u32) -> u32 {
+    (RASTER_TEXEL_BYTES * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
 }
 
 /// Workgroups along x of the edge dispatch (the y dimension takes the rest).
@@ -234,21 +288,19 @@ impl BoundaryPass {
         };
         BoundaryPass {
             edges: pipeline("edges_main"),
+            boundary: pipeline("boundary_main"),
             classify: pipeline("classify_main"),
         }
     }
 
-    /// Allocates marks, edge table (`edge_capacity` entries) and output for a `size` image, binding the
-    /// caller's vertex and face buffers and the raster pass's textures.
-    #[allow(clippy::too_many_arguments)]
+    /// Allocates the raster copy, marks, flags, edge table (`edge_capacity` entries) and output for
+    /// a `size` image, binding the caller's vertex and face buffers.
     pub fn resources(
         &self,
         device: &wgpu::Device,
         verts: wgpu::Buffer,
         faces: wgpu::Buffer,
         edge_capacity: usize,
-        tri: &wgpu::TextureView,
-        bary_depth: &wgpu::TextureView,
         size: [u32; 2],
     ) -> BoundaryResources {
         let pixels = size[0] as u64 * size[1] as u64;
@@ -266,19 +318,29 @@ impl BoundaryPass {
             16 * edge_capacity.max(1) as u64,
             U::STORAGE | U::COPY_DST,
         );
+        let raster = buffer(
+            "raster copy",
+            raster_row_bytes(size[0]) as u64 * size[1] as u64,
+            U::STORAGE | U::COPY_DST,
+        );
         let marks = buffer("marks", 8 * pixels, U::STORAGE | U::COPY_DST);
-        let output = buffer("raster output", 24 * pixels, U::STORAGE | U::COPY_SRC);
-        let params = buffer("boundary params", 32, U::UNIFORM | U::COPY_DST);
+        let flags = buffer("boundary flags", 4 * pixels, U::STORAGE);
+        let output = buffer(
+            "raster output",
+            4 * OUTPUT_WORDS_PER_PIXEL as u64 * pixels,
+            U::STORAGE | U::COPY_SRC,
+        );
+        let params = buffer("boundary params", 48, U::UNIFORM | U::COPY_DST);
         let bind = |pipeline: &wgpu::ComputePipeline, bindings: &[u32]| {
             let resource = |b| match b {
                 0 => params.as_entire_binding(),
                 1 => verts.as_entire_binding(),
                 2 => faces.as_entire_binding(),
                 3 => edges.as_entire_binding(),
-                4 => wgpu::BindingResource::TextureView(tri),
-                5 => wgpu::BindingResource::TextureView(bary_depth),
+                4 => raster.as_entire_binding(),
                 6 => marks.as_entire_binding(),
-                _ => output.as_entire_binding(),
+                7 => output.as_entire_binding(),
+                _ => flags.as_entire_binding(),
             };
             let entries: Vec<_> = bindings
                 .iter()
@@ -293,27 +355,33 @@ impl BoundaryPass {
                 entries: &entries,
             })
         };
-        let edges_bind_group = bind(&self.edges, &[0, 1, 2, 3, 4, 5, 6]);
-        let classify_bind_group = bind(&self.classify, &[0, 3, 4, 5, 6, 7]);
+        let edges_bind_group = bind(&self.edges, &[0, 1, 2, 3, 4, 6]);
+        let boundary_bind_group = bind(&self.boundary, &[0, 3, 4, 6, 8]);
+        let classify_bind_group = bind(&self.classify, &[0, 4, 7, 8]);
         BoundaryResources {
             verts,
             faces,
+            raster,
             edges,
             output,
             params,
             marks,
             edges_bind_group,
+            boundary_bind_group,
             classify_bind_group,
             size,
         }
     }
 
-    /// Records: clear marks, mark visible silhouette edges, classify and pack every pixel.
+    /// Records: clear marks, mark visible silhouette edges, flag boundary pixels and their classes,
+    /// add the blocked bits and pack every pixel of `region` (as passed to
+    /// [`BoundaryResources::write_params`]).
     pub fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         res: &BoundaryResources,
         num_edges: u32,
+        region: PixelRect,
     ) {
         encoder.clear_buffer(&res.marks, 0, None);
         let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -323,15 +391,21 @@ impl BoundaryPass {
             pass.set_bind_group(0, &res.edges_bind_group, &[]);
             pass.dispatch_workgroups(groups.min(EDGE_GROUPS_X), groups.div_ceil(EDGE_GROUPS_X), 1);
         }
-        pass.set_pipeline(&self.classify);
-        pass.set_bind_group(0, &res.classify_bind_group, &[]);
-        pass.dispatch_workgroups(res.size[0].div_ceil(8), res.size[1].div_ceil(8), 1);
+        let groups = [region.width().div_ceil(8), region.height().div_ceil(8)];
+        for (pipeline, bind_group) in [
+            (&self.boundary, &res.boundary_bind_group),
+            (&self.classify, &res.classify_bind_group),
+        ] {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(groups[0], groups[1], 1);
+        }
     }
 }
 
 impl BoundaryResources {
-    /// Writes the uniform parameters for `num_edges` uploaded edges.
-    pub fn write_params(&self, queue: &wgpu::Queue, num_edges: u32) {
+    /// Writes the uniform parameters for `num_edges` uploaded edges and the per-pixel `region`.
+    pub fn write_params(&self, queue: &wgpu::Queue, num_edges: u32, region: PixelRect) {
         let [w, h] = self.size;
         let words = [
             w,
@@ -339,7 +413,11 @@ impl BoundaryResources {
             num_edges,
             EDGE_GROUPS_X,
             EDGE_DEPTH_TOLERANCE.to_bits(),
-            0,
+            raster_row_bytes(region.width()) / RASTER_TEXEL_BYTES,
+            region.x0,
+            region.y0,
+            region.width(),
+            region.height(),
             0,
             0,
         ];

@@ -14,22 +14,33 @@ use crate::camera::{Projection, NUM_CAMERA_PARAMS};
 use crate::image_ops::Image;
 use crate::raster::{PixelClass, RasterBuffers};
 
-/// No triangle moves this pixel.
-const NO_OWNER: u32 = u32::MAX;
+/// Pixels per parallel task in the per-pixel loops.
+const PAR_PIXELS: usize = 4096;
 
-/// `∂f/∂(u, v)` of every pixel and the triangle whose corners carry it.
+/// A pixel whose value moves with the corners of a triangle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MovingPixel {
+    /// Row-major pixel index.
+    pub pixel: u32,
+    /// The face whose corners move it.
+    pub face: u32,
+    /// Barycentrics of `face` at the pixel (a background boundary pixel borrows those of the
+    /// nearest foreground 4-neighbour).
+    pub bary: [f32; 3],
+}
+
+/// `∂f/∂(u, v)` of the pixels that move with the geometry; all other pixels have zero gradient.
 #[derive(Clone, Debug)]
 pub struct ScreenGradient {
     /// Channels per pixel.
     pub channels: usize,
-    /// Face whose corners move pixel `p` (`u32::MAX`: none, e.g. plain background).
-    pub owner: Vec<u32>,
-    /// Barycentrics of the owner face at `p` (a background boundary pixel borrows those of the
-    /// nearest foreground 4-neighbour).
-    pub bary: Vec<[f32; 3]>,
-    /// `∂f/∂u` per pixel and channel (`p * channels + c`).
+    /// Pixels in the image.
+    pub num_pixels: usize,
+    /// The moving pixels, ascending.
+    pub moving: Vec<MovingPixel>,
+    /// `∂f/∂u` per moving pixel and channel (`k * channels + c` for `moving[k]`).
     pub du: Vec<f64>,
-    /// `∂f/∂v` per pixel and channel.
+    /// `∂f/∂v` per moving pixel and channel.
     pub dv: Vec<f64>,
 }
 
@@ -39,9 +50,9 @@ impl ScreenGradient {
     pub fn new(image: &Image, buf: &RasterBuffers) -> Self {
         let (w, c) = (image.width, image.channels);
         let n = w * image.height;
-        let owner_of = |p: usize| -> (u32, [f32; 3]) {
-            match buf.class[p] {
-                PixelClass::Background => (NO_OWNER, [0.0; 3]),
+        let moving_at = |p: usize| -> Option<MovingPixel> {
+            let (face, bary) = match buf.class[p] {
+                PixelClass::Background => return None,
                 _ if buf.tri_id[p] != 0 => (buf.tri_id[p] - 1, buf.bary[p]),
                 _ => {
                     let (i, j) = (p % w, p / w);
@@ -51,24 +62,33 @@ impl ScreenGradient {
                         (j > 0).then(|| p - w),
                         (j + 1 < image.height).then(|| p + w),
                     ];
-                    nbrs.into_iter()
+                    let q = nbrs
+                        .into_iter()
                         .flatten()
                         .filter(|&q| buf.tri_id[q] != 0)
-                        .min_by(|&a, &b| buf.depth[a].total_cmp(&buf.depth[b]))
-                        .map_or((NO_OWNER, [0.0; 3]), |q| (buf.tri_id[q] - 1, buf.bary[q]))
+                        .min_by(|&a, &b| buf.depth[a].total_cmp(&buf.depth[b]))?;
+                    (buf.tri_id[q] - 1, buf.bary[q])
                 }
-            }
+            };
+            Some(MovingPixel {
+                pixel: p as u32,
+                face,
+                bary,
+            })
         };
-        let (owner, bary): (Vec<u32>, Vec<[f32; 3]>) = (0..n).into_par_iter().map(owner_of).unzip();
-        let mut du = vec![0.0; n * c];
-        let mut dv = vec![0.0; n * c];
+        let moving: Vec<MovingPixel> = (0..n)
+            .into_par_iter()
+            .with_min_len(PAR_PIXELS)
+            .filter_map(moving_at)
+            .collect();
+        let mut du = vec![0.0; moving.len() * c];
+        let mut dv = vec![0.0; moving.len() * c];
         du.par_chunks_mut(c)
             .zip(dv.par_chunks_mut(c))
-            .enumerate()
-            .for_each(|(p, (gu, gv))| {
-                if owner[p] == NO_OWNER {
-                    return;
-                }
+            .zip(&moving)
+            .with_min_len(PAR_PIXELS)
+            .for_each(|((gu, gv), m)| {
+                let p = m.pixel as usize;
                 let (kh, kv) = buf.derivative_kernels(p);
                 let at = |q: usize, ch: usize| image.data[q * c + ch];
                 for ch in 0..c {
@@ -92,75 +112,20 @@ impl ScreenGradient {
             });
         ScreenGradient {
             channels: c,
-            owner,
-            bary,
+            num_pixels: n,
+            moving,
             du,
             dv,
         }
     }
 
-    /// Pixels with an owner, in order.
-    fn active(&self) -> Vec<u32> {
-        (0..self.owner.len() as u32)
-            .filter(|&p| self.owner[p as usize] != NO_OWNER)
-            .collect()
-    }
-
-    /// CSR whose row `p * C + c` holds `width` entries for each active pixel `p` (none for
-    /// the others); `fill(p, cols, vals)` writes one pixel's `C` rows (`cols` shared, `vals`
-    /// `C × width`). Parallel over pixels.
-    fn build(
-        &self,
-        ncols: usize,
-        width: usize,
-        fill: impl Fn(usize, &mut [usize], &mut [f64]) + Sync,
-    ) -> Csr {
-        let c = self.channels;
-        let active = self.active();
-        let block = width * c;
-        let mut indices = vec![0usize; active.len() * block];
-        let mut values = vec![0.0; active.len() * block];
-        indices
-            .par_chunks_mut(block)
-            .zip(values.par_chunks_mut(block))
-            .zip(&active)
-            .for_each(|((ix, vs), &p)| {
-                fill(p as usize, &mut ix[..width], vs);
-                for ch in 1..c {
-                    let (first, rest) = ix.split_at_mut(width * ch);
-                    rest[..width].copy_from_slice(&first[..width]);
-                }
-            });
-        let mut indptr = Vec::with_capacity(self.owner.len() * c + 1);
-        indptr.push(0);
-        let mut nnz = 0;
-        for &o in &self.owner {
-            let add = if o == NO_OWNER { 0 } else { width };
-            for _ in 0..c {
-                nnz += add;
-                indptr.push(nnz);
-            }
-        }
-        Csr {
-            nrows: self.owner.len() * c,
-            ncols,
-            indptr,
-            indices,
-            values,
-        }
-    }
-
-    /// Owner corners sorted by vertex index, with their barycentric weights.
-    fn corners(&self, faces: &[[u32; 3]], p: usize) -> [(usize, f64); 3] {
-        let f = faces[self.owner[p] as usize];
-        let b = self.bary[p];
-        let mut k = [
-            (f[0] as usize, b[0] as f64),
-            (f[1] as usize, b[1] as f64),
-            (f[2] as usize, b[2] as f64),
-        ];
-        k.sort_unstable_by_key(|e| e.0);
-        k
+    /// Corners of moving pixel `k`'s face sorted by vertex index, with their barycentric weights.
+    fn corners(&self, faces: &[[u32; 3]], k: usize) -> [(usize, f64); 3] {
+        let m = &self.moving[k];
+        let f = faces[m.face as usize];
+        let mut c = [0, 1, 2].map(|i| (f[i] as usize, m.bary[i] as f64));
+        c.sort_unstable_by_key(|e| e.0);
+        c
     }
 
     /// `∂f/∂V` through the projection (eq 4.1): rows `p * C + c`, columns `3v + d`; nine
@@ -168,36 +133,44 @@ impl ScreenGradient {
     /// (zero-area triangles are not drawn).
     pub fn wrt_vertices(&self, faces: &[[u32; 3]], proj: &Projection) -> Csr {
         let c = self.channels;
-        self.build(3 * proj.uv.len(), 9, |p, cols, vals| {
-            let k = self.corners(faces, p);
-            for (slot, &(v, b)) in k.iter().enumerate() {
-                let j = &proj.duv_dp[v];
-                for d in 0..3 {
-                    cols[3 * slot + d] = 3 * v + d;
-                    for ch in 0..c {
-                        let (gu, gv) = (self.du[p * c + ch], self.dv[p * c + ch]);
-                        vals[ch * 9 + 3 * slot + d] = -b * (gu * j[0][d] + gv * j[1][d]);
+        let pixels = self.moving.iter().map(|m| m.pixel);
+        pixel_block_csr(
+            self.num_pixels,
+            c,
+            pixels,
+            3 * proj.uv.len(),
+            9,
+            |k, cols, vals| {
+                let (gu, gv) = (&self.du[k * c..][..c], &self.dv[k * c..][..c]);
+                for (slot, (v, b)) in self.corners(faces, k).into_iter().enumerate() {
+                    let j = &proj.duv_dp[v];
+                    for d in 0..3 {
+                        let (ju, jv) = (-b * j[0][d], -b * j[1][d]);
+                        for ch in 0..c {
+                            let e = ch * 9 + 3 * slot + d;
+                            cols[e] = 3 * v + d;
+                            vals[e] = gu[ch] * ju + gv[ch] * jv;
+                        }
                     }
                 }
-            }
-        })
+            },
+        )
     }
 
     /// `∂f/∂camera` through the projection (eq 4.2): rows `p * C + c`, the 15 columns of
     /// [`crate::camera::CAMERA_PARAM_NAMES`]; `cam_jac[v]` holds `∂(u, v, z)/∂camera` of vertex `v`.
     pub fn wrt_camera(&self, faces: &[[u32; 3]], cam_jac: &[[[f64; NUM_CAMERA_PARAMS]; 3]]) -> Csr {
         let c = self.channels;
-        self.build(NUM_CAMERA_PARAMS, NUM_CAMERA_PARAMS, |p, cols, vals| {
-            cols.iter_mut().enumerate().for_each(|(i, x)| *x = i);
+        let pixels = self.moving.iter().map(|m| m.pixel);
+        let n = NUM_CAMERA_PARAMS;
+        pixel_block_csr(self.num_pixels, c, pixels, n, n, |k, cols, vals| {
+            cols.iter_mut().enumerate().for_each(|(i, x)| *x = i % n);
             vals.fill(0.0);
-            for (v, b) in self.corners(faces, p) {
+            for (v, b) in self.corners(faces, k) {
                 let j = &cam_jac[v];
                 for ch in 0..c {
-                    let (gu, gv) = (self.du[p * c + ch], self.dv[p * c + ch]);
-                    for (i, x) in vals[ch * NUM_CAMERA_PARAMS..(ch + 1) * NUM_CAMERA_PARAMS]
-                        .iter_mut()
-                        .enumerate()
-                    {
+                    let (gu, gv) = (self.du[k * c + ch], self.dv[k * c + ch]);
+                    for (i, x) in vals[ch * n..(ch + 1) * n].iter_mut().enumerate() {
                         *x -= b * (gu * j[0][i] + gv * j[1][i]);
                     }
                 }
@@ -217,33 +190,72 @@ pub fn wrt_attributes(
     tex: Option<&[f64]>,
 ) -> Csr {
     let c = channels;
-    let mut indptr = Vec::with_capacity(buf.len() * c + 1);
-    indptr.push(0);
-    let (mut indices, mut values) = (Vec::new(), Vec::new());
-    for p in 0..buf.len() {
-        if let Some(f) = buf.face(p) {
-            let b = buf.bary[p];
-            let mut k = [
-                (faces[f][0], b[0]),
-                (faces[f][1], b[1]),
-                (faces[f][2], b[2]),
-            ];
-            k.sort_unstable_by_key(|e| e.0);
+    let covered: Vec<u32> = (0..buf.len() as u32)
+        .into_par_iter()
+        .with_min_len(PAR_PIXELS)
+        .filter(|&p| buf.tri_id[p as usize] != 0)
+        .collect();
+    let ncols = num_vertices * c;
+    pixel_block_csr(
+        buf.len(),
+        c,
+        covered.iter().copied(),
+        ncols,
+        3,
+        |k, cols, vals| {
+            let p = covered[k] as usize;
+            let (f, b) = (faces[buf.tri_id[p] as usize - 1], buf.bary[p]);
+            let mut corners = [0, 1, 2].map(|i| (f[i] as usize, b[i] as f64));
+            corners.sort_unstable_by_key(|e| e.0);
             for ch in 0..c {
                 let t = tex.map_or(1.0, |t| t[p * c + ch]);
-                for &(v, w) in &k {
-                    indices.push(v as usize * c + ch);
-                    values.push(t * w as f64);
+                for (slot, &(v, w)) in corners.iter().enumerate() {
+                    (cols[3 * ch + slot], vals[3 * ch + slot]) = (v * c + ch, t * w);
                 }
-                indptr.push(indices.len());
             }
-        } else {
-            indptr.extend(std::iter::repeat_n(indices.len(), c));
+        },
+    )
+}
+
+/// CSR with `num_pixels * channels` rows (`p * C + c`) where each listed pixel (ascending) has
+/// `width` entries in each of its `C` rows and all other rows are empty; `fill(k, cols, vals)`
+/// writes the `C × width` entries of the `k`-th listed pixel, channel-major. Parallel over pixels.
+fn pixel_block_csr(
+    num_pixels: usize,
+    channels: usize,
+    pixels: impl ExactSizeIterator<Item = u32>,
+    ncols: usize,
+    width: usize,
+    fill: impl Fn(usize, &mut [usize], &mut [f64]) + Sync,
+) -> Csr {
+    let c = channels;
+    let block = width * c;
+    let listed = pixels.len();
+    let mut indices = vec![0usize; listed * block];
+    let mut values = vec![0.0; listed * block];
+    indices
+        .par_chunks_mut(block)
+        .zip(values.par_chunks_mut(block))
+        .enumerate()
+        .with_min_len(PAR_PIXELS / 8)
+        .for_each(|(k, (cols, vals))| fill(k, cols, vals));
+    // Rows before the k-th listed pixel's start at offset k · block.
+    let mut indptr = vec![0; num_pixels * c + 1];
+    let mut next_row = 0;
+    for (k, p) in pixels.enumerate() {
+        let first = p as usize * c;
+        indptr[next_row..=first].fill(k * block);
+        for ch in 1..=c {
+            indptr[first + ch] = k * block + ch * width;
         }
+        next_row = first + c + 1;
+    }
+    if next_row <= num_pixels * c {
+        indptr[next_row..].fill(listed * block);
     }
     Csr {
-        nrows: buf.len() * c,
-        ncols: num_vertices * c,
+        nrows: num_pixels * c,
+        ncols,
         indptr,
         indices,
         values,

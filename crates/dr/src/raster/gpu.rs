@@ -1,6 +1,7 @@
 //! wgpu rasteriser: one render pass (`shaders/raster.wgsl`) writes triangle id, barycentrics and depth;
 //! the boundary compute passes ([`crate::boundary::BoundaryPass`]) mark occlusion boundaries, classify
-//! pixels and pack everything into one buffer that is read back. Pipelines are built once; buffers and
+//! pixels and pack everything into 12 bytes per pixel that are read back and unpacked in parallel
+//! (depth and the third barycentric are recomputed on the CPU). Pipelines are built once; buffers and
 //! textures are kept and reused while the image size and mesh capacity fit, and the edge table is
 //! rebuilt only when the faces change.
 
@@ -8,16 +9,27 @@ use std::sync::{Arc, Mutex};
 
 use wgpu::util::DeviceExt;
 
-use super::{PixelClass, RasterBuffers, RasterInput, Rasterizer, NEAR};
-use crate::boundary::{BoundaryPass, BoundaryResources, EdgeTable};
+use rayon::prelude::*;
+
+use super::{border_blocked, PixelClass, PixelRect, RasterBuffers, RasterInput, Rasterizer, NEAR};
+use crate::boundary::{
+    raster_row_bytes, BoundaryPass, BoundaryResources, EdgeTable, OUTPUT_META_SHIFT,
+    OUTPUT_WORDS_PER_PIXEL,
+};
 use crate::gpu::GpuContext;
 use crate::DrError;
 
-/// u32 words per pixel in the packed output: tri, b0, b1, b2, depth, meta.
-const WORDS_PER_PIXEL: usize = 6;
+/// u32 words per pixel in the packed output.
+const WORDS_PER_PIXEL: usize = OUTPUT_WORDS_PER_PIXEL;
 
-const TRI_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
-const BARY_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+/// Faces per draw call.
+const DRAW_FACES: u32 = 1024;
+
+/// Faces above this do not fit the packed triangle ids.
+const MAX_FACES: u64 = (1 << OUTPUT_META_SHIFT) - 2;
+
+/// `[tri, b0, b1, depth]` per pixel (see `shaders/raster.wgsl`).
+const RASTER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Rasteriser on a wgpu device (see [`crate::raster`] for the conventions it shares with the CPU one).
@@ -69,7 +81,7 @@ impl GpuRasterizer {
                     module: &module,
                     entry_point: Some("fs_main"),
                     compilation_options: Default::default(),
-                    targets: &[target(TRI_FORMAT), target(BARY_DEPTH_FORMAT)],
+                    targets: &[target(RASTER_FORMAT)],
                 }),
                 multiview_mask: None,
                 cache: None,
@@ -104,6 +116,13 @@ impl GpuRasterizer {
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size);
         let pixels = input.width as u64 * input.height as u64;
+        if input.faces.len() as u64 > MAX_FACES {
+            return Err(DrError::TooLarge {
+                what: "faces (packed triangle ids)",
+                found: input.faces.len() as u64,
+                limit: MAX_FACES,
+            });
+        }
         for (what, found) in [
             ("vertex buffer bytes", 12 * input.verts.len() as u64),
             ("face buffer bytes", 12 * input.faces.len() as u64),
@@ -127,30 +146,33 @@ impl Rasterizer for GpuRasterizer {
         input.validate()?;
         self.check_limits(input)?;
         let mut guard = self.frame.lock().unwrap_or_else(|e| e.into_inner());
-        let (w, h) = (input.width, input.height);
         let fits = guard.as_ref().is_some_and(|f| f.fits(input));
+        let region = input.active_region();
+        if region.width() == 0 || region.height() == 0 {
+            return Ok(unpack(&[], input, region));
+        }
         let buffers = self.ctx.checked("rasterising", || {
             if !fits {
                 *guard = Some(Frame::new(&self.ctx.device, self, input));
             }
             let frame = guard.as_mut().expect("frame was just created");
             frame.upload(&self.ctx, input);
+            frame
+                .boundary
+                .write_params(&self.ctx.queue, frame.num_edges, region);
             let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
             {
-                let clear = |view| {
-                    Some(wgpu::RenderPassColorAttachment {
-                        view,
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("raster"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &frame.raster_view,
                         depth_slice: None,
                         resolve_target: None,
                         ops: wgpu::Operations {
                             load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
                             store: wgpu::StoreOp::Store,
                         },
-                    })
-                };
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("raster"),
-                    color_attachments: &[clear(&frame.tri_view), clear(&frame.bary_depth_view)],
+                    })],
                     depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                         view: &frame.depth_view,
                         depth_ops: Some(wgpu::Operations {
@@ -165,15 +187,46 @@ impl Rasterizer for GpuRasterizer {
                 });
                 pass.set_pipeline(&self.pipeline);
                 pass.set_bind_group(0, &frame.raster_bind_group, &[]);
-                pass.draw(0..3 * input.faces.len() as u32, 0..1);
+                // Several draws: lavapipe's vertex pipeline slows down quadratically with the
+                // vertex count of one draw.
+                let corners = 3 * input.faces.len() as u32;
+                for start in (0..corners).step_by(3 * DRAW_FACES as usize) {
+                    pass.draw(start..corners.min(start + 3 * DRAW_FACES), 0..1);
+                }
             }
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &frame.raster,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d {
+                        x: region.x0,
+                        y: region.y0,
+                        z: 0,
+                    },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &frame.boundary.raster,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(raster_row_bytes(region.width())),
+                        rows_per_image: None,
+                    },
+                },
+                wgpu::Extent3d {
+                    width: region.width(),
+                    height: region.height(),
+                    depth_or_array_layers: 1,
+                },
+            );
             self.boundary
-                .encode(&mut encoder, &frame.boundary, frame.num_edges);
-            let bytes = (4 * WORDS_PER_PIXEL) as u64 * w as u64 * h as u64;
+                .encode(&mut encoder, &frame.boundary, frame.num_edges, region);
+            let bytes =
+                (4 * WORDS_PER_PIXEL) as u64 * region.width() as u64 * region.height() as u64;
             encoder.copy_buffer_to_buffer(&frame.boundary.output, 0, &frame.readback, 0, bytes);
             self.ctx.queue.submit([encoder.finish()]);
             read_back(&self.ctx, &frame.readback, bytes, |words| {
-                unpack(words, w, h)
+                unpack(words, input, region)
             })
         })?;
         Ok(buffers)
@@ -205,28 +258,56 @@ fn read_back<T>(
     Ok(out)
 }
 
-/// Splits the packed `[tri, b0, b1, b2, depth, meta]` words into [`RasterBuffers`].
-fn unpack(words: &[u32], width: u32, height: u32) -> RasterBuffers {
-    let n = width as usize * height as usize;
-    let mut buf = RasterBuffers {
-        width,
-        height,
-        tri_id: Vec::with_capacity(n),
-        bary: Vec::with_capacity(n),
-        depth: Vec::with_capacity(n),
-        boundary: Vec::with_capacity(n),
-        class: Vec::with_capacity(n),
-        blocked: Vec::with_capacity(n),
-    };
-    for px in words.chunks_exact(WORDS_PER_PIXEL) {
-        let meta = px[5];
-        buf.tri_id.push(px[0]);
-        buf.bary.push([1, 2, 3].map(|k| f32::from_bits(px[k])));
-        buf.depth.push(f32::from_bits(px[4]));
-        buf.boundary.push((meta & 1) as u8);
-        buf.class.push(PixelClass::from_bits((meta >> 1) & 3));
-        buf.blocked.push((meta >> 3) as u8 & 0xf);
-    }
+/// Splits the packed `[tri | meta << 25, b0, b1]` words of `region` (row-major in the region) into
+/// [`RasterBuffers`], row by row in parallel: b2 = 1 − b0 − b1 and depth = Σ b_k z_k (the
+/// perspective-correct barycentrics make this the depth at the pixel centre). Pixels outside the
+/// region are background.
+fn unpack(words: &[u32], input: &RasterInput, region: PixelRect) -> RasterBuffers {
+    let (w, h) = (input.width, input.height);
+    let mut buf = RasterBuffers::background(w, h);
+    let meta_mask = (1u32 << OUTPUT_META_SHIFT) - 1;
+    let region_row = WORDS_PER_PIXEL * region.width() as usize;
+    let (x0, x1) = (region.x0 as usize, region.x1 as usize);
+    buf.tri_id
+        .par_chunks_mut(w as usize)
+        .zip(buf.bary.par_chunks_mut(w as usize))
+        .zip(buf.depth.par_chunks_mut(w as usize))
+        .zip(buf.boundary.par_chunks_mut(w as usize))
+        .zip(buf.class.par_chunks_mut(w as usize))
+        .zip(buf.blocked.par_chunks_mut(w as usize))
+        .enumerate()
+        .for_each(
+            |(j, (((((tri, bary), depth), boundary), class), blocked))| {
+                let j = j as u32;
+                let Some(row) = (region.y0..region.y1).contains(&j).then(|| {
+                    let r = (j - region.y0) as usize;
+                    &words[r * region_row..(r + 1) * region_row]
+                }) else {
+                    for (i, b) in blocked.iter_mut().enumerate() {
+                        *b = border_blocked(i as u32, j, w, h);
+                    }
+                    return;
+                };
+                for i in (0..x0).chain(x1..w as usize) {
+                    blocked[i] = border_blocked(i as u32, j, w, h);
+                }
+                for (i, px) in (x0..x1).zip(row.chunks_exact(WORDS_PER_PIXEL)) {
+                    let (t, meta) = (px[0] & meta_mask, px[0] >> OUTPUT_META_SHIFT);
+                    boundary[i] = (meta & 1) as u8;
+                    class[i] = PixelClass::from_bits((meta >> 1) & 3);
+                    blocked[i] = (meta >> 3) as u8 & 0xf;
+                    if t == 0 {
+                        continue;
+                    }
+                    let (b0, b1) = (f32::from_bits(px[1]), f32::from_bits(px[2]));
+                    let b = [b0, b1, 1.0 - b0 - b1];
+                    let z = input.faces[t as usize - 1].map(|v| input.verts[v as usize][2]);
+                    tri[i] = t;
+                    bary[i] = b;
+                    depth[i] = b[0] * z[0] + b[1] * z[1] + b[2] * z[2];
+                }
+            },
+        );
     buf
 }
 
@@ -236,8 +317,8 @@ struct Frame {
     height: u32,
     vert_capacity: usize,
     face_capacity: usize,
-    tri_view: wgpu::TextureView,
-    bary_depth_view: wgpu::TextureView,
+    raster: wgpu::Texture,
+    raster_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
     raster_bind_group: wgpu::BindGroup,
     boundary: BoundaryResources,
@@ -254,31 +335,33 @@ impl Frame {
         let vert_capacity = input.verts.len().next_power_of_two().max(16);
         let face_capacity = input.faces.len().next_power_of_two().max(16);
         let texture = |label, format, usage| {
-            device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width,
-                        height,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
-                .create_view(&Default::default())
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
         };
-        let sampled = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
-        let tri_view = texture("tri_id", TRI_FORMAT, sampled);
-        let bary_depth_view = texture("bary_depth", BARY_DEPTH_FORMAT, sampled);
+        let raster_texture = texture(
+            "raster",
+            RASTER_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let raster_view = raster_texture.create_view(&Default::default());
         let depth_view = texture(
             "depth",
             DEPTH_FORMAT,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
+        )
+        .create_view(&Default::default());
         let storage = |label, bytes: usize| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -306,15 +389,10 @@ impl Frame {
             ],
         });
         let pixels = width as usize * height as usize;
-        let boundary = raster.boundary.resources(
-            device,
-            verts,
-            faces,
-            3 * face_capacity,
-            &tri_view,
-            &bary_depth_view,
-            [width, height],
-        );
+        let boundary =
+            raster
+                .boundary
+                .resources(device, verts, faces, 3 * face_capacity, [width, height]);
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: (4 * WORDS_PER_PIXEL * pixels) as u64,
@@ -326,8 +404,8 @@ impl Frame {
             height,
             vert_capacity,
             face_capacity,
-            tri_view,
-            bary_depth_view,
+            raster: raster_texture,
+            raster_view,
             depth_view,
             raster_bind_group,
             boundary,
@@ -355,7 +433,6 @@ impl Frame {
                 .write_buffer(&self.boundary.edges, 0, bytemuck::cast_slice(&table.edges));
             self.faces = input.faces.to_vec();
             self.num_edges = table.edges.len() as u32;
-            self.boundary.write_params(&ctx.queue, self.num_edges);
         }
     }
 }

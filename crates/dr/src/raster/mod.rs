@@ -92,6 +92,67 @@ impl RasterInput<'_> {
     }
 }
 
+/// Margin in pixels around the faces' bounding box that holds every boundary pixel and every pixel
+/// with a boundary neighbour (see [`RasterInput::active_region`]).
+const REGION_MARGIN: f32 = 2.0;
+
+/// A rectangle of pixels: columns `x0..x1`, rows `y0..y1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PixelRect {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+impl PixelRect {
+    pub fn width(&self) -> u32 {
+        self.x1 - self.x0
+    }
+
+    pub fn height(&self) -> u32 {
+        self.y1 - self.y0
+    }
+
+    pub fn contains(&self, i: u32, j: u32) -> bool {
+        (self.x0..self.x1).contains(&i) && (self.y0..self.y1).contains(&j)
+    }
+}
+
+impl RasterInput<'_> {
+    /// The pixels outside of which everything is plain background (not covered, not a boundary
+    /// pixel, no boundary neighbour): the bounding box of the faces' vertices grown by
+    /// [`REGION_MARGIN`], clipped to the image (empty without faces). Per-pixel passes skip the rest.
+    pub fn active_region(&self) -> PixelRect {
+        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+        for &v in self.faces.iter().flatten() {
+            let p = self.verts[v as usize];
+            for d in 0..2 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        let range = |d: usize, n: u32| {
+            if lo[d] > hi[d] {
+                return (0, 0);
+            }
+            let a = (lo[d].floor() - REGION_MARGIN).clamp(0.0, n as f32) as u32;
+            let b = (hi[d].floor() + REGION_MARGIN + 1.0).clamp(0.0, n as f32) as u32;
+            (a, b.max(a))
+        };
+        let ((x0, x1), (y0, y1)) = (range(0, self.width), range(1, self.height));
+        PixelRect { x0, y0, x1, y1 }
+    }
+}
+
+/// The `BLOCKED_*` bits of pixel (i, j) whose neighbours lie outside a `width` × `height` image.
+pub(crate) fn border_blocked(i: u32, j: u32, width: u32, height: u32) -> u8 {
+    (i == 0) as u8 * BLOCKED_LEFT
+        | (i + 1 == width) as u8 * BLOCKED_RIGHT
+        | (j == 0) as u8 * BLOCKED_UP
+        | (j + 1 == height) as u8 * BLOCKED_DOWN
+}
+
 /// How a pixel is treated when differentiating intensity w.r.t. image coordinates (Sec 4.4.3).
 #[repr(u8)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

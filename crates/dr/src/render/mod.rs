@@ -25,6 +25,9 @@ use crate::normals::check_faces;
 use crate::raster::{RasterBuffers, RasterInput, Rasterizer};
 use crate::DrError;
 
+/// Pixels per parallel task in the per-pixel loops.
+const PAR_PIXELS: usize = 4096;
+
 /// What is behind the geometry.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Background {
@@ -108,7 +111,7 @@ pub struct Frame {
     tex: Option<Vec<f64>>,
     /// Trilinear taps per pixel (textured renders; unused on background).
     taps: Vec<texture::Taps>,
-    /// `Σ b_k A_k` per pixel and channel.
+    /// `Σ b_k A_k` per pixel and channel (textured renders).
     interp: Vec<f64>,
 }
 
@@ -234,47 +237,62 @@ impl Renderer {
             ));
         }
         let c = channels;
-        let mut interp = vec![0.0; w * h * c];
-        interp.par_chunks_mut(c).enumerate().for_each(|(p, out)| {
-            if kind == Kind::Silhouette {
-                // exactly 1: f32 barycentrics summing to 1 ± 1e-7 would give flat regions a
-                // noise gradient, and Gauss-Newton steps are scale-free
-                out[0] = (buffers.tri_id[p] != 0) as u8 as f64;
-            } else if let Some(f) = buffers.face(p) {
+        // Σ b_k A_k of the visible face (exactly 1 for silhouettes: f32 barycentrics summing to
+        // 1 ± 1e-7 would give flat regions a noise gradient, and Gauss-Newton steps are
+        // scale-free)
+        let interpolate = |p: usize, out: &mut [f64]| match buffers.face(p) {
+            _ if kind == Kind::Silhouette => out[0] = 1.0,
+            Some(f) => {
+                out.fill(0.0);
                 let b = buffers.bary[p];
                 for (k, &vi) in self.faces[f].iter().enumerate() {
-                    for (ch, o) in out.iter_mut().enumerate() {
-                        *o += b[k] as f64 * values[vi as usize * c + ch];
+                    let a = &values[vi as usize * c..][..c];
+                    for (o, &a) in out.iter_mut().zip(a) {
+                        *o += b[k] as f64 * a;
                     }
                 }
             }
-        });
-        let (taps, tex) = match textured {
+            None => {}
+        };
+        let mut data = vec![0.0; w * h * c];
+        let (taps, tex, interp) = match textured {
             Some(t) => {
                 let taps = self.texture_taps(t, &buffers, &projection);
                 let mut tex = vec![0.0; w * h * c];
-                tex.par_chunks_mut(c)
+                let mut interp = vec![0.0; w * h * c];
+                data.par_chunks_mut(c)
+                    .zip(tex.par_chunks_mut(c))
+                    .zip(interp.par_chunks_mut(c))
                     .zip(&taps)
                     .enumerate()
-                    .for_each(|(p, (out, tp))| {
-                        if buffers.tri_id[p] != 0 {
-                            t.texture.sample(tp, out);
+                    .with_min_len(PAR_PIXELS)
+                    .for_each(|(p, (((out, tx), ip), tp))| {
+                        if buffers.tri_id[p] == 0 {
+                            out.copy_from_slice(&bg[(p * c) % bg.len()..][..c]);
+                        } else {
+                            interpolate(p, ip);
+                            t.texture.sample(tp, tx);
+                            out.iter_mut()
+                                .zip(ip.iter().zip(tx.iter()))
+                                .for_each(|(o, (a, t))| *o = a * t);
                         }
                     });
-                (taps, Some(tex))
+                (taps, Some(tex), interp)
             }
-            None => (Vec::new(), None),
+            None => {
+                data.par_chunks_mut(c)
+                    .enumerate()
+                    .with_min_len(PAR_PIXELS)
+                    .for_each(|(p, out)| {
+                        if buffers.tri_id[p] == 0 {
+                            out.copy_from_slice(&bg[(p * c) % bg.len()..][..c]);
+                        } else {
+                            interpolate(p, out);
+                        }
+                    });
+                (Vec::new(), None, Vec::new())
+            }
         };
-        let data = (0..w * h * c)
-            .into_par_iter()
-            .map(|i| {
-                if buffers.tri_id[i / c] == 0 {
-                    bg[i % bg.len()]
-                } else {
-                    interp[i] * tex.as_ref().map_or(1.0, |t| t[i])
-                }
-            })
-            .collect();
         Ok(Frame {
             image: Image {
                 width: w,
