@@ -147,10 +147,11 @@ impl RasterInput<'_> {
 
 /// The `BLOCKED_*` bits of pixel (i, j) whose neighbours lie outside a `width` × `height` image.
 pub(crate) fn border_blocked(i: u32, j: u32, width: u32, height: u32) -> u8 {
-    (i == 0) as u8 * BLOCKED_LEFT
-        | (i + 1 == width) as u8 * BLOCKED_RIGHT
-        | (j == 0) as u8 * BLOCKED_UP
-        | (j + 1 == height) as u8 * BLOCKED_DOWN
+    let bit = |on: bool, bit: u8| if on { bit } else { 0 };
+    bit(i == 0, BLOCKED_LEFT)
+        | bit(i + 1 == width, BLOCKED_RIGHT)
+        | bit(j == 0, BLOCKED_UP)
+        | bit(j + 1 == height, BLOCKED_DOWN)
 }
 
 /// How a pixel is treated when differentiating intensity w.r.t. image coordinates (Sec 4.4.3).
