@@ -96,51 +96,50 @@ impl SceneNode<'_> {
             },
         };
         let frame = self.renderer.render(&camera, &verts, attrs)?;
-        let mut image = frame.image.clone();
+        let img = &frame.image;
         if let Some(obs) = &self.observed {
-            if (obs.width, obs.height, obs.channels) != (image.width, image.height, image.channels)
-            {
+            if (obs.width, obs.height, obs.channels) != (img.width, img.height, img.channels) {
                 return Err(DrError::invalid(
                     "observed image",
                     format!(
                         "expected {}x{}x{}, found {}x{}x{}",
-                        image.width,
-                        image.height,
-                        image.channels,
-                        obs.width,
-                        obs.height,
-                        obs.channels
+                        img.width, img.height, img.channels, obs.width, obs.height, obs.channels
                     ),
                 ));
             }
+        }
+        let jac = if jacobian {
+            let wrt = Wrt {
+                vertices: true,
+                camera: self.camera_is_input,
+                attributes: lit.is_some(),
+                texture: false,
+            };
+            let j = self.renderer.jacobians(&frame, &verts, wrt)?;
+            let mut dv = j.vertices.expect("requested");
+            let mut blocks = Vec::new();
+            if let (Some(shading), Some(da)) = (&lit, &j.attributes) {
+                dv = dv.add(&da.matmul(shading.d_verts.as_ref().expect("requested"))?)?;
+                blocks.push(da.matmul(shading.d_params.as_ref().expect("requested"))?);
+            }
+            blocks.insert(0, dv);
+            if let Some(jc) = j.camera {
+                blocks.push(jc);
+            }
+            Some(Csr::hstack(&blocks.iter().collect::<Vec<_>>())?)
+        } else {
+            None
+        };
+        // The Jacobians are done with the frame: its image becomes the output without a copy.
+        let mut image = frame.image;
+        if let Some(obs) = &self.observed {
             image
                 .data
                 .iter_mut()
                 .zip(&obs.data)
                 .for_each(|(a, b)| *a -= b);
         }
-        if !jacobian {
-            return Ok((image, None));
-        }
-        let wrt = Wrt {
-            vertices: true,
-            camera: self.camera_is_input,
-            attributes: lit.is_some(),
-            texture: false,
-        };
-        let j = self.renderer.jacobians(&frame, &verts, wrt)?;
-        let mut dv = j.vertices.expect("requested");
-        let mut blocks = Vec::new();
-        if let (Some(shading), Some(da)) = (&lit, &j.attributes) {
-            dv = dv.add(&da.matmul(shading.d_verts.as_ref().expect("requested"))?)?;
-            blocks.push(da.matmul(shading.d_params.as_ref().expect("requested"))?);
-        }
-        blocks.insert(0, dv);
-        if let Some(jc) = j.camera {
-            blocks.push(jc);
-        }
-        let jac = Csr::hstack(&blocks.iter().collect::<Vec<_>>())?;
-        Ok((image, Some(jac)))
+        Ok((image, jac))
     }
 }
 
