@@ -4,8 +4,8 @@
 // it every pixel is plain background. The raster pass's output is read from a storage-buffer copy of
 // that region (`raster`, rows `params.pitch` texels apart): texture loads are several times slower
 // than buffer loads on software adapters such as lavapipe. `out` covers the region too.
-// `edges_main`: one thread per mesh edge; visible silhouette edges atomically record their id in the
-// pixels of their footprint. `boundary_main`: one thread per pixel; stores boundary | class << 1 in
+// `edges_main`: one thread per silhouette edge (selected on the CPU, see silhouette_edges); where
+// visible, it atomically records its id in the pixels of its footprint. `boundary_main`: one thread per pixel; stores boundary | class << 1 in
 // `flags`. `classify_main`: one thread per pixel; adds the blocked bits from the neighbours' flags
 // and writes the packed output [tri | meta << 25, b0, b1] with meta = boundary | class << 1 |
 // blocked << 3 (b2 = 1 − b0 − b1 and depth = Σ b_k z_k are left to the reader).
@@ -25,11 +25,11 @@ struct Params {
     _pad1: u32,
 }
 
-const NO_FACE: u32 = 0xffffffffu;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> verts: array<f32>;
-@group(0) @binding(2) var<storage, read> faces: array<u32>;
+// Indices into `edges` of the silhouette edges (`params.num_edges` of them).
+@group(0) @binding(2) var<storage, read> silhouette: array<u32>;
 // [v0, v1, face_a, face_b]
 @group(0) @binding(3) var<storage, read> edges: array<vec4<u32>>;
 // Per pixel [tri, b0, b1, depth] (f32 bits) of shaders/raster.wgsl.
@@ -46,15 +46,6 @@ const META_SHIFT: u32 = 25u;
 
 fn vert(v: u32) -> vec3<f32> {
     return vec3<f32>(verts[3u * v], verts[3u * v + 1u], verts[3u * v + 2u]);
-}
-
-// Sign of the projected, y-down signed area of face f.
-fn winding(f: u32) -> i32 {
-    let p0 = vert(faces[3u * f]);
-    let p1 = vert(faces[3u * f + 1u]);
-    let p2 = vert(faces[3u * f + 2u]);
-    let area = (p1.x - p0.x) * (p2.y - p0.y) - (p1.y - p0.y) * (p2.x - p0.x);
-    return i32(area > 0.0) - i32(area < 0.0);
 }
 
 fn inside(q: vec2<i32>) -> bool {
@@ -95,14 +86,12 @@ fn mark(q: vec2<i32>, e: u32) {
 
 @compute @workgroup_size(64)
 fn edges_main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let e = gid.x + gid.y * params.groups_x * 64u;
-    if e >= params.num_edges {
+    let k = gid.x + gid.y * params.groups_x * 64u;
+    if k >= params.num_edges {
         return;
     }
+    let e = silhouette[k];
     let edge = edges[e];
-    if edge.w != NO_FACE && winding(edge.z) == winding(edge.w) {
-        return;
-    }
     let p = vert(edge.x);
     let q = vert(edge.y);
     let d = q.xy - p.xy;

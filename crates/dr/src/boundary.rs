@@ -67,9 +67,22 @@ fn winding(verts: &[[f32; 3]], f: [u32; 3]) -> i32 {
     (area > 0.0) as i32 - (area < 0.0) as i32
 }
 
-/// True when the edge separates faces of opposite winding (`windings[f]`) or borders the mesh.
-fn is_silhouette(windings: &[i8], e: [u32; 4]) -> bool {
-    e[3] == NO_FACE || windings[e[2] as usize] != windings[e[3] as usize]
+/// Indices into `table` of the silhouette edges of `input` (step 1): edges whose faces have opposite
+/// windings, or only one face. Shared by the CPU reference and the GPU pass (which gets the list).
+pub(crate) fn silhouette_edges(input: &RasterInput, table: &EdgeTable) -> Vec<u32> {
+    let windings: Vec<i8> = input
+        .faces
+        .par_iter()
+        .with_min_len(4096)
+        .map(|&f| winding(input.verts, f) as i8)
+        .collect();
+    let is_silhouette =
+        |e: &[u32; 4]| e[3] == NO_FACE || windings[e[2] as usize] != windings[e[3] as usize];
+    (0..table.edges.len() as u32)
+        .into_par_iter()
+        .with_min_len(4096)
+        .filter(|&e| is_silhouette(&table.edges[e as usize]))
+        .collect()
 }
 
 /// Walks one edge from `p` to `q` (x, y in pixels, z camera depth): for each integer position along its
@@ -130,17 +143,8 @@ pub(crate) fn classify_cpu(
     // hi = max(edge + 1), lo = max(!edge): 0 means "no visible edge"; min edge = !lo.
     marks.clear();
     marks.resize(buf.len(), [0; 2]);
-    let windings: Vec<i8> = input
-        .faces
-        .par_iter()
-        .with_min_len(4096)
-        .map(|&f| winding(input.verts, f) as i8)
-        .collect();
-    for (e, &edge) in table.edges.iter().enumerate() {
-        if !is_silhouette(&windings, edge) {
-            continue;
-        }
-        let [v0, v1, fa, fb] = edge;
+    for e in silhouette_edges(input, table) {
+        let [v0, v1, fa, fb] = table.edges[e as usize];
         let hides = |q: [i32; 2], z: f32| {
             let t = buf.tri_id[at(q)];
             t != 0
@@ -153,8 +157,8 @@ pub(crate) fn classify_cpu(
             if pair.iter().any(|&px| inside(px) && !hides(px, z)) {
                 for px in pair.into_iter().filter(|&px| inside(px)) {
                     let m = &mut marks[at(px)];
-                    m[0] = m[0].max(e as u32 + 1);
-                    m[1] = m[1].max(!(e as u32));
+                    m[0] = m[0].max(e + 1);
+                    m[1] = m[1].max(!e);
                 }
             }
         });
@@ -242,8 +246,8 @@ pub(crate) const OUTPUT_WORDS_PER_PIXEL: usize = 3;
 /// below `1 << OUTPUT_META_SHIFT`.
 pub(crate) const OUTPUT_META_SHIFT: u32 = 25;
 
-/// Buffers and bind groups the boundary passes use; `verts`, `faces`, `edges` and `raster` are
-/// written by the caller, `output` holds the packed per-pixel result (see the shader).
+/// Buffers and bind groups the boundary passes use; `verts`, `faces`, `edges`, `silhouette` and
+/// `raster` are written by the caller, `output` holds the packed per-pixel result (see the shader).
 pub(crate) struct BoundaryResources {
     pub verts: wgpu::Buffer,
     pub faces: wgpu::Buffer,
@@ -251,6 +255,8 @@ pub(crate) struct BoundaryResources {
     /// [`raster_row_bytes`] apart.
     pub raster: wgpu::Buffer,
     pub edges: wgpu::Buffer,
+    /// Indices into `edges` of this frame's silhouette edges ([`silhouette_edges`]).
+    pub silhouette: wgpu::Buffer,
     pub output: wgpu::Buffer,
     params: wgpu::Buffer,
     marks: wgpu::Buffer,
@@ -323,6 +329,11 @@ impl BoundaryPass {
             raster_row_bytes(size[0]) as u64 * size[1] as u64,
             U::STORAGE | U::COPY_DST,
         );
+        let silhouette = buffer(
+            "silhouette edges",
+            4 * edge_capacity.max(1) as u64,
+            U::STORAGE | U::COPY_DST,
+        );
         let marks = buffer("marks", 8 * pixels, U::STORAGE | U::COPY_DST);
         let flags = buffer("boundary flags", 4 * pixels, U::STORAGE);
         let output = buffer(
@@ -335,7 +346,7 @@ impl BoundaryPass {
             let resource = |b| match b {
                 0 => params.as_entire_binding(),
                 1 => verts.as_entire_binding(),
-                2 => faces.as_entire_binding(),
+                2 => silhouette.as_entire_binding(),
                 3 => edges.as_entire_binding(),
                 4 => raster.as_entire_binding(),
                 6 => marks.as_entire_binding(),
@@ -363,6 +374,7 @@ impl BoundaryPass {
             faces,
             raster,
             edges,
+            silhouette,
             output,
             params,
             marks,
@@ -373,9 +385,9 @@ impl BoundaryPass {
         }
     }
 
-    /// Records: clear marks, mark visible silhouette edges, flag boundary pixels and their classes,
-    /// add the blocked bits and pack every pixel of `region` (as passed to
-    /// [`BoundaryResources::write_params`]).
+    /// Records: clear marks, mark the visible parts of the `num_edges` uploaded silhouette edges,
+    /// flag boundary pixels and their classes, add the blocked bits and pack every pixel of
+    /// `region` (as passed to [`BoundaryResources::write_params`]).
     pub fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -404,7 +416,8 @@ impl BoundaryPass {
 }
 
 impl BoundaryResources {
-    /// Writes the uniform parameters for `num_edges` uploaded edges and the per-pixel `region`.
+    /// Writes the uniform parameters for `num_edges` uploaded silhouette edges and the per-pixel
+    /// `region`.
     pub fn write_params(&self, queue: &wgpu::Queue, num_edges: u32, region: PixelRect) {
         let [w, h] = self.size;
         let words = [

@@ -13,8 +13,8 @@ use rayon::prelude::*;
 
 use super::{border_blocked, PixelClass, PixelRect, RasterBuffers, RasterInput, Rasterizer, NEAR};
 use crate::boundary::{
-    raster_row_bytes, BoundaryPass, BoundaryResources, EdgeTable, OUTPUT_META_SHIFT,
-    OUTPUT_WORDS_PER_PIXEL,
+    raster_row_bytes, silhouette_edges, BoundaryPass, BoundaryResources, EdgeTable,
+    OUTPUT_META_SHIFT, OUTPUT_WORDS_PER_PIXEL,
 };
 use crate::gpu::GpuContext;
 use crate::DrError;
@@ -157,9 +157,18 @@ impl Rasterizer for GpuRasterizer {
             }
             let frame = guard.as_mut().expect("frame was just created");
             frame.upload(&self.ctx, input);
+            let silhouette = silhouette_edges(input, &frame.table);
+            let num_edges = silhouette.len() as u32;
+            if !silhouette.is_empty() {
+                self.ctx.queue.write_buffer(
+                    &frame.boundary.silhouette,
+                    0,
+                    bytemuck::cast_slice(&silhouette),
+                );
+            }
             frame
                 .boundary
-                .write_params(&self.ctx.queue, frame.num_edges, region);
+                .write_params(&self.ctx.queue, num_edges, region);
             let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
             {
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -220,7 +229,7 @@ impl Rasterizer for GpuRasterizer {
                 },
             );
             self.boundary
-                .encode(&mut encoder, &frame.boundary, frame.num_edges, region);
+                .encode(&mut encoder, &frame.boundary, num_edges, region);
             let bytes =
                 (4 * WORDS_PER_PIXEL) as u64 * region.width() as u64 * region.height() as u64;
             encoder.copy_buffer_to_buffer(&frame.boundary.output, 0, &frame.readback, 0, bytes);
@@ -323,9 +332,9 @@ struct Frame {
     raster_bind_group: wgpu::BindGroup,
     boundary: BoundaryResources,
     readback: wgpu::Buffer,
-    /// Faces whose edge table is uploaded, and its length.
+    /// Faces whose edge table is uploaded, and that table.
     faces: Vec<[u32; 3]>,
-    num_edges: u32,
+    table: EdgeTable,
 }
 
 impl Frame {
@@ -411,7 +420,7 @@ impl Frame {
             boundary,
             readback,
             faces: Vec::new(),
-            num_edges: 0,
+            table: EdgeTable::new(&[]),
         }
     }
 
@@ -432,7 +441,7 @@ impl Frame {
             ctx.queue
                 .write_buffer(&self.boundary.edges, 0, bytemuck::cast_slice(&table.edges));
             self.faces = input.faces.to_vec();
-            self.num_edges = table.edges.len() as u32;
+            self.table = table;
         }
     }
 }
