@@ -196,8 +196,9 @@ impl Rasterizer for GpuRasterizer {
                 });
                 pass.set_pipeline(&self.pipeline);
                 pass.set_bind_group(0, &frame.raster_bind_group, &[]);
-                // Several draws: lavapipe's vertex pipeline slows down quadratically with the
-                // vertex count of one draw.
+                // Several draws: with one draw of all faces, lavapipe spent most of its time in
+                // a loop over all of the draw's vertices that runs at every flush of its vertex
+                // buffer (perf), i.e. quadratic in the draw's size.
                 let corners = 3 * input.faces.len() as u32;
                 for start in (0..corners).step_by(3 * DRAW_FACES as usize) {
                     pass.draw(start..corners.min(start + 3 * DRAW_FACES), 0..1);

@@ -262,7 +262,7 @@ pub trait Rasterizer {
 }
 
 /// The faster rasteriser here: the GPU one on a hardware adapter, else the CPU one (on a
-/// software adapter such as lavapipe the CPU rasteriser is about 2x faster, see
+/// software adapter such as lavapipe the CPU rasteriser is 1.4–5× faster, see
 /// `crates/dr/BENCHMARKS.md`). Returns the choice and its name for reports.
 pub fn best_available() -> (Box<dyn Rasterizer + Send + Sync>, String) {
     match crate::gpu::GpuContext::new() {
