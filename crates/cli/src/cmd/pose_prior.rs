@@ -43,7 +43,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.every == 0 || !(args.widen > 0.0) || !(args.floor_std > 0.0) {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if args.every == 0 || !positive(args.widen) || !positive(args.floor_std) {
         bail!("--every, --widen and --floor-std must be positive");
     }
     let model =
