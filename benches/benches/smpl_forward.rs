@@ -4,7 +4,7 @@
 //! uses it to time bodykit and smplx on the same model).
 
 use bodykit_smpl::layout::SMPL_JOINT_NAMES;
-use bodykit_smpl::{BatchModel, Gender, Model, Skinning};
+use bodykit_smpl::{BatchModel, Gender, JacobianModel, Model, Skinning};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
 const SMPL_PARENTS: [usize; 24] = [
@@ -116,10 +116,12 @@ fn pose_jacobian(c: &mut Criterion) {
         .collect();
     let mut group = c.benchmark_group("smpl_jacobian_f64");
     group.sample_size(20);
+    // Prepared once and one output buffer reused, as a fitting loop would.
+    let prepared = JacobianModel::new(&model);
     let mut jac = Vec::new();
     group.bench_function("all_vertices", |b| {
         b.iter(|| {
-            model
+            prepared
                 .forward_jacobian_into(&betas, &pose, [0.0; 3], None, &mut jac)
                 .unwrap()
         })

@@ -16,7 +16,6 @@ use crate::error::SmplError;
 use crate::forward::{rel_affines, rel_dual_quats, Skinning};
 use crate::influences::Influences;
 use crate::kinematics::{JointRegressor, Rig};
-use crate::lbs::Affine;
 use crate::model::{check_finite, Model};
 use crate::real::Real;
 
@@ -25,6 +24,9 @@ use crate::real::Real;
 const CHUNK: usize = 128;
 /// Bodies per GEMM: wide enough for GEMM efficiency.
 const BODIES: usize = 128;
+/// Bodies per SIMD group of the LBS kernel (bodies share a vertex's influences, so the blend
+/// runs across bodies with no gathers).
+const LANES: usize = 8;
 
 /// A model laid out for batched evaluation in scalar type `T`.
 #[derive(Debug, Clone)]
@@ -55,10 +57,12 @@ pub struct BatchOutput<T> {
     pub joints: Vec<T>,
 }
 
-/// Per-body joint transforms G'_k in the form the skinning needs, (B, K).
+/// Per-body joint transforms G'_k in the form the skinning needs.
 enum Transforms<T> {
-    /// [R | t] padded to 16.
-    Lbs(Vec<[T; 16]>),
+    /// Element e of [R | t] (row-major 3×4) of joint k, body i at `[(12k + e)·B + i]`: bodies
+    /// are contiguous, so the LBS kernel blends a vertex's influences for [`LANES`] bodies at once.
+    Lbs(Vec<T>),
+    /// (B, K).
     Dqbs(Vec<DualQuat<T>>),
 }
 
@@ -171,11 +175,17 @@ impl<'a, T: Real> BatchModel<'a, T> {
         }
         let coef = self.coefficients(&rigs, betas, num_betas);
         let transforms = match skinning {
-            Skinning::Lbs => Transforms::Lbs(
-                rigs.par_iter()
-                    .flat_map_iter(|rig| rel_affines(rig).into_iter().map(padded))
-                    .collect(),
-            ),
+            Skinning::Lbs => {
+                let mut g = vec![T::zero_impl(); 12 * k * b];
+                for (i, rig) in rigs.iter().enumerate() {
+                    for (j, a) in rel_affines(rig).iter().enumerate() {
+                        for (e, &x) in a.iter().enumerate() {
+                            g[(12 * j + e) * b + i] = T::from_f64(x);
+                        }
+                    }
+                }
+                Transforms::Lbs(g)
+            }
             Skinning::Dqbs => Transforms::Dqbs(
                 rigs.par_iter()
                     .flat_map_iter(|rig| {
@@ -193,10 +203,16 @@ impl<'a, T: Real> BatchModel<'a, T> {
                 pieces[c].push(piece);
             }
         }
+        let mut trans_t = vec![T::zero_impl(); 3 * b];
+        for (i, t) in trans.chunks_exact(3).enumerate() {
+            for d in 0..3 {
+                trans_t[d * b + i] = T::from_f64(t[d]);
+            }
+        }
         let task = Task {
             coef: &coef,
             transforms: &transforms,
-            trans,
+            trans: &trans_t,
         };
         pieces.into_par_iter().enumerate().for_each_init(
             || vec![T::zero_impl(); 3 * CHUNK * BODIES.min(b)],
@@ -263,6 +279,7 @@ impl<'a, T: Real> BatchModel<'a, T> {
     fn chunk(&self, c: usize, task: &Task<T>, rest: &mut [T], outs: &mut [&mut [T]]) {
         let m = self.model;
         let (n, k) = (m.num_vertices(), m.num_joints());
+        let b = task.trans.len() / 3;
         let cols = m.num_betas + m.num_pose_features();
         let v0 = c * CHUNK;
         let len = CHUNK.min(n - v0);
@@ -276,14 +293,11 @@ impl<'a, T: Real> BatchModel<'a, T> {
         for (blk, outs) in outs.chunks_mut(BODIES).enumerate() {
             let first = blk * BODIES;
             let nbody = outs.len();
-            // rest: (rows, nbody) column-major, each body's chunk mesh contiguous.
+            // rest: (rows, nbody) row-major, so a vertex coordinate's bodies are contiguous.
             let rest = &mut rest[..rows * nbody];
-            for col in rest.chunks_exact_mut(rows) {
-                col.copy_from_slice(template);
-            }
             faer::linalg::matmul::matmul(
-                MatMut::from_column_major_slice_mut(rest, rows, nbody),
-                Accum::Add,
+                MatMut::from_row_major_slice_mut(rest, rows, nbody),
+                Accum::Replace,
                 blend,
                 MatRef::from_column_major_slice(
                     &task.coef[first * cols..][..cols * nbody],
@@ -293,27 +307,30 @@ impl<'a, T: Real> BatchModel<'a, T> {
                 T::one_impl(),
                 Par::Seq,
             );
-            for (i, (out, p)) in outs.iter_mut().zip(rest.chunks_exact(rows)).enumerate() {
-                let body = first + i;
-                let t = [0, 1, 2].map(|d| T::from_f64(task.trans[3 * body + d]));
-                let (px, rest) = p.split_at(len);
-                let (py, pz) = rest.split_at(len);
-                match task.transforms {
-                    Transforms::Lbs(g) => Arch::new().dispatch(LbsChunk {
-                        joints: &self.slot_joints[self.slots * v0..][..self.slots * len],
-                        weights: &self.slot_weights[self.slots * v0..][..self.slots * len],
-                        g: &g[body * k..(body + 1) * k],
-                        p: [px, py, pz],
-                        t,
-                        out,
-                    }),
-                    Transforms::Dqbs(dq) => {
+            let block = Block {
+                template,
+                rest,
+                len,
+                first,
+                trans: task.trans,
+            };
+            match task.transforms {
+                Transforms::Lbs(g) => Arch::new().dispatch(LbsChunk {
+                    joints: &self.slot_joints[self.slots * v0..][..self.slots * len],
+                    weights: &self.slot_weights[self.slots * v0..][..self.slots * len],
+                    g,
+                    block,
+                    outs,
+                }),
+                Transforms::Dqbs(dq) => {
+                    for (i, out) in outs.iter_mut().enumerate() {
+                        let body = first + i;
                         let dq = &dq[body * k..(body + 1) * k];
                         for (v, o) in out.chunks_exact_mut(3).enumerate() {
-                            let p = [px[v], py[v], pz[v]];
+                            let p = block.rest_position(v, i);
                             let q = dqbs::skin_vertex(self.influences.of(v0 + v), dq, p);
                             for d in 0..3 {
-                                o[d] = q[d] + t[d];
+                                o[d] = q[d] + task.trans[d * b + body];
                             }
                         }
                     }
@@ -327,52 +344,106 @@ impl<'a, T: Real> BatchModel<'a, T> {
 struct Task<'a, T> {
     coef: &'a [T],
     transforms: &'a Transforms<T>,
-    trans: &'a [f64],
+    /// Translations, (3, B): coordinate-major, bodies contiguous.
+    trans: &'a [T],
 }
 
-/// [R | t] padded to 16 lanes, in T.
-fn padded<T: Real>(a: Affine<f64>) -> [T; 16] {
-    core::array::from_fn(|e| T::from_f64(if e < 12 { a[e] } else { 0.0 }))
+/// One chunk's blend-shape offsets for one block of bodies.
+#[derive(Clone, Copy)]
+struct Block<'a, T> {
+    /// T̄ of the chunk, coordinate-major.
+    template: &'a [T],
+    /// 𝒮β + 𝒫f, (3·len, nbody) row-major, rows as in `template`.
+    rest: &'a [T],
+    len: usize,
+    /// Index of the block's first body.
+    first: usize,
+    trans: &'a [T],
 }
 
-/// LBS of one body's chunk: per vertex, the blended matrix Σ_s w_s G'_{j_s} over its influence
-/// slots (16-wide rows: whole SIMD multiply-adds per slot), applied to the rest position.
-struct LbsChunk<'a, T> {
+impl<T: Real> Block<'_, T> {
+    /// Rest position of vertex `v` of the block's body `i`.
+    #[inline(always)]
+    fn rest_position(&self, v: usize, i: usize) -> [T; 3] {
+        let nbody = self.rest.len() / (3 * self.len);
+        [0, 1, 2].map(|c| self.template[c * self.len + v] + self.rest[(c * self.len + v) * nbody + i])
+    }
+}
+
+/// LBS of one chunk for a block of bodies: per vertex, the blended matrix Σ_s w_s G'_{j_s}
+/// over its influence slots, applied to the rest position, for [`LANES`] bodies per SIMD
+/// group (the leftover bodies one at a time).
+struct LbsChunk<'a, 'b, 'c, T> {
     /// Per vertex `slots` (joint, weight) pairs, vertex-major.
     joints: &'a [u32],
     weights: &'a [T],
-    /// G'_k as [R | t] row-major padded to 16, K.
-    g: &'a [[T; 16]],
-    /// Rest positions x, y, z of the chunk's vertices.
-    p: [&'a [T]; 3],
-    t: [T; 3],
-    /// Posed vertices, (len, 3).
-    out: &'a mut [T],
+    /// G'_k of all bodies, as in [`Transforms::Lbs`].
+    g: &'a [T],
+    block: Block<'a, T>,
+    /// Posed vertices of each body, (len, 3).
+    outs: &'b mut [&'c mut [T]],
 }
 
-impl<T: Real> WithSimd for LbsChunk<'_, T> {
+impl<T: Real> WithSimd for LbsChunk<'_, '_, '_, T> {
     type Output = ();
 
     #[inline(always)]
-    fn with_simd<S: Simd>(self, _: S) {
-        let [px, py, pz] = self.p;
-        let slots = self.joints.len() / px.len();
-        let pairs = self
-            .joints
-            .chunks_exact(slots)
-            .zip(self.weights.chunks_exact(slots));
-        for (v, (o, (js, ws))) in self.out.chunks_exact_mut(3).zip(pairs).enumerate() {
-            let mut m = [T::zero_impl(); 16];
-            for (&j, &w) in js.iter().zip(ws) {
-                let g = &self.g[j as usize];
-                for e in 0..16 {
-                    m[e] = w.mul_add(g[e], m[e]);
+    fn with_simd<S: Simd>(mut self, _: S) {
+        let nbody = self.outs.len();
+        let full = nbody - nbody % LANES;
+        // Body group outermost: its transforms (12K·LANES values) stay in L1 over the chunk.
+        for i in (0..full).step_by(LANES) {
+            for v in 0..self.block.len {
+                self.skin::<LANES>(v, i);
+            }
+        }
+        for i in full..nbody {
+            for v in 0..self.block.len {
+                self.skin::<1>(v, i);
+            }
+        }
+    }
+}
+
+impl<T: Real> LbsChunk<'_, '_, '_, T> {
+    /// Skins vertex `v` of the block's bodies `i..i + W`.
+    #[inline(always)]
+    fn skin<const W: usize>(&mut self, v: usize, i: usize) {
+        let Block {
+            template,
+            rest,
+            len,
+            first,
+            trans,
+        } = self.block;
+        let b = trans.len() / 3;
+        let nbody = self.outs.len();
+        let slots = self.joints.len() / len;
+        let mut m = [[T::zero_impl(); W]; 12];
+        for (&j, &w) in self.joints[slots * v..][..slots]
+            .iter()
+            .zip(&self.weights[slots * v..][..slots])
+        {
+            let gj = &self.g[12 * j as usize * b + first + i..];
+            for (e, me) in m.iter_mut().enumerate() {
+                let ge = &gj[e * b..][..W];
+                for l in 0..W {
+                    me[l] = w.mul_add(ge[l], me[l]);
                 }
             }
-            let (x, y, z) = (px[v], py[v], pz[v]);
-            for r in 0..3 {
-                let row = &m[4 * r..4 * r + 4];
-                o[r] = row[0].mul_add(x, row[1].mul_add(y, row[2].mul_add(z, row[3] + self.t[r])));
+        }
+        let p: [[T; W]; 3] = core::array::from_fn(|c| {
+            let row = &rest[(c * len + v) * nbody + i..][..W];
+            core::array::from_fn(|l| row[l] + template[c * len + v])
+        });
+        for r in 0..3 {
+            let t = &trans[r * b + first + i..][..W];
+            for l in 0..W {
+                let (x, y, z) = (p[0][l], p[1][l], p[2][l]);
+                self.outs[i + l][3 * v + r] = m[4 * r][l].mul_add(
+                    x,
+                    m[4 * r + 1][l].mul_add(y, m[4 * r + 2][l].mul_add(z, m[4 * r + 3][l] + t[l])),
+                );
             }
         }
     }

@@ -5,6 +5,11 @@
 //! rate ω_jc = R_parent(j) J_l(θ_j) e_c, so ∂v_i/∂θ_jc = ω_jc × (Σ_{k ∈ sub(j)} w_ik G'_k p_i −
 //! (Σ_{k ∈ sub(j)} w_ik) g_j) + M_i 𝒫_i ∂R_j/∂θ_jc, with g_j the posed joint and M_i = Σ w_ik R_k.
 //! Shape moves both p_i (by 𝒮_i) and the joints (by 𝒥𝒮), hence the a_k.
+//!
+//! Per vertex, the pose blend shapes' part is M_i (𝒫_i D) with D = ∂vec(R − I)/∂θ block-diagonal
+//! (one 9×3 block per joint): 𝒫_i D is formed in the column order of the output row, and the
+//! rotation by M_i and the shape columns are then full-width multiply-adds along the row, so
+//! each 85-wide output row is written once, straight from registers and L1.
 
 use faer::traits::pulp::{Arch, Simd, WithSimd};
 use rayon::prelude::*;
@@ -28,8 +33,9 @@ struct JointRates {
     /// c = 0, 1, 2 and a zero, so a vertex's 9 pose blend shapes of joint j map to its 3 pose
     /// columns with one 4-wide multiply-add each.
     d_pose: Vec<[[f64; 4]; 9]>,
-    /// ∂a_k/∂β_b, K×nb.
-    d_trans_beta: Vec<Vec<[f64; 3]>>,
+    /// ∂a_k/∂β_b as (K, 3, nb) row-major: `[(3k + r)·nb + b]`, so a vertex's shape columns are
+    /// nb-wide multiply-adds.
+    d_trans_beta: Vec<f64>,
 }
 
 /// Everything a vertex's rows read.
@@ -49,7 +55,8 @@ impl Model {
     ///
     /// With `vertices = Some(sel)` only the rows of `sel` are computed, and `Output::vertices`
     /// / `Output::rest_vertices` hold just those vertices, in `sel` order; this costs
-    /// O(|sel|) and is what fitting to a few markers needs.
+    /// O(|sel|) and is what fitting to a few markers needs. Repeated calls are cheaper through
+    /// a [`JacobianModel`], which prepares the joint regressor once.
     pub fn forward_jacobian(
         &self,
         betas: &[f64],
@@ -57,9 +64,7 @@ impl Model {
         trans: [f64; 3],
         vertices: Option<&[u32]>,
     ) -> Result<(Output, Vec<f64>), SmplError> {
-        let mut jac = Vec::new();
-        let out = self.forward_jacobian_into(betas, pose, trans, vertices, &mut jac)?;
-        Ok((out, jac))
+        JacobianModel::new(self).forward_jacobian(betas, pose, trans, vertices)
     }
 
     /// [`forward_jacobian`](Self::forward_jacobian) into `jac`, which is resized and every
@@ -73,8 +78,56 @@ impl Model {
         vertices: Option<&[u32]>,
         jac: &mut Vec<f64>,
     ) -> Result<Output, SmplError> {
-        self.check_params(betas, pose, &trans)?;
-        let n = self.num_vertices();
+        JacobianModel::new(self).forward_jacobian_into(betas, pose, trans, vertices, jac)
+    }
+}
+
+/// A model prepared for repeated Jacobians: the joint regressor pre-applied to T̄ and 𝒮 once
+/// (J(β) and ∂J/∂β then cost O(K·|β|) per call, not O(nnz(𝒥)·|β|)).
+#[derive(Debug, Clone)]
+pub struct JacobianModel<'a> {
+    model: &'a Model,
+    regressor: JointRegressor,
+}
+
+impl<'a> JacobianModel<'a> {
+    pub fn new(model: &'a Model) -> Self {
+        JacobianModel {
+            model,
+            regressor: JointRegressor::new(model),
+        }
+    }
+
+    /// The underlying model.
+    pub fn model(&self) -> &'a Model {
+        self.model
+    }
+
+    /// As [`Model::forward_jacobian`].
+    pub fn forward_jacobian(
+        &self,
+        betas: &[f64],
+        pose: &[f64],
+        trans: [f64; 3],
+        vertices: Option<&[u32]>,
+    ) -> Result<(Output, Vec<f64>), SmplError> {
+        let mut jac = Vec::new();
+        let out = self.forward_jacobian_into(betas, pose, trans, vertices, &mut jac)?;
+        Ok((out, jac))
+    }
+
+    /// As [`Model::forward_jacobian_into`].
+    pub fn forward_jacobian_into(
+        &self,
+        betas: &[f64],
+        pose: &[f64],
+        trans: [f64; 3],
+        vertices: Option<&[u32]>,
+        jac: &mut Vec<f64>,
+    ) -> Result<Output, SmplError> {
+        let model = self.model;
+        model.check_params(betas, pose, &trans)?;
+        let n = model.num_vertices();
         if let Some(&bad) = vertices.and_then(|s| s.iter().find(|&&v| v as usize >= n)) {
             return Err(SmplError::value(
                 "parameters",
@@ -90,14 +143,14 @@ impl Model {
                 &all
             }
         };
-        let k = self.num_joints();
+        let k = model.num_joints();
         let ncols = betas.len() + 3 * k + 3;
-        let rig = self.rig(betas, pose);
+        let rig = Rig::new(model, self.regressor.joints(betas), pose);
         let feats = rig.pose_feature();
         let g = rel_affines(&rig);
         let rates = self.joint_rates(&rig, betas, pose);
         let body = Body {
-            model: self,
+            model,
             betas,
             feats: &feats,
             trans,
@@ -117,6 +170,7 @@ impl Model {
                     influences: Vec::with_capacity(k),
                     sub_p: vec![[0.0; 3]; k],
                     sub_w: vec![0.0; k],
+                    pose_rows: vec![0.0; 3 * (3 * k + 1)],
                 },
                 |scratch, (((rows, rest), posed), sel)| {
                     Arch::new().dispatch(Rows {
@@ -129,18 +183,19 @@ impl Model {
                     })
                 },
             );
-        Ok(self.output(&rig, trans, posed, rest))
+        Ok(model.output(&rig, trans, posed, rest))
     }
 
     /// ω, ∂R/∂θ and ∂a/∂β of every joint.
     fn joint_rates(&self, rig: &Rig, betas: &[f64], pose: &[f64]) -> JointRates {
-        let k = self.num_joints();
+        let model = self.model;
+        let k = model.num_joints();
         let nb = betas.len();
         let mut omega = Vec::with_capacity(k);
         let mut d_pose = Vec::with_capacity(k.saturating_sub(1));
         for j in 0..k {
             let jl = left_jacobian([pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]]);
-            let parent_rot: Mat3 = match self.parents[j] {
+            let parent_rot: Mat3 = match model.parents[j] {
                 Some(p) => rig.world_rot[p],
                 None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             };
@@ -160,14 +215,13 @@ impl Model {
             }
         }
         // ∂J_k/∂β_b = (𝒥𝒮)_kb, then chained through the tree like the joints themselves.
-        let regressor = JointRegressor::new(self);
         let d_joint = |j: usize, b: usize| -> [f64; 3] {
-            core::array::from_fn(|c| regressor.shapedirs[(3 * j + c) * self.num_betas + b])
+            core::array::from_fn(|c| self.regressor.shapedirs[(3 * j + c) * model.num_betas + b])
         };
         let mut d_world: Vec<Vec<[f64; 3]>> = Vec::with_capacity(k);
         for j in 0..k {
             let dw = (0..nb)
-                .map(|b| match self.parents[j] {
+                .map(|b| match model.parents[j] {
                     None => d_joint(j, b),
                     Some(p) => {
                         let r = mat_vec(&rig.world_rot[p], sub(d_joint(j, b), d_joint(p, b)));
@@ -177,13 +231,15 @@ impl Model {
                 .collect();
             d_world.push(dw);
         }
-        let d_trans_beta = (0..k)
-            .map(|j| {
-                (0..nb)
-                    .map(|b| sub(d_world[j][b], mat_vec(&rig.world_rot[j], d_joint(j, b))))
-                    .collect()
-            })
-            .collect();
+        let mut d_trans_beta = vec![0.0; 3 * k * nb];
+        for j in 0..k {
+            for b in 0..nb {
+                let d = sub(d_world[j][b], mat_vec(&rig.world_rot[j], d_joint(j, b)));
+                for (r, x) in d.into_iter().enumerate() {
+                    d_trans_beta[(3 * j + r) * nb + b] = x;
+                }
+            }
+        }
         JointRates {
             omega,
             d_pose,
@@ -199,6 +255,9 @@ struct Scratch {
     /// Subtree sums Σ_{k ∈ sub(j)} w_k G'_k p and Σ_{k ∈ sub(j)} w_k, K.
     sub_p: Vec<[f64; 3]>,
     sub_w: Vec<f64>,
+    /// 𝒫_i D of the current vertex: 3 rows of 3K + 1 (pose column order, root columns 0, one
+    /// pad so each joint's 3 columns are one 4-wide store).
+    pose_rows: Vec<f64>,
 }
 
 /// The Jacobian rows, rest and posed positions of a run of selected vertices (compiled for the
@@ -265,6 +324,7 @@ impl Body<'_> {
             influences,
             sub_p,
             sub_w,
+            pose_rows,
         } = scratch;
         influences.clear();
         influences.extend(
@@ -293,65 +353,66 @@ impl Body<'_> {
             }
         }
         let posed = lbs::apply(&blended, p);
-        let rot = |x: [f64; 3]| -> [f64; 3] {
-            let b = &blended;
-            [
-                b[0] * x[0] + b[1] * x[1] + b[2] * x[2],
-                b[4] * x[0] + b[5] * x[1] + b[6] * x[2],
-                b[8] * x[0] + b[9] * x[1] + b[10] * x[2],
-            ]
-        };
-        // Shape columns.
-        for b in 0..nb {
-            let sd = |c: usize| m.shapedirs[(3 * v + c) * m.num_betas + b];
-            let s = [sd(0), sd(1), sd(2)];
-            let mut d = rot(s);
-            for &(j, w) in influences.iter() {
-                for (dc, r) in d.iter_mut().zip(&rates.d_trans_beta[j][b]) {
-                    *dc += w * r;
+        let rot: [[f64; 3]; 3] = core::array::from_fn(|r| core::array::from_fn(|c| blended[4 * r + c]));
+        let (r0, r12) = rows.split_at_mut(ncols);
+        let (r1, r2) = r12.split_at_mut(ncols);
+        let mut out = [r0, r1, r2];
+        // Shape columns: M_v 𝒮_v + Σ_k w_k ∂a_k/∂β.
+        for (r, row) in out.iter_mut().enumerate() {
+            let dst = &mut row[..nb];
+            dst.fill(0.0);
+            for (c, &mrc) in rot[r].iter().enumerate() {
+                let s = &m.shapedirs[(3 * v + c) * m.num_betas..][..nb];
+                for (d, &x) in dst.iter_mut().zip(s) {
+                    *d = mrc.mul_add(x, *d);
                 }
             }
-            for c in 0..3 {
-                rows[c * ncols + b] = d[c];
+            for &(j, w) in influences.iter() {
+                let s = &rates.d_trans_beta[(3 * j + r) * nb..][..nb];
+                for (d, &x) in dst.iter_mut().zip(s) {
+                    *d = w.mul_add(x, *d);
+                }
             }
         }
-        // Pose columns: rotation of the subtree about joint j, plus M_v 𝒫_v ∂R_j/∂θ_j.
-        for j in 0..k {
-            let mut col = [[0.0; 3]; 3]; // col[c][r]
-            if sub_w[j] != 0.0 {
-                let arm = sub(sub_p[j], self.rig.world_trans[j].map(|x| x * sub_w[j]));
-                for (c, cc) in col.iter_mut().enumerate() {
-                    *cc = cross(rates.omega[j][c], arm);
-                }
-            }
-            if j > 0 && npf > 0 {
-                let d = &rates.d_pose[j - 1];
-                let mut q = [[0.0; 4]; 3]; // q[r][c] = Σ_e 𝒫[3v + r, 9(j − 1) + e] d[e][c]
-                for (r, qr) in q.iter_mut().enumerate() {
-                    let pd = &m.posedirs[(3 * v + r) * npf + 9 * (j - 1)..][..9];
-                    for (&x, de) in pd.iter().zip(d) {
+        // Pose columns, part 1: M_v 𝒫_v D (zero for the root and without pose blend shapes).
+        let width = 3 * k + 1;
+        if npf > 0 {
+            for (r, q) in pose_rows.chunks_exact_mut(width).enumerate() {
+                let pd = &m.posedirs[(3 * v + r) * npf..][..npf];
+                for (j, (pj, d)) in pd.chunks_exact(9).zip(&rates.d_pose).enumerate() {
+                    let mut acc = [0.0; 4];
+                    for (&x, de) in pj.iter().zip(d) {
                         for c in 0..4 {
-                            qr[c] = x.mul_add(de[c], qr[c]);
+                            acc[c] = x.mul_add(de[c], acc[c]);
                         }
                     }
-                }
-                for (c, cc) in col.iter_mut().enumerate() {
-                    let corr = rot([q[0][c], q[1][c], q[2][c]]);
-                    for r in 0..3 {
-                        cc[r] += corr[r];
-                    }
+                    q[3 * (j + 1)..][..4].copy_from_slice(&acc);
                 }
             }
-            for (c, cc) in col.iter().enumerate() {
-                for r in 0..3 {
-                    rows[r * ncols + nb + 3 * j + c] = cc[r];
+        }
+        let (q0, q12) = pose_rows.split_at(width);
+        let (q1, q2) = q12.split_at(width);
+        for (r, row) in out.iter_mut().enumerate() {
+            let [a, b, c] = rot[r];
+            for (((d, &x), &y), &z) in row[nb..nb + 3 * k].iter_mut().zip(q0).zip(q1).zip(q2) {
+                *d = a.mul_add(x, b.mul_add(y, c * z));
+            }
+        }
+        // Pose columns, part 2: rotation of the subtree about joint j, for the joints whose
+        // subtree influences the vertex.
+        for j in (0..k).filter(|&j| sub_w[j] != 0.0) {
+            let arm = sub(sub_p[j], self.rig.world_trans[j].map(|x| x * sub_w[j]));
+            for c in 0..3 {
+                let d = cross(rates.omega[j][c], arm);
+                for (row, dr) in out.iter_mut().zip(d) {
+                    row[nb + 3 * j + c] += dr;
                 }
             }
         }
         // Translation columns.
-        for r in 0..3 {
+        for (r, row) in out.iter_mut().enumerate() {
             for c in 0..3 {
-                rows[r * ncols + nb + 3 * k + c] = if r == c { 1.0 } else { 0.0 };
+                row[nb + 3 * k + c] = if r == c { 1.0 } else { 0.0 };
             }
         }
         [

@@ -28,6 +28,7 @@ pub mod real;
 pub use batch::{BatchModel, BatchOutput};
 pub use error::SmplError;
 pub use forward::{Output, Skinning};
+pub use jacobian::JacobianModel;
 pub use model::{Gender, Model};
 pub use node::BodyNode;
 pub use params::Params;

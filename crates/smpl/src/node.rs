@@ -4,12 +4,15 @@
 use bodykit_autodiff::{AutodiffError, Csr, Node};
 
 use crate::error::SmplError;
+use crate::jacobian::JacobianModel;
 use crate::model::Model;
 
 /// `[betas (num_betas) | pose (3K) | trans (3)]` ↦ xyz of the chosen vertices (all if `None`).
 #[derive(Debug, Clone)]
 pub struct BodyNode<'a> {
     model: &'a Model,
+    /// The model with its joint regressor prepared once, for the Jacobians.
+    jacobian: JacobianModel<'a>,
     num_betas: usize,
     vertices: Option<Vec<u32>>,
 }
@@ -42,6 +45,7 @@ impl<'a> BodyNode<'a> {
         }
         Ok(BodyNode {
             model,
+            jacobian: JacobianModel::new(model),
             num_betas,
             vertices,
         })
@@ -81,7 +85,7 @@ impl Node for BodyNode<'_> {
         let sel = self.vertices.as_deref();
         if jacobian {
             let (out, jac) = self
-                .model
+                .jacobian
                 .forward_jacobian(betas, pose, trans, sel)
                 .map_err(to_ad)?;
             let y: Vec<f64> = out.vertices.iter().flatten().copied().collect();

@@ -4,7 +4,7 @@
 mod common;
 
 use bodykit_autodiff::{compare, fd_jacobian};
-use bodykit_smpl::{BatchModel, Model, Skinning};
+use bodykit_smpl::{BatchModel, JacobianModel, Model, Skinning};
 use common::{max_dist, noise, synth};
 
 fn params(model: &Model, seed: u64) -> (Vec<f64>, Vec<f64>, [f64; 3]) {
@@ -181,7 +181,9 @@ fn lbs_equals_dqbs_with_one_influence_per_vertex() {
 #[test]
 fn batch_equals_single_body_for_both_skinnings() {
     let model = synth();
-    let b = 5;
+    // 131 bodies: two blocks of the batch GEMM (128 bodies each), and in each whole 8-body
+    // SIMD groups of the LBS kernel plus leftover bodies.
+    let b = 131;
     let betas = noise(b * 10, 7, 1.5);
     let poses = noise(b * 72, 8, 0.6);
     let trans = noise(b * 3, 9, 0.5);
@@ -236,6 +238,22 @@ fn jacobian_matches_central_differences() {
         let fd = fd_jacobian(|x| flat_vertices(&model, x, None), &x, 1e-6);
         let d = compare(&jac, &fd);
         assert!(d.max_rel < 1e-6, "seed {seed}: {d:?}");
+    }
+}
+
+#[test]
+fn prepared_jacobian_model_reused_across_calls_matches_the_one_shot_call() {
+    let model = synth();
+    let prepared = JacobianModel::new(&model);
+    let mut jac = Vec::new();
+    for seed in [14, 15] {
+        let (betas, pose, t) = params(&model, seed);
+        let out = prepared
+            .forward_jacobian_into(&betas[..7], &pose, t, None, &mut jac)
+            .unwrap();
+        let (one_out, one) = model.forward_jacobian(&betas[..7], &pose, t, None).unwrap();
+        assert_eq!(out, one_out, "seed {seed}");
+        assert_eq!(jac, one, "seed {seed}");
     }
 }
 
