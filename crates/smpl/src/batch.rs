@@ -432,18 +432,25 @@ impl<T: Real> LbsChunk<'_, '_, '_, T> {
                 }
             }
         }
-        let p: [[T; W]; 3] = core::array::from_fn(|c| {
-            let row = &rest[(c * len + v) * nbody + i..][..W];
-            core::array::from_fn(|l| row[l] + template[c * len + v])
-        });
-        for r in 0..3 {
-            let t = &trans[r * b + first + i..][..W];
+        // Closures would not inherit the SIMD target features here, so plain loops.
+        let mut o = [[T::zero_impl(); W]; 3];
+        for (r, or) in o.iter_mut().enumerate() {
+            let (t, mt) = (&trans[r * b + first + i..][..W], &m[4 * r + 3]);
             for l in 0..W {
-                let (x, y, z) = (p[0][l], p[1][l], p[2][l]);
-                self.outs[i + l][3 * v + r] = m[4 * r][l].mul_add(
-                    x,
-                    m[4 * r + 1][l].mul_add(y, m[4 * r + 2][l].mul_add(z, m[4 * r + 3][l] + t[l])),
-                );
+                or[l] = t[l] + mt[l];
+            }
+            for c in 0..3 {
+                let row = &rest[(c * len + v) * nbody + i..][..W];
+                let (t0, mc) = (template[c * len + v], &m[4 * r + c]);
+                for l in 0..W {
+                    or[l] = mc[l].mul_add(row[l] + t0, or[l]);
+                }
+            }
+        }
+        for (l, out) in self.outs[i..i + W].iter_mut().enumerate() {
+            let dst = &mut out[3 * v..3 * v + 3];
+            for r in 0..3 {
+                dst[r] = o[r][l];
             }
         }
     }
