@@ -59,8 +59,9 @@ pub struct BatchOutput<T> {
 
 /// Per-body joint transforms G'_k in the form the skinning needs.
 enum Transforms<T> {
-    /// Element e of [R | t] (row-major 3×4) of joint k, body i at `[(12k + e)·B + i]`: bodies
-    /// are contiguous, so the LBS kernel blends a vertex's influences for [`LANES`] bodies at once.
+    /// Bodies in groups of [`LANES`] (the last one padded with zeros): element e of [R | t]
+    /// (row-major 3×4) of joint k, body `LANES·g + l` at `[((g·K + k)·12 + e)·LANES + l]`, so
+    /// the LBS kernel blends a vertex's influences for a whole group with contiguous loads.
     Lbs(Vec<T>),
     /// (B, K).
     Dqbs(Vec<DualQuat<T>>),
@@ -176,11 +177,12 @@ impl<'a, T: Real> BatchModel<'a, T> {
         let coef = self.coefficients(&rigs, betas, num_betas);
         let transforms = match skinning {
             Skinning::Lbs => {
-                let mut g = vec![T::zero_impl(); 12 * k * b];
+                let mut g = vec![T::zero_impl(); 12 * k * b.next_multiple_of(LANES)];
                 for (i, rig) in rigs.iter().enumerate() {
                     for (j, a) in rel_affines(rig).iter().enumerate() {
                         for (e, &x) in a.iter().enumerate() {
-                            g[(12 * j + e) * b + i] = T::from_f64(x);
+                            g[(((i / LANES) * k + j) * 12 + e) * LANES + i % LANES] =
+                                T::from_f64(x);
                         }
                     }
                 }
@@ -203,10 +205,10 @@ impl<'a, T: Real> BatchModel<'a, T> {
                 pieces[c].push(piece);
             }
         }
-        let mut trans_t = vec![T::zero_impl(); 3 * b];
+        let mut trans_t = vec![T::zero_impl(); 3 * b.next_multiple_of(LANES)];
         for (i, t) in trans.chunks_exact(3).enumerate() {
             for d in 0..3 {
-                trans_t[d * b + i] = T::from_f64(t[d]);
+                trans_t[lane_index(i, d, 3)] = T::from_f64(t[d]);
             }
         }
         let task = Task {
@@ -215,7 +217,7 @@ impl<'a, T: Real> BatchModel<'a, T> {
             trans: &trans_t,
         };
         pieces.into_par_iter().enumerate().for_each_init(
-            || vec![T::zero_impl(); 3 * CHUNK * BODIES.min(b)],
+            || vec![T::zero_impl(); 3 * CHUNK * BODIES.min(b).next_multiple_of(LANES)],
             |rest, (c, mut outs)| self.chunk(c, &task, rest, &mut outs),
         );
         Ok(())
@@ -279,7 +281,6 @@ impl<'a, T: Real> BatchModel<'a, T> {
     fn chunk(&self, c: usize, task: &Task<T>, rest: &mut [T], outs: &mut [&mut [T]]) {
         let m = self.model;
         let (n, k) = (m.num_vertices(), m.num_joints());
-        let b = task.trans.len() / 3;
         let cols = m.num_betas + m.num_pose_features();
         let v0 = c * CHUNK;
         let len = CHUNK.min(n - v0);
@@ -293,10 +294,14 @@ impl<'a, T: Real> BatchModel<'a, T> {
         for (blk, outs) in outs.chunks_mut(BODIES).enumerate() {
             let first = blk * BODIES;
             let nbody = outs.len();
-            // rest: (rows, nbody) row-major, so a vertex coordinate's bodies are contiguous.
-            let rest = &mut rest[..rows * nbody];
+            // rest: (rows, nbody) row-major, rows padded to whole body groups, so a vertex
+            // coordinate's bodies are contiguous. (Built as a transposed column-major view:
+            // faer 0.24.4's `from_row_major_slice_with_stride_mut` swaps the strides.)
+            let width = nbody.next_multiple_of(LANES);
+            let rest = &mut rest[..rows * width];
             faer::linalg::matmul::matmul(
-                MatMut::from_row_major_slice_mut(rest, rows, nbody),
+                MatMut::from_column_major_slice_with_stride_mut(rest, nbody, rows, width)
+                    .transpose_mut(),
                 Accum::Replace,
                 blend,
                 MatRef::from_column_major_slice(
@@ -319,6 +324,7 @@ impl<'a, T: Real> BatchModel<'a, T> {
                     joints: &self.slot_joints[self.slots * v0..][..self.slots * len],
                     weights: &self.slot_weights[self.slots * v0..][..self.slots * len],
                     g,
+                    num_joints: k,
                     block,
                     outs,
                 }),
@@ -330,7 +336,7 @@ impl<'a, T: Real> BatchModel<'a, T> {
                             let p = block.rest_position(v, i);
                             let q = dqbs::skin_vertex(self.influences.of(v0 + v), dq, p);
                             for d in 0..3 {
-                                o[d] = q[d] + task.trans[d * b + body];
+                                o[d] = q[d] + task.trans[lane_index(body, d, 3)];
                             }
                         }
                     }
@@ -344,8 +350,15 @@ impl<'a, T: Real> BatchModel<'a, T> {
 struct Task<'a, T> {
     coef: &'a [T],
     transforms: &'a Transforms<T>,
-    /// Translations, (3, B): coordinate-major, bodies contiguous.
+    /// Translations, coordinate c of body i at [`lane_index`]`(i, c, 3)`.
     trans: &'a [T],
+}
+
+/// Index of item `c` (of `items` per body) of body `i` when bodies are stored in groups of
+/// [`LANES`], lanes innermost.
+#[inline(always)]
+fn lane_index(i: usize, c: usize, items: usize) -> usize {
+    ((i / LANES) * items + c) * LANES + i % LANES
 }
 
 /// One chunk's blend-shape offsets for one block of bodies.
@@ -353,7 +366,8 @@ struct Task<'a, T> {
 struct Block<'a, T> {
     /// T̄ of the chunk, coordinate-major.
     template: &'a [T],
-    /// 𝒮β + 𝒫f, (3·len, nbody) row-major, rows as in `template`.
+    /// 𝒮β + 𝒫f, (3·len, nbody) row-major with rows padded to a multiple of [`LANES`], rows as
+    /// in `template`.
     rest: &'a [T],
     len: usize,
     /// Index of the block's first body.
@@ -365,20 +379,22 @@ impl<T: Real> Block<'_, T> {
     /// Rest position of vertex `v` of the block's body `i`.
     #[inline(always)]
     fn rest_position(&self, v: usize, i: usize) -> [T; 3] {
-        let nbody = self.rest.len() / (3 * self.len);
-        [0, 1, 2].map(|c| self.template[c * self.len + v] + self.rest[(c * self.len + v) * nbody + i])
+        let width = self.rest.len() / (3 * self.len);
+        [0, 1, 2]
+            .map(|c| self.template[c * self.len + v] + self.rest[(c * self.len + v) * width + i])
     }
 }
 
 /// LBS of one chunk for a block of bodies: per vertex, the blended matrix Σ_s w_s G'_{j_s}
 /// over its influence slots, applied to the rest position, for [`LANES`] bodies per SIMD
-/// group (the leftover bodies one at a time).
+/// group (lanes past the last body are computed and dropped).
 struct LbsChunk<'a, 'b, 'c, T> {
     /// Per vertex `slots` (joint, weight) pairs, vertex-major.
     joints: &'a [u32],
     weights: &'a [T],
     /// G'_k of all bodies, as in [`Transforms::Lbs`].
     g: &'a [T],
+    num_joints: usize,
     block: Block<'a, T>,
     /// Posed vertices of each body, (len, 3).
     outs: &'b mut [&'c mut [T]],
@@ -389,26 +405,19 @@ impl<T: Real> WithSimd for LbsChunk<'_, '_, '_, T> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(mut self, _: S) {
-        let nbody = self.outs.len();
-        let full = nbody - nbody % LANES;
         // Body group outermost: its transforms (12K·LANES values) stay in L1 over the chunk.
-        for i in (0..full).step_by(LANES) {
+        for i in (0..self.outs.len()).step_by(LANES) {
             for v in 0..self.block.len {
-                self.skin::<LANES>(v, i);
-            }
-        }
-        for i in full..nbody {
-            for v in 0..self.block.len {
-                self.skin::<1>(v, i);
+                self.skin(v, i);
             }
         }
     }
 }
 
 impl<T: Real> LbsChunk<'_, '_, '_, T> {
-    /// Skins vertex `v` of the block's bodies `i..i + W`.
+    /// Skins vertex `v` of the block's bodies `i..i + LANES`.
     #[inline(always)]
-    fn skin<const W: usize>(&mut self, v: usize, i: usize) {
+    fn skin(&mut self, v: usize, i: usize) {
         let Block {
             template,
             rest,
@@ -416,38 +425,40 @@ impl<T: Real> LbsChunk<'_, '_, '_, T> {
             first,
             trans,
         } = self.block;
-        let b = trans.len() / 3;
-        let nbody = self.outs.len();
+        let width = rest.len() / (3 * len);
         let slots = self.joints.len() / len;
-        let mut m = [[T::zero_impl(); W]; 12];
+        let group = (first + i) / LANES;
+        let g = &self.g[group * self.num_joints * 12 * LANES..][..self.num_joints * 12 * LANES];
+        let mut m = [[T::zero_impl(); LANES]; 12];
         for (&j, &w) in self.joints[slots * v..][..slots]
             .iter()
             .zip(&self.weights[slots * v..][..slots])
         {
-            let gj = &self.g[12 * j as usize * b + first + i..];
-            for (e, me) in m.iter_mut().enumerate() {
-                let ge = &gj[e * b..][..W];
-                for l in 0..W {
+            let gj = &g[12 * LANES * j as usize..][..12 * LANES];
+            for (me, ge) in m.iter_mut().zip(gj.chunks_exact(LANES)) {
+                for l in 0..LANES {
                     me[l] = w.mul_add(ge[l], me[l]);
                 }
             }
         }
         // Closures would not inherit the SIMD target features here, so plain loops.
-        let mut o = [[T::zero_impl(); W]; 3];
+        let t = &trans[group * 3 * LANES..][..3 * LANES];
+        let mut o = [[T::zero_impl(); LANES]; 3];
         for (r, or) in o.iter_mut().enumerate() {
-            let (t, mt) = (&trans[r * b + first + i..][..W], &m[4 * r + 3]);
-            for l in 0..W {
-                or[l] = t[l] + mt[l];
+            let mt = &m[4 * r + 3];
+            for l in 0..LANES {
+                or[l] = t[r * LANES + l] + mt[l];
             }
             for c in 0..3 {
-                let row = &rest[(c * len + v) * nbody + i..][..W];
+                let row = &rest[(c * len + v) * width + i..][..LANES];
                 let (t0, mc) = (template[c * len + v], &m[4 * r + c]);
-                for l in 0..W {
+                for l in 0..LANES {
                     or[l] = mc[l].mul_add(row[l] + t0, or[l]);
                 }
             }
         }
-        for (l, out) in self.outs[i..i + W].iter_mut().enumerate() {
+        let valid = LANES.min(self.outs.len() - i);
+        for (l, out) in self.outs[i..i + valid].iter_mut().enumerate() {
             let dst = &mut out[3 * v..3 * v + 3];
             for r in 0..3 {
                 dst[r] = o[r][l];

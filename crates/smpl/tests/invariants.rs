@@ -207,7 +207,8 @@ fn batch_equals_single_body_for_both_skinnings() {
                 .collect();
             assert!(
                 max_dist(&got, &one.vertices) < 1e-12,
-                "{skinning:?} body {i}"
+                "{skinning:?} body {i}: {}",
+                max_dist(&got, &one.vertices)
             );
         }
     }
