@@ -30,8 +30,9 @@ struct JointRates {
     /// ω_jc world-frame rotation rates, K×3.
     omega: Vec<[[f64; 3]; 3]>,
     /// ∂vec(R_j)/∂θ_j of the non-root joints, (K−1): row e holds element e of ∂R_j/∂θ_jc for
-    /// c = 0, 1, 2 and a zero, so a vertex's 9 pose blend shapes of joint j map to its 3 pose
-    /// columns with one 4-wide multiply-add each.
+    /// c = 0, 1, 2 and, in the fourth lane, the pose feature f_{9(j−1)+e}, so one 4-wide
+    /// multiply-add per pose blend shape of a vertex gives both its 3 pose columns (𝒫_v D) and
+    /// its pose-corrective offset (𝒫_v f).
     d_pose: Vec<[[f64; 4]; 9]>,
     /// ∂a_k/∂β_b as (K, 3, nb) row-major: `[(3k + r)·nb + b]`, so a vertex's shape columns are
     /// nb-wide multiply-adds.
@@ -42,7 +43,6 @@ struct JointRates {
 struct Body<'a> {
     model: &'a Model,
     betas: &'a [f64],
-    feats: &'a [f64],
     trans: [f64; 3],
     rig: &'a Rig,
     g: &'a [Affine<f64>],
@@ -148,11 +148,10 @@ impl<'a> JacobianModel<'a> {
         let rig = Rig::new(model, self.regressor.joints(betas), pose);
         let feats = rig.pose_feature();
         let g = rel_affines(&rig);
-        let rates = self.joint_rates(&rig, betas, pose);
+        let rates = self.joint_rates(&rig, betas, pose, &feats);
         let body = Body {
             model,
             betas,
-            feats: &feats,
             trans,
             rig: &rig,
             g: &g,
@@ -186,8 +185,8 @@ impl<'a> JacobianModel<'a> {
         Ok(model.output(&rig, trans, posed, rest))
     }
 
-    /// ω, ∂R/∂θ and ∂a/∂β of every joint.
-    fn joint_rates(&self, rig: &Rig, betas: &[f64], pose: &[f64]) -> JointRates {
+    /// ω, ∂R/∂θ (with the pose features `feats`) and ∂a/∂β of every joint.
+    fn joint_rates(&self, rig: &Rig, betas: &[f64], pose: &[f64], feats: &[f64]) -> JointRates {
         let model = self.model;
         let k = model.num_joints();
         let nb = betas.len();
@@ -211,6 +210,9 @@ impl<'a> JacobianModel<'a> {
             }
             omega.push(om);
             if j > 0 {
+                for (row, &f) in dp.iter_mut().zip(&feats[9 * (j - 1)..]) {
+                    row[3] = f;
+                }
                 d_pose.push(dp);
             }
         }
@@ -284,36 +286,21 @@ impl WithSimd for Rows<'_, '_> {
             .zip(self.posed.iter_mut())
             .zip(self.sel)
         {
-            *rest = self.body.rest_vertex(v as usize);
-            *posed = self.body.vertex_rows(v as usize, *rest, self.scratch, rows);
+            (*rest, *posed) = self.body.vertex_rows(v as usize, self.scratch, rows);
         }
     }
 }
 
 impl Body<'_> {
-    /// T̄_v + 𝒮_v β + 𝒫_v f.
-    #[inline(always)]
-    fn rest_vertex(&self, v: usize) -> [f64; 3] {
-        let m = self.model;
-        let (nb, npf) = (m.num_betas, m.num_pose_features());
-        let mut p = m.v_template[v];
-        for (c, pc) in p.iter_mut().enumerate() {
-            let row = 3 * v + c;
-            *pc += dot(&m.shapedirs[row * nb..][..self.betas.len()], self.betas)
-                + dot(&m.posedirs[row * npf..][..npf], self.feats);
-        }
-        p
-    }
-
-    /// Fills the 3 Jacobian rows of vertex `v` (rest position `p`) and returns its posed position.
+    /// Fills the 3 Jacobian rows of vertex `v` and returns its rest position T̄_v + 𝒮_v β + 𝒫_v f
+    /// and its posed position.
     #[inline(always)]
     fn vertex_rows(
         &self,
         v: usize,
-        p: [f64; 3],
         scratch: &mut Scratch,
         rows: &mut [f64],
-    ) -> [f64; 3] {
+    ) -> ([f64; 3], [f64; 3]) {
         let m = self.model;
         let k = m.num_joints();
         let nb = self.betas.len();
@@ -326,6 +313,34 @@ impl Body<'_> {
             sub_w,
             pose_rows,
         } = scratch;
+        // Rest position, and 𝒫_v D in the pose column order: one pass over the pose blend shapes.
+        let width = 3 * k + 1;
+        let mut p = m.v_template[v];
+        for (r, (pr, q)) in p
+            .iter_mut()
+            .zip(pose_rows.chunks_exact_mut(width))
+            .enumerate()
+        {
+            let row = 3 * v + r;
+            *pr += dot(&m.shapedirs[row * m.num_betas..][..nb], self.betas);
+            if npf > 0 {
+                let mut offset = [0.0; 4];
+                let pd = &m.posedirs[row * npf..][..npf];
+                for (j, (pj, d)) in pd.chunks_exact(9).zip(&rates.d_pose).enumerate() {
+                    let mut acc = [0.0; 4];
+                    for (&x, de) in pj.iter().zip(d) {
+                        for c in 0..4 {
+                            acc[c] = x.mul_add(de[c], acc[c]);
+                        }
+                    }
+                    q[3 * (j + 1)..][..4].copy_from_slice(&acc);
+                    for c in 0..4 {
+                        offset[c] += acc[c];
+                    }
+                }
+                *pr += offset[3];
+            }
+        }
         influences.clear();
         influences.extend(
             m.weights[v * k..(v + 1) * k]
@@ -353,7 +368,8 @@ impl Body<'_> {
             }
         }
         let posed = lbs::apply(&blended, p);
-        let rot: [[f64; 3]; 3] = core::array::from_fn(|r| core::array::from_fn(|c| blended[4 * r + c]));
+        let rot: [[f64; 3]; 3] =
+            core::array::from_fn(|r| core::array::from_fn(|c| blended[4 * r + c]));
         let (r0, r12) = rows.split_at_mut(ncols);
         let (r1, r2) = r12.split_at_mut(ncols);
         let mut out = [r0, r1, r2];
@@ -374,22 +390,7 @@ impl Body<'_> {
                 }
             }
         }
-        // Pose columns, part 1: M_v 𝒫_v D (zero for the root and without pose blend shapes).
-        let width = 3 * k + 1;
-        if npf > 0 {
-            for (r, q) in pose_rows.chunks_exact_mut(width).enumerate() {
-                let pd = &m.posedirs[(3 * v + r) * npf..][..npf];
-                for (j, (pj, d)) in pd.chunks_exact(9).zip(&rates.d_pose).enumerate() {
-                    let mut acc = [0.0; 4];
-                    for (&x, de) in pj.iter().zip(d) {
-                        for c in 0..4 {
-                            acc[c] = x.mul_add(de[c], acc[c]);
-                        }
-                    }
-                    q[3 * (j + 1)..][..4].copy_from_slice(&acc);
-                }
-            }
-        }
+        // Pose columns, part 1: M_v (𝒫_v D) (zero for the root and without pose blend shapes).
         let (q0, q12) = pose_rows.split_at(width);
         let (q1, q2) = q12.split_at(width);
         for (r, row) in out.iter_mut().enumerate() {
@@ -415,11 +416,14 @@ impl Body<'_> {
                 row[nb + 3 * k + c] = if r == c { 1.0 } else { 0.0 };
             }
         }
-        [
-            posed[0] + self.trans[0],
-            posed[1] + self.trans[1],
-            posed[2] + self.trans[2],
-        ]
+        (
+            p,
+            [
+                posed[0] + self.trans[0],
+                posed[1] + self.trans[1],
+                posed[2] + self.trans[2],
+            ],
+        )
     }
 }
 
