@@ -217,8 +217,12 @@ impl<'a, T: Real> BatchModel<'a, T> {
             trans: &trans_t,
         };
         pieces.into_par_iter().enumerate().for_each_init(
-            || vec![T::zero_impl(); 3 * CHUNK * BODIES.min(b).next_multiple_of(LANES)],
-            |rest, (c, mut outs)| self.chunk(c, &task, rest, &mut outs),
+            || {
+                let bodies = BODIES.min(b);
+                [bodies, bodies.next_multiple_of(LANES)]
+                    .map(|w| vec![T::zero_impl(); 3 * CHUNK * w])
+            },
+            |[products, rest], (c, mut outs)| self.chunk(c, &task, products, rest, &mut outs),
         );
         Ok(())
     }
@@ -278,7 +282,14 @@ impl<'a, T: Real> BatchModel<'a, T> {
     }
 
     /// Rest meshes and skinning of vertex chunk `c` for all bodies, `BODIES` at a time.
-    fn chunk(&self, c: usize, task: &Task<T>, rest: &mut [T], outs: &mut [&mut [T]]) {
+    fn chunk(
+        &self,
+        c: usize,
+        task: &Task<T>,
+        products: &mut [T],
+        rest: &mut [T],
+        outs: &mut [&mut [T]],
+    ) {
         let m = self.model;
         let (n, k) = (m.num_vertices(), m.num_joints());
         let cols = m.num_betas + m.num_pose_features();
@@ -294,14 +305,11 @@ impl<'a, T: Real> BatchModel<'a, T> {
         for (blk, outs) in outs.chunks_mut(BODIES).enumerate() {
             let first = blk * BODIES;
             let nbody = outs.len();
-            // rest: (rows, nbody) row-major, rows padded to whole body groups, so a vertex
-            // coordinate's bodies are contiguous. (Built as a transposed column-major view:
-            // faer 0.24.4's `from_row_major_slice_with_stride_mut` swaps the strides.)
-            let width = nbody.next_multiple_of(LANES);
-            let rest = &mut rest[..rows * width];
+            // products: (rows, nbody) column-major, the GEMM's efficient orientation at any
+            // batch size (rows, not bodies, along its long dimension).
+            let products = &mut products[..rows * nbody];
             faer::linalg::matmul::matmul(
-                MatMut::from_column_major_slice_with_stride_mut(rest, nbody, rows, width)
-                    .transpose_mut(),
+                MatMut::from_column_major_slice_mut(products, rows, nbody),
                 Accum::Replace,
                 blend,
                 MatRef::from_column_major_slice(
@@ -312,6 +320,15 @@ impl<'a, T: Real> BatchModel<'a, T> {
                 T::one_impl(),
                 Par::Seq,
             );
+            // rest: the same regrouped row-major, rows padded to whole body groups, so a vertex
+            // coordinate's bodies are contiguous (a copy of 1/cols of the GEMM's work).
+            let width = nbody.next_multiple_of(LANES);
+            let rest = &mut rest[..rows * width];
+            for (r, dst) in rest.chunks_exact_mut(width).enumerate() {
+                for (i, d) in dst[..nbody].iter_mut().enumerate() {
+                    *d = products[i * rows + r];
+                }
+            }
             let block = Block {
                 template,
                 rest,
