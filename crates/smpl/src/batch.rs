@@ -4,7 +4,7 @@
 //! pre-applied to T̄ and 𝒮. The mesh is then cut into chunks of [`CHUNK`] vertices, one rayon task
 //! each: a task forms its chunk's rest meshes T̄ + [𝒮 | 𝒫] · [β; R(θ) − R(θ*)] for a block of
 //! bodies as one GEMM (faer), and skins them over each vertex's sparse influences while they are
-//! still in cache; LBS runs across bodies, [`LANES`] per SIMD group, since all bodies share a
+//! still in cache; LBS runs across bodies, 8 per SIMD group, since all bodies share a
 //! vertex's influences. So the blend shapes are read from memory once per call, and nothing is
 //! allocated per vertex or per body block.
 
