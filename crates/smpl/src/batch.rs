@@ -4,7 +4,8 @@
 //! pre-applied to T̄ and 𝒮. The mesh is then cut into chunks of [`CHUNK`] vertices, one rayon task
 //! each: a task forms its chunk's rest meshes T̄ + [𝒮 | 𝒫] · [β; R(θ) − R(θ*)] for a block of
 //! bodies as one GEMM (faer), and skins them over each vertex's sparse influences while they are
-//! still in cache. So the blend shapes are read from memory once per call, and nothing is
+//! still in cache; LBS runs across bodies, 8 per SIMD group, since all bodies share a
+//! vertex's influences. So the blend shapes are read from memory once per call, and nothing is
 //! allocated per vertex or per body block.
 
 use faer::traits::pulp::{Arch, Simd, WithSimd};
@@ -16,7 +17,6 @@ use crate::error::SmplError;
 use crate::forward::{rel_affines, rel_dual_quats, Skinning};
 use crate::influences::Influences;
 use crate::kinematics::{JointRegressor, Rig};
-use crate::lbs::Affine;
 use crate::model::{check_finite, Model};
 use crate::real::Real;
 
@@ -25,6 +25,9 @@ use crate::real::Real;
 const CHUNK: usize = 128;
 /// Bodies per GEMM: wide enough for GEMM efficiency.
 const BODIES: usize = 128;
+/// Bodies per SIMD group of the LBS kernel (bodies share a vertex's influences, so the blend
+/// runs across bodies with no gathers).
+const LANES: usize = 8;
 
 /// A model laid out for batched evaluation in scalar type `T`.
 #[derive(Debug, Clone)]
@@ -55,10 +58,13 @@ pub struct BatchOutput<T> {
     pub joints: Vec<T>,
 }
 
-/// Per-body joint transforms G'_k in the form the skinning needs, (B, K).
+/// Per-body joint transforms G'_k in the form the skinning needs.
 enum Transforms<T> {
-    /// [R | t] padded to 16.
-    Lbs(Vec<[T; 16]>),
+    /// Bodies in groups of [`LANES`] (the last one padded with zeros): element e of [R | t]
+    /// (row-major 3×4) of joint k, body `LANES·g + l` at `[((g·K + k)·12 + e)·LANES + l]`, so
+    /// the LBS kernel blends a vertex's influences for a whole group with contiguous loads.
+    Lbs(Vec<T>),
+    /// (B, K).
     Dqbs(Vec<DualQuat<T>>),
 }
 
@@ -171,11 +177,18 @@ impl<'a, T: Real> BatchModel<'a, T> {
         }
         let coef = self.coefficients(&rigs, betas, num_betas);
         let transforms = match skinning {
-            Skinning::Lbs => Transforms::Lbs(
-                rigs.par_iter()
-                    .flat_map_iter(|rig| rel_affines(rig).into_iter().map(padded))
-                    .collect(),
-            ),
+            Skinning::Lbs => {
+                let mut g = vec![T::zero_impl(); 12 * k * b.next_multiple_of(LANES)];
+                for (i, rig) in rigs.iter().enumerate() {
+                    for (j, a) in rel_affines(rig).iter().enumerate() {
+                        for (e, &x) in a.iter().enumerate() {
+                            g[(((i / LANES) * k + j) * 12 + e) * LANES + i % LANES] =
+                                T::from_f64(x);
+                        }
+                    }
+                }
+                Transforms::Lbs(g)
+            }
             Skinning::Dqbs => Transforms::Dqbs(
                 rigs.par_iter()
                     .flat_map_iter(|rig| {
@@ -193,14 +206,24 @@ impl<'a, T: Real> BatchModel<'a, T> {
                 pieces[c].push(piece);
             }
         }
+        let mut trans_t = vec![T::zero_impl(); 3 * b.next_multiple_of(LANES)];
+        for (i, t) in trans.chunks_exact(3).enumerate() {
+            for d in 0..3 {
+                trans_t[lane_index(i, d, 3)] = T::from_f64(t[d]);
+            }
+        }
         let task = Task {
             coef: &coef,
             transforms: &transforms,
-            trans,
+            trans: &trans_t,
         };
         pieces.into_par_iter().enumerate().for_each_init(
-            || vec![T::zero_impl(); 3 * CHUNK * BODIES.min(b)],
-            |rest, (c, mut outs)| self.chunk(c, &task, rest, &mut outs),
+            || {
+                let bodies = BODIES.min(b);
+                [bodies, bodies.next_multiple_of(LANES)]
+                    .map(|w| vec![T::zero_impl(); 3 * CHUNK * w])
+            },
+            |[products, rest], (c, mut outs)| self.chunk(c, &task, products, rest, &mut outs),
         );
         Ok(())
     }
@@ -260,7 +283,14 @@ impl<'a, T: Real> BatchModel<'a, T> {
     }
 
     /// Rest meshes and skinning of vertex chunk `c` for all bodies, `BODIES` at a time.
-    fn chunk(&self, c: usize, task: &Task<T>, rest: &mut [T], outs: &mut [&mut [T]]) {
+    fn chunk(
+        &self,
+        c: usize,
+        task: &Task<T>,
+        products: &mut [T],
+        rest: &mut [T],
+        outs: &mut [&mut [T]],
+    ) {
         let m = self.model;
         let (n, k) = (m.num_vertices(), m.num_joints());
         let cols = m.num_betas + m.num_pose_features();
@@ -276,14 +306,12 @@ impl<'a, T: Real> BatchModel<'a, T> {
         for (blk, outs) in outs.chunks_mut(BODIES).enumerate() {
             let first = blk * BODIES;
             let nbody = outs.len();
-            // rest: (rows, nbody) column-major, each body's chunk mesh contiguous.
-            let rest = &mut rest[..rows * nbody];
-            for col in rest.chunks_exact_mut(rows) {
-                col.copy_from_slice(template);
-            }
+            // products: (rows, nbody) column-major, the GEMM's efficient orientation at any
+            // batch size (rows, not bodies, along its long dimension).
+            let products = &mut products[..rows * nbody];
             faer::linalg::matmul::matmul(
-                MatMut::from_column_major_slice_mut(rest, rows, nbody),
-                Accum::Add,
+                MatMut::from_column_major_slice_mut(products, rows, nbody),
+                Accum::Replace,
                 blend,
                 MatRef::from_column_major_slice(
                     &task.coef[first * cols..][..cols * nbody],
@@ -293,27 +321,40 @@ impl<'a, T: Real> BatchModel<'a, T> {
                 T::one_impl(),
                 Par::Seq,
             );
-            for (i, (out, p)) in outs.iter_mut().zip(rest.chunks_exact(rows)).enumerate() {
-                let body = first + i;
-                let t = [0, 1, 2].map(|d| T::from_f64(task.trans[3 * body + d]));
-                let (px, rest) = p.split_at(len);
-                let (py, pz) = rest.split_at(len);
-                match task.transforms {
-                    Transforms::Lbs(g) => Arch::new().dispatch(LbsChunk {
-                        joints: &self.slot_joints[self.slots * v0..][..self.slots * len],
-                        weights: &self.slot_weights[self.slots * v0..][..self.slots * len],
-                        g: &g[body * k..(body + 1) * k],
-                        p: [px, py, pz],
-                        t,
-                        out,
-                    }),
-                    Transforms::Dqbs(dq) => {
+            // rest: the same regrouped row-major, rows padded to whole body groups, so a vertex
+            // coordinate's bodies are contiguous (a copy of 1/cols of the GEMM's work).
+            let width = nbody.next_multiple_of(LANES);
+            let rest = &mut rest[..rows * width];
+            for (r, dst) in rest.chunks_exact_mut(width).enumerate() {
+                for (i, d) in dst[..nbody].iter_mut().enumerate() {
+                    *d = products[i * rows + r];
+                }
+            }
+            let block = Block {
+                template,
+                rest,
+                len,
+                first,
+                trans: task.trans,
+            };
+            match task.transforms {
+                Transforms::Lbs(g) => Arch::new().dispatch(LbsChunk {
+                    joints: &self.slot_joints[self.slots * v0..][..self.slots * len],
+                    weights: &self.slot_weights[self.slots * v0..][..self.slots * len],
+                    g,
+                    num_joints: k,
+                    block,
+                    outs,
+                }),
+                Transforms::Dqbs(dq) => {
+                    for (i, out) in outs.iter_mut().enumerate() {
+                        let body = first + i;
                         let dq = &dq[body * k..(body + 1) * k];
                         for (v, o) in out.chunks_exact_mut(3).enumerate() {
-                            let p = [px[v], py[v], pz[v]];
+                            let p = block.rest_position(v, i);
                             let q = dqbs::skin_vertex(self.influences.of(v0 + v), dq, p);
                             for d in 0..3 {
-                                o[d] = q[d] + t[d];
+                                o[d] = q[d] + task.trans[lane_index(body, d, 3)];
                             }
                         }
                     }
@@ -327,52 +368,118 @@ impl<'a, T: Real> BatchModel<'a, T> {
 struct Task<'a, T> {
     coef: &'a [T],
     transforms: &'a Transforms<T>,
-    trans: &'a [f64],
+    /// Translations, coordinate c of body i at [`lane_index`]`(i, c, 3)`.
+    trans: &'a [T],
 }
 
-/// [R | t] padded to 16 lanes, in T.
-fn padded<T: Real>(a: Affine<f64>) -> [T; 16] {
-    core::array::from_fn(|e| T::from_f64(if e < 12 { a[e] } else { 0.0 }))
+/// Index of item `c` (of `items` per body) of body `i` when bodies are stored in groups of
+/// [`LANES`], lanes innermost.
+#[inline(always)]
+fn lane_index(i: usize, c: usize, items: usize) -> usize {
+    ((i / LANES) * items + c) * LANES + i % LANES
 }
 
-/// LBS of one body's chunk: per vertex, the blended matrix Σ_s w_s G'_{j_s} over its influence
-/// slots (16-wide rows: whole SIMD multiply-adds per slot), applied to the rest position.
-struct LbsChunk<'a, T> {
+/// One chunk's blend-shape offsets for one block of bodies.
+#[derive(Clone, Copy)]
+struct Block<'a, T> {
+    /// T̄ of the chunk, coordinate-major.
+    template: &'a [T],
+    /// 𝒮β + 𝒫f, (3·len, nbody) row-major with rows padded to a multiple of [`LANES`], rows as
+    /// in `template`.
+    rest: &'a [T],
+    len: usize,
+    /// Index of the block's first body.
+    first: usize,
+    trans: &'a [T],
+}
+
+impl<T: Real> Block<'_, T> {
+    /// Rest position of vertex `v` of the block's body `i`.
+    #[inline(always)]
+    fn rest_position(&self, v: usize, i: usize) -> [T; 3] {
+        let width = self.rest.len() / (3 * self.len);
+        [0, 1, 2]
+            .map(|c| self.template[c * self.len + v] + self.rest[(c * self.len + v) * width + i])
+    }
+}
+
+/// LBS of one chunk for a block of bodies: per vertex, the blended matrix Σ_s w_s G'_{j_s}
+/// over its influence slots, applied to the rest position, for [`LANES`] bodies per SIMD
+/// group (lanes past the last body are computed and dropped).
+struct LbsChunk<'a, 'b, 'c, T> {
     /// Per vertex `slots` (joint, weight) pairs, vertex-major.
     joints: &'a [u32],
     weights: &'a [T],
-    /// G'_k as [R | t] row-major padded to 16, K.
-    g: &'a [[T; 16]],
-    /// Rest positions x, y, z of the chunk's vertices.
-    p: [&'a [T]; 3],
-    t: [T; 3],
-    /// Posed vertices, (len, 3).
-    out: &'a mut [T],
+    /// G'_k of all bodies, as in [`Transforms::Lbs`].
+    g: &'a [T],
+    num_joints: usize,
+    block: Block<'a, T>,
+    /// Posed vertices of each body, (len, 3).
+    outs: &'b mut [&'c mut [T]],
 }
 
-impl<T: Real> WithSimd for LbsChunk<'_, T> {
+impl<T: Real> WithSimd for LbsChunk<'_, '_, '_, T> {
     type Output = ();
 
     #[inline(always)]
-    fn with_simd<S: Simd>(self, _: S) {
-        let [px, py, pz] = self.p;
-        let slots = self.joints.len() / px.len();
-        let pairs = self
-            .joints
-            .chunks_exact(slots)
-            .zip(self.weights.chunks_exact(slots));
-        for (v, (o, (js, ws))) in self.out.chunks_exact_mut(3).zip(pairs).enumerate() {
-            let mut m = [T::zero_impl(); 16];
-            for (&j, &w) in js.iter().zip(ws) {
-                let g = &self.g[j as usize];
-                for e in 0..16 {
-                    m[e] = w.mul_add(g[e], m[e]);
+    fn with_simd<S: Simd>(mut self, _: S) {
+        // Body group outermost: its transforms (12K·LANES values) stay in L1 over the chunk.
+        for i in (0..self.outs.len()).step_by(LANES) {
+            for v in 0..self.block.len {
+                self.skin(v, i);
+            }
+        }
+    }
+}
+
+impl<T: Real> LbsChunk<'_, '_, '_, T> {
+    /// Skins vertex `v` of the block's bodies `i..i + LANES`.
+    #[inline(always)]
+    fn skin(&mut self, v: usize, i: usize) {
+        let Block {
+            template,
+            rest,
+            len,
+            first,
+            trans,
+        } = self.block;
+        let width = rest.len() / (3 * len);
+        let slots = self.joints.len() / len;
+        let group = (first + i) / LANES;
+        let g = &self.g[group * self.num_joints * 12 * LANES..][..self.num_joints * 12 * LANES];
+        let mut m = [[T::zero_impl(); LANES]; 12];
+        for (&j, &w) in self.joints[slots * v..][..slots]
+            .iter()
+            .zip(&self.weights[slots * v..][..slots])
+        {
+            let gj = &g[12 * LANES * j as usize..][..12 * LANES];
+            for (me, ge) in m.iter_mut().zip(gj.chunks_exact(LANES)) {
+                for l in 0..LANES {
+                    me[l] = w.mul_add(ge[l], me[l]);
                 }
             }
-            let (x, y, z) = (px[v], py[v], pz[v]);
+        }
+        // Closures would not inherit the SIMD target features here, so plain loops.
+        let t = &trans[group * 3 * LANES..][..3 * LANES];
+        let mut o = [[T::zero_impl(); LANES]; 3];
+        for (r, or) in o.iter_mut().enumerate() {
+            let mt = &m[4 * r + 3];
+            for l in 0..LANES {
+                or[l] = t[r * LANES + l] + mt[l];
+            }
+            for c in 0..3 {
+                let row = &rest[(c * len + v) * width + i..][..LANES];
+                let (t0, mc) = (template[c * len + v], &m[4 * r + c]);
+                for l in 0..LANES {
+                    or[l] = mc[l].mul_add(row[l] + t0, or[l]);
+                }
+            }
+        }
+        let valid = LANES.min(self.outs.len() - i);
+        for (l, out) in self.outs[i..i + valid].iter_mut().enumerate() {
+            let dst = &mut out[3 * v..3 * v + 3];
             for r in 0..3 {
-                let row = &m[4 * r..4 * r + 4];
-                o[r] = row[0].mul_add(x, row[1].mul_add(y, row[2].mul_add(z, row[3] + self.t[r])));
+                dst[r] = o[r][l];
             }
         }
     }
