@@ -1,7 +1,7 @@
 //! The body model as MoSh sees it: rest-pose vertices `S(β, θ₀, γ₀)` (θ₀ = 0, γ₀ = 0) and
 //! posed vertices with Jacobians, evaluated only on the few vertices the markers touch.
 
-use bodykit_smpl::{Model, SmplError};
+use bodykit_smpl::{JacobianModel, Model, SmplError};
 use glam::DVec3;
 
 /// Positions of selected vertices in one pose and the dense Jacobian of their coordinates
@@ -24,13 +24,16 @@ impl PosedVertices {
     }
 }
 
-/// A model plus the mesh adjacency MoSh needs (faces around each vertex).
+/// A model plus what MoSh evaluates it with: the mesh adjacency (faces around each vertex)
+/// and the joint regressor prepared once, not on every posed-vertex evaluation.
 #[derive(Debug)]
 pub struct Body<'m> {
     /// The body model.
     pub model: &'m Model,
     /// For each vertex, the faces that use it.
     pub vertex_faces: Vec<Vec<usize>>,
+    /// The model with its joint regressor prepared.
+    posing: JacobianModel<'m>,
 }
 
 impl<'m> Body<'m> {
@@ -45,6 +48,7 @@ impl<'m> Body<'m> {
         Body {
             model,
             vertex_faces,
+            posing: JacobianModel::new(model),
         }
     }
 
@@ -111,7 +115,7 @@ impl<'m> Body<'m> {
         let to_vec = |v: &[[f64; 3]]| v.iter().map(|&p| DVec3::from_array(p)).collect();
         if !jacobian {
             let p = self
-                .model
+                .posing
                 .posed_vertices(betas, pose, trans.to_array(), vids)?;
             return Ok(PosedVertices {
                 positions: to_vec(&p),
@@ -120,7 +124,7 @@ impl<'m> Body<'m> {
             });
         }
         let (out, jacobian) =
-            self.model
+            self.posing
                 .forward_jacobian(betas, pose, trans.to_array(), Some(vids))?;
         Ok(PosedVertices {
             positions: to_vec(&out.vertices),

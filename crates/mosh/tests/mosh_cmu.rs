@@ -50,7 +50,11 @@ fn cmu_85_02_with_held_out_markers() {
         report.observed_error_cm
     );
     // No marker is flagged once the placement matches CMU's (STRN and RBAC were, 7-9 cm off).
-    assert!(report.suspect_labels.is_empty(), "{:?}", report.suspect_labels);
+    assert!(
+        report.suspect_labels.is_empty(),
+        "{:?}",
+        report.suspect_labels
+    );
     // Measured 6.5 cm (thesis: 3.4 cm with 67 markers): held-out placement is not optimised,
     // and CMU places the upper-arm and thigh markers asymmetrically on purpose.
     assert!(report.heldout_error_cm.unwrap() < 8.0);

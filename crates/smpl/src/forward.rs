@@ -75,6 +75,18 @@ impl Model {
         trans: [f64; 3],
         sel: &[u32],
     ) -> Result<Vec<[f64; 3]>, SmplError> {
+        self.posed_vertices_with(&JointRegressor::new(self), betas, pose, trans, sel)
+    }
+
+    /// [`posed_vertices`](Self::posed_vertices) with the joint regressor prepared by the caller.
+    pub(crate) fn posed_vertices_with(
+        &self,
+        regressor: &JointRegressor,
+        betas: &[f64],
+        pose: &[f64],
+        trans: [f64; 3],
+        sel: &[u32],
+    ) -> Result<Vec<[f64; 3]>, SmplError> {
         self.check_params(betas, pose, &trans)?;
         let n = self.num_vertices();
         if let Some(&bad) = sel.iter().find(|&&v| v as usize >= n) {
@@ -84,7 +96,7 @@ impl Model {
                 format!("vertex index {bad} out of range for a {n}-vertex model"),
             ));
         }
-        let rig = self.rig(betas, pose);
+        let rig = Rig::new(self, regressor.joints(betas), pose);
         let feats = rig.pose_feature();
         let g = rel_affines(&rig);
         let data = self.blend_data();

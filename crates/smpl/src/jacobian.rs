@@ -103,6 +103,18 @@ impl<'a> JacobianModel<'a> {
         self.model
     }
 
+    /// As [`Model::posed_vertices`], without rebuilding the joint regressor.
+    pub fn posed_vertices(
+        &self,
+        betas: &[f64],
+        pose: &[f64],
+        trans: [f64; 3],
+        sel: &[u32],
+    ) -> Result<Vec<[f64; 3]>, SmplError> {
+        self.model
+            .posed_vertices_with(&self.regressor, betas, pose, trans, sel)
+    }
+
     /// As [`Model::forward_jacobian`].
     pub fn forward_jacobian(
         &self,

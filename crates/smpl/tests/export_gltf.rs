@@ -5,7 +5,6 @@
 mod export_support;
 
 use std::fs;
-use std::path::PathBuf;
 
 use bodykit_smpl::export::{self, skin::Skin, ExportError, GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Model, Skinning};
@@ -15,13 +14,12 @@ use gltf::animation::util::ReadOutputs;
 const FPS: f64 = 30.0;
 const FRAMES: usize = 8;
 
-/// A fresh empty directory for one test's files.
-fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("bodykit-export-gltf-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh empty directory for one test's files, removed when dropped.
+fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("bodykit-export-gltf-{name}-"))
+        .tempdir()
+        .unwrap()
 }
 
 /// Everything glTF skinning needs, read from a parsed asset.
@@ -376,7 +374,8 @@ fn every_position_accessor_has_exact_bounds() {
 fn gltf_with_bin_file_holds_the_same_asset_as_glb() {
     let model = export_support::model(4, 0.01);
     let (doc, (betas, poses, trans)) = export_support::animated(&model, 4, 24.0);
-    let dir = scratch("split");
+    let tmp = scratch("split");
+    let dir = tmp.path();
     doc.write(&dir.join("body.gltf")).unwrap();
     doc.write(&dir.join("body.glb")).unwrap();
     let mut names: Vec<_> = fs::read_dir(&dir)
@@ -405,7 +404,8 @@ fn static_mesh_holds_the_posed_frame_only() {
     let out = model
         .forward(&betas, &poses, trans[0], Skinning::Lbs)
         .unwrap();
-    let dir = scratch("static");
+    let tmp = scratch("static");
+    let dir = tmp.path();
     export::write_mesh(&dir.join("frame.glb"), &out.vertices, &model.faces).unwrap();
     let gltf = gltf::Gltf::open(dir.join("frame.glb")).unwrap();
     let blob = gltf.blob.clone().unwrap();
@@ -538,7 +538,7 @@ fn bad_motions_are_errors() {
     }
     let err = GltfDocument::animated(&model, &good, &GltfOptions::default())
         .unwrap()
-        .write(&scratch("bad").join("x.fbx"))
+        .write(&scratch("bad").path().join("x.fbx"))
         .unwrap_err();
     assert!(matches!(err, ExportError::UnknownFormat(_)));
 }

@@ -4,18 +4,17 @@
 mod export_support;
 
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use bodykit_smpl::export::{self, ExportError};
 use bodykit_smpl::{Skinning, SmplError};
 
-/// A fresh empty directory for one test's files.
-fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("bodykit-export-mesh-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh empty directory for one test's files, removed when dropped.
+fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("bodykit-export-mesh-{name}-"))
+        .tempdir()
+        .unwrap()
 }
 
 /// A posed body: vertices far from the origin in every axis and a non-trivial face list.
@@ -41,7 +40,8 @@ fn assert_only(dir: &Path, expected: &[&str]) {
 #[test]
 fn obj_round_trips_through_tobj() {
     let (vertices, faces) = posed_body();
-    let dir = scratch("obj");
+    let tmp = scratch("obj");
+    let dir = tmp.path();
     let path = dir.join("body.obj");
     export::obj::write(&path, &vertices, &faces).unwrap();
     let (models, _) = tobj::load_obj(
@@ -80,7 +80,8 @@ fn obj_keeps_full_f64_precision() {
         [12345.678901234567, 2.0, -0.0],
         [1.0, 1.0, 1.0],
     ];
-    let dir = scratch("obj-precision");
+    let tmp = scratch("obj-precision");
+    let dir = tmp.path();
     let path = dir.join("tri.obj");
     export::obj::write(&path, &vertices, &[[0, 1, 2]]).unwrap();
     let text = fs::read_to_string(&path).unwrap();
@@ -147,7 +148,8 @@ fn read_ply(bytes: &[u8]) -> (Vec<[f32; 3]>, Vec<[i32; 3]>) {
 #[test]
 fn ply_round_trips() {
     let (vertices, faces) = posed_body();
-    let dir = scratch("ply");
+    let tmp = scratch("ply");
+    let dir = tmp.path();
     let path = dir.join("body.ply");
     export::ply::write(&path, &vertices, &faces).unwrap();
     let (read_v, read_f) = read_ply(&fs::read(&path).unwrap());
@@ -161,7 +163,8 @@ fn ply_round_trips() {
 #[test]
 fn write_mesh_dispatches_on_extension_and_overwrites() {
     let (vertices, faces) = posed_body();
-    let dir = scratch("dispatch");
+    let tmp = scratch("dispatch");
+    let dir = tmp.path();
     let ply = dir.join("a.PLY");
     fs::write(&ply, b"old content").unwrap();
     export::write_mesh(&ply, &vertices, &faces).unwrap();
@@ -177,7 +180,8 @@ fn write_mesh_dispatches_on_extension_and_overwrites() {
 
 #[test]
 fn bad_meshes_are_errors_and_write_nothing() {
-    let dir = scratch("bad");
+    let tmp = scratch("bad");
+    let dir = tmp.path();
     let tri = vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     for path in [dir.join("x.obj"), dir.join("x.ply")] {
         let err = export::write_mesh(&path, &tri, &[[0, 1, 3]]).unwrap_err();

@@ -89,15 +89,12 @@ fn smplh_npz_loads_all_joints_and_body_part() {
 #[test]
 fn npz_writer_round_trips() {
     let model = load("synth_py2.pkl");
-    let dir = std::env::temp_dir().join(format!("bodykit-smpl-rt-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let out = dir.join("model.npz");
+    let (_dir, out) = tmp("model.npz");
     model.save_npz(&out).unwrap();
     let back = Model::load(out.to_str().unwrap()).unwrap();
     same_data(&model, &back);
     assert_eq!(back.joint_names, model.joint_names);
     assert_eq!(back.gender, model.gender);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -120,16 +117,17 @@ fn gender_comes_from_file_name() {
     );
 }
 
-fn tmp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("bodykit-smpl-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+/// A path `name` in a fresh directory that is removed when the guard drops.
+fn tmp(name: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    (dir, path)
 }
 
 #[test]
 fn truncated_pickle_is_a_format_error_naming_the_file() {
     let bytes = std::fs::read(fixture("synth_py2.pkl")).unwrap();
-    let path = tmp("truncated.pkl");
+    let (_dir, path) = tmp("truncated.pkl");
     std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err();
     assert!(matches!(err, SmplError::Format { .. }), "{err}");
@@ -140,7 +138,7 @@ fn truncated_pickle_is_a_format_error_naming_the_file() {
 fn pickle_with_a_foreign_global_is_refused() {
     // What `pickle.dumps(os.system, 2)`-style payloads look like: a global call.
     let payload = b"\x80\x02cposix\nsystem\nq\x00X\x02\x00\x00\x00lsq\x01\x85q\x02Rq\x03.";
-    let path = tmp("evil.pkl");
+    let (_dir, path) = tmp("evil.pkl");
     std::fs::write(&path, payload).unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err().to_string();
     assert!(err.contains("refusing global `posix.system`"), "{err}");
@@ -161,7 +159,7 @@ fn pickle_array_with_wrong_byte_count_is_rejected() {
     bytes[pos + 1..pos + 5].copy_from_slice(&(24 * n - 8).to_le_bytes());
     let data_end = pos + 5 + 24 * n as usize;
     bytes.drain(data_end - 8..data_end);
-    let path = tmp("short_array.pkl");
+    let (_dir, path) = tmp("short_array.pkl");
     std::fs::write(&path, &bytes).unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err().to_string();
     assert!(
@@ -177,7 +175,7 @@ fn pickle_array_with_wrong_byte_count_is_rejected() {
 
 #[test]
 fn corrupt_npz_is_a_format_error() {
-    let path = tmp("garbage.npz");
+    let (_dir, path) = tmp("garbage.npz");
     std::fs::write(&path, b"PK\x03\x04 this is not a zip").unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err();
     assert!(matches!(err, SmplError::Format { .. }), "{err}");
@@ -186,7 +184,7 @@ fn corrupt_npz_is_a_format_error() {
 #[test]
 fn missing_key_and_wrong_shape_name_key_and_shapes() {
     let vt = vec![0f32; 30];
-    let path = tmp("missing.npz");
+    let (_dir, path) = tmp("missing.npz");
     write_f32_npz(&path, &[("v_template", &[10, 3], &vt)]).unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err();
     assert!(
@@ -196,7 +194,7 @@ fn missing_key_and_wrong_shape_name_key_and_shapes() {
 
     let kt: Vec<f32> = vec![-1.0, 0.0, 1.0];
     let kt = [kt, vec![0.0, 1.0, 2.0]].concat();
-    let path = tmp("wrong_shape.npz");
+    let (_dir, path) = tmp("wrong_shape.npz");
     write_f32_npz(
         &path,
         &[
