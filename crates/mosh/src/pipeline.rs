@@ -112,6 +112,11 @@ impl MoshResult {
             .collect()
     }
 
+    /// Shape of a fitted frame: β plus its soft-tissue deviation β_t, if any.
+    pub fn frame_betas(&self, fit: &FrameFit) -> Vec<f64> {
+        crate::retarget::frame_betas(&self.shape.betas, fit.betas_t.as_deref(), 1.0)
+    }
+
     /// The fit of frame `t`, or of the nearest fitted frame for a skipped one.
     pub fn fit_or_nearest(&self, t: usize) -> Option<&FrameFit> {
         (0..self.fits.len())
@@ -214,10 +219,7 @@ fn simulate_heldout(
         .map(|f| match f {
             None => Ok(vec![DVec3::NAN; placements.len()]),
             Some(f) => {
-                let b: Vec<f64> = match &f.betas_t {
-                    Some(bt) => betas.iter().zip(bt).map(|(a, b)| a + b).collect(),
-                    None => betas.to_vec(),
-                };
+                let b = crate::retarget::frame_betas(betas, f.betas_t.as_deref(), 1.0);
                 let posed = body.posed(&b, &f.pose, f.trans, &triangles.vertices, false)?;
                 Ok(attachments
                     .iter()

@@ -69,16 +69,7 @@ fn markers_png(
         let Some(f) = result.fit_or_nearest(t) else {
             continue;
         };
-        let betas: Vec<f64> = match &f.betas_t {
-            Some(bt) => result
-                .shape
-                .betas
-                .iter()
-                .zip(bt)
-                .map(|(a, b)| a + b)
-                .collect(),
-            None => result.shape.betas.clone(),
-        };
+        let betas = result.frame_betas(f);
         let out = model.forward(&betas, &f.pose, f.trans.to_array(), Skinning::Lbs)?;
         let verts: Vec<DVec3> = out.vertices.iter().map(|&v| DVec3::from_array(v)).collect();
         let joint = |j: usize| DVec3::from_array(out.joints[j.min(out.joints.len() - 1)]);

@@ -100,16 +100,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let mut frame_err = Vec::new();
         for (t, f) in result.fits.iter().enumerate() {
             let Some(f) = f else { continue };
-            let betas: Vec<f64> = match &f.betas_t {
-                Some(bt) => result
-                    .shape
-                    .betas
-                    .iter()
-                    .zip(bt)
-                    .map(|(a, b)| a + b)
-                    .collect(),
-                None => result.shape.betas.clone(),
-            };
+            let betas = result.frame_betas(f);
             frame_err.push(synth::posed_v2v(
                 &model,
                 (&betas, &f.pose, f.trans),
