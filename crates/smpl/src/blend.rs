@@ -58,8 +58,21 @@ impl<T: Real> BlendData<'_, T> {
     }
 }
 
-fn dot<T: Real>(a: &[T], b: &[T]) -> T {
-    a.iter()
-        .zip(b)
-        .fold(T::zero_impl(), |acc, (&x, &y)| acc + x * y)
+/// Dot product with 8 independent partial sums: a single running sum is one long chain of
+/// dependent multiply-adds, which for the 207 pose features is latency-bound and never
+/// vectorised.
+pub(crate) fn dot<T: Real>(a: &[T], b: &[T]) -> T {
+    let mut acc = [T::zero_impl(); 8];
+    let (ac, bc) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail = ac
+        .remainder()
+        .iter()
+        .zip(bc.remainder())
+        .fold(T::zero_impl(), |s, (&x, &y)| s + x * y);
+    for (x, y) in ac.zip(bc) {
+        for i in 0..8 {
+            acc[i] = acc[i] + x[i] * y[i];
+        }
+    }
+    acc.iter().fold(tail, |s, &v| s + v)
 }

@@ -334,7 +334,7 @@ impl Body<'_> {
             .enumerate()
         {
             let row = 3 * v + r;
-            *pr += dot(&m.shapedirs[row * m.num_betas..][..nb], self.betas);
+            *pr += crate::blend::dot(&m.shapedirs[row * m.num_betas..][..nb], self.betas);
             if npf > 0 {
                 let mut offset = [0.0; 4];
                 let pd = &m.posedirs[row * npf..][..npf];
@@ -437,23 +437,4 @@ impl Body<'_> {
             ],
         )
     }
-}
-
-/// Dot product with four partial sums (so it vectorises).
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ac
-        .remainder()
-        .iter()
-        .zip(bc.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ac.zip(bc) {
-        for i in 0..4 {
-            acc[i] = x[i].mul_add(y[i], acc[i]);
-        }
-    }
-    acc.iter().sum::<f64>() + tail
 }

@@ -378,7 +378,7 @@ fn gltf_with_bin_file_holds_the_same_asset_as_glb() {
     let dir = tmp.path();
     doc.write(&dir.join("body.gltf")).unwrap();
     doc.write(&dir.join("body.glb")).unwrap();
-    let mut names: Vec<_> = fs::read_dir(&dir)
+    let mut names: Vec<_> = fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();

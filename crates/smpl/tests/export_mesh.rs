@@ -70,7 +70,7 @@ fn obj_round_trips_through_tobj() {
             }
         }
     }
-    assert_only(&dir, &["body.obj"]);
+    assert_only(dir, &["body.obj"]);
 }
 
 #[test]
@@ -157,7 +157,7 @@ fn ply_round_trips() {
     assert_eq!(read_v, expected_v);
     let expected_f: Vec<[i32; 3]> = faces.iter().map(|f| f.map(|i| i as i32)).collect();
     assert_eq!(read_f, expected_f);
-    assert_only(&dir, &["body.ply"]);
+    assert_only(dir, &["body.ply"]);
 }
 
 #[test]
@@ -175,7 +175,7 @@ fn write_mesh_dispatches_on_extension_and_overwrites() {
         .contains("\nf "));
     let err = export::write_mesh(&dir.join("a.stl"), &vertices, &faces).unwrap_err();
     assert!(matches!(err, ExportError::UnknownFormat(_)), "{err}");
-    assert_only(&dir, &["a.PLY", "a.obj"]);
+    assert_only(dir, &["a.PLY", "a.obj"]);
 }
 
 #[test]
@@ -196,5 +196,5 @@ fn bad_meshes_are_errors_and_write_nothing() {
             && err.to_string().contains("missing"),
         "{err}"
     );
-    assert_only(&dir, &[]);
+    assert_only(dir, &[]);
 }
