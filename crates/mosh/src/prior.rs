@@ -133,6 +133,19 @@ impl PosePrior {
         Ok((mean, cov))
     }
 
+    /// The pose `μ + L z` for whitened coordinates `z` (`dim()` values; `Σ = L Lᵀ`), by forward
+    /// substitution in `P y = z`: independent unit `z` give poses distributed as the prior.
+    pub fn colour(&self, z: &[f64]) -> Vec<f64> {
+        let n = self.dim();
+        let p = &self.whitening;
+        let mut y = vec![0.0; n];
+        for i in 0..n {
+            let s: f64 = (0..i).map(|j| p[i * n + j] * y[j]).sum();
+            y[i] = (z[i] - s) / p[i * n + i];
+        }
+        y.iter().zip(&self.mean).map(|(d, m)| m + d).collect()
+    }
+
     /// Marginal standard deviations `√diag(Σ)`, with `Σ = (PᵀP)⁻¹`.
     pub fn marginal_std(&self) -> Vec<f64> {
         let n = self.dim();

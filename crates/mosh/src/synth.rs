@@ -32,7 +32,7 @@ pub struct SynthOptions {
     pub noise: f64,
     /// Probability that a marker sample is missing.
     pub missing: f64,
-    /// Amplitude of each body-joint axis, in marginal standard deviations of the pose prior.
+    /// Amplitude of each whitened pose-prior coordinate (1 = one standard deviation).
     pub amplitude: f64,
     /// Random seed.
     pub seed: u64,
@@ -104,11 +104,10 @@ pub fn generate(
         .collect();
     let attachments = stage1::attach(&body, &betas, &latent);
 
-    // Motion: every body-joint axis oscillates about the prior mean with its own frequency and
-    // phase, scaled by the prior's spread there; the body turns slowly and walks forward, all
-    // expressed in a z-up world.
+    // Motion: every whitened coordinate of the pose prior oscillates with its own frequency and
+    // phase, so each frame's body pose is as typical under the prior (correlations included)
+    // as a sample from it; the body turns slowly and walks forward, all in a z-up world.
     let k = model.num_joints();
-    let spread = prior.marginal_std();
     let freqs: Vec<f64> = (0..3 * k).map(|_| rng.gen_range(0.3..1.2)).collect();
     let phases: Vec<f64> = (0..3 * k)
         .map(|_| rng.gen_range(0.0..std::f64::consts::TAU))
@@ -119,10 +118,10 @@ pub fn generate(
     for t in 0..opts.num_frames {
         let time = t as f64 / opts.fps;
         let mut pose = vec![0.0; 3 * k];
-        for c in 3..3 * k.min(1 + prior.dim() / 3) {
-            let wave = (std::f64::consts::TAU * freqs[c] * time + phases[c]).sin();
-            pose[c] = prior.mean[c - 3] + opts.amplitude * spread[c - 3] * wave;
-        }
+        let z: Vec<f64> = (3..3 + prior.dim())
+            .map(|c| opts.amplitude * (std::f64::consts::TAU * freqs[c] * time + phases[c]).sin())
+            .collect();
+        pose[3..3 + prior.dim()].copy_from_slice(&prior.colour(&z));
         let yaw =
             nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::new(0.0, 0.6 * time, 0.0));
         let root = (up * yaw).scaled_axis();

@@ -141,3 +141,41 @@ fn stage2_residual_jacobian_matches_finite_differences_with_soft_tissue_and_velo
         check(&problem, &x, 1e-4);
     }
 }
+
+/// `colour` inverts the whitening: `P (colour(z) - μ) = z`, and unit vectors map to columns
+/// of `L` with `L Lᵀ = Σ`, so the marginal standard deviations come back.
+#[test]
+fn prior_colouring_inverts_the_whitening() {
+    let prior = correlated_prior(5);
+    let n = prior.dim();
+    let z: Vec<f64> = (0..n).map(|i| ((i * 7 % 5) as f64 - 2.0) * 0.3).collect();
+    let d: Vec<f64> = prior
+        .colour(&z)
+        .iter()
+        .zip(&prior.mean)
+        .map(|(p, m)| p - m)
+        .collect();
+    for i in 0..n {
+        let back: f64 = (0..n).map(|j| prior.whitening[i * n + j] * d[j]).sum();
+        assert!((back - z[i]).abs() < 1e-12, "row {i}: {back} vs {}", z[i]);
+    }
+    let cols: Vec<Vec<f64>> = (0..n)
+        .map(|j| {
+            let e: Vec<f64> = (0..n).map(|i| f64::from(i == j)).collect();
+            prior
+                .colour(&e)
+                .iter()
+                .zip(&prior.mean)
+                .map(|(p, m)| p - m)
+                .collect()
+        })
+        .collect();
+    for (i, std) in prior.marginal_std().iter().enumerate() {
+        let var: f64 = cols.iter().map(|c| c[i] * c[i]).sum();
+        assert!(
+            (var.sqrt() - std).abs() < 1e-12,
+            "axis {i}: {} vs {std}",
+            var.sqrt()
+        );
+    }
+}

@@ -25,8 +25,8 @@ pub struct Args {
     /// Number of synthetic subjects (seeds 1..=N).
     #[arg(long, default_value_t = 3)]
     pub subjects: u64,
-    /// Frames per capture (120 Hz).
-    #[arg(long, default_value_t = 240)]
+    /// Frames per capture (120 Hz; 720 = 6 s, about the length of CMU 85_02).
+    #[arg(long, default_value_t = 720)]
     pub frames: usize,
     /// Labels held out of the fit, only used to measure prediction error.
     #[arg(long, value_delimiter = ',', default_value = "LUPA,RTHI,T10,LSHN,RFRM")]
