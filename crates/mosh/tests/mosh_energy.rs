@@ -155,9 +155,9 @@ fn prior_colouring_inverts_the_whitening() {
         .zip(&prior.mean)
         .map(|(p, m)| p - m)
         .collect();
-    for i in 0..n {
+    for (i, zi) in z.iter().enumerate() {
         let back: f64 = (0..n).map(|j| prior.whitening[i * n + j] * d[j]).sum();
-        assert!((back - z[i]).abs() < 1e-12, "row {i}: {back} vs {}", z[i]);
+        assert!((back - zi).abs() < 1e-12, "row {i}: {back} vs {zi}");
     }
     let cols: Vec<Vec<f64>> = (0..n)
         .map(|j| {

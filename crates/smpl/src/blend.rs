@@ -71,7 +71,7 @@ pub(crate) fn dot<T: Real>(a: &[T], b: &[T]) -> T {
         .fold(T::zero_impl(), |s, (&x, &y)| s + x * y);
     for (x, y) in ac.zip(bc) {
         for i in 0..8 {
-            acc[i] = acc[i] + x[i] * y[i];
+            acc[i] += x[i] * y[i];
         }
     }
     acc.iter().fold(tail, |s, &v| s + v)
