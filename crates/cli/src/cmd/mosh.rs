@@ -108,7 +108,13 @@ pub fn layout_for(name: Option<&str>, model_arg: &str) -> anyhow::Result<(Marker
         let layout = markerset_default::place_named(&model, name).expect("a known set name")?;
         return Ok((layout, name.to_string()));
     }
-    Ok((MarkerLayout::load(name)?, name.to_string()))
+    let layout = MarkerLayout::load(name).with_context(|| {
+        format!(
+            "marker layout {name} (sets placed on the model: {})",
+            markerset_default::NAMES.join(", ")
+        )
+    })?;
+    Ok((layout, name.to_string()))
 }
 
 /// Runs the pipeline with the model the gender options ask for.
