@@ -2,7 +2,7 @@
 //! synthetic CMU-41 sequence on the default model.
 
 use bodykit_mosh::body::Body;
-use bodykit_mosh::energy::{MarkerTriangles, Placement};
+use bodykit_mosh::energy::Placement;
 use bodykit_mosh::markerset_default;
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::stage1::{self, Stage1Options};
@@ -48,15 +48,13 @@ fn bench(c: &mut Criterion) {
         &Stage1Options::default(),
     )
     .unwrap();
-    let faces: Vec<usize> = shape.attachments.iter().map(|a| a.face).collect();
-    let tracker = Tracker {
-        body: &body,
-        betas: &shape.betas,
-        attachments: &shape.attachments,
-        triangles: MarkerTriangles::new(&body, &faces),
-        prior: &prior,
-        marker_weights: vec![1.0; placements.len()],
-    };
+    let tracker = Tracker::new(
+        &body,
+        &shape.betas,
+        &shape.attachments,
+        &prior,
+        vec![1.0; placements.len()],
+    );
     for soft in [false, true] {
         let opts = Stage2Options {
             soft_tissue: soft,

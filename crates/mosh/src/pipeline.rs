@@ -178,15 +178,13 @@ pub fn run(
     let stage1_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let faces: Vec<usize> = shape.attachments.iter().map(|a| a.face).collect();
-    let tracker = Tracker {
-        body: &body,
-        betas: &shape.betas,
-        attachments: &shape.attachments,
-        triangles: MarkerTriangles::new(&body, &faces),
+    let tracker = Tracker::new(
+        &body,
+        &shape.betas,
+        &shape.attachments,
         prior,
-        marker_weights: robust::persistent_weights(&shape.suspect),
-    };
+        robust::persistent_weights(&shape.suspect),
+    );
     let fits = tracker.run(&fit.frames, &opts.stage2)?;
     let stage2_s = t1.elapsed().as_secs_f64();
 

@@ -131,17 +131,7 @@ pub fn fit_shape(
 
     // Initial poses: each frame tracked alone from a rigid alignment of the initial markers.
     let attachments = attach(body, &betas, &latent);
-    let tracker = Tracker {
-        body,
-        betas: &betas,
-        triangles: MarkerTriangles::new(
-            body,
-            &attachments.iter().map(|a| a.face).collect::<Vec<_>>(),
-        ),
-        attachments: &attachments,
-        prior,
-        marker_weights: vec![1.0; m],
-    };
+    let tracker = Tracker::new(body, &betas, &attachments, prior, vec![1.0; m]);
     let s2 = Stage2Options::default();
     let mut x = vec![0.0; nb];
     x.extend(latent.iter().flat_map(|p| p.to_array()));

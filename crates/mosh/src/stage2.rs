@@ -85,7 +85,27 @@ impl FrameFit {
 /// Graduated prior schedule of a cold start (no previous frame to start from).
 const COLD_SCHEDULE: [f64; 3] = [20.0, 4.0, 1.0];
 
-impl Tracker<'_> {
+impl<'a> Tracker<'a> {
+    /// A tracker for markers `attachments` on the body of shape `betas`, with per-marker data
+    /// weights `marker_weights` (1 = full).
+    pub fn new(
+        body: &'a Body<'a>,
+        betas: &'a [f64],
+        attachments: &'a [Attachment],
+        prior: &'a PosePrior,
+        marker_weights: Vec<f64>,
+    ) -> Self {
+        let faces: Vec<usize> = attachments.iter().map(|a| a.face).collect();
+        Tracker {
+            body,
+            betas,
+            attachments,
+            triangles: MarkerTriangles::new(body, &faces),
+            prior,
+            marker_weights,
+        }
+    }
+
     /// Number of markers.
     pub fn num_markers(&self) -> usize {
         self.attachments.len()
