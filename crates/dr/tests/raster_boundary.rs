@@ -3,18 +3,10 @@
 
 use bodykit_dr::raster::meshes::uv_sphere;
 use bodykit_dr::raster::{BLOCKED_DOWN, BLOCKED_LEFT, BLOCKED_RIGHT, BLOCKED_UP};
-use bodykit_dr::{CpuRasterizer, PixelClass, RasterBuffers, RasterInput, Rasterizer};
+use bodykit_dr::{PixelClass, RasterBuffers};
 
-fn raster(verts: &[[f32; 3]], faces: &[[u32; 3]], width: u32, height: u32) -> RasterBuffers {
-    CpuRasterizer::default()
-        .rasterize(&RasterInput {
-            verts,
-            faces,
-            width,
-            height,
-        })
-        .unwrap()
-}
+mod raster_support;
+use raster_support::raster;
 
 /// Axis-aligned rectangle [x0, x1] × [y0, y1] at depth z as two triangles appended to a mesh.
 fn push_rect(verts: &mut Vec<[f32; 3]>, faces: &mut Vec<[u32; 3]>, r: [f32; 4], z: f32) {

@@ -2,19 +2,11 @@
 //! barycentrics and depth against an independent pinhole back-projection, occlusion, bad input.
 
 use bodykit_dr::raster::meshes::uv_sphere;
-use bodykit_dr::{CpuRasterizer, DrError, RasterBuffers, RasterInput, Rasterizer};
+use bodykit_dr::{CpuRasterizer, DrError, RasterInput, Rasterizer};
 use rand::{Rng, SeedableRng};
 
-fn raster(verts: &[[f32; 3]], faces: &[[u32; 3]], width: u32, height: u32) -> RasterBuffers {
-    CpuRasterizer::default()
-        .rasterize(&RasterInput {
-            verts,
-            faces,
-            width,
-            height,
-        })
-        .unwrap()
-}
+mod raster_support;
+use raster_support::raster;
 
 /// Pinhole projection with focal length `f` and principal point `c`.
 fn project(p: [f64; 3], f: f64, c: [f64; 2]) -> [f32; 3] {
