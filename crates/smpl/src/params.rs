@@ -1,6 +1,7 @@
 //! Per-body parameter files (`P.npz`): `betas` (|β|,) or (B, |β|), `poses` (B, ≥3K), `trans` (B, 3);
 //! AMASS motion files (`poses` (T, 156), `betas` (16,), `trans`, `mocap_framerate`) as they are.
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use crate::array::Field;
@@ -27,9 +28,14 @@ pub struct Params {
 impl Params {
     /// Reads a parameter `.npz`; `poses` is required, `betas` and `trans` default to zero.
     pub fn load(path: &Path) -> Result<Params, SmplError> {
-        let file = path.display().to_string();
-        let fields = read_npz(path)?;
-        let poses = expect_array(&fields, &file, "poses")?;
+        Self::from_fields(&read_npz(path)?, &path.display().to_string())
+    }
+
+    /// [`load`](Self::load) from the arrays of an `.npz` already read (`file` names it in
+    /// errors), for callers that also need its other keys.
+    pub fn from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<Params, SmplError> {
+        let file = file.to_string();
+        let poses = expect_array(fields, &file, "poses")?;
         let (b, pose_dim) = match poses.shape[..] {
             [b, d] => (b, d),
             [d] => (1, d),
@@ -46,7 +52,7 @@ impl Params {
         let (betas, num_betas) = match fields.get("betas") {
             None => (Vec::new(), 0),
             Some(_) => {
-                let a = expect_array(&fields, &file, "betas")?;
+                let a = expect_array(fields, &file, "betas")?;
                 check_finite(&file, "betas", a.data.iter())?;
                 match a.shape[..] {
                     [nb] => (a.data.repeat(b), nb),
@@ -66,7 +72,7 @@ impl Params {
         let trans = match fields.get("trans") {
             None => vec![[0.0; 3]; b],
             Some(_) => {
-                let a = expect_array(&fields, &file, "trans")?;
+                let a = expect_array(fields, &file, "trans")?;
                 check_finite(&file, "trans", a.data.iter())?;
                 let ok =
                     matches!(a.shape[..], [rows, 3] if rows == b) || (b == 1 && a.shape == [3]);

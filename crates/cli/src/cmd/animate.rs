@@ -36,9 +36,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let model =
         Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
-    let mut params = Params::load(&args.motion)?;
     let name = args.motion.display().to_string();
     let fields = read_npz(&args.motion)?;
+    let mut params = Params::from_fields(&fields, &name)?;
     let betas_t = match fields.get("betas_t") {
         Some(_) => Some(expect_array(&fields, &name, "betas_t")?),
         None if args.exaggerate != 1.0 => {
