@@ -13,7 +13,7 @@ use bodykit_mosh::synth;
 use bodykit_smpl::Model;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::mosh::layout_for;
+use super::mosh::layout_on;
 
 /// Rank the markers of a layout by how much shape accuracy each adds (greedy elimination).
 #[derive(clap::Args)]
@@ -50,7 +50,8 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model =
         Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
-    let (layout, name) = layout_for(Some(&args.candidates), &args.model)?;
+    let name = &args.candidates;
+    let layout = layout_on(&model, name)?;
     layout.check_vertices(model.num_vertices())?;
     let candidates: Vec<(String, u32)> = layout
         .markers()

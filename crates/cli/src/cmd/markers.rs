@@ -10,7 +10,7 @@ use bodykit_mosh::stage1;
 use bodykit_smpl::Model;
 use glam::DVec3;
 
-use super::mosh::layout_for;
+use super::mosh::layout_on;
 
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -40,7 +40,8 @@ pub fn run(command: Command) -> anyhow::Result<()> {
     } = command;
     let model_arg = model;
     let model = Model::load(&model_arg).with_context(|| format!("loading model {model_arg}"))?;
-    let (layout, name) = layout_for(Some(&layout), &model_arg)?;
+    let name = layout;
+    let layout = layout_on(&model, &name)?;
     layout
         .check_vertices(model.num_vertices())
         .with_context(|| format!("layout {name} on model {}", model.source))?;

@@ -95,25 +95,44 @@ fn markers_png(
     Ok(())
 }
 
-/// Loads the layout named `name` (or the model's default CMU set): a set placed on the model
-/// (`cmu41`, `ext67`), a built-in file layout or a moshpp JSON path.
-pub fn layout_for(name: Option<&str>, model_arg: &str) -> anyhow::Result<(MarkerLayout, String)> {
-    let name = name.unwrap_or(if model_arg == "default" {
+/// Name of the CMU 41-marker layout of model `model_arg`: placed on the default model, the
+/// moshpp file for SMPL files.
+pub fn default_layout(model_arg: &str) -> &'static str {
+    if model_arg == "default" {
         markerset_default::NAME
     } else {
         "cmu41-smpl"
-    });
-    if markerset_default::NAMES.contains(&name) {
-        let model = Model::load(model_arg)?;
-        let layout = markerset_default::place_named(&model, name).expect("a known set name")?;
-        return Ok((layout, name.to_string()));
     }
-    let layout = MarkerLayout::load(name).with_context(|| {
+}
+
+/// The layout called `name` for `model`: a set placed on it (`cmu41`, `ext67`), a built-in
+/// file layout or a moshpp JSON path.
+pub fn layout_on(model: &Model, name: &str) -> anyhow::Result<MarkerLayout> {
+    match markerset_default::place_named(model, name) {
+        Some(layout) => Ok(layout?),
+        None => layout_file(name),
+    }
+}
+
+/// A built-in file layout or a moshpp JSON path.
+fn layout_file(name: &str) -> anyhow::Result<MarkerLayout> {
+    MarkerLayout::load(name).with_context(|| {
         format!(
             "marker layout {name} (sets placed on the model: {})",
             markerset_default::NAMES.join(", ")
         )
-    })?;
+    })
+}
+
+/// [`layout_on`] for the model named `model_arg`, loaded only when the layout is placed on it
+/// (`bodykit mosh` picks its model later, by gender).
+fn layout_for(name: Option<&str>, model_arg: &str) -> anyhow::Result<(MarkerLayout, String)> {
+    let name = name.unwrap_or(default_layout(model_arg));
+    let layout = if markerset_default::NAMES.contains(&name) {
+        layout_on(&Model::load(model_arg)?, name)?
+    } else {
+        layout_file(name)?
+    };
     Ok((layout, name.to_string()))
 }
 

@@ -13,7 +13,7 @@ use bodykit_mosh::pipeline::{self, MoshOptions};
 use bodykit_mosh::prior::{PosePrior, PosePriorFile};
 use bodykit_smpl::Model;
 
-use super::mosh::layout_for;
+use super::mosh::{default_layout, layout_on};
 
 /// Estimate a pose prior (mean, covariance) from poses MoSh fits to C3D files.
 #[derive(clap::Args)]
@@ -49,7 +49,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let model =
         Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
-    let (layout, layout_name) = layout_for(args.markerset.as_deref(), &args.model)?;
+    let layout_name = args
+        .markerset
+        .as_deref()
+        .unwrap_or(default_layout(&args.model));
+    let layout = layout_on(&model, layout_name)?;
     if model.num_joints() != 24 {
         bail!(
             "{}: pose-prior fits the SMPL-24 joint tree, found {} joints",
@@ -65,7 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let inp = input::from_points(
             &c3d.points,
             &layout,
-            &layout_name,
+            layout_name,
             &[],
             0..c3d.points.n_frames,
         )
