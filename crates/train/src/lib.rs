@@ -8,6 +8,7 @@ pub mod makehuman;
 pub mod nnls;
 pub mod pca;
 pub mod preview;
+pub mod registrations;
 pub mod regressor;
 pub mod report;
 pub mod sampling;
@@ -16,3 +17,4 @@ pub mod skeleton;
 
 pub use default_model::{build, DefaultModels, ModelReport, Settings};
 pub use error::{Result, TrainError};
+pub use registrations::Registrations;
