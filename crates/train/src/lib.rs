@@ -4,7 +4,9 @@
 pub mod chart;
 pub mod default_model;
 pub mod error;
+pub mod fit;
 pub mod makehuman;
+pub mod mesh_file;
 pub mod nnls;
 pub mod pca;
 pub mod preview;

@@ -1,0 +1,521 @@
+//! Fitting a model to one registration (thesis Secs 5.4.2, 5.5.1): shape β (the first k
+//! coefficients), pose θ and translation t by squared vertex distances, and the pose alone by
+//! squared edge differences (Eq 5.15), which ignores translation and tolerates an unknown shape.
+//!
+//! Both are Levenberg–Marquardt over the analytic LBS Jacobian of `bodykit_smpl`. Their normal
+//! equations are formed with one GEMM over the 3N × n vertex Jacobian J: JᵀJ for vertices, and
+//! Jᵀ L J with the mesh's graph Laplacian L = DᵀD for the edges (D the edge-difference
+//! operator), so the 3E edge rows are never stored.
+
+use std::sync::Mutex;
+
+use bodykit_autodiff::{
+    levenberg_marquardt, AutodiffError, Csr, DenseNormal, LeastSquares, LinearSolver, LmOptions,
+};
+use bodykit_smpl::{JacobianModel, Model, Skinning};
+use faer::MatRef;
+
+use crate::error::{Result, TrainError};
+
+/// Parameters of one fitted body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fit {
+    /// Shape coefficients (as many as were fitted or fixed).
+    pub betas: Vec<f64>,
+    /// Axis-angle pose, 3K.
+    pub pose: Vec<f64>,
+    pub trans: [f64; 3],
+}
+
+impl Fit {
+    /// The model's zero pose with `betas` and no translation.
+    pub fn rest(model: &Model, betas: Vec<f64>) -> Fit {
+        Fit {
+            betas,
+            pose: vec![0.0; 3 * model.num_joints()],
+            trans: [0.0; 3],
+        }
+    }
+
+    /// Posed LBS vertices of `model` at these parameters.
+    pub fn vertices(&self, model: &Model) -> Result<Vec<[f64; 3]>> {
+        Ok(model
+            .forward(&self.betas, &self.pose, self.trans, Skinning::Lbs)
+            .map_err(|e| TrainError::Model(e.to_string()))?
+            .vertices)
+    }
+}
+
+/// The mesh's undirected edges (each once, `a < b`) and, for each vertex, its neighbours: the
+/// incidence structure of the edge objective.
+#[derive(Clone, Debug)]
+pub struct Edges {
+    pub edges: Vec<[u32; 2]>,
+    /// Neighbours of each vertex (so (L x)_v = deg(v) x_v − Σ_neighbours x_u).
+    neighbours: Vec<Vec<u32>>,
+}
+
+impl Edges {
+    /// The edges of triangles `faces` over `num_vertices` vertices.
+    pub fn new(faces: &[[u32; 3]], num_vertices: usize) -> Edges {
+        let mut edges: Vec<[u32; 2]> = faces
+            .iter()
+            .flat_map(|f| [[f[0], f[1]], [f[1], f[2]], [f[2], f[0]]])
+            .map(|[a, b]| [a.min(b), a.max(b)])
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        let mut neighbours = vec![Vec::new(); num_vertices];
+        for &[a, b] in &edges {
+            neighbours[a as usize].push(b);
+            neighbours[b as usize].push(a);
+        }
+        Edges { edges, neighbours }
+    }
+
+    /// Edge differences x_b − x_a of per-vertex 3-vectors, 3E values.
+    fn differences(&self, x: &[[f64; 3]]) -> Vec<f64> {
+        self.edges
+            .iter()
+            .flat_map(|&[a, b]| {
+                let (a, b) = (x[a as usize], x[b as usize]);
+                [b[0] - a[0], b[1] - a[1], b[2] - a[2]]
+            })
+            .collect()
+    }
+
+    /// L applied to the rows of a 3N × `w` row-major matrix (each vertex owns 3 rows).
+    fn laplacian_rows(&self, x: &[f64], w: usize) -> Vec<f64> {
+        let mut out = vec![0.0; x.len()];
+        let row = |v: usize| &x[3 * w * v..3 * w * (v + 1)];
+        for (v, (dst, nb)) in out
+            .chunks_exact_mut(3 * w)
+            .zip(&self.neighbours)
+            .enumerate()
+        {
+            let deg = nb.len() as f64;
+            for (d, &s) in dst.iter_mut().zip(row(v)) {
+                *d = deg * s;
+            }
+            for &u in nb {
+                for (d, &s) in dst.iter_mut().zip(row(u as usize)) {
+                    *d -= s;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// What is compared: vertices (3N residuals) or edges (3E residuals, Eq 5.15).
+#[derive(Clone, Copy, Debug)]
+enum Residuals<'e> {
+    Vertices,
+    Edges(&'e Edges),
+}
+
+/// One fitting problem. Parameters x = [β (free betas) | θ (3K) | t (3, vertices only)]; with
+/// `fixed_betas` the shape is a constant and x starts at θ.
+struct FitProblem<'a> {
+    model: JacobianModel<'a>,
+    target: &'a [[f64; 3]],
+    /// Free shape coefficients (0 when the shape is fixed).
+    free_betas: usize,
+    fixed_betas: &'a [f64],
+    residuals: Residuals<'a>,
+    /// The 3N × (nb + 3K + 3) Jacobian buffer, reused between linearisations.
+    jac: Mutex<Vec<f64>>,
+}
+
+impl FitProblem<'_> {
+    fn num_joints(&self) -> usize {
+        self.model.model().num_joints()
+    }
+
+    /// (betas, pose, trans) of x.
+    fn split<'x>(&'x self, x: &'x [f64]) -> (&'x [f64], &'x [f64], [f64; 3]) {
+        let (betas, rest) = if self.free_betas > 0 {
+            x.split_at(self.free_betas)
+        } else {
+            (self.fixed_betas, x)
+        };
+        let (pose, t) = rest.split_at(3 * self.num_joints());
+        let trans = match self.residuals {
+            Residuals::Vertices => [t[0], t[1], t[2]],
+            Residuals::Edges(_) => [0.0; 3],
+        };
+        (betas, pose, trans)
+    }
+
+    /// Columns of the model Jacobian that are parameters here: (first, count).
+    fn columns(&self, nb: usize) -> (usize, usize) {
+        let first = if self.free_betas > 0 { 0 } else { nb };
+        let last =
+            nb + 3 * self.num_joints() + matches!(self.residuals, Residuals::Vertices) as usize * 3;
+        (first, last - first)
+    }
+
+    /// Model minus target per vertex.
+    fn vertex_residuals(&self, posed: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        posed
+            .iter()
+            .zip(self.target)
+            .map(|(p, v)| [p[0] - v[0], p[1] - v[1], p[2] - v[2]])
+            .collect()
+    }
+
+    /// Linearises at x: (per-vertex residuals, model Jacobian, its total width) with `jac` filled.
+    fn linearise(
+        &self,
+        x: &[f64],
+        jac: &mut Vec<f64>,
+    ) -> std::result::Result<Vec<[f64; 3]>, AutodiffError> {
+        let (betas, pose, trans) = self.split(x);
+        let out = self
+            .model
+            .forward_jacobian_into(betas, pose, trans, None, jac)
+            .map_err(|e| AutodiffError::invalid("fit", e))?;
+        Ok(self.vertex_residuals(&out.vertices))
+    }
+}
+
+impl LeastSquares for FitProblem<'_> {
+    fn num_params(&self) -> usize {
+        let (_, n) = self.columns(if self.free_betas > 0 {
+            self.free_betas
+        } else {
+            self.fixed_betas.len()
+        });
+        n
+    }
+
+    fn num_residuals(&self) -> usize {
+        match self.residuals {
+            Residuals::Vertices => 3 * self.target.len(),
+            Residuals::Edges(e) => 3 * e.edges.len(),
+        }
+    }
+
+    fn evaluate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> std::result::Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+        if jacobian {
+            // Explicit rows (for checks; the solver uses `normal_equations`).
+            let mut jac = Vec::new();
+            let d = self.linearise(x, &mut jac)?;
+            let (betas, _, _) = self.split(x);
+            let width = betas.len() + 3 * self.num_joints() + 3;
+            let (first, n) = self.columns(betas.len());
+            let row = |i: usize| &jac[i * width + first..i * width + first + n];
+            let (r, rows): (Vec<f64>, Vec<f64>) = match self.residuals {
+                Residuals::Vertices => (
+                    d.into_iter().flatten().collect(),
+                    (0..3 * self.target.len()).flat_map(row).copied().collect(),
+                ),
+                Residuals::Edges(e) => (
+                    e.differences(&d),
+                    e.edges
+                        .iter()
+                        .flat_map(|&[a, b]| {
+                            (0..3).flat_map(move |c| {
+                                let (ra, rb) = (row(3 * a as usize + c), row(3 * b as usize + c));
+                                ra.iter().zip(rb).map(|(p, q)| q - p)
+                            })
+                        })
+                        .collect(),
+                ),
+            };
+            let csr = Csr::from_dense(r.len(), n, &rows)?;
+            return Ok((r, Some(csr)));
+        }
+        let (betas, pose, trans) = self.split(x);
+        let posed = self
+            .model
+            .model()
+            .forward(betas, pose, trans, Skinning::Lbs)
+            .map_err(|e| AutodiffError::invalid("fit", e))?
+            .vertices;
+        let d = self.vertex_residuals(&posed);
+        Ok(match self.residuals {
+            Residuals::Vertices => (d.into_iter().flatten().collect(), None),
+            Residuals::Edges(e) => (e.differences(&d), None),
+        })
+    }
+
+    fn normal_equations(&self, x: &[f64]) -> std::result::Result<DenseNormal, AutodiffError> {
+        let mut jac = self.jac.lock().unwrap_or_else(|e| e.into_inner());
+        let d = self.linearise(x, &mut jac)?;
+        let (betas, _, _) = self.split(x);
+        let width = betas.len() + 3 * self.num_joints() + 3;
+        let (first, n) = self.columns(betas.len());
+        let rows = 3 * self.target.len();
+        let j = MatRef::from_row_major_slice(&jac, rows, width).subcols(first, n);
+        let d: Vec<f64> = d.into_iter().flatten().collect();
+        // Weighted residuals and Jacobian: identity for vertices, L for edges.
+        let (jtj, jtr, cost) = match self.residuals {
+            Residuals::Vertices => {
+                let r = MatRef::from_column_major_slice(&d, rows, 1);
+                (
+                    j.transpose() * j,
+                    j.transpose() * r,
+                    0.5 * d.iter().map(|v| v * v).sum::<f64>(),
+                )
+            }
+            Residuals::Edges(e) => {
+                let lj = e.laplacian_rows(&jac, width);
+                let lj = MatRef::from_row_major_slice(&lj, rows, width).subcols(first, n);
+                let ld = e.laplacian_rows(&d, 1);
+                let cost = 0.5 * d.iter().zip(&ld).map(|(a, b)| a * b).sum::<f64>();
+                let lr = MatRef::from_column_major_slice(&ld, rows, 1);
+                (j.transpose() * lj, j.transpose() * lr, cost)
+            }
+        };
+        Ok(DenseNormal {
+            n,
+            jtj: (0..n * n).map(|i| jtj[(i / n, i % n)]).collect(),
+            jtr: (0..n).map(|i| jtr[(i, 0)]).collect(),
+            cost,
+        })
+    }
+}
+
+/// Solver settings of the fits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitOptions {
+    /// Levenberg–Marquardt iterations per fit.
+    pub max_iter: usize,
+    /// Stop when an accepted step lowers the cost by a smaller fraction than this.
+    pub relative_decrease: f64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            max_iter: 50,
+            relative_decrease: 1e-9,
+        }
+    }
+}
+
+/// Solves `problem` from x0 and returns the best x.
+fn solve(problem: &FitProblem, x0: &[f64], opts: &FitOptions) -> Result<Vec<f64>> {
+    let lm = LmOptions {
+        max_iter: opts.max_iter,
+        e_3: opts.relative_decrease,
+        linear_solver: LinearSolver::DenseCholesky,
+        ..LmOptions::default()
+    };
+    levenberg_marquardt(problem, x0, &lm)
+        .map(|r| r.x)
+        .map_err(|e| TrainError::Numerical {
+            stage: "registration fit",
+            what: e.to_string(),
+        })
+}
+
+fn check_target(model: &Model, target: &[[f64; 3]]) -> Result<()> {
+    if target.len() != model.num_vertices() {
+        return Err(TrainError::setting(
+            "registration",
+            format!(
+                "{} vertices, the model has {}",
+                target.len(),
+                model.num_vertices()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Eq 5.15: the pose θ (3K) whose LBS edges, at shape `betas`, best match the registration's
+/// edges, from `pose0`.
+pub fn fit_pose_to_edges(
+    model: &Model,
+    edges: &Edges,
+    betas: &[f64],
+    target: &[[f64; 3]],
+    pose0: &[f64],
+    opts: &FitOptions,
+) -> Result<Vec<f64>> {
+    check_target(model, target)?;
+    let problem = FitProblem {
+        model: JacobianModel::new(model),
+        target,
+        free_betas: 0,
+        fixed_betas: betas,
+        residuals: Residuals::Edges(edges),
+        jac: Mutex::new(Vec::new()),
+    };
+    solve(&problem, pose0, opts)
+}
+
+/// Fits the first `num_betas` shape coefficients, pose and translation to the registration by
+/// squared vertex distances, from `init` (its betas padded or cut to `num_betas`).
+pub fn fit_vertices(
+    model: &Model,
+    num_betas: usize,
+    target: &[[f64; 3]],
+    init: &Fit,
+    opts: &FitOptions,
+) -> Result<Fit> {
+    check_target(model, target)?;
+    if num_betas > model.num_betas {
+        return Err(TrainError::setting(
+            "components",
+            format!(
+                "{num_betas} exceeds the model's {} shape components",
+                model.num_betas
+            ),
+        ));
+    }
+    let k3 = 3 * model.num_joints();
+    if num_betas == 0 {
+        return fit_pose_vertices(model, &[], target, init, opts);
+    }
+    let mut x0: Vec<f64> = (0..num_betas)
+        .map(|b| init.betas.get(b).copied().unwrap_or(0.0))
+        .collect();
+    x0.extend(&init.pose);
+    x0.extend(init.trans);
+    let problem = FitProblem {
+        model: JacobianModel::new(model),
+        target,
+        free_betas: num_betas,
+        fixed_betas: &[],
+        residuals: Residuals::Vertices,
+        jac: Mutex::new(Vec::new()),
+    };
+    let x = solve(&problem, &x0, opts)?;
+    Ok(Fit {
+        betas: x[..num_betas].to_vec(),
+        pose: x[num_betas..num_betas + k3].to_vec(),
+        trans: [
+            x[num_betas + k3],
+            x[num_betas + k3 + 1],
+            x[num_betas + k3 + 2],
+        ],
+    })
+}
+
+/// Fits pose and translation with the shape fixed at `betas`, from `init`'s pose and translation.
+pub fn fit_pose_vertices(
+    model: &Model,
+    betas: &[f64],
+    target: &[[f64; 3]],
+    init: &Fit,
+    opts: &FitOptions,
+) -> Result<Fit> {
+    check_target(model, target)?;
+    let k3 = 3 * model.num_joints();
+    let mut x0 = init.pose.clone();
+    x0.extend(init.trans);
+    let problem = FitProblem {
+        model: JacobianModel::new(model),
+        target,
+        free_betas: 0,
+        fixed_betas: betas,
+        residuals: Residuals::Vertices,
+        jac: Mutex::new(Vec::new()),
+    };
+    let x = solve(&problem, &x0, opts)?;
+    Ok(Fit {
+        betas: betas.to_vec(),
+        pose: x[..k3].to_vec(),
+        trans: [x[k3], x[k3 + 1], x[k3 + 2]],
+    })
+}
+
+/// A starting point for a vertex fit: pose from the edges (Eq 5.15, at shape `betas`), then the
+/// translation that matches the centroids.
+pub fn initial_fit(
+    model: &Model,
+    edges: &Edges,
+    betas: &[f64],
+    target: &[[f64; 3]],
+    opts: &FitOptions,
+) -> Result<Fit> {
+    let pose0 = vec![0.0; 3 * model.num_joints()];
+    let pose = fit_pose_to_edges(model, edges, betas, target, &pose0, opts)?;
+    let mut fit = Fit {
+        betas: betas.to_vec(),
+        pose,
+        trans: [0.0; 3],
+    };
+    let posed = fit.vertices(model)?;
+    let (c_model, c_target) = (centroid(&posed), centroid(target));
+    fit.trans = std::array::from_fn(|c| c_target[c] - c_model[c]);
+    Ok(fit)
+}
+
+/// Mean of points.
+pub fn centroid(points: &[[f64; 3]]) -> [f64; 3] {
+    let n = points.len().max(1) as f64;
+    std::array::from_fn(|c| points.iter().map(|p| p[c]).sum::<f64>() / n)
+}
+
+/// Mean Euclidean distance between corresponding vertices (m).
+pub fn mean_vertex_error(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| {
+            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+        })
+        .sum::<f64>()
+        / a.len().max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The GEMM normal equations (JᵀJ, and Jᵀ L J for edges) equal those summed from the explicit
+    /// residual rows.
+    #[test]
+    fn normal_equations_match_the_explicit_rows() {
+        let model = bodykit_smpl::builtin::load("default").unwrap().unwrap();
+        let k3 = 3 * model.num_joints();
+        let pose: Vec<f64> = (0..k3).map(|i| 0.2 * ((i as f64) * 1.7).sin()).collect();
+        let betas = [0.5, -1.0, 0.3];
+        let target = model
+            .forward(&[1.0], &pose, [0.1, 0.0, 0.0], Skinning::Lbs)
+            .unwrap()
+            .vertices;
+        let edges = Edges::new(&model.faces, model.num_vertices());
+        let mut x = betas.to_vec();
+        x.extend(pose.iter().map(|p| p * 0.5));
+        x.extend([0.0, 0.05, 0.0]);
+        let cases: [(usize, &[f64], Residuals, &[f64]); 3] = [
+            (3, &[], Residuals::Vertices, &x),
+            (0, &betas, Residuals::Vertices, &x[3..]),
+            (0, &betas, Residuals::Edges(&edges), &x[3..3 + k3]),
+        ];
+        for (free_betas, fixed_betas, residuals, x) in cases {
+            let problem = FitProblem {
+                model: JacobianModel::new(&model),
+                target: &target,
+                free_betas,
+                fixed_betas,
+                residuals,
+                jac: Mutex::new(Vec::new()),
+            };
+            assert_eq!(problem.num_params(), x.len());
+            let fast = problem.normal_equations(x).unwrap();
+            let (r, j) = problem.evaluate(x, true).unwrap();
+            let slow = DenseNormal::from_jacobian(&r, &j.unwrap()).unwrap();
+            let (r_only, _) = problem.evaluate(x, false).unwrap();
+            assert_eq!(r.len(), problem.num_residuals());
+            let scale = slow.jtj.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (a, b) in fast.jtj.iter().zip(&slow.jtj) {
+                assert!((a - b).abs() <= 1e-9 * scale, "{residuals:?}: {a} vs {b}");
+            }
+            for (a, b) in fast.jtr.iter().zip(&slow.jtr) {
+                assert!((a - b).abs() <= 1e-9 * scale.sqrt(), "{a} vs {b}");
+            }
+            assert!((fast.cost - slow.cost).abs() <= 1e-10 * slow.cost);
+            let c: f64 = 0.5 * r_only.iter().map(|v| v * v).sum::<f64>();
+            assert!((c - slow.cost).abs() <= 1e-10 * slow.cost);
+        }
+    }
+}
