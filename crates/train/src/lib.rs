@@ -15,6 +15,7 @@ pub mod regressor;
 pub mod report;
 pub mod sampling;
 pub mod shape_family;
+pub mod shape_training;
 pub mod skeleton;
 
 pub use default_model::{build, DefaultModels, ModelReport, Settings};

@@ -1,6 +1,7 @@
-//! PCA of the sampled bodies (thesis Sec 5.4.2), done in the span of the targets: with Dᵀ = QR and
+//! PCA of bodies (thesis Sec 5.4.2). [`Pca`]: the sampled MakeHuman bodies, done in the span of the targets: with Dᵀ = QR and
 //! centred target weights W_c, the centred bodies are W_c Rᵀ Qᵀ, so the covariance's eigenvectors are
 //! Q times those of the T × T matrix R (W_cᵀW_c / (S−1)) Rᵀ — no S × 3N matrix is ever formed.
+//! [`SamplePca`]: explicit samples (pose-normalised registrations).
 
 use crate::error::{Result, TrainError};
 use crate::shape_family::ShapeFamily;
@@ -98,18 +99,9 @@ impl<'a> Pca<'a> {
         let mean_w = Mat::from_fn(1, t, |_, j| mean_weights[j]);
         let mean: Vec<f64> = family.vertices(&mean_w).row(0).iter().copied().collect();
         let mut components = &span.q * &v;
-        // Sign convention: each direction points outwards on average (positive dot with T̄ − centroid).
-        let centroid: [f64; 3] = std::array::from_fn(|c| {
-            mean.iter().skip(c).step_by(3).sum::<f64>() / (mean.len() / 3) as f64
-        });
-        for k in 0..num_components {
-            let dot: f64 = (0..mean.len())
-                .map(|i| components[(i, k)] * (mean[i] - centroid[i % 3]))
-                .sum();
-            if dot < 0.0 {
-                components.col_mut(k).iter_mut().for_each(|x| *x = -*x);
-                v.col_mut(k).iter_mut().for_each(|x| *x = -*x);
-            }
+        for k in inward_directions(&mean, &components) {
+            components.col_mut(k).iter_mut().for_each(|x| *x = -*x);
+            v.col_mut(k).iter_mut().for_each(|x| *x = -*x);
         }
         Ok(Pca {
             mean,
@@ -135,15 +127,7 @@ impl<'a> Pca<'a> {
     /// Shape blend shapes S (3N × K, row-major `[i·K + k]`): directions scaled by their standard
     /// deviation, so β ~ N(0, I) over the training population.
     pub fn shapedirs(&self) -> Vec<f64> {
-        let k = self.num_components();
-        let mut s = vec![0.0; self.components.nrows() * k];
-        for b in 0..k {
-            let sd = self.variances[b].sqrt();
-            for i in 0..self.components.nrows() {
-                s[i * k + b] = self.components[(i, b)] * sd;
-            }
-        }
-        s
+        scaled_directions(&self.components, &self.variances)
     }
 
     /// Reconstruction errors of held-out bodies (target weights `w`, H × T) with 0..=K directions.
@@ -192,5 +176,111 @@ impl<'a> Pca<'a> {
             });
         }
         rows
+    }
+}
+
+/// The sign convention of every PCA here: each direction points outwards on average (positive dot
+/// with T̄ − centroid). Returns the columns of `components` that point inwards (to be negated).
+fn inward_directions(mean: &[f64], components: &Mat<f64>) -> Vec<usize> {
+    let centroid: [f64; 3] = std::array::from_fn(|c| {
+        mean.iter().skip(c).step_by(3).sum::<f64>() / (mean.len() / 3) as f64
+    });
+    (0..components.ncols())
+        .filter(|&k| {
+            let dot: f64 = (0..mean.len())
+                .map(|i| components[(i, k)] * (mean[i] - centroid[i % 3]))
+                .sum();
+            dot < 0.0
+        })
+        .collect()
+}
+
+/// Shape blend shapes 𝒮 (3N × K row-major `[i·K + k]`) from unit directions scaled by their
+/// standard deviations, so β ~ N(0, I) over the training population.
+fn scaled_directions(components: &Mat<f64>, variances: &[f64]) -> Vec<f64> {
+    let k = components.ncols();
+    let mut s = vec![0.0; components.nrows() * k];
+    for b in 0..k {
+        let sd = variances[b].sqrt();
+        for i in 0..components.nrows() {
+            s[i * k + b] = components[(i, b)] * sd;
+        }
+    }
+    s
+}
+
+/// PCA of explicit samples (thesis Sec 5.4.2: the pose-normalised registrations), through the
+/// S × S Gram matrix of the centred samples X_c: its eigenvectors u give the covariance's
+/// directions X_cᵀu / ‖X_cᵀu‖, so the cost is S²·3N and no 3N × 3N matrix is formed.
+pub struct SamplePca {
+    /// Mean sample T̄ (3N).
+    pub mean: Vec<f64>,
+    /// Unit principal directions, 3N × K, by decreasing variance.
+    pub components: Mat<f64>,
+    /// Variance along each of the S − 1 directions the samples span, descending.
+    pub variances: Vec<f64>,
+}
+
+impl SamplePca {
+    /// Mean and the first `num_components` directions of the rows of `samples` (S × 3N).
+    pub fn fit(samples: &Mat<f64>, num_components: usize) -> Result<SamplePca> {
+        let (s, d) = (samples.nrows(), samples.ncols());
+        if num_components == 0 {
+            return Err(TrainError::setting("components", "must be at least 1"));
+        }
+        if s <= num_components {
+            return Err(TrainError::setting(
+                "components",
+                format!("{s} samples cannot give {num_components} components (need more samples than components)"),
+            ));
+        }
+        let mean: Vec<f64> = (0..d)
+            .map(|j| samples.col(j).iter().sum::<f64>() / s as f64)
+            .collect();
+        let xc = Mat::from_fn(s, d, |i, j| samples[(i, j)] - mean[j]);
+        let gram = &xc * xc.transpose();
+        let eig = gram
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| TrainError::Numerical {
+                stage: "PCA",
+                what: format!("{e:?}"),
+            })?;
+        // Eigenvalues ascend; the centred samples span at most S − 1 directions.
+        let order: Vec<usize> = (0..s).rev().take(s - 1).collect();
+        let variances: Vec<f64> = order
+            .iter()
+            .map(|&i| eig.S().column_vector()[i].max(0.0) / (s - 1) as f64)
+            .collect();
+        let u = Mat::from_fn(s, num_components, |i, k| eig.U()[(i, order[k])]);
+        let mut components = xc.transpose() * &u;
+        for k in 0..num_components {
+            let norm = components.col(k).norm_l2();
+            if !(norm > 0.0) {
+                return Err(TrainError::Numerical {
+                    stage: "PCA",
+                    what: format!("direction {k} has no variance (the samples span fewer directions)"),
+                });
+            }
+            components.col_mut(k).iter_mut().for_each(|x| *x /= norm);
+        }
+        for k in inward_directions(&mean, &components) {
+            components.col_mut(k).iter_mut().for_each(|x| *x = -*x);
+        }
+        Ok(SamplePca {
+            mean,
+            components,
+            variances,
+        })
+    }
+
+    /// Fraction of the training variance explained by the first `k` directions.
+    pub fn explained_variance(&self, k: usize) -> f64 {
+        let total: f64 = self.variances.iter().sum();
+        self.variances.iter().take(k).sum::<f64>() / total
+    }
+
+    /// Shape blend shapes 𝒮 (3N × K row-major), β ~ N(0, I) over the samples.
+    pub fn shapedirs(&self) -> Vec<f64> {
+        scaled_directions(&self.components, &self.variances)
     }
 }

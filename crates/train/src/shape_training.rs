@@ -1,0 +1,291 @@
+//! Shape training (thesis Sec 5.4.2): pose-normalise each multi-shape registration V_j, then PCA
+//! the rest shapes into T̄ and 𝒮. The pose θ_j comes from the edge objective (Eq 5.15) with the
+//! pose-trained model's mean template; the rest shape is
+//! T̂_j = argmin_T ‖W(T + B_P(θ_j), 𝒥T, θ_j, 𝒲) − V_j‖².
+//!
+//! For a fixed pose that objective is linear in T: the posed vertex is
+//! v_i = M_i (T_i + P_i(θ)) + U_i 𝒥T, with M_i = Σ_k w_ik R_k and U_i the blend of the joints'
+//! translations G'_k, which are linear in the rest joints J = 𝒥T. Its 3N × 3N system is square,
+//! so the minimum reproduces V_j exactly; it is solved in closed form by eliminating T through
+//! the block-diagonal M (z = 𝒥T then solves a 3K × 3K system), which is exact, not iterative.
+
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use bodykit_smpl::kinematics::{mat_vec, Mat3, Rig};
+use bodykit_smpl::{Gender, Model};
+use faer::linalg::solvers::Solve;
+use faer::Mat;
+use rayon::prelude::*;
+
+use crate::default_model::Progress;
+use crate::error::{Result, TrainError};
+use crate::fit::{centroid, fit_pose_to_edges, Edges, FitOptions};
+use crate::pca::SamplePca;
+use crate::registrations::Registrations;
+
+/// What to train.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapeOptions {
+    /// Shape components |β| of the trained model.
+    pub components: usize,
+    /// Gender label of the trained model (train one model per gender's registrations).
+    pub gender: Gender,
+    /// The pose fits of Eq 5.15.
+    pub fit: FitOptions,
+}
+
+impl Default for ShapeOptions {
+    fn default() -> Self {
+        ShapeOptions {
+            components: 10,
+            gender: Gender::Neutral,
+            fit: FitOptions::default(),
+        }
+    }
+}
+
+/// A shape-trained model and what training found.
+pub struct ShapeTrained {
+    /// The input model's 𝒲, 𝒫, 𝒥 and tree with the new T̄ and 𝒮.
+    pub model: Model,
+    /// Pose of each registration from Eq 5.15 (3K each).
+    pub poses: Vec<Vec<f64>>,
+    /// Pose-normalised rest shape of each subject (ascending subject id), centroid at the input
+    /// template's: the PCA's samples.
+    pub rest_shapes: Vec<Vec<[f64; 3]>>,
+    /// Training explained variance with 0..=K components.
+    pub explained: Vec<f64>,
+}
+
+/// The rest shape T̂ whose LBS at `pose`, with the model's 𝒲, 𝒫 and 𝒥, is `target` (see the
+/// module docs). Errors when the pose makes the system singular.
+pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Vec<[f64; 3]>> {
+    let (n, k) = (model.num_vertices(), model.num_joints());
+    model
+        .check_params(&[], pose, &[0.0; 3])
+        .map_err(|e| TrainError::Model(e.to_string()))?;
+    if target.len() != n {
+        return Err(TrainError::setting(
+            "registration",
+            format!("{} vertices, the model has {n}", target.len()),
+        ));
+    }
+    let singular = |what: String| TrainError::Numerical {
+        stage: "pose normalisation",
+        what,
+    };
+    let rig = Rig::new(model, vec![[0.0; 3]; k], pose);
+    // G'_k's translation as a linear map of the rest joints: column (3j + c) is the response to a
+    // unit joint j along c (the rig is linear in the joints at a fixed pose).
+    let mut d = vec![[[0.0; 3]; 3]; k * k]; // d[kk·K + j]: 3×3 block, row r, column c
+    for j in 0..k {
+        for c in 0..3 {
+            let mut joints = vec![[0.0; 3]; k];
+            joints[j][c] = 1.0;
+            let unit = Rig::new(model, joints, pose);
+            for (kk, t) in unit.rel_trans.iter().enumerate() {
+                for r in 0..3 {
+                    d[kk * k + j][r][c] = t[r];
+                }
+            }
+        }
+    }
+    let feats = rig.pose_feature();
+    let npf = model.num_pose_features();
+    // Per vertex: M_i⁻¹ and y_i = V_i − M_i P_i(θ).
+    let mut m_inv = Vec::with_capacity(n);
+    let mut y = Vec::with_capacity(n);
+    for (v, w) in model.weights.chunks_exact(k).enumerate() {
+        let mut m: Mat3 = [[0.0; 3]; 3];
+        for (kk, &wk) in w.iter().enumerate().filter(|(_, w)| **w != 0.0) {
+            for r in 0..3 {
+                for c in 0..3 {
+                    m[r][c] += wk * rig.world_rot[kk][r][c];
+                }
+            }
+        }
+        let p: [f64; 3] = std::array::from_fn(|c| {
+            let row = &model.posedirs[(3 * v + c) * npf..][..npf];
+            row.iter().zip(&feats).map(|(a, b)| a * b).sum()
+        });
+        let mp = mat_vec(&m, p);
+        let inv = invert(&m).ok_or_else(|| {
+            singular(format!("the blended rotation of vertex {v} is singular at this pose"))
+        })?;
+        m_inv.push(inv);
+        y.push(std::array::from_fn::<f64, 3, _>(|c| target[v][c] - mp[c]));
+    }
+    // U_i (3 × 3K) = Σ_k w_ik D_k, applied to z: the vertex's offset from the joints.
+    let u_times = |v: usize, z: &[f64]| -> [f64; 3] {
+        let w = &model.weights[v * k..(v + 1) * k];
+        let mut out = [0.0; 3];
+        for (kk, &wk) in w.iter().enumerate().filter(|(_, w)| **w != 0.0) {
+            for j in 0..k {
+                let blk = &d[kk * k + j];
+                for r in 0..3 {
+                    out[r] += wk
+                        * (blk[r][0] * z[3 * j] + blk[r][1] * z[3 * j + 1] + blk[r][2] * z[3 * j + 2]);
+                }
+            }
+        }
+        out
+    };
+    // (I + 𝒥 M⁻¹ U) z = 𝒥 M⁻¹ y over the regressor's vertices.
+    let mut g = Mat::<f64>::identity(3 * k, 3 * k);
+    let mut rhs = Mat::<f64>::zeros(3 * k, 1);
+    let mut unit = vec![0.0; 3 * k];
+    let mut mu_cache: std::collections::HashMap<u32, Vec<[f64; 3]>> = Default::default();
+    for (jk, row) in model.j_regressor.iter().enumerate() {
+        for &(v, w) in row {
+            let mu = mu_cache.entry(v).or_insert_with(|| {
+                (0..3 * k)
+                    .map(|col| {
+                        unit.fill(0.0);
+                        unit[col] = 1.0;
+                        mat_vec(&m_inv[v as usize], u_times(v as usize, &unit))
+                    })
+                    .collect()
+            });
+            for (col, mu_col) in mu.iter().enumerate() {
+                for r in 0..3 {
+                    g[(3 * jk + r, col)] += w * mu_col[r];
+                }
+            }
+            let my = mat_vec(&m_inv[v as usize], y[v as usize]);
+            for r in 0..3 {
+                rhs[(3 * jk + r, 0)] += w * my[r];
+            }
+        }
+    }
+    let z = g.partial_piv_lu().solve(&rhs);
+    let z: Vec<f64> = (0..3 * k).map(|i| z[(i, 0)]).collect();
+    if z.iter().any(|x| !x.is_finite()) {
+        return Err(singular("the joint system is singular at this pose".into()));
+    }
+    Ok((0..n)
+        .map(|v| {
+            let uz = u_times(v, &z);
+            mat_vec(&m_inv[v], std::array::from_fn(|c| y[v][c] - uz[c]))
+        })
+        .collect())
+}
+
+/// Inverse of a 3×3 matrix, None when (nearly) singular.
+fn invert(m: &Mat3) -> Option<Mat3> {
+    let c = |r: usize, s: usize| {
+        let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
+        let (s1, s2) = ((s + 1) % 3, (s + 2) % 3);
+        m[r1][s1] * m[r2][s2] - m[r1][s2] * m[r2][s1]
+    };
+    let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
+    if !(det.abs() > 1e-9) {
+        return None;
+    }
+    Some(std::array::from_fn(|r| std::array::from_fn(|s| c(s, r) / det)))
+}
+
+/// Pose-normalises one registration: θ by Eq 5.15 with the model's template (β = 0), then the
+/// rest shape, moved so its centroid is the template's (the registration's global translation
+/// is not shape).
+pub fn pose_normalise(
+    model: &Model,
+    edges: &Edges,
+    target: &[[f64; 3]],
+    opts: &FitOptions,
+) -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
+    let pose0 = vec![0.0; 3 * model.num_joints()];
+    let pose = fit_pose_to_edges(model, edges, &[], target, &pose0, opts)?;
+    let mut rest = rest_shape(model, &pose, target)?;
+    let (c, c0) = (centroid(&rest), centroid(&model.v_template));
+    for p in &mut rest {
+        for i in 0..3 {
+            p[i] += c0[i] - c[i];
+        }
+    }
+    Ok((pose, rest))
+}
+
+/// Trains T̄ and 𝒮 from the multi-shape `registrations` on top of `pose_model` (its 𝒲, 𝒫, 𝒥,
+/// and its template as T̂_μ for the pose fits). A subject with several registrations contributes
+/// the mean of their rest shapes. `progress` sees ("pose normalisation", done, R) and
+/// ("shape PCA", 0, 1); a break stops with [`TrainError::Interrupted`].
+pub fn train(
+    pose_model: &Model,
+    registrations: &Registrations,
+    opts: &ShapeOptions,
+    progress: Progress,
+) -> Result<ShapeTrained> {
+    registrations.require_subjects(opts.components)?;
+    let n = pose_model.num_vertices();
+    if let Some(r) = registrations.vertices.iter().position(|m| m.len() != n) {
+        return Err(TrainError::malformed(
+            &registrations.source,
+            None,
+            format!("registration {r} has {} vertices, the model has {n}", registrations.vertices[r].len()),
+        ));
+    }
+    let edges = Edges::new(&pose_model.faces, n);
+    let total = registrations.len();
+    let done = AtomicUsize::new(0);
+    let stage = "pose normalisation";
+    if progress(stage, 0, total).is_break() {
+        return Err(TrainError::Interrupted);
+    }
+    let normalised: Vec<(Vec<f64>, Vec<[f64; 3]>)> = registrations
+        .vertices
+        .par_iter()
+        .enumerate()
+        .map(|(r, target)| {
+            let out = pose_normalise(pose_model, &edges, target, &opts.fit).map_err(|e| match e {
+                TrainError::Numerical { stage, what } => TrainError::Numerical {
+                    stage,
+                    what: format!("{} registration {r}: {what}", registrations.source.display()),
+                },
+                e => e,
+            })?;
+            let d = done.fetch_add(1, Ordering::SeqCst) + 1;
+            match progress(stage, d, total) {
+                ControlFlow::Continue(()) => Ok(out),
+                ControlFlow::Break(()) => Err(TrainError::Interrupted),
+            }
+        })
+        .collect::<Result<_>>()?;
+    if progress("shape PCA", 0, 1).is_break() {
+        return Err(TrainError::Interrupted);
+    }
+    let subjects = registrations.subjects();
+    let rest_shapes: Vec<Vec<[f64; 3]>> = subjects
+        .iter()
+        .map(|&s| {
+            let regs = registrations.of_subject(s);
+            let mut mean = vec![[0.0; 3]; n];
+            for &r in &regs {
+                for (m, p) in mean.iter_mut().zip(&normalised[r].1) {
+                    for c in 0..3 {
+                        m[c] += p[c] / regs.len() as f64;
+                    }
+                }
+            }
+            mean
+        })
+        .collect();
+    let samples = Mat::from_fn(rest_shapes.len(), 3 * n, |s, i| rest_shapes[s][i / 3][i % 3]);
+    let pca = SamplePca::fit(&samples, opts.components)?;
+    let model = Model {
+        v_template: pca.mean.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
+        shapedirs: pca.shapedirs(),
+        num_betas: opts.components,
+        gender: opts.gender,
+        source: format!("shape-trained from {}", registrations.source.display()),
+        ..pose_model.clone()
+    };
+    let model = Model::new(model).map_err(|e| TrainError::Model(e.to_string()))?;
+    let _ = progress("shape PCA", 1, 1);
+    Ok(ShapeTrained {
+        model,
+        poses: normalised.into_iter().map(|(p, _)| p).collect(),
+        rest_shapes,
+        explained: (0..=opts.components).map(|k| pca.explained_variance(k)).collect(),
+    })
+}
