@@ -4,9 +4,11 @@
 pub mod chart;
 pub mod default_model;
 pub mod error;
+pub mod ground_truth;
 pub mod makehuman;
 pub mod nnls;
 pub mod pca;
+pub mod pose_training;
 pub mod preview;
 pub mod registrations;
 pub mod regressor;
