@@ -1,3 +1,4 @@
 //! Pose-parameter training of SMPL (thesis Sec 5.4.1, 5.4.3, Sparse SMPL Sec 5.5.2).
 
 pub mod mirror;
+pub mod posing;

@@ -1,0 +1,228 @@
+//! LBS posing of an explicit rest mesh and explicit rest joints (the per-subject T̂_i, Ĵ_i of Sec 5.4.1,
+//! which no joint regressor produces), with the analytic Jacobian of the posed vertices w.r.t. [θ | t].
+//! bodykit-smpl poses only J = 𝒥T, so this is the training-side counterpart of its `forward` and
+//! `jacobian` modules.
+//!
+//! With G'_k = [R_k | a_k] and rest vertex p = t + 𝒫_v f(θ): y = Σ_k w_k (R_k p + a_k) + t. A change of
+//! θ_jc rotates the transforms of joint j's subtree by ω_jc = R_parent(j) J_l(θ_j) e_c about the posed
+//! joint g_j and moves p through the pose feature f, hence
+//! ∂y/∂θ_jc = ω_jc × (Σ_{k∈sub(j)} w_k y_k − (Σ_{k∈sub(j)} w_k) g_j) + M 𝒫_v ∂f/∂θ_jc, M = Σ_k w_k R_k.
+
+use bodykit_smpl::influences::Influences;
+use bodykit_smpl::kinematics::{cross, left_jacobian, mat_mul, mat_vec, skew, Mat3, Rig};
+use bodykit_smpl::Model;
+
+/// The quantities shared by all bodies: the kinematic tree (of `layout`), 𝒲 and 𝒫.
+pub struct Skin<'a> {
+    /// Model whose `parents` define the tree.
+    pub layout: &'a Model,
+    /// 𝒲 as sparse rows.
+    pub influences: &'a Influences<f64>,
+    /// 𝒫, (3N, 9(K−1)) row-major.
+    pub posedirs: &'a [f64],
+}
+
+/// One posed body: its skeleton and the pose-corrected rest vertices t + 𝒫f(θ).
+pub struct Posed {
+    pub rig: Rig,
+    pub rest: Vec<[f64; 3]>,
+    pub vertices: Vec<[f64; 3]>,
+}
+
+impl Skin<'_> {
+    /// Number of pose features 9(K−1).
+    pub fn num_pose_features(&self) -> usize {
+        self.layout.num_pose_features()
+    }
+
+    /// Rest vertex `v` of `template` plus its pose corrective 𝒫_v f.
+    pub fn corrected(&self, template: &[[f64; 3]], v: usize, feats: &[f64]) -> [f64; 3] {
+        let npf = feats.len();
+        core::array::from_fn(|c| {
+            let row = &self.posedirs[(3 * v + c) * npf..][..npf];
+            template[v][c] + row.iter().zip(feats).map(|(a, b)| a * b).sum::<f64>()
+        })
+    }
+
+    /// Poses `template` with rest joints `joints` at pose θ and translation t.
+    pub fn pose(
+        &self,
+        template: &[[f64; 3]],
+        joints: &[[f64; 3]],
+        pose: &[f64],
+        trans: [f64; 3],
+    ) -> Posed {
+        let rig = Rig::new(self.layout, joints.to_vec(), pose);
+        let feats = rig.pose_feature();
+        let rest: Vec<[f64; 3]> = (0..template.len())
+            .map(|v| self.corrected(template, v, &feats))
+            .collect();
+        let vertices = rest
+            .iter()
+            .enumerate()
+            .map(|(v, &p)| {
+                let mut y = trans;
+                for &(k, w) in self.influences.of(v) {
+                    let q = transform(&rig, k as usize, p);
+                    (0..3).for_each(|c| y[c] += w * q[c]);
+                }
+                y
+            })
+            .collect();
+        Posed {
+            rig,
+            rest,
+            vertices,
+        }
+    }
+
+    /// Posed vertices and, into `jac`, their Jacobian: 3N rows of 3K + 3 columns `[θ | t]`, row-major.
+    pub fn pose_jacobian(
+        &self,
+        template: &[[f64; 3]],
+        joints: &[[f64; 3]],
+        pose: &[f64],
+        trans: [f64; 3],
+        jac: &mut Vec<f64>,
+    ) -> Vec<[f64; 3]> {
+        let posed = self.pose(template, joints, pose, trans);
+        let rig = &posed.rig;
+        let k = self.layout.num_joints();
+        let npf = self.num_pose_features();
+        let ncols = 3 * k + 3;
+        // ω_jc and ∂R_j/∂θ_jc = [u_c]× R_j (u_c = column c of J_l(θ_j)).
+        let mut omega = vec![[[0.0; 3]; 3]; k];
+        let mut d_rot = vec![[[[0.0; 3]; 3]; 3]; k];
+        for j in 0..k {
+            let jl = left_jacobian([pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]]);
+            for c in 0..3 {
+                let u = [jl[0][c], jl[1][c], jl[2][c]];
+                omega[j][c] = match self.layout.parents[j] {
+                    Some(p) => mat_vec(&rig.world_rot[p], u),
+                    None => u,
+                };
+                d_rot[j][c] = mat_mul(&skew(u), &rig.local[j]);
+            }
+        }
+        jac.clear();
+        jac.resize(3 * template.len() * ncols, 0.0);
+        let mut sub_w = vec![0.0; k];
+        let mut sub_y = vec![[0.0; 3]; k];
+        for (v, (rows, &p)) in jac.chunks_exact_mut(3 * ncols).zip(&posed.rest).enumerate() {
+            sub_w.iter_mut().for_each(|s| *s = 0.0);
+            sub_y.iter_mut().for_each(|s| *s = [0.0; 3]);
+            let mut m: Mat3 = [[0.0; 3]; 3];
+            for &(kk, w) in self.influences.of(v) {
+                let kk = kk as usize;
+                let y = transform(rig, kk, p);
+                for (a, row) in m.iter_mut().enumerate() {
+                    (0..3).for_each(|b| row[b] += w * rig.world_rot[kk][a][b]);
+                }
+                let mut a = Some(kk);
+                while let Some(j) = a {
+                    sub_w[j] += w;
+                    (0..3).for_each(|c| sub_y[j][c] += w * y[c]);
+                    a = self.layout.parents[j];
+                }
+            }
+            for j in 0..k {
+                let lever: [f64; 3] =
+                    core::array::from_fn(|c| sub_y[j][c] - sub_w[j] * rig.world_trans[j][c]);
+                for c in 0..3 {
+                    let mut d = if sub_w[j] != 0.0 {
+                        cross(omega[j][c], lever)
+                    } else {
+                        [0.0; 3]
+                    };
+                    if j > 0 {
+                        let dr = &d_rot[j][c];
+                        let dp: [f64; 3] = core::array::from_fn(|i| {
+                            let row = &self.posedirs[(3 * v + i) * npf + 9 * (j - 1)..][..9];
+                            (0..9).map(|e| row[e] * dr[e / 3][e % 3]).sum()
+                        });
+                        let md = mat_vec(&m, dp);
+                        (0..3).for_each(|i| d[i] += md[i]);
+                    }
+                    for (i, &di) in d.iter().enumerate() {
+                        rows[i * ncols + 3 * j + c] = di;
+                    }
+                }
+            }
+            for i in 0..3 {
+                rows[i * ncols + 3 * k + i] = 1.0;
+            }
+        }
+        posed.vertices
+    }
+}
+
+/// G'_k p = R_k p + a_k.
+pub fn transform(rig: &Rig, k: usize, p: [f64; 3]) -> [f64; 3] {
+    let q = mat_vec(&rig.world_rot[k], p);
+    core::array::from_fn(|c| q[c] + rig.rel_trans[k][c])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ground_truth::{truth_model, TruthSettings};
+    use bodykit_smpl::Skinning;
+
+    fn truth() -> Model {
+        let base = bodykit_smpl::builtin::load("default").unwrap().unwrap();
+        let settings = TruthSettings {
+            vertices: Some(300),
+            ..TruthSettings::default()
+        };
+        truth_model(&base, &settings).unwrap()
+    }
+
+    fn pose_of(k: usize) -> Vec<f64> {
+        (0..3 * k).map(|i| 0.3 * ((i as f64 * 1.7).sin())).collect()
+    }
+
+    #[test]
+    fn pose_matches_smpl_forward_with_regressed_joints() {
+        let m = truth();
+        let inf = Influences::from_dense(&m.weights, m.num_joints());
+        let skin = Skin {
+            layout: &m,
+            influences: &inf,
+            posedirs: &m.posedirs,
+        };
+        let pose = pose_of(m.num_joints());
+        let joints = m.regress_joints(&m.v_template);
+        let ours = skin.pose(&m.v_template, &joints, &pose, [0.1, 0.2, 0.3]);
+        let smpl = m.forward(&[], &pose, [0.1, 0.2, 0.3], Skinning::Lbs).unwrap();
+        for (a, b) in ours.vertices.iter().zip(&smpl.vertices) {
+            (0..3).for_each(|c| assert!((a[c] - b[c]).abs() < 1e-12));
+        }
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let m = truth();
+        let inf = Influences::from_dense(&m.weights, m.num_joints());
+        let skin = Skin {
+            layout: &m,
+            influences: &inf,
+            posedirs: &m.posedirs,
+        };
+        let joints = m.regress_joints(&m.v_template);
+        let k = m.num_joints();
+        let mut x = pose_of(k);
+        x.extend([0.1, -0.2, 0.05]);
+        let f = |x: &[f64]| {
+            let t = [x[3 * k], x[3 * k + 1], x[3 * k + 2]];
+            skin.pose(&m.v_template, &joints, &x[..3 * k], t)
+                .vertices
+                .concat()
+        };
+        let mut jac = Vec::new();
+        let t = [x[3 * k], x[3 * k + 1], x[3 * k + 2]];
+        skin.pose_jacobian(&m.v_template, &joints, &x[..3 * k], t, &mut jac);
+        let fd = bodykit_autodiff::fd_jacobian(f, &x, 1e-6);
+        let diff = bodykit_autodiff::compare(&jac, &fd);
+        assert!(diff.max_abs < 1e-6, "{diff:?}");
+    }
+}
