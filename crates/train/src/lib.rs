@@ -7,6 +7,8 @@ pub mod error;
 pub mod makehuman;
 pub mod nnls;
 pub mod pca;
+pub mod pose_blendshapes;
+pub mod pose_sampling;
 pub mod preview;
 pub mod registrations;
 pub mod regressor;
