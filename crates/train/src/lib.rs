@@ -8,6 +8,8 @@ pub mod ground_truth;
 pub mod makehuman;
 pub mod nnls;
 pub mod pca;
+pub mod pose_blendshapes;
+pub mod pose_sampling;
 pub mod pose_training;
 pub mod preview;
 pub mod registrations;
