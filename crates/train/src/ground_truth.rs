@@ -8,9 +8,11 @@ use bodykit_smpl::{Model, Skinning};
 use rayon::prelude::*;
 
 use crate::error::{Result, TrainError};
+use crate::pose_sampling::PoseSampler;
 use crate::pose_training::mirror::mirror_map;
 use crate::registrations::Registrations;
 use crate::sampling::SplitMix64;
+use crate::skeleton::NUM_JOINTS;
 
 /// How the truth model is derived from a base model.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,10 +58,8 @@ pub struct DataSettings {
     pub subjects: usize,
     /// Registrations per subject.
     pub poses_per_subject: usize,
-    /// Scale of the body-joint angles drawn by the pose sampler (1 = its full ranges; < 1 milder).
+    /// Scale of the joint angles drawn by [`PoseSampler`] (1 = its full limits; < 1 milder).
     pub pose_scale: f64,
-    /// Largest rotation of the whole body about the vertical axis (rad); tilts are a tenth of it.
-    pub max_yaw: f64,
     /// Largest global translation along each axis (m).
     pub max_trans: f64,
     /// Standard deviation of the Gaussian noise added to each vertex coordinate (m).
@@ -77,7 +77,6 @@ impl DataSettings {
             subjects,
             poses_per_subject,
             pose_scale: 1.0,
-            max_yaw: 0.6,
             max_trans: 0.1,
             noise: 0.001,
             first_subject: 0,
@@ -90,7 +89,6 @@ impl DataSettings {
         DataSettings {
             poses_per_subject: 1,
             pose_scale: 0.25,
-            max_yaw: 0.2,
             ..DataSettings::multi_pose(subjects, 1, seed)
         }
     }
@@ -106,6 +104,7 @@ pub fn truth_model(base: &Model, settings: &TruthSettings) -> Result<Model> {
             format!("{} is not a length ≥ 0", settings.corrective_mean),
         ));
     }
+    check_joints(base)?;
     let mut model = match settings.vertices {
         Some(n) if n < base.num_vertices() => reduce(base, n)?,
         _ => base.clone(),
@@ -125,12 +124,17 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
             format!("{} is not a standard deviation ≥ 0", settings.noise),
         ));
     }
+    check_joints(truth)?;
+    let sampler = PoseSampler {
+        scale: settings.pose_scale,
+        ..PoseSampler::default()
+    };
     let mut rng = SplitMix64::new(settings.seed);
     let mut draws = Vec::new();
     for s in 0..settings.subjects {
         let betas: Vec<f64> = (0..truth.num_betas).map(|_| gaussian(&mut rng)).collect();
         for _ in 0..settings.poses_per_subject {
-            let pose = random_pose(truth, settings, &mut rng);
+            let pose = sampler.sample(&mut rng);
             let trans = [0; 3].map(|_| settings.max_trans * (2.0 * rng.uniform() - 1.0));
             let noise_seed = rng.next_u64();
             draws.push((
@@ -142,7 +146,7 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
             ));
         }
     }
-    let meshes: Vec<(Vec<[f64; 3]>, Vec<[f64; 3]>)> = draws
+    let (clean, noisy): (Vec<_>, Vec<_>) = draws
         .par_iter()
         .map(|(_, betas, pose, trans, noise_seed)| {
             let clean = truth
@@ -156,8 +160,9 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
                 .collect();
             Ok((clean, noisy))
         })
-        .collect::<Result<_>>()?;
-    let (clean, noisy): (Vec<_>, Vec<_>) = meshes.into_iter().unzip();
+        .collect::<Result<Vec<(Vec<[f64; 3]>, Vec<[f64; 3]>)>>>()?
+        .into_iter()
+        .unzip();
     let registrations = Registrations::new(
         noisy,
         draws.iter().map(|d| d.0).collect(),
@@ -173,23 +178,19 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
     })
 }
 
-/// A pose: the body joints from the pose sampler scaled by `pose_scale`, the root a yaw about the
-/// vertical axis with small tilts.
-fn random_pose(model: &Model, settings: &DataSettings, rng: &mut SplitMix64) -> Vec<f64> {
-    let mut pose = body_pose(model.num_joints(), rng);
-    pose.iter_mut().for_each(|x| *x *= settings.pose_scale);
-    let yaw = settings.max_yaw * (2.0 * rng.uniform() - 1.0);
-    let tilt = [0; 2].map(|_| 0.1 * settings.max_yaw * (2.0 * rng.uniform() - 1.0));
-    pose[..3].copy_from_slice(&[tilt[0], yaw, tilt[1]]);
-    pose
-}
-
-/// Stand-in body-joint sampler until the joint-limit table of `pose_sampling` is merged: every
-/// non-root joint an axis-angle with components uniform in ±0.5 rad.
-fn body_pose(k: usize, rng: &mut SplitMix64) -> Vec<f64> {
-    (0..3 * k)
-        .map(|_| 0.5 * (2.0 * rng.uniform() - 1.0))
-        .collect()
+/// The pose sampler draws SMPL's 24 joints.
+fn check_joints(model: &Model) -> Result<()> {
+    if model.num_joints() == NUM_JOINTS {
+        return Ok(());
+    }
+    Err(TrainError::setting(
+        "truth model",
+        format!(
+            "{} has {} joints; the pose sampler draws SMPL's {NUM_JOINTS}",
+            model.source,
+            model.num_joints()
+        ),
+    ))
 }
 
 /// A standard normal variate (Box–Muller).
@@ -212,12 +213,12 @@ fn corrective_directions(model: &Model, seed: u64) -> Vec<f64> {
     let joints = model.regress_joints(&model.v_template);
     let mut posedirs = vec![0.0; 3 * n * npf];
     for v in 0..n {
-        for j in 1..k {
+        for (j, &joint) in joints.iter().enumerate().skip(1) {
             let w = model.weights[v * k + j];
             if w == 0.0 {
                 continue;
             }
-            let d = sub(model.v_template[v], joints[j]);
+            let d = sub(model.v_template[v], joint);
             let len = d.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-6);
             let d = d.map(|x| x / len);
             for e in 0..9 {
@@ -232,7 +233,7 @@ fn corrective_directions(model: &Model, seed: u64) -> Vec<f64> {
     posedirs
 }
 
-/// Mean length of B_P(θ) over all vertices and 32 sampled poses.
+/// Mean length of B_P(θ) over all vertices and 32 poses drawn within the full joint limits.
 fn mean_corrective(model: &Model, seed: u64) -> Result<f64> {
     let mut rng = SplitMix64::new(seed ^ 0xCA11_B8A7);
     let (n, npf) = (model.num_vertices(), model.num_pose_features());
@@ -240,7 +241,7 @@ fn mean_corrective(model: &Model, seed: u64) -> Result<f64> {
     let mut total = 0.0;
     const POSES: usize = 32;
     for _ in 0..POSES {
-        let pose = body_pose(model.num_joints(), &mut rng);
+        let pose = PoseSampler::default().sample(&mut rng);
         let feats = Rig::new(model, joints.clone(), &pose).pose_feature();
         for row in model.posedirs.chunks_exact(3 * npf) {
             let len2: f64 = row
