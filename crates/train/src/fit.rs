@@ -438,15 +438,27 @@ pub fn initial_fit(
 ) -> Result<Fit> {
     let pose0 = vec![0.0; 3 * model.num_joints()];
     let pose = fit_pose_to_edges(model, edges, betas, target, &pose0, opts)?;
-    let mut fit = Fit {
-        betas: betas.to_vec(),
-        pose,
-        trans: [0.0; 3],
-    };
-    let posed = fit.vertices(model)?;
-    let (c_model, c_target) = (centroid(&posed), centroid(target));
-    fit.trans = std::array::from_fn(|c| c_target[c] - c_model[c]);
-    Ok(fit)
+    Fit::centred(model, betas.to_vec(), pose, target)
+}
+
+impl Fit {
+    /// `betas` and `pose` with the translation that puts the posed body's centroid on `target`'s.
+    pub fn centred(
+        model: &Model,
+        betas: Vec<f64>,
+        pose: Vec<f64>,
+        target: &[[f64; 3]],
+    ) -> Result<Fit> {
+        let mut fit = Fit {
+            betas,
+            pose,
+            trans: [0.0; 3],
+        };
+        let posed = fit.vertices(model)?;
+        let (c_model, c_target) = (centroid(&posed), centroid(target));
+        fit.trans = std::array::from_fn(|c| c_target[c] - c_model[c]);
+        Ok(fit)
+    }
 }
 
 /// Mean of points.

@@ -4,6 +4,7 @@
 pub mod chart;
 pub mod default_model;
 pub mod error;
+pub mod evaluation;
 pub mod fit;
 pub mod ground_truth;
 pub mod makehuman;

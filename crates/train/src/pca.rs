@@ -258,7 +258,9 @@ impl SamplePca {
             if !(norm > 0.0) {
                 return Err(TrainError::Numerical {
                     stage: "PCA",
-                    what: format!("direction {k} has no variance (the samples span fewer directions)"),
+                    what: format!(
+                        "direction {k} has no variance (the samples span fewer directions)"
+                    ),
                 });
             }
             components.col_mut(k).iter_mut().for_each(|x| *x /= norm);

@@ -31,7 +31,7 @@ pub struct ShapeOptions {
     pub components: usize,
     /// Gender label of the trained model (train one model per gender's registrations).
     pub gender: Gender,
-    /// The pose fits of Eq 5.15.
+    /// The pose fits.
     pub fit: FitOptions,
 }
 
@@ -111,7 +111,9 @@ pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Ve
         });
         let mp = mat_vec(&m, p);
         let inv = invert(&m).ok_or_else(|| {
-            singular(format!("the blended rotation of vertex {v} is singular at this pose"))
+            singular(format!(
+                "the blended rotation of vertex {v} is singular at this pose"
+            ))
         })?;
         m_inv.push(inv);
         y.push(std::array::from_fn::<f64, 3, _>(|c| target[v][c] - mp[c]));
@@ -125,7 +127,9 @@ pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Ve
                 let blk = &d[kk * k + j];
                 for r in 0..3 {
                     out[r] += wk
-                        * (blk[r][0] * z[3 * j] + blk[r][1] * z[3 * j + 1] + blk[r][2] * z[3 * j + 2]);
+                        * (blk[r][0] * z[3 * j]
+                            + blk[r][1] * z[3 * j + 1]
+                            + blk[r][2] * z[3 * j + 2]);
                 }
             }
         }
@@ -182,12 +186,13 @@ fn invert(m: &Mat3) -> Option<Mat3> {
     if !(det.abs() > 1e-9) {
         return None;
     }
-    Some(std::array::from_fn(|r| std::array::from_fn(|s| c(s, r) / det)))
+    Some(std::array::from_fn(|r| {
+        std::array::from_fn(|s| c(s, r) / det)
+    }))
 }
 
-/// Pose-normalises one registration: θ by Eq 5.15 with the model's template (β = 0), then the
-/// rest shape, moved so its centroid is the template's (the registration's global translation
-/// is not shape).
+/// Pose-normalises one registration: θ by Eq 5.15 with the model's template (β = 0), then
+/// [`centred_rest_shape`].
 pub fn pose_normalise(
     model: &Model,
     edges: &Edges,
@@ -196,51 +201,51 @@ pub fn pose_normalise(
 ) -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
     let pose0 = vec![0.0; 3 * model.num_joints()];
     let pose = fit_pose_to_edges(model, edges, &[], target, &pose0, opts)?;
-    let mut rest = rest_shape(model, &pose, target)?;
+    let rest = centred_rest_shape(model, &pose, target)?;
+    Ok((pose, rest))
+}
+
+/// [`rest_shape`] moved so its centroid is the model template's (the registration's global
+/// translation is not shape).
+pub fn centred_rest_shape(
+    model: &Model,
+    pose: &[f64],
+    target: &[[f64; 3]],
+) -> Result<Vec<[f64; 3]>> {
+    let mut rest = rest_shape(model, pose, target)?;
     let (c, c0) = (centroid(&rest), centroid(&model.v_template));
     for p in &mut rest {
         for i in 0..3 {
             p[i] += c0[i] - c[i];
         }
     }
-    Ok((pose, rest))
+    Ok(rest)
 }
 
-/// Trains T̄ and 𝒮 from the multi-shape `registrations` on top of `pose_model` (its 𝒲, 𝒫, 𝒥,
-/// and its template as T̂_μ for the pose fits). A subject with several registrations contributes
-/// the mean of their rest shapes. `progress` sees ("pose normalisation", done, R) and
-/// ("shape PCA", 0, 1); a break stops with [`TrainError::Interrupted`].
-pub fn train(
-    pose_model: &Model,
+/// (pose, rest shape) of every registration by `normalise`, in parallel, reporting `stage`.
+fn normalise_all(
     registrations: &Registrations,
-    opts: &ShapeOptions,
+    stage: &str,
     progress: Progress,
-) -> Result<ShapeTrained> {
-    registrations.require_subjects(opts.components)?;
-    let n = pose_model.num_vertices();
-    if let Some(r) = registrations.vertices.iter().position(|m| m.len() != n) {
-        return Err(TrainError::malformed(
-            &registrations.source,
-            None,
-            format!("registration {r} has {} vertices, the model has {n}", registrations.vertices[r].len()),
-        ));
-    }
-    let edges = Edges::new(&pose_model.faces, n);
+    normalise: impl Fn(usize, &[[f64; 3]]) -> Result<(Vec<f64>, Vec<[f64; 3]>)> + Sync,
+) -> Result<Vec<(Vec<f64>, Vec<[f64; 3]>)>> {
     let total = registrations.len();
     let done = AtomicUsize::new(0);
-    let stage = "pose normalisation";
     if progress(stage, 0, total).is_break() {
         return Err(TrainError::Interrupted);
     }
-    let normalised: Vec<(Vec<f64>, Vec<[f64; 3]>)> = registrations
+    registrations
         .vertices
         .par_iter()
         .enumerate()
         .map(|(r, target)| {
-            let out = pose_normalise(pose_model, &edges, target, &opts.fit).map_err(|e| match e {
+            let out = normalise(r, target).map_err(|e| match e {
                 TrainError::Numerical { stage, what } => TrainError::Numerical {
                     stage,
-                    what: format!("{} registration {r}: {what}", registrations.source.display()),
+                    what: format!(
+                        "{} registration {r}: {what}",
+                        registrations.source.display()
+                    ),
                 },
                 e => e,
             })?;
@@ -250,12 +255,19 @@ pub fn train(
                 ControlFlow::Break(()) => Err(TrainError::Interrupted),
             }
         })
-        .collect::<Result<_>>()?;
-    if progress("shape PCA", 0, 1).is_break() {
-        return Err(TrainError::Interrupted);
-    }
-    let subjects = registrations.subjects();
-    let rest_shapes: Vec<Vec<[f64; 3]>> = subjects
+        .collect()
+}
+
+/// PCA of the subjects' mean rest shapes into a model with `pose_model`'s 𝒲, 𝒫, 𝒥.
+fn pca_model(
+    pose_model: &Model,
+    registrations: &Registrations,
+    normalised: Vec<(Vec<f64>, Vec<[f64; 3]>)>,
+    opts: &ShapeOptions,
+) -> Result<ShapeTrained> {
+    let n = pose_model.num_vertices();
+    let rest_shapes: Vec<Vec<[f64; 3]>> = registrations
+        .subjects()
         .iter()
         .map(|&s| {
             let regs = registrations.of_subject(s);
@@ -270,22 +282,57 @@ pub fn train(
             mean
         })
         .collect();
-    let samples = Mat::from_fn(rest_shapes.len(), 3 * n, |s, i| rest_shapes[s][i / 3][i % 3]);
+    let samples = Mat::from_fn(rest_shapes.len(), 3 * n, |s, i| {
+        rest_shapes[s][i / 3][i % 3]
+    });
     let pca = SamplePca::fit(&samples, opts.components)?;
     let model = Model {
-        v_template: pca.mean.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
+        v_template: pca
+            .mean
+            .chunks_exact(3)
+            .map(|p| [p[0], p[1], p[2]])
+            .collect(),
         shapedirs: pca.shapedirs(),
         num_betas: opts.components,
         gender: opts.gender,
         source: format!("shape-trained from {}", registrations.source.display()),
         ..pose_model.clone()
     };
-    let model = Model::new(model).map_err(|e| TrainError::Model(e.to_string()))?;
-    let _ = progress("shape PCA", 1, 1);
     Ok(ShapeTrained {
-        model,
+        model: Model::new(model).map_err(|e| TrainError::Model(e.to_string()))?,
         poses: normalised.into_iter().map(|(p, _)| p).collect(),
         rest_shapes,
-        explained: (0..=opts.components).map(|k| pca.explained_variance(k)).collect(),
+        explained: (0..=opts.components)
+            .map(|k| pca.explained_variance(k))
+            .collect(),
     })
+}
+
+/// Trains T̄ and 𝒮 from the multi-shape `registrations` on top of `pose_model` (its 𝒲, 𝒫, 𝒥,
+/// and its template as T̂_μ for the pose fits). A subject with several registrations contributes
+/// the mean of their rest shapes. `progress` sees ("pose normalisation", done, R); a break stops
+/// with [`TrainError::Interrupted`].
+pub fn train(
+    pose_model: &Model,
+    registrations: &Registrations,
+    opts: &ShapeOptions,
+    progress: Progress,
+) -> Result<ShapeTrained> {
+    registrations.require_subjects(opts.components)?;
+    let n = pose_model.num_vertices();
+    if let Some(r) = registrations.vertices.iter().position(|m| m.len() != n) {
+        return Err(TrainError::malformed(
+            &registrations.source,
+            None,
+            format!(
+                "registration {r} has {} vertices, the model has {n}",
+                registrations.vertices[r].len()
+            ),
+        ));
+    }
+    let edges = Edges::new(&pose_model.faces, n);
+    let normalised = normalise_all(registrations, "pose normalisation", progress, |_, v| {
+        pose_normalise(pose_model, &edges, v, &opts.fit)
+    })?;
+    pca_model(pose_model, registrations, normalised, opts)
 }

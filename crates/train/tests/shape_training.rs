@@ -1,78 +1,145 @@
-//! Shape training against ground truth: the rest-shape solve inverts LBS exactly, and pose
-//! normalisation + PCA recover a known shape space.
+//! Shape training against ground truth (thesis Sec 5.4.2): the rest-shape solve inverts LBS
+//! exactly, and pose normalisation + PCA of noisy multi-shape registrations of a truth model
+//! recover its template and shape space.
 
 use bodykit_smpl::{Model, Skinning};
-use bodykit_train::fit::{mean_vertex_error, Edges, FitOptions};
-use bodykit_train::registrations::Registrations;
-use bodykit_train::sampling::SplitMix64;
+use bodykit_train::evaluation::{self, EvalOptions};
+use bodykit_train::fit::{centroid, mean_vertex_error};
+use bodykit_train::ground_truth::{self, DataSettings, TruthSettings};
 use bodykit_train::shape_training::{self, rest_shape, ShapeOptions};
+use faer::Mat;
 use std::ops::ControlFlow;
 
-fn model() -> Model {
-    bodykit_smpl::builtin::load("default").unwrap().unwrap()
+fn truth(vertices: usize) -> Model {
+    let base = bodykit_smpl::builtin::load("default").unwrap().unwrap();
+    let settings = TruthSettings {
+        vertices: Some(vertices),
+        ..TruthSettings::default()
+    };
+    ground_truth::truth_model(&base, &settings).unwrap()
 }
 
-fn random_pose(model: &Model, rng: &mut SplitMix64, scale: f64) -> Vec<f64> {
-    (0..3 * model.num_joints())
-        .map(|_| scale * (2.0 * rng.uniform() - 1.0))
+fn go(_: &str, _: usize, _: usize) -> ControlFlow<()> {
+    ControlFlow::Continue(())
+}
+
+/// `mesh` moved so its centroid is `reference`'s (shape training removes global translation).
+fn centred(mesh: &[[f64; 3]], reference: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let (c, c0) = (centroid(mesh), centroid(reference));
+    mesh.iter()
+        .map(|p| std::array::from_fn(|i| p[i] - c[i] + c0[i]))
         .collect()
 }
 
 #[test]
 fn rest_shape_inverts_lbs_exactly() {
-    let model = model();
-    let mut rng = SplitMix64::new(5);
-    let betas: Vec<f64> = (0..10).map(|_| 2.0 * rng.uniform() - 1.0).collect();
-    let pose = random_pose(&model, &mut rng, 0.5);
-    let t = [0.2, -0.1, 0.3];
-    let posed = model.forward(&betas, &pose, t, Skinning::Lbs).unwrap();
-    let rest = rest_shape(&model, &pose, &posed.vertices).unwrap();
-    // A translation of the rest shape is a translation of the posed mesh: T̂ = T̄ + Sβ + t.
-    let truth = model.forward(&betas, &vec![0.0; pose.len()], t, Skinning::Lbs).unwrap();
-    let err = mean_vertex_error(&rest, &truth.vertices);
-    assert!(err < 1e-7, "rest shape error {err} m");
+    let model = truth(2000);
+    let data = ground_truth::generate(&model, &DataSettings::multi_pose(2, 1, 3)).unwrap();
+    for r in 0..2 {
+        let rest = rest_shape(&model, &data.poses[r], &data.clean[r]).unwrap();
+        // A translation of the rest shape is a translation of the posed mesh: T̂ = T̄ + Sβ + t.
+        let zero = vec![0.0; data.poses[r].len()];
+        let truth = model
+            .forward(&data.betas[r], &zero, data.trans[r], Skinning::Lbs)
+            .unwrap();
+        let err = mean_vertex_error(&rest, &truth.vertices);
+        assert!(err < 1e-7, "rest shape error {err} m");
+    }
 }
 
 #[test]
-fn pose_normalisation_and_pca_recover_the_shape_space() {
-    let model = model();
-    let mut rng = SplitMix64::new(11);
-    let k = 6;
-    let subjects = 30;
-    let draw = |rng: &mut SplitMix64| -> Vec<f64> {
-        (0..k).map(|_| 2.0 * rng.uniform() - 1.0).collect()
-    };
-    let mut vertices = Vec::new();
-    let mut truth = Vec::new();
-    for _ in 0..subjects {
-        let betas = draw(&mut rng);
-        let pose = random_pose(&model, &mut rng, 0.3);
-        let t = [rng.uniform(), rng.uniform(), rng.uniform()];
-        vertices.push(model.forward(&betas, &pose, t, Skinning::Lbs).unwrap().vertices);
-        truth.push(betas);
-    }
-    let n = model.num_vertices();
-    let regs = Registrations::new(vertices, (0..subjects as u32).collect(), n, "test").unwrap();
+fn shape_training_recovers_the_truth_shape_space() {
+    let subjects: usize = std::env::var("BODYKIT_GT_SUBJECTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(80);
+    let model = truth(1500);
+    let k = model.num_betas;
+    let train = ground_truth::generate(&model, &DataSettings::multi_shape(subjects, 7)).unwrap();
     let start = std::time::Instant::now();
     let trained = shape_training::train(
         &model,
-        &regs,
+        &train.registrations,
         &ShapeOptions {
             components: k,
             ..ShapeOptions::default()
         },
-        &|_, _, _| ControlFlow::Continue(()),
+        &go,
     )
     .unwrap();
-    eprintln!("trained in {:.1} s", start.elapsed().as_secs_f64());
-    for (s, betas) in truth.iter().enumerate() {
-        let rest = model.forward(betas, &vec![0.0; 3 * model.num_joints()], [0.0; 3], Skinning::Lbs).unwrap().vertices;
-        let c = bodykit_train::fit::centroid(&rest);
-        let c0 = bodykit_train::fit::centroid(&model.v_template);
-        let rest: Vec<[f64; 3]> = rest.iter().map(|p| std::array::from_fn(|i| p[i] - c[i] + c0[i])).collect();
-        let err = mean_vertex_error(&rest, &trained.rest_shapes[s]);
-        eprintln!("subject {s}: pose-normalised error {:.3} mm", err * 1e3);
+    eprintln!(
+        "{subjects} subjects trained in {:.1} s",
+        start.elapsed().as_secs_f64()
+    );
+    let learned = &trained.model;
+    let n = model.num_vertices();
+    let zero = vec![0.0; 3 * model.num_joints()];
+    // Pose-normalisation error of the training subjects.
+    let pn: f64 = (0..subjects)
+        .map(|s| {
+            let rest = model
+                .forward(&train.betas[s], &zero, [0.0; 3], Skinning::Lbs)
+                .unwrap()
+                .vertices;
+            mean_vertex_error(&centred(&rest, &model.v_template), &trained.rest_shapes[s])
+        })
+        .sum::<f64>()
+        / subjects as f64;
+    let template = mean_vertex_error(
+        &learned.v_template,
+        &centred(&model.v_template, &model.v_template),
+    );
+    // Held-out truth rest shapes projected onto the learned space (least squares in β).
+    let held_out = ground_truth::generate(&model, &DataSettings::multi_shape(20, 99)).unwrap();
+    let s_mat = Mat::from_fn(3 * n, k, |i, b| learned.shapedirs[i * k + b]);
+    let mut recon = 0.0;
+    for betas in &held_out.betas {
+        let rest = model
+            .forward(betas, &zero, [0.0; 3], Skinning::Lbs)
+            .unwrap()
+            .vertices;
+        let rest = centred(&rest, &model.v_template);
+        let d = Mat::from_fn(3 * n, 1, |i, _| {
+            rest[i / 3][i % 3] - learned.v_template[i / 3][i % 3]
+        });
+        let beta = s_mat.thin_svd().unwrap().pseudoinverse() * &d;
+        let fit = &s_mat * &beta;
+        let rec: Vec<[f64; 3]> = (0..n)
+            .map(|v| std::array::from_fn(|c| learned.v_template[v][c] + fit[(3 * v + c, 0)]))
+            .collect();
+        recon += mean_vertex_error(&rec, &rest) / held_out.betas.len() as f64;
     }
-    let _ = Edges::new(&model.faces, n);
-    let _ = FitOptions::default();
+    // Model generalisation on held-out clean registrations.
+    let clean = bodykit_train::Registrations::new(
+        held_out.clean.clone(),
+        held_out.registrations.subject.clone(),
+        n,
+        "held-out clean",
+    )
+    .unwrap();
+    let eval = evaluation::evaluate(
+        learned,
+        &clean,
+        &EvalOptions {
+            components: Some(vec![0, k / 2, k]),
+            ..EvalOptions::default()
+        },
+        &go,
+    )
+    .unwrap();
+    let mg = &eval.model_generalisation_mm;
+    eprintln!(
+        "pose-normalisation {:.3} mm, template {:.3} mm, held-out reconstruction {:.3} mm, held-out v2v {mg:?} mm at k = {:?}",
+        pn * 1e3,
+        template * 1e3,
+        recon * 1e3,
+        eval.components
+    );
+    // Measured (80 subjects, 1500 vertices): 11.4 mm, 2.0 mm, 4.0 mm, v2v [19.2, 1.44, 0.96] mm.
+    // The pose-normalisation error is Eq 5.15's pose bias from fitting the mean template to other
+    // shapes; the shape space absorbs it well enough to fit held-out bodies within 1 mm.
+    assert!(template < 3e-3, "template error {template} m");
+    assert!(recon < 6e-3, "held-out reconstruction {recon} m");
+    assert!(mg[0] > mg[1] && mg[1] > mg[2], "{mg:?}");
+    assert!(mg[2] < 1.2, "held-out v2v {mg:?} mm");
 }
