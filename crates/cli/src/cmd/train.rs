@@ -1,9 +1,14 @@
-//! `bodykit train default-model`: rebuild the embedded default models from the MakeHuman assets.
-//! Ctrl-C stops the build at its next step; outputs are written only once all models are built,
-//! each atomically, so an interrupted run leaves the previous files untouched.
+//! `bodykit train`: `default-model` rebuilds the embedded default models from the MakeHuman
+//! assets, `smpl` trains a model from registrations (thesis Sec 5.4), `eval` measures model and
+//! pose generalisation (Sec 5.5.1). Ctrl-C stops at the next step; outputs are written only once
+//! everything is computed, each atomically, so an interrupted run leaves the previous files
+//! untouched.
 
 use anyhow::Context;
-use bodykit_train::{report, Settings, TrainError};
+use bodykit_smpl::{Gender, Model};
+use bodykit_train::evaluation::{self, EvalOptions};
+use bodykit_train::shape_training::{self, ShapeOptions};
+use bodykit_train::{report, Registrations, Settings, TrainError};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -14,6 +19,55 @@ use std::sync::{Arc, Mutex};
 pub enum Command {
     /// Build the default female, male and neutral models (deterministic for a given seed).
     DefaultModel(DefaultModelArgs),
+    /// Train a model from registrations: pose parameters on --multipose, then the shape space
+    /// (pose normalisation + PCA) on --multishape.
+    Smpl(SmplArgs),
+    /// Model and pose generalisation of MODEL on registrations (mean vertex error against the
+    /// number of shape coefficients).
+    Eval(EvalArgs),
+}
+
+#[derive(clap::Args)]
+pub struct SmplArgs {
+    /// Template model (path or built-in name): topology, kinematic tree and initial parameters.
+    #[arg(long)]
+    template: String,
+    /// Multi-pose registrations: a folder of OBJ/PLY files (one subfolder per subject) or an
+    /// .npz with `vertices` (R, N, 3) and `subject` (R,).
+    #[arg(long)]
+    multipose: PathBuf,
+    /// Multi-shape registrations (same formats).
+    #[arg(long)]
+    multishape: PathBuf,
+    /// Output model (.npz).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Shape components |β| of the trained model.
+    #[arg(long, default_value_t = ShapeOptions::default().components)]
+    components: usize,
+    /// Gender label of the trained model (female, male, neutral): pass one gender's
+    /// registrations per run.
+    #[arg(long, default_value = "neutral", value_parser = parse_gender)]
+    gender: Gender,
+}
+
+#[derive(clap::Args)]
+pub struct EvalArgs {
+    /// Model to evaluate (path or built-in name).
+    model: String,
+    /// Held-out registrations (folder of OBJ/PLY files or .npz, as for `train smpl`).
+    #[arg(long)]
+    registrations: PathBuf,
+    /// JSON report; `<stem>.csv` and `<stem>.png` go beside it.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Numbers of shape coefficients to evaluate, ascending (default: 0 to all of them).
+    #[arg(long, value_delimiter = ',')]
+    components: Option<Vec<usize>>,
+}
+
+fn parse_gender(s: &str) -> Result<Gender, String> {
+    Gender::parse(s).ok_or_else(|| format!("`{s}` is not female, male or neutral"))
 }
 
 #[derive(clap::Args)]
@@ -48,7 +102,154 @@ pub struct DefaultModelArgs {
 pub fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::DefaultModel(args) => default_model(args),
+        Command::Smpl(args) => smpl(args),
+        Command::Eval(args) => eval(args),
     }
+}
+
+/// Ctrl-C flag and one progress bar per stage, behind the training crate's progress callback.
+struct Bars {
+    stop: Arc<AtomicBool>,
+    bar: Mutex<Option<(String, ProgressBar)>>,
+}
+
+impl Bars {
+    /// Installs the Ctrl-C handler.
+    fn new() -> anyhow::Result<Bars> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+            .context("installing the Ctrl-C handler")?;
+        Ok(Bars {
+            stop,
+            bar: Mutex::new(None),
+        })
+    }
+
+    /// The progress callback: shows (stage, done, total), breaks once Ctrl-C was pressed.
+    fn report(&self, stage: &str, done: usize, total: usize) -> ControlFlow<()> {
+        if self.stop.load(Ordering::SeqCst) {
+            return ControlFlow::Break(());
+        }
+        let mut bar = self.bar.lock().unwrap_or_else(|e| e.into_inner());
+        if bar.as_ref().is_none_or(|(s, _)| s != stage) {
+            if let Some((_, b)) = bar.take() {
+                b.finish();
+            }
+            let b = ProgressBar::new(total as u64).with_message(stage.to_string());
+            b.set_style(
+                ProgressStyle::with_template("{msg:24} [{bar:40}] {pos}/{len} {elapsed}")
+                    .unwrap_or(ProgressStyle::default_bar()),
+            );
+            *bar = Some((stage.to_string(), b));
+        }
+        if let Some((_, b)) = bar.as_ref() {
+            b.set_position(done as u64);
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Clears the last bar and turns an interruption into a "nothing written" error.
+    fn finish<T>(&self, result: bodykit_train::Result<T>, what: &str) -> anyhow::Result<T> {
+        if let Some((_, b)) = self.bar.lock().unwrap_or_else(|e| e.into_inner()).take() {
+            b.abandon();
+        }
+        match result {
+            Err(TrainError::Interrupted) => anyhow::bail!("interrupted: nothing written"),
+            other => other.with_context(|| what.to_string()),
+        }
+    }
+}
+
+fn load_model(name: &str) -> anyhow::Result<Model> {
+    Model::load(name).with_context(|| format!("loading model {name}"))
+}
+
+fn load_registrations(path: &Path, model: &Model) -> anyhow::Result<Registrations> {
+    let regs = Registrations::load(path, model.num_vertices())?;
+    println!(
+        "{}: {} registrations of {} subjects",
+        path.display(),
+        regs.len(),
+        regs.subjects().len()
+    );
+    Ok(regs)
+}
+
+fn smpl(args: SmplArgs) -> anyhow::Result<()> {
+    let template = load_model(&args.template)?;
+    let multipose = load_registrations(&args.multipose, &template)?;
+    let multishape = load_registrations(&args.multishape, &template)?;
+    multishape.require_subjects(args.components)?;
+    if args.output.extension().is_none_or(|e| e != "npz") {
+        anyhow::bail!(
+            "{}: the output model must be an .npz",
+            args.output.display()
+        );
+    }
+    let bars = Bars::new()?;
+    let progress = |stage: &str, done: usize, total: usize| bars.report(stage, done, total);
+    // Pose training (𝒲, 𝒫, 𝒥 from the multi-pose set) is not wired in yet: the shape space is
+    // trained on the template's 𝒲, 𝒫 and 𝒥.
+    println!(
+        "note: pose training is not wired in yet; {} multi-pose registrations are checked but unused, \
+         W, P and J_regressor come from the template",
+        multipose.len()
+    );
+    let started = std::time::Instant::now();
+    let opts = ShapeOptions {
+        components: args.components,
+        gender: args.gender,
+        ..ShapeOptions::default()
+    };
+    let trained = bars.finish(
+        shape_training::train(&template, &multishape, &opts, &progress),
+        "shape training",
+    )?;
+    trained
+        .model
+        .save_npz(&args.output)
+        .with_context(|| format!("writing {}", args.output.display()))?;
+    println!(
+        "wrote {} ({} betas, {:.1} % of the shape variance; {:.1} s)",
+        args.output.display(),
+        trained.model.num_betas,
+        100.0 * trained.explained.last().copied().unwrap_or(f64::NAN),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn eval(args: EvalArgs) -> anyhow::Result<()> {
+    let model = load_model(&args.model)?;
+    let regs = load_registrations(&args.registrations, &model)?;
+    let bars = Bars::new()?;
+    let progress = |stage: &str, done: usize, total: usize| bars.report(stage, done, total);
+    let opts = EvalOptions {
+        components: args.components,
+        ..EvalOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let report = bars.finish(
+        evaluation::evaluate(&model, &regs, &opts, &progress),
+        "evaluating",
+    )?;
+    println!("evaluated in {:.1} s", started.elapsed().as_secs_f64());
+    print!("{}", report.csv());
+    if let Some(json) = &args.report {
+        let text = serde_json::to_string_pretty(&report.json())?;
+        report::save_text(json, &text)?;
+        let (csv, png) = (json.with_extension("csv"), json.with_extension("png"));
+        report::save_text(&csv, &report.csv())?;
+        report::save_png(&png, &report.chart())?;
+        println!(
+            "wrote {}, {}, {}",
+            json.display(),
+            csv.display(),
+            png.display()
+        );
+    }
+    Ok(())
 }
 
 /// `dir/<stem><suffix>` for the output file's stem.
@@ -69,48 +270,16 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
         regressor_samples: args.regressor_samples,
         ..Settings::default()
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-        .context("installing the Ctrl-C handler")?;
-    let bar: Mutex<Option<(String, ProgressBar)>> = Mutex::new(None);
-    let progress = |stage: &str, done: usize, total: usize| {
-        if stop.load(Ordering::SeqCst) {
-            return ControlFlow::Break(());
-        }
-        let mut bar = bar.lock().unwrap_or_else(|e| e.into_inner());
-        if bar.as_ref().is_none_or(|(s, _)| s != stage) {
-            if let Some((_, b)) = bar.take() {
-                b.finish();
-            }
-            let b = ProgressBar::new(total as u64).with_message(stage.to_string());
-            b.set_style(
-                ProgressStyle::with_template("{msg:24} [{bar:40}] {pos}/{len} {elapsed}")
-                    .unwrap_or(ProgressStyle::default_bar()),
-            );
-            *bar = Some((stage.to_string(), b));
-        }
-        if let Some((_, b)) = bar.as_ref() {
-            b.set_position(done as u64);
-        }
-        ControlFlow::Continue(())
-    };
+    let bars = Bars::new()?;
+    let progress = |stage: &str, done: usize, total: usize| bars.report(stage, done, total);
     let started = std::time::Instant::now();
-    let built = bodykit_train::build(&args.makehuman, &settings, &progress);
-    if let Some((_, b)) = bar.lock().unwrap_or_else(|e| e.into_inner()).take() {
-        b.abandon();
-    }
-    let built = match built {
-        Err(TrainError::Interrupted) => {
-            anyhow::bail!("interrupted: nothing written")
-        }
-        other => other.with_context(|| {
-            format!(
-                "building the default models from {}",
-                args.makehuman.display()
-            )
-        })?,
-    };
+    let built = bars.finish(
+        bodykit_train::build(&args.makehuman, &settings, &progress),
+        &format!(
+            "building the default models from {}",
+            args.makehuman.display()
+        ),
+    )?;
     println!("built 3 models in {:.1} s", started.elapsed().as_secs_f64());
     let outputs = [
         (&built.neutral, args.output.clone()),
