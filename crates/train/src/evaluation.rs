@@ -207,12 +207,19 @@ impl EvalReport {
     }
 
     /// Figs 5-12 and 5-13 in one chart: mean vertex error (mm, log scale) against k; model
-    /// generalisation red, pose generalisation blue.
+    /// generalisation red, pose generalisation blue (drawn over it), straight between the
+    /// evaluated k.
     pub fn chart(&self) -> Image {
         let width = self.components.last().map_or(1, |&k| k + 1);
         let series = |values: &[f64]| {
             let mut ys = vec![f64::NAN; width];
-            for (&k, &v) in self.components.iter().zip(values) {
+            for (w, v) in self.components.windows(2).zip(values.windows(2)) {
+                for (x, y) in ys.iter_mut().enumerate().take(w[1] + 1).skip(w[0]) {
+                    let t = (x - w[0]) as f64 / (w[1] - w[0]) as f64;
+                    *y = v[0] + t * (v[1] - v[0]);
+                }
+            }
+            if let (Some(&k), Some(&v)) = (self.components.last(), values.last()) {
                 ys[k] = v;
             }
             ys
