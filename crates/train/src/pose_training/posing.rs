@@ -193,7 +193,9 @@ mod tests {
         let pose = pose_of(m.num_joints());
         let joints = m.regress_joints(&m.v_template);
         let ours = skin.pose(&m.v_template, &joints, &pose, [0.1, 0.2, 0.3]);
-        let smpl = m.forward(&[], &pose, [0.1, 0.2, 0.3], Skinning::Lbs).unwrap();
+        let smpl = m
+            .forward(&[], &pose, [0.1, 0.2, 0.3], Skinning::Lbs)
+            .unwrap();
         for (a, b) in ours.vertices.iter().zip(&smpl.vertices) {
             (0..3).for_each(|c| assert!((a[c] - b[c]).abs() < 1e-12));
         }
