@@ -348,7 +348,7 @@ fn reduce(base: &Model, target: usize) -> Result<Model> {
 }
 
 /// Neighbours per vertex in a reduced model's triangle soup.
-const NEIGHBOURS: usize = 6;
+const NEIGHBOURS: usize = 4;
 
 #[cfg(test)]
 mod tests {

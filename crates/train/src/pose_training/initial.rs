@@ -37,7 +37,10 @@ pub fn segmentation(model: &Model) -> Vec<usize> {
 pub fn diffused_weights(parts: &[usize], k: usize, edges: &[[u32; 2]], steps: usize) -> Vec<f64> {
     let n = parts.len();
     let mut w = vec![0.0; n * k];
-    parts.iter().enumerate().for_each(|(v, &p)| w[v * k + p] = 1.0);
+    parts
+        .iter()
+        .enumerate()
+        .for_each(|(v, &p)| w[v * k + p] = 1.0);
     let mut degree = vec![1.0; n];
     for &[a, b] in edges {
         degree[a as usize] += 1.0;

@@ -1,7 +1,515 @@
-//! Pose-parameter training of SMPL (thesis Sec 5.4.1, 5.4.3, Sparse SMPL Sec 5.5.2).
+//! Pose-parameter training of SMPL (thesis Sec 5.4.1, 5.4.3; Sparse SMPL Sec 5.5.2): from multi-pose
+//! registrations, learn the blend weights 𝒲, the pose blend shapes 𝒫 and the joint regressor 𝒥.
+//!
+//! [`train`] minimises Eq 5.14, E_D + λ_Y E_Y + λ_J E_J + λ_P E_P + E_W, by alternating
+//! - poses θ_j and translations (initialised by the edge objective, Eq 5.15, on the average
+//!   template): [`pose_fit`];
+//! - per-subject rest templates T̂_i and joints Ĵ_i with symmetry E_Y and the pull E_J towards the
+//!   initial regressor 𝒥_I: [`subject`], each then rigidly aligned to the template ([`gauge`]);
+//! - the global 𝒲 (≤ 4 influences, regularised to 𝒲_I diffused from a part segmentation):
+//!   [`weights`], and 𝒫 (ridge λ_P, dense or Sparse SMPL): [`crate::pose_blendshapes`];
+//!
+//! then fits 𝒥 to {T̂_i, Ĵ_i} by NNLS ([`joint_regressor`]). Shape (T̄, 𝒮) is trained separately from
+//! multi-shape data; [`Trained::model`] combines the two.
 
+pub mod gauge;
 pub mod initial;
+pub mod joint_regressor;
 pub mod mirror;
 pub mod pose_fit;
 pub mod posing;
 pub mod subject;
+pub mod weights;
+
+use bodykit_smpl::influences::Influences;
+use bodykit_smpl::kinematics::Rig;
+use bodykit_smpl::Model;
+use rayon::prelude::*;
+
+use crate::error::{Result, TrainError};
+use crate::pose_blendshapes::{self, PoseSample, Support};
+use crate::registrations::Registrations;
+use joint_regressor::RegressorSettings;
+use pose_fit::Rest;
+use posing::Skin;
+
+/// Weights and iteration counts of the training; the defaults are the thesis' (λ_Y = λ_U = λ_J =
+/// 100, λ_P = 25, E_W with weight 1). The regularisers do not grow with the data, so small training
+/// sets are regularised relatively more strongly than the thesis' 1786 registrations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// Alternation rounds (subjects, poses, 𝒲, 𝒫).
+    pub rounds: usize,
+    /// Dogleg iterations of each pose solve.
+    pub pose_iterations: usize,
+    pub lambda_y: f64,
+    pub lambda_u: f64,
+    pub lambda_j: f64,
+    pub lambda_p: f64,
+    pub lambda_w: f64,
+    /// Sparse SMPL: a vertex's pose blend shapes driven only by the joints of its blend weights.
+    pub sparse: bool,
+    /// Most joints influencing a vertex.
+    pub max_influences: usize,
+    /// Joints a vertex may be bound to: the largest of its diffused segmentation weights.
+    pub candidate_joints: usize,
+    /// Rounds of neighbour averaging that diffuse the segmentation into 𝒲_I.
+    pub diffusion_steps: usize,
+    pub regressor: RegressorSettings,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            rounds: 4,
+            pose_iterations: 20,
+            lambda_y: 100.0,
+            lambda_u: 100.0,
+            lambda_j: 100.0,
+            lambda_p: 25.0,
+            lambda_w: 1.0,
+            sparse: false,
+            max_influences: 4,
+            candidate_joints: 8,
+            diffusion_steps: 10,
+            regressor: RegressorSettings::default(),
+        }
+    }
+}
+
+impl Options {
+    fn validate(&self) -> Result<()> {
+        let lambdas = [
+            ("lambda_y", self.lambda_y),
+            ("lambda_u", self.lambda_u),
+            ("lambda_j", self.lambda_j),
+            ("lambda_p", self.lambda_p),
+            ("lambda_w", self.lambda_w),
+        ];
+        for (name, l) in lambdas {
+            if !(l >= 0.0 && l.is_finite()) {
+                return Err(TrainError::setting(
+                    name,
+                    format!("{l} is not a weight ≥ 0"),
+                ));
+            }
+        }
+        if self.max_influences == 0 || self.candidate_joints < self.max_influences {
+            return Err(TrainError::setting(
+                "max_influences",
+                format!(
+                    "need 1 ≤ max_influences ({}) ≤ candidate_joints ({})",
+                    self.max_influences, self.candidate_joints
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The step being reported to the progress callback.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// Edge-objective pose initialisation, per registration.
+    InitialPoses,
+    /// Rest templates and joints, per subject.
+    Subjects,
+    /// Poses, per registration.
+    Poses,
+    /// Blend weights.
+    Weights,
+    /// Pose blend shapes.
+    BlendShapes,
+    /// The joint regressor.
+    JointRegressor,
+}
+
+impl Stage {
+    /// A short human-readable name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::InitialPoses => "initial poses (edge objective)",
+            Stage::Subjects => "subject templates and joints",
+            Stage::Poses => "poses",
+            Stage::Weights => "blend weights",
+            Stage::BlendShapes => "pose blend shapes",
+            Stage::JointRegressor => "joint regressor",
+        }
+    }
+}
+
+/// The terms of Eq 5.14 after a round (unweighted, except `total`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Energies {
+    /// E_D (m²).
+    pub data: f64,
+    /// E_Y.
+    pub symmetry: f64,
+    /// E_J.
+    pub joints: f64,
+    /// E_P = ‖𝒫‖²_F.
+    pub blend_shapes: f64,
+    /// E_W = ‖𝒲 − 𝒲_I‖²_F.
+    pub weights: f64,
+    /// E_D + λ_Y E_Y + λ_J E_J + λ_P E_P + λ_W E_W.
+    pub total: f64,
+}
+
+/// What pose training learns, and the per-subject and per-registration estimates behind it.
+#[derive(Debug, Clone)]
+pub struct Trained {
+    /// 𝒲, (N, K) row-major.
+    pub weights: Vec<f64>,
+    /// 𝒫, (3N, 9(K−1)) row-major.
+    pub posedirs: Vec<f64>,
+    /// 𝒥, K sparse rows.
+    pub j_regressor: Vec<Vec<(u32, f64)>>,
+    /// 𝒲_I and 𝒥_I, the starting point.
+    pub initial_weights: Vec<f64>,
+    pub initial_regressor: Vec<Vec<(u32, f64)>>,
+    /// Subject ids, ascending; `templates[i]`, `joints[i]` belong to `subjects[i]`.
+    pub subjects: Vec<u32>,
+    /// T̂_i, N vertices each.
+    pub templates: Vec<Vec<[f64; 3]>>,
+    /// Ĵ_i, K joints each.
+    pub joints: Vec<Vec<[f64; 3]>>,
+    /// θ_j (3K) and translation of each registration.
+    pub poses: Vec<Vec<f64>>,
+    pub trans: Vec<[f64; 3]>,
+    /// Eq 5.14's terms after each round.
+    pub energies: Vec<Energies>,
+}
+
+impl Trained {
+    /// A full model: T̄, 𝒮, faces and tree of `shape` with the learned 𝒲, 𝒫 and 𝒥.
+    pub fn model(&self, shape: &Model) -> Result<Model> {
+        let model = Model {
+            weights: self.weights.clone(),
+            posedirs: self.posedirs.clone(),
+            j_regressor: self.j_regressor.clone(),
+            source: format!("{} with trained pose parameters", shape.source),
+            ..shape.clone()
+        };
+        Model::new(model).map_err(|e| TrainError::Model(e.to_string()))
+    }
+}
+
+/// Progress callback: (stage, done, total); returning false stops training with
+/// [`TrainError::Interrupted`].
+pub type Progress<'a> = &'a mut dyn FnMut(Stage, usize, usize) -> bool;
+
+/// Trains 𝒲, 𝒫 and 𝒥 on multi-pose `data` (the template's topology) starting from `template`: its
+/// mesh, tree and the argmax segmentation of its weights give 𝒲_I and 𝒥_I; its own 𝒫 and 𝒥 are not used.
+pub fn train(
+    template: &Model,
+    data: &Registrations,
+    options: &Options,
+    progress: Progress,
+) -> Result<Trained> {
+    options.validate()?;
+    let (n, k) = (template.num_vertices(), template.num_joints());
+    if let Some(r) = data.vertices.iter().position(|m| m.len() != n) {
+        return Err(TrainError::malformed(
+            &data.source,
+            None,
+            format!(
+                "registration {r} has {} vertices, the template {n}",
+                data.vertices[r].len()
+            ),
+        ));
+    }
+    if data.is_empty() {
+        return Err(TrainError::malformed(
+            &data.source,
+            None,
+            "no registrations",
+        ));
+    }
+    let edges = initial::edges(template);
+    let parts = initial::segmentation(template);
+    let diffused = initial::diffused_weights(&parts, k, &edges, options.diffusion_steps);
+    let initial_weights = initial::truncate(&diffused, k, options.max_influences);
+    let candidates: Vec<Vec<usize>> = initial::truncate(&diffused, k, options.candidate_joints)
+        .chunks_exact(k)
+        .map(|row| (0..k).filter(|&j| row[j] > 0.0).collect())
+        .collect();
+    let initial_regressor = initial::ring_regressor(template, &parts, &edges);
+    let regress = |t: &[[f64; 3]]| -> Vec<[f64; 3]> {
+        Model {
+            j_regressor: initial_regressor.clone(),
+            ..template.clone()
+        }
+        .regress_joints(t)
+    };
+    let vertex_mirror = mirror::mirror_map(&template.v_template);
+    let joint_mirror = mirror::mirror_map(&regress(&template.v_template));
+
+    let subjects = data.subjects();
+    let subject_of: Vec<usize> = data
+        .subject
+        .iter()
+        .map(|s| subjects.binary_search(s).unwrap_or(0))
+        .collect();
+    let mut weights = initial_weights.clone();
+    let mut posedirs = vec![0.0; 3 * n * template.num_pose_features()];
+    let mut templates = vec![template.v_template.clone(); subjects.len()];
+    let mut joints = vec![regress(&template.v_template); subjects.len()];
+
+    let influences = Influences::from_dense(&weights, k);
+    let skin = Skin {
+        layout: template,
+        influences: &influences,
+        posedirs: &posedirs,
+    };
+    let mean = Rest {
+        template: &template.v_template,
+        joints: &joints[0],
+    };
+    let mut params = in_chunks(Stage::InitialPoses, data.len(), progress, |r| {
+        pose_fit::initialise(
+            &skin,
+            mean,
+            &data.vertices[r],
+            &edges,
+            options.pose_iterations,
+        )
+        .map_err(|e| numerical("initial poses", e))
+    })?;
+
+    let priors = subject::Priors {
+        vertex_mirror: &vertex_mirror,
+        joint_mirror: &joint_mirror,
+        initial_regressor: &initial_regressor,
+        lambda_y: options.lambda_y,
+        lambda_u: options.lambda_u,
+        lambda_j: options.lambda_j,
+    };
+    let mut energies = Vec::with_capacity(options.rounds);
+    for _ in 0..options.rounds {
+        let influences = Influences::from_dense(&weights, k);
+        let skin = Skin {
+            layout: template,
+            influences: &influences,
+            posedirs: &posedirs,
+        };
+        let solved = in_chunks(Stage::Subjects, subjects.len(), progress, |i| {
+            let obs: Vec<subject::Observation> = (0..data.len())
+                .filter(|&r| subject_of[r] == i)
+                .map(|r| subject::Observation {
+                    target: &data.vertices[r],
+                    pose: &params[r][..3 * k],
+                    trans: split_trans(&params[r]),
+                })
+                .collect();
+            subject::solve(&skin, &obs, &priors)
+        })?;
+        (templates, joints) = solved.into_iter().unzip();
+        for (i, (t, j)) in templates.iter_mut().zip(&mut joints).enumerate() {
+            let mut own: Vec<&mut Vec<f64>> = params
+                .iter_mut()
+                .zip(&subject_of)
+                .filter(|(_, &s)| s == i)
+                .map(|(x, _)| x)
+                .collect();
+            gauge::align(&template.v_template, t, j, &mut own);
+        }
+
+        params = in_chunks(Stage::Poses, data.len(), progress, |r| {
+            let s = subject_of[r];
+            let rest = Rest {
+                template: &templates[s],
+                joints: &joints[s],
+            };
+            pose_fit::fit(
+                &skin,
+                rest,
+                &data.vertices[r],
+                &params[r],
+                options.pose_iterations,
+            )
+            .map(|(x, _)| x)
+            .map_err(|e| numerical("poses", e))
+        })?;
+
+        report(progress, Stage::Weights, 0, 1)?;
+        let rigs: Vec<Rig> = (0..data.len())
+            .into_par_iter()
+            .map(|r| Rig::new(template, joints[subject_of[r]].clone(), &params[r][..3 * k]))
+            .collect();
+        let samples: Vec<weights::Sample> = (0..data.len())
+            .map(|r| weights::Sample {
+                target: &data.vertices[r],
+                template: &templates[subject_of[r]],
+                rig: &rigs[r],
+                trans: split_trans(&params[r]),
+            })
+            .collect();
+        let setup = weights::Setup {
+            initial: &initial_weights,
+            candidates: &candidates,
+            lambda_w: options.lambda_w,
+            max_influences: options.max_influences,
+        };
+        weights = weights::solve(&skin, &samples, &setup)?;
+        report(progress, Stage::Weights, 1, 1)?;
+
+        report(progress, Stage::BlendShapes, 0, 1)?;
+        let skinned = Model {
+            weights: weights.clone(),
+            ..template.clone()
+        };
+        let pose_samples: Vec<PoseSample> = (0..data.len())
+            .map(|r| PoseSample {
+                template: &templates[subject_of[r]],
+                joints: &joints[subject_of[r]],
+                pose: &params[r][..3 * k],
+                trans: split_trans(&params[r]),
+                target: &data.vertices[r],
+            })
+            .collect();
+        let settings = pose_blendshapes::Settings {
+            lambda: options.lambda_p,
+            support: if options.sparse {
+                Support::Influences
+            } else {
+                Support::Dense
+            },
+        };
+        posedirs = pose_blendshapes::solve(&skinned, &pose_samples, &settings)?;
+        report(progress, Stage::BlendShapes, 1, 1)?;
+
+        let influences = Influences::from_dense(&weights, k);
+        let skin = Skin {
+            layout: template,
+            influences: &influences,
+            posedirs: &posedirs,
+        };
+        let data_term: f64 = (0..data.len())
+            .into_par_iter()
+            .map(|r| {
+                let s = subject_of[r];
+                let y = skin
+                    .pose(
+                        &templates[s],
+                        &joints[s],
+                        &params[r][..3 * k],
+                        split_trans(&params[r]),
+                    )
+                    .vertices;
+                squared_distance(&y, &data.vertices[r])
+            })
+            .sum();
+        let symmetry: f64 = (0..subjects.len())
+            .map(|i| {
+                options.lambda_u
+                    * squared_distance(&joints[i], &mirror::mirrored(&joints[i], &joint_mirror))
+                    + squared_distance(
+                        &templates[i],
+                        &mirror::mirrored(&templates[i], &vertex_mirror),
+                    )
+            })
+            .sum();
+        let joint_term: f64 = (0..subjects.len())
+            .map(|i| squared_distance(&regress(&templates[i]), &joints[i]))
+            .sum();
+        let blend_shapes: f64 = posedirs.iter().map(|p| p * p).sum();
+        let weight_term: f64 = weights
+            .iter()
+            .zip(&initial_weights)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum();
+        energies.push(Energies {
+            data: data_term,
+            symmetry,
+            joints: joint_term,
+            blend_shapes,
+            weights: weight_term,
+            total: data_term
+                + options.lambda_y * symmetry
+                + options.lambda_j * joint_term
+                + options.lambda_p * blend_shapes
+                + options.lambda_w * weight_term,
+        });
+    }
+
+    report(progress, Stage::JointRegressor, 0, 1)?;
+    let j_regressor = joint_regressor::fit(
+        &templates,
+        &joints,
+        &weights,
+        &template.parents,
+        &options.regressor,
+    )?;
+    report(progress, Stage::JointRegressor, 1, 1)?;
+    Ok(Trained {
+        weights,
+        posedirs,
+        j_regressor,
+        initial_weights,
+        initial_regressor,
+        subjects,
+        templates,
+        joints,
+        trans: params.iter().map(|x| split_trans(x)).collect(),
+        poses: params
+            .into_iter()
+            .map(|mut x| {
+                x.truncate(3 * k);
+                x
+            })
+            .collect(),
+        energies,
+    })
+}
+
+/// Runs `f` on `0..total` in parallel, in chunks so that progress is reported (and an interruption
+/// honoured) between them.
+fn in_chunks<T: Send>(
+    stage: Stage,
+    total: usize,
+    progress: Progress,
+    f: impl Fn(usize) -> Result<T> + Sync,
+) -> Result<Vec<T>> {
+    let chunk = 4 * rayon::current_num_threads().max(1);
+    let mut out = Vec::with_capacity(total);
+    report(progress, stage, 0, total)?;
+    for start in (0..total).step_by(chunk) {
+        let end = (start + chunk).min(total);
+        out.extend(
+            (start..end)
+                .into_par_iter()
+                .map(&f)
+                .collect::<Result<Vec<T>>>()?,
+        );
+        report(progress, stage, end, total)?;
+    }
+    Ok(out)
+}
+
+fn report(progress: Progress, stage: Stage, done: usize, total: usize) -> Result<()> {
+    if progress(stage, done, total) {
+        Ok(())
+    } else {
+        Err(TrainError::Interrupted)
+    }
+}
+
+/// The translation at the end of a [θ | t] parameter vector.
+fn split_trans(x: &[f64]) -> [f64; 3] {
+    let k3 = x.len() - 3;
+    [x[k3], x[k3 + 1], x[k3 + 2]]
+}
+
+fn squared_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>())
+        .sum()
+}
+
+fn numerical(stage: &'static str, e: bodykit_autodiff::AutodiffError) -> TrainError {
+    TrainError::Numerical {
+        stage,
+        what: e.to_string(),
+    }
+}

@@ -4,9 +4,8 @@
 //! Both are dense Gauss–Newton problems (3K + 3 or 3K parameters) solved by Powell's dogleg.
 
 use bodykit_autodiff::{dogleg, AutodiffError, Csr, DenseNormal, DoglegOptions, LeastSquares};
-use bodykit_smpl::kinematics::Mat3;
-use faer::Mat;
 
+use super::gauge::{axis_angle, procrustes};
 use super::posing::Skin;
 
 /// A rest body: template (N) and rest joints (K).
@@ -58,7 +57,11 @@ impl LeastSquares for VertexObjective<'_> {
     fn num_residuals(&self) -> usize {
         3 * self.target.len()
     }
-    fn evaluate(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+    fn evaluate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
         if !jacobian {
             return Ok((self.residuals(x, None), None));
         }
@@ -115,7 +118,11 @@ impl LeastSquares for EdgeObjective<'_> {
     fn num_residuals(&self) -> usize {
         3 * self.edges.len()
     }
-    fn evaluate(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+    fn evaluate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
         if !jacobian {
             return Ok((self.residuals(x, None), None));
         }
@@ -131,11 +138,11 @@ impl LeastSquares for EdgeObjective<'_> {
     }
 }
 
-/// Dogleg with `iterations` steps at most, stopping early on a relative cost decrease below 1e-10.
+/// Dogleg with `iterations` steps at most, stopping early on a relative cost decrease below 1e-6.
 fn options(iterations: usize) -> DoglegOptions {
     DoglegOptions {
         max_iter: iterations,
-        e_3: 1e-10,
+        e_3: 1e-6,
         ..DoglegOptions::default()
     }
 }
@@ -176,105 +183,13 @@ pub fn initialise(
     let posed = skin.pose(rest.template, rest.joints, &x, [0.0; 3]).vertices;
     let n = target.len().max(1) as f64;
     let t: [f64; 3] = core::array::from_fn(|c| {
-        target.iter().zip(&posed).map(|(a, b)| a[c] - b[c]).sum::<f64>() / n
+        target
+            .iter()
+            .zip(&posed)
+            .map(|(a, b)| a[c] - b[c])
+            .sum::<f64>()
+            / n
     });
     x.extend(t);
     Ok(x)
-}
-
-/// The rotation R minimising Σ ‖R(a − ā) − (b − b̄)‖² (Kabsch).
-fn procrustes(a: &[[f64; 3]], b: &[[f64; 3]]) -> Mat3 {
-    let n = a.len().max(1) as f64;
-    let mean = |p: &[[f64; 3]]| -> [f64; 3] {
-        core::array::from_fn(|c| p.iter().map(|q| q[c]).sum::<f64>() / n)
-    };
-    let (ma, mb) = (mean(a), mean(b));
-    let h = Mat::from_fn(3, 3, |r, c| {
-        a.iter()
-            .zip(b)
-            .map(|(p, q)| (p[r] - ma[r]) * (q[c] - mb[c]))
-            .sum::<f64>()
-    });
-    let Ok(svd) = h.thin_svd() else {
-        return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    };
-    let (u, v) = (svd.U(), svd.V());
-    // R = V diag(1, 1, d) Uᵀ with d = det(V Uᵀ), so R is a proper rotation.
-    let vu = Mat::from_fn(3, 3, |r, c| (0..3).map(|i| v[(r, i)] * u[(c, i)]).sum::<f64>());
-    let det = vu[(0, 0)] * (vu[(1, 1)] * vu[(2, 2)] - vu[(1, 2)] * vu[(2, 1)])
-        - vu[(0, 1)] * (vu[(1, 0)] * vu[(2, 2)] - vu[(1, 2)] * vu[(2, 0)])
-        + vu[(0, 2)] * (vu[(1, 0)] * vu[(2, 1)] - vu[(1, 1)] * vu[(2, 0)]);
-    let d = [1.0, 1.0, det.signum()];
-    core::array::from_fn(|r| {
-        core::array::from_fn(|c| (0..3).map(|i| v[(r, i)] * d[i] * u[(c, i)]).sum::<f64>())
-    })
-}
-
-/// The axis-angle vector of a rotation matrix (log map), angle in [0, π].
-fn axis_angle(r: &Mat3) -> [f64; 3] {
-    let cos = ((r[0][0] + r[1][1] + r[2][2] - 1.0) / 2.0).clamp(-1.0, 1.0);
-    let angle = cos.acos();
-    let s = [r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]];
-    if angle < 1e-6 {
-        return s.map(|x| 0.5 * x);
-    }
-    if angle < std::f64::consts::PI - 1e-3 {
-        let f = angle / (2.0 * angle.sin());
-        return s.map(|x| f * x);
-    }
-    // Near π: the axis from the largest diagonal entry of (R + I)/2 = a aᵀ.
-    let i = (0..3)
-        .max_by(|&a, &b| r[a][a].total_cmp(&r[b][b]))
-        .unwrap_or(0);
-    let mut axis = [0.0; 3];
-    axis[i] = ((r[i][i] + 1.0) / 2.0).max(0.0).sqrt();
-    for j in (0..3).filter(|&j| j != i) {
-        axis[j] = (r[i][j] + r[j][i]) / (4.0 * axis[i]);
-    }
-    let sign = if (0..3).map(|c| axis[c] * s[c]).sum::<f64>() < 0.0 {
-        -1.0
-    } else {
-        1.0
-    };
-    axis.map(|a| sign * angle * a)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use bodykit_smpl::kinematics::rodrigues;
-
-    #[test]
-    fn log_map_inverts_rodrigues() {
-        for w in [[0.0, 0.0, 0.0], [0.3, -0.2, 0.1], [0.0, 3.1, 0.0], [1.2, 0.4, -2.0]] {
-            let back = axis_angle(&rodrigues(w));
-            for c in 0..3 {
-                assert!((back[c] - w[c]).abs() < 1e-6, "{w:?} -> {back:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn procrustes_recovers_a_rotation() {
-        let a: Vec<[f64; 3]> = (0..20)
-            .map(|i| {
-                let t = i as f64;
-                [t.sin(), (1.3 * t).cos(), 0.1 * t]
-            })
-            .collect();
-        let r = rodrigues([0.2, 0.7, -0.3]);
-        let b: Vec<[f64; 3]> = a
-            .iter()
-            .map(|&p| {
-                let q = bodykit_smpl::kinematics::mat_vec(&r, p);
-                [q[0] + 1.0, q[1], q[2] - 2.0]
-            })
-            .collect();
-        let est = procrustes(&a, &b);
-        for i in 0..3 {
-            for j in 0..3 {
-                assert!((est[i][j] - r[i][j]).abs() < 1e-9);
-            }
-        }
-    }
 }

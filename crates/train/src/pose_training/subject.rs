@@ -66,7 +66,10 @@ pub fn solve(
         }
     }
     let mut att = vec![[[0.0; 3]; 3]; n];
-    let mut atj: Vec<Vec<Mat3>> = subtree.iter().map(|s| vec![[[0.0; 3]; 3]; s.len()]).collect();
+    let mut atj: Vec<Vec<Mat3>> = subtree
+        .iter()
+        .map(|s| vec![[[0.0; 3]; 3]; s.len()])
+        .collect();
     let mut ajj = vec![0.0; 9 * k * k];
     let mut b = vec![0.0; dim];
     for obs in observations {
@@ -182,8 +185,14 @@ pub fn solve(
     }
     let a = Csr::from_triplets(dim, dim, &trip).map_err(numerical)?;
     let x = solve_spd(&a, &b).map_err(numerical)?;
-    let template = x[..3 * n].chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
-    let joints = x[3 * n..].chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+    let template = x[..3 * n]
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let joints = x[3 * n..]
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
     Ok((template, joints))
 }
 
@@ -273,6 +282,9 @@ mod tests {
             .zip(&shaped.joints)
             .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max))
             .fold(0.0, f64::max);
-        assert!(err_t < 1e-6 && err_j < 1e-5, "template {err_t}, joints {err_j}");
+        assert!(
+            err_t < 1e-6 && err_j < 1e-5,
+            "template {err_t}, joints {err_j}"
+        );
     }
 }
