@@ -1,0 +1,195 @@
+//! The per-registration step (a) of pose training: θ_j and translation t_j minimising the vertex data
+//! term with the subject's T̂, Ĵ and the global 𝒲, 𝒫 fixed, and their initialisation by the edge
+//! objective (thesis Eq 5.15, Sec 5.4.3) on an average template, which needs no subject shape.
+//! Both are dense Gauss–Newton problems (3K + 3 or 3K parameters) solved by Powell's dogleg.
+
+use bodykit_autodiff::{dogleg, AutodiffError, Csr, DenseNormal, DoglegOptions, LeastSquares};
+
+use super::gauge::{axis_angle, procrustes};
+use super::posing::Skin;
+
+/// A rest body: template (N) and rest joints (K).
+#[derive(Clone, Copy)]
+pub struct Rest<'a> {
+    pub template: &'a [[f64; 3]],
+    pub joints: &'a [[f64; 3]],
+}
+
+/// Σ_v ‖y_v(θ, t) − V_v‖² over parameters [θ | t].
+struct VertexObjective<'a> {
+    skin: &'a Skin<'a>,
+    rest: Rest<'a>,
+    target: &'a [[f64; 3]],
+}
+
+/// Σ_e ‖(y_a − y_b)(θ) − (V_a − V_b)‖² over the mesh edges e = (a, b), parameters θ (Eq 5.15).
+struct EdgeObjective<'a> {
+    skin: &'a Skin<'a>,
+    rest: Rest<'a>,
+    target: &'a [[f64; 3]],
+    edges: &'a [[u32; 2]],
+}
+
+fn split(x: &[f64]) -> (&[f64], [f64; 3]) {
+    let k3 = x.len() - 3;
+    (&x[..k3], [x[k3], x[k3 + 1], x[k3 + 2]])
+}
+
+impl VertexObjective<'_> {
+    fn residuals(&self, x: &[f64], jac: Option<&mut Vec<f64>>) -> Vec<f64> {
+        let (pose, t) = split(x);
+        let (Rest { template, joints }, skin) = (self.rest, self.skin);
+        let y = match jac {
+            Some(j) => skin.pose_jacobian(template, joints, pose, t, j),
+            None => skin.pose(template, joints, pose, t).vertices,
+        };
+        y.iter()
+            .zip(self.target)
+            .flat_map(|(a, b)| (0..3).map(move |c| a[c] - b[c]))
+            .collect()
+    }
+}
+
+impl LeastSquares for VertexObjective<'_> {
+    fn num_params(&self) -> usize {
+        3 * self.skin.layout.num_joints() + 3
+    }
+    fn num_residuals(&self) -> usize {
+        3 * self.target.len()
+    }
+    fn evaluate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+        if !jacobian {
+            return Ok((self.residuals(x, None), None));
+        }
+        let mut j = Vec::new();
+        let r = self.residuals(x, Some(&mut j));
+        let csr = Csr::from_dense(r.len(), self.num_params(), &j)?;
+        Ok((r, Some(csr)))
+    }
+    fn normal_equations(&self, x: &[f64]) -> Result<DenseNormal, AutodiffError> {
+        let mut j = Vec::new();
+        let r = self.residuals(x, Some(&mut j));
+        DenseNormal::from_dense(&r, self.num_params(), &j)
+    }
+}
+
+impl EdgeObjective<'_> {
+    fn residuals(&self, pose: &[f64], jac: Option<&mut Vec<f64>>) -> Vec<f64> {
+        let (Rest { template, joints }, skin) = (self.rest, self.skin);
+        let k3 = pose.len();
+        let mut vj = Vec::new();
+        let y = match jac {
+            Some(_) => skin.pose_jacobian(template, joints, pose, [0.0; 3], &mut vj),
+            None => skin.pose(template, joints, pose, [0.0; 3]).vertices,
+        };
+        let (v, t) = (&y, self.target);
+        let r = self
+            .edges
+            .iter()
+            .flat_map(|&[a, b]| {
+                let (a, b) = (a as usize, b as usize);
+                (0..3).map(move |c| (v[a][c] - v[b][c]) - (t[a][c] - t[b][c]))
+            })
+            .collect();
+        if let Some(j) = jac {
+            let nc = k3 + 3;
+            j.clear();
+            j.reserve(3 * self.edges.len() * k3);
+            for &[a, b] in self.edges {
+                for c in 0..3 {
+                    let ra = &vj[(3 * a as usize + c) * nc..][..k3];
+                    let rb = &vj[(3 * b as usize + c) * nc..][..k3];
+                    j.extend(ra.iter().zip(rb).map(|(p, q)| p - q));
+                }
+            }
+        }
+        r
+    }
+}
+
+impl LeastSquares for EdgeObjective<'_> {
+    fn num_params(&self) -> usize {
+        3 * self.skin.layout.num_joints()
+    }
+    fn num_residuals(&self) -> usize {
+        3 * self.edges.len()
+    }
+    fn evaluate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+        if !jacobian {
+            return Ok((self.residuals(x, None), None));
+        }
+        let mut j = Vec::new();
+        let r = self.residuals(x, Some(&mut j));
+        let csr = Csr::from_dense(r.len(), self.num_params(), &j)?;
+        Ok((r, Some(csr)))
+    }
+    fn normal_equations(&self, x: &[f64]) -> Result<DenseNormal, AutodiffError> {
+        let mut j = Vec::new();
+        let r = self.residuals(x, Some(&mut j));
+        DenseNormal::from_dense(&r, self.num_params(), &j)
+    }
+}
+
+/// Dogleg with `iterations` steps at most, stopping early on a relative cost decrease below 1e-6.
+fn options(iterations: usize) -> DoglegOptions {
+    DoglegOptions {
+        max_iter: iterations,
+        e_3: 1e-6,
+        ..DoglegOptions::default()
+    }
+}
+
+/// Refines pose `x0` = [θ | t] of `target` on the rest body; returns [θ | t] and ½‖r‖².
+pub fn fit(
+    skin: &Skin,
+    rest: Rest,
+    target: &[[f64; 3]],
+    x0: &[f64],
+    iterations: usize,
+) -> Result<(Vec<f64>, f64), AutodiffError> {
+    let problem = VertexObjective { skin, rest, target };
+    let report = dogleg(&problem, x0, &options(iterations))?;
+    Ok((report.x, report.final_cost))
+}
+
+/// Initial [θ | t] of `target` without its subject's shape (Sec 5.4.3): the root orientation from the
+/// rigid Procrustes alignment of the rest template, the pose from the edge objective (Eq 5.15) on
+/// `rest`, and the translation that matches the centroids.
+pub fn initialise(
+    skin: &Skin,
+    rest: Rest,
+    target: &[[f64; 3]],
+    edges: &[[u32; 2]],
+    iterations: usize,
+) -> Result<Vec<f64>, AutodiffError> {
+    let k3 = 3 * skin.layout.num_joints();
+    let mut pose = vec![0.0; k3];
+    pose[..3].copy_from_slice(&axis_angle(&procrustes(rest.template, target)));
+    let problem = EdgeObjective {
+        skin,
+        rest,
+        target,
+        edges,
+    };
+    let mut x = dogleg(&problem, &pose, &options(iterations))?.x;
+    let posed = skin.pose(rest.template, rest.joints, &x, [0.0; 3]).vertices;
+    let n = target.len().max(1) as f64;
+    let t: [f64; 3] = core::array::from_fn(|c| {
+        target
+            .iter()
+            .zip(&posed)
+            .map(|(a, b)| a[c] - b[c])
+            .sum::<f64>()
+            / n
+    });
+    x.extend(t);
+    Ok(x)
+}
