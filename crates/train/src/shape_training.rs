@@ -258,6 +258,22 @@ fn normalise_all(
         .collect()
 }
 
+/// Vertex-wise mean of meshes with the same vertex count (e.g. T̂_μ, the mean of pose training's
+/// subject templates); empty for no meshes.
+pub fn mean_shape<'a>(meshes: impl ExactSizeIterator<Item = &'a [[f64; 3]]>) -> Vec<[f64; 3]> {
+    let count = meshes.len() as f64;
+    let mut mean: Vec<[f64; 3]> = Vec::new();
+    for mesh in meshes {
+        mean.resize(mesh.len(), [0.0; 3]);
+        for (m, p) in mean.iter_mut().zip(mesh) {
+            for c in 0..3 {
+                m[c] += p[c] / count;
+            }
+        }
+    }
+    mean
+}
+
 /// PCA of the subjects' mean rest shapes into a model with `pose_model`'s 𝒲, 𝒫, 𝒥.
 fn pca_model(
     pose_model: &Model,
@@ -271,15 +287,7 @@ fn pca_model(
         .iter()
         .map(|&s| {
             let regs = registrations.of_subject(s);
-            let mut mean = vec![[0.0; 3]; n];
-            for &r in &regs {
-                for (m, p) in mean.iter_mut().zip(&normalised[r].1) {
-                    for c in 0..3 {
-                        m[c] += p[c] / regs.len() as f64;
-                    }
-                }
-            }
-            mean
+            mean_shape(regs.iter().map(|&r| normalised[r].1.as_slice()))
         })
         .collect();
     let samples = Mat::from_fn(rest_shapes.len(), 3 * n, |s, i| {

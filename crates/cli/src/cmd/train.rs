@@ -7,6 +7,7 @@
 use anyhow::Context;
 use bodykit_smpl::{Gender, Model};
 use bodykit_train::evaluation::{self, EvalOptions};
+use bodykit_train::pose_training;
 use bodykit_train::shape_training::{self, ShapeOptions};
 use bodykit_train::{report, Registrations, Settings, TrainError};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -189,21 +190,41 @@ fn smpl(args: SmplArgs) -> anyhow::Result<()> {
     }
     let bars = Bars::new()?;
     let progress = |stage: &str, done: usize, total: usize| bars.report(stage, done, total);
-    // Pose training (𝒲, 𝒫, 𝒥 from the multi-pose set) is not wired in yet: the shape space is
-    // trained on the template's 𝒲, 𝒫 and 𝒥.
-    println!(
-        "note: pose training is not wired in yet; {} multi-pose registrations are checked but unused, \
-         W, P and J_regressor come from the template",
-        multipose.len()
-    );
     let started = std::time::Instant::now();
+    // Pose training: 𝒲, 𝒫, 𝒥 and the subject templates T̂_i from the multi-pose set.
+    let mut pose_progress = |stage: pose_training::Stage, done: usize, total: usize| {
+        bars.report(stage.name(), done, total).is_continue()
+    };
+    let posed = bars.finish(
+        pose_training::train(
+            &template,
+            &multipose,
+            &pose_training::Options::default(),
+            &mut pose_progress,
+        ),
+        "pose training",
+    )?;
+    if let Some(e) = posed.energies.last() {
+        println!(
+            "pose training: {} subjects, E_D {:.4e} m² after {} rounds ({:.1} s)",
+            posed.subjects.len(),
+            e.data,
+            posed.energies.len(),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    // Shape training poses the mean subject template T̂_μ (Eq 5.15) with the learned 𝒲, 𝒫, 𝒥.
+    let pose_model = posed.model(&Model {
+        v_template: shape_training::mean_shape(posed.templates.iter().map(Vec::as_slice)),
+        ..template.clone()
+    })?;
     let opts = ShapeOptions {
         components: args.components,
         gender: args.gender,
         ..ShapeOptions::default()
     };
     let trained = bars.finish(
-        shape_training::train(&template, &multishape, &opts, &progress),
+        shape_training::train(&pose_model, &multishape, &opts, &progress),
         "shape training",
     )?;
     trained
