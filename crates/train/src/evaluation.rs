@@ -20,21 +20,12 @@ use crate::preview::Image;
 use crate::registrations::Registrations;
 
 /// What to evaluate.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct EvalOptions {
     /// Numbers of shape coefficients k to evaluate, ascending (each fit starts from the previous
     /// k's); `None`: 0..=|β|.
     pub components: Option<Vec<usize>>,
     pub fit: FitOptions,
-}
-
-impl Default for EvalOptions {
-    fn default() -> Self {
-        EvalOptions {
-            components: None,
-            fit: FitOptions::default(),
-        }
-    }
 }
 
 /// Errors per number of shape coefficients.

@@ -255,7 +255,7 @@ impl SamplePca {
         let mut components = xc.transpose() * &u;
         for k in 0..num_components {
             let norm = components.col(k).norm_l2();
-            if !(norm > 0.0) {
+            if norm.is_nan() || norm <= 0.0 {
                 return Err(TrainError::Numerical {
                     stage: "PCA",
                     what: format!(

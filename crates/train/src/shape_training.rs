@@ -99,9 +99,9 @@ pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Ve
     for (v, w) in model.weights.chunks_exact(k).enumerate() {
         let mut m: Mat3 = [[0.0; 3]; 3];
         for (kk, &wk) in w.iter().enumerate().filter(|(_, w)| **w != 0.0) {
-            for r in 0..3 {
-                for c in 0..3 {
-                    m[r][c] += wk * rig.world_rot[kk][r][c];
+            for (mr, rr) in m.iter_mut().zip(&rig.world_rot[kk]) {
+                for (x, &y) in mr.iter_mut().zip(rr) {
+                    *x += wk * y;
                 }
             }
         }
@@ -183,7 +183,7 @@ fn invert(m: &Mat3) -> Option<Mat3> {
         m[r1][s1] * m[r2][s2] - m[r1][s2] * m[r2][s1]
     };
     let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
-    if !(det.abs() > 1e-9) {
+    if det.is_nan() || det.abs() <= 1e-9 {
         return None;
     }
     Some(std::array::from_fn(|r| {
@@ -198,7 +198,7 @@ pub fn pose_normalise(
     edges: &Edges,
     target: &[[f64; 3]],
     opts: &FitOptions,
-) -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
+) -> Result<Normalised> {
     let pose0 = vec![0.0; 3 * model.num_joints()];
     let pose = fit_pose_to_edges(model, edges, &[], target, &pose0, opts)?;
     let rest = centred_rest_shape(model, &pose, target)?;
@@ -222,13 +222,16 @@ pub fn centred_rest_shape(
     Ok(rest)
 }
 
+/// A registration's pose θ (3K) and its pose-normalised rest shape.
+type Normalised = (Vec<f64>, Vec<[f64; 3]>);
+
 /// (pose, rest shape) of every registration by `normalise`, in parallel, reporting `stage`.
 fn normalise_all(
     registrations: &Registrations,
     stage: &str,
     progress: Progress,
-    normalise: impl Fn(usize, &[[f64; 3]]) -> Result<(Vec<f64>, Vec<[f64; 3]>)> + Sync,
-) -> Result<Vec<(Vec<f64>, Vec<[f64; 3]>)>> {
+    normalise: impl Fn(usize, &[[f64; 3]]) -> Result<Normalised> + Sync,
+) -> Result<Vec<Normalised>> {
     let total = registrations.len();
     let done = AtomicUsize::new(0);
     if progress(stage, 0, total).is_break() {
@@ -278,7 +281,7 @@ pub fn mean_shape<'a>(meshes: impl ExactSizeIterator<Item = &'a [[f64; 3]]>) -> 
 fn pca_model(
     pose_model: &Model,
     registrations: &Registrations,
-    normalised: Vec<(Vec<f64>, Vec<[f64; 3]>)>,
+    normalised: Vec<Normalised>,
     opts: &ShapeOptions,
 ) -> Result<ShapeTrained> {
     let n = pose_model.num_vertices();
