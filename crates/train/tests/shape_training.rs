@@ -45,6 +45,28 @@ fn rest_shape_inverts_lbs_exactly() {
         let err = mean_vertex_error(&rest, &truth.vertices);
         assert!(err < 1e-7, "rest shape error {err} m");
     }
+    // Two subjects cannot give 2 components; a progress break interrupts.
+    let opts = |components| ShapeOptions {
+        components,
+        ..ShapeOptions::default()
+    };
+    let regs = &data.registrations;
+    let err = shape_training::train(&model, regs, &opts(2), &go)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("ground truth (seed 3)") && err.contains("2 subjects cannot give 2"),
+        "{err}"
+    );
+    let stop = |_: &str, _: usize, _: usize| ControlFlow::Break(());
+    let err = shape_training::train(&model, regs, &opts(1), &stop)
+        .err()
+        .unwrap();
+    assert!(
+        matches!(err, bodykit_train::TrainError::Interrupted),
+        "{err}"
+    );
 }
 
 #[test]
