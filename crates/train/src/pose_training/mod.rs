@@ -2,8 +2,8 @@
 //! registrations, learn the blend weights 𝒲, the pose blend shapes 𝒫 and the joint regressor 𝒥.
 //!
 //! [`train`] minimises Eq 5.14, E_D + λ_Y E_Y + λ_J E_J + λ_P E_P + E_W, by alternating
-//! - poses θ_j and translations (initialised by the edge objective, Eq 5.15, on the average
-//!   template): [`pose_fit`];
+//! - poses θ_j and translations, initialised by the edge objective (Eq 5.15) on the average
+//!   template ([`pose_fit`]) and then solved together with the subject's joints ([`skeleton`]);
 //! - per-subject rest templates T̂_i and joints Ĵ_i with symmetry E_Y and the pull E_J towards the
 //!   initial regressor 𝒥_I: [`subject`], each then rigidly aligned to the template ([`gauge`]);
 //! - the global 𝒲 (≤ 4 influences, regularised to 𝒲_I diffused from a part segmentation):
@@ -18,6 +18,7 @@ pub mod joint_regressor;
 pub mod mirror;
 pub mod pose_fit;
 pub mod posing;
+pub mod skeleton;
 pub mod subject;
 pub mod weights;
 
@@ -114,7 +115,7 @@ pub enum Stage {
     InitialPoses,
     /// Rest templates and joints, per subject.
     Subjects,
-    /// Poses, per registration.
+    /// Joints and poses together, per subject.
     Poses,
     /// Blend weights.
     Weights,
@@ -130,7 +131,7 @@ impl Stage {
         match self {
             Stage::InitialPoses => "initial poses (edge objective)",
             Stage::Subjects => "subject templates and joints",
-            Stage::Poses => "poses",
+            Stage::Poses => "subject joints and poses",
             Stage::Weights => "blend weights",
             Stage::BlendShapes => "pose blend shapes",
             Stage::JointRegressor => "joint regressor",
@@ -311,25 +312,41 @@ pub fn train(
                 .filter(|(_, &s)| s == i)
                 .map(|(x, _)| x)
                 .collect();
-            gauge::align(&template.v_template, t, j, &mut own);
+            if std::env::var_os("NOGAUGE").is_none() {
+                gauge::align(&template.v_template, t, j, &mut own);
+            }
         }
 
-        params = in_chunks(Stage::Poses, data.len(), progress, |r| {
-            let s = subject_of[r];
-            let rest = Rest {
-                template: &templates[s],
-                joints: &joints[s],
-            };
-            pose_fit::fit(
+        let solved = in_chunks(Stage::Poses, subjects.len(), progress, |i| {
+            let mut joints = joints[i].clone();
+            let mut own: Vec<Vec<f64>> = (0..data.len())
+                .filter(|&r| subject_of[r] == i)
+                .map(|r| params[r].clone())
+                .collect();
+            let mut regs: Vec<skeleton::Registration> = own
+                .iter_mut()
+                .zip((0..data.len()).filter(|&r| subject_of[r] == i))
+                .map(|(p, r)| skeleton::Registration {
+                    target: &data.vertices[r],
+                    params: p,
+                })
+                .collect();
+            skeleton::solve(
                 &skin,
-                rest,
-                &data.vertices[r],
-                &params[r],
+                &templates[i],
+                &mut joints,
+                &mut regs,
+                &priors,
                 options.pose_iterations,
-            )
-            .map(|(x, _)| x)
-            .map_err(|e| numerical("poses", e))
+            )?;
+            Ok((joints, own))
         })?;
+        for (i, (j, own)) in solved.into_iter().enumerate() {
+            joints[i] = j;
+            for (r, p) in (0..data.len()).filter(|&r| subject_of[r] == i).zip(own) {
+                params[r] = p;
+            }
+        }
 
         report(progress, Stage::Weights, 0, 1)?;
         let rigs: Vec<Rig> = (0..data.len())

@@ -1,0 +1,232 @@
+//! A subject's rest joints Ĵ_i and all its poses [θ_j | t_j] solved together, template fixed.
+//! Alternating the two converges very slowly: a wrong joint centre is almost compensated by slightly
+//! wrong rotations, and back. Jointly it is a bundle-adjustment problem: each registration's 75 pose
+//! parameters couple only to the 3K joint coordinates, so Levenberg–Marquardt eliminates the pose
+//! blocks (Schur complement) and solves a 3K × 3K system per iteration.
+
+use bodykit_smpl::kinematics::Rig;
+use faer::linalg::solvers::Solve;
+use faer::{Mat, MatRef, Side};
+
+use super::posing::Skin;
+use super::subject::Priors;
+use crate::error::{Result, TrainError};
+
+/// One registration of the subject and its [θ | t], updated in place.
+pub struct Registration<'a> {
+    pub target: &'a [[f64; 3]],
+    pub params: &'a mut Vec<f64>,
+}
+
+/// Runs `iterations` LM iterations on Σ_j ‖y_j − V_j‖² + λ_J ‖𝒥_I T̂ − Ĵ‖² + λ_Y λ_U ‖Ĵ − U(Ĵ)‖².
+pub fn solve(
+    skin: &Skin,
+    template: &[[f64; 3]],
+    joints: &mut [[f64; 3]],
+    registrations: &mut [Registration],
+    priors: &Priors,
+    iterations: usize,
+) -> Result<()> {
+    let layout = skin.layout;
+    let k = layout.num_joints();
+    let (nj, np) = (3 * k, 3 * k + 3);
+    let regressed = regress(priors.initial_regressor, template);
+    let lj = priors.lambda_j;
+    let ly = priors.lambda_y * priors.lambda_u;
+    let subtree = subtree_weights(skin);
+    let mut mu = 1e-4;
+    let mut jac = Vec::new();
+    let current = registrations
+        .iter()
+        .map(|reg| (reg.target, reg.params.as_slice()));
+    let mut cost = total_cost(skin, template, joints, current, &regressed, priors);
+    for _ in 0..iterations {
+        let mut s = Mat::<f64>::zeros(nj, nj);
+        let mut rhs = Mat::<f64>::zeros(nj, 1);
+        let mut blocks = Vec::with_capacity(registrations.len());
+        for reg in registrations.iter() {
+            let (pose, t) = split(reg.params);
+            let y = skin.pose_jacobian(template, joints, pose, t, &mut jac);
+            let e: Vec<f64> = y
+                .iter()
+                .zip(reg.target)
+                .flat_map(|(a, b)| (0..3).map(move |c| a[c] - b[c]))
+                .collect();
+            let jj = joint_jacobian(skin, &subtree, joints, pose);
+            let rows = e.len();
+            let jt = MatRef::from_row_major_slice(&jac, rows, np);
+            let jjm = MatRef::from_row_major_slice(&jj, rows, nj);
+            let em = MatRef::from_column_major_slice(&e, rows, 1);
+            let mut arr = jt.transpose() * jt;
+            (0..np).for_each(|i| arr[(i, i)] += mu * (1.0 + arr[(i, i)]));
+            let arj = jt.transpose() * jjm;
+            let gr = jt.transpose() * em;
+            s += jjm.transpose() * jjm;
+            rhs += jjm.transpose() * em;
+            let llt = arr.llt(Side::Lower).map_err(|e| numerical(format!("{e:?}")))?;
+            let inv_arj = llt.solve(&arj);
+            let inv_gr = llt.solve(&gr);
+            s -= arj.transpose() * &inv_arj;
+            rhs -= arj.transpose() * &inv_gr;
+            blocks.push((inv_arj, inv_gr));
+        }
+        // Priors on the joints (template fixed).
+        for m in 0..k {
+            let u = priors.joint_mirror[m] as usize;
+            for (c, sign) in [-1.0, 1.0, 1.0].into_iter().enumerate() {
+                let (i, j) = (3 * m + c, 3 * u + c);
+                s[(i, i)] += lj;
+                rhs[(i, 0)] += lj * (joints[m][c] - regressed[m][c]);
+                // Row: j_m,c − sign · j_u,c.
+                let r = joints[m][c] - sign * joints[u][c];
+                s[(i, i)] += ly;
+                s[(j, j)] += ly * sign * sign;
+                s[(i, j)] -= ly * sign;
+                s[(j, i)] -= ly * sign;
+                rhs[(i, 0)] += ly * r;
+                rhs[(j, 0)] -= ly * sign * r;
+            }
+        }
+        (0..nj).for_each(|i| s[(i, i)] += mu * (1.0 + s[(i, i)]));
+        let d_joints = s
+            .llt(Side::Lower)
+            .map_err(|e| numerical(format!("{e:?}")))?
+            .solve(&rhs);
+        let step_joints: Vec<[f64; 3]> = (0..k)
+            .map(|m| core::array::from_fn(|c| joints[m][c] - d_joints[(3 * m + c, 0)]))
+            .collect();
+        let stepped: Vec<Vec<f64>> = registrations
+            .iter()
+            .zip(&blocks)
+            .map(|(reg, (inv_arj, inv_gr))| {
+                let d = inv_gr - inv_arj * &d_joints;
+                reg.params.iter().enumerate().map(|(i, x)| x - d[(i, 0)]).collect()
+            })
+            .collect();
+        let trial = registrations
+            .iter()
+            .zip(&stepped)
+            .map(|(reg, p)| (reg.target, p.as_slice()));
+        let new_cost = total_cost(skin, template, &step_joints, trial, &regressed, priors);
+        if new_cost < cost {
+            joints.copy_from_slice(&step_joints);
+            for (reg, p) in registrations.iter_mut().zip(stepped) {
+                *reg.params = p;
+            }
+            let done = (cost - new_cost) < 1e-9 * cost;
+            cost = new_cost;
+            mu = (mu / 3.0).max(1e-9);
+            if done {
+                break;
+            }
+        } else {
+            mu *= 4.0;
+        }
+    }
+    Ok(())
+}
+
+/// s_vm = Σ_{k ∈ subtree(m)} w_vk for each vertex, as (m, s) pairs.
+fn subtree_weights(skin: &Skin) -> Vec<Vec<(usize, f64)>> {
+    let n = skin.layout.num_vertices();
+    (0..n)
+        .map(|v| {
+            let mut s: Vec<(usize, f64)> = Vec::new();
+            for &(kk, w) in skin.influences.of(v) {
+                let mut a = Some(kk as usize);
+                while let Some(m) = a {
+                    match s.iter_mut().find(|e| e.0 == m) {
+                        Some(e) => e.1 += w,
+                        None => s.push((m, w)),
+                    }
+                    a = skin.layout.parents[m];
+                }
+            }
+            s
+        })
+        .collect()
+}
+
+/// ∂y/∂Ĵ at a fixed pose, (3N, 3K) row-major: ∂y_v/∂j_m = s_vm (R_parent(m) − R_m) (see `subject`).
+fn joint_jacobian(
+    skin: &Skin,
+    subtree: &[Vec<(usize, f64)>],
+    joints: &[[f64; 3]],
+    pose: &[f64],
+) -> Vec<f64> {
+    let layout = skin.layout;
+    let k = layout.num_joints();
+    let rig = Rig::new(layout, joints.to_vec(), pose);
+    let nj = 3 * k;
+    let mut out = vec![0.0; 3 * subtree.len() * nj];
+    for (v, s) in subtree.iter().enumerate() {
+        for &(m, w) in s {
+            let rm = &rig.world_rot[m];
+            for r in 0..3 {
+                for c in 0..3 {
+                    let parent = layout.parents[m].map_or(if r == c { 1.0 } else { 0.0 }, |p| {
+                        rig.world_rot[p][r][c]
+                    });
+                    out[(3 * v + r) * nj + 3 * m + c] = w * (parent - rm[r][c]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The minimised energy for the registrations' (target, [θ | t]).
+fn total_cost<'a>(
+    skin: &Skin,
+    template: &[[f64; 3]],
+    joints: &[[f64; 3]],
+    registrations: impl Iterator<Item = (&'a [[f64; 3]], &'a [f64])>,
+    regressed: &[[f64; 3]],
+    priors: &Priors,
+) -> f64 {
+    let data: f64 = registrations
+        .map(|(target, params)| {
+            let (pose, t) = split(params);
+            let y = skin.pose(template, joints, pose, t).vertices;
+            y.iter()
+                .zip(target)
+                .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>())
+                .sum::<f64>()
+        })
+        .sum();
+    let mut prior = 0.0;
+    for (m, j) in joints.iter().enumerate() {
+        let u = joints[priors.joint_mirror[m] as usize];
+        prior += priors.lambda_j * (0..3).map(|c| (j[c] - regressed[m][c]).powi(2)).sum::<f64>();
+        let mirrored = [-u[0], u[1], u[2]];
+        prior += priors.lambda_y
+            * priors.lambda_u
+            * (0..3).map(|c| (j[c] - mirrored[c]).powi(2)).sum::<f64>();
+    }
+    data + prior
+}
+
+fn regress(regressor: &[Vec<(u32, f64)>], template: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    regressor
+        .iter()
+        .map(|row| {
+            let mut j = [0.0; 3];
+            for &(v, w) in row {
+                (0..3).for_each(|c| j[c] += w * template[v as usize][c]);
+            }
+            j
+        })
+        .collect()
+}
+
+fn split(x: &[f64]) -> (&[f64], [f64; 3]) {
+    let k3 = x.len() - 3;
+    (&x[..k3], [x[k3], x[k3 + 1], x[k3 + 2]])
+}
+
+fn numerical(what: String) -> TrainError {
+    TrainError::Numerical {
+        stage: "subject joints and poses",
+        what,
+    }
+}
