@@ -41,7 +41,8 @@ use posing::Skin;
 pub struct Options {
     /// Alternation rounds (subjects, poses, 𝒲, 𝒫).
     pub rounds: usize,
-    /// Dogleg iterations of each pose solve.
+    /// Dogleg iterations of each initial pose solve and Levenberg–Marquardt iterations of each
+    /// subject's joints-and-poses solve.
     pub pose_iterations: usize,
     pub lambda_y: f64,
     pub lambda_u: f64,
@@ -312,9 +313,7 @@ pub fn train(
                 .filter(|(_, &s)| s == i)
                 .map(|(x, _)| x)
                 .collect();
-            if std::env::var_os("NOGAUGE").is_none() {
-                gauge::align(&template.v_template, t, j, &mut own);
-            }
+            gauge::align(&template.v_template, t, j, &mut own);
         }
 
         let solved = in_chunks(Stage::Poses, subjects.len(), progress, |i| {

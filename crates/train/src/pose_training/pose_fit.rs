@@ -1,7 +1,6 @@
-//! The per-registration step (a) of pose training: θ_j and translation t_j minimising the vertex data
-//! term with the subject's T̂, Ĵ and the global 𝒲, 𝒫 fixed, and their initialisation by the edge
-//! objective (thesis Eq 5.15, Sec 5.4.3) on an average template, which needs no subject shape.
-//! Both are dense Gauss–Newton problems (3K + 3 or 3K parameters) solved by Powell's dogleg.
+//! The initial poses of pose training (thesis Sec 5.4.3): θ_j from the edge objective (Eq 5.15) on an
+//! average template, which needs no subject shape, as a dense Gauss–Newton problem in 3K parameters
+//! solved by Powell's dogleg; then the translation that matches the centroids.
 
 use bodykit_autodiff::{dogleg, AutodiffError, Csr, DenseNormal, DoglegOptions, LeastSquares};
 
@@ -15,66 +14,12 @@ pub struct Rest<'a> {
     pub joints: &'a [[f64; 3]],
 }
 
-/// Σ_v ‖y_v(θ, t) − V_v‖² over parameters [θ | t].
-struct VertexObjective<'a> {
-    skin: &'a Skin<'a>,
-    rest: Rest<'a>,
-    target: &'a [[f64; 3]],
-}
-
 /// Σ_e ‖(y_a − y_b)(θ) − (V_a − V_b)‖² over the mesh edges e = (a, b), parameters θ (Eq 5.15).
 struct EdgeObjective<'a> {
     skin: &'a Skin<'a>,
     rest: Rest<'a>,
     target: &'a [[f64; 3]],
     edges: &'a [[u32; 2]],
-}
-
-fn split(x: &[f64]) -> (&[f64], [f64; 3]) {
-    let k3 = x.len() - 3;
-    (&x[..k3], [x[k3], x[k3 + 1], x[k3 + 2]])
-}
-
-impl VertexObjective<'_> {
-    fn residuals(&self, x: &[f64], jac: Option<&mut Vec<f64>>) -> Vec<f64> {
-        let (pose, t) = split(x);
-        let (Rest { template, joints }, skin) = (self.rest, self.skin);
-        let y = match jac {
-            Some(j) => skin.pose_jacobian(template, joints, pose, t, j),
-            None => skin.pose(template, joints, pose, t).vertices,
-        };
-        y.iter()
-            .zip(self.target)
-            .flat_map(|(a, b)| (0..3).map(move |c| a[c] - b[c]))
-            .collect()
-    }
-}
-
-impl LeastSquares for VertexObjective<'_> {
-    fn num_params(&self) -> usize {
-        3 * self.skin.layout.num_joints() + 3
-    }
-    fn num_residuals(&self) -> usize {
-        3 * self.target.len()
-    }
-    fn evaluate(
-        &self,
-        x: &[f64],
-        jacobian: bool,
-    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
-        if !jacobian {
-            return Ok((self.residuals(x, None), None));
-        }
-        let mut j = Vec::new();
-        let r = self.residuals(x, Some(&mut j));
-        let csr = Csr::from_dense(r.len(), self.num_params(), &j)?;
-        Ok((r, Some(csr)))
-    }
-    fn normal_equations(&self, x: &[f64]) -> Result<DenseNormal, AutodiffError> {
-        let mut j = Vec::new();
-        let r = self.residuals(x, Some(&mut j));
-        DenseNormal::from_dense(&r, self.num_params(), &j)
-    }
 }
 
 impl EdgeObjective<'_> {
@@ -145,19 +90,6 @@ fn options(iterations: usize) -> DoglegOptions {
         e_3: 1e-6,
         ..DoglegOptions::default()
     }
-}
-
-/// Refines pose `x0` = [θ | t] of `target` on the rest body; returns [θ | t] and ½‖r‖².
-pub fn fit(
-    skin: &Skin,
-    rest: Rest,
-    target: &[[f64; 3]],
-    x0: &[f64],
-    iterations: usize,
-) -> Result<(Vec<f64>, f64), AutodiffError> {
-    let problem = VertexObjective { skin, rest, target };
-    let report = dogleg(&problem, x0, &options(iterations))?;
-    Ok((report.x, report.final_cost))
 }
 
 /// Initial [θ | t] of `target` without its subject's shape (Sec 5.4.3): the root orientation from the

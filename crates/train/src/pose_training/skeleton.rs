@@ -63,7 +63,9 @@ pub fn solve(
             let gr = jt.transpose() * em;
             s += jjm.transpose() * jjm;
             rhs += jjm.transpose() * em;
-            let llt = arr.llt(Side::Lower).map_err(|e| numerical(format!("{e:?}")))?;
+            let llt = arr
+                .llt(Side::Lower)
+                .map_err(|e| numerical(format!("{e:?}")))?;
             let inv_arj = llt.solve(&arj);
             let inv_gr = llt.solve(&gr);
             s -= arj.transpose() * &inv_arj;
@@ -100,7 +102,11 @@ pub fn solve(
             .zip(&blocks)
             .map(|(reg, (inv_arj, inv_gr))| {
                 let d = inv_gr - inv_arj * &d_joints;
-                reg.params.iter().enumerate().map(|(i, x)| x - d[(i, 0)]).collect()
+                reg.params
+                    .iter()
+                    .enumerate()
+                    .map(|(i, x)| x - d[(i, 0)])
+                    .collect()
             })
             .collect();
         let trial = registrations
@@ -164,9 +170,8 @@ fn joint_jacobian(
             let rm = &rig.world_rot[m];
             for r in 0..3 {
                 for c in 0..3 {
-                    let parent = layout.parents[m].map_or(if r == c { 1.0 } else { 0.0 }, |p| {
-                        rig.world_rot[p][r][c]
-                    });
+                    let parent = layout.parents[m]
+                        .map_or(if r == c { 1.0 } else { 0.0 }, |p| rig.world_rot[p][r][c]);
                     out[(3 * v + r) * nj + 3 * m + c] = w * (parent - rm[r][c]);
                 }
             }
@@ -197,7 +202,10 @@ fn total_cost<'a>(
     let mut prior = 0.0;
     for (m, j) in joints.iter().enumerate() {
         let u = joints[priors.joint_mirror[m] as usize];
-        prior += priors.lambda_j * (0..3).map(|c| (j[c] - regressed[m][c]).powi(2)).sum::<f64>();
+        prior += priors.lambda_j
+            * (0..3)
+                .map(|c| (j[c] - regressed[m][c]).powi(2))
+                .sum::<f64>();
         let mirrored = [-u[0], u[1], u[2]];
         prior += priors.lambda_y
             * priors.lambda_u

@@ -31,12 +31,11 @@ pub struct Priors<'a> {
     pub lambda_j: f64,
 }
 
+/// A rest body: template T̂ (N) and joints Ĵ (K).
+pub type RestBody = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+
 /// Solves for (T̂, Ĵ) of one subject.
-pub fn solve(
-    skin: &Skin,
-    observations: &[Observation],
-    priors: &Priors,
-) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>)> {
+pub fn solve(skin: &Skin, observations: &[Observation], priors: &Priors) -> Result<RestBody> {
     let layout = skin.layout;
     let (n, k) = (layout.num_vertices(), layout.num_joints());
     let dim = 3 * n + 3 * k;
@@ -119,10 +118,10 @@ pub fn solve(
     }
     let mut trip: Vec<(usize, usize, f64)> = Vec::with_capacity(9 * n * 8 + 9 * k * k);
     let block = |trip: &mut Vec<(usize, usize, f64)>, r0: usize, c0: usize, m: &Mat3, s: f64| {
-        for r in 0..3 {
-            for c in 0..3 {
-                if m[r][c] != 0.0 {
-                    trip.push((r0 + r, c0 + c, s * m[r][c]));
+        for (r, row) in m.iter().enumerate() {
+            for (c, &x) in row.iter().enumerate() {
+                if x != 0.0 {
+                    trip.push((r0 + r, c0 + c, s * x));
                 }
             }
         }

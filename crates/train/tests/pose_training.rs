@@ -1,0 +1,363 @@
+//! Ground-truth test of pose training (thesis Sec 5.4.1): registrations generated from a known model
+//! with sparse pose blend shapes and 1 mm noise; training starts from the diffused-segmentation weights
+//! 𝒲_I, zero 𝒫 and the ring regressor 𝒥_I. The learned model is fitted (β, θ, t) to new poses of new
+//! subjects and compared with the noise-free truth; weights, pose blend shapes and the joint regressor
+//! are compared with the truth model's. The thesis' target is ~1 mm; see the asserts for what is met.
+//!
+//! `POSE_TRAINING_FULL=2000,20,30 cargo test -p bodykit-train --test pose_training -- --nocapture
+//! --ignored` runs the issue's full-size set (vertices, subjects, poses per subject) and prints it.
+
+use bodykit_autodiff::{dogleg, AutodiffError, Csr, DenseNormal, DoglegOptions, LeastSquares};
+use bodykit_smpl::influences::Influences;
+use bodykit_smpl::kinematics::{mat_mul, rodrigues, transpose};
+use bodykit_smpl::{JacobianModel, Model};
+use bodykit_train::ground_truth::{generate, truth_model, DataSettings, TruthData, TruthSettings};
+use bodykit_train::pose_training::pose_fit::{initialise, Rest};
+use bodykit_train::pose_training::posing::Skin;
+use bodykit_train::pose_training::{initial, train, Options, Stage, Trained};
+use std::time::Instant;
+
+fn truth(vertices: usize) -> Model {
+    let base = bodykit_smpl::builtin::load("default").unwrap().unwrap();
+    let settings = TruthSettings {
+        vertices: Some(vertices),
+        ..TruthSettings::default()
+    };
+    truth_model(&base, &settings).unwrap()
+}
+
+/// Vertex fit of β, θ, t to one registration (the model-generalisation fit of Sec 5.5.1).
+struct Fit<'a> {
+    model: JacobianModel<'a>,
+    target: &'a [[f64; 3]],
+}
+
+impl Fit<'_> {
+    fn split(&self, x: &[f64]) -> (usize, [f64; 3]) {
+        let nb = self.model.model().num_betas;
+        let t = x.len() - 3;
+        (nb, [x[t], x[t + 1], x[t + 2]])
+    }
+    fn residuals(&self, x: &[f64], jac: Option<&mut Vec<f64>>) -> Vec<f64> {
+        let (nb, t) = self.split(x);
+        let pose = &x[nb..x.len() - 3];
+        let y = match jac {
+            Some(j) => {
+                self.model
+                    .forward_jacobian_into(&x[..nb], pose, t, None, j)
+                    .unwrap()
+                    .vertices
+            }
+            None => {
+                let all: Vec<u32> = (0..self.target.len() as u32).collect();
+                self.model.posed_vertices(&x[..nb], pose, t, &all).unwrap()
+            }
+        };
+        y.iter()
+            .zip(self.target)
+            .flat_map(|(a, b)| (0..3).map(move |c| a[c] - b[c]))
+            .collect()
+    }
+}
+
+impl LeastSquares for Fit<'_> {
+    fn num_params(&self) -> usize {
+        self.model.model().num_betas + 3 * self.model.model().num_joints() + 3
+    }
+    fn num_residuals(&self) -> usize {
+        3 * self.target.len()
+    }
+    fn evaluate(
+        &self,
+        x: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
+        if !jacobian {
+            return Ok((self.residuals(x, None), None));
+        }
+        let mut j = Vec::new();
+        let r = self.residuals(x, Some(&mut j));
+        let csr = Csr::from_dense(r.len(), self.num_params(), &j)?;
+        Ok((r, Some(csr)))
+    }
+    fn normal_equations(&self, x: &[f64]) -> Result<DenseNormal, AutodiffError> {
+        let mut j = Vec::new();
+        let r = self.residuals(x, Some(&mut j));
+        DenseNormal::from_dense(&r, self.num_params(), &j)
+    }
+}
+
+/// Mean vertex distance (m) between `model` fitted to each noisy held-out registration and the clean
+/// mesh; poses start from the edge objective on the model's mean shape.
+fn held_out_error(model: &Model, held: &TruthData) -> f64 {
+    let k = model.num_joints();
+    let influences = Influences::from_dense(&model.weights, k);
+    let skin = Skin {
+        layout: model,
+        influences: &influences,
+        posedirs: &model.posedirs,
+    };
+    let joints = model.regress_joints(&model.v_template);
+    let edges = initial::edges(model);
+    let mut total = 0.0;
+    for (target, clean) in held.registrations.vertices.iter().zip(&held.clean) {
+        let rest = Rest {
+            template: &model.v_template,
+            joints: &joints,
+        };
+        let init = initialise(&skin, rest, target, &edges, 20).unwrap();
+        let mut x0 = vec![0.0; model.num_betas];
+        x0.extend(init);
+        let fit = Fit {
+            model: JacobianModel::new(model),
+            target,
+        };
+        let opts = DoglegOptions {
+            max_iter: 30,
+            e_3: 1e-12,
+            ..DoglegOptions::default()
+        };
+        let x = dogleg(&fit, &x0, &opts).unwrap().x;
+        let (nb, t) = fit.split(&x);
+        let y = model
+            .forward(&x[..nb], &x[nb..x.len() - 3], t, Default::default())
+            .unwrap()
+            .vertices;
+        total += mean_distance(&y, clean);
+    }
+    total / held.clean.len() as f64
+}
+
+fn mean_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>().sqrt())
+        .sum::<f64>()
+        / a.len() as f64
+}
+
+/// Mean over vertices of Σ_k |W_vk − W*_vk|.
+fn weight_error(w: &[f64], truth: &[f64], k: usize) -> f64 {
+    w.chunks_exact(k)
+        .zip(truth.chunks_exact(k))
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f64>())
+        .sum::<f64>()
+        / (w.len() / k) as f64
+}
+
+/// Mean distance (m) of `regressor` applied to the held-out subjects' true rest meshes from their true joints.
+fn regressor_error(truth: &Model, regressor: &[Vec<(u32, f64)>], held: &TruthData) -> f64 {
+    let learned = Model {
+        j_regressor: regressor.to_vec(),
+        ..truth.clone()
+    };
+    let zero = vec![0.0; 3 * truth.num_joints()];
+    let mut total = 0.0;
+    for betas in &held.betas {
+        let rest = truth
+            .forward(betas, &zero, [0.0; 3], Default::default())
+            .unwrap();
+        total += mean_distance(&learned.regress_joints(&rest.rest_vertices), &rest.joints);
+    }
+    total / held.betas.len() as f64
+}
+
+struct Report {
+    held_out_mm: [f64; 3],
+    weights: [f64; 2],
+    posedirs_rel: f64,
+    regressor_mm: [f64; 2],
+    seconds: f64,
+}
+
+/// Trains on `subjects` × `poses` registrations of a `vertices`-vertex truth model and measures the result
+/// against the truth on 6 new subjects × 2 new poses.
+fn run(vertices: usize, subjects: usize, poses: usize, options: &Options) -> (Report, Trained) {
+    let truth = truth(vertices);
+    let k = truth.num_joints();
+    let data = generate(&truth, &DataSettings::multi_pose(subjects, poses, 11)).unwrap();
+    let held = generate(
+        &truth,
+        &DataSettings {
+            first_subject: 1000,
+            ..DataSettings::multi_pose(6, 2, 99)
+        },
+    )
+    .unwrap();
+    let start = Instant::now();
+    let mut last = None;
+    let mut progress = |stage: Stage, done: usize, total: usize| {
+        if last != Some(stage) && done == 0 {
+            eprintln!(
+                "  {:6.1} s {} ({total})",
+                start.elapsed().as_secs_f64(),
+                stage.name()
+            );
+            last = Some(stage);
+        }
+        true
+    };
+    let trained = train(&truth, &data.registrations, options, &mut progress).unwrap();
+    let seconds = start.elapsed().as_secs_f64();
+    for (i, e) in trained.energies.iter().enumerate() {
+        eprintln!("  round {i}: {e:?}");
+    }
+    let learned = trained.model(&truth).unwrap();
+    let initial = Model {
+        weights: trained.initial_weights.clone(),
+        posedirs: vec![0.0; truth.posedirs.len()],
+        j_regressor: trained.initial_regressor.clone(),
+        ..truth.clone()
+    };
+    let p_err: f64 = learned
+        .posedirs
+        .iter()
+        .zip(&truth.posedirs)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt()
+        / truth.posedirs.iter().map(|b| b * b).sum::<f64>().sqrt();
+    let report = Report {
+        held_out_mm: [
+            1e3 * held_out_error(&learned, &held),
+            1e3 * held_out_error(&initial, &held),
+            1e3 * held_out_error(&truth, &held),
+        ],
+        weights: [
+            weight_error(&learned.weights, &truth.weights, k),
+            weight_error(&initial.weights, &truth.weights, k),
+        ],
+        posedirs_rel: p_err,
+        regressor_mm: [
+            1e3 * regressor_error(&truth, &learned.j_regressor, &held),
+            1e3 * regressor_error(&truth, &initial.j_regressor, &held),
+        ],
+        seconds,
+    };
+    eprintln!(
+        "{vertices} vertices, {subjects} subjects x {poses} poses, sparse {}: trained in {:.1} s\n  \
+         held-out mean vertex error: learned {:.3} mm, initial (W_I, P = 0, J_I) {:.3} mm, truth model {:.3} mm\n  \
+         blend weights mean Σ_k|ΔW|: learned {:.4}, initial {:.4}\n  \
+         pose blend shapes ‖P − P*‖/‖P*‖: {:.3}\n  \
+         joint regressor on held-out subjects: learned {:.2} mm, initial {:.2} mm",
+        options.sparse,
+        report.seconds,
+        report.held_out_mm[0],
+        report.held_out_mm[1],
+        report.held_out_mm[2],
+        report.weights[0],
+        report.weights[1],
+        report.posedirs_rel,
+        report.regressor_mm[0],
+        report.regressor_mm[1],
+    );
+    (report, trained)
+}
+
+/// The regularisation used on the test sets: Eq 5.14's weights are the thesis' for its 1786
+/// registrations of 6890 vertices; with ~100× less data they would dominate (they do not grow with the
+/// data term), so λ_Y, λ_J, λ_P and λ_W are scaled down here.
+fn test_options() -> Options {
+    Options {
+        sparse: true,
+        rounds: 6,
+        pose_iterations: 5,
+        lambda_y: 0.1,
+        lambda_j: 0.1,
+        lambda_p: 1.0,
+        lambda_w: 1e-5,
+        ..Options::default()
+    }
+}
+
+#[test]
+fn pose_training_recovers_the_ground_truth() {
+    let (r, trained) = run(600, 6, 10, &test_options());
+    for pair in trained.energies.windows(2) {
+        assert!(pair[1].total < pair[0].total, "energy rose: {pair:?}");
+    }
+    // Measured (2026-12-13): learned 5.7 mm vs initial 24.9 mm (truth model 0.34 mm); weights 0.37 vs
+    // 0.41. The regressor (49 vs 37 mm) and 𝒫 are not recovered from 60 registrations.
+    assert!(
+        r.held_out_mm[0] < 0.4 * r.held_out_mm[1],
+        "learned model fits new bodies better"
+    );
+    assert!(
+        r.weights[0] < r.weights[1],
+        "weights move towards the truth"
+    );
+}
+
+#[test]
+#[ignore = "full-size run (minutes): POSE_TRAINING_FULL=vertices,subjects,poses ... --ignored"]
+fn full_size_ground_truth() {
+    let dims: Vec<usize> = std::env::var("POSE_TRAINING_FULL")
+        .unwrap_or_else(|_| "2000,20,30".into())
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    run(dims[0], dims[1], dims[2], &test_options());
+}
+
+/// Geodesic angle (rad) between the rotations of two axis-angle vectors.
+fn angle_between(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let r = mat_mul(&transpose(&rodrigues(a)), &rodrigues(b));
+    ((r[0][0] + r[1][1] + r[2][2] - 1.0) / 2.0)
+        .clamp(-1.0, 1.0)
+        .acos()
+}
+
+/// Mean joint-rotation error and worst root error (degrees) of the edge-objective initialisation on
+/// `data`, posing either the model's mean template or each registration's true rest shape.
+fn edge_init_errors(truth: &Model, data: &TruthData, own_shape: bool) -> (f64, f64) {
+    let k = truth.num_joints();
+    let influences = Influences::from_dense(&truth.weights, k);
+    let skin = Skin {
+        layout: truth,
+        influences: &influences,
+        posedirs: &truth.posedirs,
+    };
+    let edges = initial::edges(truth);
+    let zero = vec![0.0; 3 * k];
+    let (mut sum, mut worst_root, mut count) = (0.0, 0.0f64, 0.0);
+    for ((target, pose), betas) in data
+        .registrations
+        .vertices
+        .iter()
+        .zip(&data.poses)
+        .zip(&data.betas)
+    {
+        let betas: &[f64] = if own_shape { betas } else { &[] };
+        let shaped = truth
+            .forward(betas, &zero, [0.0; 3], Default::default())
+            .unwrap();
+        let rest = Rest {
+            template: &shaped.rest_vertices,
+            joints: &shaped.joints,
+        };
+        let x = initialise(&skin, rest, target, &edges, 30).unwrap();
+        worst_root = worst_root.max(angle_between(
+            [x[0], x[1], x[2]],
+            [pose[0], pose[1], pose[2]],
+        ));
+        for j in 0..k {
+            let a = [x[3 * j], x[3 * j + 1], x[3 * j + 2]];
+            sum += angle_between(a, [pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]]);
+            count += 1.0;
+        }
+    }
+    ((sum / count).to_degrees(), worst_root.to_degrees())
+}
+
+#[test]
+fn edge_objective_recovers_known_poses() {
+    let truth = truth(800);
+    let data = generate(&truth, &DataSettings::multi_pose(4, 3, 5)).unwrap();
+    let own = edge_init_errors(&truth, &data, true);
+    let mean = edge_init_errors(&truth, &data, false);
+    eprintln!("edge objective, mean joint / worst root angle error: own shape {own:.2?}°, mean template {mean:.2?}°");
+    // With the subject's own rest shape only the 1 mm noise and weakly observed joints (hands, feet on
+    // 800 vertices) remain; the average template adds the shape mismatch of Eq 5.15.
+    assert!(own.0 < 1.5 && own.1 < 1.0, "own shape: {own:?}°");
+    assert!(mean.0 < 7.0 && mean.1 < 12.0, "mean template: {mean:?}°");
+}
