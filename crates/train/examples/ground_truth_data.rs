@@ -1,8 +1,9 @@
 //! Writes a ground-truth model and registrations for trying `bodykit train smpl` / `train eval`:
-//! `truth.npz` (the truth model), `multipose.npz` (S_p subjects × P poses), `multishape.npz`
-//! (S subjects, mild poses) and `heldout.npz` (6 new subjects × 4 poses), all with 1 mm noise.
+//! `truth.npz` (the truth model), `multipose.npz` (S_p subjects × P poses, default 20 × 30),
+//! `multishape.npz` (S subjects, default 500, mild poses) and `heldout.npz` (6 new subjects × 4
+//! poses), all with 1 mm noise; VERTICES reduces the mesh (default: all).
 //!
-//!     cargo run --release -p bodykit-train --example ground_truth_data -- OUT_DIR [S] [VERTICES]
+//!     cargo run --release -p bodykit-train --example ground_truth_data -- OUT_DIR [S] [VERTICES] [S_p] [P]
 
 use bodykit_train::ground_truth::{self, DataSettings, TruthSettings};
 use std::path::PathBuf;
@@ -11,10 +12,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let out = PathBuf::from(
         args.next()
-            .ok_or("usage: ground_truth_data OUT_DIR [S] [VERTICES]")?,
+            .ok_or("usage: ground_truth_data OUT_DIR [S] [VERTICES] [S_p] [P]")?,
     );
-    let subjects: usize = args.next().map_or(Ok(500), |s| s.parse())?;
-    let vertices: Option<usize> = args.next().map(|s| s.parse()).transpose()?;
+    let mut number = |default: usize| args.next().map_or(Ok(default), |s| s.parse::<usize>());
+    let subjects = number(500)?;
+    let vertices = Some(number(usize::MAX)?).filter(|&v| v != usize::MAX);
+    let (pose_subjects, poses) = (number(20)?, number(30)?);
     std::fs::create_dir_all(&out)?;
     let base = bodykit_smpl::Model::load("default")?;
     let truth = ground_truth::truth_model(
@@ -26,7 +29,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     truth.save_npz(&out.join("truth.npz"))?;
     let sets = [
-        ("multipose.npz", DataSettings::multi_pose(20, 30, 1)),
+        (
+            "multipose.npz",
+            DataSettings::multi_pose(pose_subjects, poses, 1),
+        ),
         ("multishape.npz", DataSettings::multi_shape(subjects, 2)),
         (
             "heldout.npz",
