@@ -49,6 +49,8 @@ pub struct Options {
     pub lambda_j: f64,
     pub lambda_p: f64,
     pub lambda_w: f64,
+    /// Alternations of the 𝒲- and 𝒫-steps per round.
+    pub weight_iterations: usize,
     /// Sparse SMPL: a vertex's pose blend shapes driven only by the joints of its blend weights.
     pub sparse: bool,
     /// Most joints influencing a vertex.
@@ -70,6 +72,7 @@ impl Default for Options {
             lambda_j: 100.0,
             lambda_p: 25.0,
             lambda_w: 1.0,
+            weight_iterations: 1,
             sparse: false,
             max_influences: 4,
             candidate_joints: 8,
@@ -347,7 +350,6 @@ pub fn train(
             }
         }
 
-        report(progress, Stage::Weights, 0, 1)?;
         let rigs: Vec<Rig> = (0..data.len())
             .into_par_iter()
             .map(|r| Rig::new(template, joints[subject_of[r]].clone(), &params[r][..3 * k]))
@@ -366,14 +368,6 @@ pub fn train(
             lambda_w: options.lambda_w,
             max_influences: options.max_influences,
         };
-        weights = weights::solve(&skin, &samples, &setup)?;
-        report(progress, Stage::Weights, 1, 1)?;
-
-        report(progress, Stage::BlendShapes, 0, 1)?;
-        let skinned = Model {
-            weights: weights.clone(),
-            ..template.clone()
-        };
         let pose_samples: Vec<PoseSample> = (0..data.len())
             .map(|r| PoseSample {
                 template: &templates[subject_of[r]],
@@ -391,8 +385,28 @@ pub fn train(
                 Support::Dense
             },
         };
-        posedirs = pose_blendshapes::solve(&skinned, &pose_samples, &settings)?;
-        report(progress, Stage::BlendShapes, 1, 1)?;
+        // LBS weight errors are, to first order, pose correctives, so 𝒲 and 𝒫 are alternated several
+        // times against the same poses and templates.
+        for step in 0..options.weight_iterations {
+            report(progress, Stage::Weights, step, options.weight_iterations)?;
+            let with_p = Skin {
+                layout: template,
+                influences: &influences,
+                posedirs: &posedirs,
+            };
+            weights = weights::solve(&with_p, &samples, &setup)?;
+            let skinned = Model {
+                weights: weights.clone(),
+                ..template.clone()
+            };
+            report(
+                progress,
+                Stage::BlendShapes,
+                step,
+                options.weight_iterations,
+            )?;
+            posedirs = pose_blendshapes::solve(&skinned, &pose_samples, &settings)?;
+        }
 
         let influences = Influences::from_dense(&weights, k);
         let skin = Skin {

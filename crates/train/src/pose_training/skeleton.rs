@@ -238,3 +238,82 @@ fn numerical(what: String) -> TrainError {
         what,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ground_truth::{generate, truth_model, DataSettings, TruthSettings};
+    use crate::pose_training::mirror::mirror_map;
+    use bodykit_smpl::influences::Influences;
+
+    #[test]
+    fn recovers_perturbed_joints_and_poses_from_noise_free_data() {
+        let base = bodykit_smpl::builtin::load("default").unwrap().unwrap();
+        let settings = TruthSettings {
+            vertices: Some(300),
+            ..TruthSettings::default()
+        };
+        let truth = truth_model(&base, &settings).unwrap();
+        let data_settings = DataSettings {
+            noise: 0.0,
+            ..DataSettings::multi_pose(1, 6, 4)
+        };
+        let data = generate(&truth, &data_settings).unwrap();
+        let k = truth.num_joints();
+        let inf = Influences::from_dense(&truth.weights, k);
+        let skin = Skin {
+            layout: &truth,
+            influences: &inf,
+            posedirs: &truth.posedirs,
+        };
+        let zero = vec![0.0; 3 * k];
+        let shaped = truth
+            .forward(&data.betas[0], &zero, [0.0; 3], Default::default())
+            .unwrap();
+        let mut joints: Vec<[f64; 3]> = shaped
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(m, j)| [j[0] + 0.01 * (m as f64).sin(), j[1] + 0.01, j[2] - 0.01])
+            .collect();
+        let mut params: Vec<Vec<f64>> = (0..6)
+            .map(|r| {
+                let mut x: Vec<f64> = data.poses[r].iter().map(|a| a + 0.02).collect();
+                x.extend(data.trans[r]);
+                x
+            })
+            .collect();
+        let mut regs: Vec<Registration> = params
+            .iter_mut()
+            .zip(&data.clean)
+            .map(|(p, t)| Registration {
+                target: t,
+                params: p,
+            })
+            .collect();
+        let priors = Priors {
+            vertex_mirror: &mirror_map(&truth.v_template),
+            joint_mirror: &mirror_map(&shaped.joints),
+            initial_regressor: &truth.j_regressor,
+            lambda_y: 0.0,
+            lambda_u: 0.0,
+            lambda_j: 1e-9,
+        };
+        solve(
+            &skin,
+            &shaped.rest_vertices,
+            &mut joints,
+            &mut regs,
+            &priors,
+            30,
+        )
+        .unwrap();
+        let worst = joints
+            .iter()
+            .zip(&shaped.joints)
+            .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+            .fold(0.0, f64::max);
+        // From 1–1.4 cm off to well under a millimetre (weakly observed leaf joints converge last).
+        assert!(worst < 1e-3, "joint error {worst} m");
+    }
+}
