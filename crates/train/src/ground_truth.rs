@@ -415,8 +415,15 @@ mod tests {
         assert_eq!(clean, a.clean[5]);
         let shapes = generate(&truth, &DataSettings::multi_shape(5, 3)).unwrap();
         assert_eq!(shapes.registrations.subjects(), vec![0, 1, 2, 3, 4]);
-        let mild = shapes.poses.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        let mild = shapes
+            .poses
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, x| m.max(x.abs()));
         let full = a.poses.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-        assert!(mild < 0.5 * full, "multi-shape poses are mild: {mild} vs {full}");
+        assert!(
+            mild < 0.5 * full,
+            "multi-shape poses are mild: {mild} vs {full}"
+        );
     }
 }

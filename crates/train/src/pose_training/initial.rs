@@ -118,6 +118,20 @@ pub fn ring_regressor(model: &Model, parts: &[usize], edges: &[[u32; 2]]) -> Vec
         .collect()
 }
 
+/// Joints J = 𝒥 V of the vertices `template` under a sparse regressor.
+pub fn regress(regressor: &[Vec<(u32, f64)>], template: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    regressor
+        .iter()
+        .map(|row| {
+            let mut j = [0.0; 3];
+            for &(v, w) in row {
+                (0..3).for_each(|c| j[c] += w * template[v as usize][c]);
+            }
+            j
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -239,13 +239,7 @@ pub fn train(
         .map(|row| (0..k).filter(|&j| row[j] > 0.0).collect())
         .collect();
     let initial_regressor = initial::ring_regressor(template, &parts, &edges);
-    let regress = |t: &[[f64; 3]]| -> Vec<[f64; 3]> {
-        Model {
-            j_regressor: initial_regressor.clone(),
-            ..template.clone()
-        }
-        .regress_joints(t)
-    };
+    let regress = |t: &[[f64; 3]]| initial::regress(&initial_regressor, t);
     let vertex_mirror = mirror::mirror_map(&template.v_template);
     let joint_mirror = mirror::mirror_map(&regress(&template.v_template));
 

@@ -8,6 +8,7 @@ use bodykit_smpl::kinematics::Rig;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef, Side};
 
+use super::initial::regress;
 use super::posing::Skin;
 use super::subject::Priors;
 use crate::error::{Result, TrainError};
@@ -212,19 +213,6 @@ fn total_cost<'a>(
             * (0..3).map(|c| (j[c] - mirrored[c]).powi(2)).sum::<f64>();
     }
     data + prior
-}
-
-fn regress(regressor: &[Vec<(u32, f64)>], template: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    regressor
-        .iter()
-        .map(|row| {
-            let mut j = [0.0; 3];
-            for &(v, w) in row {
-                (0..3).for_each(|c| j[c] += w * template[v as usize][c]);
-            }
-            j
-        })
-        .collect()
 }
 
 fn split(x: &[f64]) -> (&[f64], [f64; 3]) {
