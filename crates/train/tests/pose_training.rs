@@ -277,7 +277,9 @@ fn pose_training_recovers_the_ground_truth() {
         assert!(pair[1].total < pair[0].total, "energy rose: {pair:?}");
     }
     // Measured (2026-12-13): learned 5.7 mm vs initial 24.9 mm (truth model 0.34 mm); weights 0.37 vs
-    // 0.41. The regressor (49 vs 37 mm) and 𝒫 are not recovered from 60 registrations.
+    // 0.41. The regressor (49 vs 37 mm) and 𝒫 are not recovered from 60 registrations. The full-size
+    // set (2000 vertices, 20 × 30) gives 3.1 mm vs 8.8 mm (truth 0.18), weights 0.21 vs 0.29,
+    // regressor 24 vs 39 mm, ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.3: still short of the thesis' ~1 mm.
     assert!(
         r.held_out_mm[0] < 0.4 * r.held_out_mm[1],
         "learned model fits new bodies better"
