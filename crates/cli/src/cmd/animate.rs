@@ -21,7 +21,7 @@ pub struct Args {
     /// Multiply the soft-tissue deviations β_t by this factor (1 = as captured).
     #[arg(long, default_value_t = 1.0)]
     pub exaggerate: f64,
-    /// Character mesh (OBJ, same vertex count and order as the model) to retarget onto: it
+    /// Character mesh (OBJ or PLY, same vertex count and order as the model) to retarget onto: it
     /// replaces the mean shape, and only the motion's poses, translations and β_t are applied.
     #[arg(long)]
     pub character: Option<PathBuf>,
@@ -59,7 +59,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let model = match &args.character {
         Some(path) => {
-            let character = read_obj_vertices(path)?;
+            // In file order: tobj would renumber the vertices by first use in the faces.
+            let character = bodykit_train::mesh_file::read_vertices(path)?;
             retarget::recentred(&model, &character, &path.display().to_string())?
         }
         None => model,
@@ -78,28 +79,3 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     super::forward::write_posed(&model, &params, Skinning::Lbs, &args.output)
 }
 
-/// Vertex positions of a single-object OBJ file, in file order.
-fn read_obj_vertices(path: &std::path::Path) -> anyhow::Result<Vec<[f64; 3]>> {
-    let (models, _) = tobj::load_obj(
-        path,
-        &tobj::LoadOptions {
-            single_index: false,
-            triangulate: false,
-            ..Default::default()
-        },
-    )
-    .with_context(|| format!("{}: cannot read the OBJ", path.display()))?;
-    let [mesh] = &models[..] else {
-        bail!(
-            "{}: expected one object, found {}",
-            path.display(),
-            models.len()
-        );
-    };
-    Ok(mesh
-        .mesh
-        .positions
-        .chunks_exact(3)
-        .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
-        .collect())
-}
