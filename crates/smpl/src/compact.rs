@@ -5,9 +5,15 @@
 //! and weights are stored sparse when that is smaller. Layout, in order:
 //! `b"BKMODEL\0"`, u32 version, u8 gender, u32 N, F, K, |β|; K × (u16 len, UTF-8 joint name);
 //! K × i32 parent (−1 = root); 3N × f32 template; u8 index width (2|4), 3F face indices;
-//! 3N·|β| × f16 shapedirs; u8 posedirs kind (0 = sparse: u32 nnz, nnz × (u32 flat index, f16);
-//! 1 = dense f16); N × (u8 count, count × (u8 joint, f16 weight)); K × (u32 count, count × (u32 vertex, f32)).
+//! 3N·|β| × f16 shapedirs; u8 posedirs kind, then the pose blend shapes 𝒫 (see below);
+//! N × (u8 count, count × (u8 joint, f16 weight)); K × (u32 count, count × (u32 vertex, f32)).
 //! Weights are renormalised to sum to one on reading.
+//!
+//! Posedirs kinds: 1 = dense, 3N·9(K−1) × f16; 2 (version ≥ 2) = joint blocks, as Sparse SMPL
+//! (thesis Sec 5.5.2) stores them: N × u8 block count, then each vertex's blocks' u8 joints
+//! (1..K, increasing), then per block its 27 f16 values (x, y, z rows × the joint's 9 pose
+//! features); every other entry is zero. 0 (version 1 only, read but no longer written) = u32 nnz,
+//! nnz × (u32 flat index, f16). Version 1 files (kinds 0, 1) still load.
 
 use crate::error::SmplError;
 use crate::model::{Gender, Model};
@@ -16,7 +22,9 @@ use std::io::Write;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"BKMODEL\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
+/// Values in one joint block of a vertex's pose blend shapes: 3 coordinates × 9 features.
+const BLOCK: usize = 27;
 
 /// Encodes `model` (which must be valid) into the compact format.
 pub fn encode(model: &Model) -> Result<Vec<u8>, SmplError> {
@@ -70,27 +78,7 @@ pub fn encode(model: &Model) -> Result<Vec<u8>, SmplError> {
     for &x in &model.shapedirs {
         put_f16(&mut out, src, "shapedirs", x)?;
     }
-    let nnz = model.posedirs.iter().filter(|&&x| x != 0.0).count();
-    if nnz * 6 + 4 < model.posedirs.len() * 2 {
-        if model.posedirs.len() > u32::MAX as usize {
-            return Err(SmplError::value(
-                src,
-                "posedirs",
-                "too large for sparse u32 indices",
-            ));
-        }
-        out.push(0);
-        put_u32(&mut out, nnz as u32);
-        for (i, &x) in model.posedirs.iter().enumerate().filter(|(_, &x)| x != 0.0) {
-            put_u32(&mut out, i as u32);
-            put_f16(&mut out, src, "posedirs", x)?;
-        }
-    } else {
-        out.push(1);
-        for &x in &model.posedirs {
-            put_f16(&mut out, src, "posedirs", x)?;
-        }
-    }
+    encode_posedirs(&mut out, model)?;
     for row in model.weights.chunks_exact(k) {
         let nz: Vec<(usize, f64)> = row
             .iter()
@@ -128,10 +116,10 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
         ));
     }
     let version = r.u32("version")?;
-    if version != VERSION {
+    if !(1..=VERSION).contains(&version) {
         return Err(SmplError::format(
             source,
-            format!("compact format version {version}, expected {VERSION}"),
+            format!("compact format version {version}, expected 1 to {VERSION}"),
         ));
     }
     let gender = match r.u8("gender")? {
@@ -190,30 +178,7 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
     let shapedirs = (0..3 * n * nb)
         .map(|_| r.f16("shapedirs"))
         .collect::<Result<Vec<_>, _>>()?;
-    let pose_len = 3 * n * 9 * k.saturating_sub(1);
-    let posedirs = match r.u8("posedirs")? {
-        0 => {
-            let mut p = vec![0.0; pose_len];
-            for _ in 0..r.u32("posedirs")? {
-                let i = r.u32("posedirs")? as usize;
-                let x = r.f16("posedirs")?;
-                *p.get_mut(i).ok_or_else(|| {
-                    SmplError::value(source, "posedirs", format!("index {i} ≥ {pose_len}"))
-                })? = x;
-            }
-            p
-        }
-        1 => (0..pose_len)
-            .map(|_| r.f16("posedirs"))
-            .collect::<Result<Vec<_>, _>>()?,
-        c => {
-            return Err(SmplError::value(
-                source,
-                "posedirs",
-                format!("storage code {c}, expected 0 or 1"),
-            ))
-        }
-    };
+    let posedirs = decode_posedirs(&mut r, version, n, k)?;
     let mut weights = vec![0.0; n * k];
     for row in weights.chunks_exact_mut(k.max(1)).take(n) {
         for _ in 0..r.u8("weights")? {
@@ -260,6 +225,141 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
         gender,
         source: source.to_string(),
     })
+}
+
+/// Writes 𝒫 as joint blocks (kind 2) or dense (kind 1), whichever is smaller.
+fn encode_posedirs(out: &mut Vec<u8>, model: &Model) -> Result<(), SmplError> {
+    let src = model.source.as_str();
+    let npf = model.num_pose_features();
+    // Per vertex, the joints (1..K) whose 27 values are not all zero.
+    let blocks: Vec<Vec<usize>> = (0..model.num_vertices())
+        .map(|v| {
+            let rows = &model.posedirs[3 * npf * v..3 * npf * (v + 1)];
+            (1..model.num_joints())
+                .filter(|&j| {
+                    rows.chunks_exact(npf)
+                        .any(|row| row[9 * (j - 1)..9 * j].iter().any(|&x| x != 0.0))
+                })
+                .collect()
+        })
+        .collect();
+    let count: usize = blocks.iter().map(Vec::len).sum();
+    if npf == 0 || model.num_vertices() + count * (1 + 2 * BLOCK) < 2 * model.posedirs.len() {
+        out.push(2);
+        for b in &blocks {
+            out.push(b.len() as u8);
+        }
+        for &j in blocks.iter().flatten() {
+            out.push(j as u8);
+        }
+        for (v, b) in blocks.iter().enumerate() {
+            let rows = &model.posedirs[3 * npf * v..3 * npf * (v + 1)];
+            for &j in b {
+                for row in rows.chunks_exact(npf) {
+                    for &x in &row[9 * (j - 1)..9 * j] {
+                        put_f16(out, src, "posedirs", x)?;
+                    }
+                }
+            }
+        }
+    } else {
+        out.push(1);
+        for &x in &model.posedirs {
+            put_f16(out, src, "posedirs", x)?;
+        }
+    }
+    Ok(())
+}
+
+/// Reads 𝒫 in any storage kind `version` allows and expands it to the dense (3N, 9(K−1)) layout.
+fn decode_posedirs(
+    r: &mut Reader,
+    version: u32,
+    n: usize,
+    k: usize,
+) -> Result<Vec<f64>, SmplError> {
+    let src = r.src;
+    let npf = 9 * k.saturating_sub(1);
+    let pose_len = 3 * n * npf;
+    match r.u8("posedirs")? {
+        0 if version == 1 => {
+            let mut p = vec![0.0; pose_len];
+            for _ in 0..r.u32("posedirs")? {
+                let i = r.u32("posedirs")? as usize;
+                let x = r.f16("posedirs")?;
+                *p.get_mut(i).ok_or_else(|| {
+                    SmplError::value(src, "posedirs", format!("index {i} ≥ {pose_len}"))
+                })? = x;
+            }
+            Ok(p)
+        }
+        1 => {
+            if 2 * pose_len > r.bytes.len() - r.pos {
+                return Err(SmplError::format(
+                    src,
+                    format!(
+                        "dense posedirs need {} bytes, {} left",
+                        2 * pose_len,
+                        r.bytes.len() - r.pos
+                    ),
+                ));
+            }
+            (0..pose_len).map(|_| r.f16("posedirs")).collect()
+        }
+        2 if version >= 2 => {
+            let counts = r.take(n, "posedirs block counts")?;
+            let total: usize = counts.iter().map(|&c| c as usize).sum();
+            if let Some(v) = counts.iter().position(|&c| c as usize > npf / 9) {
+                return Err(SmplError::value(
+                    src,
+                    "posedirs",
+                    format!(
+                        "vertex {v} has {} joint blocks, at most {} joints have pose features",
+                        counts[v],
+                        npf / 9
+                    ),
+                ));
+            }
+            let joints = r.take(total, "posedirs block joints")?;
+            if 2 * BLOCK * total > r.bytes.len() - r.pos {
+                return Err(SmplError::format(
+                    src,
+                    format!(
+                        "{total} posedirs blocks need {} bytes, {} left",
+                        2 * BLOCK * total,
+                        r.bytes.len() - r.pos
+                    ),
+                ));
+            }
+            let mut p = vec![0.0; pose_len];
+            let mut joint = joints.iter();
+            for (v, &c) in counts.iter().enumerate() {
+                let rows = &mut p[3 * npf * v..3 * npf * (v + 1)];
+                let mut last = 0;
+                for j in joint.by_ref().take(c as usize).map(|&j| j as usize) {
+                    if j <= last || j >= k {
+                        return Err(SmplError::value(
+                            src,
+                            "posedirs",
+                            format!("vertex {v} has a block for joint {j}; need increasing joints within 1..{k}"),
+                        ));
+                    }
+                    last = j;
+                    for row in rows.chunks_exact_mut(npf) {
+                        for x in &mut row[9 * (j - 1)..9 * j] {
+                            *x = r.f16("posedirs")?;
+                        }
+                    }
+                }
+            }
+            Ok(p)
+        }
+        c => Err(SmplError::value(
+            src,
+            "posedirs",
+            format!("storage code {c}, not one of version {version}'s"),
+        )),
+    }
 }
 
 /// Writes `model` to `path` atomically (temporary file in the same folder, then rename).
@@ -340,5 +440,142 @@ impl<'a> Reader<'a> {
 
     fn f16(&mut self, key: &str) -> Result<f64, SmplError> {
         Ok(f16::from_le_bytes(self.array(key)?).to_f64())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 5 vertices, 3 joints (chain), 2 betas; pose blend shapes on the joints each vertex is
+    /// weighted to, values exactly representable in f16.
+    fn model(with_posedirs: bool) -> Model {
+        let (n, k) = (5, 3);
+        let npf = 9 * (k - 1);
+        let weights: Vec<f64> = (0..n)
+            .flat_map(|v| match v % 3 {
+                0 => [1.0, 0.0, 0.0],
+                1 => [0.5, 0.5, 0.0],
+                _ => [0.0, 0.25, 0.75],
+            })
+            .collect();
+        let mut posedirs = vec![0.0; 3 * n * npf];
+        if with_posedirs {
+            for v in 0..n {
+                for j in (1..k).filter(|&j| weights[v * k + j] != 0.0) {
+                    for c in 0..3 {
+                        for e in 0..9 {
+                            posedirs[(3 * v + c) * npf + 9 * (j - 1) + e] =
+                                (v + c + e + j) as f64 / 64.0 - 0.25;
+                        }
+                    }
+                }
+            }
+        }
+        Model::new(Model {
+            v_template: (0..n).map(|v| [v as f64 * 0.5, 1.0, -0.25]).collect(),
+            faces: vec![[0, 1, 2], [2, 3, 4]],
+            shapedirs: (0..3 * n * 2).map(|i| i as f64 / 128.0).collect(),
+            num_betas: 2,
+            posedirs,
+            j_regressor: vec![vec![(0, 0.5), (1, 0.5)], vec![(2, 1.0)], vec![(4, 1.0)]],
+            weights,
+            parents: vec![None, Some(0), Some(1)],
+            joint_names: vec!["root".into(), "a".into(), "b".into()],
+            gender: Gender::Female,
+            source: "test".into(),
+        })
+        .unwrap()
+    }
+
+    /// Byte offset of the posedirs kind in `encode(m)`'s output.
+    fn posedirs_offset(m: &Model) -> usize {
+        let names: usize = m.joint_names.iter().map(|s| 2 + s.len()).sum();
+        29 + names
+            + 4 * m.num_joints()
+            + 12 * m.num_vertices()
+            + 1
+            + 6 * m.faces.len()
+            + 6 * m.num_vertices() * m.num_betas
+    }
+
+    #[test]
+    fn round_trip_keeps_block_sparse_posedirs() {
+        for with in [false, true] {
+            let m = model(with);
+            let bytes = encode(&m).unwrap();
+            assert_eq!(bytes[posedirs_offset(&m)], 2, "joint-block storage");
+            let back = decode(&bytes, "test").unwrap();
+            assert_eq!(back, m);
+        }
+    }
+
+    #[test]
+    fn dense_posedirs_are_stored_dense_and_round_trip() {
+        let mut m = model(false);
+        for (i, x) in m.posedirs.iter_mut().enumerate() {
+            *x = (i % 17) as f64 / 32.0 + 0.125;
+        }
+        let bytes = encode(&m).unwrap();
+        assert_eq!(bytes[posedirs_offset(&m)], 1);
+        assert_eq!(decode(&bytes, "test").unwrap(), m);
+    }
+
+    #[test]
+    fn version_1_files_still_load() {
+        let m = model(true);
+        let v2 = encode(&m).unwrap();
+        // Version 1 stored 𝒫 element-sparse (kind 0): u32 nnz, (u32 index, f16) pairs.
+        let at = posedirs_offset(&m);
+        let blocks_len = m.num_vertices()
+            + 55 * m
+                .posedirs
+                .chunks_exact(9)
+                .filter(|b| b.iter().any(|&x| x != 0.0))
+                .count()
+                / 3;
+        let mut v1 = v2[..at].to_vec();
+        v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+        v1.push(0);
+        let nz: Vec<(usize, f64)> = m
+            .posedirs
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|e| e.1 != 0.0)
+            .collect();
+        put_u32(&mut v1, nz.len() as u32);
+        for (i, x) in nz {
+            put_u32(&mut v1, i as u32);
+            put_f16(&mut v1, "test", "posedirs", x).unwrap();
+        }
+        v1.extend_from_slice(&v2[at + 1 + blocks_len..]);
+        assert_eq!(decode(&v1, "test").unwrap(), m);
+        // Kind 2 did not exist in version 1.
+        let mut bad = v2.clone();
+        bad[8..12].copy_from_slice(&1u32.to_le_bytes());
+        let err = decode(&bad, "test").unwrap_err().to_string();
+        assert!(err.contains("storage code 2"), "{err}");
+    }
+
+    #[test]
+    fn bad_blocks_give_clear_errors() {
+        let m = model(true);
+        let bytes = encode(&m).unwrap();
+        let at = posedirs_offset(&m) + 1;
+        // Vertex 0 claims 3 blocks, but only 2 joints have pose features.
+        let mut b = bytes.clone();
+        b[at] = 3;
+        let err = decode(&b, "test").unwrap_err().to_string();
+        assert!(err.contains("vertex 0 has 3 joint blocks"), "{err}");
+        // Vertex 1's block names the root joint.
+        let mut b = bytes.clone();
+        let joints_at = at + m.num_vertices();
+        b[joints_at] = 0;
+        let err = decode(&b, "test").unwrap_err().to_string();
+        assert!(err.contains("block for joint 0"), "{err}");
+        // Truncated values.
+        let err = decode(&bytes[..at + 40], "test").unwrap_err().to_string();
+        assert!(err.contains("posedirs"), "{err}");
     }
 }
