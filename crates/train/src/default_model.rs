@@ -3,8 +3,10 @@
 //! weights into the SMPL tree. Rest pose: the asset's A-pose (no re-posing, so no skinning artefacts
 //! are baked into the template; SMPL's zero pose is therefore an A-pose here, arms ~45° down with the
 //! elbows bent and the forearms pointing forwards, wrists ~0.2 m in front of the pelvis, as the base
-//! mesh is modelled). Pose blend shapes are zero.
+//! mesh is modelled). Pose blend shapes: learned correctives that make LBS reproduce DQBS
+//! (`correctives`), Sparse SMPL.
 
+use crate::correctives;
 use crate::error::{Result, TrainError};
 use crate::makehuman::Assets;
 use crate::pca::{HeldOutError, Pca, TargetSpan};
@@ -33,6 +35,8 @@ pub struct Settings {
     /// Skin-weight influences kept per vertex.
     pub max_influences: usize,
     pub regressor: RegressorSettings,
+    /// Pose correctives: bodies, poses and λ_P.
+    pub correctives: correctives::Settings,
     pub female: Ranges,
     pub male: Ranges,
 }
@@ -48,6 +52,7 @@ impl Default for Settings {
             regressor_samples: 300,
             max_influences: 4,
             regressor: RegressorSettings::default(),
+            correctives: correctives::Settings::default(),
             female: Ranges::female(),
             male: Ranges::male(),
         }
@@ -87,6 +92,7 @@ impl Settings {
                 format!("{} is not within 1..={NUM_JOINTS}", self.max_influences),
             ));
         }
+        self.correctives.validate()?;
         self.female.validate()?;
         self.male.validate()
     }
@@ -110,6 +116,8 @@ pub struct ModelReport {
     pub joint_errors: Vec<(f64, f64)>,
     /// Non-zero entries of 𝒥.
     pub regressor_nnz: usize,
+    /// Plain LBS and LBS + pose correctives against DQBS targets.
+    pub correctives: correctives::Report,
 }
 
 /// The three default models with their reports.
@@ -170,7 +178,7 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
     let mut reports = Vec::new();
     for (gender, name, train, test) in parts {
         let stage = format!("fitting {name}");
-        report_step(progress, &stage, 0, 3)?;
+        report_step(progress, &stage, 0, 4)?;
         let w_train = family.weights(&train);
         let w_test = family.weights(&test);
         let pca = Pca::fit(&family, &span, &w_train, settings.components)?;
@@ -181,23 +189,10 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
             w_train.ncols(),
             |r, t| w_train[(r * step, t)],
         );
-        report_step(progress, &stage, 1, 3)?;
+        report_step(progress, &stage, 1, 4)?;
         let j_regressor = regressor::fit(&family, &w_reg, &skin, &settings.regressor)?;
-        report_step(progress, &stage, 2, 3)?;
+        report_step(progress, &stage, 2, 4)?;
         let per_joint = joint_errors(&family, &j_regressor, &w_test);
-        reports.push(ModelReport {
-            gender,
-            training_samples: train.len(),
-            held_out_samples: test.len(),
-            explained: (0..=settings.components)
-                .map(|k| pca.explained_variance(k))
-                .collect(),
-            held_out: pca.held_out_errors(&w_test),
-            joint_error_mean: per_joint.iter().map(|e| e.0).sum::<f64>() / NUM_JOINTS as f64,
-            joint_error_max: per_joint.iter().map(|e| e.1).fold(0.0, f64::max),
-            joint_errors: per_joint,
-            regressor_nnz: j_regressor.iter().map(Vec::len).sum(),
-        });
         let model = Model {
             v_template: pca
                 .mean
@@ -215,8 +210,26 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
             gender,
             source: name.to_string(),
         };
-        models.push(Model::new(model).map_err(|e| TrainError::Model(e.to_string()))?);
-        report_step(progress, &stage, 3, 3)?;
+        let mut model = Model::new(model).map_err(|e| TrainError::Model(e.to_string()))?;
+        report_step(progress, &stage, 3, 4)?;
+        let (posedirs, corrective_report) = correctives::train(&model, &settings.correctives)?;
+        model.posedirs = posedirs;
+        reports.push(ModelReport {
+            gender,
+            training_samples: train.len(),
+            held_out_samples: test.len(),
+            explained: (0..=settings.components)
+                .map(|k| pca.explained_variance(k))
+                .collect(),
+            held_out: pca.held_out_errors(&w_test),
+            joint_error_mean: per_joint.iter().map(|e| e.0).sum::<f64>() / NUM_JOINTS as f64,
+            joint_error_max: per_joint.iter().map(|e| e.1).fold(0.0, f64::max),
+            joint_errors: per_joint,
+            regressor_nnz: model.j_regressor.iter().map(Vec::len).sum(),
+            correctives: corrective_report,
+        });
+        models.push(model);
+        report_step(progress, &stage, 4, 4)?;
     }
     let [female, male, neutral]: [Model; 3] = models
         .try_into()

@@ -2,6 +2,7 @@
 //! the CC0 MakeHuman assets: macro-parameter sampling, NNLS joint regressor, PCA shape space.
 
 pub mod chart;
+pub mod correctives;
 pub mod default_model;
 pub mod error;
 pub mod makehuman;

@@ -1,5 +1,6 @@
 //! Report files of a default-model build: CSV and chart of explained variance and held-out
-//! errors, CSV of joint errors, PNG of the first shape components at ±2σ (thesis Fig 5-9) and of the skin-weight segmentation.
+//! errors, CSV of joint errors, PNG of the first shape components at ±2σ (thesis Fig 5-9) and of the skin-weight segmentation,
+//! CSV and heat map of the pose correctives' errors against DQBS.
 
 use crate::default_model::ModelReport;
 use crate::preview::{self, Image, View};
@@ -167,6 +168,72 @@ pub fn segmentation_figure(model: &Model, size: usize) -> Image {
             i * size,
             0,
         );
+    }
+    img
+}
+
+/// One row per model and body set: plain LBS and LBS + correctives against the DQBS targets.
+pub fn correctives_csv(reports: &[ModelReport]) -> String {
+    let mut s = String::from("model,set,bodies,lbs_mean_mm,lbs_max_mm,corrected_mean_mm,corrected_max_mm,corrected_vertices,joint_blocks\n");
+    for r in reports {
+        let c = &r.correctives;
+        for (set, e) in [("train", &c.train), ("held_out", &c.held_out)] {
+            let _ = writeln!(
+                s,
+                "{},{set},{},{:.4},{:.3},{:.4},{:.3},{},{}",
+                r.gender.as_str(),
+                e.bodies,
+                e.lbs_mean * 1e3,
+                e.lbs_max * 1e3,
+                e.corrected_mean * 1e3,
+                e.corrected_max * 1e3,
+                c.vertices,
+                c.blocks
+            );
+        }
+    }
+    s
+}
+
+/// Per-vertex error (mean over the bodies) at which the heat map saturates (m).
+pub const HEAT_MAX: f64 = 0.005;
+
+/// Heat map of the held-out errors against DQBS on the rest template, front and back: top row
+/// plain LBS, bottom row LBS + correctives; white = 0, through yellow and red to black at
+/// [`HEAT_MAX`] and above.
+pub fn correctives_figure(model: &Model, errors: &[(f64, f64)], size: usize) -> Image {
+    let heat = |e: f64| {
+        let t = (e / HEAT_MAX).clamp(0.0, 1.0);
+        let ramp = [
+            [1.0, 1.0, 1.0],
+            [1.0, 0.9, 0.2],
+            [0.85, 0.1, 0.05],
+            [0.1, 0.0, 0.0],
+        ];
+        let x = 3.0 * t;
+        let i = (x as usize).min(2);
+        let f = x - i as f64;
+        std::array::from_fn(|c| ramp[i][c] * (1.0 - f) + ramp[i + 1][c] * f)
+    };
+    let frame = frame([model.v_template.as_slice()]);
+    let mut img = Image::new(2 * size, 2 * size);
+    for row in 0..2 {
+        let of = |v: u32| {
+            let e = errors[v as usize];
+            if row == 0 {
+                e.0
+            } else {
+                e.1
+            }
+        };
+        let color = |f: usize| heat(model.faces[f].iter().map(|&v| of(v)).sum::<f64>() / 3.0);
+        for (i, view) in [View::Front, View::Back].into_iter().enumerate() {
+            img.paste(
+                &preview::render(&model.v_template, &model.faces, &color, view, frame, size),
+                i * size,
+                row * size,
+            );
+        }
     }
     img
 }

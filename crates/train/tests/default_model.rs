@@ -1,8 +1,10 @@
 //! A reduced rebuild of the default models, checked against the committed (embedded) ones and
 //! against the properties the thesis asks of 𝒥 and 𝒮.
 
-use bodykit_smpl::{Gender, Model};
-use bodykit_train::{build, report, DefaultModels, Settings};
+use bodykit_smpl::{Gender, Model, Skinning};
+use bodykit_train::pose_sampling::PoseSampler;
+use bodykit_train::sampling::SplitMix64;
+use bodykit_train::{build, correctives, report, DefaultModels, Settings};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -19,6 +21,13 @@ fn reduced() -> Settings {
         samples: 2000,
         held_out: 40,
         regressor_samples: 120,
+        correctives: correctives::Settings {
+            shapes: 3,
+            poses: 15,
+            held_out_shapes: 2,
+            held_out_poses: 4,
+            ..correctives::Settings::default()
+        },
         ..Settings::default()
     }
 }
@@ -273,4 +282,68 @@ fn a_stop_request_interrupts_the_build() {
     .err()
     .unwrap();
     assert!(matches!(err, TrainError::Interrupted), "{err}");
+}
+
+#[test]
+fn correctives_bring_lbs_towards_dqbs_on_held_out_bodies() {
+    let b = built();
+    for (model, r) in [
+        (&b.female, &b.reports[0]),
+        (&b.male, &b.reports[1]),
+        (&b.neutral, &b.reports[2]),
+    ] {
+        let h = &r.correctives.held_out;
+        assert!(
+            h.corrected_mean < 0.6 * h.lbs_mean && h.corrected_max < h.lbs_max,
+            "{:?}: {h:?}",
+            model.gender
+        );
+        // Sparse SMPL: blend shapes only on the non-root joints weighted at a vertex, and none at
+        // all where a single joint moves the vertex rigidly.
+        let (k, npf) = (model.num_joints(), model.num_pose_features());
+        for (v, w) in model.weights.chunks_exact(k).enumerate() {
+            let blended = w.iter().filter(|&&x| x != 0.0).count() > 1;
+            for j in 1..k {
+                let any = (0..3).any(|c| {
+                    model.posedirs[(3 * v + c) * npf + 9 * (j - 1)..][..9]
+                        .iter()
+                        .any(|&x| x != 0.0)
+                });
+                assert!(!any || (blended && w[j] != 0.0), "vertex {v} joint {j}");
+            }
+        }
+    }
+}
+
+#[test]
+fn committed_correctives_bring_lbs_towards_dqbs() {
+    // Fresh shapes and poses (not the build's seeds): LBS with the committed pose blend shapes
+    // against DQBS without them.
+    let mut rng = SplitMix64::new(77);
+    let sampler = PoseSampler::default();
+    for name in ["default", "default-female", "default-male"] {
+        let model = Model::load(name).unwrap();
+        let mut plain = model.clone();
+        plain.posedirs.iter_mut().for_each(|x| *x = 0.0);
+        let (mut lbs, mut corrected) = (0.0, 0.0);
+        for _ in 0..4 {
+            let betas: Vec<f64> = (0..model.num_betas).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+            let pose = sampler.sample(&mut rng);
+            let target = plain.forward(&betas, &pose, [0.0; 3], Skinning::Dqbs).unwrap();
+            let error = |m: &Model| {
+                let out = m.forward(&betas, &pose, [0.0; 3], Skinning::Lbs).unwrap();
+                out.vertices
+                    .iter()
+                    .zip(&target.vertices)
+                    .map(|(p, q)| dist(*p, *q))
+                    .sum::<f64>()
+            };
+            lbs += error(&plain);
+            corrected += error(&model);
+        }
+        assert!(
+            corrected < 0.5 * lbs,
+            "{name}: summed error {corrected} m with correctives vs {lbs} m without"
+        );
+    }
 }

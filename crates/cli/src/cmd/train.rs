@@ -24,8 +24,8 @@ pub struct DefaultModelArgs {
     /// Neutral model file (.bkm); `<stem>-female.bkm` and `<stem>-male.bkm` go beside it.
     #[arg(short, long)]
     output: PathBuf,
-    /// Folder for the reports `<stem>-components.{csv,png}`, `<stem>-joints.csv` and
-    /// `<stem>-segmentation.png` (default: beside the output).
+    /// Folder for the reports `<stem>-components.{csv,png}`, `<stem>-joints.csv`,
+    /// `<stem>-segmentation.png` and `<stem>-correctives.{csv,png}` (default: beside the output).
     #[arg(long)]
     reports: Option<PathBuf>,
     /// Training bodies per gender.
@@ -144,13 +144,23 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
     report::save_png(&comps, &report::components_figure(&built.neutral, 3, 256))?;
     let seg = report_path("-segmentation.png");
     report::save_png(&seg, &report::segmentation_figure(&built.neutral, 384))?;
+    let corr = report_path("-correctives.csv");
+    report::save_text(&corr, &report::correctives_csv(&built.reports))?;
+    let heat = report_path("-correctives.png");
+    let neutral_errors = &built.reports[2].correctives.held_out.per_vertex;
+    report::save_png(
+        &heat,
+        &report::correctives_figure(&built.neutral, neutral_errors, 384),
+    )?;
     println!(
-        "wrote {}, {}, {}, {}, {}",
+        "wrote {}, {}, {}, {}, {}, {}, {}",
         csv.display(),
         chart.display(),
         joints.display(),
         comps.display(),
-        seg.display()
+        seg.display(),
+        corr.display(),
+        heat.display()
     );
     for r in &built.reports {
         let at = |k: usize| r.explained.get(k).copied().unwrap_or(f64::NAN) * 100.0;
@@ -166,6 +176,15 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
             settings.components,
             r.joint_error_mean * 1e3,
             r.joint_error_max * 1e3
+        );
+        let h = &r.correctives.held_out;
+        println!(
+            "{:8} held-out error vs DQBS: plain LBS {:.3} mm mean, {:.2} mm max; LBS + correctives {:.3} mm mean, {:.2} mm max",
+            r.gender.as_str(),
+            h.lbs_mean * 1e3,
+            h.lbs_max * 1e3,
+            h.corrected_mean * 1e3,
+            h.corrected_max * 1e3
         );
     }
     Ok(())
