@@ -92,10 +92,24 @@ pub struct Report {
     pub blocks: usize,
 }
 
-/// Posed bodies: shapes with their rest meshes and joints, and (shape, pose, DQBS target) triples.
+/// One sampled shape: β, its rest mesh T̄ + B_S(β) and rest joints J(β).
+struct Shape {
+    betas: Vec<f64>,
+    rest: Vec<[f64; 3]>,
+    joints: Vec<[f64; 3]>,
+}
+
+/// One shape in one pose and its DQBS-posed vertices.
+struct Posed {
+    shape: usize,
+    pose: Vec<f64>,
+    target: Vec<[f64; 3]>,
+}
+
+/// A set of sampled shapes and their posed bodies.
 struct Bodies {
-    shapes: Vec<(Vec<f64>, Vec<[f64; 3]>, Vec<[f64; 3]>)>,
-    posed: Vec<(usize, Vec<f64>, Vec<[f64; 3]>)>,
+    shapes: Vec<Shape>,
+    posed: Vec<Posed>,
 }
 
 impl Bodies {
@@ -119,8 +133,11 @@ impl Bodies {
             .into_par_iter()
             .map(|b| {
                 let rest = model.forward(&b, &zero_pose, [0.0; 3], Skinning::Lbs)?;
-                let joints = model.rest_joints(&b);
-                Ok((b, rest.rest_vertices, joints))
+                Ok(Shape {
+                    joints: model.rest_joints(&b),
+                    rest: rest.rest_vertices,
+                    betas: b,
+                })
             })
             .collect::<std::result::Result<Vec<_>, bodykit_smpl::SmplError>>()
             .map_err(model_error)?;
@@ -132,8 +149,12 @@ impl Bodies {
         let posed = jobs
             .into_par_iter()
             .map(|(i, pose)| {
-                let out = model.forward(&shapes[i].0, &pose, [0.0; 3], Skinning::Dqbs)?;
-                Ok((i, pose, out.vertices))
+                let out = model.forward(&shapes[i].betas, &pose, [0.0; 3], Skinning::Dqbs)?;
+                Ok(Posed {
+                    shape: i,
+                    pose,
+                    target: out.vertices,
+                })
             })
             .collect::<std::result::Result<Vec<_>, bodykit_smpl::SmplError>>()
             .map_err(model_error)?;
@@ -143,12 +164,12 @@ impl Bodies {
     fn samples(&self) -> Vec<PoseSample<'_>> {
         self.posed
             .iter()
-            .map(|(i, pose, target)| PoseSample {
-                template: &self.shapes[*i].1,
-                joints: &self.shapes[*i].2,
-                pose,
+            .map(|p| PoseSample {
+                template: &self.shapes[p.shape].rest,
+                joints: &self.shapes[p.shape].joints,
+                pose: &p.pose,
                 trans: [0.0; 3],
-                target,
+                target: &p.target,
             })
             .collect()
     }
@@ -159,11 +180,11 @@ impl Bodies {
         let per_body = self
             .posed
             .par_iter()
-            .map(|(i, pose, target)| {
-                let beta = &self.shapes[*i].0;
-                let a = plain.forward(beta, pose, [0.0; 3], Skinning::Lbs)?;
-                let b = corrected.forward(beta, pose, [0.0; 3], Skinning::Lbs)?;
-                Ok(target
+            .map(|p| {
+                let beta = &self.shapes[p.shape].betas;
+                let a = plain.forward(beta, &p.pose, [0.0; 3], Skinning::Lbs)?;
+                let b = corrected.forward(beta, &p.pose, [0.0; 3], Skinning::Lbs)?;
+                Ok(p.target
                     .iter()
                     .zip(a.vertices.iter().zip(&b.vertices))
                     .map(|(t, (p, q))| (dist(*t, *p), dist(*t, *q)))
