@@ -270,7 +270,7 @@ pub fn train(model: &Model, settings: &Settings) -> Result<(Vec<f64>, Report)> {
 }
 
 /// Mixed into the seed for the held-out bodies' generator.
-const HELD_OUT_STREAM: u64 = 0x5EED_0F_4E1D_0075;
+const HELD_OUT_STREAM: u64 = 0x5E_ED0F_4E1D_0075;
 
 /// Standard normal draw (Box–Muller, one of the pair).
 fn gaussian(rng: &mut SplitMix64) -> f64 {

@@ -303,13 +303,13 @@ fn correctives_bring_lbs_towards_dqbs_on_held_out_bodies() {
         let (k, npf) = (model.num_joints(), model.num_pose_features());
         for (v, w) in model.weights.chunks_exact(k).enumerate() {
             let blended = w.iter().filter(|&&x| x != 0.0).count() > 1;
-            for j in 1..k {
+            for (j, &wj) in w.iter().enumerate().skip(1) {
                 let any = (0..3).any(|c| {
                     model.posedirs[(3 * v + c) * npf + 9 * (j - 1)..][..9]
                         .iter()
                         .any(|&x| x != 0.0)
                 });
-                assert!(!any || (blended && w[j] != 0.0), "vertex {v} joint {j}");
+                assert!(!any || (blended && wj != 0.0), "vertex {v} joint {j}");
             }
         }
     }
@@ -327,9 +327,13 @@ fn committed_correctives_bring_lbs_towards_dqbs() {
         plain.posedirs.iter_mut().for_each(|x| *x = 0.0);
         let (mut lbs, mut corrected) = (0.0, 0.0);
         for _ in 0..4 {
-            let betas: Vec<f64> = (0..model.num_betas).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+            let betas: Vec<f64> = (0..model.num_betas)
+                .map(|_| 2.0 * rng.uniform() - 1.0)
+                .collect();
             let pose = sampler.sample(&mut rng);
-            let target = plain.forward(&betas, &pose, [0.0; 3], Skinning::Dqbs).unwrap();
+            let target = plain
+                .forward(&betas, &pose, [0.0; 3], Skinning::Dqbs)
+                .unwrap();
             let error = |m: &Model| {
                 let out = m.forward(&betas, &pose, [0.0; 3], Skinning::Lbs).unwrap();
                 out.vertices
