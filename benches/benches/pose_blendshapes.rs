@@ -17,10 +17,14 @@ fn bench(c: &mut Criterion) {
     let mut bodies = Vec::new();
     for s in 0..2 {
         let betas: Vec<f64> = (0..model.num_betas).map(|_| rng.uniform() - 0.5).collect();
-        let rest = model.forward(&betas, &zero, [0.0; 3], Skinning::Lbs).unwrap();
+        let rest = model
+            .forward(&betas, &zero, [0.0; 3], Skinning::Lbs)
+            .unwrap();
         subjects.push((rest.rest_vertices, model.rest_joints(&betas)));
         for pose in sampler.sample_many(20, &mut rng) {
-            let target = model.forward(&betas, &pose, [0.0; 3], Skinning::Dqbs).unwrap();
+            let target = model
+                .forward(&betas, &pose, [0.0; 3], Skinning::Dqbs)
+                .unwrap();
             bodies.push((s, pose, target.vertices));
         }
     }
