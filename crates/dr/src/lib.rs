@@ -9,7 +9,8 @@
 //! - [`render`]: colour / textured / depth / silhouette images `f(V, C, A)` and a [`Node`] of them;
 //! - [`deriv`]: `∂f/∂U` by the thesis filters, chained to vertices, camera, `A`, texture;
 //! - [`image_ops`]: images, Gaussian pyramids, edge images, moments with derivatives;
-//! - [`hello_world`]: the Fig 4-2/4-3 earth fit.
+//! - [`hello_world`]: the Fig 4-2/4-3 earth fit;
+//! - [`rgbd`]: body shape from colour + depth images (Sec 4.6.1).
 //!
 //! [`Node`]: bodykit_autodiff::Node
 
@@ -24,6 +25,7 @@ pub mod light;
 pub mod normals;
 pub mod raster;
 pub mod render;
+pub mod rgbd;
 
 pub use camera::Camera;
 pub use error::DrError;

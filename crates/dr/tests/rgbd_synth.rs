@@ -1,0 +1,235 @@
+//! The synthetic RGB-D benchmark capture: geometry of the rendered depth, the noise model's
+//! statistics, and the files written for `bodykit fit rgbd`.
+
+use bodykit_dr::camera::project_point;
+use bodykit_dr::rgbd::synth::{self, DepthNoise, SynthOptions};
+use bodykit_dr::{Camera, CpuRasterizer, Image};
+use bodykit_smpl::Model;
+use glam::{DMat3, DVec3};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+
+fn capture(noise: DepthNoise, seed: u64) -> synth::Capture {
+    let model = Model::load("default").unwrap();
+    let opts = SynthOptions {
+        seed,
+        noise,
+        ..SynthOptions::default()
+    };
+    synth::synthesize(&model, Box::new(CpuRasterizer::default()), &opts).unwrap()
+}
+
+/// World point seen at pixel (u, v) with camera depth z: undistorts by fixed-point iteration.
+fn back_project(cam: &Camera, u: f64, v: f64, z: f64) -> DVec3 {
+    let [k1, k2, p1, p2, k3] = cam.dist;
+    let (xd, yd) = ((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy);
+    let (mut x, mut y) = (xd, yd);
+    for _ in 0..30 {
+        let r2 = x * x + y * y;
+        let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+        let dx = 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
+        let dy = p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
+        x = (xd - dx) / radial;
+        y = (yd - dy) / radial;
+    }
+    let r = rotation(cam);
+    r.transpose() * (DVec3::new(x * z, y * z, z) - DVec3::from(cam.t))
+}
+
+fn rotation(cam: &Camera) -> DMat3 {
+    let rt = DVec3::from(cam.rt);
+    DMat3::from_axis_angle(rt.normalize(), rt.length())
+}
+
+/// Without noise every background pixel lies on the floor (y = 0) or the wall (z = −1.5) to
+/// within f32 rasterisation error, and both are seen.
+#[test]
+fn background_depth_matches_the_floor_and_wall_planes() {
+    let cap = capture(DepthNoise::none(), 1);
+    let (d, cam) = (&cap.background_depth, &cap.depth_camera);
+    let (mut floor, mut wall) = (0, 0);
+    for y in 0..d.height {
+        for x in 0..d.width {
+            let z = d.data[y * d.width + x];
+            assert!(z > 0.5, "pixel ({x}, {y}) has no depth");
+            let p = back_project(cam, x as f64, y as f64, z);
+            let (df, dw) = (p.y.abs(), (p.z + 1.5).abs());
+            assert!(df.min(dw) < 2e-4, "({x}, {y}) -> {p}: off both planes");
+            if df < dw {
+                floor += 1;
+            } else {
+                wall += 1;
+            }
+        }
+    }
+    let n = d.width * d.height;
+    assert!(
+        floor > n / 10 && wall > n / 3,
+        "floor {floor} wall {wall} of {n}"
+    );
+}
+
+/// The person covers a plausible part of each depth view, only in front of the background, and
+/// the pelvis of the truth projects onto body pixels.
+#[test]
+fn the_body_stands_in_front_of_the_background() {
+    let cap = capture(DepthNoise::none(), 2);
+    let model = Model::load("default").unwrap();
+    for (k, d) in cap.depth.iter().enumerate() {
+        let bg = &cap.background_depth;
+        let closer = d
+            .data
+            .iter()
+            .zip(&bg.data)
+            .filter(|(a, b)| **a < **b - 0.05)
+            .count();
+        let farther = d
+            .data
+            .iter()
+            .zip(&bg.data)
+            .filter(|(a, b)| **a > **b + 1e-3)
+            .count();
+        assert_eq!(farther, 0, "view {k}: body pixels behind the background");
+        assert!(
+            (2000..20000).contains(&closer),
+            "view {k}: {closer} body pixels"
+        );
+        let t = &cap.truth;
+        let out = model
+            .forward(
+                &t.betas,
+                &t.poses[k],
+                t.trans[k],
+                bodykit_smpl::Skinning::Lbs,
+            )
+            .unwrap();
+        let min_y = out
+            .vertices
+            .iter()
+            .map(|v| v[1])
+            .fold(f64::INFINITY, f64::min);
+        assert!(min_y.abs() < 1e-9, "view {k}: feet at y = {min_y}");
+        let [u, v, z] = project_point(&cap.depth_camera.params(), out.joints[0]);
+        let p = d.index(u.round() as usize, v.round() as usize, 0);
+        assert!(
+            d.data[p] < z && d.data[p] > z - 0.2,
+            "view {k}: depth {} at the pelvis (z = {z})",
+            d.data[p]
+        );
+    }
+    for a in 0..3 {
+        let off = cap.color_camera.t[a] - cap.depth_camera.t[a];
+        assert!((off - cap.truth.color_offset[a]).abs() < 1e-12);
+    }
+}
+
+/// On a flat image at 2 m and 3 m: σ = 1.5 mm · z², values on the mm grid, the dropout rate.
+#[test]
+fn depth_noise_has_the_kinect_statistics() {
+    let noise = DepthNoise::default();
+    let mut rng = StdRng::seed_from_u64(7);
+    for z in [2.0, 3.0] {
+        let flat = Image::filled(200, 200, 1, z);
+        let out = noise.apply(&flat, &mut rng).unwrap();
+        let valid: Vec<f64> = out.data.iter().copied().filter(|&d| d > 0.0).collect();
+        let missing = 1.0 - valid.len() as f64 / out.data.len() as f64;
+        // binomial σ of the rate at n = 40000: 5e-4
+        assert!(
+            (missing - noise.dropout).abs() < 2.5e-3,
+            "missing {missing}"
+        );
+        assert!(valid
+            .iter()
+            .all(|d| ((d * 1000.0).round() - d * 1000.0).abs() < 1e-6));
+        let mean = valid.iter().sum::<f64>() / valid.len() as f64;
+        let var = valid.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / valid.len() as f64;
+        // quantisation adds q²/12
+        let expect = (noise.sigma(z).powi(2) + 1e-6 / 12.0).sqrt();
+        assert!((mean - z).abs() < 4.0 * expect / (valid.len() as f64).sqrt());
+        assert!(
+            (var.sqrt() / expect - 1.0).abs() < 0.03,
+            "σ {} vs {expect}",
+            var.sqrt()
+        );
+    }
+    // a depth step drops about half of the pixels on either side of it
+    let mut step = Image::filled(100, 100, 1, 2.0);
+    for y in 0..100 {
+        for x in 50..100 {
+            step.data[y * 100 + x] = 2.5;
+        }
+    }
+    let out = noise.apply(&step, &mut rng).unwrap();
+    let edge_missing = (0..100)
+        .flat_map(|y| [49, 50].map(|x| out.data[y * 100 + x]))
+        .filter(|&d| d == 0.0)
+        .count();
+    assert!((70..130).contains(&edge_missing), "{edge_missing} of 200");
+}
+
+/// Written files read back as the in-memory capture: 8-bit RGB colour, 16-bit mm depth, the
+/// cameras in `CAM.json`, the truth in `truth.json` / `truth.npz`.
+#[test]
+fn capture_files_round_trip() {
+    let cap = capture(DepthNoise::default(), 3);
+    let dir = tempfile::tempdir().unwrap();
+    cap.write(dir.path(), serde_json::json!({"note": 1}))
+        .unwrap();
+    for k in 0..2 {
+        let c = image::open(dir.path().join(synth::color_file(k))).unwrap();
+        let c = c.as_rgb8().expect("8-bit RGB");
+        assert_eq!(c.dimensions(), (640, 480));
+        let want = &cap.color[k];
+        let diff = c
+            .as_raw()
+            .iter()
+            .zip(&want.data)
+            .map(|(&a, &b)| (a as f64 / 255.0 - b).abs())
+            .fold(0.0, f64::max);
+        assert!(diff <= 0.5 / 255.0 + 1e-9, "colour {k} differs by {diff}");
+        let d = image::open(dir.path().join(synth::depth_file(k))).unwrap();
+        let d = d.as_luma16().expect("16-bit depth");
+        assert_eq!(d.dimensions(), (320, 240));
+        let mm: Vec<f64> = cap.depth[k]
+            .data
+            .iter()
+            .map(|z| (z * 1000.0).round())
+            .collect();
+        assert!(d.as_raw().iter().zip(&mm).all(|(&a, &b)| a as f64 == b));
+    }
+    let b = image::open(dir.path().join(synth::BACKGROUND_DEPTH)).unwrap();
+    assert!(b.as_luma16().is_some());
+    let text = std::fs::read_to_string(dir.path().join(synth::CAMERA_FILE)).unwrap();
+    let cam: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    for (key, c) in [("depth", &cap.depth_camera), ("color", &cap.color_camera)] {
+        let j = &cam[key];
+        assert_eq!(
+            [f(&j["fx"]), f(&j["fy"]), f(&j["cx"]), f(&j["cy"])],
+            [c.fx, c.fy, c.cx, c.cy]
+        );
+        let dist = ["k1", "k2", "p1", "p2", "k3"].map(|k| f(&j[k]));
+        assert_eq!(dist, c.dist);
+        assert_eq!(
+            (f(&j["width"]) as u32, f(&j["height"]) as u32),
+            (c.width, c.height)
+        );
+    }
+    let arr = |v: &serde_json::Value| -> Vec<f64> { v.as_array().unwrap().iter().map(f).collect() };
+    assert_eq!(arr(&cam["rt"]), cap.depth_camera.rt.to_vec());
+    assert_eq!(arr(&cam["t"]), cap.depth_camera.t.to_vec());
+    assert_eq!(
+        arr(&cam["color_offset_guess"]),
+        cap.color_offset_guess.to_vec()
+    );
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join(synth::TRUTH_JSON)).unwrap())
+            .unwrap();
+    assert_eq!(arr(&truth["betas"]), cap.truth.betas);
+    assert_eq!(truth["note"], 1);
+    let npz = bodykit_smpl::Params::load(&dir.path().join(synth::TRUTH_NPZ)).unwrap();
+    assert_eq!(npz.num_bodies(), 2);
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6);
+    assert!(close(&npz.betas[..npz.num_betas], &cap.truth.betas));
+    assert!(close(&npz.poses[72..144], &cap.truth.poses[1]));
+}
