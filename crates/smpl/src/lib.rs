@@ -1,5 +1,5 @@
 //! bodykit-smpl: the SMPL body model (Loper 2017, ch. 5) — model data, file formats,
-//! LBS/DQBS forward pass, analytic Jacobians and batched evaluation.
+//! LBS/DQBS forward pass, analytic Jacobians, batched evaluation and body measurements.
 
 pub mod array;
 pub mod atomic;
@@ -17,6 +17,7 @@ pub mod kinematics;
 pub mod layout;
 pub mod lbs;
 mod load;
+pub mod measure;
 pub mod model;
 pub mod node;
 pub mod npz;
