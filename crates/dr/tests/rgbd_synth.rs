@@ -173,8 +173,7 @@ fn depth_noise_has_the_kinect_statistics() {
 fn capture_files_round_trip() {
     let cap = capture(DepthNoise::default(), 3);
     let dir = tempfile::tempdir().unwrap();
-    cap.write(dir.path(), serde_json::json!({"note": 1}))
-        .unwrap();
+    cap.write(dir.path()).unwrap();
     for k in 0..2 {
         let c = image::open(dir.path().join(synth::color_file(k))).unwrap();
         let c = c.as_rgb8().expect("8-bit RGB");
@@ -226,7 +225,7 @@ fn capture_files_round_trip() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join(synth::TRUTH_JSON)).unwrap())
             .unwrap();
     assert_eq!(arr(&truth["betas"]), cap.truth.betas);
-    assert_eq!(truth["note"], 1);
+    assert_eq!(f(&truth["measurements"]["hip"]), cap.truth.measurements.hip);
     let npz = bodykit_smpl::Params::load(&dir.path().join(synth::TRUTH_NPZ)).unwrap();
     assert_eq!(npz.num_bodies(), 2);
     let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6);

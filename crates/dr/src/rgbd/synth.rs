@@ -12,6 +12,7 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
+use bodykit_smpl::measure::{measure_shape, Measurements};
 use bodykit_smpl::{Model, Skinning};
 use glam::{DMat3, DQuat, DVec3};
 use rand::rngs::StdRng;
@@ -184,6 +185,8 @@ pub struct Truth {
     pub color_offset: [f64; 3],
     /// The floor plane `n · x + d = 0` (world; `[0, 1, 0, 0]`).
     pub floor: [f64; 4],
+    /// Body measurements of β in the rest pose ([`measure_shape`]).
+    pub measurements: Measurements,
 }
 
 /// A synthetic capture: images as the fit reads them, the cameras and the truth.
@@ -272,6 +275,8 @@ pub fn synthesize(
         trans.push(t);
         bodies.push(verts);
     }
+    let measurements = measure_shape(model, &betas)
+        .map_err(|e| DrError::invalid("body measurements", e.to_string()))?;
     let albedo = body_albedo(model, &mut rng);
     let sh = [
         rng.gen_range(2.2..2.6),
@@ -345,6 +350,7 @@ pub fn synthesize(
             sh,
             color_offset,
             floor: [0.0, 1.0, 0.0, 0.0],
+            measurements,
         },
     })
 }
@@ -534,7 +540,7 @@ impl Room {
 
 /// File names inside a capture folder.
 pub const CAMERA_FILE: &str = "CAM.json";
-/// Ground truth as JSON (human-readable, with measurements when given).
+/// Ground truth as JSON (human-readable, with the measurements).
 pub const TRUTH_JSON: &str = "truth.json";
 /// Ground truth in `FIT.npz` layout (`betas`, `poses`, `trans`, `albedo`, `sh`, `color_offset`).
 pub const TRUTH_NPZ: &str = "truth.npz";
@@ -574,28 +580,24 @@ impl Capture {
         })
     }
 
-    /// The truth as JSON; `extra` (e.g. body measurements) is merged in at the top level.
-    pub fn truth_json(&self, extra: serde_json::Value) -> serde_json::Value {
+    /// The truth as JSON (measurements in cm).
+    pub fn truth_json(&self) -> serde_json::Value {
         let t = &self.truth;
-        let mut v = json!({
+        json!({
             "betas": t.betas,
             "poses": t.poses,
             "trans": t.trans,
             "sh": t.sh,
             "color_offset": t.color_offset,
             "floor": t.floor,
+            "measurements": t.measurements,
             "views": self.color.len(),
-        });
-        if let (Some(obj), serde_json::Value::Object(more)) = (v.as_object_mut(), extra) {
-            obj.extend(more);
-        }
-        v
+        })
     }
 
     /// Writes the capture into `dir` (created if missing): `color_K.png` (8-bit RGB),
-    /// `depth_K.png` (16-bit mm), the background shots, `CAM.json`, `truth.json` (with `extra`
-    /// merged in) and `truth.npz`.
-    pub fn write(&self, dir: &Path, extra: serde_json::Value) -> Result<(), DrError> {
+    /// `depth_K.png` (16-bit mm), the background shots, `CAM.json`, `truth.json` and `truth.npz`.
+    pub fn write(&self, dir: &Path) -> Result<(), DrError> {
         let io = |what: &Path, e: &dyn std::fmt::Display| {
             DrError::invalid("output", format!("{}: {e}", what.display()))
         };
@@ -617,7 +619,7 @@ impl Capture {
             .map_err(|e| io(&path, &e))
         };
         write_json(CAMERA_FILE, &self.camera_json())?;
-        write_json(TRUTH_JSON, &self.truth_json(extra))?;
+        write_json(TRUTH_JSON, &self.truth_json())?;
         let t = &self.truth;
         let f32s = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x as f32).collect::<Vec<f32>>();
         let views = t.poses.len() as u64;
