@@ -44,6 +44,10 @@ enum Command {
     MarkerSelection(cmd::marker_selection::Args),
     /// Estimate MoSh's Gaussian pose prior from poses fitted to C3D files.
     PosePrior(cmd::pose_prior::Args),
+    /// Body measurements (cm) of a parameter file's body as JSON.
+    Measure(cmd::measure::Args),
+    /// Synthetic Kinect-like RGB-D captures of known bodies, and the evaluation of fits to them.
+    RgbdSynthetic(cmd::rgbd_synthetic::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -61,5 +65,7 @@ fn main() -> anyhow::Result<()> {
         Command::Animate(args) => cmd::animate::run(args),
         Command::MarkerSelection(args) => cmd::marker_selection::run(args),
         Command::PosePrior(args) => cmd::pose_prior::run(args),
+        Command::Measure(args) => cmd::measure::run(args),
+        Command::RgbdSynthetic(args) => cmd::rgbd_synthetic::run(args),
     }
 }

@@ -144,7 +144,7 @@ impl Default for SynthOptions {
             seed: 0,
             num_views: 2,
             view_step: 45f64.to_radians(),
-            beta_sigma: 0.8,
+            beta_sigma: 0.7,
             num_random_betas: 10,
             depth_camera: Camera {
                 fx: 286.0,
@@ -222,9 +222,10 @@ const R_SHOULDER: usize = 17;
 const L_ELBOW: usize = 18;
 const R_ELBOW: usize = 19;
 
-/// Depth camera centre (world) and the point it looks at: 3 m in front of the body, 1 m high.
+/// Depth camera centre (world) and the point it looks at: 3 m in front of the body, 1 m high,
+/// so that bodies up to 2.2 m tall and 0.5 m of floor in front of them are in view.
 const CAMERA_CENTRE: [f64; 3] = [0.0, 1.0, 3.0];
-const CAMERA_TARGET: [f64; 3] = [0.0, 0.85, 0.0];
+const CAMERA_TARGET: [f64; 3] = [0.0, 0.95, 0.0];
 /// Floor extent (x, z) and the wall behind the body (z, height), metres.
 const ROOM_X: f64 = 3.0;
 const FLOOR_Z: [f64; 2] = [-1.5, 2.0];
