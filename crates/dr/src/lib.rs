@@ -24,6 +24,7 @@ pub mod light;
 pub mod normals;
 pub mod raster;
 pub mod render;
+pub mod rgbd;
 
 pub use camera::Camera;
 pub use error::DrError;
