@@ -20,6 +20,7 @@ use crate::normals::vertex_normals;
 use crate::raster::CpuRasterizer;
 use crate::render::{Appearance, Background, Renderer, SceneNode};
 use crate::rgbd::images::Capture;
+use crate::rgbd::nearest::Grid;
 use crate::rgbd::points::{camera_centre, depth_points, Plane};
 use crate::DrError;
 
@@ -290,25 +291,17 @@ impl<'m> GeometryEnergy<'m> {
             .collect();
         let normals = vertex_normals(&verts, &self.body_faces)?.normals;
         let eye = camera_centre(&self.capture.cameras.depth);
-        let front: Vec<usize> = (0..n)
-            .filter(|&i| {
-                (0..3)
-                    .map(|a| normals[i][a] * (eye[a] - verts[i][a]))
-                    .sum::<f64>()
-                    > 0.0
-            })
-            .collect();
+        let front = (0..n).filter(|&i| {
+            (0..3)
+                .map(|a| normals[i][a] * (eye[a] - verts[i][a]))
+                .sum::<f64>()
+                > 0.0
+        });
+        let grid = Grid::new(&verts, front);
         let nearest: Vec<usize> = view
             .points
             .iter()
-            .map(|p| {
-                let d2 = |i: usize| (0..3).map(|a| (p[a] - verts[i][a]).powi(2)).sum::<f64>();
-                front
-                    .iter()
-                    .copied()
-                    .min_by(|&a, &b| d2(a).total_cmp(&d2(b)))
-                    .unwrap_or(0)
-            })
+            .map(|&p| grid.nearest(p).unwrap_or(0))
             .collect();
         let m = nearest.len();
         let s = 1.0 / self.weights.sigma_depth;

@@ -5,6 +5,7 @@
 //! - [`camera_file`]: `CAM.json`, the depth and colour cameras;
 //! - [`images`]: the validated capture (colour PNGs, 16-bit millimetre depth PNGs);
 //! - [`points`]: depth pixels to world points, the floor plane of the background;
+//! - [`nearest`]: nearest-vertex queries of the point-to-surface depth term;
 //! - [`energy`]: the geometry residuals (depth, colour, floor, priors; Eqs 4.3–4.6);
 //! - [`appearance`]: albedo and light at fixed geometry (Eqs 4.4, 4.7);
 //! - [`fit`]: the coarse-to-fine alternation and its output file;
@@ -15,6 +16,7 @@ pub mod camera_file;
 pub mod energy;
 pub mod fit;
 pub mod images;
+pub mod nearest;
 pub mod panels;
 pub mod points;
 

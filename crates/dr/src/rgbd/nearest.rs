@@ -1,0 +1,92 @@
+//! Nearest-vertex queries on a uniform hash grid (the point-to-surface depth term asks one per
+//! depth point per evaluation; brute force over ten thousand vertices dominated the fit).
+
+use std::collections::HashMap;
+
+/// Grid cell size (metres): about the spacing of depth points on the body at fitting scales.
+const CELL: f64 = 0.05;
+
+/// Candidate points bucketed by grid cell.
+pub struct Grid<'a> {
+    points: &'a [[f64; 3]],
+    cells: HashMap<[i64; 3], Vec<usize>>,
+}
+
+fn cell(p: [f64; 3]) -> [i64; 3] {
+    p.map(|c| (c / CELL).floor() as i64)
+}
+
+impl<'a> Grid<'a> {
+    /// A grid over `points[i]` for the indices `candidates`.
+    pub fn new(points: &'a [[f64; 3]], candidates: impl IntoIterator<Item = usize>) -> Self {
+        let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        for i in candidates {
+            cells.entry(cell(points[i])).or_default().push(i);
+        }
+        Grid { points, cells }
+    }
+
+    /// Index of the candidate nearest to `q`: exact within one cell of `q`'s cell, else found by
+    /// growing the searched shell; `None` without candidates.
+    pub fn nearest(&self, q: [f64; 3]) -> Option<usize> {
+        if self.cells.is_empty() {
+            return None;
+        }
+        let c = cell(q);
+        let d2 = |i: usize| (0..3).map(|a| (q[a] - self.points[i][a]).powi(2)).sum::<f64>();
+        let mut best: Option<(f64, usize)> = None;
+        for radius in 1i64.. {
+            for dx in -radius..=radius {
+                for dy in -radius..=radius {
+                    for dz in -radius..=radius {
+                        if dx.abs().max(dy.abs()).max(dz.abs()) < radius && radius > 1 {
+                            continue;
+                        }
+                        let key = [c[0] + dx, c[1] + dy, c[2] + dz];
+                        for &i in self.cells.get(&key).into_iter().flatten() {
+                            let d = d2(i);
+                            if best.is_none_or(|(b, _)| d < b) {
+                                best = Some((d, i));
+                            }
+                        }
+                    }
+                }
+            }
+            // everything within `radius` cells is searched: a hit closer than that is exact
+            if let Some((d, i)) = best {
+                if d.sqrt() <= radius as f64 * CELL {
+                    return Some(i);
+                }
+            }
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_brute_force() {
+        let pts: Vec<[f64; 3]> = (0..500)
+            .map(|i| {
+                let t = i as f64 * 0.37;
+                [t.sin() * 0.4, (t * 1.3).cos() * 0.8, (t * 0.7).sin() * 0.2]
+            })
+            .collect();
+        let grid = Grid::new(&pts, (0..pts.len()).filter(|i| i % 3 != 0));
+        for k in 0..200 {
+            let s = k as f64 * 0.11;
+            let q = [s.cos() * 0.6, s.sin() * 1.1, (s * 2.0).cos() * 0.5];
+            let brute = (0..pts.len())
+                .filter(|i| i % 3 != 0)
+                .min_by(|&a, &b| {
+                    let d = |i: usize| (0..3).map(|c| (q[c] - pts[i][c]).powi(2)).sum::<f64>();
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap();
+            assert_eq!(grid.nearest(q), Some(brute));
+        }
+    }
+}
