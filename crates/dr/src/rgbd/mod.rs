@@ -9,7 +9,8 @@
 //! - [`energy`]: the geometry residuals (depth, colour, floor, priors; Eqs 4.3–4.6);
 //! - [`appearance`]: albedo and light at fixed geometry (Eqs 4.4, 4.7);
 //! - [`fit`]: the coarse-to-fine alternation and its output file;
-//! - [`panels`]: the Fig 4-9 panels.
+//! - [`panels`]: the Fig 4-9 panels;
+//! - [`synth`]: synthetic Kinect-like captures of known bodies (the benchmark data).
 
 pub mod appearance;
 pub mod camera_file;
@@ -19,6 +20,7 @@ pub mod images;
 pub mod nearest;
 pub mod panels;
 pub mod points;
+pub mod synth;
 
 pub use camera_file::RgbdCameras;
 pub use fit::{fit, FitOptions, FitResult};
