@@ -91,7 +91,7 @@ fn the_body_stands_in_front_of_the_background() {
             .count();
         assert_eq!(farther, 0, "view {k}: body pixels behind the background");
         assert!(
-            (2000..20000).contains(&closer),
+            (8000..80000).contains(&closer),
             "view {k}: {closer} body pixels"
         );
         let t = &cap.truth;
@@ -188,7 +188,7 @@ fn capture_files_round_trip() {
         assert!(diff <= 0.5 / 255.0 + 1e-9, "colour {k} differs by {diff}");
         let d = image::open(dir.path().join(synth::depth_file(k))).unwrap();
         let d = d.as_luma16().expect("16-bit depth");
-        assert_eq!(d.dimensions(), (320, 240));
+        assert_eq!(d.dimensions(), (640, 480));
         let mm: Vec<f64> = cap.depth[k]
             .data
             .iter()

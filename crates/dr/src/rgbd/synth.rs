@@ -137,8 +137,8 @@ pub struct SynthOptions {
 }
 
 impl Default for SynthOptions {
-    /// Kinect-v1-like: depth 320×240 (57° × 45° field of view), colour 640×480 with a little
-    /// radial distortion, two views 45° apart.
+    /// Kinect-v1-like: depth 640×480 (58° × 45° field of view), colour 640×480 (63° × 49°), both
+    /// with a little distortion, two views 45° apart.
     fn default() -> Self {
         SynthOptions {
             seed: 0,
@@ -147,12 +147,12 @@ impl Default for SynthOptions {
             beta_sigma: 0.7,
             num_random_betas: 10,
             depth_camera: Camera {
-                fx: 286.0,
-                fy: 286.5,
-                cx: 159.2,
-                cy: 119.8,
+                fx: 580.0,
+                fy: 580.5,
+                cx: 319.2,
+                cy: 239.6,
                 dist: [-0.03, 0.01, 0.0005, -0.0003, 0.0],
-                ..Camera::pinhole(286.0, 320, 240)
+                ..Camera::pinhole(580.0, 640, 480)
             },
             color_camera: Camera {
                 fx: 525.0,
