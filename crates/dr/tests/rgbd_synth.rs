@@ -123,6 +123,89 @@ fn the_body_stands_in_front_of_the_background() {
     }
 }
 
+/// Distance from `p` to the triangle `abc` (Ericson, Real-Time Collision Detection 5.1.5).
+fn point_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return p.distance(a);
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return p.distance(b);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return p.distance(a + ab * (d1 / (d1 - d3)));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return p.distance(c);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return p.distance(a + ac * (d2 / (d2 - d6)));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return p.distance(b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    p.distance(a + ab * (vb * denom) + ac * (vc * denom))
+}
+
+/// Without noise, body pixels of the depth views back-project onto the true posed mesh, so
+/// `rt`/`t`, the intrinsics and the truth's poses and translations agree.
+#[test]
+fn body_depth_lies_on_the_true_mesh() {
+    let cap = capture(DepthNoise::none(), 4);
+    let model = Model::load("default").unwrap();
+    for (k, d) in cap.depth.iter().enumerate() {
+        let t = &cap.truth;
+        let verts: Vec<DVec3> = model
+            .forward(
+                &t.betas,
+                &t.poses[k],
+                t.trans[k],
+                bodykit_smpl::Skinning::Lbs,
+            )
+            .unwrap()
+            .vertices
+            .into_iter()
+            .map(DVec3::from)
+            .collect();
+        let mut dist: Vec<f64> = (0..d.data.len())
+            .step_by(31)
+            .filter(|&p| d.data[p] < cap.background_depth.data[p] - 0.05)
+            .map(|p| {
+                let q = back_project(
+                    &cap.depth_camera,
+                    (p % d.width) as f64,
+                    (p / d.width) as f64,
+                    d.data[p],
+                );
+                model
+                    .faces
+                    .iter()
+                    .map(|f| {
+                        let [a, b, c] = f.map(|i| verts[i as usize]);
+                        point_triangle(q, a, b, c)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        dist.sort_by(f64::total_cmp);
+        let (median, max) = (dist[dist.len() / 2], dist[dist.len() - 1]);
+        assert!(dist.len() > 400, "{} samples", dist.len());
+        assert!(
+            median < 1e-4 && max < 2e-3,
+            "view {k}: median {median} max {max}"
+        );
+    }
+}
+
 /// On a flat image at 2 m and 3 m: σ = 1.5 mm · z², values on the mm grid, the dropout rate.
 #[test]
 fn depth_noise_has_the_kinect_statistics() {
