@@ -3,6 +3,7 @@
 
 use bodykit_dr::camera::project_point;
 use bodykit_dr::rgbd::synth::{self, DepthNoise, SynthOptions};
+use bodykit_dr::rgbd::RgbdCameras;
 use bodykit_dr::{Camera, CpuRasterizer, Image};
 use bodykit_smpl::Model;
 use glam::{DMat3, DVec3};
@@ -251,7 +252,7 @@ fn depth_noise_has_the_kinect_statistics() {
 }
 
 /// Written files read back as the in-memory capture: 8-bit RGB colour, 16-bit mm depth, the
-/// cameras in `CAM.json`, the truth in `truth.json` / `truth.npz`.
+/// cameras in `CAM.json` (read by the fit's reader), the truth in `truth.json` / `truth.npz`.
 #[test]
 fn capture_files_round_trip() {
     let cap = capture(DepthNoise::default(), 3);
@@ -281,29 +282,12 @@ fn capture_files_round_trip() {
     }
     let b = image::open(dir.path().join(synth::BACKGROUND_DEPTH)).unwrap();
     assert!(b.as_luma16().is_some());
-    let text = std::fs::read_to_string(dir.path().join(synth::CAMERA_FILE)).unwrap();
-    let cam: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let cams = RgbdCameras::load(&dir.path().join(synth::CAMERA_FILE)).unwrap();
+    assert_eq!(cams, cap.cameras());
+    assert_eq!(cams.depth, cap.depth_camera);
+    assert_eq!(cams.color_at(cap.truth.color_offset), cap.color_camera);
     let f = |v: &serde_json::Value| v.as_f64().unwrap();
-    for (key, c) in [("depth", &cap.depth_camera), ("color", &cap.color_camera)] {
-        let j = &cam[key];
-        assert_eq!(
-            [f(&j["fx"]), f(&j["fy"]), f(&j["cx"]), f(&j["cy"])],
-            [c.fx, c.fy, c.cx, c.cy]
-        );
-        let dist = ["k1", "k2", "p1", "p2", "k3"].map(|k| f(&j[k]));
-        assert_eq!(dist, c.dist);
-        assert_eq!(
-            (f(&j["width"]) as u32, f(&j["height"]) as u32),
-            (c.width, c.height)
-        );
-    }
     let arr = |v: &serde_json::Value| -> Vec<f64> { v.as_array().unwrap().iter().map(f).collect() };
-    assert_eq!(arr(&cam["rt"]), cap.depth_camera.rt.to_vec());
-    assert_eq!(arr(&cam["t"]), cap.depth_camera.t.to_vec());
-    assert_eq!(
-        arr(&cam["color_offset_guess"]),
-        cap.color_offset_guess.to_vec()
-    );
     let truth: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join(synth::TRUTH_JSON)).unwrap())
             .unwrap();

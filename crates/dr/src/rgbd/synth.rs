@@ -21,6 +21,7 @@ use rand_distr::{Distribution, Normal, StandardNormal};
 use serde_json::json;
 
 use crate::render::{Attributes, Background, Renderer};
+use crate::rgbd::camera_file::RgbdCameras;
 use crate::{Camera, DrError, Image, Light, Rasterizer, SphericalHarmonics};
 
 /// Kinect-like depth noise: Gaussian with `σ = sigma_per_m2 · z²`, quantised to `quantum`, plus
@@ -559,26 +560,16 @@ pub fn depth_file(k: usize) -> String {
     format!("depth_{k}.png")
 }
 
-/// A camera as the JSON object of `CAM.json`.
-pub fn camera_json(c: &Camera) -> serde_json::Value {
-    let [k1, k2, p1, p2, k3] = c.dist;
-    json!({
-        "fx": c.fx, "fy": c.fy, "cx": c.cx, "cy": c.cy,
-        "k1": k1, "k2": k2, "p1": p1, "p2": p2, "k3": k3,
-        "width": c.width, "height": c.height,
-    })
-}
-
 impl Capture {
-    /// The `CAM.json` of this capture.
-    pub fn camera_json(&self) -> serde_json::Value {
-        json!({
-            "depth": camera_json(&self.depth_camera),
-            "color": camera_json(&self.color_camera),
-            "rt": self.depth_camera.rt,
-            "t": self.depth_camera.t,
-            "color_offset_guess": self.color_offset_guess,
-        })
+    /// The cameras as `CAM.json` holds them (colour camera at offset 0, the guess beside it).
+    pub fn cameras(&self) -> RgbdCameras {
+        let mut color = self.color_camera.clone();
+        color.t = self.depth_camera.t;
+        RgbdCameras {
+            depth: self.depth_camera.clone(),
+            color,
+            color_offset_guess: self.color_offset_guess,
+        }
     }
 
     /// The truth as JSON (measurements in cm).
@@ -611,16 +602,17 @@ impl Capture {
             .save_depth_png_mm(&dir.join(BACKGROUND_DEPTH))?;
         self.background_color
             .save_png(&dir.join(BACKGROUND_COLOR))?;
-        let write_json = |name: &str, v: &serde_json::Value| {
+        let write_text = |name: &str, text: String| {
             let path = dir.join(name);
-            let text = serde_json::to_string_pretty(v).map_err(|e| io(&path, &e))?;
             bodykit_smpl::atomic::write_with(&path, |mut w| {
-                std::io::Write::write_all(&mut w, text.as_bytes())
+                std::io::Write::write_all(&mut w, (text + "\n").as_bytes())
             })
             .map_err(|e| io(&path, &e))
         };
-        write_json(CAMERA_FILE, &self.camera_json())?;
-        write_json(TRUTH_JSON, &self.truth_json())?;
+        write_text(CAMERA_FILE, self.cameras().to_json())?;
+        let truth = serde_json::to_string_pretty(&self.truth_json())
+            .map_err(|e| DrError::invalid("truth", e.to_string()))?;
+        write_text(TRUTH_JSON, truth)?;
         let t = &self.truth;
         let f32s = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x as f32).collect::<Vec<f32>>();
         let views = t.poses.len() as u64;
