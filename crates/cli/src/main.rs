@@ -44,6 +44,9 @@ enum Command {
     MarkerSelection(cmd::marker_selection::Args),
     /// Estimate MoSh's Gaussian pose prior from poses fitted to C3D files.
     PosePrior(cmd::pose_prior::Args),
+    /// Fit body models to sensor data (`fit rgbd`: colour + depth images).
+    #[command(subcommand)]
+    Fit(cmd::fit::Command),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -61,5 +64,6 @@ fn main() -> anyhow::Result<()> {
         Command::Animate(args) => cmd::animate::run(args),
         Command::MarkerSelection(args) => cmd::marker_selection::run(args),
         Command::PosePrior(args) => cmd::pose_prior::run(args),
+        Command::Fit(command) => cmd::fit::run(command),
     }
 }

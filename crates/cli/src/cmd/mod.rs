@@ -4,6 +4,7 @@ pub mod animate;
 pub mod c3d;
 pub mod demo;
 pub mod export;
+pub mod fit;
 pub mod forward;
 pub mod marker_selection;
 pub mod markers;

@@ -15,7 +15,7 @@ use bodykit_autodiff::{Array, AutodiffError, Scalar};
 use bodykit_smpl::{BodyNode, Model};
 
 use crate::image_ops::{gaussian_pyramid, Image, Normalization};
-use crate::light::SphericalHarmonics;
+use crate::light::{Light, SphericalHarmonics};
 use crate::normals::vertex_normals;
 use crate::raster::CpuRasterizer;
 use crate::render::{Appearance, Background, Renderer, SceneNode};
@@ -324,41 +324,39 @@ impl<'m> GeometryEnergy<'m> {
             .sub(&Array::vector(target))
     }
 
-    /// Colour residuals of one view: lit albedo through the colour camera at `offset`.
+    /// Colour residuals of one view: lit albedo through the colour camera at `offset`. The
+    /// shading is evaluated at the current vertices but held constant in the derivative (the
+    /// image moves with the projection; its change through the normals is left to the next
+    /// linearisation), which keeps the Jacobian as sparse as a flat-coloured render's.
     fn color_residuals(
         &self,
         view: &ViewScene,
         v: &Array,
         offset: &Array,
     ) -> Result<Array, AutodiffError> {
-        let cams = &self.capture.cameras;
-        let color_cam = cams.color_at([0.0; 3]);
+        let color_cam = self.capture.cameras.color_at([0.0; 3]);
+        let verts: Vec<[f64; 3]> = v
+            .value()
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        let light = SphericalHarmonics {
+            coeffs: self.appearance.sh,
+            color: [1.0; 3],
+        };
+        let shading = light.shade(&verts, &self.body_faces, &self.appearance.albedo, false)?;
         let scene = SceneNode {
             renderer: &view.color,
             camera: color_cam.clone(),
-            appearance: Appearance::Lit {
-                light: Box::new(SphericalHarmonics {
-                    coeffs: self.appearance.sh,
-                    color: [1.0; 3],
-                }),
-                albedo: self.appearance.albedo.clone(),
-            },
+            appearance: Appearance::Colors(shading.colors),
             num_vertices: self.num_vertices,
             camera_is_input: true,
             observed: Some(view.color_obs.clone()),
         };
         let p = color_cam.params();
-        let light = Array::vector(
-            self.appearance
-                .sh
-                .iter()
-                .chain(&[1.0; 3])
-                .copied()
-                .collect(),
-        );
         let intrinsics = Array::vector(p[..12].to_vec());
         let t = offset.add(&Array::vector(p[12..].to_vec()))?;
-        let img = Array::concat(&[v, &light, &intrinsics, &t]).apply(&scene)?;
+        let img = Array::concat(&[v, &intrinsics, &t]).apply(&scene)?;
         let size = (view.color_obs.width, view.color_obs.height, 3);
         Ok(
             gaussian_pyramid(&img, size, self.levels, Normalization::Sse)?

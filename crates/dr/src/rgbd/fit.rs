@@ -153,6 +153,24 @@ impl FitResult {
     }
 }
 
+/// Mean distance (metres) between the rest-pose bodies of shapes `a` and `b` (missing
+/// components are 0): the shape error of the benchmark.
+pub fn shape_v2v(model: &Model, a: &[f64], b: &[f64]) -> Result<f64, DrError> {
+    let rest = |beta: &[f64]| {
+        model
+            .forward(beta, &vec![0.0; 3 * model.num_joints()], [0.0; 3], Skinning::Lbs)
+            .map(|o| o.vertices)
+            .map_err(|e| DrError::invalid("body model", e.to_string()))
+    };
+    let (va, vb) = (rest(a)?, rest(b)?);
+    Ok(va
+        .iter()
+        .zip(&vb)
+        .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt())
+        .sum::<f64>()
+        / va.len() as f64)
+}
+
 /// Footpad vertices: within this height of the template's lowest vertex (metres).
 const FOOTPAD_HEIGHT: f64 = 0.012;
 /// The body centre lies this far behind the visible surface (metres).

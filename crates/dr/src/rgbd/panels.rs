@@ -1,1 +1,146 @@
-//! panels
+//! The Fig 4-9 panels of a fit, one row per view: the observed colour image, the simulated one
+//! (fitted albedo, light and colour offset), and the captured point cloud (person green,
+//! scene grey) with the fitted body seen from 60° around the vertical.
+
+use bodykit_autodiff::rotation::{axis_angle_from_matrix, rodrigues};
+use bodykit_smpl::Model;
+use glam::{DMat3, DQuat, DVec3};
+
+use crate::camera::Camera;
+use crate::image_ops::Image;
+use crate::light::{Light, SphericalHarmonics};
+use crate::raster::CpuRasterizer;
+use crate::render::{Attributes, Renderer};
+use crate::rgbd::fit::FitResult;
+use crate::rgbd::images::Capture;
+use crate::rgbd::points::unproject;
+use crate::DrError;
+
+/// The side view's turn about the vertical through the body (radians).
+const SIDE_ANGLE: f64 = std::f64::consts::FRAC_PI_3;
+/// Only scene points within this distance of the body are drawn (metres).
+const CLOUD_RADIUS: f64 = 1.5;
+
+/// The panels as one image: `views` rows of three colour-camera-sized panels.
+pub fn panels(model: &Model, capture: &Capture, result: &FitResult) -> Result<Image, DrError> {
+    let cam = capture.cameras.color_at(result.color_offset);
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    let renderer = Renderer::new(model.faces.clone(), Box::new(CpuRasterizer::default()));
+    let light = SphericalHarmonics {
+        coeffs: result.appearance.sh,
+        color: [1.0; 3],
+    };
+    let mut out = Image::filled(3 * w, h * capture.num_views(), 3, 0.0);
+    for i in 0..capture.num_views() {
+        let verts = result.vertices(model, i)?;
+        let shade = light.shade(&verts, &model.faces, &result.appearance.albedo, false)?;
+        let values = shade.colors.concat();
+        let simulated = renderer
+            .render(
+                &cam,
+                &verts,
+                Attributes::PerVertex {
+                    values: &values,
+                    channels: 3,
+                },
+            )?
+            .image;
+        let side = side_view(model, capture, result, i, &verts, &renderer)?;
+        for (k, img) in [&capture.color[i], &simulated, &side].into_iter().enumerate() {
+            blit(&mut out, img, k * w, i * h);
+        }
+    }
+    Ok(out)
+}
+
+/// Point cloud and fitted body of view `i` seen by the depth camera turned about the vertical
+/// through the body's centre.
+fn side_view(
+    model: &Model,
+    capture: &Capture,
+    result: &FitResult,
+    i: usize,
+    verts: &[[f64; 3]],
+    renderer: &Renderer,
+) -> Result<Image, DrError> {
+    let depth_cam = &capture.cameras.depth;
+    let centre = verts
+        .iter()
+        .fold(DVec3::ZERO, |a, v| a + DVec3::from_array(*v))
+        / verts.len() as f64;
+    let up = DVec3::from_array(result.floor.normal);
+    let turn = DMat3::from_quat(DQuat::from_axis_angle(up, SIDE_ANGLE));
+    let r = DMat3::from_cols_array(&rodrigues(&depth_cam.rt)).transpose();
+    let t = DVec3::from_array(depth_cam.t) + r * (centre - turn * centre);
+    let view = Camera {
+        rt: axis_angle_from_matrix(&(r * turn).transpose().to_cols_array()),
+        t: t.to_array(),
+        ..capture.cameras.color.clone()
+    };
+    let grey = SphericalHarmonics {
+        coeffs: [2.5, 0.0, 0.5, 0.8, 0.0, 0.0, 0.0, 0.0, 0.0],
+        color: [1.0; 3],
+    };
+    let shade = grey.shade(verts, &model.faces, &vec![[0.7; 3]; verts.len()], false)?;
+    let values = shade.colors.concat();
+    let mut img = renderer
+        .render(
+            &view,
+            verts,
+            Attributes::PerVertex {
+                values: &values,
+                channels: 3,
+            },
+        )?
+        .image;
+    let zbuf = renderer.render(&view, verts, Attributes::Depth)?.image;
+    let mask = capture.person_mask(i);
+    let depth = &capture.depth[i];
+    let (w, h) = (img.width, img.height);
+    let rv = rodrigues(&view.rt);
+    for p in 0..depth.data.len() {
+        let z = depth.data[p];
+        if z <= 0.0 {
+            continue;
+        }
+        let (u, v) = ((p % depth.width) as f64, (p / depth.width) as f64);
+        let world = unproject(depth_cam, u, v, z);
+        if (DVec3::from_array(world) - centre).length() > CLOUD_RADIUS {
+            continue;
+        }
+        let qz = (0..3).map(|a| rv[6 + a] * world[a]).sum::<f64>() + view.t[2];
+        if qz <= 0.0 {
+            continue;
+        }
+        let proj = view.project(&[world])?;
+        let (x, y) = (proj.uv[0][0].round(), proj.uv[0][1].round());
+        if x < 0.0 || y < 0.0 || x >= w as f64 || y >= h as f64 {
+            continue;
+        }
+        let q = y as usize * w + x as usize;
+        let body = zbuf.data[q];
+        if body > 0.0 && qz > body + 0.01 {
+            continue;
+        }
+        let color = if mask[p] {
+            [0.1, 0.9, 0.2]
+        } else {
+            [0.5, 0.5, 0.5]
+        };
+        img.data[q * 3..q * 3 + 3].copy_from_slice(&color);
+    }
+    Ok(img)
+}
+
+/// Copies `src` into `dst` at `(x0, y0)` (clipped; grey sources become RGB).
+fn blit(dst: &mut Image, src: &Image, x0: usize, y0: usize) {
+    for y in 0..src.height.min(dst.height.saturating_sub(y0)) {
+        for x in 0..src.width.min(dst.width.saturating_sub(x0)) {
+            for c in 0..3 {
+                let v = src.data[src.index(x, y, c.min(src.channels - 1))];
+                let i = dst.index(x0 + x, y0 + y, c);
+                dst.data[i] = v;
+            }
+        }
+    }
+}

@@ -1,0 +1,120 @@
+//! `bodykit fit rgbd`: body shape, pose, albedo, light and the colour–depth offset from colour +
+//! depth images (thesis Sec 4.6.1), written as `FIT.npz` (and optionally the Fig 4-9 panels).
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+use anyhow::Context;
+use bodykit_dr::rgbd::panels::panels;
+use bodykit_dr::rgbd::{fit, Capture, FitOptions};
+use bodykit_smpl::Model;
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Model fits to sensor data.
+#[derive(clap::Subcommand)]
+pub enum Command {
+    /// Fit a body model, SH light, per-vertex albedo and the colour camera offset to colour and
+    /// 16-bit millimetre depth images of a person in several views plus a background depth shot.
+    Rgbd(RgbdArgs),
+}
+
+/// Inputs and outputs of `bodykit fit rgbd`.
+#[derive(clap::Args)]
+pub struct RgbdArgs {
+    /// Colour PNG of a view (repeat once per view, in the order of `--depth`).
+    #[arg(long, required = true)]
+    pub color: Vec<PathBuf>,
+    /// 16-bit depth PNG in millimetres of a view (repeat once per view).
+    #[arg(long, required = true)]
+    pub depth: Vec<PathBuf>,
+    /// 16-bit depth PNG of the scene without the person.
+    #[arg(long)]
+    pub background_depth: PathBuf,
+    /// `CAM.json` with the depth and colour cameras.
+    #[arg(long)]
+    pub camera: PathBuf,
+    /// Body model: `default` or a path to an SMPL .pkl/.npz file.
+    #[arg(long, default_value = "default")]
+    pub model: String,
+    /// Output `.npz`: betas, poses, trans, albedo, sh, color_offset.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also write the Fig 4-9 panels (observed, simulated, point cloud with body) per view.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+pub fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Rgbd(args) => rgbd(args),
+    }
+}
+
+fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
+    let model = Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
+    let color: Vec<&std::path::Path> = args.color.iter().map(PathBuf::as_path).collect();
+    let depth: Vec<&std::path::Path> = args.depth.iter().map(PathBuf::as_path).collect();
+    let capture = Capture::load(&color, &depth, &args.background_depth, &args.camera)
+        .context("reading the capture")?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+        .context("installing the Ctrl-C handler")?;
+    let bar: Arc<Mutex<Option<(String, ProgressBar)>>> = Arc::new(Mutex::new(None));
+    let shown = bar.clone();
+    let progress = Arc::new(move |stage: &str, done: usize, total: usize| {
+        let mut bar = shown.lock().unwrap_or_else(|e| e.into_inner());
+        if bar.as_ref().is_none_or(|(s, _)| s != stage) {
+            if let Some((_, b)) = bar.take() {
+                b.finish();
+            }
+            let b = ProgressBar::new(total as u64).with_message(stage.to_string());
+            b.set_style(
+                ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed}")
+                    .unwrap_or(ProgressStyle::default_bar()),
+            );
+            *bar = Some((stage.to_string(), b));
+        }
+        if let Some((_, b)) = bar.as_ref() {
+            b.set_position(done as u64);
+        }
+        !stop.load(Ordering::SeqCst)
+    });
+    let opts = FitOptions {
+        progress: Some(progress),
+        ..FitOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let result = fit(&model, &capture, &opts);
+    if let Some((_, b)) = bar.lock().unwrap_or_else(|e| e.into_inner()).take() {
+        b.finish();
+    }
+    let result = result.context("fitting")?;
+    if result.interrupted {
+        anyhow::bail!("interrupted: nothing written");
+    }
+    for s in &result.stages {
+        println!(
+            "{:28} {:6.2} s  {:3} iterations  cost {:.4e} -> {:.4e}",
+            s.name, s.seconds, s.solve.iterations, s.solve.initial_cost, s.solve.final_cost
+        );
+    }
+    println!(
+        "fitted {} views in {:.1} s; colour offset {:?} m",
+        capture.num_views(),
+        started.elapsed().as_secs_f64(),
+        result.color_offset
+    );
+    result
+        .save_npz(&args.output)
+        .with_context(|| format!("writing {}", args.output.display()))?;
+    println!("wrote {}", args.output.display());
+    if let Some(png) = &args.png {
+        panels(&model, &capture, &result)?
+            .save_png(png)
+            .with_context(|| format!("writing {}", png.display()))?;
+        println!("wrote {}", png.display());
+    }
+    Ok(())
+}
