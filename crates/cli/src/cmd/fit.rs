@@ -52,7 +52,8 @@ pub fn run(command: Command) -> anyhow::Result<()> {
 }
 
 fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
-    let model = Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
+    let model =
+        Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
     let color: Vec<&std::path::Path> = args.color.iter().map(PathBuf::as_path).collect();
     let depth: Vec<&std::path::Path> = args.depth.iter().map(PathBuf::as_path).collect();
     let capture = Capture::load(&color, &depth, &args.background_depth, &args.camera)

@@ -24,6 +24,9 @@ use crate::rgbd::nearest::Grid;
 use crate::rgbd::points::{camera_centre, depth_points, Plane};
 use crate::DrError;
 
+/// Depth points farther than this from their nearest model vertex are left out (metres).
+const POINT_GATE: f64 = 0.1;
+
 /// Noise scales and prior widths of the energy terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Weights {
@@ -89,7 +92,10 @@ pub struct GeometryEnergy<'m> {
     pub rho: f64,
     /// Whether the colour term (and the offset) takes part.
     pub use_color: bool,
+    /// Whether the rendered-depth image term takes part (the point-to-surface term always does).
+    pub use_depth_image: bool,
     pub appearance: Appearances,
+    model: &'m Model,
     body: BodyNode<'m>,
     body_faces: Vec<[u32; 3]>,
     num_betas: usize,
@@ -129,7 +135,7 @@ impl<'m> GeometryEnergy<'m> {
                         .collect(),
                     ..obs.clone()
                 };
-                let depth_weight = depth_obs
+                let depth_weight = obs
                     .data
                     .iter()
                     .zip(&filled)
@@ -162,7 +168,9 @@ impl<'m> GeometryEnergy<'m> {
             levels: 3,
             rho: 2.0,
             use_color: false,
+            use_depth_image: true,
             appearance,
+            model,
             body,
             body_faces: model.faces.clone(),
             num_betas,
@@ -170,6 +178,11 @@ impl<'m> GeometryEnergy<'m> {
             num_vertices: model.num_vertices(),
             views,
         })
+    }
+
+    /// The body model.
+    pub fn model(&self) -> &'m Model {
+        self.model
     }
 
     /// Shapes of the unknowns: `β`, then per view `θ` and `t`, then the colour offset.
@@ -235,27 +248,29 @@ impl<'m> GeometryEnergy<'m> {
         let mut parts = Vec::new();
         for (i, view) in self.views.iter().enumerate() {
             let v = self.vertices(vars, i)?;
-            let cam = &self.capture.cameras.depth;
-            let depth = SceneNode {
-                renderer: &view.depth,
-                camera: cam.clone(),
-                appearance: Appearance::Depth,
-                num_vertices: n,
-                camera_is_input: false,
-                observed: Some(view.depth_obs.clone()),
-            };
-            let mask = Array::vector(
-                view.depth_weight
-                    .iter()
-                    .map(|m| m / w.sigma_depth)
-                    .collect(),
-            );
-            let d = v.apply(&depth)?.mul(&mask)?;
-            let size = (view.depth_obs.width, view.depth_obs.height, 1);
             let rho = self.rho;
-            let d = gaussian_pyramid(&d, size, self.levels, Normalization::Sse)?
-                .map(|r| r * (r * r + 1.0).powf((rho - 2.0) / 4.0));
-            parts.push(d);
+            if self.use_depth_image {
+                let cam = &self.capture.cameras.depth;
+                let depth = SceneNode {
+                    renderer: &view.depth,
+                    camera: cam.clone(),
+                    appearance: Appearance::Depth,
+                    num_vertices: n,
+                    camera_is_input: false,
+                    observed: Some(view.depth_obs.clone()),
+                };
+                let mask = Array::vector(
+                    view.depth_weight
+                        .iter()
+                        .map(|m| m / w.sigma_depth)
+                        .collect(),
+                );
+                let d = v.apply(&depth)?.mul(&mask)?;
+                let size = (view.depth_obs.width, view.depth_obs.height, 1);
+                let d = gaussian_pyramid(&d, size, self.levels, Normalization::Sse)?
+                    .map(|r| r * (r * r + 1.0).powf((rho - 2.0) / 4.0));
+                parts.push(d);
+            }
             parts.push(
                 self.point_residuals(view, &v)?
                     .map(|r| r * (r * r + 1.0).powf((rho - 2.0) / 4.0)),
@@ -280,7 +295,7 @@ impl<'m> GeometryEnergy<'m> {
     }
 
     /// Point-to-plane distances of the person's depth points to their nearest camera-facing
-    /// model vertices (correspondences and normals taken at the current vertices, held
+    /// model vertices (within [`POINT_GATE`]) (correspondences and normals taken at the current vertices, held
     /// constant in the derivative, as in ICP), in units of `σ_depth`.
     fn point_residuals(&self, view: &ViewScene, v: &Array) -> Result<Array, AutodiffError> {
         let n = self.num_vertices;
@@ -304,16 +319,31 @@ impl<'m> GeometryEnergy<'m> {
             .map(|&p| grid.nearest(p).unwrap_or(0))
             .collect();
         let m = nearest.len();
-        let s = 1.0 / self.weights.sigma_depth;
+        // correspondences beyond the gate (mixed pixels at depth edges, clutter) weigh 0
+        let weight: Vec<f64> = view
+            .points
+            .iter()
+            .zip(&nearest)
+            .map(|(p, &i)| {
+                let d2: f64 = (0..3).map(|a| (p[a] - verts[i][a]).powi(2)).sum();
+                if d2 < POINT_GATE * POINT_GATE {
+                    1.0 / self.weights.sigma_depth
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let nrm: Vec<f64> = nearest
             .iter()
-            .flat_map(|&i| normals[i].map(|c| c * s))
+            .zip(&weight)
+            .flat_map(|(&i, &s)| normals[i].map(|c| c * s))
             .collect();
         let target: Vec<f64> = view
             .points
             .iter()
             .zip(&nearest)
-            .map(|(p, &i)| (0..3).map(|a| p[a] * normals[i][a] * s).sum())
+            .zip(&weight)
+            .map(|((p, &i), &s)| (0..3).map(|a| p[a] * normals[i][a] * s).sum())
             .collect();
         let ones = Array::constant(vec![1.0; 3], &[3, 1])?;
         v.reshape(&[n, 3])?

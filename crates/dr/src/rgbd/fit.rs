@@ -39,6 +39,8 @@ pub struct GeometryStage {
     pub rho: f64,
     /// Whether the colour term and the offset take part.
     pub color: bool,
+    /// Whether the rendered-depth image term takes part.
+    pub depth_image: bool,
     /// Whether only the root rotation and translation of each view move (shape, body pose
     /// and offset held).
     pub rigid: bool,
@@ -59,6 +61,8 @@ pub struct FitOptions {
     pub appearance_iter: usize,
     pub weights: Weights,
     pub appearance_weights: AppearanceWeights,
+    /// Turn of the person between consecutive views (radians; the direction is estimated).
+    pub view_step: f64,
     /// Called after every solver iteration.
     pub progress: Option<FitProgress>,
 }
@@ -68,6 +72,7 @@ impl Default for FitOptions {
     fn default() -> Self {
         let stage = |halvings, levels, rho, color, rigid, max_iter| GeometryStage {
             halvings,
+            depth_image: color,
             levels,
             rho,
             color,
@@ -77,15 +82,16 @@ impl Default for FitOptions {
         FitOptions {
             num_betas: 10,
             stages: vec![
-                stage(3, 3, 2.0, false, true, 10),
-                stage(3, 3, 2.0, false, false, 15),
-                stage(2, 3, 1.5, true, false, 10),
-                stage(1, 2, 1.0, true, false, 6),
+                stage(2, 3, 2.0, false, true, 10),
+                stage(2, 3, 2.0, false, false, 15),
+                stage(1, 3, 1.5, true, false, 10),
+                stage(0, 2, 1.0, true, false, 6),
             ],
             appearance_halvings: 1,
             appearance_iter: 8,
             weights: Weights::default(),
             appearance_weights: AppearanceWeights::default(),
+            view_step: std::f64::consts::FRAC_PI_4,
             progress: None,
         }
     }
@@ -158,7 +164,12 @@ impl FitResult {
 pub fn shape_v2v(model: &Model, a: &[f64], b: &[f64]) -> Result<f64, DrError> {
     let rest = |beta: &[f64]| {
         model
-            .forward(beta, &vec![0.0; 3 * model.num_joints()], [0.0; 3], Skinning::Lbs)
+            .forward(
+                beta,
+                &vec![0.0; 3 * model.num_joints()],
+                [0.0; 3],
+                Skinning::Lbs,
+            )
             .map(|o| o.vertices)
             .map_err(|e| DrError::invalid("body model", e.to_string()))
     };
@@ -271,6 +282,12 @@ fn run(
         energy.levels = stage.levels;
         energy.rho = stage.rho;
         energy.use_color = stage.color;
+        energy.use_depth_image = stage.depth_image;
+        if stage.rigid {
+            energy.use_depth_image = true;
+            choose_turn(&energy, &mut state, &floor, opts.view_step)?;
+            energy.use_depth_image = stage.depth_image;
+        }
         let full = state.geometry_params();
         let (shapes, x0) = if stage.rigid {
             energy.rigid_shapes(&full)
@@ -328,6 +345,52 @@ fn run(
         stages,
         interrupted,
     })
+}
+
+/// Sets view `k`'s body to face the camera turned by `k · step` about the vertical, the sign
+/// of the turn (the capture protocol fixes the angle, not the direction) chosen by the lower
+/// energy (`energy` should include the rendered-depth term: its silhouettes tell the turn
+/// better than point distances). Each body turns about its own centre.
+fn choose_turn(
+    energy: &GeometryEnergy,
+    state: &mut Estimate,
+    floor: &Plane,
+    step: f64,
+) -> Result<(), DrError> {
+    let up = glam::DVec3::from_array(floor.normal);
+    let turned = |sign: f64| -> Result<Estimate, DrError> {
+        let mut s = state.clone();
+        for i in 1..s.poses.len() {
+            let base = glam::DQuat::from_scaled_axis(glam::DVec3::from_slice(&s.poses[i][..3]));
+            let centre = s.vertices_centroid(energy, i)?;
+            let turn = glam::DQuat::from_axis_angle(up, sign * step * i as f64);
+            s.poses[i][..3].copy_from_slice(&(turn * base).to_scaled_axis().to_array());
+            let moved = s.vertices_centroid(energy, i)?;
+            s.trans[i] = (glam::DVec3::from_array(s.trans[i]) + (centre - moved)).to_array();
+        }
+        Ok(s)
+    };
+    let cost = |s: &Estimate| -> Result<f64, DrError> {
+        let x = s.geometry_params();
+        let vars: Vec<Array> = energy
+            .shapes()
+            .iter()
+            .scan(0, |o, sh| {
+                let n: usize = sh.iter().product();
+                *o += n;
+                Some(Array::vector(x[*o - n..*o].to_vec()))
+            })
+            .collect();
+        let r = energy.residuals(&vars)?;
+        Ok(r.value().iter().map(|v| v * v).sum())
+    };
+    let (plus, minus) = (turned(1.0)?, turned(-1.0)?);
+    *state = if cost(&plus)? <= cost(&minus)? {
+        plus
+    } else {
+        minus
+    };
+    Ok(())
 }
 
 /// The dogleg callback reporting to `opts.progress`.
@@ -405,6 +468,13 @@ impl Estimate {
             o += k3 + 3;
         }
         self.offset.copy_from_slice(&x[o..o + 3]);
+    }
+
+    fn vertices_centroid(&self, energy: &GeometryEnergy, i: usize) -> Result<glam::DVec3, DrError> {
+        let v = self.vertices(energy.model(), i)?;
+        Ok(v.iter()
+            .fold(glam::DVec3::ZERO, |a, p| a + glam::DVec3::from_array(*p))
+            / v.len() as f64)
     }
 
     fn vertices(&self, model: &Model, i: usize) -> Result<Vec<[f64; 3]>, DrError> {

@@ -5,11 +5,14 @@ use std::collections::HashMap;
 
 /// Grid cell size (metres): about the spacing of depth points on the body at fitting scales.
 const CELL: f64 = 0.05;
+/// Shells searched before falling back to brute force (queries far from every candidate).
+const MAX_SHELLS: i64 = 4;
 
 /// Candidate points bucketed by grid cell.
 pub struct Grid<'a> {
     points: &'a [[f64; 3]],
     cells: HashMap<[i64; 3], Vec<usize>>,
+    all: Vec<usize>,
 }
 
 fn cell(p: [f64; 3]) -> [i64; 3] {
@@ -19,23 +22,28 @@ fn cell(p: [f64; 3]) -> [i64; 3] {
 impl<'a> Grid<'a> {
     /// A grid over `points[i]` for the indices `candidates`.
     pub fn new(points: &'a [[f64; 3]], candidates: impl IntoIterator<Item = usize>) -> Self {
+        let all: Vec<usize> = candidates.into_iter().collect();
         let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
-        for i in candidates {
+        for &i in &all {
             cells.entry(cell(points[i])).or_default().push(i);
         }
-        Grid { points, cells }
+        Grid { points, cells, all }
     }
 
-    /// Index of the candidate nearest to `q`: exact within one cell of `q`'s cell, else found by
-    /// growing the searched shell; `None` without candidates.
+    /// Index of the candidate nearest to `q` (exact): searched in growing shells of cells
+    /// around `q`'s, by brute force beyond [`MAX_SHELLS`]; `None` without candidates.
     pub fn nearest(&self, q: [f64; 3]) -> Option<usize> {
         if self.cells.is_empty() {
             return None;
         }
         let c = cell(q);
-        let d2 = |i: usize| (0..3).map(|a| (q[a] - self.points[i][a]).powi(2)).sum::<f64>();
+        let d2 = |i: usize| {
+            (0..3)
+                .map(|a| (q[a] - self.points[i][a]).powi(2))
+                .sum::<f64>()
+        };
         let mut best: Option<(f64, usize)> = None;
-        for radius in 1i64.. {
+        for radius in 1..=MAX_SHELLS {
             for dx in -radius..=radius {
                 for dy in -radius..=radius {
                     for dz in -radius..=radius {
@@ -59,7 +67,10 @@ impl<'a> Grid<'a> {
                 }
             }
         }
-        None
+        self.all
+            .iter()
+            .copied()
+            .min_by(|&a, &b| d2(a).total_cmp(&d2(b)))
     }
 }
 
@@ -78,7 +89,9 @@ mod tests {
         let grid = Grid::new(&pts, (0..pts.len()).filter(|i| i % 3 != 0));
         for k in 0..200 {
             let s = k as f64 * 0.11;
-            let q = [s.cos() * 0.6, s.sin() * 1.1, (s * 2.0).cos() * 0.5];
+            // some queries far outside the points (the brute-force fallback)
+            let far = if k % 7 == 0 { 3.0 } else { 1.0 };
+            let q = [s.cos() * 0.6 * far, s.sin() * 1.1, (s * 2.0).cos() * 0.5];
             let brute = (0..pts.len())
                 .filter(|i| i % 3 != 0)
                 .min_by(|&a, &b| {

@@ -46,7 +46,10 @@ pub fn panels(model: &Model, capture: &Capture, result: &FitResult) -> Result<Im
             )?
             .image;
         let side = side_view(model, capture, result, i, &verts, &renderer)?;
-        for (k, img) in [&capture.color[i], &simulated, &side].into_iter().enumerate() {
+        for (k, img) in [&capture.color[i], &simulated, &side]
+            .into_iter()
+            .enumerate()
+        {
             blit(&mut out, img, k * w, i * h);
         }
     }
