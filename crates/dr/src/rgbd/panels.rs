@@ -101,8 +101,7 @@ fn side_view(
     let depth = &capture.depth[i];
     let (w, h) = (img.width, img.height);
     let rv = rodrigues(&view.rt);
-    for p in 0..depth.data.len() {
-        let z = depth.data[p];
+    for (p, (&z, &person)) in depth.data.iter().zip(&mask).enumerate() {
         if z <= 0.0 {
             continue;
         }
@@ -125,7 +124,7 @@ fn side_view(
         if body > 0.0 && qz > body + 0.01 {
             continue;
         }
-        let color = if mask[p] {
+        let color = if person {
             [0.1, 0.9, 0.2]
         } else {
             [0.5, 0.5, 0.5]
