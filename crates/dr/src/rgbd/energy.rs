@@ -2,9 +2,11 @@
 //! `[β | θ₁ | t₁ | … | θₙ | tₙ | colour offset]` (albedo and light held fixed, see
 //! [`crate::rgbd::appearance`] for their half of the alternation):
 //!
-//! - depth `E_D`: rendered depth (the background shot behind the body) minus observed depth, in
-//!   units of `σ_depth`, Gaussian-pyramid levels, each residual mapped to `r (r² + 1)^((ρ−2)/4)`
-//!   so its square is a smoothed `|r|^ρ` (ρ annealed from 2 to 1 by the fit);
+//! - depth `E_D`, two forms, each residual mapped to `r (r² + 1)^((ρ−2)/4)` so its square is a
+//!   smoothed `|r|^ρ` (ρ annealed from 2 to 1 by the fit): point-to-plane distances of the
+//!   person's depth points to their nearest model vertices (always), and optionally
+//!   rendered depth (the background shot behind the body) minus observed depth, in
+//!   units of `σ_depth`, Gaussian-pyramid levels;
 //! - colour `E_C`: lit albedo rendered by the colour camera (depth camera + offset) over the
 //!   observed colour image, minus that image, in units of `σ_color`, pyramid levels;
 //! - floor `E_F`: signed distances of footpad vertices to the background's floor plane;
@@ -24,7 +26,7 @@ use crate::rgbd::nearest::Grid;
 use crate::rgbd::points::{camera_centre, depth_points, Plane};
 use crate::DrError;
 
-/// Depth points farther than this from their nearest model vertex are left out (metres).
+/// Depth points farther than this from their nearest model vertex cost a constant (metres).
 const POINT_GATE: f64 = 0.1;
 
 /// Noise scales and prior widths of the energy terms.
@@ -319,31 +321,34 @@ impl<'m> GeometryEnergy<'m> {
             .map(|&p| grid.nearest(p).unwrap_or(0))
             .collect();
         let m = nearest.len();
-        // correspondences beyond the gate (mixed pixels at depth edges, clutter) weigh 0
-        let weight: Vec<f64> = view
+        // correspondences beyond the gate (mixed pixels at depth edges, clutter) count as a
+        // constant `gate / σ` (a truncated quadratic: moving away cannot shed points)
+        let s = 1.0 / self.weights.sigma_depth;
+        let inside: Vec<bool> = view
             .points
             .iter()
             .zip(&nearest)
             .map(|(p, &i)| {
-                let d2: f64 = (0..3).map(|a| (p[a] - verts[i][a]).powi(2)).sum();
-                if d2 < POINT_GATE * POINT_GATE {
-                    1.0 / self.weights.sigma_depth
-                } else {
-                    0.0
-                }
+                (0..3).map(|a| (p[a] - verts[i][a]).powi(2)).sum::<f64>() < POINT_GATE.powi(2)
             })
             .collect();
         let nrm: Vec<f64> = nearest
             .iter()
-            .zip(&weight)
-            .flat_map(|(&i, &s)| normals[i].map(|c| c * s))
+            .zip(&inside)
+            .flat_map(|(&i, &ok)| normals[i].map(|c| if ok { c * s } else { 0.0 }))
             .collect();
         let target: Vec<f64> = view
             .points
             .iter()
             .zip(&nearest)
-            .zip(&weight)
-            .map(|((p, &i), &s)| (0..3).map(|a| p[a] * normals[i][a] * s).sum())
+            .zip(&inside)
+            .map(|((p, &i), &ok)| {
+                if ok {
+                    (0..3).map(|a| p[a] * normals[i][a] * s).sum()
+                } else {
+                    -POINT_GATE * s
+                }
+            })
             .collect();
         let ones = Array::constant(vec![1.0; 3], &[3, 1])?;
         v.reshape(&[n, 3])?

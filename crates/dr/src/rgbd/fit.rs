@@ -2,14 +2,19 @@
 //! offset, per-vertex albedo and SH light, by alternating two solves coarse to fine:
 //!
 //! 1. initialisation from the data: the floor plane of the background shot gives "up", the
-//!    person's depth points give the position, the body faces the camera;
-//! 2. geometry at a coarse scale from depth, floor and priors (ρ = 2);
+//!    person's depth points give the position, the body faces the camera, later views are
+//!    turned by ±`view_step` (the sign with the lower rendered-depth energy);
+//! 2. rigid, then full geometry at a coarse scale from the depth points, floor and priors
+//!    (ρ = 2);
 //! 3. albedo and light with the geometry fixed ([`crate::rgbd::appearance`]);
 //! 4. geometry at finer scales with the colour term and the offset, ρ annealed to 1;
 //! 5. albedo and light again at the finest geometry.
 //!
-//! Each geometry stage renders the capture halved `halvings` times and adds `levels` Gaussian
-//! pyramid levels on top, so the coarse stages see blurred silhouettes and converge from far.
+//! Each geometry stage uses the capture halved `halvings` times and adds `levels` Gaussian
+//! pyramid levels to its image terms. The rendered-depth image term is optional per stage
+//! ([`GeometryStage::depth_image`]); the default schedule leaves it out of the solves (on the
+//! synthetic benchmark it pulled the body off, see the crate's BENCHMARKS.md) and uses it to
+//! choose the turn direction.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -72,7 +77,7 @@ impl Default for FitOptions {
     fn default() -> Self {
         let stage = |halvings, levels, rho, color, rigid, max_iter| GeometryStage {
             halvings,
-            depth_image: color,
+            depth_image: false,
             levels,
             rho,
             color,
@@ -502,10 +507,13 @@ pub fn initial_estimate(
     for i in 0..capture.num_views() {
         let mask = capture.person_mask(i);
         let pts = depth_points(cam, &capture.depth[i], |p| mask[p]);
-        let mean = pts
-            .iter()
-            .fold(glam::DVec3::ZERO, |a, p| a + glam::DVec3::from_array(*p))
-            / pts.len().max(1) as f64;
+        // per-coordinate median: robust to scene pixels that pass the person mask
+        let median = |a: usize| {
+            let mut v: Vec<f64> = pts.iter().map(|p| p[a]).collect();
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied().unwrap_or(0.0)
+        };
+        let mean = glam::DVec3::new(median(0), median(1), median(2));
         let to_cam = centre - mean;
         let facing = (to_cam - up * to_cam.dot(up)).normalize_or(glam::DVec3::Z);
         // model axes: y up, z forward

@@ -10,8 +10,11 @@ use crate::image_ops::Image;
 use crate::rgbd::camera_file::RgbdCameras;
 use crate::DrError;
 
-/// Depth closer than the background by more than this is the person (metres).
+/// Depth closer than the background by more than `PERSON_MARGIN + PERSON_MARGIN_PER_M2 · z²`
+/// is the person (metres; the second part is ≈ 5σ of Kinect-like noise on both shots).
 pub const PERSON_MARGIN: f64 = 0.05;
+/// Depth-dependent part of the person margin (per m² of background depth).
+pub const PERSON_MARGIN_PER_M2: f64 = 0.012;
 /// Fewer person pixels than this fraction of the image means nobody is in view.
 pub const MIN_PERSON_FRACTION: f64 = 0.002;
 
@@ -80,8 +83,8 @@ impl Capture {
                 return Err(DrError::invalid(
                     &names.depth(i),
                     format!(
-                        "no person in view: {count} pixels are more than {PERSON_MARGIN} m in \
-                         front of the background, expected at least {need}"
+                        "no person in view: {count} pixels are clearly in front of the \
+                         background, expected at least {need}"
                     ),
                 ));
             }
@@ -142,14 +145,16 @@ impl Capture {
         self.depth.len()
     }
 
-    /// Pixels of depth view `i` more than [`PERSON_MARGIN`] in front of the background (or
+    /// Pixels of depth view `i` in front of the background by more than the margin (or
     /// with data where the background has none).
     pub fn person_mask(&self, i: usize) -> Vec<bool> {
         self.depth[i]
             .data
             .iter()
             .zip(&self.background.data)
-            .map(|(&d, &b)| d > 0.0 && (b <= 0.0 || d < b - PERSON_MARGIN))
+            .map(|(&d, &b)| {
+                d > 0.0 && (b <= 0.0 || d < b - PERSON_MARGIN - PERSON_MARGIN_PER_M2 * b * b)
+            })
             .collect()
     }
 
