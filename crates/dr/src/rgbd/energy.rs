@@ -2,9 +2,11 @@
 //! `[β | θ₁ | t₁ | … | θₙ | tₙ | colour offset]` (albedo and light held fixed, see
 //! [`crate::rgbd::appearance`] for their half of the alternation):
 //!
-//! - depth `E_D`: rendered depth (the background shot behind the body) minus observed depth, in
-//!   units of `σ_depth`, Gaussian-pyramid levels, each residual mapped to `r (r² + 1)^((ρ−2)/4)`
-//!   so its square is a smoothed `|r|^ρ` (ρ annealed from 2 to 1 by the fit);
+//! - depth `E_D`, two forms, each residual mapped to `r (r² + 1)^((ρ−2)/4)` so its square is a
+//!   smoothed `|r|^ρ` (ρ annealed from 2 to 1 by the fit): point-to-plane distances of the
+//!   person's depth points to their nearest model vertices (always), and optionally
+//!   rendered depth (the background shot behind the body) minus observed depth, in
+//!   units of `σ_depth`, Gaussian-pyramid levels;
 //! - colour `E_C`: lit albedo rendered by the colour camera (depth camera + offset) over the
 //!   observed colour image, minus that image, in units of `σ_color`, pyramid levels;
 //! - floor `E_F`: signed distances of footpad vertices to the background's floor plane;
@@ -23,6 +25,9 @@ use crate::rgbd::images::Capture;
 use crate::rgbd::nearest::Grid;
 use crate::rgbd::points::{camera_centre, depth_points, Plane};
 use crate::DrError;
+
+/// Depth points farther than this from their nearest model vertex cost a constant (metres).
+const POINT_GATE: f64 = 0.1;
 
 /// Noise scales and prior widths of the energy terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,7 +94,10 @@ pub struct GeometryEnergy<'m> {
     pub rho: f64,
     /// Whether the colour term (and the offset) takes part.
     pub use_color: bool,
+    /// Whether the rendered-depth image term takes part (the point-to-surface term always does).
+    pub use_depth_image: bool,
     pub appearance: Appearances,
+    model: &'m Model,
     body: BodyNode<'m>,
     body_faces: Vec<[u32; 3]>,
     num_betas: usize,
@@ -129,7 +137,7 @@ impl<'m> GeometryEnergy<'m> {
                         .collect(),
                     ..obs.clone()
                 };
-                let depth_weight = depth_obs
+                let depth_weight = obs
                     .data
                     .iter()
                     .zip(&filled)
@@ -162,7 +170,9 @@ impl<'m> GeometryEnergy<'m> {
             levels: 3,
             rho: 2.0,
             use_color: false,
+            use_depth_image: true,
             appearance,
+            model,
             body,
             body_faces: model.faces.clone(),
             num_betas,
@@ -170,6 +180,11 @@ impl<'m> GeometryEnergy<'m> {
             num_vertices: model.num_vertices(),
             views,
         })
+    }
+
+    /// The body model.
+    pub fn model(&self) -> &'m Model {
+        self.model
     }
 
     /// Shapes of the unknowns: `β`, then per view `θ` and `t`, then the colour offset.
@@ -235,27 +250,29 @@ impl<'m> GeometryEnergy<'m> {
         let mut parts = Vec::new();
         for (i, view) in self.views.iter().enumerate() {
             let v = self.vertices(vars, i)?;
-            let cam = &self.capture.cameras.depth;
-            let depth = SceneNode {
-                renderer: &view.depth,
-                camera: cam.clone(),
-                appearance: Appearance::Depth,
-                num_vertices: n,
-                camera_is_input: false,
-                observed: Some(view.depth_obs.clone()),
-            };
-            let mask = Array::vector(
-                view.depth_weight
-                    .iter()
-                    .map(|m| m / w.sigma_depth)
-                    .collect(),
-            );
-            let d = v.apply(&depth)?.mul(&mask)?;
-            let size = (view.depth_obs.width, view.depth_obs.height, 1);
             let rho = self.rho;
-            let d = gaussian_pyramid(&d, size, self.levels, Normalization::Sse)?
-                .map(|r| r * (r * r + 1.0).powf((rho - 2.0) / 4.0));
-            parts.push(d);
+            if self.use_depth_image {
+                let cam = &self.capture.cameras.depth;
+                let depth = SceneNode {
+                    renderer: &view.depth,
+                    camera: cam.clone(),
+                    appearance: Appearance::Depth,
+                    num_vertices: n,
+                    camera_is_input: false,
+                    observed: Some(view.depth_obs.clone()),
+                };
+                let mask = Array::vector(
+                    view.depth_weight
+                        .iter()
+                        .map(|m| m / w.sigma_depth)
+                        .collect(),
+                );
+                let d = v.apply(&depth)?.mul(&mask)?;
+                let size = (view.depth_obs.width, view.depth_obs.height, 1);
+                let d = gaussian_pyramid(&d, size, self.levels, Normalization::Sse)?
+                    .map(|r| r * (r * r + 1.0).powf((rho - 2.0) / 4.0));
+                parts.push(d);
+            }
             parts.push(
                 self.point_residuals(view, &v)?
                     .map(|r| r * (r * r + 1.0).powf((rho - 2.0) / 4.0)),
@@ -280,7 +297,7 @@ impl<'m> GeometryEnergy<'m> {
     }
 
     /// Point-to-plane distances of the person's depth points to their nearest camera-facing
-    /// model vertices (correspondences and normals taken at the current vertices, held
+    /// model vertices (within [`POINT_GATE`]) (correspondences and normals taken at the current vertices, held
     /// constant in the derivative, as in ICP), in units of `σ_depth`.
     fn point_residuals(&self, view: &ViewScene, v: &Array) -> Result<Array, AutodiffError> {
         let n = self.num_vertices;
@@ -304,16 +321,34 @@ impl<'m> GeometryEnergy<'m> {
             .map(|&p| grid.nearest(p).unwrap_or(0))
             .collect();
         let m = nearest.len();
+        // correspondences beyond the gate (mixed pixels at depth edges, clutter) count as a
+        // constant `gate / σ` (a truncated quadratic: moving away cannot shed points)
         let s = 1.0 / self.weights.sigma_depth;
+        let inside: Vec<bool> = view
+            .points
+            .iter()
+            .zip(&nearest)
+            .map(|(p, &i)| {
+                (0..3).map(|a| (p[a] - verts[i][a]).powi(2)).sum::<f64>() < POINT_GATE.powi(2)
+            })
+            .collect();
         let nrm: Vec<f64> = nearest
             .iter()
-            .flat_map(|&i| normals[i].map(|c| c * s))
+            .zip(&inside)
+            .flat_map(|(&i, &ok)| normals[i].map(|c| if ok { c * s } else { 0.0 }))
             .collect();
         let target: Vec<f64> = view
             .points
             .iter()
             .zip(&nearest)
-            .map(|(p, &i)| (0..3).map(|a| p[a] * normals[i][a] * s).sum())
+            .zip(&inside)
+            .map(|((p, &i), &ok)| {
+                if ok {
+                    (0..3).map(|a| p[a] * normals[i][a] * s).sum()
+                } else {
+                    -POINT_GATE * s
+                }
+            })
             .collect();
         let ones = Array::constant(vec![1.0; 3], &[3, 1])?;
         v.reshape(&[n, 3])?

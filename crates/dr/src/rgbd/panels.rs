@@ -46,7 +46,10 @@ pub fn panels(model: &Model, capture: &Capture, result: &FitResult) -> Result<Im
             )?
             .image;
         let side = side_view(model, capture, result, i, &verts, &renderer)?;
-        for (k, img) in [&capture.color[i], &simulated, &side].into_iter().enumerate() {
+        for (k, img) in [&capture.color[i], &simulated, &side]
+            .into_iter()
+            .enumerate()
+        {
             blit(&mut out, img, k * w, i * h);
         }
     }
@@ -98,8 +101,7 @@ fn side_view(
     let depth = &capture.depth[i];
     let (w, h) = (img.width, img.height);
     let rv = rodrigues(&view.rt);
-    for p in 0..depth.data.len() {
-        let z = depth.data[p];
+    for (p, (&z, &person)) in depth.data.iter().zip(&mask).enumerate() {
         if z <= 0.0 {
             continue;
         }
@@ -122,7 +124,7 @@ fn side_view(
         if body > 0.0 && qz > body + 0.01 {
             continue;
         }
-        let color = if mask[p] {
+        let color = if person {
             [0.1, 0.9, 0.2]
         } else {
             [0.5, 0.5, 0.5]
