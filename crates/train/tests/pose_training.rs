@@ -14,7 +14,7 @@ use bodykit_smpl::{JacobianModel, Model};
 use bodykit_train::ground_truth::{generate, truth_model, DataSettings, TruthData, TruthSettings};
 use bodykit_train::pose_training::pose_fit::{initialise, Rest};
 use bodykit_train::pose_training::posing::Skin;
-use bodykit_train::pose_training::{initial, train, Options, Stage, Trained};
+use bodykit_train::pose_training::{gauge, initial, train, Options, Stage, Trained};
 use std::time::Instant;
 
 fn truth(vertices: usize) -> Model {
@@ -162,8 +162,32 @@ fn regressor_error(truth: &Model, regressor: &[Vec<(u32, f64)>], held: &TruthDat
     total / held.betas.len() as f64
 }
 
+/// Mean vertex and joint distances (m) of the trained subjects' rest templates T̂_i and joints Ĵ_i from
+/// their true rest bodies, each truth body first moved rigidly onto T̂_i (the gauge of [`gauge`]).
+fn subject_errors(truth: &Model, trained: &Trained, data: &TruthData) -> [f64; 2] {
+    let zero = vec![0.0; 3 * truth.num_joints()];
+    let mut sum = [0.0; 2];
+    for (i, id) in trained.subjects.iter().enumerate() {
+        let r = data
+            .registrations
+            .subject
+            .iter()
+            .position(|s| s == id)
+            .unwrap();
+        let rest = truth
+            .forward(&data.betas[r], &zero, [0.0; 3], Default::default())
+            .unwrap();
+        let (mut t, mut j) = (rest.rest_vertices, rest.joints);
+        gauge::align(&trained.templates[i], &mut t, &mut j, &mut []);
+        sum[0] += mean_distance(&trained.templates[i], &t);
+        sum[1] += mean_distance(&trained.joints[i], &j);
+    }
+    sum.map(|x| x / trained.subjects.len() as f64)
+}
+
 struct Report {
     held_out_mm: [f64; 3],
+    subjects_mm: [f64; 2],
     weights: [f64; 2],
     posedirs_rel: f64,
     regressor_mm: [f64; 2],
@@ -223,6 +247,7 @@ fn run(vertices: usize, subjects: usize, poses: usize, options: &Options) -> (Re
             1e3 * held_out_error(&initial, &held),
             1e3 * held_out_error(&truth, &held),
         ],
+        subjects_mm: subject_errors(&truth, &trained, &data).map(|x| 1e3 * x),
         weights: [
             weight_error(&learned.weights, &truth.weights, k),
             weight_error(&initial.weights, &truth.weights, k),
@@ -237,6 +262,7 @@ fn run(vertices: usize, subjects: usize, poses: usize, options: &Options) -> (Re
     eprintln!(
         "{vertices} vertices, {subjects} subjects x {poses} poses, sparse {}: trained in {:.1} s\n  \
          held-out mean vertex error: learned {:.3} mm, initial (W_I, P = 0, J_I) {:.3} mm, truth model {:.3} mm\n  \
+         training subjects vs truth (rigidly aligned): rest templates {:.1} mm, joints {:.1} mm\n  \
          blend weights mean Σ_k|ΔW|: learned {:.4}, initial {:.4}\n  \
          pose blend shapes ‖P − P*‖/‖P*‖: {:.3}\n  \
          joint regressor on held-out subjects: learned {:.2} mm, initial {:.2} mm",
@@ -245,6 +271,8 @@ fn run(vertices: usize, subjects: usize, poses: usize, options: &Options) -> (Re
         report.held_out_mm[0],
         report.held_out_mm[1],
         report.held_out_mm[2],
+        report.subjects_mm[0],
+        report.subjects_mm[1],
         report.weights[0],
         report.weights[1],
         report.posedirs_rel,
@@ -261,7 +289,7 @@ fn test_options() -> Options {
     Options {
         sparse: true,
         rounds: 6,
-        pose_iterations: 5,
+        pose_iterations: 20,
         lambda_y: 0.1,
         lambda_j: 0.1,
         lambda_p: 1.0,
@@ -276,10 +304,13 @@ fn pose_training_recovers_the_ground_truth() {
     for pair in trained.energies.windows(2) {
         assert!(pair[1].total < pair[0].total, "energy rose: {pair:?}");
     }
-    // Measured (2026-12-13): learned 5.7 mm vs initial 24.9 mm (truth model 0.34 mm); weights 0.37 vs
-    // 0.41. The regressor (49 vs 37 mm) and 𝒫 are not recovered from 60 registrations. The full-size
-    // set (2000 vertices, 20 × 30) gives 3.1 mm vs 8.8 mm (truth 0.18), weights 0.21 vs 0.29,
-    // regressor 24 vs 39 mm, ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.3: still short of the thesis' ~1 mm.
+    // Measured (2026-12-13, load ~4): learned 5.1 mm vs initial 24.9 mm (truth model 0.34 mm); weights
+    // 0.34 vs 0.41; ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.10; regressor 42 vs 37 mm. The training subjects' rest templates
+    // are 29 mm and their joints 51 mm from the truth (the mean template is 31 mm from them): the
+    // per-subject estimates, not the 𝒲/𝒫 steps, limit the result. With 5 pose iterations instead of 20
+    // the templates drift to 56 mm (5.7 mm held out). The full-size set (2000 vertices, 20 × 30, 5 pose
+    // iterations) gave 3.1 mm vs 8.8 mm (truth 0.18), weights 0.21 vs 0.29, regressor 24 vs 39 mm,
+    // ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.3: still short of the thesis' ~1 mm.
     assert!(
         r.held_out_mm[0] < 0.4 * r.held_out_mm[1],
         "learned model fits new bodies better"
