@@ -284,12 +284,14 @@ fn run(vertices: usize, subjects: usize, poses: usize, options: &Options) -> (Re
 
 /// The regularisation used on the test sets: Eq 5.14's weights are the thesis' for its 1786
 /// registrations of 6890 vertices; with ~100× less data they would dominate (they do not grow with the
-/// data term), so λ_Y, λ_J, λ_P and λ_W are scaled down here.
+/// data term), so λ_Y, λ_J, λ_P and λ_W are scaled down here. (Scaling all of them by the data size,
+/// R·N/(1786·6890), was measured worse: 7.2 mm held out, ‖𝒫 − 𝒫*‖/‖𝒫*‖ 3.4, λ_P too small.)
 fn test_options() -> Options {
     Options {
         sparse: true,
         rounds: 6,
         pose_iterations: 20,
+        weight_iterations: 3,
         lambda_y: 0.1,
         lambda_j: 0.1,
         lambda_p: 1.0,
@@ -305,7 +307,7 @@ fn pose_training_recovers_the_ground_truth() {
         assert!(pair[1].total < pair[0].total, "energy rose: {pair:?}");
     }
     // Measured (2026-12-13, load ~4): learned 5.1 mm vs initial 24.9 mm (truth model 0.34 mm); weights
-    // 0.34 vs 0.41; ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.10; regressor 42 vs 37 mm. The training subjects' rest templates
+    // 0.33 vs 0.41; ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.10; regressor 40 vs 37 mm. The training subjects' rest templates
     // are 29 mm and their joints 51 mm from the truth (the mean template is 31 mm from them): the
     // per-subject estimates, not the 𝒲/𝒫 steps, limit the result. With 5 pose iterations instead of 20
     // the templates drift to 56 mm (5.7 mm held out). The full-size set (2000 vertices, 20 × 30, 5 pose
