@@ -312,7 +312,9 @@ fn pose_training_recovers_the_ground_truth() {
     // per-subject estimates, not the 𝒲/𝒫 steps, limit the result. With 5 pose iterations instead of 20
     // the templates drift to 56 mm (5.7 mm held out). The full-size set (2000 vertices, 20 × 30, 5 pose
     // iterations) gave 3.1 mm vs 8.8 mm (truth 0.18), weights 0.21 vs 0.29, regressor 24 vs 39 mm,
-    // ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.3: still short of the thesis' ~1 mm.
+    // ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.3; with these options 1000 vertices, 10 × 20 give 4.8 mm vs 9.7 mm (truth 0.27),
+    // weights 0.25 vs 0.36, regressor 39 vs 45 mm, ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.06, templates 23 mm, joints 48 mm
+    // (102 s, load ~3): still short of the thesis' ~1 mm.
     assert!(
         r.held_out_mm[0] < 0.4 * r.held_out_mm[1],
         "learned model fits new bodies better"
