@@ -194,7 +194,7 @@ fn bad_input_names_the_file_or_field() {
     let s = small(6, DepthNoise::default(), 0.01);
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    s.write(d, serde_json::json!({})).unwrap();
+    s.write(d).unwrap();
     let p = |name: &str| d.join(name);
     let (c0, c1) = (p(&synth::color_file(0)), p(&synth::color_file(1)));
     let (d0, d1) = (p(&synth::depth_file(0)), p(&synth::depth_file(1)));

@@ -150,10 +150,12 @@ mod tests {
         use bodykit_smpl::influences::Influences;
         let model = bodykit_smpl::builtin::load("default").unwrap().unwrap();
         let inf = Influences::from_dense(&model.weights, model.num_joints());
+        // The alignment rotates the rest frame, which pose correctives do not commute with.
+        let no_correctives = vec![0.0; model.posedirs.len()];
         let skin = Skin {
             layout: &model,
             influences: &inf,
-            posedirs: &model.posedirs,
+            posedirs: &no_correctives,
         };
         // A subject: the template tilted and moved.
         let tilt = rodrigues([0.2, -0.1, 0.05]);
