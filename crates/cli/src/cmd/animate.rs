@@ -78,4 +78,3 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     params.betas = betas;
     super::forward::write_posed(&model, &params, Skinning::Lbs, &args.output)
 }
-
