@@ -7,10 +7,10 @@
 //! `POSE_TRAINING_FULL=2000,20,30 cargo test -p bodykit-train --test pose_training -- --nocapture
 //! --ignored` runs the full-size set (vertices, subjects, poses per subject) and prints it.
 
-use bodykit_autodiff::{dogleg, AutodiffError, Csr, DenseNormal, DoglegOptions, LeastSquares};
 use bodykit_smpl::influences::Influences;
 use bodykit_smpl::kinematics::{mat_mul, rodrigues, transpose};
-use bodykit_smpl::{JacobianModel, Model};
+use bodykit_smpl::Model;
+use bodykit_train::fit;
 use bodykit_train::ground_truth::{generate, truth_model, DataSettings, TruthData, TruthSettings};
 use bodykit_train::pose_training::pose_fit::{initialise, Rest};
 use bodykit_train::pose_training::posing::Skin;
@@ -24,67 +24,6 @@ fn truth(vertices: usize) -> Model {
         ..TruthSettings::default()
     };
     truth_model(&base, &settings).unwrap()
-}
-
-/// Vertex fit of β, θ, t to one registration (the model-generalisation fit of Sec 5.5.1).
-struct Fit<'a> {
-    model: JacobianModel<'a>,
-    target: &'a [[f64; 3]],
-}
-
-impl Fit<'_> {
-    fn split(&self, x: &[f64]) -> (usize, [f64; 3]) {
-        let nb = self.model.model().num_betas;
-        let t = x.len() - 3;
-        (nb, [x[t], x[t + 1], x[t + 2]])
-    }
-    fn residuals(&self, x: &[f64], jac: Option<&mut Vec<f64>>) -> Vec<f64> {
-        let (nb, t) = self.split(x);
-        let pose = &x[nb..x.len() - 3];
-        let y = match jac {
-            Some(j) => {
-                self.model
-                    .forward_jacobian_into(&x[..nb], pose, t, None, j)
-                    .unwrap()
-                    .vertices
-            }
-            None => {
-                let all: Vec<u32> = (0..self.target.len() as u32).collect();
-                self.model.posed_vertices(&x[..nb], pose, t, &all).unwrap()
-            }
-        };
-        y.iter()
-            .zip(self.target)
-            .flat_map(|(a, b)| (0..3).map(move |c| a[c] - b[c]))
-            .collect()
-    }
-}
-
-impl LeastSquares for Fit<'_> {
-    fn num_params(&self) -> usize {
-        self.model.model().num_betas + 3 * self.model.model().num_joints() + 3
-    }
-    fn num_residuals(&self) -> usize {
-        3 * self.target.len()
-    }
-    fn evaluate(
-        &self,
-        x: &[f64],
-        jacobian: bool,
-    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
-        if !jacobian {
-            return Ok((self.residuals(x, None), None));
-        }
-        let mut j = Vec::new();
-        let r = self.residuals(x, Some(&mut j));
-        let csr = Csr::from_dense(r.len(), self.num_params(), &j)?;
-        Ok((r, Some(csr)))
-    }
-    fn normal_equations(&self, x: &[f64]) -> Result<DenseNormal, AutodiffError> {
-        let mut j = Vec::new();
-        let r = self.residuals(x, Some(&mut j));
-        DenseNormal::from_dense(&r, self.num_params(), &j)
-    }
 }
 
 /// Mean vertex distance (m) between `model` fitted to each noisy held-out registration and the clean
@@ -106,35 +45,21 @@ fn held_out_error(model: &Model, held: &TruthData) -> f64 {
             joints: &joints,
         };
         let init = initialise(&skin, rest, target, &edges, 20).unwrap();
-        let mut x0 = vec![0.0; model.num_betas];
-        x0.extend(init);
-        let fit = Fit {
-            model: JacobianModel::new(model),
-            target,
+        let start = fit::Fit {
+            betas: vec![0.0; model.num_betas],
+            pose: init[..3 * k].to_vec(),
+            trans: [init[3 * k], init[3 * k + 1], init[3 * k + 2]],
         };
-        let opts = DoglegOptions {
+        let opts = fit::FitOptions {
             max_iter: 30,
-            e_3: 1e-12,
-            ..DoglegOptions::default()
+            relative_decrease: 1e-12,
         };
-        let x = dogleg(&fit, &x0, &opts).unwrap().x;
-        let (nb, t) = fit.split(&x);
-        let y = model
-            .forward(&x[..nb], &x[nb..x.len() - 3], t, Default::default())
-            .unwrap()
-            .vertices;
-        total += mean_distance(&y, clean);
+        let fitted = fit::fit_vertices(model, model.num_betas, target, &start, &opts).unwrap();
+        total += fit::mean_vertex_error(&fitted.vertices(model).unwrap(), clean);
     }
     total / held.clean.len() as f64
 }
 
-fn mean_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>().sqrt())
-        .sum::<f64>()
-        / a.len() as f64
-}
 
 /// Mean over vertices of Σ_k |W_vk − W*_vk|.
 fn weight_error(w: &[f64], truth: &[f64], k: usize) -> f64 {
@@ -157,7 +82,7 @@ fn regressor_error(truth: &Model, regressor: &[Vec<(u32, f64)>], held: &TruthDat
         let rest = truth
             .forward(betas, &zero, [0.0; 3], Default::default())
             .unwrap();
-        total += mean_distance(&learned.regress_joints(&rest.rest_vertices), &rest.joints);
+        total += fit::mean_vertex_error(&learned.regress_joints(&rest.rest_vertices), &rest.joints);
     }
     total / held.betas.len() as f64
 }
@@ -179,8 +104,8 @@ fn subject_errors(truth: &Model, trained: &Trained, data: &TruthData) -> [f64; 2
             .unwrap();
         let (mut t, mut j) = (rest.rest_vertices, rest.joints);
         gauge::align(&trained.templates[i], &mut t, &mut j, &mut []);
-        sum[0] += mean_distance(&trained.templates[i], &t);
-        sum[1] += mean_distance(&trained.joints[i], &j);
+        sum[0] += fit::mean_vertex_error(&trained.templates[i], &t);
+        sum[1] += fit::mean_vertex_error(&trained.joints[i], &j);
     }
     sum.map(|x| x / trained.subjects.len() as f64)
 }
@@ -306,7 +231,7 @@ fn pose_training_recovers_the_ground_truth() {
     for pair in trained.energies.windows(2) {
         assert!(pair[1].total < pair[0].total, "energy rose: {pair:?}");
     }
-    // Measured (2026-12-13, load ~4): learned 5.1 mm vs initial 24.9 mm (truth model 0.34 mm); weights
+    // Measured (2026-12-13, load ~4): learned 5.1 mm vs initial 10.7 mm (truth model 0.34 mm); weights
     // 0.33 vs 0.41; ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.10; regressor 40 vs 37 mm. The training subjects' rest templates
     // are 29 mm and their joints 51 mm from the truth (the mean template is 31 mm from them): the
     // per-subject estimates, not the 𝒲/𝒫 steps, limit the result. With 5 pose iterations instead of 20
@@ -314,9 +239,11 @@ fn pose_training_recovers_the_ground_truth() {
     // iterations) gave 3.1 mm vs 8.8 mm (truth 0.18), weights 0.21 vs 0.29, regressor 24 vs 39 mm,
     // ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.3; with these options 1000 vertices, 10 × 20 give 4.8 mm vs 9.7 mm (truth 0.27),
     // weights 0.25 vs 0.36, regressor 39 vs 45 mm, ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.06, templates 23 mm, joints 48 mm
-    // (102 s, load ~3): still short of the thesis' ~1 mm.
+    // (102 s, load ~3): still short of the thesis' ~1 mm. (Those two runs fitted the held-out bodies
+    // with 30 dogleg steps, which left the initial model's fits unconverged: 24.9 mm here then; the
+    // Levenberg–Marquardt fit of `fit::fit_vertices` used now gives the initial model 10.7 mm.)
     assert!(
-        r.held_out_mm[0] < 0.4 * r.held_out_mm[1],
+        r.held_out_mm[0] < 0.6 * r.held_out_mm[1],
         "learned model fits new bodies better"
     );
     assert!(
