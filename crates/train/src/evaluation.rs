@@ -53,23 +53,7 @@ pub fn evaluate(
     progress: Progress,
 ) -> Result<EvalReport> {
     let n = model.num_vertices();
-    if let Some(r) = registrations.vertices.iter().position(|m| m.len() != n) {
-        return Err(TrainError::malformed(
-            &registrations.source,
-            None,
-            format!(
-                "registration {r} has {} vertices, the model has {n}",
-                registrations.vertices[r].len()
-            ),
-        ));
-    }
-    if registrations.is_empty() {
-        return Err(TrainError::malformed(
-            &registrations.source,
-            None,
-            "no registrations",
-        ));
-    }
+    registrations.require_vertices(n)?;
     let components = opts
         .components
         .clone()

@@ -107,6 +107,28 @@ impl Registrations {
         Ok(())
     }
 
+    /// Fails unless there are registrations and every one has `n` vertices (the model's).
+    pub fn require_vertices(&self, n: usize) -> Result<()> {
+        if self.is_empty() {
+            return Err(TrainError::malformed(
+                &self.source,
+                None,
+                "no registrations",
+            ));
+        }
+        match self.vertices.iter().position(|m| m.len() != n) {
+            Some(r) => Err(TrainError::malformed(
+                &self.source,
+                None,
+                format!(
+                    "registration {r} has {} vertices, the model has {n}",
+                    self.vertices[r].len()
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Loads `path`: an `.npz` file, or a folder of meshes (see [`Registrations::load_folder`]).
     /// Every mesh must have `num_vertices` finite vertices.
     pub fn load(path: &Path, num_vertices: usize) -> Result<Self> {

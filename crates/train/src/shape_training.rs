@@ -331,16 +331,7 @@ pub fn train(
 ) -> Result<ShapeTrained> {
     registrations.require_subjects(opts.components)?;
     let n = pose_model.num_vertices();
-    if let Some(r) = registrations.vertices.iter().position(|m| m.len() != n) {
-        return Err(TrainError::malformed(
-            &registrations.source,
-            None,
-            format!(
-                "registration {r} has {} vertices, the model has {n}",
-                registrations.vertices[r].len()
-            ),
-        ));
-    }
+    registrations.require_vertices(n)?;
     let edges = Edges::new(&pose_model.faces, n);
     let normalised = normalise_all(registrations, "pose normalisation", progress, |_, v| {
         pose_normalise(pose_model, &edges, v, &opts.fit)

@@ -60,7 +60,6 @@ fn held_out_error(model: &Model, held: &TruthData) -> f64 {
     total / held.clean.len() as f64
 }
 
-
 /// Mean over vertices of Σ_k |W_vk − W*_vk|.
 fn weight_error(w: &[f64], truth: &[f64], k: usize) -> f64 {
     w.chunks_exact(k)

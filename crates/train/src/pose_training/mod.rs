@@ -213,23 +213,7 @@ pub fn train(
 ) -> Result<Trained> {
     options.validate()?;
     let (n, k) = (template.num_vertices(), template.num_joints());
-    if let Some(r) = data.vertices.iter().position(|m| m.len() != n) {
-        return Err(TrainError::malformed(
-            &data.source,
-            None,
-            format!(
-                "registration {r} has {} vertices, the template {n}",
-                data.vertices[r].len()
-            ),
-        ));
-    }
-    if data.is_empty() {
-        return Err(TrainError::malformed(
-            &data.source,
-            None,
-            "no registrations",
-        ));
-    }
+    data.require_vertices(n)?;
     let edges = initial::edges(template);
     let parts = initial::segmentation(template);
     let diffused = initial::diffused_weights(&parts, k, &edges, options.diffusion_steps);

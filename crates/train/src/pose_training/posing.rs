@@ -30,6 +30,27 @@ pub struct Posed {
 }
 
 impl Skin<'_> {
+    /// s_vm = Σ_{k ∈ subtree(m)} w_vk for each vertex, as (m, s) pairs over its ancestor joints:
+    /// how much of vertex v moves with joint m.
+    pub fn subtree_weights(&self) -> Vec<Vec<(usize, f64)>> {
+        (0..self.layout.num_vertices())
+            .map(|v| {
+                let mut s: Vec<(usize, f64)> = Vec::new();
+                for &(kk, w) in self.influences.of(v) {
+                    let mut a = Some(kk as usize);
+                    while let Some(m) = a {
+                        match s.iter_mut().find(|e| e.0 == m) {
+                            Some(e) => e.1 += w,
+                            None => s.push((m, w)),
+                        }
+                        a = self.layout.parents[m];
+                    }
+                }
+                s
+            })
+            .collect()
+    }
+
     /// Number of pose features 9(K−1).
     pub fn num_pose_features(&self) -> usize {
         self.layout.num_pose_features()

@@ -34,7 +34,7 @@ pub fn solve(
     let regressed = regress(priors.initial_regressor, template);
     let lj = priors.lambda_j;
     let ly = priors.lambda_y * priors.lambda_u;
-    let subtree = subtree_weights(skin);
+    let subtree = skin.subtree_weights();
     let mut mu = 1e-4;
     let mut jac = Vec::new();
     let current = registrations
@@ -131,27 +131,6 @@ pub fn solve(
         }
     }
     Ok(())
-}
-
-/// s_vm = Σ_{k ∈ subtree(m)} w_vk for each vertex, as (m, s) pairs.
-fn subtree_weights(skin: &Skin) -> Vec<Vec<(usize, f64)>> {
-    let n = skin.layout.num_vertices();
-    (0..n)
-        .map(|v| {
-            let mut s: Vec<(usize, f64)> = Vec::new();
-            for &(kk, w) in skin.influences.of(v) {
-                let mut a = Some(kk as usize);
-                while let Some(m) = a {
-                    match s.iter_mut().find(|e| e.0 == m) {
-                        Some(e) => e.1 += w,
-                        None => s.push((m, w)),
-                    }
-                    a = skin.layout.parents[m];
-                }
-            }
-            s
-        })
-        .collect()
 }
 
 /// ∂y/∂Ĵ at a fixed pose, (3N, 3K) row-major: ∂y_v/∂j_m = s_vm (R_parent(m) − R_m) (see `subject`).

@@ -39,23 +39,7 @@ pub fn solve(skin: &Skin, observations: &[Observation], priors: &Priors) -> Resu
     let layout = skin.layout;
     let (n, k) = (layout.num_vertices(), layout.num_joints());
     let dim = 3 * n + 3 * k;
-    // s_vm over each vertex's ancestor joints.
-    let subtree: Vec<Vec<(usize, f64)>> = (0..n)
-        .map(|v| {
-            let mut s: Vec<(usize, f64)> = Vec::new();
-            for &(kk, w) in skin.influences.of(v) {
-                let mut a = Some(kk as usize);
-                while let Some(m) = a {
-                    match s.iter_mut().find(|e| e.0 == m) {
-                        Some(e) => e.1 += w,
-                        None => s.push((m, w)),
-                    }
-                    a = layout.parents[m];
-                }
-            }
-            s
-        })
-        .collect();
+    let subtree = skin.subtree_weights();
     let mut s_gram = vec![0.0; k * k];
     for s in &subtree {
         for &(m, a) in s {
