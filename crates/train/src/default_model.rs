@@ -194,11 +194,7 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
         report_step(progress, &stage, 2, 4)?;
         let per_joint = joint_errors(&family, &j_regressor, &w_test);
         let model = Model {
-            v_template: pca
-                .mean
-                .chunks_exact(3)
-                .map(|p| [p[0], p[1], p[2]])
-                .collect(),
+            v_template: crate::pca::as_points(&pca.mean),
             faces: faces.clone(),
             shapedirs: pca.shapedirs(),
             num_betas: settings.components,

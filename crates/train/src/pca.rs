@@ -286,3 +286,8 @@ impl SamplePca {
         scaled_directions(&self.components, &self.variances)
     }
 }
+
+/// A flat 3N vector (a PCA mean) as N points.
+pub fn as_points(flat: &[f64]) -> Vec<[f64; 3]> {
+    flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect()
+}

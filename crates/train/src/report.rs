@@ -137,16 +137,7 @@ pub fn components_figure(model: &Model, rows: usize, size: usize) -> Image {
 /// Front and back views coloured by each face's dominant joint (largest skin weight of its first
 /// vertex).
 pub fn segmentation_figure(model: &Model, size: usize) -> Image {
-    let k = model.num_joints();
-    let dominant: Vec<usize> = model
-        .weights
-        .chunks_exact(k)
-        .map(|row| {
-            (0..k)
-                .max_by(|&a, &b| row[a].total_cmp(&row[b]))
-                .unwrap_or(0)
-        })
-        .collect();
+    let dominant = crate::pose_training::initial::segmentation(model);
     // Neighbouring joints can get similar hues: odd tree depths are drawn darker to tell them apart.
     let depth = |mut j: usize| {
         let mut d = 0;

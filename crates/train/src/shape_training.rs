@@ -298,11 +298,7 @@ fn pca_model(
     });
     let pca = SamplePca::fit(&samples, opts.components)?;
     let model = Model {
-        v_template: pca
-            .mean
-            .chunks_exact(3)
-            .map(|p| [p[0], p[1], p[2]])
-            .collect(),
+        v_template: crate::pca::as_points(&pca.mean),
         shapedirs: pca.shapedirs(),
         num_betas: opts.components,
         gender: opts.gender,
