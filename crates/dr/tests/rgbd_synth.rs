@@ -6,7 +6,7 @@ use bodykit_dr::rgbd::synth::{self, DepthNoise, SynthOptions};
 use bodykit_dr::rgbd::RgbdCameras;
 use bodykit_dr::{Camera, CpuRasterizer, Image};
 use bodykit_smpl::Model;
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 
@@ -20,26 +20,9 @@ fn capture(noise: DepthNoise, seed: u64) -> synth::Capture {
     synth::synthesize(&model, Box::new(CpuRasterizer::default()), &opts).unwrap()
 }
 
-/// World point seen at pixel (u, v) with camera depth z: undistorts by fixed-point iteration.
+/// World point seen at pixel (u, v) with camera depth z.
 fn back_project(cam: &Camera, u: f64, v: f64, z: f64) -> DVec3 {
-    let [k1, k2, p1, p2, k3] = cam.dist;
-    let (xd, yd) = ((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy);
-    let (mut x, mut y) = (xd, yd);
-    for _ in 0..30 {
-        let r2 = x * x + y * y;
-        let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-        let dx = 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
-        let dy = p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
-        x = (xd - dx) / radial;
-        y = (yd - dy) / radial;
-    }
-    let r = rotation(cam);
-    r.transpose() * (DVec3::new(x * z, y * z, z) - DVec3::from(cam.t))
-}
-
-fn rotation(cam: &Camera) -> DMat3 {
-    let rt = DVec3::from(cam.rt);
-    DMat3::from_axis_angle(rt.normalize(), rt.length())
+    DVec3::from(bodykit_dr::rgbd::points::unproject(cam, u, v, z))
 }
 
 /// Without noise every background pixel lies on the floor (y = 0) or the wall (z = −1.5) to

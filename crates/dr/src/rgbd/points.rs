@@ -3,6 +3,7 @@
 //! planes seen edge-on by the camera (a floor, not a back wall), refined by least squares.
 
 use bodykit_autodiff::rotation::rodrigues;
+use bodykit_smpl::kinematics::{cross, dot, sub};
 
 use crate::camera::Camera;
 use crate::image_ops::Image;
@@ -174,22 +175,6 @@ fn refine(pts: &[[f64; 3]], start: Plane, towards: [f64; 3]) -> Plane {
         v = (inv * v).normalize();
     }
     orient(v.to_array(), mean, towards)
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 #[cfg(test)]
