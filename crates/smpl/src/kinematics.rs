@@ -226,3 +226,12 @@ pub fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+
+/// Mean Euclidean distance between corresponding points (the v2v error of two meshes).
+pub fn mean_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    let d = a
+        .iter()
+        .zip(b)
+        .map(|(&p, &q)| dot(sub(p, q), sub(p, q)).sqrt());
+    d.sum::<f64>() / a.len().max(1) as f64
+}

@@ -468,15 +468,7 @@ pub fn centroid(points: &[[f64; 3]]) -> [f64; 3] {
 }
 
 /// Mean Euclidean distance between corresponding vertices (m).
-pub fn mean_vertex_error(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| {
-            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
-        })
-        .sum::<f64>()
-        / a.len().max(1) as f64
-}
+pub use bodykit_smpl::kinematics::mean_distance as mean_vertex_error;
 
 #[cfg(test)]
 mod tests {

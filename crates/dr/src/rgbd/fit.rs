@@ -179,12 +179,7 @@ pub fn shape_v2v(model: &Model, a: &[f64], b: &[f64]) -> Result<f64, DrError> {
             .map_err(|e| DrError::invalid("body model", e.to_string()))
     };
     let (va, vb) = (rest(a)?, rest(b)?);
-    Ok(va
-        .iter()
-        .zip(&vb)
-        .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt())
-        .sum::<f64>()
-        / va.len() as f64)
+    Ok(bodykit_smpl::kinematics::mean_distance(&va, &vb))
 }
 
 /// Footpad vertices: within this height of the template's lowest vertex (metres).
