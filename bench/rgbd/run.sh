@@ -16,10 +16,10 @@ for S in "$DIR"/subject_*; do
     done
     start=$(date +%s.%N)
     "$BODYKIT" fit rgbd "${views[@]}" --background-depth "$S/background_depth.png" \
-        --camera "$S/CAM.json" -o "$S/FIT.npz" --png "$S/panels.png"
+        --camera "$S/CAM.json" -o "$S/FIT.npz" --png "$S/panels.png" \
+        --measurements "$S/measurements_fit.json" > "$S/fit_log.txt"
     end=$(date +%s.%N)
     awk -v a="$start" -v b="$end" 'BEGIN { printf "%.3f\n", b - a }' > "$S/fit_seconds.txt"
-    "$BODYKIT" measure --params "$S/FIT.npz" --rest-pose -o "$S/measurements_fit.json" > /dev/null
     echo "$S: fit in $(cat "$S/fit_seconds.txt") s"
 done
 "$BODYKIT" rgbd-synthetic --evaluate "$DIR" --report "$DIR/report.json"

@@ -8,6 +8,7 @@ use std::sync::{Arc, Mutex};
 use anyhow::Context;
 use bodykit_dr::rgbd::panels::panels;
 use bodykit_dr::rgbd::{fit, Capture, FitOptions};
+use bodykit_smpl::measure::measure_shape;
 use bodykit_smpl::Model;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -43,6 +44,10 @@ pub struct RgbdArgs {
     /// Also write the Fig 4-9 panels (observed, simulated, point cloud with body) per view.
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Also write the fitted shape's body measurements (cm, rest pose; as `bodykit measure
+    /// --rest-pose` gives them) as JSON. They are printed either way.
+    #[arg(long)]
+    pub measurements: Option<PathBuf>,
 }
 
 pub fn run(command: Command) -> anyhow::Result<()> {
@@ -111,6 +116,21 @@ fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
         .save_npz(&args.output)
         .with_context(|| format!("writing {}", args.output.display()))?;
     println!("wrote {}", args.output.display());
+    let measured = measure_shape(&model, &result.betas).context("measuring the fitted shape")?;
+    let text = serde_json::to_string_pretty(&serde_json::json!({
+        "model": args.model,
+        "pose": "rest",
+        "units": "cm",
+        "measurements": measured,
+    }))? + "\n";
+    print!("{text}");
+    if let Some(path) = &args.measurements {
+        bodykit_smpl::atomic::write_with(path, |mut w| {
+            std::io::Write::write_all(&mut w, text.as_bytes())
+        })
+        .with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
     if let Some(png) = &args.png {
         panels(&model, &capture, &result)?
             .save_png(png)
