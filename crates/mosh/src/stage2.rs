@@ -37,8 +37,12 @@ pub struct Stage2Options {
     pub weights: Weights,
     /// Optimise soft-tissue β_t per frame.
     pub soft_tissue: bool,
-    /// Dogleg iterations per warm-started frame.
+    /// Dogleg iterations per warm-started frame, at most.
     pub max_iter: usize,
+    /// A frame's solve stops once an accepted step lowers the cost by less than this
+    /// fraction of it (dogleg's e_3): warm-started frames converge in about three steps, and
+    /// later ones only burn evaluations on rejected trial steps.
+    pub rel_tol: f64,
     /// Frames a chunk re-solves before its first kept frame.
     pub overlap: usize,
     /// Minimum observed markers for a frame to be fitted.
@@ -51,6 +55,7 @@ impl Default for Stage2Options {
             weights: Weights::STAGE2,
             soft_tissue: false,
             max_iter: 8,
+            rel_tol: 1e-4,
             overlap: 6,
             min_markers: 5,
         }
@@ -139,6 +144,7 @@ impl<'a> Tracker<'a> {
         problem.marker_weights = &weights_now;
         let dopts = DoglegOptions {
             max_iter,
+            e_3: opts.rel_tol,
             ..DoglegOptions::default()
         };
         let report = dogleg(&problem, x0, &dopts)?;
