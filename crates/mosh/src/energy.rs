@@ -5,13 +5,15 @@
 //! coefficients (μ_β = 0, Σ_β = I, as in SMPL files), so `E_β = ‖β‖²`.
 //!
 //! [`ShapeProblem`] is stage I (latent markers, β, poses and translations of a few frames);
-//! [`PoseProblem`] is stage II (one frame's pose and translation, optionally soft tissue β_t).
+//! [`PoseProblem`] (in `pose_energy.rs`) is stage II (one frame's pose and translation,
+//! optionally soft tissue β_t).
 
 use bodykit_autodiff::{AutodiffError, Csr, LeastSquares};
 use glam::DVec3;
 
 use crate::body::{Body, PosedVertices};
-use crate::latent::{self, Attachment, VertexGrad};
+pub use crate::pose_energy::PoseProblem;
+use crate::latent::{self, VertexGrad};
 use crate::prior::PosePrior;
 use crate::surface;
 
@@ -130,7 +132,7 @@ impl MarkerTriangles {
 }
 
 /// Adds `Σ_kj d[k][j] ⊗ row(k, j)[cols]` to the 3×n row-major block `dst`.
-fn chain_corners<'r>(
+pub(crate) fn chain_corners<'r>(
     dst: &mut [f64],
     d: &VertexGrad<DVec3>,
     row: impl Fn(usize, usize) -> &'r [f64],
@@ -151,7 +153,7 @@ fn chain_corners<'r>(
 }
 
 /// Pushes the 3×n block `block·scale` at (`row0`, `col0`).
-fn push_block(
+pub(crate) fn push_block(
     out: &mut Vec<(usize, usize, f64)>,
     row0: usize,
     col0: usize,
@@ -167,7 +169,7 @@ fn push_block(
 }
 
 /// Pushes a 3-vector residual scaled by `scale`.
-fn push3(r: &mut Vec<f64>, v: DVec3, scale: f64) {
+pub(crate) fn push3(r: &mut Vec<f64>, v: DVec3, scale: f64) {
     r.extend_from_slice(&(v * scale).to_array());
 }
 
@@ -445,157 +447,4 @@ pub fn nearest_faces(body: &Body, betas: &[f64], latent: &[DVec3]) -> Vec<usize>
                 .map_or(0, |(f, _)| f)
         })
         .collect()
-}
-
-/// Stage II: one frame's pose and translation (and soft-tissue β_t) given the shape β and the
-/// markers' attachments. Parameters `[pose (3K) | trans (3) | β_t (|β|, soft tissue only)]`.
-pub struct PoseProblem<'a> {
-    /// Body model.
-    pub body: &'a Body<'a>,
-    /// Markers fixed to their triangles (from stage I).
-    pub attachments: &'a [Attachment],
-    /// The vertices those triangles need.
-    pub triangles: &'a MarkerTriangles,
-    /// Intrinsic shape β.
-    pub betas: &'a [f64],
-    /// Observed markers of this frame.
-    pub observed: &'a [Option<DVec3>],
-    /// Per-marker data weights (robust down-weighting; 1 = full).
-    pub marker_weights: &'a [f64],
-    /// Pose prior.
-    pub prior: &'a PosePrior,
-    /// λ values.
-    pub weights: Weights,
-    /// Poses of the two previous frames `[θ_{t-1}, θ_{t-2}]` for E_u (Eq 3.8), if known.
-    pub history: Option<[&'a [f64]; 2]>,
-    /// Whether β_t is optimised (Eq 3.10).
-    pub soft_tissue: bool,
-}
-
-impl PoseProblem<'_> {
-    /// Simulated markers at parameters `x` and the posed triangle evaluation (with its
-    /// Jacobian when `jacobian` is set).
-    pub fn simulate(
-        &self,
-        x: &[f64],
-        jacobian: bool,
-    ) -> Result<(Vec<DVec3>, PosedVertices), AutodiffError> {
-        let np = self.body.num_pose();
-        let nb = self.body.num_betas();
-        let trans = DVec3::from_slice(&x[np..np + 3]);
-        let betas: Vec<f64> = if self.soft_tissue {
-            self.betas
-                .iter()
-                .zip(&x[np + 3..np + 3 + nb])
-                .map(|(a, b)| a + b)
-                .collect()
-        } else {
-            self.betas.to_vec()
-        };
-        let posed = self
-            .body
-            .posed(&betas, &x[..np], trans, &self.triangles.vertices, jacobian)
-            .map_err(|e| AutodiffError::invalid("mosh stage II body model", e))?;
-        let sim = self
-            .attachments
-            .iter()
-            .enumerate()
-            .map(|(i, a)| a.simulate(self.triangles.corners(&posed, i)).0)
-            .collect();
-        Ok((sim, posed))
-    }
-}
-
-impl LeastSquares for PoseProblem<'_> {
-    fn num_params(&self) -> usize {
-        let n = self.body.num_pose() + 3;
-        if self.soft_tissue {
-            n + self.body.num_betas()
-        } else {
-            n
-        }
-    }
-
-    fn num_residuals(&self) -> usize {
-        let obs = self.observed.iter().filter(|o| o.is_some()).count();
-        let mut n = 3 * obs + self.prior.dim();
-        if self.history.is_some() && self.weights.velocity > 0.0 {
-            n += self.body.num_pose();
-        }
-        if self.soft_tissue {
-            n += self.body.num_betas();
-        }
-        n
-    }
-
-    fn evaluate(
-        &self,
-        x: &[f64],
-        jacobian: bool,
-    ) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
-        let np = self.body.num_pose();
-        let nb = self.body.num_betas();
-        let (_, posed) = self.simulate(x, jacobian)?;
-        let mut r = Vec::with_capacity(self.num_residuals());
-        let mut trip = Vec::new();
-        let mut block_f = vec![0.0; 3 * (np + 3)];
-        let mut block_b = vec![0.0; 3 * nb];
-
-        // E_D, Eq 3.3.
-        let sd = self.weights.data.sqrt() * CM;
-        for (i, (a, obs)) in self.attachments.iter().zip(self.observed).enumerate() {
-            let Some(obs) = obs else { continue };
-            let s = sd * self.marker_weights[i];
-            let (pos, grad) = a.simulate(self.triangles.corners(&posed, i));
-            let row0 = r.len();
-            push3(&mut r, pos - *obs, s);
-            if jacobian {
-                let slots = self.triangles.slots[i];
-                block_f.fill(0.0);
-                chain_corners(&mut block_f, &grad, |k, j| &posed.row(slots[k], j)[nb..]);
-                push_block(&mut trip, row0, 0, &block_f, s);
-                if self.soft_tissue {
-                    block_b.fill(0.0);
-                    chain_corners(&mut block_b, &grad, |k, j| &posed.row(slots[k], j)[..nb]);
-                    push_block(&mut trip, row0, np + 3, &block_b, s);
-                }
-            }
-        }
-
-        // E_θ, Eq 3.7.
-        let st = self.weights.pose.sqrt();
-        if jacobian {
-            self.prior.jacobian(st, r.len(), 0, &mut trip);
-        }
-        self.prior.residuals(&x[..np], st, &mut r);
-
-        // E_u, Eq 3.8: θ_t - 2θ_{t-1} + θ_{t-2}.
-        if let (Some([p1, p2]), true) = (self.history, self.weights.velocity > 0.0) {
-            let su = self.weights.velocity.sqrt();
-            for k in 0..np {
-                if jacobian {
-                    trip.push((r.len(), k, su));
-                }
-                r.push(su * (x[k] - 2.0 * p1[k] + p2[k]));
-            }
-        }
-
-        // E_Δ, Eq 3.10.
-        if self.soft_tissue {
-            let sdelta = self.weights.soft_tissue.sqrt();
-            for b in 0..nb {
-                if jacobian {
-                    trip.push((r.len(), np + 3 + b, sdelta));
-                }
-                r.push(sdelta * x[np + 3 + b]);
-            }
-        }
-
-        let jac = if jacobian {
-            Some(Csr::from_triplets(r.len(), self.num_params(), &trip)?)
-        } else {
-            None
-        };
-        Ok((r, jac))
-    }
 }

@@ -9,6 +9,7 @@ mod error;
 pub mod gender;
 pub mod input;
 pub mod latent;
+mod pose_energy;
 pub mod markerset_default;
 pub mod output;
 pub mod pipeline;

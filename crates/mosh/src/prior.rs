@@ -172,6 +172,32 @@ impl PosePrior {
         }
     }
 
+    /// `PᵀP = Σ⁻¹` (row-major `dim × dim`): the Gauss–Newton matrix of
+    /// [`PosePrior::residuals`] at unit scale, the same at every pose.
+    pub fn gram(&self) -> Vec<f64> {
+        let n = self.dim();
+        let p = &self.whitening;
+        let mut g = vec![0.0; n * n];
+        for (i, row) in p.chunks_exact(n).enumerate() {
+            for a in 0..=i {
+                for b in 0..=i {
+                    g[a * n + b] += row[a] * row[b];
+                }
+            }
+        }
+        g
+    }
+
+    /// `Pᵀ r` for residuals `r` of [`PosePrior::residuals`] (at unit scale).
+    pub fn transpose_mul(&self, r: &[f64]) -> Vec<f64> {
+        let n = self.dim();
+        let mut out = vec![0.0; n];
+        for (row, &ri) in self.whitening.chunks_exact(n).zip(r) {
+            out.iter_mut().zip(row).for_each(|(o, p)| *o += p * ri);
+        }
+        out
+    }
+
     /// Jacobian triplets of [`PosePrior::residuals`]: residual rows from `row0`, pose columns
     /// from `col0` (column `col0 + 3` is the first body-joint parameter).
     pub fn jacobian(

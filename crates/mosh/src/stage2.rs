@@ -28,6 +28,8 @@ pub struct Tracker<'a> {
     pub prior: &'a PosePrior,
     /// Persistent per-marker data weights (1 = full; lower for suspect markers).
     pub marker_weights: Vec<f64>,
+    /// `prior.gram()`, computed once for every frame's normal equations.
+    prior_gram: Vec<f64>,
 }
 
 /// Options of stage II.
@@ -108,6 +110,7 @@ impl<'a> Tracker<'a> {
             triangles: MarkerTriangles::new(body, &faces),
             prior,
             marker_weights,
+            prior_gram: prior.gram(),
         }
     }
 
@@ -135,6 +138,7 @@ impl<'a> Tracker<'a> {
             observed,
             marker_weights: &self.marker_weights,
             prior: self.prior,
+            prior_gram: &self.prior_gram,
             weights,
             history,
             soft_tissue: opts.soft_tissue,

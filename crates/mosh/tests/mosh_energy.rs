@@ -1,10 +1,10 @@
 //! Every MoSh residual's analytic Jacobian against central finite differences, on the toy
 //! body (stage I: data, surface, initial placement, shape and pose priors; stage II: data,
-//! pose prior, velocity, soft tissue).
+//! pose prior, velocity, soft tissue), and stage II's dense normal equations against the full Jacobian's.
 
 mod common;
 
-use bodykit_autodiff::{compare, fd_jacobian, LeastSquares};
+use bodykit_autodiff::{compare, fd_jacobian, DenseNormal, LeastSquares};
 use bodykit_mosh::body::Body;
 use bodykit_mosh::energy::{
     nearest_faces, Frame, MarkerTriangles, PoseProblem, ShapeProblem, Weights,
@@ -97,7 +97,7 @@ fn stage1_residual_jacobian_matches_finite_differences() {
 }
 
 #[test]
-fn stage2_residual_jacobian_matches_finite_differences_with_soft_tissue_and_velocity() {
+fn stage2_jacobian_matches_finite_differences_and_its_normal_equations_the_full_ones() {
     let model = common::toy_model();
     let body = Body::new(&model);
     let (_, placements) = common::toy_markers(&model);
@@ -120,7 +120,8 @@ fn stage2_residual_jacobian_matches_finite_differences_with_soft_tissue_and_velo
     let weights: Vec<f64> = (0..m).map(|i| if i == 3 { 0.2 } else { 1.0 }).collect();
     let p1: Vec<f64> = (0..np).map(|_| rng.gen_range(-0.3..0.3)).collect();
     let p2: Vec<f64> = (0..np).map(|_| rng.gen_range(-0.3..0.3)).collect();
-    for soft in [false, true] {
+    let prior_gram = prior.gram();
+    for (soft, history) in [(false, true), (true, true), (true, false)] {
         let problem = PoseProblem {
             body: &body,
             attachments: &attachments,
@@ -129,8 +130,9 @@ fn stage2_residual_jacobian_matches_finite_differences_with_soft_tissue_and_velo
             observed: &observed,
             marker_weights: &weights,
             prior: &prior,
+            prior_gram: &prior_gram,
             weights: Weights::STAGE2,
-            history: Some([&p1, &p2]),
+            history: history.then_some([p1.as_slice(), p2.as_slice()]),
             soft_tissue: soft,
         };
         let mut x: Vec<f64> = (0..np).map(|_| rng.gen_range(-0.4..0.4)).collect();
@@ -139,6 +141,19 @@ fn stage2_residual_jacobian_matches_finite_differences_with_soft_tissue_and_velo
             x.extend((0..model.num_betas).map(|_| rng.gen_range(-0.5..0.5)));
         }
         check(&problem, &x, 1e-4);
+
+        // The dense normal equations (constant regulariser JᵀJ added to the data rows' sum)
+        // equal those of the full residual Jacobian.
+        let (r, j) = problem.evaluate(&x, true).unwrap();
+        let full = DenseNormal::from_jacobian(&r, &j.unwrap()).unwrap();
+        let dense = problem.normal_equations(&x).unwrap();
+        let close = |a: &[f64], b: &[f64]| {
+            let scale = b.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            a.iter().zip(b).all(|(p, q)| (p - q).abs() <= 1e-12 * scale)
+        };
+        assert!(close(&dense.jtj, &full.jtj), "JᵀJ, soft {soft}");
+        assert!(close(&dense.jtr, &full.jtr), "Jᵀr, soft {soft}");
+        assert!((dense.cost - full.cost).abs() <= 1e-12 * full.cost);
     }
 }
 
