@@ -20,23 +20,26 @@ pub struct TriangleFrame {
 }
 
 impl TriangleFrame {
-    /// The frame of triangle `p`.
+    /// The frame of triangle `p` (no derivatives: what simulating a marker needs).
     pub fn new(p: [DVec3; 3]) -> Self {
-        Self::with_derivatives(p).0
+        let u = p[1] - p[0];
+        let e = unit(u);
+        let n = unit(u.cross(p[2] - p[0]));
+        TriangleFrame {
+            origin: p[0],
+            axes: DMat3::from_cols(n, e, n.cross(e)),
+        }
     }
 
     /// The frame and the derivatives of its axes w.r.t. every vertex coordinate (the origin's
     /// derivative is the identity on `p0`).
     pub fn with_derivatives(p: [DVec3; 3]) -> (Self, VertexGrad<DMat3>) {
+        let frame = Self::new(p);
         let u = p[1] - p[0];
         let v = p[2] - p[0];
-        let (e, de_du) = normalize_with_jacobian(u);
-        let (n, dn_dm) = normalize_with_jacobian(u.cross(v));
-        let c = n.cross(e);
-        let frame = TriangleFrame {
-            origin: p[0],
-            axes: DMat3::from_cols(n, e, c),
-        };
+        let (n, e) = (frame.axes.x_axis, frame.axes.y_axis);
+        let (_, de_du) = normalize_with_jacobian(u);
+        let (_, dn_dm) = normalize_with_jacobian(u.cross(v));
         let mut grads = [[DMat3::ZERO; 3]; 3];
         for (k, grad_k) in grads.iter_mut().enumerate() {
             // du, dv per unit step of vertex k: p1 moves u, p2 moves v, p0 moves both back.
@@ -69,10 +72,15 @@ impl TriangleFrame {
     }
 }
 
+/// `x / |x|` (zero-safe).
+fn unit(x: DVec3) -> DVec3 {
+    x / x.length().max(f64::MIN_POSITIVE)
+}
+
 /// `x / |x|` and its 3×3 Jacobian `(I - x̂ x̂ᵀ)/|x|`.
 pub fn normalize_with_jacobian(x: DVec3) -> (DVec3, DMat3) {
     let len = x.length().max(f64::MIN_POSITIVE);
-    let u = x / len;
+    let u = unit(x);
     let jac = (DMat3::IDENTITY - outer(u, u)) * (1.0 / len);
     (u, jac)
 }
@@ -145,6 +153,11 @@ impl Attachment {
             face,
             coords: TriangleFrame::new(rest).to_local(latent),
         }
+    }
+
+    /// The marker on the triangle `posed`.
+    pub fn position(&self, posed: [DVec3; 3]) -> DVec3 {
+        TriangleFrame::new(posed).to_world(self.coords)
     }
 
     /// The marker on the triangle `posed` and `∂m̂/∂posed[k][j]`.

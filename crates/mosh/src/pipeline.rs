@@ -222,7 +222,7 @@ fn simulate_heldout(
                 Ok(attachments
                     .iter()
                     .enumerate()
-                    .map(|(i, a)| a.simulate(triangles.corners(&posed, i)).0)
+                    .map(|(i, a)| a.position(triangles.corners(&posed, i)))
                     .collect())
             }
         })

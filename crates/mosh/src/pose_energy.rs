@@ -39,13 +39,20 @@ pub struct PoseProblem<'a> {
 }
 
 impl PoseProblem<'_> {
-    /// Simulated markers at parameters `x` and the posed triangle evaluation (with its
-    /// Jacobian when `jacobian` is set).
-    pub fn simulate(
-        &self,
-        x: &[f64],
-        jacobian: bool,
-    ) -> Result<(Vec<DVec3>, PosedVertices), AutodiffError> {
+    /// Simulated markers at parameters `x`.
+    pub fn simulate(&self, x: &[f64]) -> Result<Vec<DVec3>, AutodiffError> {
+        let posed = self.posed(x, false)?;
+        Ok(self
+            .attachments
+            .iter()
+            .enumerate()
+            .map(|(i, a)| a.position(self.triangles.corners(&posed, i)))
+            .collect())
+    }
+
+    /// The markers' triangle vertices posed at parameters `x` (with their Jacobian when
+    /// `jacobian` is set).
+    fn posed(&self, x: &[f64], jacobian: bool) -> Result<PosedVertices, AutodiffError> {
         let np = self.body.num_pose();
         let nb = self.body.num_betas();
         let trans = DVec3::from_slice(&x[np..np + 3]);
@@ -58,17 +65,9 @@ impl PoseProblem<'_> {
         } else {
             self.betas.to_vec()
         };
-        let posed = self
-            .body
+        self.body
             .posed(&betas, &x[..np], trans, &self.triangles.vertices, jacobian)
-            .map_err(|e| AutodiffError::invalid("mosh stage II body model", e))?;
-        let sim = self
-            .attachments
-            .iter()
-            .enumerate()
-            .map(|(i, a)| a.simulate(self.triangles.corners(&posed, i)).0)
-            .collect();
-        Ok((sim, posed))
+            .map_err(|e| AutodiffError::invalid("mosh stage II body model", e))
     }
 
     /// E_D (Eq 3.3): the observed markers' residuals and, with `jacobian`, their rows of the
@@ -77,7 +76,7 @@ impl PoseProblem<'_> {
         let np = self.body.num_pose();
         let nb = self.body.num_betas();
         let n = self.num_params();
-        let (_, posed) = self.simulate(x, jacobian)?;
+        let posed = self.posed(x, jacobian)?;
         let sd = self.weights.data.sqrt() * CM;
         let mut r = Vec::with_capacity(3 * self.attachments.len());
         let (mut indptr, mut indices, mut values) = (vec![0], Vec::new(), Vec::new());

@@ -207,7 +207,7 @@ fn marker_errors(
         let posed = body.posed(betas, &x[off..off + np], trans, &triangles.vertices, false)?;
         for (i, (a, o)) in attachments.iter().zip(obs).enumerate() {
             if let Some(o) = o {
-                errors[i].push(a.simulate(triangles.corners(&posed, i)).0.distance(*o));
+                errors[i].push(a.position(triangles.corners(&posed, i)).distance(*o));
             }
         }
     }

@@ -119,18 +119,15 @@ impl<'a> Tracker<'a> {
         self.attachments.len()
     }
 
-    /// Solves one frame from `x0`, with pose history for velocity constancy.
-    fn solve(
-        &self,
-        observed: &[Option<DVec3>],
-        x0: &[f64],
-        history: Option<[&[f64]; 2]>,
+    /// Stage II's problem for one frame.
+    fn problem<'p>(
+        &'p self,
+        observed: &'p [Option<DVec3>],
+        history: Option<[&'p [f64]; 2]>,
         weights: Weights,
         opts: &Stage2Options,
-        max_iter: usize,
-    ) -> Result<FrameFit, MoshError> {
-        let np = self.body.num_pose();
-        let mut problem = PoseProblem {
+    ) -> PoseProblem<'p> {
+        PoseProblem {
             body: self.body,
             attachments: self.attachments,
             triangles: &self.triangles,
@@ -142,17 +139,31 @@ impl<'a> Tracker<'a> {
             weights,
             history,
             soft_tissue: opts.soft_tissue,
-        };
-        let (predicted, _) = problem.simulate(x0, false)?;
-        let weights_now = robust::frame_weights(&self.marker_weights, &predicted, observed);
+        }
+    }
+
+    /// Solves one frame from `start` (whose simulated markers set the robust weights), with
+    /// pose history for velocity constancy.
+    fn solve(
+        &self,
+        observed: &[Option<DVec3>],
+        start: &FrameFit,
+        history: Option<[&[f64]; 2]>,
+        weights: Weights,
+        opts: &Stage2Options,
+        max_iter: usize,
+    ) -> Result<FrameFit, MoshError> {
+        let np = self.body.num_pose();
+        let mut problem = self.problem(observed, history, weights, opts);
+        let weights_now = robust::frame_weights(&self.marker_weights, &start.simulated, observed);
         problem.marker_weights = &weights_now;
         let dopts = DoglegOptions {
             max_iter,
             e_3: opts.rel_tol,
             ..DoglegOptions::default()
         };
-        let report = dogleg(&problem, x0, &dopts)?;
-        let (simulated, _) = problem.simulate(&report.x, false)?;
+        let report = dogleg(&problem, &start.params(), &dopts)?;
+        let simulated = problem.simulate(&report.x)?;
         Ok(FrameFit {
             pose: report.x[..np].to_vec(),
             trans: DVec3::from_slice(&report.x[np..np + 3]),
@@ -181,26 +192,22 @@ impl<'a> Tracker<'a> {
             .collect();
         let root = self.body.model.rest_joints(self.betas)[0];
         let (rot, trans) = rigid_init(&rest, observed, DVec3::from_array(root))?;
-        let mut x = vec![0.0; np + 3];
-        x[..3].copy_from_slice(&rot);
-        x[np..np + 3].copy_from_slice(&trans.to_array());
-        if opts.soft_tissue {
-            x.extend(std::iter::repeat_n(0.0, nb));
-        }
-        let mut fit = None;
+        let mut pose = vec![0.0; np];
+        pose[..3].copy_from_slice(&rot);
+        let mut fit = FrameFit {
+            pose,
+            trans,
+            betas_t: opts.soft_tissue.then(|| vec![0.0; nb]),
+            simulated: Vec::new(),
+        };
+        fit.simulated = self
+            .problem(observed, None, opts.weights, opts)
+            .simulate(&fit.params())?;
         for factor in COLD_SCHEDULE {
-            let f = self.solve(
-                observed,
-                &x,
-                None,
-                opts.weights.regularised(factor),
-                opts,
-                15,
-            )?;
-            x = f.params();
-            fit = Some(f);
+            let weights = opts.weights.regularised(factor);
+            fit = self.solve(observed, &fit, None, weights, opts, 15)?;
         }
-        Ok(fit.expect("schedule is not empty"))
+        Ok(fit)
     }
 
     /// Fits frames `range` of `data` in order, cold-starting the first usable one.
@@ -222,15 +229,13 @@ impl<'a> Tracker<'a> {
             let fit = match out.iter().rev().flatten().next() {
                 None => self.cold_start(obs, opts)?,
                 Some(prev) => {
-                    let prev: &FrameFit = prev;
-                    let x0 = prev.params();
                     let history = (hist.len() >= 2).then(|| {
                         [
                             hist[hist.len() - 1].as_slice(),
                             hist[hist.len() - 2].as_slice(),
                         ]
                     });
-                    self.solve(obs, &x0, history, opts.weights, opts, opts.max_iter)?
+                    self.solve(obs, prev, history, opts.weights, opts, opts.max_iter)?
                 }
             };
             hist.push(fit.pose.clone());

@@ -141,7 +141,7 @@ pub fn generate(
             .iter()
             .enumerate()
             .map(|(i, a)| {
-                let p = a.simulate(triangles.corners(&posed, i)).0;
+                let p = a.position(triangles.corners(&posed, i));
                 let jitter = DVec3::new(
                     noise.sample(&mut rng),
                     noise.sample(&mut rng),
