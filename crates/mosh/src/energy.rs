@@ -12,8 +12,8 @@ use bodykit_autodiff::{AutodiffError, Csr, LeastSquares};
 use glam::DVec3;
 
 use crate::body::{Body, PosedVertices};
-pub use crate::pose_energy::PoseProblem;
 use crate::latent::{self, VertexGrad};
+pub use crate::pose_energy::PoseProblem;
 use crate::prior::PosePrior;
 use crate::surface;
 

@@ -113,7 +113,7 @@ impl PoseProblem<'_> {
                 indptr.push(indices.len());
             }
         }
-        let jac = jacobian.then(|| Csr {
+        let jac = jacobian.then_some(Csr {
             nrows: r.len(),
             ncols: n,
             indptr,
@@ -201,7 +201,11 @@ impl LeastSquares for PoseProblem<'_> {
             row += np;
         }
         if sdelta > 0.0 {
-            trip.extend((np + 3..x.len()).enumerate().map(|(b, c)| (row + b, c, sdelta)));
+            trip.extend(
+                (np + 3..x.len())
+                    .enumerate()
+                    .map(|(b, c)| (row + b, c, sdelta)),
+            );
         }
         let jac = Csr::from_triplets(r.len(), self.num_params(), &trip)?;
         Ok((r, Some(jac)))
