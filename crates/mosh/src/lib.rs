@@ -12,6 +12,7 @@ pub mod latent;
 pub mod markerset_default;
 pub mod output;
 pub mod pipeline;
+mod pose_energy;
 pub mod preview;
 pub mod prior;
 pub mod retarget;
