@@ -187,12 +187,7 @@ pub fn posed_v2v(
     let vb = model
         .forward(b.0, b.1, b.2.to_array(), Skinning::Lbs)?
         .vertices;
-    Ok(va
-        .iter()
-        .zip(&vb)
-        .map(|(p, q)| DVec3::from_array(*p).distance(DVec3::from_array(*q)))
-        .sum::<f64>()
-        / va.len() as f64)
+    Ok(bodykit_smpl::kinematics::mean_distance(&va, &vb))
 }
 
 /// Registered meshes for marker selection (Sec 3.7): `subjects` random shapes (β ~ N(0, I))
