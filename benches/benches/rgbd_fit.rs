@@ -7,7 +7,6 @@
 
 use std::time::Duration;
 
-use bodykit_dr::rgbd::fit::GeometryStage;
 use bodykit_dr::rgbd::synth::{self, SynthOptions};
 use bodykit_dr::rgbd::{fit, Capture, FitOptions};
 use bodykit_dr::{Camera, CpuRasterizer};
@@ -38,20 +37,7 @@ fn bench(c: &mut Criterion) {
             ..SynthOptions::default()
         },
     );
-    let short = FitOptions {
-        stages: vec![GeometryStage {
-            halvings: 1,
-            levels: 2,
-            rho: 2.0,
-            color: false,
-            depth_image: false,
-            rigid: true,
-            max_iter: 4,
-        }],
-        appearance_halvings: 1,
-        appearance_iter: 3,
-        ..FitOptions::default()
-    };
+    let short = FitOptions::quick();
     group.bench_function("short, 160x120, one rigid stage", |b| {
         b.iter(|| fit(&model, &small, &short).expect("fit"))
     });

@@ -6,7 +6,7 @@
 use bodykit_autodiff::{compare, Array, ArrayProblem, LeastSquares};
 use bodykit_dr::rgbd::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
 use bodykit_dr::rgbd::energy::{Appearances, GeometryEnergy};
-use bodykit_dr::rgbd::fit::{footpad_vertices, shape_v2v, GeometryStage};
+use bodykit_dr::rgbd::fit::{footpad_vertices, shape_v2v};
 use bodykit_dr::rgbd::points::floor_plane;
 use bodykit_dr::rgbd::synth::{self, DepthNoise, SynthOptions};
 use bodykit_dr::rgbd::{fit, Capture, FitOptions};
@@ -249,20 +249,7 @@ fn short_fit_lowers_the_energy_and_writes_fit_npz() {
     let model = Model::load("default").unwrap();
     let s = small(7, DepthNoise::default(), 0.01);
     let cap = Capture::from_synth(&s).unwrap();
-    let opts = FitOptions {
-        stages: vec![GeometryStage {
-            halvings: 1,
-            levels: 2,
-            rho: 2.0,
-            color: false,
-            depth_image: false,
-            rigid: true,
-            max_iter: 4,
-        }],
-        appearance_halvings: 1,
-        appearance_iter: 3,
-        ..FitOptions::default()
-    };
+    let opts = FitOptions::quick();
     let r = fit(&model, &cap, &opts).unwrap();
     let geometry = &r.stages[1].solve;
     assert!(geometry.final_cost < geometry.initial_cost, "{geometry:?}");

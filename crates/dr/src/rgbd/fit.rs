@@ -102,6 +102,27 @@ impl Default for FitOptions {
     }
 }
 
+impl FitOptions {
+    /// A smoke-test schedule: one rigid geometry stage (4 iterations at half resolution, 2
+    /// pyramid levels) and a short appearance solve, for tests and quick benches.
+    pub fn quick() -> Self {
+        FitOptions {
+            stages: vec![GeometryStage {
+                halvings: 1,
+                levels: 2,
+                rho: 2.0,
+                color: false,
+                depth_image: false,
+                rigid: true,
+                max_iter: 4,
+            }],
+            appearance_halvings: 1,
+            appearance_iter: 3,
+            ..FitOptions::default()
+        }
+    }
+}
+
 /// Time and solver outcome of one stage.
 #[derive(Clone, Debug)]
 pub struct StageReport {
