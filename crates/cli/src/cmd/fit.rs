@@ -2,15 +2,15 @@
 //! depth images (thesis Sec 4.6.1), written as `FIT.npz` (and optionally the Fig 4-9 panels).
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use anyhow::Context;
 use bodykit_dr::rgbd::panels::panels;
 use bodykit_dr::rgbd::{fit, Capture, FitOptions};
 use bodykit_smpl::measure::measure_shape;
 use bodykit_smpl::Model;
-use indicatif::{ProgressBar, ProgressStyle};
+
+use super::stage_bars::StageBars;
 
 /// Model fits to sensor data.
 #[derive(clap::Subcommand)]
@@ -63,29 +63,10 @@ fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
     let depth: Vec<&std::path::Path> = args.depth.iter().map(PathBuf::as_path).collect();
     let capture = Capture::load(&color, &depth, &args.background_depth, &args.camera)
         .context("reading the capture")?;
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-        .context("installing the Ctrl-C handler")?;
-    let bar: Arc<Mutex<Option<(String, ProgressBar)>>> = Arc::new(Mutex::new(None));
-    let shown = bar.clone();
+    let bars = Arc::new(StageBars::new()?);
+    let shown = bars.clone();
     let progress = Arc::new(move |stage: &str, done: usize, total: usize| {
-        let mut bar = shown.lock().unwrap_or_else(|e| e.into_inner());
-        if bar.as_ref().is_none_or(|(s, _)| s != stage) {
-            if let Some((_, b)) = bar.take() {
-                b.finish();
-            }
-            let b = ProgressBar::new(total as u64).with_message(stage.to_string());
-            b.set_style(
-                ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed}")
-                    .unwrap_or(ProgressStyle::default_bar()),
-            );
-            *bar = Some((stage.to_string(), b));
-        }
-        if let Some((_, b)) = bar.as_ref() {
-            b.set_position(done as u64);
-        }
-        !stop.load(Ordering::SeqCst)
+        shown.report(stage, done, total).is_continue()
     });
     let opts = FitOptions {
         progress: Some(progress),
@@ -93,9 +74,7 @@ fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
     };
     let started = std::time::Instant::now();
     let result = fit(&model, &capture, &opts);
-    if let Some((_, b)) = bar.lock().unwrap_or_else(|e| e.into_inner()).take() {
-        b.finish();
-    }
+    bars.close();
     let result = result.context("fitting")?;
     if result.interrupted {
         anyhow::bail!("interrupted: nothing written");

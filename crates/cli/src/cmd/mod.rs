@@ -15,4 +15,5 @@ pub mod mosh_synthetic;
 pub mod pose_prior;
 pub mod render;
 pub mod rgbd_synthetic;
+pub mod stage_bars;
 pub mod train;

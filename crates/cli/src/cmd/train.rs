@@ -10,11 +10,9 @@ use bodykit_train::evaluation::{self, EvalOptions};
 use bodykit_train::pose_training;
 use bodykit_train::shape_training::{self, ShapeOptions};
 use bodykit_train::{report, Registrations, Settings, TrainError};
-use indicatif::{ProgressBar, ProgressStyle};
-use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+
+use super::stage_bars::StageBars;
 
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -108,57 +106,12 @@ pub fn run(command: Command) -> anyhow::Result<()> {
     }
 }
 
-/// Ctrl-C flag and one progress bar per stage, behind the training crate's progress callback.
-struct Bars {
-    stop: Arc<AtomicBool>,
-    bar: Mutex<Option<(String, ProgressBar)>>,
-}
-
-impl Bars {
-    /// Installs the Ctrl-C handler.
-    fn new() -> anyhow::Result<Bars> {
-        let stop = Arc::new(AtomicBool::new(false));
-        let flag = stop.clone();
-        ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-            .context("installing the Ctrl-C handler")?;
-        Ok(Bars {
-            stop,
-            bar: Mutex::new(None),
-        })
-    }
-
-    /// The progress callback: shows (stage, done, total), breaks once Ctrl-C was pressed.
-    fn report(&self, stage: &str, done: usize, total: usize) -> ControlFlow<()> {
-        if self.stop.load(Ordering::SeqCst) {
-            return ControlFlow::Break(());
-        }
-        let mut bar = self.bar.lock().unwrap_or_else(|e| e.into_inner());
-        if bar.as_ref().is_none_or(|(s, _)| s != stage) {
-            if let Some((_, b)) = bar.take() {
-                b.finish();
-            }
-            let b = ProgressBar::new(total as u64).with_message(stage.to_string());
-            b.set_style(
-                ProgressStyle::with_template("{msg:24} [{bar:40}] {pos}/{len} {elapsed}")
-                    .unwrap_or(ProgressStyle::default_bar()),
-            );
-            *bar = Some((stage.to_string(), b));
-        }
-        if let Some((_, b)) = bar.as_ref() {
-            b.set_position(done as u64);
-        }
-        ControlFlow::Continue(())
-    }
-
-    /// Clears the last bar and turns an interruption into a "nothing written" error.
-    fn finish<T>(&self, result: bodykit_train::Result<T>, what: &str) -> anyhow::Result<T> {
-        if let Some((_, b)) = self.bar.lock().unwrap_or_else(|e| e.into_inner()).take() {
-            b.abandon();
-        }
-        match result {
-            Err(TrainError::Interrupted) => anyhow::bail!("interrupted: nothing written"),
-            other => other.with_context(|| what.to_string()),
-        }
+/// Closes the last bar and turns an interruption into a "nothing written" error.
+fn finish<T>(bars: &StageBars, result: bodykit_train::Result<T>, what: &str) -> anyhow::Result<T> {
+    bars.close();
+    match result {
+        Err(TrainError::Interrupted) => anyhow::bail!("interrupted: nothing written"),
+        other => other.with_context(|| what.to_string()),
     }
 }
 
@@ -188,14 +141,15 @@ fn smpl(args: SmplArgs) -> anyhow::Result<()> {
             args.output.display()
         );
     }
-    let bars = Bars::new()?;
+    let bars = StageBars::new()?;
     let progress = |stage: &str, done: usize, total: usize| bars.report(stage, done, total);
     let started = std::time::Instant::now();
     // Pose training: 𝒲, 𝒫, 𝒥 and the subject templates T̂_i from the multi-pose set.
     let mut pose_progress = |stage: pose_training::Stage, done: usize, total: usize| {
         bars.report(stage.name(), done, total).is_continue()
     };
-    let posed = bars.finish(
+    let posed = finish(
+        &bars,
         pose_training::train(
             &template,
             &multipose,
@@ -223,7 +177,8 @@ fn smpl(args: SmplArgs) -> anyhow::Result<()> {
         gender: args.gender,
         ..ShapeOptions::default()
     };
-    let trained = bars.finish(
+    let trained = finish(
+        &bars,
         shape_training::train(&pose_model, &multishape, &opts, &progress),
         "shape training",
     )?;
@@ -244,14 +199,15 @@ fn smpl(args: SmplArgs) -> anyhow::Result<()> {
 fn eval(args: EvalArgs) -> anyhow::Result<()> {
     let model = load_model(&args.model)?;
     let regs = load_registrations(&args.registrations, &model)?;
-    let bars = Bars::new()?;
+    let bars = StageBars::new()?;
     let progress = |stage: &str, done: usize, total: usize| bars.report(stage, done, total);
     let opts = EvalOptions {
         components: args.components,
         ..EvalOptions::default()
     };
     let started = std::time::Instant::now();
-    let report = bars.finish(
+    let report = finish(
+        &bars,
         evaluation::evaluate(&model, &regs, &opts, &progress),
         "evaluating",
     )?;
@@ -291,10 +247,11 @@ fn default_model(args: DefaultModelArgs) -> anyhow::Result<()> {
         regressor_samples: args.regressor_samples,
         ..Settings::default()
     };
-    let bars = Bars::new()?;
+    let bars = StageBars::new()?;
     let progress = |stage: &str, done: usize, total: usize| bars.report(stage, done, total);
     let started = std::time::Instant::now();
-    let built = bars.finish(
+    let built = finish(
+        &bars,
         bodykit_train::build(&args.makehuman, &settings, &progress),
         &format!(
             "building the default models from {}",
