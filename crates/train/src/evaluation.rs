@@ -15,9 +15,10 @@ use rayon::prelude::*;
 
 use crate::default_model::Progress;
 use crate::error::{Result, TrainError};
-use crate::fit::{self, mean_vertex_error, Edges, Fit, FitOptions};
+use crate::fit::{self, Edges, Fit, FitOptions};
 use crate::preview::Image;
 use crate::registrations::Registrations;
+use bodykit_smpl::kinematics::mean_distance;
 
 /// What to evaluate.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -101,7 +102,7 @@ pub fn evaluate(
         })
         .collect::<Result<_>>()?;
     let error = |r: usize, f: &Fit| -> Result<f64> {
-        Ok(mean_vertex_error(
+        Ok(mean_distance(
             &f.vertices(model)?,
             &registrations.vertices[r],
         ))

@@ -467,9 +467,6 @@ pub fn centroid(points: &[[f64; 3]]) -> [f64; 3] {
     std::array::from_fn(|c| points.iter().map(|p| p[c]).sum::<f64>() / n)
 }
 
-/// Mean Euclidean distance between corresponding vertices (m).
-pub use bodykit_smpl::kinematics::mean_distance as mean_vertex_error;
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,7 +8,7 @@
 //! --ignored` runs the full-size set (vertices, subjects, poses per subject) and prints it.
 
 use bodykit_smpl::influences::Influences;
-use bodykit_smpl::kinematics::{mat_mul, rodrigues, transpose};
+use bodykit_smpl::kinematics::{mat_mul, mean_distance, rodrigues, transpose};
 use bodykit_smpl::Model;
 use bodykit_train::fit;
 use bodykit_train::ground_truth::{generate, truth_model, DataSettings, TruthData, TruthSettings};
@@ -55,7 +55,7 @@ fn held_out_error(model: &Model, held: &TruthData) -> f64 {
             relative_decrease: 1e-12,
         };
         let fitted = fit::fit_vertices(model, model.num_betas, target, &start, &opts).unwrap();
-        total += fit::mean_vertex_error(&fitted.vertices(model).unwrap(), clean);
+        total += mean_distance(&fitted.vertices(model).unwrap(), clean);
     }
     total / held.clean.len() as f64
 }
@@ -81,7 +81,7 @@ fn regressor_error(truth: &Model, regressor: &[Vec<(u32, f64)>], held: &TruthDat
         let rest = truth
             .forward(betas, &zero, [0.0; 3], Default::default())
             .unwrap();
-        total += fit::mean_vertex_error(&learned.regress_joints(&rest.rest_vertices), &rest.joints);
+        total += mean_distance(&learned.regress_joints(&rest.rest_vertices), &rest.joints);
     }
     total / held.betas.len() as f64
 }
@@ -103,8 +103,8 @@ fn subject_errors(truth: &Model, trained: &Trained, data: &TruthData) -> [f64; 2
             .unwrap();
         let (mut t, mut j) = (rest.rest_vertices, rest.joints);
         gauge::align(&trained.templates[i], &mut t, &mut j, &mut []);
-        sum[0] += fit::mean_vertex_error(&trained.templates[i], &t);
-        sum[1] += fit::mean_vertex_error(&trained.joints[i], &j);
+        sum[0] += mean_distance(&trained.templates[i], &t);
+        sum[1] += mean_distance(&trained.joints[i], &j);
     }
     sum.map(|x| x / trained.subjects.len() as f64)
 }

@@ -2,9 +2,10 @@
 //! exactly, and pose normalisation + PCA of noisy multi-shape registrations of a truth model
 //! recover its template and shape space.
 
+use bodykit_smpl::kinematics::mean_distance;
 use bodykit_smpl::{Model, Skinning};
 use bodykit_train::evaluation::{self, EvalOptions};
-use bodykit_train::fit::{centroid, mean_vertex_error};
+use bodykit_train::fit::centroid;
 use bodykit_train::ground_truth::{self, DataSettings, TruthSettings};
 use bodykit_train::shape_training::{self, rest_shape, ShapeOptions};
 use faer::Mat;
@@ -42,7 +43,7 @@ fn rest_shape_inverts_lbs_exactly() {
         let truth = model
             .forward(&data.betas[r], &zero, data.trans[r], Skinning::Lbs)
             .unwrap();
-        let err = mean_vertex_error(&rest, &truth.vertices);
+        let err = mean_distance(&rest, &truth.vertices);
         assert!(err < 1e-7, "rest shape error {err} m");
     }
     // Two subjects cannot give 2 components; a progress break interrupts.
@@ -103,11 +104,11 @@ fn shape_training_recovers_the_truth_shape_space() {
                 .forward(&train.betas[s], &zero, [0.0; 3], Skinning::Lbs)
                 .unwrap()
                 .vertices;
-            mean_vertex_error(&centred(&rest, &model.v_template), &trained.rest_shapes[s])
+            mean_distance(&centred(&rest, &model.v_template), &trained.rest_shapes[s])
         })
         .sum::<f64>()
         / subjects as f64;
-    let template = mean_vertex_error(
+    let template = mean_distance(
         &learned.v_template,
         &centred(&model.v_template, &model.v_template),
     );
@@ -129,7 +130,7 @@ fn shape_training_recovers_the_truth_shape_space() {
         let rec: Vec<[f64; 3]> = (0..n)
             .map(|v| std::array::from_fn(|c| learned.v_template[v][c] + fit[(3 * v + c, 0)]))
             .collect();
-        recon += mean_vertex_error(&rec, &rest) / held_out.betas.len() as f64;
+        recon += mean_distance(&rec, &rest) / held_out.betas.len() as f64;
     }
     // Model generalisation on held-out clean registrations.
     let clean = bodykit_train::Registrations::new(
