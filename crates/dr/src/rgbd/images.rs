@@ -158,16 +158,26 @@ impl Capture {
             .collect()
     }
 
-    /// The capture at half resolution (2×2 blocks averaged, depth over valid pixels only) with
+    /// The capture at half resolution (2×2 blocks averaged, depth over valid pixels and not
+    /// across depth jumps) with
     /// the cameras scaled to match.
     pub fn half(&self) -> Capture {
         let mut cameras = self.cameras.clone();
         cameras.depth = half_camera(&cameras.depth);
         cameras.color = half_camera(&cameras.color);
         Capture {
-            color: self.color.iter().map(|c| half_image(c, false)).collect(),
-            depth: self.depth.iter().map(|d| half_image(d, true)).collect(),
-            background: half_image(&self.background, true),
+            color: self
+                .color
+                .iter()
+                .map(|c| half_image(c, Block::Mean))
+                .collect(),
+            depth: self
+                .depth
+                .iter()
+                .map(|d| half_image(d, Block::Surface))
+                .collect(),
+            // no jump rule: a block dropped by noise would make the person mask see a person
+            background: half_image(&self.background, Block::Valid),
             cameras,
         }
     }
@@ -246,8 +256,24 @@ fn half_camera(camera: &Camera) -> Camera {
     }
 }
 
-/// 2×2 block means; with `valid_only`, over the positive values (0 when none).
-fn half_image(img: &Image, valid_only: bool) -> Image {
+/// A 2×2 depth block whose valid values span more than this has no depth at half resolution
+/// (metres; the Kinect-like noise alone rarely spans it, 3.7σ at 3 m): its mean would be a mixed
+/// pixel between two surfaces, on neither, which biases the point term at silhouettes.
+const DEPTH_JUMP: f64 = 0.05;
+
+/// How [`half_image`] averages a 2×2 block.
+#[derive(Clone, Copy, PartialEq)]
+enum Block {
+    /// All values.
+    Mean,
+    /// The positive values (0 when none).
+    Valid,
+    /// The positive values, 0 when none or when they span more than [`DEPTH_JUMP`].
+    Surface,
+}
+
+/// 2×2 block means.
+fn half_image(img: &Image, block: Block) -> Image {
     let (w, h, c) = (
         (img.width / 2).max(1),
         (img.height / 2).max(1),
@@ -258,18 +284,21 @@ fn half_image(img: &Image, valid_only: bool) -> Image {
         for x in 0..w {
             for ch in 0..c {
                 let (mut sum, mut n) = (0.0, 0);
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
                 for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                     let (sx, sy) = (
                         (2 * x + dx).min(img.width - 1),
                         (2 * y + dy).min(img.height - 1),
                     );
                     let v = img.data[img.index(sx, sy, ch)];
-                    if !valid_only || v > 0.0 {
+                    if block == Block::Mean || v > 0.0 {
                         sum += v;
                         n += 1;
+                        (lo, hi) = (lo.min(v), hi.max(v));
                     }
                 }
-                data[(y * w + x) * c + ch] = if n > 0 { sum / n as f64 } else { 0.0 };
+                let mixed = block == Block::Surface && hi - lo > DEPTH_JUMP;
+                data[(y * w + x) * c + ch] = if n > 0 && !mixed { sum / n as f64 } else { 0.0 };
             }
         }
     }
@@ -302,7 +331,13 @@ mod tests {
     #[test]
     fn depth_means_skip_missing_data() {
         let img = Image::from_data(2, 2, 1, vec![1.0, 0.0, 3.0, 0.0]).unwrap();
-        assert_eq!(half_image(&img, true).data, vec![2.0]);
-        assert_eq!(half_image(&img, false).data, vec![1.0]);
+        assert_eq!(half_image(&img, Block::Valid).data, vec![2.0]);
+        let near = Image::from_data(2, 2, 1, vec![1.0, 0.0, 1.03, 0.0]).unwrap();
+        assert!((half_image(&near, Block::Surface).data[0] - 1.015).abs() < 1e-12);
+        assert_eq!(half_image(&img, Block::Mean).data, vec![1.0]);
+        // a block across a depth jump (body in front of a wall) has no depth, not a mixed one
+        let edge = Image::from_data(2, 2, 1, vec![2.0, 2.01, 3.5, 0.0]).unwrap();
+        assert_eq!(half_image(&edge, Block::Surface).data, vec![0.0]);
+        assert!((half_image(&edge, Block::Valid).data[0] - 2.503_333).abs() < 1e-6);
     }
 }
