@@ -5,8 +5,10 @@
 
 use bodykit_autodiff::{compare, Array, ArrayProblem, LeastSquares};
 use bodykit_dr::rgbd::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
-use bodykit_dr::rgbd::energy::{Appearances, GeometryEnergy};
-use bodykit_dr::rgbd::fit::{footpad_vertices, shape_v2v};
+use bodykit_dr::rgbd::energy::{Appearances, GeometryEnergy, Unknowns};
+use bodykit_dr::rgbd::fit::{
+    fit_from, footpad_vertices, initial_estimate, shape_v2v, Estimate, GeometryStage,
+};
 use bodykit_dr::rgbd::points::floor_plane;
 use bodykit_dr::rgbd::synth::{self, DepthNoise, SynthOptions};
 use bodykit_dr::rgbd::{fit, Capture, FitOptions};
@@ -253,13 +255,6 @@ fn short_fit_lowers_the_energy_and_writes_fit_npz() {
     let r = fit(&model, &cap, &opts).unwrap();
     let geometry = &r.stages[1].solve;
     assert!(geometry.final_cost < geometry.initial_cost, "{geometry:?}");
-    // the frontal view lands within 10 cm (the turned view does not yet: see BENCHMARKS.md)
-    let (fitted, truth) = (r.trans[0], s.truth.trans[0]);
-    let err = (0..3)
-        .map(|k| (fitted[k] - truth[k]).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    assert!(err < 0.1, "translation {fitted:?} vs {truth:?}");
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("FIT.npz");
     r.save_npz(&path).unwrap();
@@ -278,6 +273,63 @@ fn short_fit_lowers_the_energy_and_writes_fit_npz() {
     assert_eq!(shape("color_offset"), vec![3]);
     let panels = bodykit_dr::rgbd::panels::panels(&model, &cap, &r).unwrap();
     assert_eq!((panels.width, panels.height), (3 * 160, 2 * 120));
+}
+
+/// The energy's minimum is the truth: from the truth, on a noise-free capture, a body solve at
+/// full resolution keeps the shape within 2 mm (holding every footpad vertex on the floor, as
+/// the floor term once did, moves it 16.7 mm).
+#[test]
+fn body_solve_from_the_truth_keeps_the_shape() {
+    let model = Model::load("default").unwrap();
+    let s = small(8, DepthNoise::none(), 0.0);
+    let cap = Capture::from_synth(&s).unwrap();
+    let t = &s.truth;
+    let start = Estimate {
+        betas: t.betas[..10].to_vec(),
+        poses: t.poses.clone(),
+        trans: t.trans.clone(),
+        offset: t.color_offset,
+        appearance: Appearances {
+            albedo: t.albedo.clone(),
+            sh: t.sh,
+        },
+    };
+    let opts = FitOptions {
+        stages: vec![GeometryStage {
+            halvings: 0,
+            rho: 1.0,
+            unknowns: Unknowns::Body,
+            max_iter: 6,
+            ..FitOptions::quick().stages[0]
+        }],
+        ..FitOptions::quick()
+    };
+    let r = fit_from(&model, &cap, start, &opts).unwrap();
+    let v2v = shape_v2v(&model, &r.betas, &t.betas).unwrap();
+    eprintln!("shape v2v from the truth: {:.2} mm", v2v * 1e3);
+    assert!(v2v < 2e-3, "shape moved {v2v} m from the truth");
+}
+
+/// A start a metre from the person (each view shifted by (1, 0.5, −1) m) is brought back: the
+/// quick fit lands both views within 5 cm.
+#[test]
+fn fit_from_a_start_a_metre_away() {
+    let model = Model::load("default").unwrap();
+    let s = small(9, DepthNoise::default(), 0.01);
+    let cap = Capture::from_synth(&s).unwrap();
+    let floor = floor_plane(&cap.cameras.depth, &cap.background).unwrap();
+    let mut start = initial_estimate(&model, &cap, &floor, 10).unwrap();
+    for t in &mut start.trans {
+        *t = [t[0] + 1.0, t[1] + 0.5, t[2] - 1.0];
+    }
+    let r = fit_from(&model, &cap, start, &FitOptions::quick()).unwrap();
+    for (k, (fitted, truth)) in r.trans.iter().zip(&s.truth.trans).enumerate() {
+        let err = (0..3)
+            .map(|a| (fitted[a] - truth[a]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(err < 0.05, "view {k}: translation {fitted:?} vs {truth:?}");
+    }
 }
 
 /// The benchmark: the default fit on the default capture (depth 320×240, colour 640×480) of

@@ -4,30 +4,48 @@
 //!
 //! - depth `E_D`, two forms, each residual mapped to `r (r² + 1)^((ρ−2)/4)` so its square is a
 //!   smoothed `|r|^ρ` (ρ annealed from 2 to 1 by the fit): point-to-plane distances of the
-//!   person's depth points to their nearest model vertices (always), and optionally
+//!   person's depth points to the body surface seen through their pixels (always), and optionally
 //!   rendered depth (the background shot behind the body) minus observed depth, in
 //!   units of `σ_depth`, Gaussian-pyramid levels;
 //! - colour `E_C`: lit albedo rendered by the colour camera (depth camera + offset) over the
 //!   observed colour image, minus that image, in units of `σ_color`, pyramid levels;
-//! - floor `E_F`: signed distances of footpad vertices to the background's floor plane;
+//! - floor `E_F`: each foot stands on the background's floor plane (its lowest footpad vertex
+//!   on it, none below);
 //! - priors `E_S`, `E_P`: `β` and the non-root pose over their standard deviations, and a weak
 //!   one keeping the offset near its guess (and the problem regular while colour is off).
 
+use std::ops::Range;
+
 use bodykit_autodiff::{Array, AutodiffError, Scalar};
+use bodykit_smpl::kinematics::{cross, dot, sub};
 use bodykit_smpl::{BodyNode, Model};
 
+use crate::camera::Camera;
 use crate::image_ops::{gaussian_pyramid, Image, Normalization};
 use crate::light::{Light, SphericalHarmonics};
 use crate::normals::vertex_normals;
-use crate::raster::CpuRasterizer;
+use crate::raster::{CpuRasterizer, RasterBuffers, RasterInput, Rasterizer};
 use crate::render::{Appearance, Background, Renderer, SceneNode};
 use crate::rgbd::images::Capture;
 use crate::rgbd::nearest::Grid;
-use crate::rgbd::points::{camera_centre, depth_points, Plane};
+use crate::rgbd::points::{camera_centre, depth_pixels, pixel_point, Plane};
 use crate::DrError;
 
-/// Depth points farther than this from their nearest model vertex cost a constant (metres).
+/// Depth points farther than this from their model correspondence cost a constant (metres).
 const POINT_GATE: f64 = 0.1;
+
+/// Which unknowns a solve moves (the others are held).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unknowns {
+    /// The root rotation and translation of each view.
+    Rigid,
+    /// Shape, and pose and translation of each view.
+    Body,
+    /// The colour-camera offset (informative only with the colour term).
+    Offset,
+    /// Everything.
+    All,
+}
 
 /// Noise scales and prior widths of the energy terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -77,16 +95,17 @@ struct ViewScene {
     /// `1/σ_depth` where observed and background depth exist, 0 elsewhere.
     depth_weight: Vec<f64>,
     color_obs: Image,
-    /// The person's depth points (world coordinates).
+    /// The person's depth points (world coordinates) and their pixels (row-major).
     points: Vec<[f64; 3]>,
+    pixels: Vec<usize>,
 }
 
 /// Everything the geometry residuals need at one scale of the capture.
 pub struct GeometryEnergy<'m> {
     pub capture: Capture,
     pub floor: Plane,
-    /// Footpad vertex indices.
-    pub feet: Vec<usize>,
+    /// Footpad vertex indices of each foot.
+    pub feet: [Vec<usize>; 2],
     pub weights: Weights,
     /// Gaussian-pyramid levels of the image terms.
     pub levels: usize,
@@ -94,12 +113,13 @@ pub struct GeometryEnergy<'m> {
     pub rho: f64,
     /// Whether the colour term (and the offset) takes part.
     pub use_color: bool,
-    /// Whether the rendered-depth image term takes part (the point-to-surface term always does).
+    /// Whether the rendered-depth image term takes part (the point term always does).
     pub use_depth_image: bool,
     pub appearance: Appearances,
     model: &'m Model,
     body: BodyNode<'m>,
     body_faces: Vec<[u32; 3]>,
+    raster: CpuRasterizer,
     num_betas: usize,
     num_pose: usize,
     num_vertices: usize,
@@ -113,7 +133,7 @@ impl<'m> GeometryEnergy<'m> {
         num_betas: usize,
         capture: Capture,
         floor: Plane,
-        feet: Vec<usize>,
+        feet: [Vec<usize>; 2],
         appearance: Appearances,
     ) -> Result<Self, DrError> {
         let body = BodyNode::new(model, num_betas, None)
@@ -149,9 +169,14 @@ impl<'m> GeometryEnergy<'m> {
                 };
                 let faces = model.faces.clone();
                 let mask = capture.person_mask(i);
-                let points = depth_points(&capture.cameras.depth, obs, |p| mask[p]);
+                let pixels = depth_pixels(obs, |p| mask[p]);
+                let points = pixels
+                    .iter()
+                    .map(|&p| pixel_point(&capture.cameras.depth, obs, p))
+                    .collect();
                 ViewScene {
                     points,
+                    pixels,
                     depth: Renderer::new(faces.clone(), Box::new(CpuRasterizer::default()))
                         .with_background(Background::Image(bg_img)),
                     color: Renderer::new(faces, Box::new(CpuRasterizer::default()))
@@ -175,6 +200,7 @@ impl<'m> GeometryEnergy<'m> {
             model,
             body,
             body_faces: model.faces.clone(),
+            raster: CpuRasterizer::default(),
             num_betas,
             num_pose: 3 * model.num_joints(),
             num_vertices: model.num_vertices(),
@@ -198,43 +224,63 @@ impl<'m> GeometryEnergy<'m> {
         s
     }
 
-    /// Shapes and values of the rigid unknowns `[r₁ | t₁ | … | rₙ | tₙ]` (root rotation and
-    /// translation per view) taken from the full unknowns `full`.
-    pub fn rigid_shapes(&self, full: &[f64]) -> (Vec<Vec<usize>>, Vec<f64>) {
-        let mut x = Vec::new();
-        for i in 0..self.views.len() {
-            let o = self.num_betas + i * (self.num_pose + 3);
-            x.extend_from_slice(&full[o..o + 3]);
-            x.extend_from_slice(&full[o + self.num_pose..o + self.num_pose + 3]);
-        }
-        (vec![vec![3]; 2 * self.views.len()], x)
+    /// Ranges of the unknown blocks (`β`, then per view `θ` and `t`, then the offset) in the
+    /// full vector.
+    fn blocks(&self) -> Vec<Range<usize>> {
+        let mut o = 0;
+        self.shapes()
+            .iter()
+            .map(|s| {
+                o += s[0];
+                o - s[0]..o
+            })
+            .collect()
     }
 
-    /// The full unknowns (as arrays) with the rigid ones from `rigid` and the rest fixed at
-    /// `full`.
-    pub fn rigid_vars(&self, full: &[f64], rigid: &[Array]) -> Result<Vec<Array>, AutodiffError> {
-        let c = |r: std::ops::Range<usize>| Array::vector(full[r].to_vec());
-        let (nb, k3) = (self.num_betas, self.num_pose);
-        let mut v = vec![c(0..nb)];
-        for i in 0..self.views.len() {
-            let o = nb + i * (k3 + 3);
-            v.push(Array::concat(&[&rigid[2 * i], &c(o + 3..o + k3)]));
-            v.push(rigid[2 * i + 1].clone());
-        }
-        v.push(c(full.len() - 3..full.len()));
-        Ok(v)
+    /// The free entries of `unknowns` as ranges of the full vector, none crossing a block.
+    pub fn free_ranges(&self, unknowns: Unknowns) -> Vec<Range<usize>> {
+        let blocks = self.blocks();
+        let last = blocks.len() - 1;
+        blocks
+            .into_iter()
+            .enumerate()
+            .filter_map(|(b, r)| {
+                let (pose, offset) = (b > 0 && b < last && b % 2 == 1, b == last);
+                match unknowns {
+                    Unknowns::Rigid if pose => Some(r.start..r.start + 3),
+                    Unknowns::Rigid => (b > 0 && !offset).then_some(r),
+                    Unknowns::Body => (!offset).then_some(r),
+                    Unknowns::Offset => offset.then_some(r),
+                    Unknowns::All => Some(r),
+                }
+            })
+            .collect()
     }
 
-    /// The full unknowns with the rigid ones replaced by `rigid`.
-    pub fn rigid_full(&self, full: &[f64], rigid: &[f64]) -> Vec<f64> {
-        let mut x = full.to_vec();
-        for i in 0..self.views.len() {
-            let o = self.num_betas + i * (self.num_pose + 3);
-            x[o..o + 3].copy_from_slice(&rigid[6 * i..6 * i + 3]);
-            x[o + self.num_pose..o + self.num_pose + 3]
-                .copy_from_slice(&rigid[6 * i + 3..6 * i + 6]);
-        }
-        x
+    /// The unknowns as arrays: the entries in `free` from `x` (one array per range), the rest
+    /// constants from `full`.
+    pub fn subset_vars(&self, full: &[f64], free: &[Range<usize>], x: &[Array]) -> Vec<Array> {
+        let c = |r: Range<usize>| Array::vector(full[r].to_vec());
+        self.blocks()
+            .into_iter()
+            .map(|block| {
+                let mut pieces = Vec::new();
+                let mut at = block.start;
+                for (r, xr) in free.iter().zip(x) {
+                    if r.start >= block.start && r.end <= block.end {
+                        if at < r.start {
+                            pieces.push(c(at..r.start));
+                        }
+                        pieces.push(xr.clone());
+                        at = r.end;
+                    }
+                }
+                if at < block.end {
+                    pieces.push(c(at..block.end));
+                }
+                Array::concat(&pieces.iter().collect::<Vec<_>>())
+            })
+            .collect()
     }
 
     /// Vertices of view `i` as a differentiable array.
@@ -280,13 +326,9 @@ impl<'m> GeometryEnergy<'m> {
             if self.use_color {
                 parts.push(self.color_residuals(view, &v, offset)?);
             }
-            let feet = v.reshape(&[n, 3])?.rows(&self.feet)?;
-            let normal = Array::constant(self.floor.normal.to_vec(), &[3, 1])?;
-            let dist = feet
-                .matmul(&normal)?
-                .add(&Array::scalar(self.floor.offset))?
-                .scale(1.0 / w.sigma_floor);
-            parts.push(dist.reshape(&[self.feet.len()])?);
+            for foot in &self.feet {
+                parts.push(self.floor_residuals(&v, foot)?);
+            }
             let body_pose: Vec<usize> = (3..self.num_pose).collect();
             parts.push(vars[1 + 2 * i].take(&body_pose)?.scale(1.0 / w.sigma_pose));
         }
@@ -296,9 +338,42 @@ impl<'m> GeometryEnergy<'m> {
         Ok(Array::concat(&parts.iter().collect::<Vec<_>>()))
     }
 
-    /// Point-to-plane distances of the person's depth points to their nearest camera-facing
-    /// model vertices (within [`POINT_GATE`]) (correspondences and normals taken at the current vertices, held
-    /// constant in the derivative, as in ICP), in units of `σ_depth`.
+    /// Floor contact of one foot: the signed floor distances of its footpad vertices that are
+    /// below the floor or lowest (the contact), in units of `σ_floor`; the others, free to lift
+    /// (a heel, the arch, a shape's curved sole), give 0. Which vertices count is decided at the
+    /// current vertices and held in the derivative; the cost stays continuous.
+    fn floor_residuals(&self, v: &Array, foot: &[usize]) -> Result<Array, AutodiffError> {
+        let normal = Array::constant(self.floor.normal.to_vec(), &[3, 1])?;
+        let dist = v
+            .reshape(&[self.num_vertices, 3])?
+            .rows(foot)?
+            .matmul(&normal)?
+            .add(&Array::scalar(self.floor.offset))?
+            .reshape(&[foot.len()])?;
+        let d = dist.value();
+        let lowest = d.iter().copied().fold(f64::INFINITY, f64::min);
+        let mask = d
+            .iter()
+            .map(|&x| {
+                if x < 0.0 || x == lowest {
+                    1.0 / self.weights.sigma_floor
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        dist.mul(&Array::vector(mask))
+    }
+
+    /// Point-to-plane distances of the person's depth points to the model surface, in units of
+    /// `σ_depth`. A point's correspondence is the body surface seen through its own pixel (the
+    /// visible triangle at its barycentrics, from rasterising the current body: projective
+    /// association, as a depth camera measures along rays), else, where the body does not
+    /// cover the pixel, the nearest camera-facing vertex (which pulls the silhouette out).
+    /// Correspondences and normals are taken at the current vertices and held in the
+    /// derivative, as in ICP. Nearest-vertex association alone biases a convex body inwards:
+    /// depth noise moves a point along its ray, its nearest vertex slides sideways, and the
+    /// surface curves away behind that vertex's tangent plane.
     fn point_residuals(&self, view: &ViewScene, v: &Array) -> Result<Array, AutodiffError> {
         let n = self.num_vertices;
         let verts: Vec<[f64; 3]> = v
@@ -307,56 +382,76 @@ impl<'m> GeometryEnergy<'m> {
             .map(|c| [c[0], c[1], c[2]])
             .collect();
         let normals = vertex_normals(&verts, &self.body_faces)?.normals;
-        let eye = camera_centre(&self.capture.cameras.depth);
-        let front = (0..n).filter(|&i| {
-            (0..3)
-                .map(|a| normals[i][a] * (eye[a] - verts[i][a]))
-                .sum::<f64>()
-                > 0.0
-        });
+        let cam = &self.capture.cameras.depth;
+        let eye = camera_centre(cam);
+        let front = (0..n).filter(|&i| dot(normals[i], sub(eye, verts[i])) > 0.0);
         let grid = Grid::new(&verts, front);
-        let nearest: Vec<usize> = view
-            .points
-            .iter()
-            .map(|&p| grid.nearest(p).unwrap_or(0))
-            .collect();
-        let m = nearest.len();
-        // correspondences beyond the gate (mixed pixels at depth edges, clutter) count as a
-        // constant `gate / σ` (a truncated quadratic: moving away cannot shed points)
         let s = 1.0 / self.weights.sigma_depth;
-        let inside: Vec<bool> = view
-            .points
-            .iter()
-            .zip(&nearest)
-            .map(|(p, &i)| {
-                (0..3).map(|a| (p[a] - verts[i][a]).powi(2)).sum::<f64>() < POINT_GATE.powi(2)
-            })
-            .collect();
-        let nrm: Vec<f64> = nearest
-            .iter()
-            .zip(&inside)
-            .flat_map(|(&i, &ok)| normals[i].map(|c| if ok { c * s } else { 0.0 }))
-            .collect();
-        let target: Vec<f64> = view
-            .points
-            .iter()
-            .zip(&nearest)
-            .zip(&inside)
-            .map(|((p, &i), &ok)| {
-                if ok {
-                    (0..3).map(|a| p[a] * normals[i][a] * s).sum()
-                } else {
-                    -POINT_GATE * s
+        let raster = self.rasterize(cam, &verts)?;
+        // per point: three (vertex, weight) corners of its surface point and the plane normal
+        let m = view.points.len();
+        let mut corners = Vec::with_capacity(3 * m);
+        let mut weights = Vec::with_capacity(9 * m);
+        let mut target = Vec::with_capacity(m);
+        for (&p, &px) in view.points.iter().zip(&view.pixels) {
+            let (idx, bary, normal) = match raster.face(px) {
+                Some(f) => {
+                    let c = self.body_faces[f].map(|i| i as usize);
+                    let b = raster.bary[px].map(f64::from);
+                    let e = cross(sub(verts[c[1]], verts[c[0]]), sub(verts[c[2]], verts[c[0]]));
+                    let len = dot(e, e).sqrt().max(1e-12);
+                    (c, b, e.map(|x| x / len))
                 }
-            })
-            .collect();
+                None => {
+                    let i = grid.nearest(p).unwrap_or(0);
+                    ([i; 3], [1.0, 0.0, 0.0], normals[i])
+                }
+            };
+            let at: [f64; 3] =
+                std::array::from_fn(|a| (0..3).map(|k| bary[k] * verts[idx[k]][a]).sum());
+            // correspondences beyond the gate (mixed pixels at depth edges, clutter) count as a
+            // constant `gate / σ` (a truncated quadratic: moving away cannot shed points)
+            let inside = dot(sub(p, at), sub(p, at)) < POINT_GATE * POINT_GATE;
+            for k in 0..3 {
+                corners.push(idx[k]);
+                weights.extend(normal.map(|c| if inside { c * bary[k] * s } else { 0.0 }));
+            }
+            target.push(if inside {
+                dot(p, normal) * s
+            } else {
+                -POINT_GATE * s
+            });
+        }
         let ones = Array::constant(vec![1.0; 3], &[3, 1])?;
         v.reshape(&[n, 3])?
-            .rows(&nearest)?
-            .mul(&Array::constant(nrm, &[m, 3])?)?
+            .rows(&corners)?
+            .mul(&Array::constant(weights, &[3 * m, 3])?)?
+            .matmul(&ones)?
+            .reshape(&[m, 3])?
             .matmul(&ones)?
             .reshape(&[m])?
             .sub(&Array::vector(target))
+    }
+
+    /// The body at `verts` rasterised by `camera` (visible triangle and barycentrics per pixel).
+    fn rasterize(
+        &self,
+        camera: &Camera,
+        verts: &[[f64; 3]],
+    ) -> Result<RasterBuffers, AutodiffError> {
+        let proj = camera.project(verts)?;
+        let projected: Vec<[f32; 3]> = proj
+            .uv
+            .iter()
+            .zip(&proj.depth)
+            .map(|(uv, &z)| [uv[0] as f32, uv[1] as f32, z as f32])
+            .collect();
+        Ok(self.raster.rasterize(&RasterInput {
+            verts: &projected,
+            faces: &self.body_faces,
+            width: camera.width,
+            height: camera.height,
+        })?)
     }
 
     /// Colour residuals of one view: lit albedo through the colour camera at `offset`. The

@@ -1,20 +1,24 @@
 //! The fit of Sec 4.6.1: body shape (shared), pose and translation per view, the colour-camera
-//! offset, per-vertex albedo and SH light, by alternating two solves coarse to fine:
+//! offset, per-vertex albedo and SH light, by block-coordinate solves coarse to fine:
 //!
 //! 1. initialisation from the data: the floor plane of the background shot gives "up", the
 //!    person's depth points give the position, the body faces the camera, later views are
 //!    turned by ±`view_step` (the sign with the lower rendered-depth energy);
-//! 2. rigid, then full geometry at a coarse scale from the depth points, floor and priors
-//!    (ρ = 2);
-//! 3. albedo and light with the geometry fixed ([`crate::rgbd::appearance`]);
-//! 4. geometry at finer scales with the colour term and the offset, ρ annealed to 1;
-//! 5. albedo and light again at the finest geometry.
+//! 2. rigid, then body geometry (β, θ, t) at 1/4 scale from the depth points, floor and priors
+//!    (ρ = 2), the pose prior stiffened while far-start correspondences are poor;
+//! 3. body geometry at 1/2 scale with ρ = 1.5;
+//! 4. albedo and light with the geometry fixed ([`crate::rgbd::appearance`]);
+//! 5. the colour offset from the colour term (ρ = 1);
+//! 6. albedo and light again.
 //!
 //! Each geometry stage uses the capture halved `halvings` times and adds `levels` Gaussian
-//! pyramid levels to its image terms. The rendered-depth image term is optional per stage
-//! ([`GeometryStage::depth_image`]); the default schedule leaves it out of the solves (on the
-//! synthetic benchmark it pulled the body off, see the crate's BENCHMARKS.md) and uses it to
-//! choose the turn direction.
+//! pyramid levels to its image terms, and moves the [`Unknowns`] it names. The default schedule
+//! leaves two terms out of the body solves, for reasons measured on the synthetic benchmark (the
+//! crate's BENCHMARKS.md): the colour term, whose Jacobian holds the shading constant and so has
+//! its fixed point off the minimum (from the truth it moved the shape 5 → 13 mm), and the
+//! rendered-depth image term, which pulled the body off; the latter still chooses the turn
+//! direction. Both stay available per stage ([`GeometryStage::color`],
+//! [`GeometryStage::depth_image`], [`Unknowns::All`]).
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -25,7 +29,7 @@ use bodykit_autodiff::{Array, ArrayProblem};
 use bodykit_smpl::{Model, Skinning};
 
 use crate::rgbd::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
-use crate::rgbd::energy::{Appearances, GeometryEnergy, Weights};
+use crate::rgbd::energy::{Appearances, GeometryEnergy, Unknowns, Weights};
 use crate::rgbd::images::Capture;
 use crate::rgbd::points::{camera_centre, depth_points, floor_plane, Plane};
 use crate::DrError;
@@ -42,13 +46,15 @@ pub struct GeometryStage {
     pub levels: usize,
     /// Robust exponent ρ of the depth term.
     pub rho: f64,
-    /// Whether the colour term and the offset take part.
+    /// Whether the colour term takes part.
     pub color: bool,
     /// Whether the rendered-depth image term takes part.
     pub depth_image: bool,
-    /// Whether only the root rotation and translation of each view move (shape, body pose
-    /// and offset held).
-    pub rigid: bool,
+    /// What the solve moves.
+    pub unknowns: Unknowns,
+    /// Stiffness of the pose prior: `Weights::sigma_pose` is divided by it (above 1 early on,
+    /// while far-start correspondences are poor, so the pose cannot contort to fit them).
+    pub pose_prior: f64,
     /// Dogleg iterations.
     pub max_iter: usize,
 }
@@ -73,24 +79,27 @@ pub struct FitOptions {
 }
 
 impl Default for FitOptions {
-    /// The schedule for 640×480 captures: geometry at 80×60, 160×120 and 320×240.
+    /// The schedule for 640×480 captures: geometry at 160×120 and 320×240 (full resolution
+    /// adds seconds and, with 4× the depth points against the same priors, lets weakly seen
+    /// joints twist), the offset at 320×240.
     fn default() -> Self {
-        let stage = |halvings, levels, rho, color, rigid, max_iter| GeometryStage {
+        let stage = |halvings, rho, unknowns, pose_prior, max_iter| GeometryStage {
             halvings,
-            depth_image: false,
-            levels,
+            levels: 3,
             rho,
-            color,
-            rigid,
+            color: unknowns == Unknowns::Offset,
+            depth_image: false,
+            unknowns,
+            pose_prior,
             max_iter,
         };
         FitOptions {
             num_betas: 10,
             stages: vec![
-                stage(2, 3, 2.0, false, true, 10),
-                stage(2, 3, 2.0, false, false, 15),
-                stage(1, 3, 1.5, true, false, 10),
-                stage(0, 2, 1.0, true, false, 6),
+                stage(2, 2.0, Unknowns::Rigid, 1.0, 10),
+                stage(2, 2.0, Unknowns::Body, 5.0, 15),
+                stage(1, 1.0, Unknowns::Body, 1.0, 10),
+                stage(1, 1.0, Unknowns::Offset, 1.0, 6),
             ],
             appearance_halvings: 1,
             appearance_iter: 8,
@@ -113,7 +122,8 @@ impl FitOptions {
                 rho: 2.0,
                 color: false,
                 depth_image: false,
-                rigid: true,
+                unknowns: Unknowns::Rigid,
+                pose_prior: 1.0,
                 max_iter: 4,
             }],
             appearance_halvings: 1,
@@ -213,16 +223,23 @@ const TRUST_RADIUS: f64 = 0.2;
 /// SH coefficient 0 (held): uniform brightness 1.
 const SH0: f64 = 1.0 / 0.282_094_791_773_878_1;
 
-/// Footpad vertex indices of `model` (lowest template vertices).
-pub fn footpad_vertices(model: &Model) -> Vec<usize> {
+/// Footpad vertex indices of `model`'s left and right foot (lowest template vertices, split by
+/// the sign of x: SMPL's left is +x).
+pub fn footpad_vertices(model: &Model) -> [Vec<usize>; 2] {
     let low = model
         .v_template
         .iter()
         .map(|v| v[1])
         .fold(f64::INFINITY, f64::min);
-    (0..model.num_vertices())
-        .filter(|&i| model.v_template[i][1] < low + FOOTPAD_HEIGHT)
-        .collect()
+    let pad = |left: bool| {
+        (0..model.num_vertices())
+            .filter(|&i| {
+                let v = model.v_template[i];
+                v[1] < low + FOOTPAD_HEIGHT && (v[0] > 0.0) == left
+            })
+            .collect()
+    };
+    [pad(true), pad(false)]
 }
 
 /// Fits `model` to `capture` from [`initial_estimate`].
@@ -281,13 +298,11 @@ fn run(
         scales.push(next);
     }
     let mut interrupted = false;
-    let mut appearance_done = false;
     for (k, stage) in opts.stages.iter().enumerate() {
-        if stage.color && !appearance_done {
+        if stage.color {
             let report =
                 appearance_stage(model, &scales[opts.appearance_halvings], &mut state, opts)?;
             stages.push(report);
-            appearance_done = true;
         }
         let t = Instant::now();
         let name = format!("geometry {} (1/{})", k + 1, 1 << stage.halvings);
@@ -300,28 +315,20 @@ fn run(
             state.appearance.clone(),
         )?;
         energy.weights = opts.weights;
+        energy.weights.sigma_pose /= stage.pose_prior;
         energy.levels = stage.levels;
         energy.rho = stage.rho;
         energy.use_color = stage.color;
-        energy.use_depth_image = stage.depth_image;
-        if stage.rigid {
+        if stage.unknowns == Unknowns::Rigid {
             energy.use_depth_image = true;
             choose_turn(&energy, &mut state, &floor, opts.view_step)?;
-            energy.use_depth_image = stage.depth_image;
         }
+        energy.use_depth_image = stage.depth_image;
         let full = state.geometry_params();
-        let (shapes, x0) = if stage.rigid {
-            energy.rigid_shapes(&full)
-        } else {
-            (energy.shapes(), full.clone())
-        };
-        let build = |x: &[Array]| {
-            if stage.rigid {
-                energy.residuals(&energy.rigid_vars(&full, x)?)
-            } else {
-                energy.residuals(x)
-            }
-        };
+        let free = energy.free_ranges(stage.unknowns);
+        let shapes = free.iter().map(|r| vec![r.len()]).collect();
+        let x0: Vec<f64> = free.iter().flat_map(|r| full[r.clone()].to_vec()).collect();
+        let build = |x: &[Array]| energy.residuals(&energy.subset_vars(&full, &free, x));
         let problem = ArrayProblem::new(shapes, build, &x0).map_err(DrError::from)?;
         let mut solve = dogleg(
             &problem,
@@ -334,9 +341,14 @@ fn run(
                 ..Default::default()
             },
         )?;
-        if stage.rigid {
-            solve.x = energy.rigid_full(&full, &solve.x);
+        let mut x = full;
+        let mut values = solve.x.iter();
+        for r in &free {
+            for v in &mut x[r.clone()] {
+                *v = *values.next().expect("one value per free unknown");
+            }
         }
+        solve.x = x;
         state.set_geometry(&solve.x);
         interrupted |= solve.termination == Termination::Interrupted;
         stages.push(StageReport {
@@ -371,7 +383,9 @@ fn run(
 /// Sets view `k`'s body to face the camera turned by `k · step` about the vertical, the sign
 /// of the turn (the capture protocol fixes the angle, not the direction) chosen by the lower
 /// energy (`energy` should include the rendered-depth term: its silhouettes tell the turn
-/// better than point distances). Each body turns about its own centre.
+/// better than point distances). Each body then moves onto its view's [`data_centre`] and
+/// the floor ([`placement`]), so a start far from the person (a metre) is brought to the data
+/// before any correspondence is drawn.
 fn choose_turn(
     energy: &GeometryEnergy,
     state: &mut Estimate,
@@ -379,29 +393,23 @@ fn choose_turn(
     step: f64,
 ) -> Result<(), DrError> {
     let up = glam::DVec3::from_array(floor.normal);
+    let centres: Vec<glam::DVec3> = (0..state.poses.len())
+        .map(|i| data_centre(&energy.capture, i, up).0)
+        .collect();
     let turned = |sign: f64| -> Result<Estimate, DrError> {
         let mut s = state.clone();
-        for i in 1..s.poses.len() {
+        for (i, target) in centres.iter().enumerate() {
             let base = glam::DQuat::from_scaled_axis(glam::DVec3::from_slice(&s.poses[i][..3]));
-            let centre = s.vertices_centroid(energy, i)?;
             let turn = glam::DQuat::from_axis_angle(up, sign * step * i as f64);
             s.poses[i][..3].copy_from_slice(&(turn * base).to_scaled_axis().to_array());
-            let moved = s.vertices_centroid(energy, i)?;
-            s.trans[i] = (glam::DVec3::from_array(s.trans[i]) + (centre - moved)).to_array();
+            let shift = placement(&s.vertices(energy.model(), i)?, *target, floor);
+            s.trans[i] = (glam::DVec3::from_array(s.trans[i]) + shift).to_array();
         }
         Ok(s)
     };
     let cost = |s: &Estimate| -> Result<f64, DrError> {
         let x = s.geometry_params();
-        let vars: Vec<Array> = energy
-            .shapes()
-            .iter()
-            .scan(0, |o, sh| {
-                let n: usize = sh.iter().product();
-                *o += n;
-                Some(Array::vector(x[*o - n..*o].to_vec()))
-            })
-            .collect();
+        let vars = energy.subset_vars(&x, &[], &[]);
         let r = energy.residuals(&vars)?;
         Ok(r.value().iter().map(|v| v * v).sum())
     };
@@ -491,19 +499,50 @@ impl Estimate {
         self.offset.copy_from_slice(&x[o..o + 3]);
     }
 
-    fn vertices_centroid(&self, energy: &GeometryEnergy, i: usize) -> Result<glam::DVec3, DrError> {
-        let v = self.vertices(energy.model(), i)?;
-        Ok(v.iter()
-            .fold(glam::DVec3::ZERO, |a, p| a + glam::DVec3::from_array(*p))
-            / v.len() as f64)
-    }
-
     fn vertices(&self, model: &Model, i: usize) -> Result<Vec<[f64; 3]>, DrError> {
         Ok(model
             .forward(&self.betas, &self.poses[i], self.trans[i], Skinning::Lbs)
             .map_err(|e| DrError::invalid("body model", e.to_string()))?
             .vertices)
     }
+}
+
+/// Per-coordinate median of view `i`'s person points (robust to scene pixels that pass the
+/// person mask).
+fn person_median(capture: &Capture, i: usize) -> glam::DVec3 {
+    let mask = capture.person_mask(i);
+    let pts = depth_points(&capture.cameras.depth, &capture.depth[i], |p| mask[p]);
+    let median = |a: usize| {
+        let mut v: Vec<f64> = pts.iter().map(|p| p[a]).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(0.0)
+    };
+    glam::DVec3::new(median(0), median(1), median(2))
+}
+
+/// Where view `i`'s body centre should be, and the horizontal direction from there to the
+/// camera: the person's median point moved [`BODY_HALF_DEPTH`] behind the visible surface.
+fn data_centre(capture: &Capture, i: usize, up: glam::DVec3) -> (glam::DVec3, glam::DVec3) {
+    let median = person_median(capture, i);
+    let to_cam = glam::DVec3::from_array(camera_centre(&capture.cameras.depth)) - median;
+    let facing = (to_cam - up * to_cam.dot(up)).normalize_or(glam::DVec3::Z);
+    (median - facing * BODY_HALF_DEPTH, facing)
+}
+
+/// The translation that moves `vertices` horizontally onto `centre` and vertically onto the
+/// floor (lowest vertex on it).
+fn placement(vertices: &[[f64; 3]], centre: glam::DVec3, floor: &Plane) -> glam::DVec3 {
+    let up = glam::DVec3::from_array(floor.normal);
+    let mean = vertices
+        .iter()
+        .fold(glam::DVec3::ZERO, |a, p| a + glam::DVec3::from_array(*p))
+        / vertices.len() as f64;
+    let lowest = vertices
+        .iter()
+        .map(|p| floor.distance(*p))
+        .fold(f64::INFINITY, f64::min);
+    let across = centre - mean;
+    across - up * (across.dot(up) + lowest)
 }
 
 /// The data-driven start: mean shape, rest pose standing on the background's floor facing the
@@ -514,25 +553,12 @@ pub fn initial_estimate(
     floor: &Plane,
     nb: usize,
 ) -> Result<Estimate, DrError> {
-    let cam = &capture.cameras.depth;
-    let centre = glam::DVec3::from_array(camera_centre(cam));
     let up = glam::DVec3::from_array(floor.normal);
     let k3 = 3 * model.num_joints();
     let mut poses = Vec::new();
     let mut trans = Vec::new();
     for i in 0..capture.num_views() {
-        let mask = capture.person_mask(i);
-        let pts = depth_points(cam, &capture.depth[i], |p| mask[p]);
-        // per-coordinate median: robust to scene pixels that pass the person mask
-        let median = |a: usize| {
-            let mut v: Vec<f64> = pts.iter().map(|p| p[a]).collect();
-            v.sort_by(f64::total_cmp);
-            v.get(v.len() / 2).copied().unwrap_or(0.0)
-        };
-        let mean = glam::DVec3::new(median(0), median(1), median(2));
-        let to_cam = centre - mean;
-        let facing = (to_cam - up * to_cam.dot(up)).normalize_or(glam::DVec3::Z);
-        // model axes: y up, z forward
+        let (centre, facing) = data_centre(capture, i, up);
         let rot = glam::DMat3::from_cols(up.cross(facing), up, facing);
         let root = axis_angle_from_matrix(&rot.transpose().to_cols_array());
         let mut pose = vec![0.0; k3];
@@ -540,20 +566,7 @@ pub fn initial_estimate(
         let out = model
             .forward(&vec![0.0; nb], &pose, [0.0; 3], Skinning::Lbs)
             .map_err(|e| DrError::invalid("body model", e.to_string()))?;
-        let body_mean = out
-            .vertices
-            .iter()
-            .fold(glam::DVec3::ZERO, |a, p| a + glam::DVec3::from_array(*p))
-            / out.vertices.len() as f64;
-        let lowest = out
-            .vertices
-            .iter()
-            .map(|p| floor.distance(*p))
-            .fold(f64::INFINITY, f64::min);
-        // centre behind the visible surface, then feet down onto the floor
-        let mut t = mean - facing * BODY_HALF_DEPTH - body_mean;
-        let feet = lowest + glam::DVec3::from_array(floor.normal).dot(t);
-        t -= up * feet;
+        let t = placement(&out.vertices, centre, floor);
         poses.push(pose);
         trans.push(t.to_array());
     }

@@ -32,14 +32,25 @@ pub fn unproject(camera: &Camera, u: f64, v: f64, z: f64) -> [f64; 3] {
     std::array::from_fn(|a| r[a] * d[0] + r[3 + a] * d[1] + r[6 + a] * d[2])
 }
 
-/// World points of the pixels of `depth` (metres, 0 = no data) where `keep` holds.
-pub fn depth_points(camera: &Camera, depth: &Image, keep: impl Fn(usize) -> bool) -> Vec<[f64; 3]> {
+/// Row-major indices of the pixels of `depth` (metres, 0 = no data) with data where `keep`
+/// holds.
+pub fn depth_pixels(depth: &Image, keep: impl Fn(usize) -> bool) -> Vec<usize> {
     (0..depth.width * depth.height)
         .filter(|&p| depth.data[p] > 0.0 && keep(p))
-        .map(|p| {
-            let (u, v) = ((p % depth.width) as f64, (p / depth.width) as f64);
-            unproject(camera, u, v, depth.data[p])
-        })
+        .collect()
+}
+
+/// World point of pixel `p` (row-major) of `depth`.
+pub fn pixel_point(camera: &Camera, depth: &Image, p: usize) -> [f64; 3] {
+    let (u, v) = ((p % depth.width) as f64, (p / depth.width) as f64);
+    unproject(camera, u, v, depth.data[p])
+}
+
+/// World points of the pixels of `depth` (metres, 0 = no data) where `keep` holds.
+pub fn depth_points(camera: &Camera, depth: &Image, keep: impl Fn(usize) -> bool) -> Vec<[f64; 3]> {
+    depth_pixels(depth, keep)
+        .into_iter()
+        .map(|p| pixel_point(camera, depth, p))
         .collect()
 }
 
