@@ -332,7 +332,7 @@ fn fit_from_a_start_a_metre_away() {
     }
 }
 
-/// The benchmark: the default fit on the default capture (depth 320×240, colour 640×480) of
+/// The benchmark: the default fit on the default capture (depth and colour 640×480) of
 /// body `SEED` (default 1); prints stage times, shape v2v and the recovered unknowns.
 #[test]
 #[ignore]

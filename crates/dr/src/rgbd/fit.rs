@@ -2,13 +2,15 @@
 //! offset, per-vertex albedo and SH light, by block-coordinate solves coarse to fine:
 //!
 //! 1. initialisation from the data: the floor plane of the background shot gives "up", the
-//!    person's depth points give the position, the body faces the camera, later views are
-//!    turned by ±`view_step` (the sign with the lower rendered-depth energy);
-//! 2. rigid, then body geometry (β, θ, t) at 1/4 scale from the depth points, floor and priors
-//!    (ρ = 2), the pose prior stiffened while far-start correspondences are poor;
-//! 3. body geometry at 1/2 scale with ρ = 1.5;
-//! 4. albedo and light with the geometry fixed ([`crate::rgbd::appearance`]);
-//! 5. the colour offset from the colour term (ρ = 1);
+//!    person's depth points give the position, the body faces the camera;
+//! 2. rigid stage at 1/4 scale: each view's body is placed on its data and the floor, later
+//!    views turned by +`view_step` and by −`view_step` (the protocol fixes the angle, not the
+//!    direction), each placement solved, the lower cost kept;
+//! 3. body geometry (β, θ, t) at 1/4 scale from the depth points, floor and priors (ρ = 2), the
+//!    pose prior stiffened while far-start correspondences are poor;
+//! 4. body geometry at 1/2 scale with ρ = 1;
+//! 5. albedo and light with the geometry fixed ([`crate::rgbd::appearance`]), then the colour
+//!    offset from the colour term;
 //! 6. albedo and light again.
 //!
 //! Each geometry stage uses the capture halved `halvings` times and adds `levels` Gaussian
@@ -16,8 +18,8 @@
 //! leaves two terms out of the body solves, for reasons measured on the synthetic benchmark (the
 //! crate's BENCHMARKS.md): the colour term, whose Jacobian holds the shading constant and so has
 //! its fixed point off the minimum (from the truth it moved the shape 5 → 13 mm), and the
-//! rendered-depth image term, which pulled the body off; the latter still chooses the turn
-//! direction. Both stay available per stage ([`GeometryStage::color`],
+//! rendered-depth image term, which pulled the body off (from a start a metre away, behind the
+//! wall). Both stay available per stage ([`GeometryStage::color`],
 //! [`GeometryStage::depth_image`], [`Unknowns::All`]).
 
 use std::sync::Arc;
@@ -319,36 +321,33 @@ fn run(
         energy.levels = stage.levels;
         energy.rho = stage.rho;
         energy.use_color = stage.color;
-        if stage.unknowns == Unknowns::Rigid {
-            energy.use_depth_image = true;
-            choose_turn(&energy, &mut state, &floor, opts.view_step)?;
-        }
         energy.use_depth_image = stage.depth_image;
-        let full = state.geometry_params();
-        let free = energy.free_ranges(stage.unknowns);
-        let shapes = free.iter().map(|r| vec![r.len()]).collect();
-        let x0: Vec<f64> = free.iter().flat_map(|r| full[r.clone()].to_vec()).collect();
-        let build = |x: &[Array]| energy.residuals(&energy.subset_vars(&full, &free, x));
-        let problem = ArrayProblem::new(shapes, build, &x0).map_err(DrError::from)?;
-        let mut solve = dogleg(
-            &problem,
-            &x0,
-            &DoglegOptions {
-                max_iter: stage.max_iter,
-                e_3: 1e-6,
-                delta_0: Some(TRUST_RADIUS),
-                progress: callback(opts, &name, stage.max_iter),
-                ..Default::default()
-            },
-        )?;
-        let mut x = full;
-        let mut values = solve.x.iter();
-        for r in &free {
-            for v in &mut x[r.clone()] {
-                *v = *values.next().expect("one value per free unknown");
+        // the capture protocol fixes the turn between views, not its direction: a rigid stage
+        // places the bodies turned each way and keeps the better solve
+        let starts = if stage.unknowns == Unknowns::Rigid {
+            let signs: &[f64] = if state.poses.len() > 1 {
+                &[1.0, -1.0]
+            } else {
+                &[1.0]
+            };
+            signs
+                .iter()
+                .map(|&sign| placed(&energy, &state, &floor, sign * opts.view_step))
+                .collect::<Result<Vec<_>, _>>()?
+        } else {
+            vec![state.clone()]
+        };
+        let mut best: Option<SolveReport> = None;
+        for start in &starts {
+            let solve = solve_stage(&energy, stage, &start.geometry_params(), opts, &name)?;
+            if best
+                .as_ref()
+                .is_none_or(|b| solve.final_cost < b.final_cost)
+            {
+                best = Some(solve);
             }
         }
-        solve.x = x;
+        let solve = best.expect("at least one start");
         state.set_geometry(&solve.x);
         interrupted |= solve.termination == Termination::Interrupted;
         stages.push(StageReport {
@@ -380,46 +379,62 @@ fn run(
     })
 }
 
-/// Sets view `k`'s body to face the camera turned by `k · step` about the vertical, the sign
-/// of the turn (the capture protocol fixes the angle, not the direction) chosen by the lower
-/// energy (`energy` should include the rendered-depth term: its silhouettes tell the turn
-/// better than point distances). Each body then moves onto its view's [`data_centre`] and
-/// the floor ([`placement`]), so a start far from the person (a metre) is brought to the data
-/// before any correspondence is drawn.
-fn choose_turn(
+/// One geometry solve of `stage` from the full unknowns `full`; the report's `x` is the full
+/// vector again.
+fn solve_stage(
     energy: &GeometryEnergy,
-    state: &mut Estimate,
+    stage: &GeometryStage,
+    full: &[f64],
+    opts: &FitOptions,
+    name: &str,
+) -> Result<SolveReport, DrError> {
+    let free = energy.free_ranges(stage.unknowns);
+    let shapes = free.iter().map(|r| vec![r.len()]).collect();
+    let x0: Vec<f64> = free.iter().flat_map(|r| full[r.clone()].to_vec()).collect();
+    let build = |x: &[Array]| energy.residuals(&energy.subset_vars(full, &free, x));
+    let problem = ArrayProblem::new(shapes, build, &x0).map_err(DrError::from)?;
+    let mut solve = dogleg(
+        &problem,
+        &x0,
+        &DoglegOptions {
+            max_iter: stage.max_iter,
+            e_3: 1e-6,
+            delta_0: Some(TRUST_RADIUS),
+            progress: callback(opts, name, stage.max_iter),
+            ..Default::default()
+        },
+    )?;
+    let mut x = full.to_vec();
+    let mut values = solve.x.iter();
+    for r in &free {
+        for v in &mut x[r.clone()] {
+            *v = *values.next().expect("one value per free unknown");
+        }
+    }
+    solve.x = x;
+    Ok(solve)
+}
+
+/// `state` with view `k`'s body turned by `k · step` about the vertical and each body moved
+/// onto its view's [`data_centre`] and the floor ([`placement`]), so a start far from the
+/// person (a metre) is brought to the data before any correspondence is drawn.
+fn placed(
+    energy: &GeometryEnergy,
+    state: &Estimate,
     floor: &Plane,
     step: f64,
-) -> Result<(), DrError> {
+) -> Result<Estimate, DrError> {
     let up = glam::DVec3::from_array(floor.normal);
-    let centres: Vec<glam::DVec3> = (0..state.poses.len())
-        .map(|i| data_centre(&energy.capture, i, up).0)
-        .collect();
-    let turned = |sign: f64| -> Result<Estimate, DrError> {
-        let mut s = state.clone();
-        for (i, target) in centres.iter().enumerate() {
-            let base = glam::DQuat::from_scaled_axis(glam::DVec3::from_slice(&s.poses[i][..3]));
-            let turn = glam::DQuat::from_axis_angle(up, sign * step * i as f64);
-            s.poses[i][..3].copy_from_slice(&(turn * base).to_scaled_axis().to_array());
-            let shift = placement(&s.vertices(energy.model(), i)?, *target, floor);
-            s.trans[i] = (glam::DVec3::from_array(s.trans[i]) + shift).to_array();
-        }
-        Ok(s)
-    };
-    let cost = |s: &Estimate| -> Result<f64, DrError> {
-        let x = s.geometry_params();
-        let vars = energy.subset_vars(&x, &[], &[]);
-        let r = energy.residuals(&vars)?;
-        Ok(r.value().iter().map(|v| v * v).sum())
-    };
-    let (plus, minus) = (turned(1.0)?, turned(-1.0)?);
-    *state = if cost(&plus)? <= cost(&minus)? {
-        plus
-    } else {
-        minus
-    };
-    Ok(())
+    let mut s = state.clone();
+    for i in 0..s.poses.len() {
+        let target = data_centre(&energy.capture, i, up).0;
+        let base = glam::DQuat::from_scaled_axis(glam::DVec3::from_slice(&s.poses[i][..3]));
+        let turn = glam::DQuat::from_axis_angle(up, step * i as f64);
+        s.poses[i][..3].copy_from_slice(&(turn * base).to_scaled_axis().to_array());
+        let shift = placement(&s.vertices(energy.model(), i)?, target, floor);
+        s.trans[i] = (glam::DVec3::from_array(s.trans[i]) + shift).to_array();
+    }
+    Ok(s)
 }
 
 /// The dogleg callback reporting to `opts.progress`.
