@@ -15,6 +15,7 @@ use crate::latent;
 use crate::pipeline::MarkerData;
 use crate::prior::PosePrior;
 use crate::stage1;
+use crate::surface;
 use crate::MoshError;
 
 /// Generator settings.
@@ -88,18 +89,25 @@ pub fn generate(
         })
         .collect();
 
-    // True markers: Eq 3.1 placement, slid along the surface by the placement error.
+    // True markers: Eq 3.1 placement, slid by the placement error along the tangent plane and
+    // put back at the marker's skin distance from the nearest surface point (on a curved body
+    // the tangent slide alone leaves them 6-14 mm from the skin instead of 9.5).
     let initial = stage1::initial_markers(&body, &betas, placements);
+    let rest = |v: u32| body.rest_vertex(&betas, v);
+    let faces = &model.faces;
     let latent: Vec<DVec3> = initial
         .iter()
         .zip(placements)
         .map(|(&m, p)| {
-            let (n, _) =
-                latent::vertex_normal(&|v| body.rest_vertex(&betas, v), &body.ring(p.vertex));
+            let (n, _) = latent::vertex_normal(&rest, &body.ring(p.vertex));
             let t1 = n.any_orthonormal_vector();
             let t2 = n.cross(t1);
             let e = opts.placement_error;
-            m + t1 * rng.gen_range(-e..=e) + t2 * rng.gen_range(-e..=e)
+            let slid = m + t1 * rng.gen_range(-e..=e) + t2 * rng.gen_range(-e..=e);
+            let (face, _) = latent::nearest_face(&rest, faces, 0..faces.len(), slid)
+                .expect("the model has faces");
+            let skin = surface::closest_point(slid, faces[face].map(rest)).point;
+            skin + (slid - skin).normalize_or(n) * p.distance
         })
         .collect();
     let attachments = stage1::attach(&body, &betas, &latent);

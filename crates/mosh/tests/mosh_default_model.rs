@@ -46,3 +46,39 @@ fn default_model_synthetic_cmu41_is_recovered() {
         "shape v2v {shape} m (mean shape {zero} m)"
     );
 }
+
+/// The generator's true markers keep their skin distance after the placement error: each lies
+/// `distance` from the nearest point of the true rest surface, and moved from its Eq 3.1
+/// placement by up to the error along each tangent axis (the default model: a closed skin).
+#[test]
+fn synthetic_markers_sit_at_their_skin_distance() {
+    let model = Model::load("default").unwrap();
+    let (labels, placements) = Placement::from_layout(&markerset_default::place(&model).unwrap());
+    let prior = PosePrior::for_joints(model.num_joints());
+    let opts = SynthOptions {
+        num_frames: 2,
+        ..SynthOptions::default()
+    };
+    let seq = synth::generate(&model, &labels, &placements, &prior, &opts).unwrap();
+    let body = bodykit_mosh::body::Body::new(&model);
+    let rest = |v: u32| body.rest_vertex(&seq.betas, v);
+    let initial = bodykit_mosh::stage1::initial_markers(&body, &seq.betas, &placements);
+    let mut moved = 0.0f64;
+    for ((m, p), m0) in seq.latent.iter().zip(&placements).zip(&initial) {
+        let skin = model
+            .faces
+            .iter()
+            .map(|f| bodykit_mosh::surface::closest_point(*m, f.map(rest)).distance)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (skin - p.distance).abs() < 1e-4,
+            "marker {m:?}: {skin} m from the skin, placed at {} m",
+            p.distance
+        );
+        moved = moved.max(m.distance(*m0));
+    }
+    assert!(
+        moved > 0.3 * opts.placement_error && moved < 2.0 * opts.placement_error,
+        "largest placement error {moved} m"
+    );
+}
