@@ -324,22 +324,22 @@ fn run(
         energy.use_depth_image = stage.depth_image;
         // the capture protocol fixes the turn between views, not its direction: a rigid stage
         // places the bodies turned each way and keeps the better solve
-        let starts = if stage.unknowns == Unknowns::Rigid {
-            let signs: &[f64] = if state.poses.len() > 1 {
-                &[1.0, -1.0]
-            } else {
-                &[1.0]
-            };
-            signs
+        let starts = if stage.unknowns == Unknowns::Rigid && state.poses.len() > 1 {
+            [("+", 1.0), ("−", -1.0)]
                 .iter()
-                .map(|&sign| placed(&energy, &state, &floor, sign * opts.view_step))
-                .collect::<Result<Vec<_>, _>>()?
+                .map(|&(label, sign)| {
+                    let start = placed(&energy, &state, &floor, sign * opts.view_step)?;
+                    Ok((format!("{name}, turn {label}"), start))
+                })
+                .collect::<Result<Vec<_>, DrError>>()?
+        } else if stage.unknowns == Unknowns::Rigid {
+            vec![(name.clone(), placed(&energy, &state, &floor, 0.0)?)]
         } else {
-            vec![state.clone()]
+            vec![(name.clone(), state.clone())]
         };
         let mut best: Option<SolveReport> = None;
-        for start in &starts {
-            let solve = solve_stage(&energy, stage, &start.geometry_params(), opts, &name)?;
+        for (label, start) in &starts {
+            let solve = solve_stage(&energy, stage, &start.geometry_params(), opts, label)?;
             if best
                 .as_ref()
                 .is_none_or(|b| solve.final_cost < b.final_cost)
