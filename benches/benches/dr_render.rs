@@ -168,13 +168,7 @@ fn body_26k(c: &mut Criterion) {
             let mut cam = Camera::pinhole(600.0 * w as f64 / 640.0, w, h);
             (cam.rt, cam.t) = ([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.05, 3.0]);
             let id = format!("{tag}/{w}x{h}");
-            let proj = cam.project(&verts).unwrap();
-            let pix: Vec<[f32; 3]> = proj
-                .uv
-                .iter()
-                .zip(&proj.depth)
-                .map(|(u, &z)| [u[0] as f32, u[1] as f32, z as f32])
-                .collect();
+            let pix = cam.project(&verts).unwrap().raster_vertices();
             let input = RasterInput {
                 verts: &pix,
                 faces: &faces,

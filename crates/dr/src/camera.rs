@@ -53,6 +53,17 @@ pub struct Projection {
     pub dz_dp: Vec<[f64; 3]>,
 }
 
+impl Projection {
+    /// The rasteriser's input vertices: pixel `(u, v)` and camera depth, in f32.
+    pub fn raster_vertices(&self) -> Vec<[f32; 3]> {
+        self.uv
+            .iter()
+            .zip(&self.depth)
+            .map(|(uv, &z)| [uv[0] as f32, uv[1] as f32, z as f32])
+            .collect()
+    }
+}
+
 impl Camera {
     /// An undistorted camera at the origin looking down +z with focal length `f` and the
     /// principal point at the image centre.

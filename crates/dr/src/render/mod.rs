@@ -218,12 +218,7 @@ impl Renderer {
         }
         let (w, h) = (camera.width as usize, camera.height as usize);
         let bg = self.background_values(w, h, channels)?;
-        let pix: Vec<[f32; 3]> = projection
-            .uv
-            .iter()
-            .zip(&projection.depth)
-            .map(|(uv, &z)| [uv[0] as f32, uv[1] as f32, z as f32])
-            .collect();
+        let pix = projection.raster_vertices();
         let buffers = self.rasterizer.rasterize(&RasterInput {
             verts: &pix,
             faces: &self.faces,

@@ -439,13 +439,7 @@ impl<'m> GeometryEnergy<'m> {
         camera: &Camera,
         verts: &[[f64; 3]],
     ) -> Result<RasterBuffers, AutodiffError> {
-        let proj = camera.project(verts)?;
-        let projected: Vec<[f32; 3]> = proj
-            .uv
-            .iter()
-            .zip(&proj.depth)
-            .map(|(uv, &z)| [uv[0] as f32, uv[1] as f32, z as f32])
-            .collect();
+        let projected = camera.project(verts)?.raster_vertices();
         Ok(self.raster.rasterize(&RasterInput {
             verts: &projected,
             faces: &self.body_faces,
