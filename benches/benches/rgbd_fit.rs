@@ -1,7 +1,7 @@
 //! The RGB-D body fit (thesis Sec 4.6.1) on synthetic captures of benchmark body 1: a short fit
 //! (one rigid stage, 160×120 images) for quick comparisons, and the full default fit on the
-//! default two-view 640×480 capture, the quantity of the ≤ 20 s goal (about half a minute per
-//! sample on 2 cores, so it runs 10 samples).
+//! default two-view 640×480 capture, the quantity of the ≤ 20 s goal (about 15 s per sample on
+//! 2 cores, so it runs 10 samples).
 //!
 //! `cargo bench -p bodykit-benches --bench rgbd_fit -- short` runs the quick one only.
 
