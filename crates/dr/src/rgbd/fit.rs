@@ -252,7 +252,9 @@ pub fn fit(model: &Model, capture: &Capture, opts: &FitOptions) -> Result<FitRes
     run(model, capture, start, floor, started, opts)
 }
 
-/// Fits `model` to `capture` from `start` (its β length sets the shape components fitted).
+/// Fits `model` to `capture` from `start` (its β length sets the shape components fitted). A
+/// rigid first stage keeps the start's shape and body poses but places each view's body on its
+/// data and the floor, turned from the start's root by `k · ±view_step`.
 pub fn fit_from(
     model: &Model,
     capture: &Capture,
