@@ -122,7 +122,7 @@ impl PixelRect {
 impl RasterInput<'_> {
     /// The pixels outside of which everything is plain background (not covered, not a boundary
     /// pixel, no boundary neighbour): the bounding box of the faces' vertices grown by
-    /// [`REGION_MARGIN`], clipped to the image (empty without faces). Per-pixel passes skip the rest.
+    /// `REGION_MARGIN`, clipped to the image (empty without faces). Per-pixel passes skip the rest.
     pub fn active_region(&self) -> PixelRect {
         let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
         for &v in self.faces.iter().flatten() {
@@ -239,7 +239,7 @@ impl RasterBuffers {
     }
 
     /// Filter weights for ∂I/∂u and ∂I/∂v at pixel `p` from its [`RasterBuffers::blocked`] bits:
-    /// `(h, v)` with ∂I/∂u ≈ h[0]·I(i−1, j) + h[1]·I(i, j) + h[2]·I(i+1, j) and likewise v over rows
+    /// `(h, v)` with `∂I/∂u ≈ h[0]·I(i−1, j) + h[1]·I(i, j) + h[2]·I(i+1, j)` and likewise v over rows
     /// j−1, j, j+1: ½[−1, 0, 1], one-sided [0, −1, 1] / [−1, 1, 0], or zeros when both sides are blocked.
     pub fn derivative_kernels(&self, p: usize) -> ([f32; 3], [f32; 3]) {
         let bits = self.blocked[p];

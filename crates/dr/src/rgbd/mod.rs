@@ -8,7 +8,7 @@
 //! - [`nearest`]: nearest-vertex queries of the point-to-surface depth term;
 //! - [`energy`]: the geometry residuals (depth, colour, floor, priors; Eqs 4.3–4.6);
 //! - [`appearance`]: albedo and light at fixed geometry (Eqs 4.4, 4.7);
-//! - [`fit`]: the coarse-to-fine alternation and its output file;
+//! - [`fit`](mod@fit): the coarse-to-fine alternation and its output file;
 //! - [`panels`]: the Fig 4-9 panels;
 //! - [`synth`]: synthetic Kinect-like captures of known bodies (the benchmark data).
 

@@ -31,7 +31,7 @@ impl<'a> Grid<'a> {
     }
 
     /// Index of the candidate nearest to `q` (exact): searched in growing shells of cells
-    /// around `q`'s, by brute force beyond [`MAX_SHELLS`]; `None` without candidates.
+    /// around `q`'s, by brute force beyond `MAX_SHELLS`; `None` without candidates.
     pub fn nearest(&self, q: [f64; 3]) -> Option<usize> {
         if self.cells.is_empty() {
             return None;
