@@ -22,7 +22,7 @@ fn rodrigues_coeffs<S: Scalar>(theta_sq: S) -> (S, S) {
 }
 
 /// Rotation matrix of axis-angle vector `r` (angle = ‖r‖ radians):
-/// R = I + a [r]ₓ + b [r]ₓ², a = sin θ/θ, b = (1 − cos θ)/θ².
+/// `R = I + a [r]ₓ + b [r]ₓ²`, `a = sin θ/θ`, `b = (1 − cos θ)/θ²`.
 pub fn rodrigues<S: Scalar>(r: &[S; 3]) -> [S; 9] {
     let [x, y, z] = *r;
     let (a, b) = rodrigues_coeffs(x * x + y * y + z * z);

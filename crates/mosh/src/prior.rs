@@ -45,7 +45,7 @@ impl PosePrior {
         self.mean.len()
     }
 
-    /// Zero-mean isotropic prior with standard deviation [`GENERIC_STD`] for a `K`-joint model:
+    /// Zero-mean isotropic prior with standard deviation `GENERIC_STD` for a `K`-joint model:
     /// the fallback for user models without their own statistics.
     pub fn generic(num_joints: usize) -> Self {
         let n = 3 * num_joints.saturating_sub(1);

@@ -1,7 +1,7 @@
 //! Many bodies at once, in f32 or f64, LBS or DQBS.
 //!
 //! Skeletons come first, per body in f64 and in parallel, with the joints J(β) from the regressor
-//! pre-applied to T̄ and 𝒮. The mesh is then cut into chunks of [`CHUNK`] vertices, one rayon task
+//! pre-applied to T̄ and 𝒮. The mesh is then cut into chunks of `CHUNK` vertices, one rayon task
 //! each: a task forms its chunk's rest meshes T̄ + [𝒮 | 𝒫] · [β; R(θ) − R(θ*)] for a block of
 //! bodies as one GEMM (faer), and skins them over each vertex's sparse influences while they are
 //! still in cache; LBS runs across bodies, 8 per SIMD group, since all bodies share a

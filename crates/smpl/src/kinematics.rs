@@ -156,7 +156,7 @@ pub fn rodrigues(w: [f64; 3]) -> Mat3 {
     r
 }
 
-/// Left Jacobian of SO(3): column c is u with ∂exp(w)/∂w_c = [u]× exp(w).
+/// Left Jacobian of SO(3): column c is u with `∂exp(w)/∂w_c = [u]× exp(w)`.
 pub fn left_jacobian(w: [f64; 3]) -> Mat3 {
     let theta2 = dot(w, w);
     let k = skew(w);
@@ -180,7 +180,7 @@ pub fn left_jacobian(w: [f64; 3]) -> Mat3 {
     m
 }
 
-/// Skew-symmetric cross-product matrix [w]×.
+/// Skew-symmetric cross-product matrix `[w]×`.
 pub fn skew(w: [f64; 3]) -> Mat3 {
     [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
 }
