@@ -81,7 +81,7 @@ fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
     }
     for s in &result.stages {
         println!(
-            "{:28} {:6.2} s  {:3} iterations  cost {:.4e} -> {:.4e}",
+            "{:32} {:6.2} s  {:3} iterations  cost {:.4e} -> {:.4e}",
             s.name, s.seconds, s.solve.iterations, s.solve.initial_cost, s.solve.final_cost
         );
     }

@@ -38,7 +38,7 @@ impl StageBars {
             }
             let b = ProgressBar::new(total as u64).with_message(stage.to_string());
             b.set_style(
-                ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed}")
+                ProgressStyle::with_template("{msg:32} [{bar:40}] {pos}/{len} {elapsed}")
                     .unwrap_or(ProgressStyle::default_bar()),
             );
             *bar = Some((stage.to_string(), b));

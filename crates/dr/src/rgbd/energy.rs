@@ -47,6 +47,18 @@ pub enum Unknowns {
     All,
 }
 
+impl Unknowns {
+    /// A short name for reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Unknowns::Rigid => "rigid",
+            Unknowns::Body => "body",
+            Unknowns::Offset => "colour offset",
+            Unknowns::All => "body and offset",
+        }
+    }
+}
+
 /// Noise scales and prior widths of the energy terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Weights {

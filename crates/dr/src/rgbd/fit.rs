@@ -309,7 +309,12 @@ fn run(
             stages.push(report);
         }
         let t = Instant::now();
-        let name = format!("geometry {} (1/{})", k + 1, 1 << stage.halvings);
+        let name = format!(
+            "geometry {}: {} (1/{})",
+            k + 1,
+            stage.unknowns.name(),
+            1 << stage.halvings
+        );
         let mut energy = GeometryEnergy::new(
             model,
             nb,
