@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal, StandardNormal};
 
 use crate::body::Body;
-use crate::energy::Placement;
+use crate::energy::{nearest_faces, Placement};
 use crate::latent;
 use crate::pipeline::MarkerData;
 use crate::prior::PosePrior;
@@ -94,8 +94,7 @@ pub fn generate(
     // the tangent slide alone leaves them 6-14 mm from the skin instead of 9.5).
     let initial = stage1::initial_markers(&body, &betas, placements);
     let rest = |v: u32| body.rest_vertex(&betas, v);
-    let faces = &model.faces;
-    let latent: Vec<DVec3> = initial
+    let (slid, normals): (Vec<DVec3>, Vec<DVec3>) = initial
         .iter()
         .zip(placements)
         .map(|(&m, p)| {
@@ -103,11 +102,18 @@ pub fn generate(
             let t1 = n.any_orthonormal_vector();
             let t2 = n.cross(t1);
             let e = opts.placement_error;
-            let slid = m + t1 * rng.gen_range(-e..=e) + t2 * rng.gen_range(-e..=e);
-            let (face, _) = latent::nearest_face(&rest, faces, 0..faces.len(), slid)
-                .expect("the model has faces");
-            let skin = surface::closest_point(slid, faces[face].map(rest)).point;
-            skin + (slid - skin).normalize_or(n) * p.distance
+            (
+                m + t1 * rng.gen_range(-e..=e) + t2 * rng.gen_range(-e..=e),
+                n,
+            )
+        })
+        .unzip();
+    let latent: Vec<DVec3> = nearest_faces(&body, &betas, &slid)
+        .into_iter()
+        .zip(slid.iter().zip(&normals).zip(placements))
+        .map(|(face, ((&m, &n), p))| {
+            let skin = surface::closest_point(m, model.faces[face].map(rest)).point;
+            skin + (m - skin).normalize_or(n) * p.distance
         })
         .collect();
     let attachments = stage1::attach(&body, &betas, &latent);
