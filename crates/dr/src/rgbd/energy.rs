@@ -128,7 +128,6 @@ pub struct GeometryEnergy<'m> {
     /// Whether the rendered-depth image term takes part (the point term always does).
     pub use_depth_image: bool,
     pub appearance: Appearances,
-    model: &'m Model,
     body: BodyNode<'m>,
     body_faces: Vec<[u32; 3]>,
     raster: CpuRasterizer,
@@ -209,7 +208,6 @@ impl<'m> GeometryEnergy<'m> {
             use_color: false,
             use_depth_image: true,
             appearance,
-            model,
             body,
             body_faces: model.faces.clone(),
             raster: CpuRasterizer::default(),
@@ -218,11 +216,6 @@ impl<'m> GeometryEnergy<'m> {
             num_vertices: model.num_vertices(),
             views,
         })
-    }
-
-    /// The body model.
-    pub fn model(&self) -> &'m Model {
-        self.model
     }
 
     /// Shapes of the unknowns: `β`, then per view `θ` and `t`, then the colour offset.
@@ -257,7 +250,8 @@ impl<'m> GeometryEnergy<'m> {
             .into_iter()
             .enumerate()
             .filter_map(|(b, r)| {
-                let (pose, offset) = (b > 0 && b < last && b % 2 == 1, b == last);
+                // blocks: β, then θᵢ (odd) and tᵢ (even) per view, then the offset
+                let (pose, offset) = (b % 2 == 1 && b != last, b == last);
                 match unknowns {
                     Unknowns::Rigid if pose => Some(r.start..r.start + 3),
                     Unknowns::Rigid => (b > 0 && !offset).then_some(r),

@@ -331,16 +331,23 @@ fn run(
         energy.use_depth_image = stage.depth_image;
         // the capture protocol fixes the turn between views, not its direction: a rigid stage
         // places the bodies turned each way and keeps the better solve
-        let starts = if stage.unknowns == Unknowns::Rigid && state.poses.len() > 1 {
-            [("+", 1.0), ("−", -1.0)]
+        let starts = if stage.unknowns == Unknowns::Rigid {
+            let up = glam::DVec3::from_array(floor.normal);
+            let centres: Vec<glam::DVec3> = (0..state.poses.len())
+                .map(|i| data_centre(&energy.capture, i, up).0)
+                .collect();
+            let turns: &[(&str, f64)] = if state.poses.len() > 1 {
+                &[(", turn +", 1.0), (", turn −", -1.0)]
+            } else {
+                &[("", 0.0)]
+            };
+            turns
                 .iter()
                 .map(|&(label, sign)| {
-                    let start = placed(&energy, &state, &floor, sign * opts.view_step)?;
-                    Ok((format!("{name}, turn {label}"), start))
+                    let start = placed(model, &state, &centres, &floor, sign * opts.view_step)?;
+                    Ok((format!("{name}{label}"), start))
                 })
                 .collect::<Result<Vec<_>, DrError>>()?
-        } else if stage.unknowns == Unknowns::Rigid {
-            vec![(name.clone(), placed(&energy, &state, &floor, 0.0)?)]
         } else {
             vec![(name.clone(), state.clone())]
         };
@@ -423,22 +430,23 @@ fn solve_stage(
 }
 
 /// `state` with view `k`'s body turned by `k · step` about the vertical and each body moved
-/// onto its view's [`data_centre`] and the floor ([`placement`]), so a start far from the
-/// person (a metre) is brought to the data before any correspondence is drawn.
+/// onto its view's centre `centres[k]` (from [`data_centre`]) and the floor ([`placement`]), so
+/// a start far from the person (a metre) is brought to the data before any correspondence is
+/// drawn.
 fn placed(
-    energy: &GeometryEnergy,
+    model: &Model,
     state: &Estimate,
+    centres: &[glam::DVec3],
     floor: &Plane,
     step: f64,
 ) -> Result<Estimate, DrError> {
     let up = glam::DVec3::from_array(floor.normal);
     let mut s = state.clone();
-    for i in 0..s.poses.len() {
-        let target = data_centre(&energy.capture, i, up).0;
+    for (i, &target) in centres.iter().enumerate() {
         let base = glam::DQuat::from_scaled_axis(glam::DVec3::from_slice(&s.poses[i][..3]));
         let turn = glam::DQuat::from_axis_angle(up, step * i as f64);
         s.poses[i][..3].copy_from_slice(&(turn * base).to_scaled_axis().to_array());
-        let shift = placement(&s.vertices(energy.model(), i)?, target, floor);
+        let shift = placement(&s.vertices(model, i)?, target, floor);
         s.trans[i] = (glam::DVec3::from_array(s.trans[i]) + shift).to_array();
     }
     Ok(s)
