@@ -230,24 +230,21 @@ fn pose_training_recovers_the_ground_truth() {
     for pair in trained.energies.windows(2) {
         assert!(pair[1].total < pair[0].total, "energy rose: {pair:?}");
     }
-    // Measured (2026-12-13, load ~4): learned 5.1 mm vs initial 10.7 mm (truth model 0.34 mm); weights
-    // 0.33 vs 0.41; ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.10; regressor 40 vs 37 mm. The training subjects' rest templates
-    // are 29 mm and their joints 51 mm from the truth (the mean template is 31 mm from them): the
-    // per-subject estimates, not the 𝒲/𝒫 steps, limit the result. With 5 pose iterations instead of 20
-    // the templates drift to 56 mm (5.7 mm held out). The full-size set (2000 vertices, 20 × 30, 5 pose
-    // iterations) gave 3.1 mm vs 8.8 mm (truth 0.18), weights 0.21 vs 0.29, regressor 24 vs 39 mm,
-    // ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.3; with these options 1000 vertices, 10 × 20 give 4.8 mm vs 9.7 mm (truth 0.27),
-    // weights 0.25 vs 0.36, regressor 39 vs 45 mm, ‖𝒫 − 𝒫*‖/‖𝒫*‖ 1.06, templates 23 mm, joints 48 mm
-    // (102 s, load ~3): still short of the thesis' ~1 mm. (Those two runs fitted the held-out bodies
-    // with 30 dogleg steps, which left the initial model's fits unconverged: 24.9 mm here then; the
-    // Levenberg–Marquardt fit of `fit::fit_vertices` used now gives the initial model 10.7 mm.)
+    // Measured (2026-12-13, load ~2): learned 2.52 mm vs initial 7.63 mm (truth model 0.34 mm); weights
+    // 0.068 vs 0.18; ‖𝒫 − 𝒫*‖/‖𝒫*‖ 0.92; regressor 20.8 vs 37.3 mm; rest templates 11.7 mm and joints
+    // 23.4 mm from the truth. Before the coupled 𝒲, T̂, Ĵ step, and with 𝒲_I diffused over 10 edge
+    // rounds whatever the resolution (44 mm edges here), it was 5.1 mm. BENCHMARKS.md has the larger sets.
     assert!(
-        r.held_out_mm[0] < 0.6 * r.held_out_mm[1],
+        r.held_out_mm[0] < 0.45 * r.held_out_mm[1],
         "learned model fits new bodies better"
     );
     assert!(
-        r.weights[0] < r.weights[1],
+        r.weights[0] < 0.6 * r.weights[1],
         "weights move towards the truth"
+    );
+    assert!(
+        r.regressor_mm[0] < 0.7 * r.regressor_mm[1],
+        "the regressor moves towards the truth"
     );
 }
 

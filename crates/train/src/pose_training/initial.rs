@@ -32,6 +32,24 @@ pub fn segmentation(model: &Model) -> Vec<usize> {
         .collect()
 }
 
+/// Rounds of neighbour averaging that spread weights over about `length` (m) of `vertices`' mesh:
+/// (length / mean edge length)², at least one.
+pub fn diffusion_steps(vertices: &[[f64; 3]], edges: &[[u32; 2]], length: f64) -> usize {
+    let total: f64 = edges
+        .iter()
+        .map(|&[a, b]| {
+            let (p, q) = (vertices[a as usize], vertices[b as usize]);
+            (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>().sqrt()
+        })
+        .sum();
+    let mean = total / edges.len().max(1) as f64;
+    if mean > 0.0 {
+        ((length / mean).powi(2).round() as usize).max(1)
+    } else {
+        1
+    }
+}
+
 /// Initial weights: the one-hot segmentation smoothed by `steps` rounds of averaging each vertex with
 /// its edge neighbours, dense (N, K) row-major, rows summing to 1.
 pub fn diffused_weights(parts: &[usize], k: usize, edges: &[[u32; 2]], steps: usize) -> Vec<f64> {
@@ -148,6 +166,15 @@ mod tests {
         assert!(w[2 + 1] > 0.0 && w[2 + 1] < 0.5, "vertex 1 gains part 1");
         assert!(w[0] > w[2], "vertex 0 stays more part 0 than vertex 1");
         let t = truncate(&[0.5, 0.3, 0.2], 3, 2);
+        // Unit edges: 2 m of diffusion is 4 rounds; a short length still diffuses once.
+        let line = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [3.0, 0.0, 0.0],
+        ];
+        assert_eq!(diffusion_steps(&line, &edges, 2.0), 4);
+        assert_eq!(diffusion_steps(&line, &edges, 0.1), 1);
         assert!((t[0] - 0.625).abs() < 1e-12 && t[2] == 0.0);
     }
 

@@ -6,12 +6,16 @@
 //!   template ([`pose_fit`]) and then solved together with the subject's joints ([`skeleton`]);
 //! - per-subject rest templates T̂_i and joints Ĵ_i with symmetry E_Y and the pull E_J towards the
 //!   initial regressor 𝒥_I: [`subject`], each then rigidly aligned to the template ([`gauge`]);
+//! - 𝒲, T̂_i and Ĵ_i together, poses fixed ([`coupled`]): the alternation alone converges slowly
+//!   because weight errors are almost absorbed by the templates and joints;
 //! - the global 𝒲 (≤ 4 influences, regularised to 𝒲_I diffused from a part segmentation):
 //!   [`weights`], and 𝒫 (ridge λ_P, dense or Sparse SMPL): [`crate::pose_blendshapes`];
 //!
 //! then fits 𝒥 to {T̂_i, Ĵ_i} by NNLS ([`joint_regressor`]). Shape (T̄, 𝒮) is trained separately from
 //! multi-shape data; [`Trained::model`] combines the two.
 
+pub mod coupled;
+pub mod energy;
 pub mod gauge;
 pub mod initial;
 pub mod joint_regressor;
@@ -20,6 +24,7 @@ pub mod pose_fit;
 pub mod posing;
 pub mod skeleton;
 pub mod subject;
+pub mod template_prior;
 pub mod weights;
 
 use bodykit_smpl::influences::Influences;
@@ -30,6 +35,7 @@ use rayon::prelude::*;
 use crate::error::{Result, TrainError};
 use crate::pose_blendshapes::{self, PoseSample, Support};
 use crate::registrations::Registrations;
+pub use energy::Energies;
 use joint_regressor::RegressorSettings;
 use pose_fit::Rest;
 use posing::Skin;
@@ -49,6 +55,8 @@ pub struct Options {
     pub lambda_j: f64,
     pub lambda_p: f64,
     pub lambda_w: f64,
+    /// Levenberg–Marquardt iterations per round of the coupled 𝒲, T̂, Ĵ step ([`coupled`]).
+    pub coupled_iterations: usize,
     /// Alternations of the 𝒲- and 𝒫-steps per round.
     pub weight_iterations: usize,
     /// Sparse SMPL: a vertex's pose blend shapes driven only by the joints of its blend weights.
@@ -57,8 +65,9 @@ pub struct Options {
     pub max_influences: usize,
     /// Joints a vertex may be bound to: the largest of its diffused segmentation weights.
     pub candidate_joints: usize,
-    /// Rounds of neighbour averaging that diffuse the segmentation into 𝒲_I.
-    pub diffusion_steps: usize,
+    /// Length (m) over which the segmentation is diffused into 𝒲_I: (length / mean edge)² rounds
+    /// of neighbour averaging, so the initial blend width does not depend on the mesh resolution.
+    pub diffusion_length: f64,
     pub regressor: RegressorSettings,
 }
 
@@ -73,10 +82,12 @@ impl Default for Options {
             lambda_p: 25.0,
             lambda_w: 1.0,
             weight_iterations: 1,
+            coupled_iterations: 5,
             sparse: false,
             max_influences: 4,
             candidate_joints: 8,
-            diffusion_steps: 10,
+            // 10 rounds on the default model's 10.5 mm edges.
+            diffusion_length: 0.033,
             regressor: RegressorSettings::default(),
         }
     }
@@ -90,6 +101,7 @@ impl Options {
             ("lambda_j", self.lambda_j),
             ("lambda_p", self.lambda_p),
             ("lambda_w", self.lambda_w),
+            ("diffusion_length", self.diffusion_length),
         ];
         for (name, l) in lambdas {
             if !(l >= 0.0 && l.is_finite()) {
@@ -121,6 +133,8 @@ pub enum Stage {
     Subjects,
     /// Joints and poses together, per subject.
     Poses,
+    /// Blend weights, templates and joints together.
+    Coupled,
     /// Blend weights.
     Weights,
     /// Pose blend shapes.
@@ -136,28 +150,12 @@ impl Stage {
             Stage::InitialPoses => "initial poses (edge objective)",
             Stage::Subjects => "subject templates and joints",
             Stage::Poses => "subject joints and poses",
+            Stage::Coupled => "blend weights, templates and joints",
             Stage::Weights => "blend weights",
             Stage::BlendShapes => "pose blend shapes",
             Stage::JointRegressor => "joint regressor",
         }
     }
-}
-
-/// The terms of Eq 5.14 after a round (unweighted, except `total`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Energies {
-    /// E_D (m²).
-    pub data: f64,
-    /// E_Y.
-    pub symmetry: f64,
-    /// E_J.
-    pub joints: f64,
-    /// E_P = ‖𝒫‖²_F.
-    pub blend_shapes: f64,
-    /// E_W = ‖𝒲 − 𝒲_I‖²_F.
-    pub weights: f64,
-    /// E_D + λ_Y E_Y + λ_J E_J + λ_P E_P + λ_W E_W.
-    pub total: f64,
 }
 
 /// What pose training learns, and the per-subject and per-registration estimates behind it.
@@ -216,7 +214,8 @@ pub fn train(
     data.require_vertices(n)?;
     let edges = initial::edges(template);
     let parts = initial::segmentation(template);
-    let diffused = initial::diffused_weights(&parts, k, &edges, options.diffusion_steps);
+    let steps = initial::diffusion_steps(&template.v_template, &edges, options.diffusion_length);
+    let diffused = initial::diffused_weights(&parts, k, &edges, steps);
     let initial_weights = initial::truncate(&diffused, k, options.max_influences);
     let candidates: Vec<Vec<usize>> = initial::truncate(&diffused, k, options.candidate_joints)
         .chunks_exact(k)
@@ -328,6 +327,30 @@ pub fn train(
             }
         }
 
+        if options.coupled_iterations > 0 {
+            report(progress, Stage::Coupled, 0, 1)?;
+            let observed: Vec<energy::Observed> = (0..data.len())
+                .map(|r| energy::Observed {
+                    target: &data.vertices[r],
+                    subject: subject_of[r],
+                    params: &params[r],
+                })
+                .collect();
+            let setup = coupled::Setup {
+                layout: template,
+                posedirs: &posedirs,
+                initial_weights: &initial_weights,
+                priors: &priors,
+                lambda_p: options.lambda_p,
+                lambda_w: options.lambda_w,
+            };
+            let mut unknowns = coupled::Unknowns {
+                weights: &mut weights,
+                templates: &mut templates,
+                joints: &mut joints,
+            };
+            coupled::solve(&setup, &observed, &mut unknowns, options.coupled_iterations)?;
+        }
         let rigs: Vec<Rig> = (0..data.len())
             .into_par_iter()
             .map(|r| Rig::new(template, joints[subject_of[r]].clone(), &params[r][..3 * k]))
@@ -386,58 +409,28 @@ pub fn train(
             posedirs = pose_blendshapes::solve(&skinned, &pose_samples, &settings)?;
         }
 
-        let influences = Influences::from_dense(&weights, k);
-        let skin = Skin {
+        let observed: Vec<energy::Observed> = (0..data.len())
+            .map(|r| energy::Observed {
+                target: &data.vertices[r],
+                subject: subject_of[r],
+                params: &params[r],
+            })
+            .collect();
+        let state = energy::State {
             layout: template,
-            influences: &influences,
+            weights: &weights,
+            initial_weights: &initial_weights,
             posedirs: &posedirs,
+            templates: &templates,
+            joints: &joints,
         };
-        let data_term: f64 = (0..data.len())
-            .into_par_iter()
-            .map(|r| {
-                let s = subject_of[r];
-                let y = skin
-                    .pose(
-                        &templates[s],
-                        &joints[s],
-                        &params[r][..3 * k],
-                        split_trans(&params[r]),
-                    )
-                    .vertices;
-                squared_distance(&y, &data.vertices[r])
-            })
-            .sum();
-        let symmetry: f64 = (0..subjects.len())
-            .map(|i| {
-                options.lambda_u
-                    * squared_distance(&joints[i], &mirror::mirrored(&joints[i], &joint_mirror))
-                    + squared_distance(
-                        &templates[i],
-                        &mirror::mirrored(&templates[i], &vertex_mirror),
-                    )
-            })
-            .sum();
-        let joint_term: f64 = (0..subjects.len())
-            .map(|i| squared_distance(&regress(&templates[i]), &joints[i]))
-            .sum();
-        let blend_shapes: f64 = posedirs.iter().map(|p| p * p).sum();
-        let weight_term: f64 = weights
-            .iter()
-            .zip(&initial_weights)
-            .map(|(a, b)| (a - b).powi(2))
-            .sum();
-        energies.push(Energies {
-            data: data_term,
-            symmetry,
-            joints: joint_term,
-            blend_shapes,
-            weights: weight_term,
-            total: data_term
-                + options.lambda_y * symmetry
-                + options.lambda_j * joint_term
-                + options.lambda_p * blend_shapes
-                + options.lambda_w * weight_term,
-        });
+        energies.push(energy::energies(
+            &state,
+            &observed,
+            &priors,
+            options.lambda_p,
+            options.lambda_w,
+        ));
     }
 
     report(progress, Stage::JointRegressor, 0, 1)?;
@@ -506,13 +499,6 @@ fn report(progress: Progress, stage: Stage, done: usize, total: usize) -> Result
 fn split_trans(x: &[f64]) -> [f64; 3] {
     let k3 = x.len() - 3;
     [x[k3], x[k3 + 1], x[k3 + 2]]
-}
-
-fn squared_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>())
-        .sum()
 }
 
 fn numerical(stage: &'static str, e: bodykit_autodiff::AutodiffError) -> TrainError {

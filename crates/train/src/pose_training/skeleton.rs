@@ -32,8 +32,6 @@ pub fn solve(
     let k = layout.num_joints();
     let (nj, np) = (3 * k, 3 * k + 3);
     let regressed = regress(priors.initial_regressor, template);
-    let lj = priors.lambda_j;
-    let ly = priors.lambda_y * priors.lambda_u;
     let subtree = skin.subtree_weights();
     let mut mu = 1e-4;
     let mut jac = Vec::new();
@@ -73,23 +71,7 @@ pub fn solve(
             rhs -= arj.transpose() * &inv_gr;
             blocks.push((inv_arj, inv_gr));
         }
-        // Priors on the joints (template fixed).
-        for m in 0..k {
-            let u = priors.joint_mirror[m] as usize;
-            for (c, sign) in [-1.0, 1.0, 1.0].into_iter().enumerate() {
-                let (i, j) = (3 * m + c, 3 * u + c);
-                s[(i, i)] += lj;
-                rhs[(i, 0)] += lj * (joints[m][c] - regressed[m][c]);
-                // Row: j_m,c − sign · j_u,c.
-                let r = joints[m][c] - sign * joints[u][c];
-                s[(i, i)] += ly;
-                s[(j, j)] += ly * sign * sign;
-                s[(i, j)] -= ly * sign;
-                s[(j, i)] -= ly * sign;
-                rhs[(i, 0)] += ly * r;
-                rhs[(j, 0)] -= ly * sign * r;
-            }
-        }
+        add_joint_priors(&mut s, &mut rhs, 0, joints, &regressed, priors);
         (0..nj).for_each(|i| s[(i, i)] += mu * (1.0 + s[(i, i)]));
         let d_joints = s
             .llt(Side::Lower)
@@ -131,6 +113,36 @@ pub fn solve(
         }
     }
     Ok(())
+}
+
+/// Adds the joint priors λ_J ‖Ĵ − 𝒥_I T̂‖² (`regressed` = 𝒥_I T̂, held fixed) and
+/// λ_Y λ_U ‖Ĵ − U(Ĵ)‖² as Gauss–Newton terms: Hessian into `h`, gradient into `g`, for joints whose
+/// coordinates start at row `offset`.
+pub fn add_joint_priors(
+    h: &mut Mat<f64>,
+    g: &mut Mat<f64>,
+    offset: usize,
+    joints: &[[f64; 3]],
+    regressed: &[[f64; 3]],
+    priors: &Priors,
+) {
+    let (lj, ly) = (priors.lambda_j, priors.lambda_y * priors.lambda_u);
+    for (m, j) in joints.iter().enumerate() {
+        let u = priors.joint_mirror[m] as usize;
+        for (c, sign) in [-1.0, 1.0, 1.0].into_iter().enumerate() {
+            let (a, b) = (offset + 3 * m + c, offset + 3 * u + c);
+            h[(a, a)] += lj;
+            g[(a, 0)] += lj * (j[c] - regressed[m][c]);
+            // Row: j_m,c − sign · j_u,c.
+            let r = j[c] - sign * joints[u][c];
+            h[(a, a)] += ly;
+            h[(b, b)] += ly * sign * sign;
+            h[(a, b)] -= ly * sign;
+            h[(b, a)] -= ly * sign;
+            g[(a, 0)] += ly * r;
+            g[(b, 0)] -= ly * sign * r;
+        }
+    }
 }
 
 /// ∂y/∂Ĵ at a fixed pose, (3N, 3K) row-major: ∂y_v/∂j_m = s_vm (R_parent(m) − R_m) (see `subject`).

@@ -1,0 +1,95 @@
+//! The template priors of Eq 5.14 at one vertex, for the steps that move T̂ by Gauss–Newton.
+//! E_Y (symmetry) and E_J (regressor) couple template vertices; they enter with exact gradients and
+//! separable upper bounds of their Hessians (‖a − Sb‖² ≤ 2‖a‖² + 2‖b‖², (aᵀx)² ≤ n Σ a_v² x_v²), so
+//! each vertex's block stays 3 × 3 and the quadratic model still bounds those terms from above.
+
+use super::mirror::reflect;
+use super::subject::Priors;
+
+/// Which template vertices the priors tie together.
+pub struct TemplatePrior<'a> {
+    priors: &'a Priors<'a>,
+    /// (joint m, 𝒥_I[m, v], row length n_m) of each vertex.
+    regressor_of: Vec<Vec<(usize, f64, f64)>>,
+    /// The vertices w ≠ v with U(w) = v.
+    mirrored_from: Vec<Vec<usize>>,
+}
+
+/// One vertex's prior terms: Hessian bound (diagonal), gradient, and its E_J couplings to joints
+/// as (joint, ∂²/∂t∂j coefficient, applied per coordinate).
+pub struct VertexPrior {
+    pub diag: [f64; 3],
+    pub grad: [f64; 3],
+    pub joints: Vec<(usize, f64)>,
+}
+
+impl<'a> TemplatePrior<'a> {
+    pub fn new(priors: &'a Priors<'a>) -> Self {
+        let n = priors.vertex_mirror.len();
+        let mut regressor_of = vec![Vec::new(); n];
+        for (m, row) in priors.initial_regressor.iter().enumerate() {
+            for &(v, a) in row {
+                regressor_of[v as usize].push((m, a, row.len() as f64));
+            }
+        }
+        let mut mirrored_from = vec![Vec::new(); n];
+        for (w, &u) in priors.vertex_mirror.iter().enumerate() {
+            if u as usize != w {
+                mirrored_from[u as usize].push(w);
+            }
+        }
+        TemplatePrior {
+            priors,
+            regressor_of,
+            mirrored_from,
+        }
+    }
+
+    /// The joints whose E_J rows contain vertex `v`.
+    pub fn regressor_joints(&self, v: usize) -> impl Iterator<Item = usize> + '_ {
+        self.regressor_of[v].iter().map(|e| e.0)
+    }
+
+    /// The terms at vertex `v` of `template`; `residual_j[m]` = (𝒥_I T̂)_m − ĵ_m.
+    pub fn at(&self, v: usize, template: &[[f64; 3]], residual_j: &[[f64; 3]]) -> VertexPrior {
+        let (ly, lj) = (self.priors.lambda_y, self.priors.lambda_j);
+        let mut diag = [0.0; 3];
+        let mut grad = [0.0; 3];
+        let u = self.priors.vertex_mirror[v] as usize;
+        if u == v {
+            // Residual (I − S) t = (2x, 0, 0).
+            diag[0] += 4.0 * ly;
+            grad[0] += 4.0 * ly * template[v][0];
+        }
+        let partners = (u != v).then_some(u).into_iter();
+        for other in partners.chain(self.mirrored_from[v].iter().copied()) {
+            let s = reflect(template[other]);
+            for c in 0..3 {
+                diag[c] += 2.0 * ly;
+                grad[c] += ly * (template[v][c] - s[c]);
+            }
+        }
+        let mut joints = Vec::with_capacity(self.regressor_of[v].len());
+        for &(m, a, len) in &self.regressor_of[v] {
+            for c in 0..3 {
+                diag[c] += lj * len * a * a;
+                grad[c] += lj * a * residual_j[m][c];
+            }
+            joints.push((m, -lj * a));
+        }
+        VertexPrior { diag, grad, joints }
+    }
+}
+
+/// (𝒥_I T̂)_m − ĵ_m for every joint.
+pub fn regressor_residual(
+    priors: &Priors,
+    template: &[[f64; 3]],
+    joints: &[[f64; 3]],
+) -> Vec<[f64; 3]> {
+    super::initial::regress(priors.initial_regressor, template)
+        .iter()
+        .zip(joints)
+        .map(|(r, j)| core::array::from_fn(|c| r[c] - j[c]))
+        .collect()
+}
