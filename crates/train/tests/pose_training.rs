@@ -5,7 +5,8 @@
 //! are compared with the truth model's. The thesis' target is ~1 mm; see the asserts for what is met.
 //!
 //! `POSE_TRAINING_FULL=2000,20,30 cargo test -p bodykit-train --test pose_training -- --nocapture
-//! --ignored` runs the full-size set (vertices, subjects, poses per subject) and prints it.
+//! --ignored` runs the full-size set (vertices, subjects, poses per subject; optionally the
+//! number of rounds as a fourth value) and prints it.
 
 use bodykit_smpl::influences::Influences;
 use bodykit_smpl::kinematics::{mat_mul, mean_distance, rodrigues, transpose};
@@ -249,14 +250,18 @@ fn pose_training_recovers_the_ground_truth() {
 }
 
 #[test]
-#[ignore = "full-size run (minutes): POSE_TRAINING_FULL=vertices,subjects,poses ... --ignored"]
+#[ignore = "full-size run (minutes): POSE_TRAINING_FULL=vertices,subjects,poses[,rounds] ... --ignored"]
 fn full_size_ground_truth() {
     let dims: Vec<usize> = std::env::var("POSE_TRAINING_FULL")
         .unwrap_or_else(|_| "2000,20,30".into())
         .split(',')
         .map(|x| x.parse().unwrap())
         .collect();
-    run(dims[0], dims[1], dims[2], &test_options());
+    let options = Options {
+        rounds: dims.get(3).copied().unwrap_or(test_options().rounds),
+        ..test_options()
+    };
+    run(dims[0], dims[1], dims[2], &options);
 }
 
 /// Geodesic angle (rad) between the rotations of two axis-angle vectors.
@@ -320,4 +325,25 @@ fn edge_objective_recovers_known_poses() {
     // 800 vertices) remain; the average template adds the shape mismatch of Eq 5.15.
     assert!(own.0 < 1.5 && own.1 < 1.0, "own shape: {own:?}°");
     assert!(mean.0 < 7.0 && mean.1 < 12.0, "mean template: {mean:?}°");
+}
+
+#[test]
+fn training_stops_once_a_round_gains_less_than_the_tolerance() {
+    let truth = truth(300);
+    let data = generate(&truth, &DataSettings::multi_pose(2, 4, 3)).unwrap();
+    let rounds_with = |tolerance: f64| {
+        let options = Options {
+            rounds: 3,
+            tolerance,
+            pose_iterations: 5,
+            ..test_options()
+        };
+        train(&truth, &data.registrations, &options, &mut |_, _, _| true)
+            .unwrap()
+            .energies
+            .len()
+    };
+    // Every round lowers the energy by less than 100 %, and by more than nothing.
+    assert_eq!(rounds_with(1.0), 2);
+    assert_eq!(rounds_with(0.0), 3);
 }

@@ -48,6 +48,10 @@ pub struct SmplArgs {
     /// registrations per run.
     #[arg(long, default_value = "neutral", value_parser = parse_gender)]
     gender: Gender,
+    /// Most pose-training rounds; training stops earlier once a round lowers the energy by less
+    /// than 0.1 %.
+    #[arg(long, default_value_t = pose_training::Options::default().rounds)]
+    rounds: usize,
 }
 
 #[derive(clap::Args)]
@@ -153,7 +157,10 @@ fn smpl(args: SmplArgs) -> anyhow::Result<()> {
         pose_training::train(
             &template,
             &multipose,
-            &pose_training::Options::default(),
+            &pose_training::Options {
+                rounds: args.rounds,
+                ..pose_training::Options::default()
+            },
             &mut pose_progress,
         ),
         "pose training",

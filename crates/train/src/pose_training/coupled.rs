@@ -323,6 +323,7 @@ impl<'a> Coupling<'a> {
         let mut auu = vec![0.0; nu * nu];
         let mut gu = vec![0.0; nu];
         let (mut ju, mut jj) = (vec![0.0; 3 * nu], vec![0.0; 3 * nl]);
+        let mut q: Vec<[f64; 3]> = Vec::with_capacity(support.len());
         for (r, f) in registrations.iter().zip(frames) {
             let i = f.subject;
             let t = x.templates[i][v];
@@ -330,7 +331,8 @@ impl<'a> Coupling<'a> {
                 let pd = &setup.posedirs[(3 * v + c) * npf..][..npf];
                 t[c] + pd.iter().zip(&f.feats).map(|(a, b)| a * b).sum::<f64>()
             });
-            let q: Vec<[f64; 3]> = support.iter().map(|&j| transform(&f.rig, j, p)).collect();
+            q.clear();
+            q.extend(support.iter().map(|&j| transform(&f.rig, j, p)));
             let mut m3 = [[0.0; 3]; 3];
             let mut e = f.trans;
             for (&j, qj) in support.iter().zip(&q) {
@@ -353,11 +355,11 @@ impl<'a> Coupling<'a> {
                     }
                 }
             }
-            let mt: Vec<f64> = (0..9).map(|z| m3[z / 3][z % 3]).collect();
-            add_at_b(flat_mut(&mut att[i]), 1.0, &mt, 3, &mt, 3);
-            add_at_b(&mut atu[i], 1.0, &mt, 3, &ju, nu);
-            add_at_b(&mut ctj[i], 1.0, &mt, 3, &jj, nl);
-            add_at_b(&mut gt[i], 1.0, &mt, 3, &e, 1);
+            let mt = m3.as_flattened();
+            add_at_b(att[i].as_flattened_mut(), 1.0, mt, 3, mt, 3);
+            add_at_b(&mut atu[i], 1.0, mt, 3, &ju, nu);
+            add_at_b(&mut ctj[i], 1.0, mt, 3, &jj, nl);
+            add_at_b(&mut gt[i], 1.0, mt, 3, &e, 1);
             add_at_b(&mut auu, 1.0, &ju, nu, &ju, nu);
             add_at_b(&mut gu, 1.0, &ju, nu, &e, 1);
             add_at_b(&mut cuj[i], 1.0, &ju, nu, &jj, nl);
@@ -490,10 +492,6 @@ impl Eliminated {
 }
 
 const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-
-fn flat_mut(m: &mut Mat3) -> &mut [f64] {
-    m.as_flattened_mut()
-}
 
 /// acc (p × q) += sign · aᵀ b for a (r × p) and b (r × q), all row-major with the same r.
 fn add_at_b(acc: &mut [f64], sign: f64, a: &[f64], p: usize, b: &[f64], q: usize) {

@@ -45,8 +45,10 @@ use posing::Skin;
 /// sets are regularised relatively more strongly than the thesis' 1786 registrations.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
-    /// Alternation rounds (subjects, poses, 𝒲, 𝒫).
+    /// Most alternation rounds (subjects, poses, coupled step, 𝒲, 𝒫).
     pub rounds: usize,
+    /// Training stops after a round that lowers the total energy by less than this fraction.
+    pub tolerance: f64,
     /// Dogleg iterations of each initial pose solve and Levenberg–Marquardt iterations of each
     /// subject's joints-and-poses solve.
     pub pose_iterations: usize,
@@ -74,7 +76,8 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Options {
-            rounds: 4,
+            rounds: 30,
+            tolerance: 1e-3,
             pose_iterations: 20,
             lambda_y: 100.0,
             lambda_u: 100.0,
@@ -95,19 +98,20 @@ impl Default for Options {
 
 impl Options {
     fn validate(&self) -> Result<()> {
-        let lambdas = [
+        let non_negative = [
             ("lambda_y", self.lambda_y),
             ("lambda_u", self.lambda_u),
             ("lambda_j", self.lambda_j),
             ("lambda_p", self.lambda_p),
             ("lambda_w", self.lambda_w),
             ("diffusion_length", self.diffusion_length),
+            ("tolerance", self.tolerance),
         ];
-        for (name, l) in lambdas {
+        for (name, l) in non_negative {
             if !(l >= 0.0 && l.is_finite()) {
                 return Err(TrainError::setting(
                     name,
-                    format!("{l} is not a weight ≥ 0"),
+                    format!("{l} is not a finite number ≥ 0"),
                 ));
             }
         }
@@ -424,13 +428,20 @@ pub fn train(
             templates: &templates,
             joints: &joints,
         };
-        energies.push(energy::energies(
+        let now = energy::energies(
             &state,
             &observed,
             &priors,
             options.lambda_p,
             options.lambda_w,
-        ));
+        );
+        let converged = energies
+            .last()
+            .is_some_and(|e: &Energies| e.total - now.total < options.tolerance * e.total);
+        energies.push(now);
+        if converged {
+            break;
+        }
     }
 
     report(progress, Stage::JointRegressor, 0, 1)?;
