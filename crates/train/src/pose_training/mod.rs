@@ -333,13 +333,7 @@ pub fn train(
 
         if options.coupled_iterations > 0 {
             report(progress, Stage::Coupled, 0, 1)?;
-            let observed: Vec<energy::Observed> = (0..data.len())
-                .map(|r| energy::Observed {
-                    target: &data.vertices[r],
-                    subject: subject_of[r],
-                    params: &params[r],
-                })
-                .collect();
+            let observed = observed(data, &subject_of, &params);
             let setup = coupled::Setup {
                 layout: template,
                 posedirs: &posedirs,
@@ -413,13 +407,7 @@ pub fn train(
             posedirs = pose_blendshapes::solve(&skinned, &pose_samples, &settings)?;
         }
 
-        let observed: Vec<energy::Observed> = (0..data.len())
-            .map(|r| energy::Observed {
-                target: &data.vertices[r],
-                subject: subject_of[r],
-                params: &params[r],
-            })
-            .collect();
+        let observed = observed(data, &subject_of, &params);
         let state = energy::State {
             layout: template,
             weights: &weights,
@@ -504,6 +492,21 @@ fn report(progress: Progress, stage: Stage, done: usize, total: usize) -> Result
     } else {
         Err(TrainError::Interrupted)
     }
+}
+
+/// Each registration with its subject index and current [θ | t].
+fn observed<'a>(
+    data: &'a Registrations,
+    subject_of: &[usize],
+    params: &'a [Vec<f64>],
+) -> Vec<energy::Observed<'a>> {
+    (0..data.len())
+        .map(|r| energy::Observed {
+            target: &data.vertices[r],
+            subject: subject_of[r],
+            params: &params[r],
+        })
+        .collect()
 }
 
 /// The translation at the end of a [θ | t] parameter vector.
