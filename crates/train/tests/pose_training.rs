@@ -16,6 +16,7 @@ use bodykit_train::ground_truth::{generate, truth_model, DataSettings, TruthData
 use bodykit_train::pose_training::pose_fit::{initialise, Rest};
 use bodykit_train::pose_training::posing::Skin;
 use bodykit_train::pose_training::{gauge, initial, train, Options, Stage, Trained};
+use bodykit_train::TrainError;
 use std::time::Instant;
 
 fn truth(vertices: usize) -> Model {
@@ -346,4 +347,18 @@ fn training_stops_once_a_round_gains_less_than_the_tolerance() {
     // Every round lowers the energy by less than 100 %, and by more than nothing.
     assert_eq!(rounds_with(1.0), 2);
     assert_eq!(rounds_with(0.0), 3);
+}
+
+#[test]
+fn training_stops_when_progress_says_so_in_the_coupled_step() {
+    let truth = truth(300);
+    let data = generate(&truth, &DataSettings::multi_pose(2, 3, 4)).unwrap();
+    let mut seen = Vec::new();
+    let mut progress = |stage: Stage, done: usize, _: usize| {
+        seen.push((stage, done));
+        stage != Stage::Coupled || done < 2
+    };
+    let result = train(&truth, &data.registrations, &test_options(), &mut progress);
+    assert!(matches!(result, Err(TrainError::Interrupted)), "{result:?}");
+    assert_eq!(seen.last(), Some(&(Stage::Coupled, 2)));
 }

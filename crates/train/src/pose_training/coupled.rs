@@ -40,11 +40,14 @@ pub struct Unknowns<'a> {
 }
 
 /// Runs up to `iterations` Levenberg–Marquardt iterations; returns the final total energy.
+/// `progress(done, iterations)` is called before each; returning false stops with
+/// [`TrainError::Interrupted`], `x` left at the last accepted step.
 pub fn solve(
     setup: &Setup,
     registrations: &[Observed],
     x: &mut Unknowns,
     iterations: usize,
+    progress: &mut dyn FnMut(usize, usize) -> bool,
 ) -> Result<f64> {
     let layout = setup.layout;
     let k = layout.num_joints();
@@ -69,7 +72,10 @@ pub fn solve(
     let coupling = Coupling::new(setup);
     let mut cost = energy(x.weights, x.templates, x.joints);
     let mut mu = 1e-4;
-    for _ in 0..iterations {
+    for it in 0..iterations {
+        if !progress(it, iterations) {
+            return Err(TrainError::Interrupted);
+        }
         let step = coupling.step(registrations, x, mu)?;
         let mut weights = x.weights.to_vec();
         let mut templates = x.templates.to_vec();
@@ -641,7 +647,7 @@ mod tests {
             templates: &mut templates,
             joints: &mut joints,
         };
-        let cost = solve(&setup, &observed, &mut x, 30).unwrap();
+        let cost = solve(&setup, &observed, &mut x, 30, &mut |_, _| true).unwrap();
         let worst = |a: &[[f64; 3]], b: &[[f64; 3]]| {
             a.iter()
                 .zip(b)

@@ -332,7 +332,6 @@ pub fn train(
         }
 
         if options.coupled_iterations > 0 {
-            report(progress, Stage::Coupled, 0, 1)?;
             let observed = observed(data, &subject_of, &params);
             let setup = coupled::Setup {
                 layout: template,
@@ -347,7 +346,14 @@ pub fn train(
                 templates: &mut templates,
                 joints: &mut joints,
             };
-            coupled::solve(&setup, &observed, &mut unknowns, options.coupled_iterations)?;
+            let mut step = |done: usize, total: usize| progress(Stage::Coupled, done, total);
+            coupled::solve(
+                &setup,
+                &observed,
+                &mut unknowns,
+                options.coupled_iterations,
+                &mut step,
+            )?;
         }
         let rigs: Vec<Rig> = (0..data.len())
             .into_par_iter()
