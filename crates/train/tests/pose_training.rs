@@ -362,3 +362,51 @@ fn training_stops_when_progress_says_so_in_the_coupled_step() {
     assert!(matches!(result, Err(TrainError::Interrupted)), "{result:?}");
     assert_eq!(seen.last(), Some(&(Stage::Coupled, 2)));
 }
+
+/// The whole pipeline of `bodykit train smpl`: pose training on multi-pose data, then shape training
+/// (pose normalisation with the learned 𝒲, 𝒫, 𝒥 on the mean subject template, PCA) on multi-shape
+/// data; the trained model is fitted to held-out bodies and compared with the noise-free truth.
+#[test]
+#[ignore = "full pipeline (minutes): WHOLE_PIPELINE=vertices,subjects,poses,rounds,shape_subjects ... --ignored"]
+fn whole_pipeline_ground_truth() {
+    use bodykit_train::shape_training::{self, ShapeOptions};
+    let dims: Vec<usize> = std::env::var("WHOLE_PIPELINE")
+        .unwrap_or_else(|_| "2000,20,30,24,500".into())
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let options = Options {
+        rounds: dims[3],
+        ..test_options()
+    };
+    let (_, posed) = run(dims[0], dims[1], dims[2], &options);
+    let truth = truth(dims[0]);
+    let pose_model = posed
+        .model(&Model {
+            v_template: shape_training::mean_shape(posed.templates.iter().map(Vec::as_slice)),
+            ..truth.clone()
+        })
+        .unwrap();
+    let shapes = generate(&truth, &DataSettings::multi_shape(dims[4], 2)).unwrap();
+    let opts = ShapeOptions {
+        components: truth.num_betas,
+        ..ShapeOptions::default()
+    };
+    let go = |_: &str, _: usize, _: usize| std::ops::ControlFlow::Continue(());
+    let trained = shape_training::train(&pose_model, &shapes.registrations, &opts, &go).unwrap();
+    let held = generate(
+        &truth,
+        &DataSettings {
+            first_subject: 1000,
+            ..DataSettings::multi_pose(6, 2, 99)
+        },
+    )
+    .unwrap();
+    eprintln!(
+        "whole pipeline ({} shape subjects, {} components): held-out v2v {:.3} mm, truth model {:.3} mm",
+        dims[4],
+        trained.model.num_betas,
+        1e3 * held_out_error(&trained.model, &held),
+        1e3 * held_out_error(&truth, &held),
+    );
+}

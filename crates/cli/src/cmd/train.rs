@@ -52,6 +52,23 @@ pub struct SmplArgs {
     /// than 0.1 %.
     #[arg(long, default_value_t = pose_training::Options::default().rounds)]
     rounds: usize,
+    /// Weight λ_Y of the symmetry term E_Y (the thesis' 100). Eq 5.14's regularisers do not grow
+    /// with the data, so sets much smaller than the thesis' 1786 registrations may want less.
+    #[arg(long, default_value_t = pose_training::Options::default().lambda_y)]
+    lambda_y: f64,
+    /// Weight λ_J of the joint term E_J (the thesis' 100).
+    #[arg(long, default_value_t = pose_training::Options::default().lambda_j)]
+    lambda_j: f64,
+    /// Weight λ_P of the pose-blend-shape ridge E_P (the thesis' 25).
+    #[arg(long, default_value_t = pose_training::Options::default().lambda_p)]
+    lambda_p: f64,
+    /// Weight of the blend-weight term E_W (the thesis' 1).
+    #[arg(long, default_value_t = pose_training::Options::default().lambda_w)]
+    lambda_w: f64,
+    /// Sparse SMPL (Sec 5.5.2): a vertex's pose blend shapes driven only by the joints that
+    /// influence it.
+    #[arg(long)]
+    sparse: bool,
 }
 
 #[derive(clap::Args)]
@@ -159,6 +176,11 @@ fn smpl(args: SmplArgs) -> anyhow::Result<()> {
             &multipose,
             &pose_training::Options {
                 rounds: args.rounds,
+                lambda_y: args.lambda_y,
+                lambda_j: args.lambda_j,
+                lambda_p: args.lambda_p,
+                lambda_w: args.lambda_w,
+                sparse: args.sparse,
                 ..pose_training::Options::default()
             },
             &mut pose_progress,
