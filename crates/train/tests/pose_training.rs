@@ -366,6 +366,8 @@ fn training_stops_when_progress_says_so_in_the_coupled_step() {
 /// The whole pipeline of `bodykit train smpl`: pose training on multi-pose data, then shape training
 /// (pose normalisation with the learned 𝒲, 𝒫, 𝒥 on the mean subject template, PCA) on multi-shape
 /// data; the trained model is fitted to held-out bodies and compared with the noise-free truth.
+/// Measured (2026-12-13): 2000 vertices, 20 × 30, 500 shape subjects: 1.18 mm after 24 rounds,
+/// 1.14 mm after 40 (truth model 0.18 mm).
 #[test]
 #[ignore = "full pipeline (minutes): WHOLE_PIPELINE=vertices,subjects,poses,rounds,shape_subjects ... --ignored"]
 fn whole_pipeline_ground_truth() {
