@@ -120,20 +120,31 @@ struct Report {
     seconds: f64,
 }
 
+/// The held-out set: 6 new subjects × 2 new poses.
+fn held_out(truth: &Model) -> TruthData {
+    let settings = DataSettings {
+        first_subject: 1000,
+        ..DataSettings::multi_pose(6, 2, 99)
+    };
+    generate(truth, &settings).unwrap()
+}
+
+/// Comma-separated sizes from the environment variable `var`, or `default`.
+fn sizes(var: &str, default: &str) -> Vec<usize> {
+    std::env::var(var)
+        .unwrap_or_else(|_| default.into())
+        .split(',')
+        .map(|x| x.trim().parse().expect("comma-separated sizes"))
+        .collect()
+}
+
 /// Trains on `subjects` × `poses` registrations of a `vertices`-vertex truth model and measures the result
 /// against the truth on 6 new subjects × 2 new poses.
 fn run(vertices: usize, subjects: usize, poses: usize, options: &Options) -> (Report, Trained) {
     let truth = truth(vertices);
     let k = truth.num_joints();
     let data = generate(&truth, &DataSettings::multi_pose(subjects, poses, 11)).unwrap();
-    let held = generate(
-        &truth,
-        &DataSettings {
-            first_subject: 1000,
-            ..DataSettings::multi_pose(6, 2, 99)
-        },
-    )
-    .unwrap();
+    let held = held_out(&truth);
     let start = Instant::now();
     let mut last = None;
     let mut progress = |stage: Stage, done: usize, total: usize| {
@@ -253,11 +264,7 @@ fn pose_training_recovers_the_ground_truth() {
 #[test]
 #[ignore = "full-size run (minutes): POSE_TRAINING_FULL=vertices,subjects,poses[,rounds] ... --ignored"]
 fn full_size_ground_truth() {
-    let dims: Vec<usize> = std::env::var("POSE_TRAINING_FULL")
-        .unwrap_or_else(|_| "2000,20,30".into())
-        .split(',')
-        .map(|x| x.parse().unwrap())
-        .collect();
+    let dims = sizes("POSE_TRAINING_FULL", "2000,20,30");
     let options = Options {
         rounds: dims.get(3).copied().unwrap_or(test_options().rounds),
         ..test_options()
@@ -372,11 +379,7 @@ fn training_stops_when_progress_says_so_in_the_coupled_step() {
 #[ignore = "full pipeline (minutes): WHOLE_PIPELINE=vertices,subjects,poses,rounds,shape_subjects ... --ignored"]
 fn whole_pipeline_ground_truth() {
     use bodykit_train::shape_training::{self, ShapeOptions};
-    let dims: Vec<usize> = std::env::var("WHOLE_PIPELINE")
-        .unwrap_or_else(|_| "2000,20,30,24,500".into())
-        .split(',')
-        .map(|x| x.parse().unwrap())
-        .collect();
+    let dims = sizes("WHOLE_PIPELINE", "2000,20,30,24,500");
     let options = Options {
         rounds: dims[3],
         ..test_options()
@@ -396,14 +399,7 @@ fn whole_pipeline_ground_truth() {
     };
     let go = |_: &str, _: usize, _: usize| std::ops::ControlFlow::Continue(());
     let trained = shape_training::train(&pose_model, &shapes.registrations, &opts, &go).unwrap();
-    let held = generate(
-        &truth,
-        &DataSettings {
-            first_subject: 1000,
-            ..DataSettings::multi_pose(6, 2, 99)
-        },
-    )
-    .unwrap();
+    let held = held_out(&truth);
     eprintln!(
         "whole pipeline ({} shape subjects, {} components): held-out v2v {:.3} mm, truth model {:.3} mm",
         dims[4],
