@@ -386,12 +386,7 @@ fn whole_pipeline_ground_truth() {
     };
     let (_, posed) = run(dims[0], dims[1], dims[2], &options);
     let truth = truth(dims[0]);
-    let pose_model = posed
-        .model(&Model {
-            v_template: shape_training::mean_shape(posed.templates.iter().map(Vec::as_slice)),
-            ..truth.clone()
-        })
-        .unwrap();
+    let pose_model = posed.mean_subject_model(&truth).unwrap();
     let shapes = generate(&truth, &DataSettings::multi_shape(dims[4], 2)).unwrap();
     let opts = ShapeOptions {
         components: truth.num_betas,

@@ -196,11 +196,7 @@ fn smpl(args: SmplArgs) -> anyhow::Result<()> {
             started.elapsed().as_secs_f64()
         );
     }
-    // Shape training poses the mean subject template T̂_μ (Eq 5.15) with the learned 𝒲, 𝒫, 𝒥.
-    let pose_model = posed.model(&Model {
-        v_template: shape_training::mean_shape(posed.templates.iter().map(Vec::as_slice)),
-        ..template.clone()
-    })?;
+    let pose_model = posed.mean_subject_model(&template)?;
     let opts = ShapeOptions {
         components: args.components,
         gender: args.gender,

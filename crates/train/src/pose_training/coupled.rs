@@ -8,6 +8,7 @@
 //! joints, so they are eliminated vertex by vertex (Schur complement) and one dense system over all
 //! subjects' joints is solved per iteration; the template priors enter as in [`TemplatePrior`].
 
+use bodykit_smpl::influences::Influences;
 use bodykit_smpl::kinematics::{mat_vec, Mat3, Rig};
 use bodykit_smpl::Model;
 use faer::linalg::solvers::Solve;
@@ -16,10 +17,10 @@ use rayon::prelude::*;
 
 use super::energy::{energies, Observed, State};
 use super::initial::regress;
-use super::posing::transform;
+use super::posing::{joint_differences, transform, Skin};
 use super::skeleton::add_joint_priors;
 use super::subject::Priors;
-use super::template_prior::{regressor_residual, TemplatePrior};
+use super::template_prior::TemplatePrior;
 use crate::error::{Result, TrainError};
 
 /// What the step holds fixed besides the poses.
@@ -114,6 +115,18 @@ struct Frame {
     subject: usize,
 }
 
+/// What every vertex's elimination reads at the current state.
+struct Linearisation<'a> {
+    registrations: &'a [Observed<'a>],
+    frames: Vec<Frame>,
+    /// 𝒲 as sparse rows with 𝒫: pose-corrected rest vertices.
+    skin: Skin<'a>,
+    /// s_vm of each vertex (see [`Skin::subtree_weights`]).
+    subtree: Vec<Vec<(usize, f64)>>,
+    /// (𝒥_I T̂_i)_m − ĵ_im per subject.
+    residual_j: Vec<Vec<[f64; 3]>>,
+}
+
 /// A vertex after elimination: what back-substitution needs.
 struct Eliminated {
     /// Joints this vertex couples to (local joint index l ↦ joint).
@@ -204,29 +217,43 @@ impl<'a> Coupling<'a> {
             .map(|r| {
                 let k3 = r.params.len() - 3;
                 let rig = Rig::new(layout, x.joints[r.subject].clone(), &r.params[..k3]);
-                let d = (0..k)
-                    .map(|m| {
-                        let parent = layout.parents[m].map_or(IDENTITY, |p| rig.world_rot[p]);
-                        core::array::from_fn(|a| {
-                            core::array::from_fn(|b| parent[a][b] - rig.world_rot[m][a][b])
-                        })
-                    })
-                    .collect();
                 Frame {
+                    d: joint_differences(layout, &rig),
                     feats: rig.pose_feature(),
                     rig,
-                    d,
                     trans: [r.params[k3], r.params[k3 + 1], r.params[k3 + 2]],
                     subject: r.subject,
                 }
             })
             .collect();
-        let residual_j: Vec<Vec<[f64; 3]>> = x
+        let regressed: Vec<Vec<[f64; 3]>> = x
             .templates
             .iter()
-            .zip(x.joints.iter())
-            .map(|(t, j)| regressor_residual(self.setup.priors, t, j))
+            .map(|t| regress(self.setup.priors.initial_regressor, t))
             .collect();
+        let residual_j = regressed
+            .iter()
+            .zip(x.joints.iter())
+            .map(|(r, j)| {
+                r.iter()
+                    .zip(j)
+                    .map(|(r, j)| core::array::from_fn(|c| r[c] - j[c]))
+                    .collect()
+            })
+            .collect();
+        let influences = Influences::from_dense(x.weights, k);
+        let skin = Skin {
+            layout,
+            influences: &influences,
+            posedirs: self.setup.posedirs,
+        };
+        let lin = Linearisation {
+            registrations,
+            frames,
+            subtree: skin.subtree_weights(),
+            skin,
+            residual_j,
+        };
         let chunk = n.div_ceil(2 * rayon::current_num_threads().max(1)).max(1);
         let parts: Vec<(Vec<Eliminated>, Mat<f64>, Vec<f64>)> = (0..n)
             .collect::<Vec<_>>()
@@ -236,18 +263,7 @@ impl<'a> Coupling<'a> {
                 let mut g = vec![0.0; nj];
                 let out = vs
                     .iter()
-                    .map(|&v| {
-                        self.eliminate(
-                            v,
-                            registrations,
-                            &frames,
-                            x,
-                            &residual_j,
-                            mu,
-                            &mut h,
-                            &mut g,
-                        )
-                    })
+                    .map(|&v| self.eliminate(v, &lin, x, mu, &mut h, &mut g))
                     .collect();
                 (out, h, g)
             })
@@ -260,9 +276,8 @@ impl<'a> Coupling<'a> {
             gp.iter().enumerate().for_each(|(i, &x)| g[(i, 0)] += x);
             eliminated.extend(out);
         }
-        for (i, (t, j)) in x.templates.iter().zip(x.joints.iter()).enumerate() {
-            let regressed = regress(self.setup.priors.initial_regressor, t);
-            add_joint_priors(&mut h, &mut g, 3 * k * i, j, &regressed, self.setup.priors);
+        for (i, (r, j)) in regressed.iter().zip(x.joints.iter()).enumerate() {
+            add_joint_priors(&mut h, &mut g, 3 * k * i, j, r, self.setup.priors);
         }
         (0..nj).for_each(|i| h[(i, i)] += mu);
         let dj = h
@@ -279,37 +294,29 @@ impl<'a> Coupling<'a> {
 
     /// Accumulates vertex `v`'s normal equations, eliminates its unknowns and adds their Schur
     /// complement (and the joint-joint data terms) to `h`, `g`.
-    #[allow(clippy::too_many_arguments)]
     fn eliminate(
         &self,
         v: usize,
-        registrations: &[Observed],
-        frames: &[Frame],
+        lin: &Linearisation,
         x: &Unknowns,
-        residual_j: &[Vec<[f64; 3]>],
         mu: f64,
         h: &mut Mat<f64>,
         g: &mut [f64],
     ) -> Eliminated {
         let setup = self.setup;
-        let layout = setup.layout;
-        let k = layout.num_joints();
+        let k = setup.layout.num_joints();
         let subjects = x.templates.len();
         let row = &x.weights[v * k..(v + 1) * k];
-        let support: Vec<usize> = (0..k).filter(|&j| row[j] > 0.0).collect();
+        let support: Vec<usize> = lin
+            .skin
+            .influences
+            .of(v)
+            .iter()
+            .map(|e| e.0 as usize)
+            .collect();
         let nu = support.len().saturating_sub(1);
-        // s_vm over the ancestors of the support, and the joints E_J ties the vertex to.
-        let mut moving: Vec<(usize, f64)> = Vec::new();
-        for &j in &support {
-            let mut a = Some(j);
-            while let Some(m) = a {
-                match moving.iter_mut().find(|e| e.0 == m) {
-                    Some(e) => e.1 += row[j],
-                    None => moving.push((m, row[j])),
-                }
-                a = layout.parents[m];
-            }
-        }
+        // The joints that move the vertex (s_vm > 0) and those E_J ties it to.
+        let moving = &lin.subtree[v];
         let mut joints: Vec<usize> = moving.iter().map(|e| e.0).collect();
         for m in self.prior.regressor_joints(v) {
             if !joints.contains(&m) {
@@ -318,7 +325,6 @@ impl<'a> Coupling<'a> {
         }
         let local = |m: usize| joints.iter().position(|&j| j == m).unwrap_or(0);
         let nl = 3 * joints.len();
-        let npf = layout.num_pose_features();
         let mut att = vec![[[0.0; 3]; 3]; subjects];
         let mut atu = vec![vec![0.0; 3 * nu]; subjects];
         let mut ctj = vec![vec![0.0; 3 * nl]; subjects];
@@ -330,13 +336,9 @@ impl<'a> Coupling<'a> {
         let mut gu = vec![0.0; nu];
         let (mut ju, mut jj) = (vec![0.0; 3 * nu], vec![0.0; 3 * nl]);
         let mut q: Vec<[f64; 3]> = Vec::with_capacity(support.len());
-        for (r, f) in registrations.iter().zip(frames) {
+        for (r, f) in lin.registrations.iter().zip(&lin.frames) {
             let i = f.subject;
-            let t = x.templates[i][v];
-            let p: [f64; 3] = core::array::from_fn(|c| {
-                let pd = &setup.posedirs[(3 * v + c) * npf..][..npf];
-                t[c] + pd.iter().zip(&f.feats).map(|(a, b)| a * b).sum::<f64>()
-            });
+            let p = lin.skin.corrected(&x.templates[i], v, &f.feats);
             q.clear();
             q.extend(support.iter().map(|&j| transform(&f.rig, j, p)));
             let mut m3 = [[0.0; 3]; 3];
@@ -353,7 +355,7 @@ impl<'a> Coupling<'a> {
                 }
             }
             jj.iter_mut().for_each(|z| *z = 0.0);
-            for &(m, s) in &moving {
+            for &(m, s) in moving {
                 let l = local(m);
                 for c in 0..3 {
                     for b in 0..3 {
@@ -373,7 +375,7 @@ impl<'a> Coupling<'a> {
             add_at_b(&mut gj[i], 1.0, &jj, nl, &e, 1);
         }
         for i in 0..subjects {
-            let prior = self.prior.at(v, &x.templates[i], &residual_j[i]);
+            let prior = self.prior.at(v, &x.templates[i], &lin.residual_j[i]);
             for c in 0..3 {
                 att[i][c][c] += prior.diag[c];
                 gt[i][c] += prior.grad[c];
@@ -496,8 +498,6 @@ impl Eliminated {
         }
     }
 }
-
-const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// acc (p × q) += sign · aᵀ b for a (r × p) and b (r × q), all row-major with the same r.
 fn add_at_b(acc: &mut [f64], sign: f64, a: &[f64], p: usize, b: &[f64], q: usize) {

@@ -199,6 +199,16 @@ impl Trained {
         };
         Model::new(model).map_err(|e| TrainError::Model(e.to_string()))
     }
+
+    /// The model shape training poses (Eq 5.15): the mean subject template T̂_μ with the learned
+    /// 𝒲, 𝒫 and 𝒥, on `template`'s topology and tree.
+    pub fn mean_subject_model(&self, template: &Model) -> Result<Model> {
+        let mean = crate::shape_training::mean_shape(self.templates.iter().map(Vec::as_slice));
+        self.model(&Model {
+            v_template: mean,
+            ..template.clone()
+        })
+    }
 }
 
 /// Progress callback: (stage, done, total); returning false stops training with
@@ -331,8 +341,9 @@ pub fn train(
             }
         }
 
+        // The poses are final for this round.
+        let observed = observed(data, &subject_of, &params);
         if options.coupled_iterations > 0 {
-            let observed = observed(data, &subject_of, &params);
             let setup = coupled::Setup {
                 layout: template,
                 posedirs: &posedirs,
@@ -413,7 +424,6 @@ pub fn train(
             posedirs = pose_blendshapes::solve(&skinned, &pose_samples, &settings)?;
         }
 
-        let observed = observed(data, &subject_of, &params);
         let state = energy::State {
             layout: template,
             weights: &weights,

@@ -177,6 +177,20 @@ impl Skin<'_> {
     }
 }
 
+/// D_m = R_parent(m) − R_m for every joint (R_parent(root) = I): how the translation of G'_k
+/// moves with the rest joint j_m, a_k = Σ_{m ∈ ancestors(k) ∪ {k}} D_m j_m.
+pub fn joint_differences(layout: &Model, rig: &Rig) -> Vec<Mat3> {
+    const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    (0..layout.num_joints())
+        .map(|m| {
+            let parent = layout.parents[m].map_or(IDENTITY, |p| rig.world_rot[p]);
+            core::array::from_fn(|r| {
+                core::array::from_fn(|c| parent[r][c] - rig.world_rot[m][r][c])
+            })
+        })
+        .collect()
+}
+
 /// G'_k p = R_k p + a_k.
 pub fn transform(rig: &Rig, k: usize, p: [f64; 3]) -> [f64; 3] {
     let q = mat_vec(&rig.world_rot[k], p);

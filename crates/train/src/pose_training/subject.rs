@@ -9,7 +9,7 @@
 use bodykit_autodiff::{solve_spd, Csr};
 use bodykit_smpl::kinematics::{mat_mul, mat_vec, transpose, Mat3, Rig};
 
-use super::posing::Skin;
+use super::posing::{joint_differences, Skin};
 use crate::error::{Result, TrainError};
 
 /// One registration of the subject with its current pose.
@@ -59,14 +59,7 @@ pub fn solve(skin: &Skin, observations: &[Observation], priors: &Priors) -> Resu
         // Rotations and pose features do not depend on the rest joints.
         let rig = Rig::new(layout, vec![[0.0; 3]; k], obs.pose);
         let feats = rig.pose_feature();
-        let d: Vec<Mat3> = (0..k)
-            .map(|m| {
-                let parent = layout.parents[m].map_or(IDENTITY, |p| rig.world_rot[p]);
-                core::array::from_fn(|r| {
-                    core::array::from_fn(|c| parent[r][c] - rig.world_rot[m][r][c])
-                })
-            })
-            .collect();
+        let d = joint_differences(layout, &rig);
         for m in 0..k {
             for m2 in 0..k {
                 let g = s_gram[m * k + m2];
@@ -178,8 +171,6 @@ pub fn solve(skin: &Skin, observations: &[Observation], priors: &Priors) -> Resu
         .collect();
     Ok((template, joints))
 }
-
-const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// The reflection S = diag(−1, 1, 1) of the mirror map.
 const MIRROR: [f64; 3] = [-1.0, 1.0, 1.0];

@@ -80,16 +80,3 @@ impl<'a> TemplatePrior<'a> {
         VertexPrior { diag, grad, joints }
     }
 }
-
-/// (𝒥_I T̂)_m − ĵ_m for every joint.
-pub fn regressor_residual(
-    priors: &Priors,
-    template: &[[f64; 3]],
-    joints: &[[f64; 3]],
-) -> Vec<[f64; 3]> {
-    super::initial::regress(priors.initial_regressor, template)
-        .iter()
-        .zip(joints)
-        .map(|(r, j)| core::array::from_fn(|c| r[c] - j[c]))
-        .collect()
-}
