@@ -8,6 +8,11 @@
 //! translations G'_k, which are linear in the rest joints J = 𝒥T. Its 3N × 3N system is square,
 //! so the minimum reproduces V_j exactly; it is solved in closed form by eliminating T through
 //! the block-diagonal M (z = 𝒥T then solves a 3K × 3K system), which is exact, not iterative.
+//!
+//! Eq 5.15 fits the *mean* template to every registration, so each pose is biased by the
+//! subject's shape and the rest shapes keep part of it. Beyond the thesis, optional refinements
+//! refit β, θ and t of every registration by vertex distances with the trained space, then
+//! pose-normalise at that θ and redo the PCA.
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -20,7 +25,7 @@ use rayon::prelude::*;
 
 use crate::default_model::Progress;
 use crate::error::{Result, TrainError};
-use crate::fit::{centroid, fit_pose_to_edges, Edges, FitOptions};
+use crate::fit::{centroid, fit_pose_to_edges, fit_vertices, Edges, Fit, FitOptions};
 use crate::pca::SamplePca;
 use crate::registrations::Registrations;
 
@@ -31,6 +36,10 @@ pub struct ShapeOptions {
     pub components: usize,
     /// Gender label of the trained model (train one model per gender's registrations).
     pub gender: Gender,
+    /// Refinements after the first PCA: each refits β, θ and t of every registration to its
+    /// vertices with the trained model, pose-normalises it at that θ and redoes the PCA. They
+    /// remove what Eq 5.15's pose bias leaves in the rest shapes.
+    pub refinements: usize,
     /// The pose fits.
     pub fit: FitOptions,
 }
@@ -40,6 +49,7 @@ impl Default for ShapeOptions {
         ShapeOptions {
             components: 10,
             gender: Gender::Neutral,
+            refinements: 2,
             fit: FitOptions::default(),
         }
     }
@@ -317,8 +327,9 @@ fn pca_model(
 
 /// Trains T̄ and 𝒮 from the multi-shape `registrations` on top of `pose_model` (its 𝒲, 𝒫, 𝒥,
 /// and its template as T̂_μ for the pose fits). A subject with several registrations contributes
-/// the mean of their rest shapes. `progress` sees ("pose normalisation", done, R); a break stops
-/// with [`TrainError::Interrupted`].
+/// the mean of their rest shapes. `progress` sees ("pose normalisation", done, R), then
+/// ("pose refinement", done, R) once per refinement; a break stops with
+/// [`TrainError::Interrupted`].
 pub fn train(
     pose_model: &Model,
     registrations: &Registrations,
@@ -332,5 +343,16 @@ pub fn train(
     let normalised = normalise_all(registrations, "pose normalisation", progress, |_, v| {
         pose_normalise(pose_model, &edges, v, &opts.fit)
     })?;
-    pca_model(pose_model, registrations, normalised, opts)
+    let mut trained = pca_model(pose_model, registrations, normalised, opts)?;
+    for _ in 0..opts.refinements {
+        let model = &trained.model;
+        let normalised = normalise_all(registrations, "pose refinement", progress, |r, v| {
+            let start = Fit::centred(model, Vec::new(), trained.poses[r].clone(), v)?;
+            let fit = fit_vertices(model, model.num_betas, v, &start, &opts.fit)?;
+            let rest = centred_rest_shape(model, &fit.pose, v)?;
+            Ok((fit.pose, rest))
+        })?;
+        trained = pca_model(pose_model, registrations, normalised, opts)?;
+    }
+    Ok(trained)
 }

@@ -158,11 +158,35 @@ fn shape_training_recovers_the_truth_shape_space() {
         recon * 1e3,
         eval.components
     );
-    // Measured (80 subjects, 1500 vertices): 11.4 mm, 2.0 mm, 4.0 mm, v2v [19.2, 1.44, 0.96] mm.
+    // Measured (80 subjects, 1500 vertices): 12.0 mm, 2.0 mm, 3.9 mm, v2v [19.2, 1.47, 0.91] mm.
     // The pose-normalisation error is Eq 5.15's pose bias from fitting the mean template to other
     // shapes; the shape space absorbs it well enough to fit held-out bodies within 1 mm.
     assert!(template < 3e-3, "template error {template} m");
     assert!(recon < 6e-3, "held-out reconstruction {recon} m");
     assert!(mg[0] > mg[1] && mg[1] > mg[2], "{mg:?}");
-    assert!(mg[2] < 1.2, "held-out v2v {mg:?} mm");
+    // Without the refinements (the thesis' procedure) the held-out error is higher: 0.98 mm.
+    let plain = shape_training::train(
+        &model,
+        &train.registrations,
+        &ShapeOptions {
+            components: k,
+            refinements: 0,
+            ..ShapeOptions::default()
+        },
+        &go,
+    )
+    .unwrap();
+    let plain_eval = evaluation::evaluate(
+        &plain.model,
+        &clean,
+        &EvalOptions {
+            components: Some(vec![k]),
+            ..EvalOptions::default()
+        },
+        &go,
+    )
+    .unwrap();
+    let plain_mg = plain_eval.model_generalisation_mm[0];
+    assert!(mg[2] < plain_mg, "refined {mg:?} mm, plain {plain_mg} mm");
+    assert!(mg[2] < 1.0, "held-out v2v {mg:?} mm");
 }

@@ -44,6 +44,10 @@ pub struct SmplArgs {
     /// Shape components |β| of the trained model.
     #[arg(long, default_value_t = ShapeOptions::default().components)]
     components: usize,
+    /// Shape-training refinements: refit each multi-shape registration with the trained shape
+    /// space, pose-normalise it at that pose and redo the PCA.
+    #[arg(long, default_value_t = ShapeOptions::default().refinements)]
+    shape_refinements: usize,
     /// Gender label of the trained model (female, male, neutral): pass one gender's
     /// registrations per run.
     #[arg(long, default_value = "neutral", value_parser = parse_gender)]
@@ -200,6 +204,7 @@ fn smpl(args: SmplArgs) -> anyhow::Result<()> {
     let opts = ShapeOptions {
         components: args.components,
         gender: args.gender,
+        refinements: args.shape_refinements,
         ..ShapeOptions::default()
     };
     let trained = finish(
