@@ -17,6 +17,7 @@ use bodykit_train::pose_training::pose_fit::{initialise, Rest};
 use bodykit_train::pose_training::posing::Skin;
 use bodykit_train::pose_training::{gauge, initial, train, Options, Stage, Trained};
 use bodykit_train::TrainError;
+use faer::Mat;
 use std::time::Instant;
 
 fn truth(vertices: usize) -> Model {
@@ -370,16 +371,39 @@ fn training_stops_when_progress_says_so_in_the_coupled_step() {
     assert_eq!(seen.last(), Some(&(Stage::Coupled, 2)));
 }
 
+/// Fraction of the truth shape space's variance (β ~ N(0, I), each direction's centroid shift
+/// removed, as training centres the rest shapes) that lies in the span of `learned`'s directions.
+fn captured_shape_variance(truth: &Model, learned: &Model) -> f64 {
+    let n = truth.num_vertices();
+    let centred = |m: &Model| {
+        let k = m.num_betas;
+        let mean = |c: usize, b: usize| {
+            (0..n)
+                .map(|v| m.shapedirs[(3 * v + c) * k + b])
+                .sum::<f64>()
+                / n as f64
+        };
+        let means: Vec<[f64; 3]> = (0..k)
+            .map(|b| std::array::from_fn(|c| mean(c, b)))
+            .collect();
+        Mat::from_fn(3 * n, k, |i, b| m.shapedirs[i * k + b] - means[b][i % 3])
+    };
+    let (t, l) = (centred(truth), centred(learned));
+    let svd = l.thin_svd().unwrap();
+    let projected = svd.U().transpose() * &t;
+    projected.squared_norm_l2() / t.squared_norm_l2()
+}
+
 /// The whole pipeline of `bodykit train smpl`: pose training on multi-pose data, then shape training
-/// (pose normalisation with the learned 𝒲, 𝒫, 𝒥 on the mean subject template, PCA) on multi-shape
-/// data; the trained model is fitted to held-out bodies and compared with the noise-free truth.
-/// Measured (2026-12-13): 2000 vertices, 20 × 30, 500 shape subjects: 1.18 mm after 24 rounds,
-/// 1.14 mm after 40 (truth model 0.18 mm).
+/// (pose normalisation with the learned 𝒲, 𝒫, 𝒥 on the mean subject template, two refinements, PCA)
+/// on multi-shape data; the trained model is fitted to two held-out sets and compared with the
+/// noise-free truth. Measured (2026-12-13): 2000 vertices, 20 × 30, 500 shape subjects, 44 rounds
+/// (the tolerance stop): 0.992 and 0.929 mm (truth model 0.184 and 0.185 mm).
 #[test]
-#[ignore = "full pipeline (minutes): WHOLE_PIPELINE=vertices,subjects,poses,rounds,shape_subjects ... --ignored"]
+#[ignore = "full pipeline (20 minutes): WHOLE_PIPELINE=vertices,subjects,poses,rounds,shape_subjects ... --ignored"]
 fn whole_pipeline_ground_truth() {
     use bodykit_train::shape_training::{self, ShapeOptions};
-    let dims = sizes("WHOLE_PIPELINE", "2000,20,30,24,500");
+    let dims = sizes("WHOLE_PIPELINE", "2000,20,30,60,500");
     let options = Options {
         rounds: dims[3],
         ..test_options()
@@ -394,12 +418,31 @@ fn whole_pipeline_ground_truth() {
     };
     let go = |_: &str, _: usize, _: usize| std::ops::ControlFlow::Continue(());
     let trained = shape_training::train(&pose_model, &shapes.registrations, &opts, &go).unwrap();
-    let held = held_out(&truth);
+    let template = mean_distance(&trained.model.v_template, &truth.v_template);
     eprintln!(
-        "whole pipeline ({} shape subjects, {} components): held-out v2v {:.3} mm, truth model {:.3} mm",
+        "whole pipeline ({} shape subjects, {} components): T̄ {:.2} mm from the truth's, {:.1} % of the truth's shape variance in the learned span",
         dims[4],
         trained.model.num_betas,
-        1e3 * held_out_error(&trained.model, &held),
-        1e3 * held_out_error(&truth, &held),
+        1e3 * template,
+        100.0 * captured_shape_variance(&truth, &trained.model),
     );
+    let second = DataSettings {
+        first_subject: 2000,
+        ..DataSettings::multi_pose(12, 2, 98)
+    };
+    for (name, held) in [
+        ("held-out 6 × 2", held_out(&truth)),
+        ("held-out 12 × 2", generate(&truth, &second).unwrap()),
+    ] {
+        let (learned, best) = (
+            held_out_error(&trained.model, &held),
+            held_out_error(&truth, &held),
+        );
+        eprintln!(
+            "  {name}: v2v {:.3} mm, truth model {:.3} mm",
+            1e3 * learned,
+            1e3 * best
+        );
+        assert!(learned <= 1e-3, "{name}: {learned} m");
+    }
 }
