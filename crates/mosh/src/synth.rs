@@ -12,6 +12,7 @@ use rand_distr::{Distribution, Normal, StandardNormal};
 use crate::body::Body;
 use crate::energy::{nearest_faces, Placement};
 use crate::latent;
+use crate::markerset_default;
 use crate::pipeline::MarkerData;
 use crate::prior::PosePrior;
 use crate::stage1;
@@ -67,6 +68,46 @@ pub struct SynthSequence {
     pub latent: Vec<DVec3>,
     /// Observed markers (noisy, with dropouts).
     pub data: MarkerData,
+}
+
+/// The benchmark's held-out markers: five `ext67` sites outside `cmu41` (front upper arm and
+/// thigh, scapula, calf, front forearm), so either set is fitted whole and both predict the same
+/// markers.
+pub const HELD_OUT: &str = "LUPF,RTHF,LSCA,LSHB,RFRF";
+
+/// The markers a synthetic subject wears: the fitted set `markerset` (one of
+/// [`markerset_default::NAMES`]) and every `holdout` label, from that set or else from `ext67`,
+/// as the thesis' subjects wore 89 markers, fitted at most 67 and predicted the rest.
+pub fn worn_markers(
+    model: &Model,
+    markerset: &str,
+    holdout: &[String],
+) -> Result<(Vec<String>, Vec<Placement>), MoshError> {
+    let place = |name: &str| -> Result<_, MoshError> {
+        let layout = markerset_default::place_named(model, name).ok_or_else(|| {
+            MoshError::Input(format!(
+                "marker set {name}: expected one of {}",
+                markerset_default::NAMES.join(", ")
+            ))
+        })??;
+        Ok(Placement::from_layout(&layout))
+    };
+    let (mut labels, mut placements) = place(markerset)?;
+    let (all_labels, all_placements) = place(markerset_default::NAME_67)?;
+    for h in holdout {
+        if labels.contains(h) {
+            continue;
+        }
+        let i = all_labels.iter().position(|l| l == h).ok_or_else(|| {
+            MoshError::Input(format!(
+                "held-out marker {h}: not a marker of {markerset} or {}",
+                markerset_default::NAME_67
+            ))
+        })?;
+        labels.push(h.clone());
+        placements.push(all_placements[i]);
+    }
+    Ok((labels, placements))
 }
 
 /// Rotation taking SMPL's y-up frame to a z-up capture frame (+90° about x).

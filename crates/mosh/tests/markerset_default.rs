@@ -94,3 +94,23 @@ fn committed_layouts_match_the_placement() {
         assert_eq!(committed.markers(), placed.markers(), "{path} is stale");
     }
 }
+
+#[test]
+fn synthetic_subjects_wear_the_fitted_set_and_the_held_out_markers() {
+    use bodykit_mosh::synth::{worn_markers, HELD_OUT};
+    let model = Model::load("default").unwrap();
+    let ext = positions(&model, NAME_67);
+    let holdout: Vec<String> = HELD_OUT.split(',').map(String::from).collect();
+    // The five are ext67 sites outside cmu41: worn in addition to cmu41, taken out of ext67.
+    for (set, worn, fitted_expected) in [(NAME, 46, 41), (NAME_67, 67, 62)] {
+        let (labels, placements) = worn_markers(&model, set, &holdout).unwrap();
+        let fitted = labels.iter().filter(|l| !holdout.contains(l)).count();
+        assert_eq!((labels.len(), fitted), (worn, fitted_expected), "{set}");
+        for (l, p) in labels.iter().zip(&placements) {
+            assert_eq!(model.v_template[p.vertex as usize], ext[l], "{set}: {l}");
+        }
+    }
+    let err = worn_markers(&model, NAME, &["XYZ".to_string()]).unwrap_err();
+    assert!(err.to_string().contains("XYZ"), "{err}");
+    assert!(worn_markers(&model, "cmu99", &holdout).is_err());
+}

@@ -1,14 +1,12 @@
 //! `bodykit mosh-synthetic`: MoSh's accuracy on synthetic captures of known bodies
 //! (`bodykit_mosh::synth`: a random default-model shape, a smooth motion drawn from the pose
 //! prior, markers 9.5 mm off the skin with ±1 cm placement error, 1 mm noise, 2 % dropouts).
-//! Shape error on the rest-pose vertices, per-frame vertex error of the posed body, observed and
+//! The subject also wears the held-out markers, which are not fitted. Shape error on the rest-pose vertices, per-frame vertex error of the posed body, observed and
 //! held-out marker error, per subject and on average.
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context};
-use bodykit_mosh::energy::Placement;
-use bodykit_mosh::markerset_default;
+use anyhow::Context;
 use bodykit_mosh::output::write_atomic;
 use bodykit_mosh::pipeline::{self, MoshOptions};
 use bodykit_mosh::prior::PosePrior;
@@ -28,8 +26,9 @@ pub struct Args {
     /// Frames per capture (120 Hz; 720 = 6 s, about the length of CMU 85_02).
     #[arg(long, default_value_t = 720)]
     pub frames: usize,
-    /// Labels held out of the fit, only used to measure prediction error.
-    #[arg(long, value_delimiter = ',', default_value = "LUPA,RTHI,T10,LSHN,RFRM")]
+    /// Labels held out of the fit, only used to measure prediction error: markers of the set
+    /// (then fitted without them) or of ext67 (then worn in addition to the set).
+    #[arg(long, value_delimiter = ',', default_value = synth::HELD_OUT)]
     pub holdout: Vec<String>,
     /// Also estimate soft-tissue deviations β_t.
     #[arg(long)]
@@ -65,17 +64,9 @@ struct Report<'a> {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model = Model::load("default")?;
-    let Some(layout) = markerset_default::place_named(&model, &args.markerset) else {
-        bail!(
-            "--markerset {}: expected one of {}",
-            args.markerset,
-            markerset_default::NAMES.join(", ")
-        );
-    };
-    let (labels, placements) = Placement::from_layout(&layout?);
-    if let Some(bad) = args.holdout.iter().find(|h| !labels.contains(h)) {
-        bail!("--holdout {bad}: not a marker of {}", args.markerset);
-    }
+    let (labels, placements) = synth::worn_markers(&model, &args.markerset, &args.holdout)
+        .context("--markerset/--holdout")?;
+    let fitted_markers = labels.iter().filter(|l| !args.holdout.contains(l)).count();
     let prior = PosePrior::for_joints(model.num_joints());
     let mut opts = MoshOptions::default();
     opts.stage2.soft_tissue = args.soft_tissue;
@@ -158,13 +149,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         mean.heldout_mm,
         mean.stage1_s,
         mean.stage2_frames_per_s,
-        labels.len() - args.holdout.len(),
-        args.holdout.len()
+        fitted_markers,
+        labels.len() - fitted_markers
     );
     if let Some(path) = &args.output {
         let report = Report {
             markerset: &args.markerset,
-            fitted_markers: labels.len() - args.holdout.len(),
+            fitted_markers,
             heldout_labels: &args.holdout,
             frames: args.frames,
             soft_tissue: args.soft_tissue,
