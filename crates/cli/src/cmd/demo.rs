@@ -74,6 +74,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         gender: "neutral".into(),
         soft_tissue: false,
         frames: None,
+        shape_frames: bodykit_mosh::stage1::Stage1Options::default().num_frames,
         holdout: HOLDOUT.iter().map(|s| s.to_string()).collect(),
         output: npz.clone(),
         glb: Some(glb.clone()),

@@ -12,6 +12,7 @@ use bodykit_mosh::output::{self, npz_bytes};
 use bodykit_mosh::pipeline::{self, MoshOptions, MoshResult};
 use bodykit_mosh::preview;
 use bodykit_mosh::prior::PosePrior;
+use bodykit_mosh::stage1::Stage1Options;
 use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Gender, Model, Skinning};
 use glam::{DQuat, DVec3};
@@ -37,6 +38,10 @@ pub struct Args {
     /// Frame range `A:B` (0-based, end exclusive; either end may be omitted).
     #[arg(long)]
     pub frames: Option<String>,
+    /// Stage I's random frames, from which shape and marker placement are estimated (12 in the
+    /// thesis; more frames give a better shape, stage I's time grows about linearly).
+    #[arg(long, default_value_t = Stage1Options::default().num_frames, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub shape_frames: usize,
     /// Comma-separated labels to hold out: not fitted, only used to measure error.
     #[arg(long, value_delimiter = ',')]
     pub holdout: Vec<String>,
@@ -213,6 +218,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         inp.ignored.len()
     );
     let mut opts = MoshOptions::default();
+    opts.stage1.num_frames = args.shape_frames;
     opts.stage2.soft_tissue = args.soft_tissue;
     let (model, result, gender) = fit(&args, &inp, &opts)?;
 

@@ -10,6 +10,7 @@ use anyhow::Context;
 use bodykit_mosh::output::write_atomic;
 use bodykit_mosh::pipeline::{self, MoshOptions};
 use bodykit_mosh::prior::PosePrior;
+use bodykit_mosh::stage1::Stage1Options;
 use bodykit_mosh::synth::{self, SynthOptions};
 use bodykit_smpl::Model;
 use serde::Serialize;
@@ -30,6 +31,10 @@ pub struct Args {
     /// (then fitted without them) or of ext67 (then worn in addition to the set).
     #[arg(long, value_delimiter = ',', default_value = synth::HELD_OUT)]
     pub holdout: Vec<String>,
+    /// Stage I's random frames, from which shape and marker placement are estimated (12 in the
+    /// thesis; more frames give a better shape, stage I's time grows about linearly).
+    #[arg(long, default_value_t = Stage1Options::default().num_frames, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub shape_frames: usize,
     /// Also estimate soft-tissue deviations β_t.
     #[arg(long)]
     pub soft_tissue: bool,
@@ -57,6 +62,7 @@ struct Report<'a> {
     fitted_markers: usize,
     heldout_labels: &'a [String],
     frames: usize,
+    shape_frames: usize,
     soft_tissue: bool,
     subjects: Vec<SubjectErrors>,
     mean: SubjectErrors,
@@ -69,6 +75,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let fitted_markers = labels.iter().filter(|l| !args.holdout.contains(l)).count();
     let prior = PosePrior::for_joints(model.num_joints());
     let mut opts = MoshOptions::default();
+    opts.stage1.num_frames = args.shape_frames;
     opts.stage2.soft_tissue = args.soft_tissue;
     let mut subjects = Vec::new();
     println!(
@@ -158,6 +165,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             fitted_markers,
             heldout_labels: &args.holdout,
             frames: args.frames,
+            shape_frames: args.shape_frames,
             soft_tissue: args.soft_tissue,
             subjects,
             mean,
