@@ -1,8 +1,9 @@
 //! `bodykit mosh-synthetic`: MoSh's accuracy on synthetic captures of known bodies
 //! (`bodykit_mosh::synth`: a random default-model shape, a smooth motion drawn from the pose
 //! prior, markers 9.5 mm off the skin with ±1 cm placement error, 1 mm noise, 2 % dropouts).
-//! The subject also wears the held-out markers, which are not fitted. Shape error on the rest-pose vertices, per-frame vertex error of the posed body, observed and
-//! held-out marker error, per subject and on average.
+//! The subject also wears the held-out markers, which are not fitted. Shape error on the
+//! rest-pose vertices, per-frame vertex error of the posed body, observed and held-out marker
+//! error, per subject and on average.
 
 use std::path::PathBuf;
 
