@@ -20,7 +20,8 @@ impl Model {
         Model::load_file(path)
     }
 
-    /// Loads a model file, choosing the reader by content (zip magic → npz, else pickle).
+    /// Loads a model file, choosing the reader by content (zip magic → npz, `BK` → compact,
+    /// a pickle's first opcode → pickle, protocols 0–5).
     pub fn load_file(path: &Path) -> Result<Model, SmplError> {
         let file = path.display().to_string();
         let mut magic = [0u8; 2];
@@ -33,7 +34,7 @@ impl Model {
         let fields = match &magic[..head] {
             b"PK" => npz::read_npz(path)?,
             b"BK" => return crate::compact::load(path),
-            [0x80, _] => pickle::read_pickle(path)?,
+            [first, ..] if pickle::starts_like_pickle(*first) => pickle::read_pickle(path)?,
             _ => {
                 return Err(SmplError::format(
                     &file,
@@ -47,5 +48,10 @@ impl Model {
     /// Writes the model as an `.npz` in the smplx/AMASS layout (atomically).
     pub fn save_npz(&self, path: &Path) -> Result<(), SmplError> {
         npz::write_model_npz(self, path)
+    }
+
+    /// Writes the model as an SMPL `.pkl` that smplx and the official SMPL code load (atomically).
+    pub fn save_pkl(&self, path: &Path) -> Result<(), SmplError> {
+        crate::pickle_write::write_model_pkl(self, path)
     }
 }

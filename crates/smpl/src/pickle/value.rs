@@ -1,0 +1,144 @@
+//! The values an unpickled file consists of: scalars inline, containers in an arena.
+//!
+//! Containers refer to each other by arena index, not by owning pointers, so neither deep
+//! nesting nor reference cycles (both legal in a pickle) put anything on the call stack: no
+//! code here or in its users recurses over the value graph, and dropping the arena is flat.
+
+use std::borrow::Cow;
+use std::cell::Cell;
+use std::rc::Rc;
+
+use super::globals::Global;
+use crate::array::Array;
+
+/// One pickle value. Containers are `Node` indices into the [`Arena`].
+#[derive(Debug, Clone)]
+pub(super) enum Value {
+    None,
+    Bool(bool),
+    /// Python ints; wider than 128 bits are refused when read.
+    Int(i128),
+    Float(f64),
+    Bytes(Rc<[u8]>),
+    Str(Rc<str>),
+    /// An allowed global (class or function), never executed.
+    Global(Global),
+    Node(usize),
+}
+
+/// A container or object, owned by the arena.
+#[derive(Debug)]
+pub(super) enum Node {
+    Tuple(Vec<Value>),
+    List(Vec<Value>),
+    /// In insertion order; a later duplicate key wins, as in Python.
+    Dict(Vec<(Value, Value)>),
+    Set(Vec<Value>),
+    FrozenSet(Vec<Value>),
+    Object(Object),
+    /// A numpy array, decoded when its data arrived (`BUILD` or `_frombuffer`).
+    Array(Array),
+}
+
+/// An instance of an allowed class: what constructed it and its `BUILD` state, nothing run.
+#[derive(Debug)]
+pub(super) struct Object {
+    pub class: Global,
+    pub args: Vec<Value>,
+    pub state: Option<Value>,
+}
+
+/// Owner of all containers, with the allowance that bounds data derived from the file.
+pub(super) struct Arena {
+    nodes: Vec<Node>,
+    /// Elements/bytes that copies and decoded arrays may still take. It starts at the file's
+    /// size, so memo aliases (one array or list referenced many times) cannot amplify memory.
+    allowance: Cell<usize>,
+}
+
+impl Arena {
+    pub fn new(file_len: usize) -> Self {
+        Arena {
+            nodes: Vec::new(),
+            allowance: Cell::new(file_len),
+        }
+    }
+
+    pub fn push(&mut self, node: Node) -> Value {
+        self.nodes.push(node);
+        Value::Node(self.nodes.len() - 1)
+    }
+
+    /// The node a value refers to; `None` for scalars, strings and globals.
+    pub fn node(&self, v: &Value) -> Option<&Node> {
+        match v {
+            Value::Node(i) => self.nodes.get(*i),
+            _ => None,
+        }
+    }
+
+    pub fn node_mut(&mut self, v: &Value) -> Option<&mut Node> {
+        match v {
+            Value::Node(i) => self.nodes.get_mut(*i),
+            _ => None,
+        }
+    }
+
+    /// Takes `n` units from the allowance, or says the file expands past its own size.
+    pub fn charge(&self, n: usize) -> Result<(), String> {
+        let left = self.allowance.get();
+        if n > left {
+            return Err(format!(
+                "data derived from the file outgrows the file itself ({n} more elements, {left} \
+                 allowed): a memo reference repeated to amplify memory?"
+            ));
+        }
+        self.allowance.set(left - n);
+        Ok(())
+    }
+
+    /// Items of a tuple, list, set or frozenset.
+    pub fn items(&self, v: &Value) -> Option<&[Value]> {
+        match self.node(v)? {
+            Node::Tuple(x) | Node::List(x) | Node::Set(x) | Node::FrozenSet(x) => Some(x),
+            _ => None,
+        }
+    }
+
+    /// Items of a tuple only.
+    pub fn tuple(&self, v: &Value) -> Option<&[Value]> {
+        match self.node(v)? {
+            Node::Tuple(x) => Some(x),
+            _ => None,
+        }
+    }
+
+    /// The value of string key `key` in a dict (the last one, as Python keeps).
+    pub fn dict_get(&self, dict: &Value, key: &str) -> Option<&Value> {
+        let Some(Node::Dict(entries)) = self.node(dict) else {
+            return None;
+        };
+        entries
+            .iter()
+            .rev()
+            .find(|(k, _)| text(k).is_some_and(|k| k == key))
+            .map(|(_, v)| v)
+    }
+}
+
+/// A `str`, or `bytes` as Python 2 text (latin-1, which is what Python 3 reads it as).
+pub(super) fn text(v: &Value) -> Option<Cow<'_, str>> {
+    match v {
+        Value::Str(s) => Some(Cow::Borrowed(s)),
+        Value::Bytes(b) => Some(Cow::Owned(b.iter().map(|&c| c as char).collect())),
+        _ => None,
+    }
+}
+
+/// A non-negative int as `usize`.
+pub(super) fn index(v: &Value) -> Option<usize> {
+    match v {
+        Value::Int(n) => usize::try_from(*n).ok(),
+        _ => None,
+    }
+}
