@@ -88,8 +88,15 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             .iter()
             .map(|&v| DVec3::from_array(v))
             .collect();
-        let balls: Vec<(DVec3, [u8; 3])> = markers.iter().map(|&m| (m, preview::RED)).collect();
-        preview::front_back(&verts, &model.faces, &balls, DVec3::Y, DVec3::Z, 800)
+        let ball = |position| preview::Marker {
+            position,
+            color: preview::RED,
+            mark: preview::Mark::Ball,
+        };
+        let balls: Vec<preview::Marker> = markers.iter().map(|&m| ball(m)).collect();
+        let panels = preview::front_back(&verts, &model.faces, &balls, DVec3::Y, DVec3::Z);
+        preview::Sheet::new(800)
+            .draw(&panels, &[(ball(DVec3::ZERO), &format!("{name} marker"))])
             .save_png(path)?;
         eprintln!("{}: front and back views", path.display());
     }

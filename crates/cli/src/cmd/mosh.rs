@@ -13,6 +13,7 @@ use bodykit_mosh::pipeline::{self, MoshOptions, MoshResult};
 use bodykit_mosh::preview;
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::stage1::Stage1Options;
+use bodykit_mosh::stage2::FrameFit;
 use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Gender, Model, Skinning};
 use glam::{DQuat, DVec3};
@@ -60,44 +61,87 @@ pub struct Args {
     pub png: Option<PathBuf>,
 }
 
-/// Observed (green) vs simulated (red) markers on the fitted body at three frames (Fig 3-10).
+/// Observed (green balls) vs simulated (red rings) markers on the fitted body at three frames
+/// (Fig 3-10), each panel captioned with its frame and that frame's mean marker errors.
 fn markers_png(
     model: &Model,
     result: &MoshResult,
     inp: &Input,
     path: &std::path::Path,
 ) -> anyhow::Result<()> {
-    let t_all = inp.fit.num_frames();
-    let mut canvas: Option<preview::Canvas> = None;
-    for q in [1, 2, 3] {
-        let t = q * t_all / 4;
-        let Some(f) = result.fit_or_nearest(t) else {
-            continue;
-        };
-        let betas = result.frame_betas(f);
-        let out = model.forward(&betas, &f.pose, f.trans.to_array(), Skinning::Lbs)?;
-        let verts: Vec<DVec3> = out.vertices.iter().map(|&v| DVec3::from_array(v)).collect();
+    let fitted: Vec<(usize, &FrameFit)> = (result.fits.iter().enumerate())
+        .filter_map(|(t, f)| f.as_ref().map(|f| (t, f)))
+        .collect();
+    // The fitted frames nearest to the quarters of the sequence.
+    let mut frames: Vec<(usize, &FrameFit)> = [1, 2, 3]
+        .iter()
+        .filter_map(|q| {
+            let t = q * inp.fit.num_frames() / 4;
+            fitted.iter().copied().min_by_key(|(s, _)| s.abs_diff(t))
+        })
+        .collect();
+    frames.dedup_by_key(|(t, _)| *t);
+    let error_cm = |sim: &[DVec3], observed: &bodykit_mosh::energy::Frame| {
+        pipeline::marker_errors(&[sim.to_vec()], std::slice::from_ref(observed))
+            .1
+            .map_or("-".to_string(), |e| format!("{:.2} cm", 100.0 * e))
+    };
+    let mut panels = Vec::new();
+    for (t, f) in frames {
+        let out = model.forward(
+            &result.frame_betas(f),
+            &f.pose,
+            f.trans.to_array(),
+            Skinning::Lbs,
+        )?;
         let joint = |j: usize| DVec3::from_array(out.joints[j.min(out.joints.len() - 1)]);
         let up = (joint(15) - joint(0)).normalize_or(DVec3::Z);
         let root = DVec3::from_slice(&f.pose[..3]);
         let facing = DQuat::from_scaled_axis(root) * DVec3::Z;
         let forward = (facing - up * facing.dot(up)).normalize_or(DVec3::X);
-        let mut balls: Vec<(DVec3, [u8; 3])> = inp.fit.frames[t]
+        let observed = &inp.fit.frames[t];
+        let mut markers: Vec<preview::Marker> = observed
             .iter()
             .flatten()
-            .map(|&o| (o, preview::GREEN))
+            .map(|&o| preview::Marker::observed(o))
             .collect();
-        balls.extend(f.simulated.iter().map(|&p| (p, preview::RED)));
-        let c = preview::view(&verts, &model.faces, &balls, up, forward, 700);
-        canvas = Some(match canvas {
-            None => c,
-            Some(prev) => prev.beside(c),
+        markers.extend(f.simulated.iter().map(|&p| preview::Marker::simulated(p)));
+        let mut caption = format!(
+            "frame {}\nobserved {}",
+            inp.first_frame + t,
+            error_cm(&f.simulated, observed)
+        );
+        if let Some(h) = &inp.heldout {
+            let sim = result.heldout_sim.get(t).map_or(&[][..], Vec::as_slice);
+            caption += &format!("\nheld-out {}", error_cm(sim, &h.frames[t]));
+        }
+        panels.push(preview::Panel {
+            vertices: out.vertices.iter().map(|&v| DVec3::from_array(v)).collect(),
+            faces: &model.faces,
+            markers,
+            up,
+            forward,
+            caption,
         });
     }
-    if let Some(c) = canvas {
-        c.save_png(path)?;
+    if panels.is_empty() {
+        return Ok(());
     }
+    let legend = [
+        (preview::Marker::observed(DVec3::ZERO), "observed"),
+        (preview::Marker::simulated(DVec3::ZERO), "simulated"),
+    ];
+    preview::Sheet::new(700)
+        .draw(&panels, &legend)
+        .save_png(path)?;
     Ok(())
+}
+
+/// The capture's up axis as the file states it: POINT:Y_SCREEN, the world axis pointing up
+/// on the vendor's screen (`+Z` for most Vicon files), when present and readable.
+fn screen_up(c3d: &C3d) -> Option<Axis> {
+    let text = c3d.parameters.get("POINT", "Y_SCREEN")?.strings()?;
+    std::str::from_utf8(text.first()?).ok()?.parse().ok()
 }
 
 /// Name of the CMU 41-marker layout of model `model_arg`: placed on the default model, the
