@@ -337,7 +337,13 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
 fn every_position_accessor_has_exact_bounds() {
     let model = export_support::model(4, 0.01);
     let (doc, _) = export_support::animated(&model, 2, FPS);
-    let gltf = gltf::Gltf::from_slice(&doc.to_glb().unwrap()).unwrap();
+    check_exact_bounds(&doc.to_glb().unwrap());
+}
+
+/// Checks that the min/max of the POSITION accessor and of every morph target (dense or
+/// sparse) in `glb` are those of the values read back.
+fn check_exact_bounds(glb: &[u8]) {
+    let gltf = gltf::Gltf::from_slice(glb).unwrap();
     let blob = gltf.blob.clone().unwrap();
     let primitive = gltf.meshes().next().unwrap().primitives().next().unwrap();
     let reader = primitive.reader(|_| Some(&blob));
@@ -541,4 +547,186 @@ fn bad_motions_are_errors() {
         .write(&scratch("bad").path().join("x.fbx"))
         .unwrap_err();
     assert!(matches!(err, ExportError::UnknownFormat(_)));
+}
+
+/// The test motion of a standing body (root turning about its up axis and tilting a little)
+/// carried into a Z-up world: root rotation and translation turned by +90° about x, so the
+/// body's +Y becomes +Z.
+fn z_up_motion(frames: usize) -> export_support::TestMotion {
+    let (betas, mut poses, trans) = export_support::motion(frames);
+    let turn = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
+    for (t, pose) in poses.chunks_exact_mut(72).enumerate() {
+        let s = t as f64 * 0.35;
+        let root =
+            turn * DQuat::from_rotation_y(2.0 * s.sin()) * DQuat::from_rotation_x(0.3 * s.cos());
+        pose[..3].copy_from_slice(&root.to_scaled_axis().to_array());
+    }
+    let trans = trans
+        .iter()
+        .map(|&t| (turn * DVec3::from(t)).to_array())
+        .collect();
+    (betas, poses, trans)
+}
+
+#[test]
+fn z_up_motion_is_written_standing_along_gltf_y() {
+    let model = export_support::model(4, 0.01);
+    let (betas, poses, trans) = z_up_motion(FRAMES);
+    let motion = Motion {
+        betas: &betas,
+        poses: &poses,
+        trans: &trans,
+        fps: FPS,
+    };
+    assert_eq!(
+        export::Axis::of_body(&model, &motion).unwrap(),
+        export::Axis::Z
+    );
+    let options = GltfOptions {
+        up: export::Axis::Z,
+        ..GltfOptions::default()
+    };
+    let doc = GltfDocument::animated(&model, &motion, &options).unwrap();
+    let gltf = gltf::Gltf::from_slice(&doc.to_glb().unwrap()).unwrap();
+    let skinned = Skinned::read(&gltf.document, &[gltf.blob.clone().unwrap()]);
+    // The skinned mesh node stays an untransformed scene root; the skeleton hangs under y_up.
+    let scene: Vec<usize> = gltf
+        .scenes()
+        .next()
+        .unwrap()
+        .nodes()
+        .map(|n| n.index())
+        .collect();
+    assert_eq!(scene.len(), 2);
+    assert!(scene.contains(&skinned.mesh_node));
+    assert_eq!(skinned.parents[skinned.mesh_node], None);
+    let y_up = gltf.nodes().find(|n| n.name() == Some("y_up")).unwrap();
+    assert!(scene.contains(&y_up.index()));
+    assert_eq!(skinned.parents[skinned.joints[0]], Some(y_up.index()));
+    let head = 15 * 6; // first vertex of the head joint's ring
+    let foot = 10 * 6;
+    for t in 0..FRAMES {
+        let capture = model
+            .forward(
+                &betas,
+                &poses[72 * t..72 * (t + 1)],
+                trans[t],
+                Skinning::Lbs,
+            )
+            .unwrap()
+            .vertices;
+        // Z-up to Y-up by the closed form (x, y, z) -> (x, z, -y).
+        let expected: Vec<[f64; 3]> = capture.iter().map(|&[x, y, z]| [x, z, -y]).collect();
+        let got = skinned.evaluate(t);
+        let deviation = max_deviation(&got, &expected);
+        assert!(deviation < 1e-5, "frame {t}: {deviation} m from R·forward");
+        assert!(
+            got[head][1] - got[foot][1] > 1.0,
+            "frame {t}: the body stands along +y"
+        );
+    }
+}
+
+#[test]
+fn every_axis_turns_to_y_and_parses_back() {
+    for text in ["x", "y", "z", "-x", "-y", "-z"] {
+        let axis: export::Axis = text.parse().unwrap();
+        assert_eq!(axis.to_string().trim_start_matches('+'), text);
+        assert_eq!(export::Axis::nearest(axis.vector()), Some(axis));
+        let turned = axis.to_y_up() * axis.vector();
+        assert!(turned.abs_diff_eq(DVec3::Y, 1e-15), "{text}: {turned}");
+    }
+    assert_eq!("+Z".parse::<export::Axis>().unwrap(), export::Axis::Z);
+    assert!("up".parse::<export::Axis>().unwrap_err().contains("\"up\""));
+    // +Z is turned the way Blender's glTF importer turns back: (x, y, z) -> (x, z, -y).
+    let q = export::Axis::Z.to_y_up();
+    assert!((q * DVec3::new(1.0, 2.0, 3.0)).abs_diff_eq(DVec3::new(1.0, 3.0, -2.0), 1e-15));
+}
+
+/// The test body with each pose blend shape confined to the vertices its joint skins (as a
+/// trained model's correctives mostly are), so most rows of every morph target are zero.
+fn localised_model() -> Model {
+    let mut model = export_support::model(4, 0.01);
+    let (k, features) = (model.num_joints(), model.num_pose_features());
+    for v in 0..model.num_vertices() {
+        for m in 0..features {
+            if model.weights[v * k + 1 + m / 9] == 0.0 {
+                for c in 0..3 {
+                    model.posedirs[(3 * v + c) * features + m] = 0.0;
+                }
+            }
+        }
+    }
+    model
+}
+
+#[test]
+fn morph_targets_are_sparse_accessors_decoding_to_the_dense_displacements() {
+    let model = localised_model();
+    let targets = export::pose_targets::PoseTargets::new(&model);
+    let (doc, _) = export_support::animated(&model, 2, FPS);
+    let glb = doc.to_glb().unwrap();
+    let gltf = gltf::Gltf::from_slice(&glb).unwrap();
+    let blob = gltf.blob.clone().unwrap();
+    let json: serde_json::Value = serde_json::to_value(doc.json()).unwrap();
+    let primitive = gltf.meshes().next().unwrap().primitives().next().unwrap();
+    let reader = primitive.reader(|_| Some(&blob));
+    assert_eq!(primitive.morph_targets().len(), targets.len());
+    let mut stored = 0;
+    for ((target, (positions, _, _)), t) in primitive
+        .morph_targets()
+        .zip(reader.read_morph_targets())
+        .zip(&targets.targets)
+    {
+        let dense = targets.displacements(&model, t);
+        let accessor = target.positions().unwrap();
+        assert!(
+            accessor.view().is_none(),
+            "no base buffer view: implicit zeros"
+        );
+        // Decoded by the gltf crate...
+        assert_eq!(positions.unwrap().collect::<Vec<_>>(), dense);
+        // ...and by hand from the JSON and the buffer.
+        let sparse = &json["accessors"][accessor.index()]["sparse"];
+        let count = sparse["count"].as_u64().unwrap() as usize;
+        let view = |v: &serde_json::Value| {
+            let view = &json["bufferViews"][v["bufferView"].as_u64().unwrap() as usize];
+            let start = view["byteOffset"].as_u64().unwrap_or(0) as usize
+                + v["byteOffset"].as_u64().unwrap_or(0) as usize;
+            &blob[start..start + view["byteLength"].as_u64().unwrap() as usize]
+        };
+        assert_eq!(sparse["indices"]["componentType"], 5123, "u16 indices");
+        let indices: Vec<usize> = view(&sparse["indices"])
+            .chunks_exact(2)
+            .map(|b| u16::from_le_bytes([b[0], b[1]]) as usize)
+            .collect();
+        let values: Vec<f32> = view(&sparse["values"])
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        assert_eq!((indices.len(), values.len()), (count, 3 * count));
+        assert!(indices.windows(2).all(|w| w[0] < w[1]));
+        let mut decoded = vec![[0f32; 3]; model.num_vertices()];
+        for (&i, v) in indices.iter().zip(values.chunks_exact(3)) {
+            decoded[i] = [v[0], v[1], v[2]];
+        }
+        assert_eq!(decoded, dense);
+        // Exactly the vertices with a non-zero component are stored.
+        assert_eq!(
+            count,
+            dense.iter().filter(|d| d.iter().any(|&c| c != 0.0)).count()
+        );
+        stored += count;
+    }
+    assert!(
+        3 * stored < targets.len() * model.num_vertices(),
+        "mostly zeros"
+    );
+    check_exact_bounds(&glb);
+}
+
+#[test]
+fn sparse_morph_targets_reproduce_the_forward_pass() {
+    let model = localised_model();
+    check_round_trip(&model, &model);
 }

@@ -1,5 +1,6 @@
-//! The binary buffer of a glTF asset and its typed accessors: each push appends one tightly
-//! packed, 4-byte aligned buffer view and an accessor over it (with exact min/max on request).
+//! The binary buffer of a glTF asset and its typed accessors: each push appends tightly
+//! packed, 4-byte aligned buffer views and an accessor over them (with exact min/max on
+//! request), dense or sparse over zeros.
 
 use gltf_json as json;
 use json::accessor::{ComponentType, GenericComponentType, Type};
@@ -55,6 +56,68 @@ impl BufferBuilder<'_> {
         target: Option<Target>,
         bounds: Bounds,
     ) -> json::Index<json::Accessor> {
+        let view = self.view(data, target);
+        self.accessor(data, Some(view), None, bounds)
+    }
+
+    /// Stores f32 `data` as a sparse accessor over implicit zeros (glTF 2.0 `accessor.sparse`,
+    /// no base buffer view): the indices of the elements with any non-zero component and
+    /// those elements' values, exactly. Falls back to [`push`](Self::push) when that is no
+    /// smaller (few zero elements). Used for morph targets, which viewers read either way.
+    pub fn push_sparse<const W: usize>(
+        &mut self,
+        data: &[[f32; W]],
+        bounds: Bounds,
+    ) -> json::Index<json::Accessor> {
+        let mut nonzero: Vec<usize> = (0..data.len())
+            .filter(|&i| data[i].iter().any(|&c| c != 0.0))
+            .collect();
+        // glTF asks for at least one sparse entry; an all-zero accessor stores element 0.
+        if nonzero.is_empty() && !data.is_empty() {
+            nonzero.push(0);
+        }
+        let wide = data.len() > usize::from(u16::MAX) + 1;
+        let index_bytes = if wide { 4 } else { 2 };
+        let element_bytes = 4 * W;
+        if nonzero.len() * (index_bytes + element_bytes) >= data.len() * element_bytes {
+            return self.push(data, Some(Target::ArrayBuffer), bounds);
+        }
+        let (indices, component_type) = if wide {
+            let idx: Vec<[u32; 1]> = nonzero.iter().map(|&i| [i as u32]).collect();
+            (self.view(&idx, None), ComponentType::U32)
+        } else {
+            let idx: Vec<[u16; 1]> = nonzero.iter().map(|&i| [i as u16]).collect();
+            (self.view(&idx, None), ComponentType::U16)
+        };
+        let values: Vec<[f32; W]> = nonzero.iter().map(|&i| data[i]).collect();
+        let values = self.view(&values, None);
+        let sparse = json::accessor::sparse::Sparse {
+            count: USize64::from(nonzero.len()),
+            indices: json::accessor::sparse::Indices {
+                buffer_view: indices,
+                byte_offset: USize64(0),
+                component_type: Valid(json::accessor::IndexComponentType(component_type)),
+                extensions: None,
+                extras: Default::default(),
+            },
+            values: json::accessor::sparse::Values {
+                buffer_view: values,
+                byte_offset: USize64(0),
+                extensions: None,
+                extras: Default::default(),
+            },
+            extensions: None,
+            extras: Default::default(),
+        };
+        self.accessor(data, None, Some(sparse), bounds)
+    }
+
+    /// Appends `data` tightly packed at the next 4-byte boundary as one buffer view.
+    fn view<C: Component, const W: usize>(
+        &mut self,
+        data: &[[C; W]],
+        target: Option<Target>,
+    ) -> json::Index<json::buffer::View> {
         while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
@@ -64,7 +127,7 @@ impl BufferBuilder<'_> {
                 c.put(&mut self.bin);
             }
         }
-        let view = self.root.push(json::buffer::View {
+        self.root.push(json::buffer::View {
             buffer: json::Index::new(0),
             byte_length: USize64::from(self.bin.len() - offset),
             byte_offset: Some(USize64::from(offset)),
@@ -73,13 +136,23 @@ impl BufferBuilder<'_> {
             target: target.map(Valid),
             extensions: None,
             extras: Default::default(),
-        });
+        })
+    }
+
+    /// The accessor of `data`'s type and length over `view` and/or `sparse` storage.
+    fn accessor<C: Component, const W: usize>(
+        &mut self,
+        data: &[[C; W]],
+        view: Option<json::Index<json::buffer::View>>,
+        sparse: Option<json::accessor::sparse::Sparse>,
+        bounds: Bounds,
+    ) -> json::Index<json::Accessor> {
         let (min, max) = match bounds {
             Bounds::With => min_max(data),
             Bounds::Without => (None, None),
         };
         self.root.push(json::Accessor {
-            buffer_view: Some(view),
+            buffer_view: view,
             byte_offset: None,
             count: USize64::from(data.len()),
             component_type: Valid(GenericComponentType(C::TYPE)),
@@ -90,7 +163,7 @@ impl BufferBuilder<'_> {
             max,
             name: None,
             normalized: false,
-            sparse: None,
+            sparse,
         })
     }
 }

@@ -7,6 +7,11 @@
 //! are the frames: per-joint rotations exp(θ_k) as quaternions, the root translation J_0 + t,
 //! and the morph weights reproducing B_P(θ_t). The skinned mesh node sits at the scene root
 //! without a transform, as the spec asks. Between keyframes viewers interpolate.
+//!
+//! glTF is +Y up. A motion in a world with another up axis (a Z-up capture) keeps its
+//! coordinates, and a root node `y_up` above the skeleton (or the static mesh) carries the
+//! rotation to +Y ([`Axis::to_y_up`]): the skinned result stays exact, and viewers show the
+//! body standing. Morph targets are sparse accessors holding only the vertices they move.
 
 use std::collections::BTreeMap;
 
@@ -20,6 +25,7 @@ use json::validation::{Checked::Valid, USize64};
 use super::accessors::{Bounds, BufferBuilder};
 use super::pose_targets::PoseTargets;
 use super::skin::Skin;
+use super::up::Axis;
 use super::{check_faces, check_vertices, ExportError, Motion};
 use crate::kinematics::{add, sub};
 use crate::Model;
@@ -30,12 +36,16 @@ pub struct GltfOptions {
     /// Write the pose blend shapes as morph targets (the default). Without them the file is
     /// much smaller, and viewers show plain LBS without pose correctives.
     pub pose_correctives: bool,
+    /// The up axis of the motion's world, turned to glTF's +Y by a root node (default +Y:
+    /// no turn).
+    pub up: Axis,
 }
 
 impl Default for GltfOptions {
     fn default() -> Self {
         GltfOptions {
             pose_correctives: true,
+            up: Axis::Y,
         }
     }
 }
@@ -116,7 +126,8 @@ impl GltfDocument {
             ..Default::default()
         });
         push_animation(&mut root, samplers, mesh_node);
-        finish(&mut root, vec![mesh_node, json::Index::new(0)], bin.len());
+        let skeleton = turned_up(&mut root, json::Index::new(0), options.up);
+        finish(&mut root, vec![mesh_node, skeleton], bin.len());
         Ok(GltfDocument {
             root,
             bin,
@@ -124,10 +135,12 @@ impl GltfDocument {
         })
     }
 
-    /// One static triangle mesh (a posed frame or a rest mesh) without skin or animation.
+    /// One static triangle mesh (a posed frame or a rest mesh) without skin or animation, in
+    /// a world whose up axis is `up`.
     pub fn static_mesh(
         vertices: &[[f64; 3]],
         faces: &[[u32; 3]],
+        up: Axis,
     ) -> Result<GltfDocument, ExportError> {
         if vertices.is_empty() {
             return Err(ExportError::input("vertices", "the mesh has no vertices"));
@@ -159,6 +172,7 @@ impl GltfDocument {
             mesh: Some(mesh),
             ..Default::default()
         });
+        let node = turned_up(&mut root, node, up);
         finish(&mut root, vec![node], bin.len());
         Ok(GltfDocument {
             root,
@@ -220,6 +234,27 @@ fn finish(root: &mut json::Root, nodes: Vec<json::Index<json::Node>>, byte_lengt
     root.scene = Some(scene);
 }
 
+/// The node to put at the scene root for `content` in a world whose up axis is `up`:
+/// `content` itself for +Y, else a new `y_up` node above it rotating `up` to +Y.
+fn turned_up(
+    root: &mut json::Root,
+    content: json::Index<json::Node>,
+    up: Axis,
+) -> json::Index<json::Node> {
+    if up == Axis::Y {
+        return content;
+    }
+    let q = up.to_y_up();
+    root.push(json::Node {
+        name: Some("y_up".into()),
+        rotation: Some(json::scene::UnitQuaternion(
+            [q.x, q.y, q.z, q.w].map(|c| c as f32),
+        )),
+        children: Some(vec![content]),
+        ..Default::default()
+    })
+}
+
 /// A triangle primitive over `attributes`, `indices` and optional morph `targets`.
 fn primitive(
     attributes: BTreeMap<json::validation::Checked<Semantic>, json::Index<json::Accessor>>,
@@ -264,11 +299,7 @@ fn skinned_primitive(
         .targets
         .iter()
         .map(|t| json::mesh::MorphTarget {
-            positions: Some(buf.push(
-                &targets.displacements(model, t),
-                Some(Target::ArrayBuffer),
-                Bounds::With,
-            )),
+            positions: Some(buf.push_sparse(&targets.displacements(model, t), Bounds::With)),
             normals: None,
             tangents: None,
         })

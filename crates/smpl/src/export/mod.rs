@@ -1,5 +1,6 @@
 //! Writing bodies to files: OBJ and binary PLY for single meshes, glTF 2.0 / GLB for a
-//! skinned, animated subject (rest mesh, skeleton, pose correctives as morph targets).
+//! skinned, animated subject (rest mesh, skeleton, pose correctives as sparse morph targets),
+//! turned +Y up from the motion's world.
 //!
 //! Every writer is atomic (a temporary file beside the target, then a rename) and checks its
 //! input first: bad indices or non-finite values are errors, never panics or partial files.
@@ -13,10 +14,12 @@ pub mod obj;
 pub mod ply;
 pub mod pose_targets;
 pub mod skin;
+pub mod up;
 
 pub use error::ExportError;
 pub use gltf::{GltfDocument, GltfOptions};
 pub use motion::Motion;
+pub use up::Axis;
 
 use std::path::Path;
 
@@ -59,7 +62,7 @@ pub fn write_mesh(
     match extension(path).as_str() {
         "obj" => obj::write(path, vertices, faces),
         "ply" => ply::write(path, vertices, faces),
-        "glb" | "gltf" => GltfDocument::static_mesh(vertices, faces)?.write(path),
+        "glb" | "gltf" => GltfDocument::static_mesh(vertices, faces, Axis::Y)?.write(path),
         _ => Err(ExportError::UnknownFormat(path.to_path_buf())),
     }
 }
