@@ -78,6 +78,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         holdout: HOLDOUT.iter().map(|s| s.to_string()).collect(),
         output: npz.clone(),
         glb: Some(glb.clone()),
+        up: super::export::Up::Auto,
         report: Some(report.clone()),
         png: Some(png.clone()),
     })?;

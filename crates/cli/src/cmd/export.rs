@@ -1,10 +1,12 @@
 //! `bodykit export --model MODEL --params P.npz -o OUT.{glb,gltf,obj,ply} [--fps F] [--frame I]`:
-//! the whole sequence as a skinned, animated glTF, or one posed frame as a static mesh.
+//! the whole sequence as a skinned, animated glTF, or one posed frame (`--frame`, OBJ/PLY, or
+//! a file of one frame) as a static mesh. glTF is written +Y up from the parameters' world
+//! (`--up`; AMASS files are Z-up), OBJ/PLY in that world as it is.
 
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
-use bodykit_smpl::export::{self, GltfDocument, GltfOptions, Motion};
+use bodykit_smpl::export::{self, Axis, GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Model, Params, Skinning};
 
 /// Frame rate used when neither `--fps` nor the parameter file gives one.
@@ -18,7 +20,8 @@ pub struct Args {
     /// Parameters: `betas`, `poses` (B, ≥3K), `trans`; AMASS motion files as they are.
     #[arg(long)]
     params: PathBuf,
-    /// Output file: .glb/.gltf (animated unless --frame is given), .obj or .ply (one frame).
+    /// Output file: .glb/.gltf (animated, or static for --frame or a one-frame file), .obj or
+    /// .ply (one frame).
     #[arg(short, long)]
     output: PathBuf,
     /// Animation frame rate [default: the file's `mocap_framerate`/`fps`, else 30].
@@ -30,6 +33,38 @@ pub struct Args {
     /// Leave the pose blend shapes out of an animated glTF (smaller; viewers show plain LBS).
     #[arg(long)]
     no_pose_correctives: bool,
+    /// Up axis of the parameters' world (x, y, z, -x, -y, -z), turned to glTF's +Y; `auto`
+    /// takes the body's mean pelvis-to-head direction. OBJ/PLY keep the world as it is.
+    #[arg(long, default_value = "auto", value_parser = parse_up)]
+    up: Up,
+}
+
+/// Where the up axis of a motion's world comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Up {
+    /// Inferred (from the file's hints, else the body).
+    Auto,
+    /// Given by the user.
+    Given(Axis),
+}
+
+/// Parses `--up`: `auto` or an axis.
+pub fn parse_up(s: &str) -> Result<Up, String> {
+    match s.trim().eq_ignore_ascii_case("auto") {
+        true => Ok(Up::Auto),
+        false => s.parse().map(Up::Given),
+    }
+}
+
+/// The up axis `up` names, inferred from the body of `motion` for `auto`; and how it was found.
+pub fn resolve_up(up: Up, model: &Model, motion: &Motion) -> anyhow::Result<(Axis, &'static str)> {
+    Ok(match up {
+        Up::Given(axis) => (axis, "given"),
+        Up::Auto => (
+            Axis::of_body(model, motion).context("inferring the up axis (give --up)")?,
+            "the body's pelvis-to-head direction",
+        ),
+    })
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -47,8 +82,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .unwrap_or("")
         .to_ascii_lowercase();
     let single = matches!(ext.as_str(), "obj" | "ply");
-    if args.frame.is_some() || single {
-        return export_frame(&args, &model, &params, args.frame.unwrap_or(0));
+    if args.frame.is_some() || single || frames == 1 {
+        return export_frame(&args, &model, &params, args.frame.unwrap_or(0), &ext);
     }
     if !matches!(ext.as_str(), "glb" | "gltf") {
         bail!(
@@ -75,8 +110,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         trans: &params.trans,
         fps,
     };
+    let (up, how) = resolve_up(args.up, &model, &motion)?;
     let options = GltfOptions {
         pose_correctives: !args.no_pose_correctives,
+        up,
     };
     let doc = GltfDocument::animated(&model, &motion, &options)?;
     doc.write(&args.output)
@@ -89,7 +126,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     println!(
-        "wrote {} ({frames} frames at {fps} fps, {} joints, {} morph targets, {:.1} MB)",
+        "wrote {} ({frames} frames at {fps} fps, {} joints, {} morph targets, {:.1} MB; \
+         up axis {up} ({how}) turned to glTF +y)",
         args.output.display(),
         model.num_joints(),
         doc.num_morph_targets(),
@@ -98,22 +136,45 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Writes frame `t`, posed by the forward pass (LBS), as a static mesh.
-fn export_frame(args: &Args, model: &Model, params: &Params, t: usize) -> anyhow::Result<()> {
+/// Writes frame `t`, posed by the forward pass (LBS), as a static mesh in the format of
+/// extension `ext`: glTF turned +Y up from the world's up axis, OBJ/PLY as they are.
+fn export_frame(
+    args: &Args,
+    model: &Model,
+    params: &Params,
+    t: usize,
+    ext: &str,
+) -> anyhow::Result<()> {
     let frames = params.num_bodies();
     if t >= frames {
         bail!("--frame {t}: {} has {frames} frames", params.source);
     }
-    let posed = model.forward(
-        params.betas_for(t, model),
-        params.pose_for(t, model)?,
-        params.trans[t],
-        Skinning::Lbs,
-    )?;
-    export::write_mesh(&args.output, &posed.vertices, &model.faces)
-        .with_context(|| format!("writing {}", args.output.display()))?;
+    let (betas, pose) = (params.betas_for(t, model), params.pose_for(t, model)?);
+    let trans = &params.trans[t..t + 1];
+    let posed = model.forward(betas, pose, trans[0], Skinning::Lbs)?;
+    let writing = || format!("writing {}", args.output.display());
+    let up = match ext {
+        "glb" | "gltf" => {
+            let motion = Motion {
+                betas,
+                poses: pose,
+                trans,
+                fps: DEFAULT_FPS,
+            };
+            let (up, how) = resolve_up(args.up, model, &motion)?;
+            GltfDocument::static_mesh(&posed.vertices, &model.faces, up)?
+                .write(&args.output)
+                .with_context(writing)?;
+            format!("; up axis {up} ({how}) turned to glTF +y")
+        }
+        _ => {
+            export::write_mesh(&args.output, &posed.vertices, &model.faces)
+                .with_context(writing)?;
+            String::new()
+        }
+    };
     println!(
-        "wrote {} (frame {t}, {} vertices)",
+        "wrote {} (frame {t}, {} vertices, static{up})",
         args.output.display(),
         posed.vertices.len()
     );

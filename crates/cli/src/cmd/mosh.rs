@@ -14,9 +14,11 @@ use bodykit_mosh::preview;
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::stage1::Stage1Options;
 use bodykit_mosh::stage2::FrameFit;
-use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
+use bodykit_smpl::export::{Axis, GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Gender, Model, Skinning};
 use glam::{DQuat, DVec3};
+
+use super::export::{parse_up, resolve_up, Up};
 
 /// Fit a body model to labelled mocap markers (MoSh).
 #[derive(clap::Args)]
@@ -52,6 +54,11 @@ pub struct Args {
     /// Also write the animated body as GLB.
     #[arg(long)]
     pub glb: Option<PathBuf>,
+    /// Up axis of the capture's world (x, y, z, -x, -y, -z), turned to the GLB's +Y as glTF
+    /// requires; `auto` reads the C3D's POINT:Y_SCREEN, else the fitted body's mean
+    /// pelvis-to-head direction. The npz keeps the capture's world, as AMASS does.
+    #[arg(long, default_value = "auto", value_parser = parse_up)]
+    pub up: Up,
     /// Also write a JSON report with errors and timings.
     #[arg(long)]
     pub report: Option<PathBuf>,
@@ -313,7 +320,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             trans: &trans,
             fps: points.rate,
         };
-        GltfDocument::animated(&model, &motion, &GltfOptions::default())?.write(path)?;
+        let (up, how) = match (args.up, screen_up(&c3d)) {
+            (Up::Auto, Some(axis)) => (axis, "the C3D's POINT:Y_SCREEN"),
+            (up, _) => resolve_up(up, &model, &motion)?,
+        };
+        let options = GltfOptions {
+            up,
+            ..GltfOptions::default()
+        };
+        GltfDocument::animated(&model, &motion, &options)?.write(path)?;
+        eprintln!(
+            "{}: capture up axis {up} ({how}) turned to glTF +y",
+            path.display()
+        );
     }
     if let Some(path) = &args.png {
         markers_png(&model, &result, &inp, path)?;
