@@ -24,6 +24,7 @@ pub mod npz;
 pub mod params;
 mod part;
 pub mod pickle;
+pub mod pickle_write;
 pub mod real;
 
 pub use batch::{BatchModel, BatchOutput};
