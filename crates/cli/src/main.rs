@@ -54,6 +54,7 @@ enum Command {
 }
 
 fn main() -> anyhow::Result<()> {
+    bodykit_dr::gpu::quiet_headless_vulkan();
     match Cli::parse().command {
         Command::Demo(args) => cmd::demo::run(args),
         Command::Model(command) => cmd::model::run(command),

@@ -2,6 +2,26 @@
 
 use crate::DrError;
 
+/// Quiets the window-system probe of Mesa's Vulkan device-select layer on a headless machine.
+///
+/// wgpu enables the Wayland surface extension wherever a driver offers it; the layer then asks
+/// libwayland for a compositor, which prints "XDG_RUNTIME_DIR is invalid or not set" when there
+/// is no session. With no session (`XDG_RUNTIME_DIR` not a directory, no `DISPLAY`) and no device
+/// choice asked for (`MESA_VK_DEVICE_SELECT`, `DRI_PRIME`, `NODEVICE_SELECT`), this sets
+/// `NODEVICE_SELECT=1`, which skips the layer; wgpu still picks the adapter itself. It changes the
+/// environment, so call it first in `main`, before any thread starts.
+pub fn quiet_headless_vulkan() {
+    let session = std::env::var_os("XDG_RUNTIME_DIR")
+        .is_some_and(|dir| std::path::Path::new(&dir).is_dir())
+        || std::env::var_os("DISPLAY").is_some();
+    let chosen = ["MESA_VK_DEVICE_SELECT", "DRI_PRIME", "NODEVICE_SELECT"]
+        .iter()
+        .any(|k| std::env::var_os(k).is_some());
+    if !session && !chosen {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 /// A wgpu device and queue without a window.
 #[derive(Debug)]
 pub struct GpuContext {
