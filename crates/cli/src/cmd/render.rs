@@ -1,9 +1,5 @@
-//! `bodykit render`: pose a body model and render it (SH-lit grey, depth) to PNG.
-//!
-//! `CAM.json` (OpenCV conventions, metres and radians; [`EXAMPLE_CAMERA`] is a complete one):
-//! `fx fy cx cy` (pixels), distortion `k1 k2 p1 p2 k3`, image `width height`, extrinsics `rt`
-//! (Rodrigues vector) and `t` with `x_cam = R(rt) x_world + t`. The example looks at a body
-//! standing at the origin (SMPL axes, y up, facing +z) from 3 m in front of it.
+//! `bodykit render`: pose a body model and render it (SH-lit grey, depth) to PNG. The camera
+//! file's format, with a complete example ([`EXAMPLE_CAMERA`]), is in `render --help`.
 
 use std::path::{Path, PathBuf};
 
@@ -13,8 +9,7 @@ use bodykit_dr::{Camera, CpuRasterizer, Image, Light, Rasterizer, SphericalHarmo
 use bodykit_smpl::{Model, Params, Skinning};
 
 /// A complete `CAM.json`: 640×480, 600 px focal length, turned by π about x (y down, looking
-/// at the body's front), 3 m away. (Read by the docs and the tests only.)
-#[cfg_attr(not(test), allow(dead_code))]
+/// at the body's front), 3 m away. `render --help` prints it.
 pub const EXAMPLE_CAMERA: &str = r#"{
   "fx": 600.0, "fy": 600.0, "cx": 319.5, "cy": 239.5,
   "k1": 0.0, "k2": 0.0, "p1": 0.0, "p2": 0.0, "k3": 0.0,
@@ -25,6 +20,7 @@ pub const EXAMPLE_CAMERA: &str = r#"{
 
 /// Render the first body of a parameter file.
 #[derive(clap::Args)]
+#[command(after_help = camera_help())]
 pub struct Args {
     /// Model file (.pkl/.npz) or built-in name ("default", "default-female", "default-male").
     #[arg(long, default_value = "default")]
@@ -33,7 +29,7 @@ pub struct Args {
     #[arg(long)]
     pub params: PathBuf,
     /// Camera JSON: fx fy cx cy k1 k2 p1 p2 k3 width height, extrinsics rt (Rodrigues) and t
-    /// (see the module docs for an example).
+    /// (a complete example follows below).
     #[arg(long)]
     pub camera: PathBuf,
     /// Output colour PNG.
@@ -52,6 +48,16 @@ pub struct Args {
     /// such as lavapipe), `cpu` or `gpu`.
     #[arg(long, default_value = "auto", value_parser = ["auto", "cpu", "gpu"])]
     pub rasterizer: String,
+}
+
+/// The `--help` epilogue: the camera file's conventions and [`EXAMPLE_CAMERA`].
+fn camera_help() -> String {
+    format!(
+        "CAM.json (OpenCV conventions, metres and radians): fx fy cx cy in pixels, distortion \
+         k1 k2 p1 p2 k3, image width height, extrinsics rt (Rodrigues vector) and t with \
+         x_cam = R(rt) x_world + t. This one looks at a body standing at the origin (y up, \
+         facing +z) from 3 m in front of it:\n\n{EXAMPLE_CAMERA}"
+    )
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -180,6 +186,18 @@ fn parse_camera(text: &str, path: &Path) -> anyhow::Result<Camera> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn help_shows_a_complete_camera_that_parses() {
+        use clap::Args as _;
+        let help = Args::augment_args(clap::Command::new("render"))
+            .render_help()
+            .to_string();
+        let json = &help[help.find('{').unwrap()..=help.rfind('}').unwrap()];
+        let cam = parse_camera(json, Path::new("--help")).unwrap();
+        assert_eq!((cam.width, cam.height), (640, 480));
+        assert_eq!(json, EXAMPLE_CAMERA);
+    }
 
     #[test]
     fn example_camera_parses_and_bad_fields_are_named() {
