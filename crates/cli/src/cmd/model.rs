@@ -1,8 +1,8 @@
-//! `bodykit model info MODEL` and `bodykit model convert IN -o OUT.npz`.
+//! `bodykit model info MODEL` and `bodykit model convert IN -o OUT.npz|OUT.pkl`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use anyhow::{bail, Context};
 use bodykit_smpl::Model;
 
 #[derive(clap::Subcommand)]
@@ -12,16 +12,32 @@ pub enum Command {
         /// Model file (.pkl, .npz) or built-in name.
         model: String,
     },
-    /// Convert a model to an .npz in the smplx / AMASS layout.
+    /// Convert a model to an .npz (smplx / AMASS layout) or an SMPL .pkl (smplx, official code).
+    ///
+    /// The output's extension picks the format. `.npz`: the smplx/AMASS layout, dense
+    /// `J_regressor`. `.pkl`: a protocol-2 pickle of numpy arrays as the official SMPL files hold
+    /// them (`J_regressor` a scipy `csc_matrix`, no chumpy), which `smplx.create(path,
+    /// model_type='smpl')` and `pickle.load(f, encoding='latin1')` load as they are.
+    ///
+    /// smplx's SMPL class (0.1.28, `SMPL.SHAPE_SPACE_DIM = 300`) uses `num_betas` shape components,
+    /// 10 by default: when the file holds fewer than 300 it prints "You are using a SMPL model,
+    /// with only 10 shape coefficients" and uses at most 10, silently ignoring the rest even when
+    /// asked for more; with 300 or more it uses up to 300. It slices `shapedirs[:, :, :num_betas]`
+    /// and sizes its `betas` by `num_betas`, so a file with fewer components than it uses fails at
+    /// the first forward pass. `--betas 10` writes exactly the 10 that stock smplx uses.
+    #[command(verbatim_doc_comment)]
     Convert {
         /// Model file (.pkl, .npz) or built-in name.
         input: String,
-        /// Output .npz path.
+        /// Output path: .npz or .pkl.
         #[arg(short, long)]
         output: PathBuf,
         /// Keep only the first JOINTS joints (e.g. 22 for the body of SMPL+H).
         #[arg(long)]
         joints: Option<usize>,
+        /// Keep only the first N shape components (e.g. 10 for stock smplx).
+        #[arg(long, value_name = "N")]
+        betas: Option<usize>,
     },
 }
 
@@ -55,20 +71,67 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             input,
             output,
             joints,
+            betas,
         } => {
+            let format = OutputFormat::of(&output)?;
             let mut m = Model::load(&input).with_context(|| format!("loading model {input}"))?;
             if let Some(k) = joints {
                 m = m.body_part(k)?;
             }
-            m.save_npz(&output)
-                .with_context(|| format!("writing {}", output.display()))?;
+            if let Some(nb) = betas {
+                m = first_betas(m, nb)?;
+            }
+            match format {
+                OutputFormat::Npz => m.save_npz(&output),
+                OutputFormat::Pkl => m.save_pkl(&output),
+            }
+            .with_context(|| format!("writing {}", output.display()))?;
             println!(
-                "wrote {} ({} vertices, {} joints)",
+                "wrote {} ({} vertices, {} joints, {} betas)",
                 output.display(),
                 m.num_vertices(),
-                m.num_joints()
+                m.num_joints(),
+                m.num_betas
             );
             Ok(())
         }
     }
+}
+
+/// The model file formats `convert` writes, chosen by the output's extension.
+enum OutputFormat {
+    Npz,
+    Pkl,
+}
+
+impl OutputFormat {
+    fn of(path: &Path) -> anyhow::Result<OutputFormat> {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("npz") => Ok(OutputFormat::Npz),
+            Some(e) if e.eq_ignore_ascii_case("pkl") => Ok(OutputFormat::Pkl),
+            _ => bail!(
+                "{}: the output must end in .npz or .pkl (the extension picks the format)",
+                path.display()
+            ),
+        }
+    }
+}
+
+/// `m` with only its first `num_betas` shape components (columns of `shapedirs`).
+fn first_betas(mut m: Model, num_betas: usize) -> anyhow::Result<Model> {
+    if num_betas > m.num_betas {
+        bail!(
+            "{}: --betas {num_betas}, but the model has only {} shape components",
+            m.source,
+            m.num_betas
+        );
+    }
+    m.shapedirs = m
+        .shapedirs
+        .chunks_exact(m.num_betas.max(1))
+        .flat_map(|row| &row[..num_betas])
+        .copied()
+        .collect();
+    m.num_betas = num_betas;
+    Ok(m)
 }
