@@ -549,29 +549,10 @@ fn bad_motions_are_errors() {
     assert!(matches!(err, ExportError::UnknownFormat(_)));
 }
 
-/// The test motion of a standing body (root turning about its up axis and tilting a little)
-/// carried into a Z-up world: root rotation and translation turned by +90° about x, so the
-/// body's +Y becomes +Z.
-fn z_up_motion(frames: usize) -> export_support::TestMotion {
-    let (betas, mut poses, trans) = export_support::motion(frames);
-    let turn = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
-    for (t, pose) in poses.chunks_exact_mut(72).enumerate() {
-        let s = t as f64 * 0.35;
-        let root =
-            turn * DQuat::from_rotation_y(2.0 * s.sin()) * DQuat::from_rotation_x(0.3 * s.cos());
-        pose[..3].copy_from_slice(&root.to_scaled_axis().to_array());
-    }
-    let trans = trans
-        .iter()
-        .map(|&t| (turn * DVec3::from(t)).to_array())
-        .collect();
-    (betas, poses, trans)
-}
-
 #[test]
 fn z_up_motion_is_written_standing_along_gltf_y() {
     let model = export_support::model(4, 0.01);
-    let (betas, poses, trans) = z_up_motion(FRAMES);
+    let (betas, poses, trans) = export_support::z_up_motion(FRAMES);
     let motion = Motion {
         betas: &betas,
         poses: &poses,
@@ -603,8 +584,7 @@ fn z_up_motion_is_written_standing_along_gltf_y() {
     let y_up = gltf.nodes().find(|n| n.name() == Some("y_up")).unwrap();
     assert!(scene.contains(&y_up.index()));
     assert_eq!(skinned.parents[skinned.joints[0]], Some(y_up.index()));
-    let head = 15 * 6; // first vertex of the head joint's ring
-    let foot = 10 * 6;
+    let (head, foot) = (export_support::HEAD_VERTEX, export_support::FOOT_VERTEX);
     for t in 0..FRAMES {
         let capture = model
             .forward(
@@ -643,26 +623,9 @@ fn every_axis_turns_to_y_and_parses_back() {
     assert!((q * DVec3::new(1.0, 2.0, 3.0)).abs_diff_eq(DVec3::new(1.0, 3.0, -2.0), 1e-15));
 }
 
-/// The test body with each pose blend shape confined to the vertices its joint skins (as a
-/// trained model's correctives mostly are), so most rows of every morph target are zero.
-fn localised_model() -> Model {
-    let mut model = export_support::model(4, 0.01);
-    let (k, features) = (model.num_joints(), model.num_pose_features());
-    for v in 0..model.num_vertices() {
-        for m in 0..features {
-            if model.weights[v * k + 1 + m / 9] == 0.0 {
-                for c in 0..3 {
-                    model.posedirs[(3 * v + c) * features + m] = 0.0;
-                }
-            }
-        }
-    }
-    model
-}
-
 #[test]
 fn morph_targets_are_sparse_accessors_decoding_to_the_dense_displacements() {
-    let model = localised_model();
+    let model = export_support::localised_model();
     let targets = export::pose_targets::PoseTargets::new(&model);
     let (doc, _) = export_support::animated(&model, 2, FPS);
     let glb = doc.to_glb().unwrap();
@@ -727,6 +690,6 @@ fn morph_targets_are_sparse_accessors_decoding_to_the_dense_displacements() {
 
 #[test]
 fn sparse_morph_targets_reproduce_the_forward_pass() {
-    let model = localised_model();
+    let model = export_support::localised_model();
     check_round_trip(&model, &model);
 }

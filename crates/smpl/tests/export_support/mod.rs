@@ -6,6 +6,7 @@
 
 use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Gender, Model};
+use glam::{DQuat, DVec3};
 
 pub const PARENTS: [i32; 24] = [
     -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
@@ -43,6 +44,10 @@ const JOINTS: [[f64; 3]; 24] = [
 
 const RING: usize = 6;
 const RADIUS: f64 = 0.04;
+
+/// A vertex of the head's ring (joint 15) and one of the left foot's (joint 10).
+pub const HEAD_VERTEX: usize = 15 * RING;
+pub const FOOT_VERTEX: usize = 10 * RING;
 
 /// Deterministic xorshift generator for the synthetic blend shapes and poses.
 pub struct Rng(u64);
@@ -228,4 +233,40 @@ pub fn animated(model: &Model, frames: usize, fps: f64) -> (GltfDocument, TestMo
     };
     let doc = GltfDocument::animated(model, &m, &GltfOptions::default()).unwrap();
     (doc, (betas, poses, trans))
+}
+
+/// The test motion of a standing body (root turning about its up axis and tilting a little)
+/// carried into a Z-up world: root rotation and translation turned by +90° about x, so the
+/// body's +Y becomes +Z.
+pub fn z_up_motion(frames: usize) -> TestMotion {
+    let (betas, mut poses, trans) = motion(frames);
+    let turn = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
+    for (t, pose) in poses.chunks_exact_mut(72).enumerate() {
+        let s = t as f64 * 0.35;
+        let root =
+            turn * DQuat::from_rotation_y(2.0 * s.sin()) * DQuat::from_rotation_x(0.3 * s.cos());
+        pose[..3].copy_from_slice(&root.to_scaled_axis().to_array());
+    }
+    let trans = trans
+        .iter()
+        .map(|&t| (turn * DVec3::from(t)).to_array())
+        .collect();
+    (betas, poses, trans)
+}
+
+/// The test body with each pose blend shape confined to the vertices its joint skins (as a
+/// trained model's correctives mostly are), so most rows of every morph target are zero.
+pub fn localised_model() -> Model {
+    let mut model = model(4, 0.01);
+    let (k, features) = (model.num_joints(), model.num_pose_features());
+    for v in 0..model.num_vertices() {
+        for m in 0..features {
+            if model.weights[v * k + 1 + m / 9] == 0.0 {
+                for c in 0..3 {
+                    model.posedirs[(3 * v + c) * features + m] = 0.0;
+                }
+            }
+        }
+    }
+    model
 }

@@ -3,8 +3,10 @@
 
 usage: blender -b --factory-startup --python blender_check.py -- BODY.glb REFERENCE.json
 REFERENCE.json: {"frames": [...], "fps": F, "num_vertices": N, "vertices": "REF.bin"}, REF.bin
-float64 little-endian (frames, N, 3) in glTF axes. Prints one line
-`BODYKIT_BLENDER {"max_deviation_m": ..., "frames": [...]}`.
+float64 little-endian (frames, N, 3) in glTF axes; with `"axes": "blender"` the reference is
+in Blender's own (Z-up) world instead, e.g. a Z-up capture's OBJ. Optional `"head"`/`"foot"`
+vertex indices: the head's height above the foot along Blender's Z is reported too. Prints one
+line `BODYKIT_BLENDER {"max_deviation_m": ..., "frames": [...], "head_above_foot_m": [...]}`.
 """
 import json
 import os
@@ -47,7 +49,7 @@ for owner in [o for o in scene.objects if o.type == "ARMATURE"] + [body.data.sha
         if tracks and tracks[0].strips:
             owner.animation_data.action = tracks[0].strips[0].action
 
-per_frame = []
+per_frame, head_above_foot = [], []
 for f, frame in enumerate(ref["frames"]):
     scene.frame_set(frame)
     depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -58,8 +60,15 @@ for f, frame in enumerate(ref["frames"]):
     evaluated.to_mesh_clear()
     world = np.array(evaluated.matrix_world)
     co = co.reshape(-1, 3) @ world[:3, :3].T + world[:3, 3]
-    # Blender is z-up: glTF (x, y, z) = Blender (x, z, -y).
-    gltf = np.stack([co[:, 0], co[:, 2], -co[:, 1]], axis=1)
-    per_frame.append(float(np.abs(gltf - expected[f]).max()))
+    if ref.get("axes") != "blender":
+        # Blender is z-up: glTF (x, y, z) = Blender (x, z, -y).
+        co = np.stack([co[:, 0], co[:, 2], -co[:, 1]], axis=1)
+    per_frame.append(float(np.abs(co - expected[f]).max()))
+    if "head" in ref:
+        blender_z = co[:, 2] if ref.get("axes") == "blender" else co[:, 1]
+        head_above_foot.append(float(blender_z[ref["head"]] - blender_z[ref["foot"]]))
 
-print("BODYKIT_BLENDER " + json.dumps({"max_deviation_m": max(per_frame), "frames": per_frame}))
+result = {"max_deviation_m": max(per_frame), "frames": per_frame}
+if head_above_foot:
+    result["head_above_foot_m"] = head_above_foot
+print("BODYKIT_BLENDER " + json.dumps(result))

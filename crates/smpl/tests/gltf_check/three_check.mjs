@@ -4,7 +4,9 @@
 //
 // usage: node three_check.mjs BODY.glb REFERENCE.json
 // REFERENCE.json: {"frames":[...], "fps":F, "num_vertices":N, "vertices":"REF.bin"} where REF.bin
-// holds float64 little-endian (frames, N, 3). Prints {"max_deviation_m":...,"frames":[...]}.
+// holds float64 little-endian (frames, N, 3); optional "head"/"foot" vertex indices add the
+// head's height above the foot along +Y. Prints {"max_deviation_m":...,"frames":[...]} (and
+// "head_above_foot_m":[...]).
 import { readFile } from 'node:fs/promises';
 import path from 'node:path';
 import * as THREE from 'three';
@@ -40,6 +42,8 @@ if (mesh.geometry.attributes.position.count !== n) {
 }
 const v = new THREE.Vector3();
 const perFrame = [];
+const headAboveFoot = [];
+const height = (i) => mesh.getVertexPosition(i, new THREE.Vector3()).applyMatrix4(mesh.matrixWorld).y;
 ref.frames.forEach((frame, f) => {
   mixer.setTime(times[frame]);
   gltf.scene.updateMatrixWorld(true);
@@ -51,5 +55,8 @@ ref.frames.forEach((frame, f) => {
       Math.abs(v.z - expected[base + 2]));
   }
   perFrame.push(worst);
+  if (ref.head !== undefined) headAboveFoot.push(height(ref.head) - height(ref.foot));
 });
-console.log(JSON.stringify({ max_deviation_m: Math.max(...perFrame), frames: perFrame }));
+const result = { max_deviation_m: Math.max(...perFrame), frames: perFrame };
+if (headAboveFoot.length) result.head_above_foot_m = headAboveFoot;
+console.log(JSON.stringify(result));
