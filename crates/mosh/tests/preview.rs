@@ -152,6 +152,15 @@ fn panels_frame_their_bodies_far_from_the_origin_whichever_way_is_up() {
     );
 }
 
+/// The pixels of `color`, as pixel-centre coordinates.
+fn pixels(canvas: &Canvas, color: [u8; 3]) -> Vec<(f64, f64)> {
+    (0..canvas.height())
+        .flat_map(|y| (0..canvas.width()).map(move |x| (x, y)))
+        .filter(|&(x, y)| canvas.pixel(x, y) == color)
+        .map(|(x, y)| (x as f64 + 0.5, y as f64 + 0.5))
+        .collect()
+}
+
 #[test]
 fn a_simulated_marker_on_an_observed_one_leaves_both_visible() {
     let model = common::toy_model();
@@ -163,34 +172,22 @@ fn a_simulated_marker_on_an_observed_one_leaves_both_visible() {
         .fold(f64::NEG_INFINITY, f64::max);
     let spot = DVec3::new(3.0, 1.3, front + 0.01);
     // Behind the body: hidden by the mesh.
-    let back = DVec3::new(3.0, 1.0, 5.0 - 0.5);
-    let panel = Panel {
-        vertices: vertices.clone(),
-        faces: &model.faces,
-        // The simulated marker comes first: rings are drawn after balls whatever the order.
-        markers: vec![
-            Marker::simulated(spot),
-            Marker::observed(spot),
-            Marker::observed(back),
-        ],
-        up: DVec3::Y,
-        forward: DVec3::Z,
-        caption: String::new(),
-    };
+    let back = Marker::observed(DVec3::new(3.0, 1.0, 5.0 - 0.5));
     let sheet = Sheet::new(400);
-    let canvas = sheet.draw(&[panel], &[]);
-    let pixels = |color: [u8; 3]| -> Vec<(f64, f64)> {
-        let mut out = Vec::new();
-        for y in 0..canvas.height() {
-            for x in 0..canvas.width() {
-                if canvas.pixel(x, y) == color {
-                    out.push((x as f64 + 0.5, y as f64 + 0.5));
-                }
-            }
-        }
-        out
+    let draw = |markers: Vec<Marker>| {
+        let panel = Panel {
+            vertices: vertices.clone(),
+            faces: &model.faces,
+            markers,
+            up: DVec3::Y,
+            forward: DVec3::Z,
+            caption: String::new(),
+        };
+        sheet.draw(&[panel], &[])
     };
-    let (green, red) = (pixels(GREEN), pixels(RED));
+    // The simulated marker comes first: rings are drawn after balls whatever the order.
+    let exact = draw(vec![Marker::simulated(spot), Marker::observed(spot), back]);
+    let (green, red) = (pixels(&exact, GREEN), pixels(&exact, RED));
     let centroid = |p: &[(f64, f64)]| {
         let n = p.len() as f64;
         (
@@ -216,6 +213,18 @@ fn a_simulated_marker_on_an_observed_one_leaves_both_visible() {
             "green pixel under the ring"
         );
     }
+    // A simulated marker 1 cm off the observed one: its ring overlaps the ball and is drawn
+    // whole on top (the same pixels as the ring alone), and the ball still shows.
+    let near = spot + DVec3::X * 0.01;
+    let over = draw(vec![Marker::simulated(near), Marker::observed(spot), back]);
+    let alone = draw(vec![Marker::simulated(near), back]);
+    assert_eq!(pixels(&over, RED), pixels(&alone, RED));
+    let shown = pixels(&over, GREEN).len();
+    assert!(
+        shown > 0 && shown < green.len(),
+        "{shown} of {} green px",
+        green.len()
+    );
 }
 
 #[test]
