@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 
 use super::globals::{Global, SparseFormat};
+use super::numpy::array;
 use super::value::{index, text, Arena, Node, Object, Value};
 use crate::array::{Array, Csc, Field};
 use crate::error::SmplError;
@@ -57,7 +58,6 @@ fn field(v: &Value, arena: &Arena) -> Result<Option<Field>, String> {
                 .collect();
             return Ok(names.map(Field::Text));
         }
-        Some(Node::Array(_)) => Field::Array(array(v, arena)?),
         Some(Node::Object(o)) => match o.class {
             Global::Chumpy("chumpy.ch" | "chumpy", "Ch") => {
                 let x = o
@@ -75,21 +75,10 @@ fn field(v: &Value, arena: &Arena) -> Result<Option<Field>, String> {
                 ))
             }
             Global::Sparse(format, _) => Field::Sparse(sparse(o, format, arena)?),
-            Global::NdArray => return Err("numpy array without its state (BUILD)".into()),
+            Global::NdArray | Global::FromBuffer => Field::Array(array(v, arena)?),
             other => return Err(format!("unexpected {other} object")),
         },
     }))
-}
-
-/// A decoded numpy array (copied out of the arena, against the allowance).
-fn array(v: &Value, arena: &Arena) -> Result<Array, String> {
-    match arena.node(v) {
-        Some(Node::Array(a)) => {
-            arena.charge(a.data.len())?;
-            Ok(a.clone())
-        }
-        _ => Err("not a numpy array".into()),
-    }
 }
 
 /// A scipy `csc_matrix`/`csr_matrix` (or `_array`) from its `__dict__` state.

@@ -292,7 +292,11 @@ pub(super) fn call(callable: Global, args: Vec<Value>, arena: &mut Arena) -> Res
             }))),
             _ => Err("numpy _reconstruct of a class other than numpy.ndarray".into()),
         },
-        Global::FromBuffer => numpy::from_buffer(&args, arena).map(|a| arena.push(Node::Array(a))),
+        Global::FromBuffer => Ok(arena.push(Node::Object(Object {
+            class: Global::FromBuffer,
+            args,
+            state: None,
+        }))),
         Global::Scalar => numpy::scalar(&args, arena),
         Global::Dtype => match args.first().and_then(text) {
             Some(_) => Ok(arena.push(Node::Object(Object {
@@ -307,21 +311,15 @@ pub(super) fn call(callable: Global, args: Vec<Value>, arena: &mut Arena) -> Res
     }
 }
 
-/// `BUILD`: an array's state decodes it; other records keep their state as it is.
+/// `BUILD`: the object keeps its state, as its `__setstate__` would (arrays decode it later).
 pub(super) fn build(target: &Value, state: Value, arena: &mut Arena) -> Result<(), String> {
-    let is_array = match arena.node(target) {
-        Some(Node::Object(o)) => o.class == Global::NdArray,
-        other => return Err(format!("BUILD on {}", describe(other))),
-    };
-    if is_array {
-        let array = numpy::from_state(&state, arena)?;
-        if let Some(node) = arena.node_mut(target) {
-            *node = Node::Array(array);
+    match arena.node_mut(target) {
+        Some(Node::Object(o)) => {
+            o.state = Some(state);
+            Ok(())
         }
-    } else if let Some(Node::Object(o)) = arena.node_mut(target) {
-        o.state = Some(state);
+        other => Err(format!("BUILD on {}", describe(other.map(|n| &*n)))),
     }
-    Ok(())
 }
 
 /// What kind of node a value is, for errors.
@@ -333,6 +331,5 @@ pub(super) fn describe(node: Option<&Node>) -> &'static str {
         Some(Node::Dict(_)) => "a dict",
         Some(Node::Set(_) | Node::FrozenSet(_)) => "a set",
         Some(Node::Object(_)) => "an object",
-        Some(Node::Array(_)) => "a decoded array",
     }
 }

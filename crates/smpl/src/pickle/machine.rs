@@ -256,7 +256,13 @@ impl<'a> Machine<'a> {
                 b'.' => return self.pop(),
                 b'(' => self.marks.push(self.stack.len()),
                 b'0' => {
-                    self.pop()?;
+                    // POP with nothing above the last MARK removes the MARK (as Python's
+                    // unpickler does: protocol 0/1 recursive tuples end this way).
+                    if self.marks.last() == Some(&self.stack.len()) {
+                        self.marks.pop();
+                    } else {
+                        self.pop()?;
+                    }
                 }
                 b'1' => {
                     self.pop_mark()?;

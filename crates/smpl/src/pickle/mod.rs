@@ -21,7 +21,8 @@
 //!
 //! Bounds: every declared length (strings, bytes, frames, array shapes × item size, checked
 //! arithmetic) is checked against the bytes present before anything is allocated, and data
-//! derived from other data (copies into sets, decoded arrays) is capped by the file's size.
+//! derived from other data (decoded arrays, copies into sets) is capped at a few elements per
+//! byte of the file, so memo references repeating one value cannot amplify memory.
 //! Values live in an arena, so arbitrarily deep nesting and reference cycles, which Python
 //! accepts too, cost no stack: nesting depth needs no limit. Not supported, with a clear
 //! error: persistent ids, the extension registry, out-of-band buffers, ints over 128 bits.

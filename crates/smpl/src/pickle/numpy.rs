@@ -3,6 +3,28 @@
 
 use super::globals::Global;
 use super::value::{index, text, Arena, Node, Object, Value};
+
+/// A numpy array value: `_reconstruct` with its `BUILD` state, or protocol 5's `_frombuffer`.
+pub(super) fn array(v: &Value, arena: &Arena) -> Result<Array, String> {
+    match arena.node(v) {
+        Some(Node::Object(Object {
+            class: Global::NdArray,
+            state: Some(state),
+            ..
+        })) => from_state(state, arena),
+        Some(Node::Object(Object {
+            class: Global::NdArray,
+            state: None,
+            ..
+        })) => Err("numpy array without its state (BUILD)".into()),
+        Some(Node::Object(Object {
+            class: Global::FromBuffer,
+            args,
+            ..
+        })) => from_buffer(args, arena),
+        _ => Err("not a numpy array".into()),
+    }
+}
 use crate::array::{decode_array, Array};
 
 /// A dtype's type string (`f8`, `<i4`) and byte order (`<`, `>`, `|`).
@@ -59,7 +81,7 @@ fn decode(
 
 /// `ndarray.__setstate__((version, shape, dtype, is_fortran, raw))` (or the 4-tuple form
 /// without the version).
-pub(super) fn from_state(state: &Value, arena: &Arena) -> Result<Array, String> {
+fn from_state(state: &Value, arena: &Arena) -> Result<Array, String> {
     let items = arena.tuple(state).ok_or("ndarray state is not a tuple")?;
     let (s, d, f, r) = match items {
         [Value::Int(_), s, d, f, r] | [s, d, f, r] => (s, d, f, r),
@@ -69,7 +91,7 @@ pub(super) fn from_state(state: &Value, arena: &Arena) -> Result<Array, String> 
 }
 
 /// `_frombuffer(buffer, dtype, shape, order)`: protocol 5's in-band array data.
-pub(super) fn from_buffer(args: &[Value], arena: &Arena) -> Result<Array, String> {
+fn from_buffer(args: &[Value], arena: &Arena) -> Result<Array, String> {
     let [buf, d, s, order] = args else {
         return Err("numpy _frombuffer other than (buffer, dtype, shape, order)".into());
     };

@@ -9,7 +9,6 @@ use std::cell::Cell;
 use std::rc::Rc;
 
 use super::globals::Global;
-use crate::array::Array;
 
 /// One pickle value. Containers are `Node` indices into the [`Arena`].
 #[derive(Debug, Clone)]
@@ -36,11 +35,11 @@ pub(super) enum Node {
     Set(Vec<Value>),
     FrozenSet(Vec<Value>),
     Object(Object),
-    /// A numpy array, decoded when its data arrived (`BUILD` or `_frombuffer`).
-    Array(Array),
 }
 
-/// An instance of an allowed class: what constructed it and its `BUILD` state, nothing run.
+/// An instance of an allowed class, or an allowed call's result that is decoded only when a
+/// field needs it (numpy arrays, so errors name the field): the class or function, its
+/// arguments and its `BUILD` state; nothing is run.
 #[derive(Debug)]
 pub(super) struct Object {
     pub class: Global,
@@ -51,16 +50,21 @@ pub(super) struct Object {
 /// Owner of all containers, with the allowance that bounds data derived from the file.
 pub(super) struct Arena {
     nodes: Vec<Node>,
-    /// Elements/bytes that copies and decoded arrays may still take. It starts at the file's
-    /// size, so memo aliases (one array or list referenced many times) cannot amplify memory.
+    /// Elements/bytes that derived data (decoded strings and arrays, copies) may still take.
+    /// See [`DERIVED_PER_BYTE`].
     allowance: Cell<usize>,
 }
+
+/// Derived data allowed per byte of the file. A model file derives at most about 2 units per
+/// byte (its array data encoded once in Python 3's form, decoded once into a field); memo
+/// aliases that repeat one large value to amplify memory need far more.
+const DERIVED_PER_BYTE: usize = 4;
 
 impl Arena {
     pub fn new(file_len: usize) -> Self {
         Arena {
             nodes: Vec::new(),
-            allowance: Cell::new(file_len),
+            allowance: Cell::new(file_len.saturating_mul(DERIVED_PER_BYTE)),
         }
     }
 
@@ -89,8 +93,8 @@ impl Arena {
         let left = self.allowance.get();
         if n > left {
             return Err(format!(
-                "data derived from the file outgrows the file itself ({n} more elements, {left} \
-                 allowed): a memo reference repeated to amplify memory?"
+                "data derived from the file outgrows the file ({n} more elements, {left} of \
+                 {DERIVED_PER_BYTE} per file byte left): a memo reference repeated to amplify memory?"
             ));
         }
         self.allowance.set(left - n);
