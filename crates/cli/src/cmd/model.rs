@@ -93,9 +93,47 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 m.num_joints(),
                 m.num_betas
             );
+            if let OutputFormat::Pkl = format {
+                for note in smplx_notes(&output, &m) {
+                    eprintln!("note: {note}");
+                }
+            }
             Ok(())
         }
     }
+}
+
+/// What a user of smplx needs to know about a written `.pkl`: smplx 0.1.28 takes the model type
+/// of a file path from its name (the text before the first `_`), and caps SMPL's betas.
+fn smplx_notes(path: &Path, m: &Model) -> Vec<String> {
+    let mut notes = Vec::new();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
+    let model_type = name.split('_').next().unwrap_or_default();
+    if !model_type.eq_ignore_ascii_case("smpl") {
+        notes.push(format!(
+            "smplx.create(path) takes the model type from the file name: name it SMPL_{}.pkl \
+             (in a folder smpl/ for smplx.create(folder, model_type='smpl', gender='{}'))",
+            m.gender.as_str().to_ascii_uppercase(),
+            m.gender.as_str()
+        ));
+    }
+    if (11..300).contains(&m.num_betas) {
+        notes.push(format!(
+            "smplx's SMPL uses at most 10 of these {} shape components (its cap for files with \
+             fewer than 300); --betas 10 writes exactly those",
+            m.num_betas
+        ));
+    }
+    if m.num_joints() != 24 {
+        notes.push(format!(
+            "smplx's SMPL class needs 24 joints, this model has {}",
+            m.num_joints()
+        ));
+    }
+    notes
 }
 
 /// The model file formats `convert` writes, chosen by the output's extension.
