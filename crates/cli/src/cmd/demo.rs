@@ -123,9 +123,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         num("frames_per_s")
     );
     println!(
-        "4. outputs: {} (AMASS npz), {} (animated body), {} (markers: observed green, \
-         simulated red), {} (report), {} (fitted rest mesh), {} (fitted body posed as in \
-         frame {mid})",
+        "4. outputs: {} (AMASS npz), {} (animated body), {} (markers: observed green \
+         balls, simulated red rings), {} (report), {} (fitted rest mesh), {} (fitted body \
+         posed as in frame {mid})",
         npz.display(),
         glb.display(),
         png.display(),

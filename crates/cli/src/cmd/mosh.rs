@@ -62,18 +62,20 @@ pub struct Args {
     /// Also write a JSON report with errors and timings.
     #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Also write a PNG of observed (green) and simulated (red) markers on the body at a few
-    /// frames.
+    /// Also write a PNG of the fitted body at three frames with observed (green balls) and
+    /// simulated (red rings) markers, each panel captioned with its frame and marker errors.
     #[arg(long)]
     pub png: Option<PathBuf>,
 }
 
 /// Observed (green balls) vs simulated (red rings) markers on the fitted body at three frames
-/// (Fig 3-10), each panel captioned with its frame and that frame's mean marker errors.
+/// (Fig 3-10), each panel captioned with its frame and that frame's mean marker errors, the
+/// world axis `up` (if known) vertical.
 fn markers_png(
     model: &Model,
     result: &MoshResult,
     inp: &Input,
+    up: Option<Axis>,
     path: &std::path::Path,
 ) -> anyhow::Result<()> {
     let fitted: Vec<(usize, &FrameFit)> = (result.fits.iter().enumerate())
@@ -93,7 +95,7 @@ fn markers_png(
             .1
             .map_or("-".to_string(), |e| format!("{:.2} cm", 100.0 * e))
     };
-    let mut panels = Vec::new();
+    let mut posed = Vec::new();
     for (t, f) in frames {
         let out = model.forward(
             &result.frame_betas(f),
@@ -102,10 +104,19 @@ fn markers_png(
             Skinning::Lbs,
         )?;
         let joint = |j: usize| DVec3::from_array(out.joints[j.min(out.joints.len() - 1)]);
-        let up = (joint(15) - joint(0)).normalize_or(DVec3::Z);
+        let head = joint(15) - joint(0);
+        posed.push((t, f, out.vertices, head));
+    }
+    // The capture's vertical, so that the floor stays level in every panel: `up` where known,
+    // else the shown bodies' mean pelvis-to-head direction snapped to a world axis.
+    let up = up
+        .or_else(|| Axis::nearest(posed.iter().map(|p| p.3).sum()))
+        .map_or(DVec3::Y, Axis::vector);
+    let mut panels = Vec::new();
+    for (t, f, vertices, _) in posed {
         let root = DVec3::from_slice(&f.pose[..3]);
         let facing = DQuat::from_scaled_axis(root) * DVec3::Z;
-        let forward = (facing - up * facing.dot(up)).normalize_or(DVec3::X);
+        let forward = (facing - up * facing.dot(up)).normalize_or(up.any_orthonormal_vector());
         let observed = &inp.fit.frames[t];
         let mut markers: Vec<preview::Marker> = observed
             .iter()
@@ -123,7 +134,7 @@ fn markers_png(
             caption += &format!("\nheld-out {}", error_cm(sim, &h.frames[t]));
         }
         panels.push(preview::Panel {
-            vertices: out.vertices.iter().map(|&v| DVec3::from_array(v)).collect(),
+            vertices: vertices.iter().map(|&v| DVec3::from_array(v)).collect(),
             faces: &model.faces,
             markers,
             up,
@@ -335,7 +346,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     if let Some(path) = &args.png {
-        markers_png(&model, &result, &inp, path)?;
+        let up = match args.up {
+            Up::Given(axis) => Some(axis),
+            Up::Auto => screen_up(&c3d),
+        };
+        markers_png(&model, &result, &inp, up, path)?;
     }
     Ok(())
 }
