@@ -273,6 +273,19 @@ fn captions_and_legend_have_their_own_strips() {
             .filter(|&(x, y)| canvas.pixel(x, y) != BACKGROUND)
             .count();
         assert_eq!(ink, set, "panel {i}: caption pixels");
+        // The first glyph ('f') upright and unmirrored: font8x8 rows top down, bit 0 leftmost.
+        let glyph = font8x8::legacy::BASIC_LEGACY[b'f' as usize];
+        for (row, bits) in glyph.iter().enumerate() {
+            for col in 0..8 {
+                let (x, y) = (i * w + m + col * s, m + row * s);
+                let inked = canvas.pixel(x, y) != BACKGROUND;
+                assert_eq!(
+                    inked,
+                    bits & (1 << col) != 0,
+                    "panel {i}: 'f' at {col},{row}"
+                );
+            }
+        }
         // The body area below is still framed with its margin.
         let b = drawn_box(&canvas, i * w, top, w, h).expect("body drawn");
         assert!(b[0] >= i * w + m && b[2] + m < (i + 1) * w);
