@@ -139,8 +139,8 @@ pub fn write_model_pkl(model: &Model, path: &Path) -> Result<(), SmplError> {
     })
 }
 
-/// `J_regressor`'s K sparse rows as a (K, N) CSC matrix: sorted row indices per column,
-/// duplicates summed, exact zeros dropped (as scipy's canonical form).
+/// `J_regressor`'s K sparse rows (vertices already checked `< n`) as a (K, N) CSC matrix:
+/// sorted row indices per column, duplicates summed, exact zeros dropped (scipy's canonical form).
 fn csc_from_rows(
     rows: &[Vec<(u32, f64)>],
     n: usize,
@@ -149,9 +149,7 @@ fn csc_from_rows(
     let mut columns: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
     for (j, row) in rows.iter().enumerate() {
         for &(v, w) in row {
-            let column = columns.get_mut(v as usize).ok_or_else(|| {
-                SmplError::value(source, "J_regressor", format!("vertex {v} out of range"))
-            })?;
+            let column = &mut columns[v as usize];
             match column.last_mut() {
                 Some((last, sum)) if *last == j => *sum += w,
                 _ => column.push((j, w)),
@@ -365,4 +363,77 @@ fn write_bytes(out: &mut impl Write, bytes: &[u8]) -> io::Result<()> {
     write_str(out, &text)?;
     write_str(out, "latin1")?;
     out.write_all(&[0x86, b'R'])
+}
+
+#[cfg(test)]
+mod tests {
+    //! Bytes against what CPython 3.11 writes at protocol 2 without a memo (`Pickler.fast`),
+    //! for numpy arrays with numpy 1.26, whose module paths are the official files'.
+    use super::*;
+
+    fn bytes(write: impl FnOnce(&mut Vec<u8>) -> io::Result<()>) -> Vec<u8> {
+        let mut out = Vec::new();
+        write(&mut out).unwrap();
+        out
+    }
+
+    #[test]
+    fn ints_use_pythons_opcodes() {
+        let cases: [(usize, &[u8]); 8] = [
+            (0, b"K\x00"),
+            (255, b"K\xff"),
+            (256, b"M\x00\x01"),
+            (65535, b"M\xff\xff"),
+            (65536, b"J\x00\x00\x01\x00"),
+            (2147483647, b"J\xff\xff\xff\x7f"),
+            (2147483648, b"\x8a\x05\x00\x00\x00\x80\x00"),
+            (1 << 40, b"\x8a\x06\x00\x00\x00\x00\x00\x01"),
+        ];
+        for (value, python) in cases {
+            assert_eq!(bytes(|o| write_int(o, value)), python, "{value}");
+        }
+    }
+
+    #[test]
+    fn tuples_strings_and_bytes_match_python() {
+        assert_eq!(
+            bytes(|o| write_tuple_of_ints(o, &[2, 3, 4, 5])),
+            b"(K\x02K\x03K\x04K\x05t"
+        );
+        assert_eq!(bytes(|o| write_str(o, "é")), b"X\x02\x00\x00\x00\xc3\xa9");
+        assert_eq!(
+            bytes(|o| write_bytes(o, b"\x00\xff")),
+            b"c_codecs\nencode\nX\x03\x00\x00\x00\x00\xc3\xbfX\x06\x00\x00\x00latin1\x86R"
+        );
+    }
+
+    #[test]
+    fn arrays_match_numpys_bytes() {
+        let cases: [(NdArray, &[u8]); 3] = [
+            (
+                NdArray {
+                    shape: vec![2, 3],
+                    data: Data::F64(&[0.5, -1.0, 2.0, 3.25, 4.0, 1e-3]),
+                },
+                b"cnumpy.core.multiarray\x0a_reconstruct\x0acnumpy\x0andarray\x0aK\x00\x85c_codecs\x0aencode\x0aX\x01\x00\x00\x00bX\x06\x00\x00\x00latin1\x86R\x87R(K\x01K\x02K\x03\x86cnumpy\x0adtype\x0aX\x02\x00\x00\x00f8\x89\x88\x87R(K\x03X\x01\x00\x00\x00<NNNJ\xff\xff\xff\xffJ\xff\xff\xff\xffK\x00tb\x89c_codecs\x0aencode\x0aX7\x00\x00\x00\x00\x00\x00\x00\x00\x00\xc3\xa0?\x00\x00\x00\x00\x00\x00\xc3\xb0\xc2\xbf\x00\x00\x00\x00\x00\x00\x00@\x00\x00\x00\x00\x00\x00\x0a@\x00\x00\x00\x00\x00\x00\x10@\xc3\xbc\xc2\xa9\xc3\xb1\xc3\x92MbP?X\x06\x00\x00\x00latin1\x86Rtb",
+            ),
+            (
+                NdArray {
+                    shape: vec![2, 2],
+                    data: Data::I64(&[ROOT_PARENT, 0, 0, 1]),
+                },
+                b"cnumpy.core.multiarray\x0a_reconstruct\x0acnumpy\x0andarray\x0aK\x00\x85c_codecs\x0aencode\x0aX\x01\x00\x00\x00bX\x06\x00\x00\x00latin1\x86R\x87R(K\x01K\x02K\x02\x86cnumpy\x0adtype\x0aX\x02\x00\x00\x00i8\x89\x88\x87R(K\x03X\x01\x00\x00\x00<NNNJ\xff\xff\xff\xffJ\xff\xff\xff\xffK\x00tb\x89c_codecs\x0aencode\x0aX$\x00\x00\x00\xc3\xbf\xc3\xbf\xc3\xbf\xc3\xbf\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x01\x00\x00\x00\x00\x00\x00\x00X\x06\x00\x00\x00latin1\x86Rtb",
+            ),
+            (
+                NdArray {
+                    shape: vec![2],
+                    data: Data::U32(&[7, 1]),
+                },
+                b"cnumpy.core.multiarray\x0a_reconstruct\x0acnumpy\x0andarray\x0aK\x00\x85c_codecs\x0aencode\x0aX\x01\x00\x00\x00bX\x06\x00\x00\x00latin1\x86R\x87R(K\x01K\x02\x85cnumpy\x0adtype\x0aX\x02\x00\x00\x00u4\x89\x88\x87R(K\x03X\x01\x00\x00\x00<NNNJ\xff\xff\xff\xffJ\xff\xff\xff\xffK\x00tb\x89c_codecs\x0aencode\x0aX\x08\x00\x00\x00\x07\x00\x00\x00\x01\x00\x00\x00X\x06\x00\x00\x00latin1\x86Rtb",
+            ),
+        ];
+        for (array, numpy) in cases {
+            assert_eq!(bytes(|o| write_ndarray(o, &array)), numpy);
+        }
+    }
 }
