@@ -215,7 +215,7 @@ impl Sheet {
     }
 }
 
-/// Front and back views of one mesh side by side, captioned "front" and "back".
+/// Panels of one mesh seen from `forward` and from behind, captioned "front" and "back".
 pub fn front_back<'a>(
     vertices: &[DVec3],
     faces: &'a [[u32; 3]],
