@@ -14,13 +14,14 @@ use glam::{DQuat, DVec3};
 use super::{ExportError, Motion};
 use crate::Model;
 
-/// A signed coordinate axis.
+/// A signed coordinate axis: ±x, ±y or ±z (built by parsing, [`Axis::nearest`] or the
+/// constants, so always valid).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Axis {
     /// 0 = x, 1 = y, 2 = z.
-    pub index: usize,
+    index: usize,
     /// Whether the axis points along −index.
-    pub negative: bool,
+    negative: bool,
 }
 
 impl Axis {
