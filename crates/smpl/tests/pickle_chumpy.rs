@@ -31,6 +31,7 @@ fn forward_matches_chumpy(name: &str) {
     let (vertices, joints) = (get("vertices"), get("joints"));
     assert_eq!(betas.shape, [6, 10]);
     let (n, k) = (600, 24);
+    let mut worst = 0.0f64;
     for b in 0..6 {
         let t = &trans.data[3 * b..3 * b + 3];
         let out = model
@@ -50,7 +51,9 @@ fn forward_matches_chumpy(name: &str) {
             &joints.data[b * 3 * k..(b + 1) * 3 * k],
         );
         assert!(ev < 1e-9 && ej < 1e-9, "{name} body {b}: {ev:e} / {ej:e} m");
+        worst = worst.max(ev).max(ej);
     }
+    println!("{name}: max |bodykit - chumpy| {worst:e} m over 6 bodies");
 }
 
 #[test]

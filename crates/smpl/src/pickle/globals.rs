@@ -39,6 +39,7 @@ pub(super) enum Global {
     Chumpy(&'static str, &'static str),
 }
 
+/// Python's and numpy's allowed globals: (module paths, name, global).
 const PYTHON: &[(&[&str], &str, Global)] = &[
     (&["__builtin__", "builtins"], "set", Global::Set),
     (&["__builtin__", "builtins"], "frozenset", Global::FrozenSet),
