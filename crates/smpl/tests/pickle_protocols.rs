@@ -140,3 +140,29 @@ fn protocol_0_string_literals_and_unicode_escapes_decode_as_python_reads_them() 
         assert_eq!(fields["value"], Field::Text(vec![want.into()]), "{hex}");
     }
 }
+
+#[test]
+fn opcodes_python_writes_only_for_huge_or_unusual_objects_read_as_python_reads_them() {
+    let text = std::fs::read_to_string(fixture("pickles/rare_opcodes.json")).unwrap();
+    let case: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let hex = case["hex"].as_str().unwrap();
+    let bytes: Vec<u8> = (0..hex.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(&hex[i..i + 2], 16).unwrap())
+        .collect();
+    let fields = bodykit_smpl::pickle::parse_pickle(&bytes, "rare.pkl").unwrap();
+    for (key, want) in case["text"].as_object().unwrap() {
+        let want = Field::Text(vec![want.as_str().unwrap().into()]);
+        assert_eq!(fields[key.as_str()], want, "{key}");
+    }
+    for (key, want) in case["numbers"].as_object().unwrap() {
+        let Field::Array(a) = &fields[key.as_str()] else {
+            panic!("{key}")
+        };
+        assert_eq!(
+            (a.shape.len(), a.data[0]),
+            (0, want.as_f64().unwrap()),
+            "{key}"
+        );
+    }
+}
