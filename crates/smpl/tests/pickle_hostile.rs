@@ -53,6 +53,7 @@ fn a_malicious_file_is_refused_through_model_load_too() {
 fn truncation_anywhere_is_an_error() {
     for name in [
         "chumpy/smpl_tiny_py3.pkl",
+        "chumpy/smpl_tiny_py2.pkl",
         "pickles/chumpy_p0.pkl",
         "pickles/plain_p5.pkl",
     ] {
