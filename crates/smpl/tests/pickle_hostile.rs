@@ -124,6 +124,20 @@ fn memo_aliases_cannot_amplify_memory() {
     p.extend(b"t.");
     let err = parse_err(&p);
     assert!(err.contains("outgrows the file"), "{err}");
+
+    // One 100 kB string as the value of 2000 model entries: 200 MB of text fields.
+    let mut p = b"\x80\x02}X\xa0\x86\x01\x00".to_vec();
+    p.extend(std::iter::repeat_n(b's', 100_000));
+    p.extend(b"q\x000"); // memo 0, then POP
+    for i in 0..2000 {
+        let key = format!("k{i:04}");
+        p.extend([0x8c, key.len() as u8]);
+        p.extend(key.as_bytes());
+        p.extend(b"h\x00s");
+    }
+    p.push(b'.');
+    let err = parse_err(&p);
+    assert!(err.contains("outgrows the file"), "{err}");
 }
 
 #[test]

@@ -5,7 +5,7 @@ use std::collections::HashMap;
 
 use super::globals::{Global, SparseFormat};
 use super::numpy::array;
-use super::value::{index, text, Arena, Node, Object, Value};
+use super::value::{index, Arena, Node, Object, Value};
 use crate::array::{Array, Csc, Field};
 use crate::error::SmplError;
 
@@ -21,9 +21,10 @@ pub(super) fn top_level(
     };
     let mut out = HashMap::new();
     for (k, v) in entries {
-        let key = text(k)
-            .ok_or_else(|| SmplError::format(file, "top-level dict key is not a string"))?
-            .into_owned();
+        let key = arena
+            .owned_text(k)
+            .map_err(|m| SmplError::format(file, m))?
+            .ok_or_else(|| SmplError::format(file, "top-level dict key is not a string"))?;
         if let Some(f) = field(v, arena).map_err(|m| SmplError::value(file, &key, m))? {
             out.insert(key, f);
         }
@@ -32,8 +33,8 @@ pub(super) fn top_level(
 }
 
 fn field(v: &Value, arena: &Arena) -> Result<Option<Field>, String> {
-    if let Some(s) = text(v) {
-        return Ok(Some(Field::Text(vec![s.into_owned()])));
+    if let Some(s) = arena.owned_text(v)? {
+        return Ok(Some(Field::Text(vec![s])));
     }
     let number = match v {
         Value::Bool(b) => Some(f64::from(u8::from(*b))),
@@ -52,19 +53,19 @@ fn field(v: &Value, arena: &Arena) -> Result<Option<Field>, String> {
             return Ok(None)
         }
         Some(Node::List(items)) => {
-            let names: Option<Vec<String>> = items
+            let names = items
                 .iter()
-                .map(|x| text(x).map(|s| s.into_owned()))
-                .collect();
-            return Ok(names.map(Field::Text));
+                .map(|x| arena.owned_text(x))
+                .collect::<Result<Vec<_>, _>>()?;
+            return Ok(names.into_iter().collect::<Option<_>>().map(Field::Text));
         }
         Some(Node::Object(o)) => match o.class {
             Global::Chumpy("chumpy.ch" | "chumpy", "Ch") => {
-                let x = o
-                    .state
-                    .as_ref()
-                    .and_then(|s| arena.dict_get(s, "x"))
-                    .ok_or("chumpy Ch without `x` in its state")?;
+                let x = match &o.state {
+                    Some(state) => arena.dict_get(state, "x")?,
+                    None => None,
+                }
+                .ok_or("chumpy Ch without `x` in its state")?;
                 Field::Array(array(x, arena).map_err(|e| format!("chumpy Ch `x`: {e}"))?)
             }
             Global::Chumpy(module, name) => {
@@ -86,7 +87,7 @@ fn sparse(o: &Object, format: SparseFormat, arena: &Arena) -> Result<Csc, String
     let state = o.state.as_ref().ok_or("sparse matrix without state")?;
     let get = |name: &str| {
         arena
-            .dict_get(state, name)
+            .dict_get(state, name)?
             .ok_or_else(|| format!("sparse matrix without `{name}`"))
     };
     let arr = |name: &str| array(get(name)?, arena).map_err(|e| format!("sparse `{name}`: {e}"));

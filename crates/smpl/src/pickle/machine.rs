@@ -194,11 +194,14 @@ impl<'a> Machine<'a> {
         Ok(())
     }
 
+    /// A copy of the arguments tuple (charged: the tuple may be shared through the memo).
     fn tuple_items(&self, v: &Value) -> Result<Vec<Value>, SmplError> {
-        self.arena
+        let items = self
+            .arena
             .tuple(v)
-            .map(<[Value]>::to_vec)
-            .ok_or_else(|| self.err("call arguments are not a tuple"))
+            .ok_or_else(|| self.err("call arguments are not a tuple"))?;
+        self.arena.charge(items.len()).map_err(|e| self.err(e))?;
+        Ok(items.to_vec())
     }
 
     /// Appends to the list (or, for `ADDITEMS`, the set) on top of the stack.

@@ -117,16 +117,36 @@ impl Arena {
         }
     }
 
-    /// The value of string key `key` in a dict (the last one, as Python keeps).
-    pub fn dict_get(&self, dict: &Value, key: &str) -> Option<&Value> {
+    /// The value of string key `key` in a dict (the last one, as Python keeps); the scan is
+    /// charged, so a large dict shared through the memo cannot be searched without bound.
+    pub fn dict_get(&self, dict: &Value, key: &str) -> Result<Option<&Value>, String> {
         let Some(Node::Dict(entries)) = self.node(dict) else {
-            return None;
+            return Ok(None);
         };
-        entries
+        self.charge(entries.len())?;
+        Ok(entries
             .iter()
             .rev()
-            .find(|(k, _)| text(k).is_some_and(|k| k == key))
-            .map(|(_, v)| v)
+            .find(|(k, _)| text_is(k, key))
+            .map(|(_, v)| v))
+    }
+
+    /// A string value as an owned `String` (charged), `None` for other values.
+    pub fn owned_text(&self, v: &Value) -> Result<Option<String>, String> {
+        let Some(s) = text(v) else {
+            return Ok(None);
+        };
+        self.charge(s.len())?;
+        Ok(Some(s.into_owned()))
+    }
+}
+
+/// Whether `v` is the string `key` (as `str`, or as latin-1 `bytes`), without allocating.
+fn text_is(v: &Value, key: &str) -> bool {
+    match v {
+        Value::Str(s) => s.as_ref() == key,
+        Value::Bytes(b) => b.iter().map(|&c| c as char).eq(key.chars()),
+        _ => false,
     }
 }
 
