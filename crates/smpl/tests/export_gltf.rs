@@ -563,6 +563,7 @@ fn z_up_motion_is_written_standing_along_gltf_y() {
         export::Axis::of_body(&model, &motion).unwrap(),
         export::Axis::Z
     );
+    assert!(export::up::body_up(&model, &motion).unwrap().z > 0.5);
     let options = GltfOptions {
         up: export::Axis::Z,
         ..GltfOptions::default()
@@ -618,6 +619,13 @@ fn every_axis_turns_to_y_and_parses_back() {
     }
     assert_eq!("+Z".parse::<export::Axis>().unwrap(), export::Axis::Z);
     assert!("up".parse::<export::Axis>().unwrap_err().contains("\"up\""));
+    // A capture's POINT:Y_SCREEN gives the axis, the body the sign: Qualisys writes -Z for a
+    // Z-up world.
+    let qualisys: export::Axis = "-Z".parse().unwrap();
+    let standing = DVec3::new(0.1, -0.2, 0.9);
+    assert_eq!(qualisys.signed_along(standing), export::Axis::Z);
+    assert_eq!(export::Axis::Z.signed_along(-standing).to_string(), "-z");
+    assert_eq!(qualisys.signed_along(DVec3::X), qualisys);
     // +Z is turned the way Blender's glTF importer turns back: (x, y, z) -> (x, z, -y).
     let q = export::Axis::Z.to_y_up();
     assert!((q * DVec3::new(1.0, 2.0, 3.0)).abs_diff_eq(DVec3::new(1.0, 3.0, -2.0), 1e-15));

@@ -34,7 +34,8 @@ pub struct Args {
     #[arg(long)]
     no_pose_correctives: bool,
     /// Up axis of the parameters' world (x, y, z, -x, -y, -z), turned to glTF's +Y; `auto`
-    /// takes the body's mean pelvis-to-head direction. OBJ/PLY keep the world as it is.
+    /// takes the body's mean pelvis-to-head direction (AMASS files: +z). OBJ/PLY keep the
+    /// world as it is.
     #[arg(long, default_value = "auto", value_parser = parse_up)]
     up: Up,
 }
@@ -56,13 +57,25 @@ pub fn parse_up(s: &str) -> Result<Up, String> {
     }
 }
 
-/// The up axis `up` names, inferred from the body of `motion` for `auto`; and how it was found.
-pub fn resolve_up(up: Up, model: &Model, motion: &Motion) -> anyhow::Result<(Axis, &'static str)> {
-    Ok(match up {
-        Up::Given(axis) => (axis, "given"),
-        Up::Auto => (
-            Axis::of_body(model, motion).context("inferring the up axis (give --up)")?,
-            "the body's pelvis-to-head direction",
+/// The up axis `up` names, for `auto` inferred from the body of `motion` and `screen` (a
+/// capture's POINT:Y_SCREEN, if any); and how it was found. Vendors disagree on Y_SCREEN's
+/// sign (Qualisys writes -Z for a Z-up world), so it gives the axis and the body the sign.
+pub fn resolve_up(
+    up: Up,
+    screen: Option<Axis>,
+    model: &Model,
+    motion: &Motion,
+) -> anyhow::Result<(Axis, String)> {
+    let inferring = "inferring the up axis (give --up)";
+    Ok(match (up, screen) {
+        (Up::Given(axis), _) => (axis, "given".into()),
+        (Up::Auto, Some(screen)) => (
+            screen.signed_along(export::up::body_up(model, motion).context(inferring)?),
+            format!("the axis of the C3D's POINT:Y_SCREEN {screen}, signed pelvis to head"),
+        ),
+        (Up::Auto, None) => (
+            Axis::of_body(model, motion).context(inferring)?,
+            "the body's pelvis-to-head direction".into(),
         ),
     })
 }
@@ -110,7 +123,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         trans: &params.trans,
         fps,
     };
-    let (up, how) = resolve_up(args.up, &model, &motion)?;
+    let (up, how) = resolve_up(args.up, None, &model, &motion)?;
     let options = GltfOptions {
         pose_correctives: !args.no_pose_correctives,
         up,
@@ -161,7 +174,7 @@ fn export_frame(
                 trans,
                 fps: DEFAULT_FPS,
             };
-            let (up, how) = resolve_up(args.up, model, &motion)?;
+            let (up, how) = resolve_up(args.up, None, model, &motion)?;
             GltfDocument::static_mesh(&posed.vertices, &model.faces, up)?
                 .write(&args.output)
                 .with_context(writing)?;

@@ -55,8 +55,9 @@ pub struct Args {
     #[arg(long)]
     pub glb: Option<PathBuf>,
     /// Up axis of the capture's world (x, y, z, -x, -y, -z), turned to the GLB's +Y as glTF
-    /// requires; `auto` reads the C3D's POINT:Y_SCREEN, else the fitted body's mean
-    /// pelvis-to-head direction. The npz keeps the capture's world, as AMASS does.
+    /// requires; `auto`: the axis of the C3D's POINT:Y_SCREEN, signed from the fitted body's
+    /// pelvis to its head, else the body's mean pelvis-to-head direction. The npz keeps the
+    /// capture's world, as AMASS does.
     #[arg(long, default_value = "auto", value_parser = parse_up)]
     pub up: Up,
     /// Also write a JSON report with errors and timings.
@@ -155,8 +156,9 @@ fn markers_png(
     Ok(())
 }
 
-/// The capture's up axis as the file states it: POINT:Y_SCREEN, the world axis pointing up
-/// on the vendor's screen (`+Z` for most Vicon files), when present and readable.
+/// The capture's up axis as the file states it: POINT:Y_SCREEN, the world axis shown
+/// vertically on the vendor's screen (`+Z` in Vicon files, `-Z` in Qualisys' Z-up ones),
+/// when present and readable.
 fn screen_up(c3d: &C3d) -> Option<Axis> {
     let text = c3d.parameters.get("POINT", "Y_SCREEN")?.strings()?;
     std::str::from_utf8(text.first()?).ok()?.parse().ok()
@@ -331,10 +333,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             trans: &trans,
             fps: points.rate,
         };
-        let (up, how) = match (args.up, screen_up(&c3d)) {
-            (Up::Auto, Some(axis)) => (axis, "the C3D's POINT:Y_SCREEN"),
-            (up, _) => resolve_up(up, &model, &motion)?,
-        };
+        let (up, how) = resolve_up(args.up, screen_up(&c3d), &model, &motion)?;
         let options = GltfOptions {
             up,
             ..GltfOptions::default()

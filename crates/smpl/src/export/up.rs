@@ -4,7 +4,7 @@
 //! requires +Y up. An animated glTF of a capture therefore carries the rotation that maps
 //! the capture's up axis to +Y (the shortest one, so Blender's Y-up → Z-up import shows a
 //! Z-up capture in its own coordinates). The up axis comes from the user, the file, or the
-//! body itself ([`Axis::of_body`]).
+//! body itself ([`Axis::of_body`], [`body_up`]).
 
 use std::fmt;
 use std::str::FromStr;
@@ -70,32 +70,52 @@ impl Axis {
         DQuat::from_rotation_arc(from, DVec3::Y)
     }
 
-    /// The up axis of a body moving through `motion`: the mean direction from its root joint
-    /// (the pelvis) to its highest rest joint (the head; SMPL models stand along +Y), over
-    /// the frames, snapped to the nearest axis.
+    /// The up axis of a body moving through `motion`: its [`body_up`] direction snapped to
+    /// the nearest axis.
     pub fn of_body(model: &Model, motion: &Motion) -> Result<Axis, ExportError> {
-        let k = model.num_joints();
-        motion.validate(k)?;
-        let rest = model.rest_joints(motion.betas);
-        let head = (0..k)
-            .max_by(|&a, &b| rest[a][1].total_cmp(&rest[b][1]))
-            .filter(|&h| h != 0)
-            .ok_or_else(|| {
-                ExportError::input("joints", "no joint above the root to tell the body's up")
-            })?;
-        let mut sum = DVec3::ZERO;
-        for t in 0..motion.num_frames() {
-            let rig = crate::kinematics::Rig::new(model, rest.clone(), motion.pose(t, k));
-            let spine = DVec3::from(rig.world_trans[head]) - DVec3::from(rig.world_trans[0]);
-            sum += spine.normalize_or_zero();
-        }
-        Axis::nearest(sum).ok_or_else(|| {
+        Axis::nearest(body_up(model, motion)?).ok_or_else(|| {
             ExportError::input(
                 "poses",
                 "the body's pelvis-to-head direction averages to zero",
             )
         })
     }
+
+    /// This axis or its opposite, whichever points along `direction` (this one when
+    /// `direction` is perpendicular to it).
+    pub fn signed_along(self, direction: DVec3) -> Axis {
+        let along = direction[self.index];
+        Axis {
+            negative: if along == 0.0 {
+                self.negative
+            } else {
+                along < 0.0
+            },
+            ..self
+        }
+    }
+}
+
+/// The mean direction from the root joint of a body moving through `motion` (the pelvis) to
+/// its highest rest joint (the head; SMPL models stand along +Y), over the frames: a vector
+/// of length ≤ 1, near 1 when the body keeps one posture.
+pub fn body_up(model: &Model, motion: &Motion) -> Result<DVec3, ExportError> {
+    let k = model.num_joints();
+    motion.validate(k)?;
+    let rest = model.rest_joints(motion.betas);
+    let head = (0..k)
+        .max_by(|&a, &b| rest[a][1].total_cmp(&rest[b][1]))
+        .filter(|&h| h != 0)
+        .ok_or_else(|| {
+            ExportError::input("joints", "no joint above the root to tell the body's up")
+        })?;
+    let mut sum = DVec3::ZERO;
+    for t in 0..motion.num_frames() {
+        let rig = crate::kinematics::Rig::new(model, rest.clone(), motion.pose(t, k));
+        let spine = DVec3::from(rig.world_trans[head]) - DVec3::from(rig.world_trans[0]);
+        sum += spine.normalize_or_zero();
+    }
+    Ok(sum / motion.num_frames() as f64)
 }
 
 impl fmt::Display for Axis {
