@@ -4,7 +4,7 @@
 //!
 //! A pickle is untrusted input. This reader executes nothing: it runs the pickle machine of
 //! protocols 0–5 over inert values, resolves each global against the list below and refuses
-//! every other one by name (`refusing global `os.system``), and interprets the few functions
+//! every other one by name ("refusing global `os.system`"), and interprets the few functions
 //! on it by their documented effect on data. Accepted globals, old and new module paths alike:
 //!
 //! - `__builtin__`/`builtins`: `set`, `frozenset`, `object` (chumpy's `_dirty_vars` is a set);
@@ -21,8 +21,9 @@
 //!
 //! Bounds: every declared length (strings, bytes, frames, array shapes × item size, checked
 //! arithmetic) is checked against the bytes present before anything is allocated, and data
-//! derived from other data (decoded arrays, copies into sets) is capped at a few elements per
-//! byte of the file, so memo references repeating one value cannot amplify memory.
+//! derived from other data (decoded strings and arrays, copies of sequences, text fields, dict
+//! lookups) is capped at a few units per byte of the file, so memo references repeating one
+//! value cannot amplify memory or time.
 //! Values live in an arena, so arbitrarily deep nesting and reference cycles, which Python
 //! accepts too, cost no stack: nesting depth needs no limit. Not supported, with a clear
 //! error: persistent ids, the extension registry, out-of-band buffers, ints over 128 bits.
