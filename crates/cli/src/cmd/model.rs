@@ -17,7 +17,10 @@ pub enum Command {
     /// The output's extension picks the format. `.npz`: the smplx/AMASS layout, dense
     /// `J_regressor`. `.pkl`: a protocol-2 pickle of numpy arrays as the official SMPL files hold
     /// them (`J_regressor` a scipy `csc_matrix`, no chumpy), which `smplx.create(path,
-    /// model_type='smpl')` and `pickle.load(f, encoding='latin1')` load as they are.
+    /// model_type='smpl')` and `pickle.load(f, encoding='latin1')` load as they are. smplx takes
+    /// the model type of a file path from its name (the text before the first `_`): name it
+    /// `SMPL_NEUTRAL.pkl` (or _FEMALE/_MALE), in a folder `smpl/` for `smplx.create(folder,
+    /// model_type='smpl', gender='neutral')`.
     ///
     /// smplx's SMPL class (0.1.28, `SMPL.SHAPE_SPACE_DIM = 300`) uses `num_betas` shape components,
     /// 10 by default: when the file holds fewer than 300 it prints "You are using a SMPL model,
