@@ -209,6 +209,26 @@ fn demo_writes_its_z_up_capture_with_a_y_up_root_above_the_skeleton() {
     assert!(skinned.get("rotation").is_none() && skinned.get("children").is_none());
     let skeleton = file.json["skins"][0]["joints"][0].as_u64().unwrap();
     assert_eq!(y_up["children"], serde_json::json!([skeleton]));
+    // The AMASS npz keeps the capture's Z-up world; exporting it finds that from the body.
+    let npz = tmp.path().join("mosh.npz");
+    let exported = tmp.path().join("export.glb");
+    let out = bodykit(&[
+        "export",
+        "--model",
+        "default",
+        "--params",
+        &npz.to_string_lossy(),
+        "-o",
+        &exported.to_string_lossy(),
+    ]);
+    assert!(
+        out.contains("24 frames") && out.contains("up axis +z"),
+        "{out}"
+    );
+    assert!(Glb::read(&exported)
+        .scene_nodes()
+        .iter()
+        .any(|n| n["name"] == "y_up"));
     // Morph targets are sparse: no base view, most vertices left out.
     let primitive = &file.json["meshes"][0]["primitives"][0];
     let n = file.json["accessors"][primitive["attributes"]["POSITION"].as_u64().unwrap() as usize]
