@@ -172,3 +172,32 @@ fn opcodes_no_model_file_uses_are_refused_clearly() {
         assert!(err.contains(want), "{want}: {err}");
     }
 }
+
+#[test]
+fn corrupted_bytes_anywhere_give_errors_not_panics() {
+    // 3000 single-byte corruptions of real pickles (protocols 0, 2, 5), each loaded as a model.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("corrupt.pkl");
+    let mut s = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        s
+    };
+    for name in [
+        "pickles/plain_p0.pkl",
+        "pickles/chumpy_p2.pkl",
+        "pickles/plain_p5.pkl",
+    ] {
+        let original = std::fs::read(fixture(name)).unwrap();
+        for _ in 0..1000 {
+            let mut bytes = original.clone();
+            let at = next() as usize % bytes.len();
+            bytes[at] = next() as u8;
+            std::fs::write(&path, &bytes).unwrap();
+            // Either outcome is fine (some bytes are array data); a panic fails the test.
+            let _ = Model::load(path.to_str().unwrap());
+        }
+    }
+}
