@@ -11,7 +11,8 @@
 //! glTF is +Y up. A motion in a world with another up axis (a Z-up capture) keeps its
 //! coordinates, and a root node `y_up` above the skeleton (or the static mesh) carries the
 //! rotation to +Y ([`Axis::to_y_up`]): the skinned result stays exact, and viewers show the
-//! body standing. Morph targets are sparse accessors holding only the vertices they move.
+//! body standing. Morph targets are sparse accessors holding only the vertices they move
+//! (dense where that is smaller).
 
 use std::collections::BTreeMap;
 
