@@ -71,12 +71,12 @@ pub struct Args {
 
 /// Observed (green balls) vs simulated (red rings) markers on the fitted body at three frames
 /// (Fig 3-10), each panel captioned with its frame and that frame's mean marker errors, the
-/// world axis `up` (if known) vertical.
+/// capture's up axis vertical so that the floor stays level in every panel.
 fn markers_png(
     model: &Model,
     result: &MoshResult,
     inp: &Input,
-    up: Option<Axis>,
+    up: Axis,
     path: &std::path::Path,
 ) -> anyhow::Result<()> {
     let fitted: Vec<(usize, &FrameFit)> = (result.fits.iter().enumerate())
@@ -104,17 +104,11 @@ fn markers_png(
             f.trans.to_array(),
             Skinning::Lbs,
         )?;
-        let joint = |j: usize| DVec3::from_array(out.joints[j.min(out.joints.len() - 1)]);
-        let head = joint(15) - joint(0);
-        posed.push((t, f, out.vertices, head));
+        posed.push((t, f, out.vertices));
     }
-    // The capture's vertical, so that the floor stays level in every panel: `up` where known,
-    // else the shown bodies' mean pelvis-to-head direction snapped to a world axis.
-    let up = up
-        .or_else(|| Axis::nearest(posed.iter().map(|p| p.3).sum()))
-        .map_or(DVec3::Y, Axis::vector);
+    let up = up.vector();
     let mut panels = Vec::new();
-    for (t, f, vertices, _) in posed {
+    for (t, f, vertices) in posed {
         let root = DVec3::from_slice(&f.pose[..3]);
         let facing = DQuat::from_scaled_axis(root) * DVec3::Z;
         let forward = (facing - up * facing.dot(up)).normalize_or(up.any_orthonormal_vector());
@@ -315,40 +309,37 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.report {
         output::write_atomic(path, report.to_json().as_bytes())?;
     }
+    if args.glb.is_none() && args.png.is_none() {
+        return Ok(());
+    }
+    let poses: Vec<f64> = (0..inp.fit.num_frames())
+        .flat_map(|t| {
+            result
+                .fit_or_nearest(t)
+                .map(|f| f.pose.clone())
+                .unwrap_or_default()
+        })
+        .collect();
+    let trans: Vec<[f64; 3]> = (0..inp.fit.num_frames())
+        .filter_map(|t| result.fit_or_nearest(t).map(|f| f.trans.to_array()))
+        .collect();
+    let motion = Motion {
+        betas: &result.shape.betas,
+        poses: &poses,
+        trans: &trans,
+        fps: points.rate,
+    };
+    // One vertical for the glTF (turned to +y) and the preview panels (floor level).
+    let (up, how) = resolve_up(args.up, screen_up(&c3d), &model, &motion)?;
+    eprintln!("capture up axis {up} ({how}): glTF turned to +y, preview panels upright");
     if let Some(path) = &args.glb {
-        let poses: Vec<f64> = (0..inp.fit.num_frames())
-            .flat_map(|t| {
-                result
-                    .fit_or_nearest(t)
-                    .map(|f| f.pose.clone())
-                    .unwrap_or_default()
-            })
-            .collect();
-        let trans: Vec<[f64; 3]> = (0..inp.fit.num_frames())
-            .filter_map(|t| result.fit_or_nearest(t).map(|f| f.trans.to_array()))
-            .collect();
-        let motion = Motion {
-            betas: &result.shape.betas,
-            poses: &poses,
-            trans: &trans,
-            fps: points.rate,
-        };
-        let (up, how) = resolve_up(args.up, screen_up(&c3d), &model, &motion)?;
         let options = GltfOptions {
             up,
             ..GltfOptions::default()
         };
         GltfDocument::animated(&model, &motion, &options)?.write(path)?;
-        eprintln!(
-            "{}: capture up axis {up} ({how}) turned to glTF +y",
-            path.display()
-        );
     }
     if let Some(path) = &args.png {
-        let up = match args.up {
-            Up::Given(axis) => Some(axis),
-            Up::Auto => screen_up(&c3d),
-        };
         markers_png(&model, &result, &inp, up, path)?;
     }
     Ok(())
