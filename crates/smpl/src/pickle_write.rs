@@ -2,8 +2,9 @@
 //! official SMPL code load as they are: a protocol-2 pickle of a dict of numpy arrays with
 //! `J_regressor` a scipy `csc_matrix`, in the bytes Python 3 writes with `pickle.dump(d, f, 2)`
 //! (binary data as `_codecs.encode(text, 'latin1')`, so any `encoding=` loads it, Python 2 too),
-//! minus the memo. Module paths are the official files' (`numpy.core.multiarray`,
-//! `scipy.sparse.csc`), which numpy 1.x/2.x and scipy 0.x–1.x all resolve.
+//! minus the memo. numpy's module path is the official files' (`numpy.core.multiarray`), which
+//! numpy 1.x and 2.x resolve; the matrix class is scipy's public `scipy.sparse.csc_matrix`, which
+//! every scipy resolves without the deprecation warning of the files' `scipy.sparse.csc` (≥ 1.8).
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -225,7 +226,7 @@ fn write_csc(
     indices: &[i32],
     data: &[f64],
 ) -> io::Result<()> {
-    write_global(out, "scipy.sparse.csc", "csc_matrix")?;
+    write_global(out, "scipy.sparse", "csc_matrix")?;
     out.write_all(&[b')', 0x81, b'}', b'('])?;
     write_str(out, "_shape")?;
     write_int(out, rows)?;

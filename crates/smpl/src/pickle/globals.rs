@@ -69,10 +69,12 @@ const PYTHON: &[(&[&str], &str, Global)] = &[
     ),
 ];
 
-/// scipy's modules of each sparse class, old and new (`scipy.sparse._arrays` is 1.8–1.10).
+/// scipy's modules of each sparse class, old and new (`scipy.sparse._arrays` is 1.8–1.10), and
+/// the public `scipy.sparse` itself.
 const SCIPY: &[(&[&str], &[&str], SparseFormat)] = &[
     (
         &[
+            "scipy.sparse",
             "scipy.sparse.csc",
             "scipy.sparse._csc",
             "scipy.sparse._arrays",
@@ -82,6 +84,7 @@ const SCIPY: &[(&[&str], &[&str], SparseFormat)] = &[
     ),
     (
         &[
+            "scipy.sparse",
             "scipy.sparse.csr",
             "scipy.sparse._csr",
             "scipy.sparse._arrays",
