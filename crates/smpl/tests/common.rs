@@ -11,6 +11,19 @@ pub fn synth() -> bodykit_smpl::Model {
     bodykit_smpl::Model::load(fixture("synth_py2.pkl").to_str().unwrap()).expect("fixture loads")
 }
 
+/// Asserts that two models hold the same data (template, faces, blend shapes, skin, tree,
+/// regressor); `what` names `b` in a failure.
+pub fn same_data(a: &bodykit_smpl::Model, b: &bodykit_smpl::Model, what: &str) {
+    assert_eq!(a.v_template, b.v_template, "{what}");
+    assert_eq!(a.faces, b.faces, "{what}");
+    assert_eq!(a.shapedirs, b.shapedirs, "{what}");
+    assert_eq!(a.posedirs, b.posedirs, "{what}");
+    assert_eq!(a.weights, b.weights, "{what}");
+    assert_eq!(a.parents, b.parents, "{what}");
+    assert_eq!(a.num_betas, b.num_betas, "{what}");
+    assert_eq!(a.j_regressor, b.j_regressor, "{what}");
+}
+
 /// A deterministic pseudo-random vector in [-scale, scale] (xorshift; no rand dependency needed).
 pub fn noise(len: usize, seed: u64, scale: f64) -> Vec<f64> {
     let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;

@@ -5,23 +5,10 @@ mod common;
 use bodykit_smpl::array::Field;
 use bodykit_smpl::npz::{read_npz, write_f32_npz};
 use bodykit_smpl::{Gender, Model, SmplError};
-use common::fixture;
+use common::{fixture, same_data};
 
 fn load(name: &str) -> Model {
     Model::load(fixture(name).to_str().unwrap()).unwrap_or_else(|e| panic!("{name}: {e}"))
-}
-
-fn same_data(a: &Model, b: &Model) {
-    assert_eq!(a.v_template, b.v_template);
-    assert_eq!(a.faces, b.faces);
-    assert_eq!(a.shapedirs, b.shapedirs);
-    assert_eq!(a.posedirs, b.posedirs);
-    assert_eq!(a.weights, b.weights);
-    assert_eq!(a.parents, b.parents);
-    assert_eq!(a.num_betas, b.num_betas);
-    for (ra, rb) in a.j_regressor.iter().zip(&b.j_regressor) {
-        assert_eq!(ra, rb);
-    }
 }
 
 #[test]
@@ -29,8 +16,8 @@ fn python2_and_python3_pickles_and_smplx_npz_agree() {
     let py2 = load("synth_py2.pkl");
     let py3 = load("synth_py3.pkl");
     let npz = load("synth_smplx.npz");
-    same_data(&py2, &py3);
-    same_data(&py2, &npz);
+    same_data(&py2, &py3, "py3");
+    same_data(&py2, &npz, "npz");
     assert_eq!(py2.num_joints(), 24);
     assert_eq!(py2.num_betas, 10);
     assert_eq!(py2.num_pose_features(), 207);
@@ -92,7 +79,7 @@ fn npz_writer_round_trips() {
     let (_dir, out) = tmp("model.npz");
     model.save_npz(&out).unwrap();
     let back = Model::load(out.to_str().unwrap()).unwrap();
-    same_data(&model, &back);
+    same_data(&model, &back, "back");
     assert_eq!(back.joint_names, model.joint_names);
     assert_eq!(back.gender, model.gender);
 }

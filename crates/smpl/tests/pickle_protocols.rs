@@ -10,7 +10,7 @@ use bodykit_smpl::array::{Csc, Field};
 use bodykit_smpl::npz::read_npz;
 use bodykit_smpl::pickle::read_pickle;
 use bodykit_smpl::Model;
-use common::fixture;
+use common::{fixture, same_data};
 
 fn pickles(layout: &str) -> Vec<String> {
     (0..=5)
@@ -103,14 +103,7 @@ fn every_protocol_gives_the_same_model_through_model_load() {
     let first = load("pickles/chumpy_p0.pkl");
     assert_eq!(first.num_joints(), 24);
     for name in pickles("chumpy").iter().chain(&pickles("plain")) {
-        let m = load(name);
-        assert_eq!(m.v_template, first.v_template, "{name}");
-        assert_eq!(m.shapedirs, first.shapedirs, "{name}");
-        assert_eq!(m.posedirs, first.posedirs, "{name}");
-        assert_eq!(m.weights, first.weights, "{name}");
-        assert_eq!(m.faces, first.faces, "{name}");
-        assert_eq!(m.parents, first.parents, "{name}");
-        assert_eq!(m.j_regressor, first.j_regressor, "{name}");
+        same_data(&first, &load(name), name);
     }
 }
 
