@@ -13,8 +13,8 @@
 //! - `numpy`: `ndarray`, `dtype`; `numpy.core.multiarray`/`numpy._core.multiarray`:
 //!   `_reconstruct`, `scalar`; `numpy.core.numeric`/`numpy._core.numeric`: `_frombuffer`
 //!   (protocol 5 arrays, data in band);
-//! - `scipy.sparse` and its modules `csc`/`_csc`/`csr`/`_csr`/`_arrays`: `csc_matrix`, `csr_matrix`, `csc_array`,
-//!   `csr_array` (CSR is converted to CSC);
+//! - `scipy.sparse` and its modules `csc`/`_csc`/`csr`/`_csr`/`_arrays`: `csc_matrix`,
+//!   `csr_matrix`, `csc_array`, `csr_array` (CSR is converted to CSC);
 //! - chumpy's node classes in `chumpy.ch`, `chumpy.ch_ops`, `chumpy.reordering`,
 //!   `chumpy.linalg`. Only a `Ch` stores its value (`x`); a derived node at the top level is
 //!   an error, since its value exists only by running chumpy.
