@@ -1,6 +1,6 @@
 //! The 512-byte C3D header block: where the sections are and the point/analog layout.
 
-use super::Processor;
+use crate::Processor;
 
 /// Size of a C3D block, the unit of the header's section pointers.
 pub const BLOCK: usize = 512;

@@ -3,8 +3,8 @@
 //! Every record is bounds-checked against the file before anything is allocated, so a corrupt
 //! section gives a [`Problem`] and never a panic or a huge allocation.
 
-use super::header::BLOCK;
-use super::{Problem, Processor};
+use crate::header::BLOCK;
+use crate::{Problem, Processor};
 
 /// All groups of a file's parameter section.
 #[derive(Clone, Debug, PartialEq)]

@@ -5,9 +5,9 @@ use std::fmt;
 
 use rayon::prelude::*;
 
-use super::header::{Header, BLOCK};
-use super::parameters::{Parameters, Value};
-use super::{Problem, Processor};
+use crate::header::{Header, BLOCK};
+use crate::parameters::{Parameters, Value};
+use crate::{Problem, Processor};
 
 /// What a C3D point holds: a marker position or a model output stored as a point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

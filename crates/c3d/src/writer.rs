@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
-use super::header::{Header, BLOCK, KEY};
-use super::parameters::Value;
-use super::points::{metres_per_unit, PointKind, Points, Storage};
-use super::{C3dError, Problem, Processor};
+use crate::header::{Header, BLOCK, KEY};
+use crate::parameters::Value;
+use crate::points::{metres_per_unit, PointKind, Points, Storage};
+use crate::{C3dError, Problem, Processor};
 
 /// How to store the points.
 #[derive(Clone, Copy, Debug, PartialEq)]
