@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use bodykit_mosh::c3d::{write_bytes, C3d, PointKind, Points, Problem, WriteOptions, BLOCK};
+use bodykit_c3d::{write_bytes, C3d, PointKind, Points, Problem, WriteOptions, BLOCK};
 
 fn mocap(name: &str) -> PathBuf {
     Path::new(concat!(

@@ -11,7 +11,7 @@
 
 use std::path::PathBuf;
 
-use bodykit_mosh::c3d::C3d;
+use bodykit_c3d::C3d;
 use serde_json::Value;
 
 fn mocap_dir() -> PathBuf {
@@ -43,7 +43,7 @@ fn pyc3d_reference() -> Vec<Value> {
 /// Asserts `p`'s samples at the reference's frames equal the reference's, to 1e-6 m.
 fn assert_samples(
     name: &str,
-    p: &bodykit_mosh::c3d::Points,
+    p: &bodykit_c3d::Points,
     frames: &serde_json::Map<String, Value>,
 ) {
     for (t, points) in frames {
@@ -153,7 +153,7 @@ fn every_file_matches_ezc3d() {
 }
 
 /// Valid markers move less than 5 cm between consecutive frames (at ≥ 100 Hz), on average.
-fn assert_smooth(name: &str, p: &bodykit_mosh::c3d::Points) {
+fn assert_smooth(name: &str, p: &bodykit_c3d::Points) {
     let (mut sum, mut n) = (0.0, 0usize);
     for t in 1..p.n_frames {
         for i in 0..p.n_points() {
@@ -172,7 +172,7 @@ fn assert_smooth(name: &str, p: &bodykit_mosh::c3d::Points) {
 
 #[test]
 fn processor_formats_of_the_real_files() {
-    use bodykit_mosh::c3d::{PointKind, Processor};
+    use bodykit_c3d::{PointKind, Processor};
     let dec = C3d::read(mocap_dir().join("c3dorg_Sample04_sub_labels.c3d")).unwrap();
     assert_eq!(dec.processor, Processor::Dec);
     // Vicon model outputs listed in POINT:ANGLES/FORCES/MOMENTS/POWERS are marked as such.

@@ -3,7 +3,7 @@
 //! samples and (to the storage's precision) positions. Plus processor formats against their
 //! specifications and real files re-written.
 
-use bodykit_mosh::c3d::{
+use bodykit_c3d::{
     write, write_bytes, C3d, PointKind, Points, Processor, Storage, WriteOptions,
 };
 use proptest::prelude::*;
