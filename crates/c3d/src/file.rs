@@ -10,9 +10,13 @@ use crate::{C3dError, Problem, Processor};
 /// A read C3D file: its header, all parameters and the decoded points.
 #[derive(Clone, Debug, PartialEq)]
 pub struct C3d {
+    /// The processor format the file is stored in (from its parameter section).
     pub processor: Processor,
+    /// The header block.
     pub header: Header,
+    /// Every group and parameter, including those the reader does not use.
     pub parameters: Parameters,
+    /// The decoded 3D points.
     pub points: Points,
 }
 

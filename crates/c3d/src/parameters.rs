@@ -9,24 +9,33 @@ use crate::{Problem, Processor};
 /// All groups of a file's parameter section.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameters {
+    /// The groups in file order, each with its parameters.
     pub groups: Vec<Group>,
 }
 
 /// A named group (POINT, ANALOG, TRIAL, ...) and its parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Group {
+    /// The group's number, which its parameters' records carry.
     pub id: u8,
+    /// Name as stored (trimmed), e.g. "POINT".
     pub name: String,
+    /// Free text stored with the group.
     pub description: String,
+    /// The group's parameters in file order.
     pub parameters: Vec<Parameter>,
 }
 
 /// One parameter: dimensions (first varies fastest) and values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameter {
+    /// Name as stored (trimmed), e.g. "LABELS".
     pub name: String,
+    /// Dimensions, first varying fastest; empty for a scalar.
     pub dims: Vec<usize>,
+    /// The values, flattened.
     pub value: Value,
+    /// Free text stored with the parameter.
     pub description: String,
 }
 

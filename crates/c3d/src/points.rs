@@ -12,12 +12,19 @@ use crate::{Problem, Processor};
 /// What a C3D point holds: a marker position or a model output stored as a point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PointKind {
+    /// A marker position (listed in none of the parameters below).
     Marker,
+    /// Listed in POINT:ANGLES.
     Angle,
+    /// Listed in POINT:FORCES.
     Force,
+    /// Listed in POINT:MOMENTS.
     Moment,
+    /// Listed in POINT:POWERS.
     Power,
+    /// Listed in POINT:SCALARS.
     Scalar,
+    /// Listed in POINT:REACTIONS.
     Reaction,
 }
 
@@ -138,7 +145,10 @@ pub enum Storage {
     /// 32-bit floats already in POINT:UNITS.
     Float,
     /// 16-bit integers; multiply by the scale to get POINT:UNITS.
-    Integer { scale: f32 },
+    Integer {
+        /// POINT:SCALE, POINT:UNITS per integer step (positive).
+        scale: f32,
+    },
 }
 
 /// Frames per second, 0-based first frame and frame count, from header and parameters.

@@ -12,7 +12,9 @@ use crate::{C3dError, Problem, Processor};
 /// How to store the points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WriteOptions {
+    /// Byte order and float format of the file.
     pub processor: Processor,
+    /// Float or scaled integer point words.
     pub storage: Storage,
 }
 

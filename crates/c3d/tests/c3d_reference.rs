@@ -41,11 +41,7 @@ fn pyc3d_reference() -> Vec<Value> {
 }
 
 /// Asserts `p`'s samples at the reference's frames equal the reference's, to 1e-6 m.
-fn assert_samples(
-    name: &str,
-    p: &bodykit_c3d::Points,
-    frames: &serde_json::Map<String, Value>,
-) {
+fn assert_samples(name: &str, p: &bodykit_c3d::Points, frames: &serde_json::Map<String, Value>) {
     for (t, points) in frames {
         let t: usize = t.parse().unwrap();
         let expected = points.as_array().unwrap();

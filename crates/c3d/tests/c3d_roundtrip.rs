@@ -3,9 +3,7 @@
 //! samples and (to the storage's precision) positions. Plus processor formats against their
 //! specifications and real files re-written.
 
-use bodykit_c3d::{
-    write, write_bytes, C3d, PointKind, Points, Processor, Storage, WriteOptions,
-};
+use bodykit_c3d::{write, write_bytes, C3d, PointKind, Points, Processor, Storage, WriteOptions};
 use proptest::prelude::*;
 
 const PROCESSORS: [Processor; 3] = [Processor::Intel, Processor::Dec, Processor::Mips];
