@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use bodykit_mosh::c3d::{write, C3d, PointKind, Points, WriteOptions};
+use bodykit_c3d::{write, C3d, PointKind, Points, WriteOptions};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 const MARKERS: usize = 50;

@@ -3,7 +3,8 @@
 
 use std::ops::Range;
 
-use crate::c3d::Points;
+use bodykit_c3d::Points;
+
 use crate::energy::Placement;
 use crate::markers::{match_points, MarkerLayout};
 use crate::pipeline::MarkerData;

@@ -1,6 +1,5 @@
-//! bodykit-mosh: reading motion capture (C3D files, marker layouts) and MoSh.
+//! bodykit-mosh: marker layouts and MoSh; C3D files are read with `bodykit-c3d`.
 
-pub mod c3d;
 pub mod markers;
 
 pub mod body;

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use bodykit_mosh::c3d::{C3d, PointKind};
+use bodykit_c3d::{C3d, PointKind};
 use bodykit_mosh::markers::{match_labels, match_points, IgnoreReason, LabelMatch, MarkerLayout};
 
 fn read(name: &str) -> C3d {

@@ -1,6 +1,6 @@
 //! MoSh on real CMU mocap (`../shared/mocap/cmu_85_02.c3d`) with 5 held-out markers.
 
-use bodykit_mosh::c3d::C3d;
+use bodykit_c3d::C3d;
 use bodykit_mosh::input;
 use bodykit_mosh::markerset_default;
 use bodykit_mosh::output;

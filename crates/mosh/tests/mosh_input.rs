@@ -3,7 +3,7 @@
 
 mod common;
 
-use bodykit_mosh::c3d::{PointKind, Points};
+use bodykit_c3d::{PointKind, Points};
 use bodykit_mosh::input::{self, MIN_MATCHED};
 use bodykit_mosh::markers::MarkerLayout;
 use bodykit_mosh::output;

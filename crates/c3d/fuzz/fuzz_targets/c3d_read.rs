@@ -2,7 +2,7 @@
 //! allocation (run with `-malloc_limit_mb=64`). A successful read is internally consistent.
 #![no_main]
 
-use bodykit_mosh::c3d::C3d;
+use bodykit_c3d::C3d;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -4,7 +4,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use bodykit_mosh::c3d::{C3d, Points};
+use bodykit_c3d::{C3d, Points};
 use npyz::WriterBuilder;
 
 #[derive(clap::Subcommand)]

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use bodykit_mosh::c3d::{self, PointKind, Points, WriteOptions};
+use bodykit_c3d::{PointKind, Points, WriteOptions};
 use bodykit_mosh::energy::Placement;
 use bodykit_mosh::markerset_default;
 use bodykit_mosh::prior::PosePrior;
@@ -158,6 +158,6 @@ fn write_c3d(
         units: "mm".into(),
         positions,
     };
-    c3d::write(path, &points, &WriteOptions::default())?;
+    bodykit_c3d::write(path, &points, &WriteOptions::default())?;
     Ok(())
 }

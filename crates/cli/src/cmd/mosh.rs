@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
-use bodykit_mosh::c3d::C3d;
+use bodykit_c3d::C3d;
 use bodykit_mosh::gender::GenderClassifier;
 use bodykit_mosh::input::{self, Input};
 use bodykit_mosh::markers::MarkerLayout;

@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
-use bodykit_mosh::c3d::C3d;
+use bodykit_c3d::C3d;
 use bodykit_mosh::input;
 use bodykit_mosh::output::write_atomic;
 use bodykit_mosh::pipeline::{self, MoshOptions};

@@ -4,8 +4,9 @@
 use std::collections::BTreeMap;
 use std::fmt;
 
+use bodykit_c3d::{PointKind, Points};
+
 use super::MarkerLayout;
-use crate::c3d::{PointKind, Points};
 
 /// Groups of names for the same anatomical marker in different conventions (CMU, Vicon
 /// Plug-in Gait, Qualisys); a label matches a layout label of its group when its own name is
