@@ -10,7 +10,7 @@
 //! - `processor.rs`: [`Processor`], Intel, DEC and MIPS byte orders and float formats.
 //!
 //! Writing:
-//! - `writer.rs`: [`write`] and [`write_bytes`], points as a C3D file.
+//! - `writer.rs`: [`write()`] and [`write_bytes`], points as a C3D file.
 //!
 //! Errors:
 //! - `error.rs`: [`C3dError`] (the file and the [`Problem`]) and [`Problem`].
