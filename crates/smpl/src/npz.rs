@@ -1,4 +1,9 @@
 //! `.npz` model files: smplx-style and AMASS SMPL+H `model.npz` in, smplx layout out.
+//!
+//! Reading trusts no size: an entry may declare at most [`MAX_RATIO`]× its compressed size (and at
+//! most [`MAX_ENTRY`] bytes), its `.npy` header's shape × item size must equal what the entry
+//! declares, and no dimension may exceed the entry's byte count (which only a zero-size array's
+//! could), all checked before allocating.
 
 use std::collections::HashMap;
 use std::io::{Read, Write};
@@ -10,13 +15,23 @@ use crate::array::{decode_array, shape_str, Array, Field};
 use crate::error::SmplError;
 use crate::model::Model;
 
+/// Largest ratio of an entry's declared size to its compressed size; deflate (the only method
+/// read) cannot exceed 1032:1, so only a lying header goes over.
+pub const MAX_RATIO: u64 = 1100;
+/// Largest `.npy` member read, 4 GiB: far above any model or motion file.
+pub const MAX_ENTRY: u64 = 1 << 32;
+/// Initial buffer for an entry's data; a larger one grows only as the data actually arrives.
+const FIRST_CHUNK: usize = 1 << 26;
+
 /// Reads every array of an `.npz` archive; object arrays are skipped (they hold pickles).
 pub fn read_npz(path: &Path) -> Result<HashMap<String, Field>, SmplError> {
     let file = path.display().to_string();
-    let f = std::fs::File::open(path).map_err(|source| SmplError::Io {
+    let io = |source| SmplError::Io {
         path: path.to_owned(),
         source,
-    })?;
+    };
+    let f = std::fs::File::open(path).map_err(io)?;
+    let file_len = f.metadata().map_err(io)?.len();
     let mut zip = zip::ZipArchive::new(std::io::BufReader::new(f))
         .map_err(|e| SmplError::format(&file, format!("not a zip/npz archive: {e}")))?;
     let mut out = HashMap::new();
@@ -27,76 +42,220 @@ pub fn read_npz(path: &Path) -> Result<HashMap<String, Field>, SmplError> {
         let Some(key) = entry.name().strip_suffix(".npy").map(str::to_string) else {
             continue;
         };
-        let mut bytes = Vec::with_capacity(entry.size() as usize);
-        entry
-            .read_to_end(&mut bytes)
-            .map_err(|e| SmplError::format(&file, format!("`{key}`: {e}")))?;
-        if let Some(field) = parse_npy(&bytes, &file, &key)? {
+        let bad = |m: String| SmplError::format(&file, format!("`{key}`: {m}"));
+        let (size, packed) = (entry.size(), entry.compressed_size());
+        let cap = packed
+            .min(file_len)
+            .saturating_mul(MAX_RATIO)
+            .min(MAX_ENTRY);
+        if size > cap {
+            return Err(bad(format!(
+                "zip entry declares {size} bytes uncompressed from {packed} compressed \
+                 (archive of {file_len} bytes); at most {cap} are read"
+            )));
+        }
+        if let Some(field) = read_npy(&mut entry, size, &file, &key)? {
             out.insert(key, field);
         }
     }
     Ok(out)
 }
 
-/// Parses one `.npy` member: numeric arrays and `U`/`S` string arrays.
-fn parse_npy(bytes: &[u8], file: &str, key: &str) -> Result<Option<Field>, SmplError> {
+/// Reads one `.npy` member of `size` bytes (numeric or `U`/`S` string arrays) from `r`, checking
+/// its header against `size` before reading the data, and that the data ends there.
+fn read_npy(
+    r: &mut impl Read,
+    size: u64,
+    file: &str,
+    key: &str,
+) -> Result<Option<Field>, SmplError> {
     let bad = |m: String| SmplError::format(file, format!("`{key}`: {m}"));
+    let mut read = |len: usize, what: &str| -> Result<Vec<u8>, SmplError> {
+        let mut buf = Vec::with_capacity(len.min(FIRST_CHUNK));
+        r.take(len as u64)
+            .read_to_end(&mut buf)
+            .map_err(|e| bad(format!("{what}: {e}")))?;
+        if buf.len() != len {
+            return Err(bad(format!(
+                "{what} ends after {} of {len} bytes",
+                buf.len()
+            )));
+        }
+        Ok(buf)
+    };
+    let prefix = read(8, "npy header")?;
+    if &prefix[..6] != b"\x93NUMPY" {
+        return Err(bad("not an npy array (bad magic)".into()));
+    }
+    let len_bytes = if prefix[6] == 1 { 2 } else { 4 };
+    let header_len = read(len_bytes, "npy header")?
+        .iter()
+        .rev()
+        .fold(0u64, |a, &b| a << 8 | b as u64);
+    let data_len = size
+        .checked_sub(8 + len_bytes as u64 + header_len)
+        .ok_or_else(|| {
+            bad(format!(
+                "npy header of {header_len} bytes is longer than the entry's {size}"
+            ))
+        })?;
+    let text = read(header_len as usize, "npy header")?;
+    let header = std::str::from_utf8(&text)
+        .map_err(|_| "header is not text".to_string())
+        .and_then(parse_header)
+        .map_err(|m| bad(format!("bad npy header: {m}")))?;
+    let (code, width) = header.item().map_err(bad)?;
     // Object arrays hold pickles of arbitrary Python objects: never needed for a model, skipped.
-    let head = &bytes[..bytes.len().min(256)];
-    if head.windows(4).any(|w| w == b"'|O'") {
+    if code == b'O' {
         return Ok(None);
     }
-    let mut cursor = std::io::Cursor::new(bytes);
-    let header = npyz::NpyHeader::from_reader(&mut cursor)
-        .map_err(|e| bad(format!("bad npy header: {e}")))?;
-    let raw = &bytes[cursor.position() as usize..];
-    let shape: Vec<usize> = header.shape().iter().map(|&d| d as usize).collect();
-    let fortran = header.order() == npyz::Order::Fortran;
-    let npyz::DType::Plain(ts) = header.dtype() else {
-        return Err(bad("structured dtypes are not supported".into()));
-    };
-    let descr = ts.to_string();
-    let count: usize = shape.iter().product();
-    match ts.type_char() {
-        npyz::TypeChar::UnicodeStr | npyz::TypeChar::ByteStr => {
-            let width = ts.size_field() as usize;
-            let unit = if ts.type_char() == npyz::TypeChar::UnicodeStr {
-                4
-            } else {
-                1
-            };
-            if raw.len() != count * width * unit {
-                return Err(bad(format!(
-                    "string array {} needs {} bytes, found {}",
-                    shape_str(&shape),
-                    count * width * unit,
-                    raw.len()
-                )));
-            }
-            let strings = raw
-                .chunks_exact((width * unit).max(1))
-                .take(count)
-                .map(|c| {
-                    let s: String = if unit == 4 {
-                        c.chunks_exact(4)
-                            .map(|u| u32::from_le_bytes([u[0], u[1], u[2], u[3]]))
-                            .take_while(|&u| u != 0)
-                            .filter_map(char::from_u32)
-                            .collect()
-                    } else {
-                        String::from_utf8_lossy(c)
-                            .trim_end_matches('\0')
-                            .to_string()
-                    };
-                    s
-                })
-                .collect();
-            Ok(Some(Field::Text(strings)))
+    let shape = header.shape;
+    if let Some(&d) = shape.iter().find(|&&d| d as u64 > size) {
+        return Err(bad(format!(
+            "dimension {d} of shape {} exceeds the entry's {size} bytes",
+            shape_str(&shape)
+        )));
+    }
+    let unit = if code == b'U' { 4 } else { 1 };
+    let count = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
+    let need = count.and_then(|c| c.checked_mul(width)?.checked_mul(unit));
+    if need.map(|n| n as u64) != Some(data_len) {
+        return Err(bad(format!(
+            "declared shape {} of `{}` needs {} bytes, the entry holds {data_len}",
+            shape_str(&shape),
+            header.descr,
+            need.map_or("more than 2^64".into(), |n| n.to_string())
+        )));
+    }
+    let raw = read(data_len as usize, "npy data")?;
+    // Reading past the end also makes the zip reader check the entry's CRC.
+    match r.read(&mut [0]) {
+        Ok(0) => {}
+        Ok(_) => {
+            return Err(bad(format!(
+                "entry holds more than its declared {size} bytes"
+            )))
         }
-        _ => decode_array(&descr, "<", shape, fortran, raw)
+        Err(e) => return Err(bad(format!("npy data: {e}"))),
+    }
+    match code {
+        b'U' | b'S' => Ok(Some(Field::Text(
+            raw.chunks_exact((width * unit).max(1))
+                .take(count.unwrap_or(0))
+                .map(|c| decode_string(c, unit))
+                .collect(),
+        ))),
+        _ => decode_array(&header.descr, "<", shape, header.fortran, &raw)
             .map(|a| Some(Field::Array(a)))
             .map_err(|m| SmplError::value(file, key, m)),
     }
+}
+
+/// One fixed-width numpy string: UTF-32 code units (`unit` 4) or bytes, NUL-padded.
+fn decode_string(c: &[u8], unit: usize) -> String {
+    if unit == 4 {
+        c.chunks_exact(4)
+            .map(|u| u32::from_le_bytes([u[0], u[1], u[2], u[3]]))
+            .take_while(|&u| u != 0)
+            .filter_map(char::from_u32)
+            .collect()
+    } else {
+        String::from_utf8_lossy(c)
+            .trim_end_matches('\0')
+            .to_string()
+    }
+}
+
+/// The three keys of an `.npy` header dict.
+struct NpyHeader {
+    descr: String,
+    fortran: bool,
+    shape: Vec<usize>,
+}
+
+impl NpyHeader {
+    /// The dtype's kind letter and its size field (`<f8` → (`f`, 8), `<U5` → (`U`, 5)).
+    fn item(&self) -> Result<(u8, usize), String> {
+        let code = self.descr.trim_start_matches(['<', '>', '|', '=']);
+        let width = code.get(1..).and_then(|s| s.parse().ok());
+        match (code.as_bytes().first(), width) {
+            (Some(b'O'), _) => Ok((b'O', 0)),
+            (Some(&c), Some(w)) => Ok((c, w)),
+            _ => Err(format!("unsupported dtype `{}`", self.descr)),
+        }
+    }
+}
+
+/// Parses the Python dict literal of an `.npy` header, e.g.
+/// `{'descr': '<f8', 'fortran_order': False, 'shape': (6890, 3), }` (Python 2's `3L` too).
+fn parse_header(text: &str) -> Result<NpyHeader, String> {
+    let mut s = text
+        .trim_start()
+        .strip_prefix('{')
+        .ok_or("not a dict literal")?;
+    let (mut descr, mut fortran, mut shape) = (None, None, None);
+    loop {
+        s = s.trim_start();
+        if s.starts_with('}') {
+            break;
+        }
+        let (key, rest) = quoted(s)?;
+        s = rest
+            .trim_start()
+            .strip_prefix(':')
+            .ok_or("expected `:` after a key")?
+            .trim_start();
+        match key {
+            "descr" => {
+                let (d, rest) = quoted(s).map_err(|_| "structured dtypes are not supported")?;
+                (descr, s) = (Some(d.to_string()), rest);
+            }
+            "fortran_order" => {
+                let (b, rest) = match (s.strip_prefix("True"), s.strip_prefix("False")) {
+                    (Some(rest), _) => (true, rest),
+                    (_, Some(rest)) => (false, rest),
+                    _ => return Err("`fortran_order` is not True or False".into()),
+                };
+                (fortran, s) = (Some(b), rest);
+            }
+            "shape" => {
+                let (inner, rest) = s
+                    .strip_prefix('(')
+                    .and_then(|t| t.split_once(')'))
+                    .ok_or("`shape` is not a tuple")?;
+                let dims = inner
+                    .split(',')
+                    .map(str::trim)
+                    .filter(|d| !d.is_empty())
+                    .map(|d| {
+                        d.trim_end_matches('L')
+                            .parse()
+                            .map_err(|_| format!("shape entry `{d}` is not a size"))
+                    })
+                    .collect::<Result<Vec<usize>, _>>()?;
+                (shape, s) = (Some(dims), rest);
+            }
+            other => return Err(format!("unexpected key `{other}`")),
+        }
+        s = s.trim_start();
+        s = s.strip_prefix(',').unwrap_or(s);
+    }
+    Ok(NpyHeader {
+        descr: descr.ok_or("missing `descr`")?,
+        fortran: fortran.ok_or("missing `fortran_order`")?,
+        shape: shape.ok_or("missing `shape`")?,
+    })
+}
+
+/// Splits a leading `'...'` or `"..."` string off `s`: (its contents, the rest).
+fn quoted(s: &str) -> Result<(&str, &str), String> {
+    let q = s
+        .chars()
+        .next()
+        .filter(|c| matches!(c, '\'' | '"'))
+        .ok_or("expected a quoted string")?;
+    let (inner, rest) = s[1..].split_once(q).ok_or("unterminated string")?;
+    Ok((inner, rest))
 }
 
 /// Writes `model` as an `.npz` in the smplx / AMASS layout, atomically.
