@@ -7,7 +7,9 @@
 //! K × i32 parent (−1 = root); 3N × f32 template; u8 index width (2|4), 3F face indices;
 //! 3N·|β| × f16 shapedirs; u8 posedirs kind, then the pose blend shapes 𝒫 (see below);
 //! N × (u8 count, count × (u8 joint, f16 weight)); K × (u32 count, count × (u32 vertex, f32)).
-//! Weights are renormalised to sum to one on reading.
+//! Weights are renormalised to sum to one on reading. Reading checks the header's sizes against
+//! the file's length (and K ≤ 256) before allocating, so a file of L bytes expands to at most
+//! ~4 KB per byte (dense 𝒫 of ≤ 255 joints for each vertex's ≥ 13 bytes).
 //!
 //! Posedirs kinds: 1 = dense, 3N·9(K−1) × f16; 2 (version ≥ 2) = joint blocks, as Sparse SMPL
 //! (thesis Sec 5.5.2) stores them: N × u8 block count, then each vertex's blocks' u8 joints
@@ -25,17 +27,19 @@ const MAGIC: &[u8; 8] = b"BKMODEL\0";
 const VERSION: u32 = 2;
 /// Values in one joint block of a vertex's pose blend shapes: 3 coordinates × 9 features.
 const BLOCK: usize = 27;
+/// Most joints a file can have: weights and posedirs blocks name joints by one byte.
+const MAX_JOINTS: usize = 256;
 
 /// Encodes `model` (which must be valid) into the compact format.
 pub fn encode(model: &Model) -> Result<Vec<u8>, SmplError> {
     model.validate()?;
     let src = model.source.as_str();
     let (n, k, nb) = (model.num_vertices(), model.num_joints(), model.num_betas);
-    if k > 256 {
+    if k > MAX_JOINTS {
         return Err(SmplError::value(
             src,
             "weights",
-            format!("{k} joints; the compact format stores at most 256"),
+            format!("{k} joints; the compact format stores at most {MAX_JOINTS}"),
         ));
     }
     let mut out = Vec::with_capacity(64 + n * (12 + 6 * nb + 12));
@@ -138,12 +142,23 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
     let f = r.u32("F")? as usize;
     let k = r.u32("K")? as usize;
     let nb = r.u32("num_betas")? as usize;
-    // Refuse sizes the remaining bytes cannot possibly hold before allocating anything.
-    let needed = 12 * n + 6 * f + 6 * n * nb + 4 * k;
-    if needed > bytes.len() {
+    if k > MAX_JOINTS {
+        return Err(SmplError::value(
+            source,
+            "K",
+            format!("{k} joints; the compact format stores at most {MAX_JOINTS}"),
+        ));
+    }
+    // Refuse sizes the file cannot possibly hold before allocating anything.
+    let needed = min_len(n, f, k, nb);
+    if needed.is_none_or(|need| need > bytes.len()) {
         return Err(SmplError::format(
             source,
-            format!("header sizes need {needed} bytes, file has {}", bytes.len()),
+            format!(
+                "header sizes N = {n}, F = {f}, K = {k}, |β| = {nb} need {} bytes, file has {}",
+                needed.map_or("more than 2^64".into(), |need| format!("at least {need}")),
+                bytes.len()
+            ),
         ));
     }
     let joint_names = (0..k)
@@ -225,6 +240,16 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
         gender,
         source: source.to_string(),
     })
+}
+
+/// Fewest bytes a file with these header sizes takes (`None` on overflow): the fixed header, per
+/// joint a name length, parent and regressor count, per vertex its template, weight count and
+/// shape blend shapes, per face 3 two-byte indices, the index width and posedirs kind.
+fn min_len(n: usize, f: usize, k: usize, nb: usize) -> Option<usize> {
+    let per_vertex = nb.checked_mul(6)?.checked_add(12 + 1)?;
+    n.checked_mul(per_vertex)?
+        .checked_add(f.checked_mul(6)?)?
+        .checked_add(k * 10 + 29 + 2)
 }
 
 /// Writes 𝒫 as joint blocks (kind 2) or dense (kind 1), whichever is smaller.
