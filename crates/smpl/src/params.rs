@@ -1,13 +1,23 @@
 //! Per-body parameter files (`P.npz`): `betas` (|β|,) or (B, |β|), `poses` (B, ≥3K), `trans` (B, 3);
 //! AMASS motion files (`poses` (T, 156), `betas` (16,), `trans`, `mocap_framerate`) as they are.
+//!
+//! Values must be finite and lie within [`POSE_LIMIT`], [`BETA_LIMIT`] and [`TRANS_LIMIT`]: far
+//! beyond those (e.g. a pose of 1e300) the f64 and f32 forward passes give non-finite vertices.
 
 use std::collections::HashMap;
 use std::path::Path;
 
-use crate::array::Field;
+use crate::array::{Array, Field};
 use crate::error::SmplError;
-use crate::model::{check_finite, Model};
+use crate::model::Model;
 use crate::npz::{expect_array, read_npz};
+
+/// Largest |pose| value, radians: thousands of turns, while its sine and cosine stay exact.
+pub const POSE_LIMIT: f64 = 1e4;
+/// Largest |β|, in standard deviations (real bodies lie within ±5).
+pub const BETA_LIMIT: f64 = 1e4;
+/// Largest |trans| coordinate, metres: 1000 km, where f32 vertices still lie 6 cm apart.
+pub const TRANS_LIMIT: f64 = 1e6;
 
 /// Shape, pose and translation of B bodies (or T frames of one subject).
 #[derive(Debug, Clone, PartialEq)]
@@ -48,12 +58,12 @@ impl Params {
                 ))
             }
         };
-        check_finite(&file, "poses", poses.data.iter())?;
+        check_bounds(&file, "poses", poses, POSE_LIMIT, "rad")?;
         let (betas, num_betas) = match fields.get("betas") {
             None => (Vec::new(), 0),
             Some(_) => {
                 let a = expect_array(fields, &file, "betas")?;
-                check_finite(&file, "betas", a.data.iter())?;
+                check_bounds(&file, "betas", a, BETA_LIMIT, "standard deviations")?;
                 match a.shape[..] {
                     [nb] => (a.data.repeat(b), nb),
                     [rows, nb] if rows == b => (a.data.clone(), nb),
@@ -73,7 +83,7 @@ impl Params {
             None => vec![[0.0; 3]; b],
             Some(_) => {
                 let a = expect_array(fields, &file, "trans")?;
-                check_finite(&file, "trans", a.data.iter())?;
+                check_bounds(&file, "trans", a, TRANS_LIMIT, "m")?;
                 let ok =
                     matches!(a.shape[..], [rows, 3] if rows == b) || (b == 1 && a.shape == [3]);
                 if !ok {
@@ -90,9 +100,17 @@ impl Params {
         let framerate = ["mocap_framerate", "fps"]
             .iter()
             .find_map(|k| match fields.get(*k) {
-                Some(Field::Array(a)) if a.data.len() == 1 => Some(a.data[0]),
+                Some(Field::Array(a)) if a.data.len() == 1 => Some((*k, a.data[0])),
                 _ => None,
             });
+        if let Some((key, fps)) = framerate.filter(|(_, fps)| !(fps.is_finite() && *fps > 0.0)) {
+            return Err(SmplError::value(
+                &file,
+                key,
+                format!("{fps} frames per second, expected a positive number"),
+            ));
+        }
+        let framerate = framerate.map(|(_, fps)| fps);
         Ok(Params {
             betas,
             num_betas,
@@ -132,4 +150,30 @@ impl Params {
         }
         Ok(&self.poses[b * self.pose_dim..][..need])
     }
+}
+
+/// Errors on the first value of `a` that is not finite or exceeds ±`limit`, naming its index.
+fn check_bounds(file: &str, key: &str, a: &Array, limit: f64, unit: &str) -> Result<(), SmplError> {
+    let Some(i) = a
+        .data
+        .iter()
+        .position(|x| !x.is_finite() || x.abs() > limit)
+    else {
+        return Ok(());
+    };
+    let x = a.data[i];
+    let mut index = Vec::with_capacity(a.shape.len());
+    let mut rest = i;
+    for &d in a.shape.iter().rev() {
+        index.push((rest % d).to_string());
+        rest /= d;
+    }
+    index.reverse();
+    let at = format!("{key}[{}] = {x:e}", index.join(", "));
+    let message = if x.is_finite() {
+        format!("{at} is outside the accepted ±{limit:e} {unit}")
+    } else {
+        format!("{at} is not finite")
+    };
+    Err(SmplError::value(file, key, message))
 }
