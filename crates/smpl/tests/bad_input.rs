@@ -131,6 +131,29 @@ fn the_crafted_archive_loads_when_honest() {
     assert_eq!(p.trans, vec![[0., 1., 2.], [3., 4., 5.]]);
 }
 
+/// The checked reader still reads every layout numpy writes (fixtures/npy_layouts/make.py):
+/// Fortran order under a version-2 header, big-endian f4, strings, skipped object arrays.
+#[test]
+fn numpy_layouts_read_as_the_plain_file() {
+    let layouts = common::fixture("npy_layouts/layouts.npz");
+    let fields = bodykit_smpl::npz::read_npz(&layouts).unwrap();
+    assert_eq!(
+        fields.get("gender"),
+        Some(&bodykit_smpl::array::Field::Text(vec!["female".into()]))
+    );
+    assert!(!fields.contains_key("extra"));
+    let plain = Params::load(&common::fixture("npy_layouts/plain.npz")).unwrap();
+    let read = Params::load(&layouts).unwrap();
+    assert_eq!(read.framerate, Some(120.0));
+    assert_eq!(
+        Params {
+            source: plain.source.clone(),
+            ..read
+        },
+        plain
+    );
+}
+
 /// The caps leave room for deflate's best ratio: 8 MB of zeros compressed ~1000:1 still load.
 #[test]
 fn a_maximally_compressed_array_loads() {
