@@ -12,7 +12,7 @@ use crate::error::SmplError;
 use crate::model::Model;
 use crate::npz::{expect_array, read_npz};
 
-/// Largest |pose| value, radians: thousands of turns, while its sine and cosine stay exact.
+/// Largest |pose| value, radians: over a thousand turns, where f32 still resolves 1 mrad.
 pub const POSE_LIMIT: f64 = 1e4;
 /// Largest |β|, in standard deviations (real bodies lie within ±5).
 pub const BETA_LIMIT: f64 = 1e4;

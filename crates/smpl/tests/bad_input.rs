@@ -313,22 +313,32 @@ fn out_of_range_parameters_are_refused_naming_the_value() {
     }
 }
 
-/// Values at the limits still pose to finite vertices, in f64 and in the CLI's batched f32.
+/// Values at the limits still pose to finite vertices, in f64 and in the CLI's batched f32, while
+/// the 1e300 does not (why `Params` refuses it).
 #[test]
 fn parameters_at_the_limits_give_finite_vertices() {
-    let model = common::synth();
-    let k = model.num_joints();
-    let pose: Vec<f64> = (0..3 * k)
-        .map(|i| if i % 2 == 0 { POSE_LIMIT } else { -POSE_LIMIT })
-        .collect();
-    let betas = vec![BETA_LIMIT; model.num_betas];
-    let trans = [TRANS_LIMIT, -TRANS_LIMIT, TRANS_LIMIT];
-    for skinning in [Skinning::Lbs, Skinning::Dqbs] {
-        let out = model.forward(&betas, &pose, trans, skinning).unwrap();
-        assert!(out.vertices.iter().flatten().all(|x| x.is_finite()));
-        let batch = BatchModel::<f32>::new(&model)
-            .forward(&betas, betas.len(), &pose, &trans, skinning)
-            .unwrap();
-        assert!(batch.vertices.iter().all(|x| x.is_finite()));
+    for model in [common::synth(), Model::load("default").unwrap()] {
+        let k = model.num_joints();
+        let pose: Vec<f64> = (0..3 * k)
+            .map(|i| if i % 2 == 0 { POSE_LIMIT } else { -POSE_LIMIT })
+            .collect();
+        let betas = vec![BETA_LIMIT; model.num_betas];
+        let trans = [TRANS_LIMIT, -TRANS_LIMIT, TRANS_LIMIT];
+        for skinning in [Skinning::Lbs, Skinning::Dqbs] {
+            let out = model.forward(&betas, &pose, trans, skinning).unwrap();
+            assert!(out.vertices.iter().flatten().all(|x| x.is_finite()));
+            let batch = BatchModel::<f32>::new(&model)
+                .forward(&betas, betas.len(), &pose, &trans, skinning)
+                .unwrap();
+            assert!(batch.vertices.iter().all(|x| x.is_finite()));
+        }
+        let huge = vec![1e300; 3 * k];
+        let out = model.forward(&[], &huge, [0.0; 3], Skinning::Lbs);
+        assert!(out
+            .unwrap()
+            .vertices
+            .iter()
+            .flatten()
+            .any(|x| !x.is_finite()));
     }
 }
