@@ -29,7 +29,7 @@ pub enum PointKind {
 }
 
 /// The POINT parameters listing model outputs, with the kind each lists.
-const KIND_PARAMETERS: &[(&str, PointKind)] = &[
+pub(crate) const KIND_PARAMETERS: &[(&str, PointKind)] = &[
     ("ANGLES", PointKind::Angle),
     ("FORCES", PointKind::Force),
     ("MOMENTS", PointKind::Moment),

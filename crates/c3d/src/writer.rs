@@ -6,7 +6,7 @@ use std::path::Path;
 
 use crate::header::{Header, BLOCK, KEY};
 use crate::parameters::Value;
-use crate::points::{metres_per_unit, PointKind, Points, Storage};
+use crate::points::{metres_per_unit, Points, Storage, KIND_PARAMETERS};
 use crate::{C3dError, Problem, Processor};
 
 /// How to store the points.
@@ -155,14 +155,7 @@ fn parameter_section(points: &Points, scale: f32, p: Processor) -> Result<Vec<u8
     )?;
     w.strings(1, "LABELS", &points.labels)?;
     w.strings(1, "DESCRIPTIONS", &points.descriptions)?;
-    for (name, kind) in [
-        ("ANGLES", PointKind::Angle),
-        ("FORCES", PointKind::Force),
-        ("MOMENTS", PointKind::Moment),
-        ("POWERS", PointKind::Power),
-        ("SCALARS", PointKind::Scalar),
-        ("REACTIONS", PointKind::Reaction),
-    ] {
+    for &(name, kind) in KIND_PARAMETERS {
         let listed: Vec<String> = points
             .labels
             .iter()
