@@ -53,7 +53,20 @@ enum Command {
     RgbdSynthetic(cmd::rgbd_synthetic::Args),
 }
 
+/// A closed stdout (`bodykit model info | head -1`) ends the program by SIGPIPE, quietly and
+/// with the conventional status, as coreutils do; Rust ignores SIGPIPE, so `println!` would
+/// panic instead. Commands write their files before they print, so nothing is lost.
+fn end_quietly_on_closed_stdout() {
+    #[cfg(unix)]
+    // SAFETY: restoring a signal's default disposition, first thing in `main`, before any
+    // thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> anyhow::Result<()> {
+    end_quietly_on_closed_stdout();
     bodykit_dr::gpu::quiet_headless_vulkan();
     match Cli::parse().command {
         Command::Demo(args) => cmd::demo::run(args),
