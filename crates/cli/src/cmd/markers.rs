@@ -49,6 +49,30 @@ pub fn run(command: Command) -> anyhow::Result<()> {
     let (labels, placements) = Placement::from_layout(&layout);
     let betas = vec![0.0; model.num_betas];
     let markers = stage1::initial_markers(&body, &betas, &placements);
+    // Files first: a closed stdout ends the program at the first line printed.
+    if let Some(path) = &json {
+        layout
+            .save(path)
+            .with_context(|| format!("{}: cannot write the layout", path.display()))?;
+    }
+    if let Some(path) = &png {
+        let verts: Vec<DVec3> = model
+            .v_template
+            .iter()
+            .map(|&v| DVec3::from_array(v))
+            .collect();
+        let ball = |position| preview::Marker {
+            position,
+            color: preview::RED,
+            mark: preview::Mark::Ball,
+        };
+        let balls: Vec<preview::Marker> = markers.iter().map(|&m| ball(m)).collect();
+        let panels = preview::front_back(&verts, &model.faces, &balls, DVec3::Y, DVec3::Z);
+        preview::Sheet::new(800)
+            .draw(&panels, &[(ball(DVec3::ZERO), &format!("{name} marker"))])
+            .save_png(path)?;
+        eprintln!("{}: front and back views", path.display());
+    }
     let joints: Vec<DVec3> = model
         .rest_joints(&betas)
         .into_iter()
@@ -76,29 +100,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             "{label:<6} {:>6} {:>9.4} {:>8.3} {:>8.3} {:>8.3}  {}",
             p.vertex, p.distance, m.x, m.y, m.z, model.joint_names[j]
         );
-    }
-    if let Some(path) = &json {
-        layout
-            .save(path)
-            .with_context(|| format!("{}: cannot write the layout", path.display()))?;
-    }
-    if let Some(path) = &png {
-        let verts: Vec<DVec3> = model
-            .v_template
-            .iter()
-            .map(|&v| DVec3::from_array(v))
-            .collect();
-        let ball = |position| preview::Marker {
-            position,
-            color: preview::RED,
-            mark: preview::Mark::Ball,
-        };
-        let balls: Vec<preview::Marker> = markers.iter().map(|&m| ball(m)).collect();
-        let panels = preview::front_back(&verts, &model.faces, &balls, DVec3::Y, DVec3::Z);
-        preview::Sheet::new(800)
-            .draw(&panels, &[(ball(DVec3::ZERO), &format!("{name} marker"))])
-            .save_png(path)?;
-        eprintln!("{}: front and back views", path.display());
     }
     Ok(())
 }

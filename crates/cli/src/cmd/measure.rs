@@ -60,11 +60,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "measurements": m,
     });
     let text = serde_json::to_string_pretty(&json)? + "\n";
-    print!("{text}");
     if let Some(path) = &args.output {
         bodykit_smpl::atomic::write_with(path, |mut w| {
             std::io::Write::write_all(&mut w, text.as_bytes())
         })?;
     }
+    print!("{text}");
     Ok(())
 }
