@@ -112,7 +112,8 @@ impl Camera {
         })
     }
 
-    /// Checks that parameters are finite, focal lengths positive and the image non-empty.
+    /// Checks that parameters are finite, focal lengths positive and the image size within the
+    /// rasteriser's limits ([`crate::raster::check_image_size`]).
     pub fn validate(&self) -> Result<(), DrError> {
         if let Some(i) = self.params().iter().position(|v| !v.is_finite()) {
             return Err(DrError::invalid(
@@ -129,15 +130,7 @@ impl Camera {
                 ),
             ));
         }
-        if self.width == 0 || self.height == 0 {
-            return Err(DrError::invalid(
-                "camera",
-                format!(
-                    "image size must be positive, found {}x{}",
-                    self.width, self.height
-                ),
-            ));
-        }
+        crate::raster::check_image_size(self.width, self.height)?;
         Ok(())
     }
 

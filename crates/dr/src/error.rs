@@ -14,8 +14,13 @@ pub enum DrError {
     /// The adapter exists but the device or a GPU operation failed.
     #[error("GPU error: {0}")]
     Gpu(String),
-    /// Image width or height is zero or above the supported maximum.
-    #[error("image size {width}x{height} is invalid: each side must be in 1..={max}")]
+    /// Image width or height is zero or above the supported maximum, or the image has more
+    /// than [`crate::raster::MAX_IMAGE_PIXELS`] pixels.
+    #[error(
+        "image size {width}x{height} is invalid: each side must be in 1..={max} and the image \
+         at most {} pixels",
+        crate::raster::MAX_IMAGE_PIXELS
+    )]
     ImageSize { width: u32, height: u32, max: u32 },
     /// A vertex coordinate is NaN or infinite.
     #[error("vertex {vertex} is not finite: {value:?}")]

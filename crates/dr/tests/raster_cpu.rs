@@ -2,6 +2,7 @@
 //! barycentrics and depth against an independent pinhole back-projection, occlusion, bad input.
 
 use bodykit_dr::raster::meshes::uv_sphere;
+use bodykit_dr::raster::{check_image_size, MAX_IMAGE_SIDE};
 use bodykit_dr::{CpuRasterizer, DrError, RasterInput, Rasterizer};
 use rand::{Rng, SeedableRng};
 
@@ -182,6 +183,19 @@ fn bad_input_is_rejected_with_named_culprits() {
         err(input(&[[0, 1, 2]], 8, 0)),
         DrError::ImageSize { height: 0, .. }
     ));
+    // Each side within MAX_IMAGE_SIDE, the area within MAX_IMAGE_PIXELS (16384 x 4096).
+    assert!(check_image_size(MAX_IMAGE_SIDE, 4096).is_ok());
+    assert!(check_image_size(8192, 8192).is_ok());
+    for (w, h) in [
+        (MAX_IMAGE_SIDE, MAX_IMAGE_SIDE),
+        (MAX_IMAGE_SIDE, 4097),
+        (16385, 1),
+    ] {
+        assert!(matches!(
+            err(input(&[[0, 1, 2]], w, h)),
+            DrError::ImageSize { width, height, .. } if (width, height) == (w, h)
+        ));
+    }
     let nan = err(input(&[[0, 1, 2]], 8, 8));
     assert!(
         matches!(nan, DrError::NonFiniteVertex { vertex: 3, .. }),

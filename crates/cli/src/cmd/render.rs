@@ -216,6 +216,16 @@ mod tests {
     /// The default body seen by the example camera (reduced to 160×120): the body covers the
     /// image centre, depth there is ~3 m (the camera distance) and 0 off the body.
     #[test]
+    fn an_oversized_image_is_refused_before_rendering() {
+        let mut cam = parse_camera(EXAMPLE_CAMERA, Path::new("CAM.json")).unwrap();
+        (cam.width, cam.height) = (16384, 16384);
+        let renderer = Renderer::new(vec![[0, 1, 2]], Box::new(CpuRasterizer::default()));
+        let verts = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]];
+        let err = render_body(&renderer, &cam, &verts, true).unwrap_err();
+        assert!(err.to_string().contains("16384x16384"), "{err}");
+    }
+
+    #[test]
     fn default_body_renders_with_depth() {
         let model = Model::load("default").unwrap();
         let out = model

@@ -24,6 +24,23 @@ pub const NEAR: f32 = 1e-3;
 /// Largest accepted image side (the GPU may impose a smaller one, reported as [`DrError::ImageSize`]).
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 
+/// Largest accepted image area, 8192²: the raster buffers take about 24 bytes a pixel, so this
+/// bounds one frame's buffers at 1.6 GB.
+pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
+
+/// Checks an image size against [`MAX_IMAGE_SIDE`] and [`MAX_IMAGE_PIXELS`].
+pub fn check_image_size(width: u32, height: u32) -> Result<(), DrError> {
+    let sides = (1..=MAX_IMAGE_SIDE).contains(&width) && (1..=MAX_IMAGE_SIDE).contains(&height);
+    if !sides || width as u64 * height as u64 > MAX_IMAGE_PIXELS {
+        return Err(DrError::ImageSize {
+            width,
+            height,
+            max: MAX_IMAGE_SIDE,
+        });
+    }
+    Ok(())
+}
+
 /// [`RasterBuffers::blocked`] bit: the left neighbour (i − 1, j) must not be used by a derivative filter.
 pub const BLOCKED_LEFT: u8 = 1;
 /// [`RasterBuffers::blocked`] bit: the right neighbour (i + 1, j) must not be used.
@@ -49,14 +66,7 @@ impl RasterInput<'_> {
     /// Checks the image size, that every vertex is finite, every face index exists and every vertex used
     /// by a face lies in front of the near plane.
     pub fn validate(&self) -> Result<(), DrError> {
-        let (width, height) = (self.width, self.height);
-        if width == 0 || height == 0 || width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
-            return Err(DrError::ImageSize {
-                width,
-                height,
-                max: MAX_IMAGE_SIDE,
-            });
-        }
+        check_image_size(self.width, self.height)?;
         if let Some(vertex) = self
             .verts
             .iter()
