@@ -1,32 +1,36 @@
-//! Atomic file output: write to a temporary file beside the target, then rename over it.
+//! Atomic file output, the one writer of every file bodykit makes: write a temporary file
+//! beside the target, flush and fsync it, then rename it over the target, so a crash or an
+//! error leaves either the old file or the complete new one, never a part.
+//!
+//! The temporary name is unique per process and call (`.NAME.PID.N.tmp`, created exclusively),
+//! so concurrent writers never share one; it is removed on any failure. A target that exists
+//! but is not a regular file (a device such as `/dev/null`, a directory) is refused rather than
+//! replaced.
 
-use std::fs::File;
-use std::io::BufWriter;
-use std::path::Path;
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::error::SmplError;
 
-/// Calls `write` on a temporary file in `path`'s directory and renames it to `path` on success.
+/// Calls `write` on a buffered temporary file in `path`'s directory, then flushes, fsyncs and
+/// renames it to `path`. Every I/O error, the final flush's included, is returned.
 pub fn write_with(
     path: &Path,
-    write: impl FnOnce(BufWriter<&mut File>) -> std::io::Result<()>,
+    write: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,
 ) -> Result<(), SmplError> {
     let err = |source| SmplError::Io {
         path: path.to_owned(),
         source,
     };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let tmp = temporary_beside(path).map_err(err)?;
     let result = (|| {
-        let mut file = File::create(&tmp)?;
-        write(BufWriter::new(&mut file))?;
+        let mut file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        let mut out = BufWriter::new(&mut file);
+        write(&mut out)?;
+        out.flush()?;
+        drop(out);
         file.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
@@ -34,4 +38,61 @@ pub fn write_with(
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(err)
+}
+
+/// Writes `bytes` to `path` atomically ([`write_with`]).
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), SmplError> {
+    write_with(path, |out| out.write_all(bytes))
+}
+
+/// A fresh temporary path in `path`'s directory; refuses a `path` that names no file or
+/// exists as something other than a regular file.
+fn temporary_beside(path: &Path) -> std::io::Result<PathBuf> {
+    static CALLS: AtomicU64 = AtomicU64::new(0);
+    let invalid = |msg: &str| std::io::Error::new(std::io::ErrorKind::InvalidInput, msg);
+    let name = path
+        .file_name()
+        .ok_or_else(|| invalid("not a file path"))?
+        .to_string_lossy();
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Err(invalid(
+            "exists and is not a regular file; refusing to replace it",
+        ));
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let n = CALLS.fetch_add(1, Ordering::Relaxed);
+    Ok(dir.join(format!(".{name}.{}.{n}.tmp", std::process::id())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_whole_files_and_leaves_no_temporary_on_failure() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.txt");
+        write_bytes(&path, b"first").unwrap();
+        write_bytes(&path, b"second").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"second");
+        let failed = write_with(&path, |out| {
+            out.write_all(b"partial")?;
+            Err(std::io::Error::other("disk on fire"))
+        });
+        assert!(failed.unwrap_err().to_string().contains("disk on fire"));
+        assert_eq!(std::fs::read(&path).unwrap(), b"second");
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(names.len(), 1, "a temporary file was left behind");
+    }
+
+    #[test]
+    fn refuses_to_replace_what_is_not_a_regular_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let err = write_bytes(dir.path(), b"x").unwrap_err().to_string();
+        assert!(err.contains("not a regular file"), "{err}");
+        assert!(dir.path().is_dir());
+    }
 }

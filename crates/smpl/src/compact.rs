@@ -390,7 +390,7 @@ fn decode_posedirs(
 /// Writes `model` to `path` atomically (temporary file in the same folder, then rename).
 pub fn save(model: &Model, path: &Path) -> Result<(), SmplError> {
     let bytes = encode(model)?;
-    crate::atomic::write_with(path, |mut w| {
+    crate::atomic::write_with(path, |w| {
         w.write_all(&bytes)?;
         w.flush()
     })

@@ -134,8 +134,8 @@ pub fn write_model_pkl(model: &Model, path: &Path) -> Result<(), SmplError> {
         ("joint_names", Entry::StrList(&model.joint_names)),
         ("gender", Entry::Str(model.gender.as_str())),
     ];
-    crate::atomic::write_with(path, |mut out| {
-        write_dict(&mut out, &entries)?;
+    crate::atomic::write_with(path, |out| {
+        write_dict(out, &entries)?;
         out.flush()
     })
 }

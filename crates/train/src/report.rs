@@ -231,7 +231,7 @@ pub fn correctives_figure(model: &Model, errors: &[(f64, f64)], size: usize) -> 
 
 /// Writes `text` to `path` atomically.
 pub fn save_text(path: &Path, text: &str) -> Result<(), SmplError> {
-    bodykit_smpl::atomic::write_with(path, |mut w| {
+    bodykit_smpl::atomic::write_with(path, |w| {
         w.write_all(text.as_bytes())?;
         w.flush()
     })
@@ -248,7 +248,7 @@ pub fn save_png(path: &Path, image: &Image) -> Result<(), SmplError> {
         image::ExtendedColorType::Rgb8,
     )
     .map_err(|e| SmplError::format(path.display().to_string(), e.to_string()))?;
-    bodykit_smpl::atomic::write_with(path, |mut w| {
+    bodykit_smpl::atomic::write_with(path, |w| {
         w.write_all(&png)?;
         w.flush()
     })

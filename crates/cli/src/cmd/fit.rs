@@ -104,10 +104,8 @@ fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
     }))? + "\n";
     print!("{text}");
     if let Some(path) = &args.measurements {
-        bodykit_smpl::atomic::write_with(path, |mut w| {
-            std::io::Write::write_all(&mut w, text.as_bytes())
-        })
-        .with_context(|| format!("writing {}", path.display()))?;
+        bodykit_smpl::atomic::write_bytes(path, text.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }
     if let Some(png) = &args.png {

@@ -61,9 +61,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     });
     let text = serde_json::to_string_pretty(&json)? + "\n";
     if let Some(path) = &args.output {
-        bodykit_smpl::atomic::write_with(path, |mut w| {
-            std::io::Write::write_all(&mut w, text.as_bytes())
-        })?;
+        bodykit_smpl::atomic::write_bytes(path, text.as_bytes())?;
     }
     print!("{text}");
     Ok(())

@@ -69,9 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print!("{}", report.table());
         if let Some(path) = &args.report {
             let text = serde_json::to_string_pretty(&report)? + "\n";
-            bodykit_smpl::atomic::write_with(path, |mut w| {
-                std::io::Write::write_all(&mut w, text.as_bytes())
-            })?;
+            bodykit_smpl::atomic::write_bytes(path, text.as_bytes())?;
         }
         return Ok(());
     }

@@ -604,10 +604,8 @@ impl Capture {
             .save_png(&dir.join(BACKGROUND_COLOR))?;
         let write_text = |name: &str, text: String| {
             let path = dir.join(name);
-            bodykit_smpl::atomic::write_with(&path, |mut w| {
-                std::io::Write::write_all(&mut w, (text + "\n").as_bytes())
-            })
-            .map_err(|e| io(&path, &e))
+            bodykit_smpl::atomic::write_bytes(&path, (text + "\n").as_bytes())
+                .map_err(|e| io(&path, &e))
         };
         write_text(CAMERA_FILE, self.cameras().to_json())?;
         let truth = serde_json::to_string_pretty(&self.truth_json())

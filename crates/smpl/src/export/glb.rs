@@ -42,7 +42,7 @@ impl GltfDocument {
         match extension(path).as_str() {
             "glb" => {
                 let glb = self.to_glb()?;
-                write_with(path, |mut out| {
+                write_with(path, |out| {
                     out.write_all(&glb).and_then(|()| out.flush())
                 })?;
                 Ok(())
@@ -54,10 +54,10 @@ impl GltfDocument {
                     .file_name()
                     .map(|name| name.to_string_lossy().into_owned());
                 let json = root.to_vec_pretty()?;
-                write_with(&bin_path, |mut out| {
+                write_with(&bin_path, |out| {
                     out.write_all(&self.bin).and_then(|()| out.flush())
                 })?;
-                write_with(path, |mut out| {
+                write_with(path, |out| {
                     out.write_all(&json).and_then(|()| out.flush())
                 })?;
                 Ok(())

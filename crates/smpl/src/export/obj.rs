@@ -11,7 +11,7 @@ use crate::atomic::write_with;
 pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), ExportError> {
     check_vertices(vertices)?;
     check_faces(vertices.len(), faces)?;
-    write_with(path, |mut out| {
+    write_with(path, |out| {
         writeln!(
             out,
             "# bodykit: {} vertices, {} faces",

@@ -17,7 +17,7 @@ pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(
             format!("{} vertices do not fit PLY's int indices", vertices.len()),
         ));
     }
-    write_with(path, |mut out| {
+    write_with(path, |out| {
         write!(
             out,
             "ply\nformat binary_little_endian 1.0\ncomment bodykit\n\
