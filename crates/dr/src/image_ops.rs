@@ -143,13 +143,12 @@ fn write_png_atomic(
     color: image::ExtendedColorType,
 ) -> Result<(), DrError> {
     use image::ImageEncoder;
-    let io = |e: std::io::Error| DrError::invalid("png", format!("{}: {e}", path.display()));
-    let tmp = path.with_extension("png.tmp");
-    let file = std::fs::File::create(&tmp).map_err(io)?;
-    image::codecs::png::PngEncoder::new(std::io::BufWriter::new(file))
-        .write_image(bytes, w, h, color)
-        .map_err(|e| DrError::invalid("png", format!("{}: {e}", path.display())))?;
-    std::fs::rename(&tmp, path).map_err(io)
+    bodykit_smpl::atomic::write_with(path, |out| {
+        image::codecs::png::PngEncoder::new(out)
+            .write_image(bytes, w, h, color)
+            .map_err(std::io::Error::other)
+    })
+    .map_err(|e| DrError::invalid("png", e.to_string()))
 }
 
 /// OpenCV's `BORDER_REFLECT_101` index into `0..n` (clamped when `n < 3`).

@@ -139,21 +139,15 @@ fn info_text(file: &Path, c3d: &C3d) -> String {
     s
 }
 
-/// Writes the npz atomically: a temporary file beside `path`, renamed over it when complete.
+/// Writes the npz atomically ([`bodykit_smpl::atomic`]).
 fn write_npz(p: &Points, path: &Path) -> anyhow::Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let result = write_npz_to(p, &tmp).and_then(|()| Ok(std::fs::rename(&tmp, path)?));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    Ok(bodykit_smpl::atomic::write_with(path, |out| {
+        write_npz_to(p, out).map_err(std::io::Error::other)
+    })?)
 }
 
-fn write_npz_to(p: &Points, path: &Path) -> anyhow::Result<()> {
-    let file = std::fs::File::create(path)?;
-    let mut npz = npyz::npz::NpzWriter::new(std::io::BufWriter::new(file));
+fn write_npz_to(p: &Points, out: impl std::io::Write + std::io::Seek) -> anyhow::Result<()> {
+    let mut npz = npyz::npz::NpzWriter::new(out);
     let options = npyz::zip::write::FileOptions::default();
     let (t, m) = (p.n_frames as u64, p.n_points() as u64);
 
@@ -192,9 +186,7 @@ fn write_npz_to(p: &Points, path: &Path) -> anyhow::Result<()> {
     rate.push(&p.rate)?;
     rate.finish()?;
 
-    let mut out = npz.zip_writer().finish()?;
-    out.flush()?;
-    out.get_ref().sync_all()?;
+    npz.zip_writer().finish()?;
     Ok(())
 }
 
@@ -239,6 +231,5 @@ mod tests {
             .unwrap();
         assert_eq!(rate, vec![p.rate]);
         std::fs::remove_file(&out).unwrap();
-        assert!(!out.with_extension("npz.tmp").exists());
     }
 }

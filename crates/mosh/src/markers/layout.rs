@@ -191,14 +191,9 @@ impl MarkerLayout {
         serde_json::to_string_pretty(self).expect("marker layout serialises")
     }
 
-    /// Writes moshpp JSON atomically (temporary file beside `path`, then rename).
+    /// Writes moshpp JSON atomically ([`bodykit_smpl::atomic`]).
     pub fn save(&self, path: &Path) -> Result<(), LayoutError> {
-        let io = |source| LayoutError::Io {
-            source_name: path.display().to_string(),
-            source,
-        };
-        let tmp = path.with_extension("json.tmp");
-        std::fs::write(&tmp, self.to_json_string()).map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        let json = self.to_json_string();
+        Ok(bodykit_smpl::atomic::write_bytes(path, json.as_bytes())?)
     }
 }

@@ -44,6 +44,9 @@ pub enum LayoutError {
         source_name: String,
         source: std::io::Error,
     },
+    /// The layout file could not be written.
+    #[error(transparent)]
+    Write(#[from] bodykit_smpl::SmplError),
     #[error(
         "{source_name}: not a moshpp marker layout (expected {{\"markersets\": [...]}}): {source}"
     )]
