@@ -28,15 +28,31 @@ impl Default for WriteOptions {
     }
 }
 
-/// Writes `points` to `path` atomically (temporary file beside it, then rename).
+/// Writes `points` to `path` atomically: a temporary file beside it (named by this process),
+/// fsynced, then renamed; removed on failure. A `path` that exists as something other than a
+/// regular file (a device, a directory) is refused, not replaced.
 pub fn write(path: &Path, points: &Points, options: &WriteOptions) -> Result<(), C3dError> {
     let bytes = write_bytes(points, options).map_err(|p| C3dError::new(path, p))?;
+    let io = |e| C3dError::new(path, Problem::Io(e));
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "exists and is not a regular file; refusing to replace it",
+        )));
+    }
     let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
+    tmp.push(format!(".{}.tmp", std::process::id()));
     let tmp = Path::new(&tmp);
-    std::fs::write(tmp, bytes)
-        .and_then(|()| std::fs::rename(tmp, path))
-        .map_err(|e| C3dError::new(path, Problem::Io(e)))
+    let result = (|| {
+        let mut file = std::fs::File::create(tmp)?;
+        std::io::Write::write_all(&mut file, &bytes)?;
+        file.sync_all()?;
+        std::fs::rename(tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(tmp);
+    }
+    result.map_err(io)
 }
 
 /// Encodes `points` as the bytes of a C3D file.

@@ -248,3 +248,16 @@ fn writer_refuses_what_c3d_cannot_hold() {
     points.units = "furlong".into();
     assert!(write_bytes(&points, &WriteOptions::default()).is_err());
 }
+
+#[test]
+fn write_refuses_to_replace_what_is_not_a_regular_file_and_leaves_no_temporary() {
+    let dir = std::env::temp_dir().join(format!("bodykit-c3d-dir-{}", std::process::id()));
+    let target = dir.join("not_a_file.c3d");
+    std::fs::create_dir_all(&target).unwrap();
+    let err = write(&target, &simple_points(2, 3), &WriteOptions::default()).unwrap_err();
+    assert!(err.to_string().contains("not a regular file"), "{err}");
+    assert!(target.is_dir());
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert_eq!(left.len(), 1, "a temporary file was left behind");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
