@@ -20,7 +20,6 @@
 use crate::error::SmplError;
 use crate::model::{Gender, Model};
 use half::f16;
-use std::io::Write;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"BKMODEL\0";
@@ -390,10 +389,7 @@ fn decode_posedirs(
 /// Writes `model` to `path` atomically (temporary file in the same folder, then rename).
 pub fn save(model: &Model, path: &Path) -> Result<(), SmplError> {
     let bytes = encode(model)?;
-    crate::atomic::write_with(path, |w| {
-        w.write_all(&bytes)?;
-        w.flush()
-    })
+    crate::atomic::write_bytes(path, &bytes)
 }
 
 /// Reads a compact model file.

@@ -134,10 +134,7 @@ pub fn write_model_pkl(model: &Model, path: &Path) -> Result<(), SmplError> {
         ("joint_names", Entry::StrList(&model.joint_names)),
         ("gender", Entry::Str(model.gender.as_str())),
     ];
-    crate::atomic::write_with(path, |out| {
-        write_dict(out, &entries)?;
-        out.flush()
-    })
+    crate::atomic::write_with(path, |out| write_dict(out, &entries))
 }
 
 /// `J_regressor`'s K sparse rows (vertices already checked `< n`) as a (K, N) CSC matrix:

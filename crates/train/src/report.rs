@@ -7,7 +7,6 @@ use crate::preview::{self, Image, View};
 use crate::skeleton::JOINT_NAMES;
 use bodykit_smpl::{Gender, Model, SmplError};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
 
 /// One row per model and number of components.
@@ -231,10 +230,7 @@ pub fn correctives_figure(model: &Model, errors: &[(f64, f64)], size: usize) -> 
 
 /// Writes `text` to `path` atomically.
 pub fn save_text(path: &Path, text: &str) -> Result<(), SmplError> {
-    bodykit_smpl::atomic::write_with(path, |w| {
-        w.write_all(text.as_bytes())?;
-        w.flush()
-    })
+    bodykit_smpl::atomic::write_bytes(path, text.as_bytes())
 }
 
 /// Writes `image` as PNG to `path` atomically.
@@ -248,8 +244,5 @@ pub fn save_png(path: &Path, image: &Image) -> Result<(), SmplError> {
         image::ExtendedColorType::Rgb8,
     )
     .map_err(|e| SmplError::format(path.display().to_string(), e.to_string()))?;
-    bodykit_smpl::atomic::write_with(path, |w| {
-        w.write_all(&png)?;
-        w.flush()
-    })
+    bodykit_smpl::atomic::write_bytes(path, &png)
 }

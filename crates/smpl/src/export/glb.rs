@@ -1,11 +1,10 @@
 //! Serialising a [`GltfDocument`]: a binary `.glb` container, or a `.gltf` JSON file with its
 //! buffer in a `.bin` file beside it. Both are written atomically.
 
-use std::io::Write;
 use std::path::Path;
 
 use super::{extension, ExportError, GltfDocument};
-use crate::atomic::write_with;
+use crate::atomic::write_bytes;
 
 const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
 const GLB_VERSION: u32 = 2;
@@ -42,9 +41,7 @@ impl GltfDocument {
         match extension(path).as_str() {
             "glb" => {
                 let glb = self.to_glb()?;
-                write_with(path, |out| {
-                    out.write_all(&glb).and_then(|()| out.flush())
-                })?;
+                write_bytes(path, &glb)?;
                 Ok(())
             }
             "gltf" => {
@@ -54,12 +51,8 @@ impl GltfDocument {
                     .file_name()
                     .map(|name| name.to_string_lossy().into_owned());
                 let json = root.to_vec_pretty()?;
-                write_with(&bin_path, |out| {
-                    out.write_all(&self.bin).and_then(|()| out.flush())
-                })?;
-                write_with(path, |out| {
-                    out.write_all(&json).and_then(|()| out.flush())
-                })?;
+                write_bytes(&bin_path, &self.bin)?;
+                write_bytes(path, &json)?;
                 Ok(())
             }
             _ => Err(ExportError::UnknownFormat(path.to_path_buf())),

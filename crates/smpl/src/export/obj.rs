@@ -24,7 +24,7 @@ pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(
         for [a, b, c] in faces {
             writeln!(out, "f {} {} {}", a + 1, b + 1, c + 1)?;
         }
-        out.flush()
+        Ok(())
     })?;
     Ok(())
 }

@@ -37,7 +37,7 @@ pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(
                 out.write_all(&(i as i32).to_le_bytes())?;
             }
         }
-        out.flush()
+        Ok(())
     })?;
     Ok(())
 }
