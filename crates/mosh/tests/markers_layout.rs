@@ -71,6 +71,16 @@ fn save_and_load_round_trip_keeps_unknown_fields() {
 }
 
 #[test]
+fn a_utf8_byte_order_mark_is_accepted() {
+    let text = r#"{"markersets": [{"distance_from_skin": 0.0095, "marker_radius": 0.0095, "indices": {"A": 1}}]}"#;
+    let with_bom = format!("\u{feff}{text}");
+    assert_eq!(
+        MarkerLayout::from_json_str(&with_bom, "bom.json").unwrap(),
+        MarkerLayout::from_json_str(text, "plain.json").unwrap()
+    );
+}
+
+#[test]
 fn invalid_layouts_are_refused_with_the_reason() {
     let bad = |text: &str| MarkerLayout::from_json_str(text, "bad.json").unwrap_err();
     let e = bad(
@@ -86,6 +96,13 @@ fn invalid_layouts_are_refused_with_the_reason() {
         ),
         "{e}"
     );
+    // 10^6 m (a campaign once got MoSh to report 54,114,968 cm with it), and millimetres.
+    for offset in ["1e6", "9.5"] {
+        let e = bad(&format!(
+            r#"{{"markersets": [{{"distance_from_skin": {offset}, "marker_radius": 0.01, "indices": {{"A": 1}}}}]}}"#
+        ));
+        assert!(e.to_string().contains("0..=0.1 m"), "{e}");
+    }
     let e = bad(r#"{"markersets": [
         {"distance_from_skin": 0.01, "marker_radius": 0.01, "indices": {"A": 1}},
         {"distance_from_skin": 0.01, "marker_radius": 0.01, "indices": {"A": 2}}]}"#);

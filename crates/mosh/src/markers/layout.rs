@@ -12,6 +12,10 @@ use super::LayoutError;
 pub const BUILTIN_LAYOUTS: &[(&str, &str)] =
     &[("cmu41-smpl", include_str!("../../data/cmu41_smpl.json"))];
 
+/// Largest accepted marker offset from the skin and marker radius: 10 cm (real markers sit
+/// 0.5–2 cm off the skin; a larger value is a unit mistake such as millimetres).
+pub const MAX_MARKER_OFFSET: f64 = 0.1;
+
 /// A marker layout: one or more marker sets (moshpp `{"markersets": [...]}`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MarkerLayout {
@@ -81,6 +85,8 @@ impl MarkerLayout {
 
     /// Parses and validates moshpp JSON; `source_name` names the input in errors.
     pub fn from_json_str(text: &str, source_name: &str) -> Result<MarkerLayout, LayoutError> {
+        // A UTF-8 byte-order mark, as some Windows editors write, is not JSON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let layout: MarkerLayout =
             serde_json::from_str(text).map_err(|source| LayoutError::Json {
                 source_name: source_name.to_string(),
@@ -90,7 +96,8 @@ impl MarkerLayout {
         Ok(layout)
     }
 
-    /// Checks offsets are finite and non-negative, there is a marker, and labels are unique.
+    /// Checks offsets are finite and within 0..=[`MAX_MARKER_OFFSET`], there is a marker, and
+    /// labels are unique.
     pub fn validate(&self, source_name: &str) -> Result<(), LayoutError> {
         let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
         for (set, ms) in self.markersets.iter().enumerate() {
@@ -98,7 +105,7 @@ impl MarkerLayout {
                 ("distance_from_skin", ms.distance_from_skin),
                 ("marker_radius", ms.marker_radius),
             ] {
-                if !(value.is_finite() && value >= 0.0) {
+                if !(0.0..=MAX_MARKER_OFFSET).contains(&value) {
                     return Err(LayoutError::BadLength {
                         source_name: source_name.to_string(),
                         set,

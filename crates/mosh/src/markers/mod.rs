@@ -27,7 +27,7 @@
 mod layout;
 mod matching;
 
-pub use layout::{LayoutMarker, MarkerLayout, MarkerSet, BUILTIN_LAYOUTS};
+pub use layout::{LayoutMarker, MarkerLayout, MarkerSet, BUILTIN_LAYOUTS, MAX_MARKER_OFFSET};
 pub use matching::{
     match_labels, match_points, strip_prefix, IgnoreReason, Ignored, LabelMatch, ALIASES,
 };
@@ -54,7 +54,10 @@ pub enum LayoutError {
         source_name: String,
         source: serde_json::Error,
     },
-    #[error("{source_name}: markerset {set}: {field} must be a finite length >= 0 in metres, found {found}")]
+    #[error(
+        "{source_name}: markerset {set}: {field} must be a length in 0..=0.1 m (MAX_MARKER_OFFSET), \
+         found {found}"
+    )]
     BadLength {
         source_name: String,
         set: usize,
