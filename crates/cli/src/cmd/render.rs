@@ -136,6 +136,8 @@ fn load_camera(path: &Path) -> anyhow::Result<Camera> {
 
 /// Parses the text of a `CAM.json` read from `path` (named in errors).
 fn parse_camera(text: &str, path: &Path) -> anyhow::Result<Camera> {
+    // A UTF-8 byte-order mark, as some Windows editors write, is not JSON.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let json: serde_json::Value = serde_json::from_str(text)
         .with_context(|| format!("{}: not valid JSON", path.display()))?;
     let num = |key: &str| -> anyhow::Result<f64> {
@@ -203,6 +205,8 @@ mod tests {
     fn example_camera_parses_and_bad_fields_are_named() {
         let path = Path::new("CAM.json");
         let cam = parse_camera(EXAMPLE_CAMERA, path).unwrap();
+        let bom = parse_camera(&format!("\u{feff}{EXAMPLE_CAMERA}"), path).unwrap();
+        assert_eq!(bom.params(), cam.params());
         assert_eq!((cam.width, cam.height), (640, 480));
         assert_eq!((cam.fx, cam.cy, cam.t[2]), (600.0, 239.5, 3.0));
         let missing = EXAMPLE_CAMERA.replace("\"k3\": 0.0,", "");

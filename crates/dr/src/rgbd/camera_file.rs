@@ -43,6 +43,8 @@ impl RgbdCameras {
 
     /// Parses `CAM.json` text (`file` names it in errors).
     pub fn parse(text: &str, file: &str) -> Result<Self, DrError> {
+        // A UTF-8 byte-order mark, as some Windows editors write, is not JSON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let root: Value = serde_json::from_str(text)
             .map_err(|e| DrError::invalid("camera file", format!("{file}: not JSON: {e}")))?;
         let vec3 = |key: &str| -> Result<[f64; 3], DrError> {
@@ -183,6 +185,8 @@ mod tests {
     fn json_round_trip() {
         let c = cams();
         assert_eq!(RgbdCameras::parse(&c.to_json(), "CAM.json").unwrap(), c);
+        let bom = format!("\u{feff}{}", c.to_json());
+        assert_eq!(RgbdCameras::parse(&bom, "CAM.json").unwrap(), c);
         assert_eq!(c.color_at([0.1, 0.0, 0.0]).t, [0.1, 0.5, 3.0]);
     }
 
