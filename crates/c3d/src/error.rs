@@ -72,16 +72,6 @@ pub enum Problem {
         /// Where the record starts.
         offset: usize,
     },
-    /// A POINT label or description entry is not UTF-8 text.
-    #[error("{parameter} entry {index} is not UTF-8 text: {bytes:?}")]
-    NotUtf8 {
-        /// "POINT:NAME" of the parameter.
-        parameter: String,
-        /// Which string of the parameter, 0-based.
-        index: usize,
-        /// The string's bytes.
-        bytes: Vec<u8>,
-    },
     /// POINT:UNITS is no length unit.
     #[error("POINT:UNITS is {units:?}, expected mm, cm, dm or m")]
     Units {

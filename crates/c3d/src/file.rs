@@ -18,6 +18,9 @@ pub struct C3d {
     pub parameters: Parameters,
     /// The decoded 3D points.
     pub points: Points,
+    /// What was read with a repair, one line each (e.g. a label that is not UTF-8, decoded
+    /// lossily); empty for a clean file.
+    pub warnings: Vec<String>,
 }
 
 impl C3d {
@@ -38,12 +41,14 @@ impl C3d {
         }
         let (parameters, processor) = Parameters::parse(file, file[0])?;
         let header = Header::parse(file, processor);
-        let points = points::read_points(file, &header, &parameters, processor)?;
+        let mut warnings = Vec::new();
+        let points = points::read_points(file, &header, &parameters, processor, &mut warnings)?;
         Ok(C3d {
             processor,
             header,
             parameters,
             points,
+            warnings,
         })
     }
 }

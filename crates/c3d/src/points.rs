@@ -204,12 +204,14 @@ pub fn frame_range(header: &Header, params: &Parameters) -> (f64, u32, usize) {
     (rate, first, n)
 }
 
-/// Decodes the points section of `file`.
+/// Decodes the points section of `file`; what was read with a repair (non-UTF-8 labels) is
+/// said in `warnings`.
 pub fn read_points(
     file: &[u8],
     header: &Header,
     params: &Parameters,
     p: Processor,
+    warnings: &mut Vec<String>,
 ) -> Result<Points, Problem> {
     let n_points = header.point_count as usize;
     if let Some(used) = params.get("POINT", "USED").and_then(|u| u.first_number()) {
@@ -221,8 +223,8 @@ pub fn read_points(
         }
     }
     let (rate, first_frame, n_frames) = frame_range(header, params);
-    let labels = strings(params, "LABELS", n_points, true)?;
-    let descriptions = strings(params, "DESCRIPTIONS", n_points, false)?;
+    let labels = strings(params, "LABELS", n_points, warnings);
+    let descriptions = strings(params, "DESCRIPTIONS", n_points, &mut Vec::new());
     let kinds = point_kinds(params, &labels);
     let units = params
         .get("POINT", "UNITS")
@@ -319,13 +321,8 @@ fn data_start(header: &Header, params: &Parameters) -> usize {
 }
 
 /// The first `n` strings of POINT:`base`, `base`2, `base`3, ... (padded with empty strings).
-/// Non-UTF-8 text is an error when `strict`, else replaced.
-fn strings(
-    params: &Parameters,
-    base: &str,
-    n: usize,
-    strict: bool,
-) -> Result<Vec<String>, Problem> {
+/// Non-UTF-8 text is decoded lossily (U+FFFD), with a warning naming the entry and its bytes.
+fn strings(params: &Parameters, base: &str, n: usize, warnings: &mut Vec<String>) -> Vec<String> {
     let mut out = Vec::with_capacity(n);
     for k in 1.. {
         if out.len() >= n {
@@ -340,22 +337,19 @@ fn strings(
             break;
         };
         for (i, s) in values.into_iter().enumerate().take(n - out.len()) {
-            let text = match std::str::from_utf8(s) {
-                Ok(t) => t.to_string(),
-                Err(_) if strict => {
-                    return Err(Problem::NotUtf8 {
-                        parameter: format!("POINT:{name}"),
-                        index: i,
-                        bytes: s.to_vec(),
-                    })
-                }
-                Err(_) => String::from_utf8_lossy(s).into_owned(),
-            };
+            let text = String::from_utf8_lossy(s).into_owned();
+            if std::str::from_utf8(s).is_err() {
+                let hex: Vec<String> = s.iter().map(|b| format!("{b:02X}")).collect();
+                warnings.push(format!(
+                    "POINT:{name} entry {i} is not UTF-8 (bytes {}); read as {text:?}",
+                    hex.join(" ")
+                ));
+            }
             out.push(text);
         }
     }
     out.resize(n, String::new());
-    Ok(out)
+    out
 }
 
 /// Marks the points that POINT:ANGLES, FORCES, ... list as model outputs.

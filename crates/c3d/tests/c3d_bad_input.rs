@@ -161,17 +161,18 @@ fn non_utf8_labels_unknown_processors_and_units() {
     let mut file = small_file();
     let at = find(&file, b"CCC");
     file[at + 1] = 0xFF;
-    match C3d::from_bytes(&file) {
-        Err(Problem::NotUtf8 {
-            parameter,
-            index,
-            bytes,
-        }) => {
-            assert_eq!((parameter.as_str(), index), ("POINT:LABELS", 2));
-            assert_eq!(bytes, vec![b'C', 0xFF, b'C']);
-        }
-        other => panic!("{other:?}"),
-    }
+    // Decoded lossily, with a warning naming the entry and its bytes; the other labels intact.
+    let c3d = C3d::from_bytes(&file).unwrap();
+    assert_eq!(c3d.points.labels[2], "C\u{FFFD}C");
+    assert_eq!(
+        c3d.points.labels[..2],
+        C3d::from_bytes(&small_file()).unwrap().points.labels[..2]
+    );
+    assert_eq!(
+        c3d.warnings,
+        ["POINT:LABELS entry 2 is not UTF-8 (bytes 43 FF 43); read as \"C\u{FFFD}C\""]
+    );
+    assert!(C3d::from_bytes(&small_file()).unwrap().warnings.is_empty());
     let mut file = small_file();
     file[BLOCK + 3] = 99;
     assert!(matches!(
