@@ -25,10 +25,19 @@ pub enum Command {
     },
 }
 
+/// Reads a C3D file, saying on stderr what it read with a repair (a label that is not UTF-8).
+pub fn read(path: &Path) -> anyhow::Result<C3d> {
+    let c3d = C3d::read(path)?;
+    for warning in &c3d.warnings {
+        eprintln!("warning: {}: {warning}", path.display());
+    }
+    Ok(c3d)
+}
+
 pub fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Info { file, json } => {
-            let c3d = C3d::read(&file)?;
+            let c3d = read(&file)?;
             let text = if json {
                 serde_json::to_string_pretty(&info_json(&file, &c3d))? + "\n"
             } else {
@@ -42,7 +51,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             }
         }
         Command::Export { file, output } => {
-            let c3d = C3d::read(&file)?;
+            let c3d = read(&file)?;
             write_npz(&c3d.points, &output)
                 .with_context(|| format!("{}: cannot write markers", output.display()))?;
             let p = &c3d.points;

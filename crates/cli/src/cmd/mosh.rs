@@ -258,7 +258,7 @@ fn fit(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let c3d = C3d::read(&args.c3d)?;
+    let c3d = super::c3d::read(&args.c3d)?;
     let points = &c3d.points;
     let frames = match &args.frames {
         Some(spec) => input::parse_frames(spec, points.n_frames)?,

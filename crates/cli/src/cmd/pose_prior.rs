@@ -6,7 +6,6 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
-use bodykit_c3d::C3d;
 use bodykit_mosh::input;
 use bodykit_mosh::output::write_atomic;
 use bodykit_mosh::pipeline::{self, MoshOptions};
@@ -65,7 +64,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut poses = Vec::new();
     let mut sources = Vec::new();
     for path in &args.c3d {
-        let c3d = C3d::read(path)?;
+        let c3d = super::c3d::read(path)?;
         let inp = input::from_points(
             &c3d.points,
             &layout,
