@@ -91,6 +91,11 @@ pub fn from_points(
             )));
         }
     }
+    if points.n_frames == 0 {
+        return Err(MoshError::Input(
+            "the capture has no frames: there is nothing to fit".into(),
+        ));
+    }
     if frames.end > points.n_frames || frames.is_empty() {
         return Err(MoshError::Input(format!(
             "frame range {}..{} is outside the file's {} frames",

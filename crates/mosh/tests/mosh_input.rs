@@ -70,6 +70,10 @@ fn unknown_layout_and_bad_ranges_and_holdouts_are_errors() {
     assert_eq!(inp.fit.num_frames(), 2);
     // NaN coordinates are missing samples, not numbers.
     assert!(inp.fit.frames.iter().flatten().all(|o| o.is_none()));
+    // A capture without frames says so, not that a range lies outside it.
+    let empty = points(&labels, 0);
+    let err = input::from_points(&empty, &layout, "cmu41-smpl", &[], 0..0).unwrap_err();
+    assert!(err.to_string().contains("no frames"), "{err}");
 }
 
 #[test]
