@@ -45,6 +45,23 @@ pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), SmplError> {
     write_with(path, |out| out.write_all(bytes))
 }
 
+/// Checks, before long work, that [`write_with`] could write `path`: its directory exists and
+/// takes a new file (a probe file is created and removed), and `path` is not something other
+/// than a regular file.
+pub fn check_writable(path: &Path) -> Result<(), SmplError> {
+    let err = |source| SmplError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let probe = temporary_beside(path).map_err(err)?;
+    OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+        .map_err(err)?;
+    std::fs::remove_file(&probe).map_err(err)
+}
+
 /// A fresh temporary path in `path`'s directory; refuses a `path` that names no file or
 /// exists as something other than a regular file.
 fn temporary_beside(path: &Path) -> std::io::Result<PathBuf> {
@@ -86,6 +103,17 @@ mod tests {
         assert_eq!(std::fs::read(&path).unwrap(), b"second");
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(names.len(), 1, "a temporary file was left behind");
+    }
+
+    #[test]
+    fn check_writable_finds_a_missing_folder_and_leaves_nothing_behind() {
+        let dir = tempfile::tempdir().unwrap();
+        check_writable(&dir.path().join("out.npz")).unwrap();
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        let missing = dir.path().join("no/such/folder/out.npz");
+        let err = check_writable(&missing).unwrap_err().to_string();
+        assert!(err.contains("no/such/folder/out.npz"), "{err}");
+        assert!(check_writable(dir.path()).is_err());
     }
 
     #[test]

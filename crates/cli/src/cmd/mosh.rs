@@ -275,6 +275,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         inp.heldout.as_ref().map_or(0, |h| h.labels.len()),
         inp.ignored.len()
     );
+    // Every output can be written: found now, not after the fit.
+    for path in [
+        Some(&args.output),
+        args.report.as_ref(),
+        args.glb.as_ref(),
+        args.png.as_ref(),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        bodykit_smpl::atomic::check_writable(path)?;
+    }
     let mut opts = MoshOptions::default();
     opts.stage1.num_frames = args.shape_frames;
     opts.stage2.soft_tissue = args.soft_tissue;
