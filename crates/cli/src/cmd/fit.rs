@@ -57,6 +57,11 @@ pub fn run(command: Command) -> anyhow::Result<()> {
 }
 
 fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
+    super::check_outputs([
+        Some(args.output.as_path()),
+        args.png.as_deref(),
+        args.measurements.as_deref(),
+    ])?;
     let model =
         Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
     let color: Vec<&std::path::Path> = args.color.iter().map(PathBuf::as_path).collect();

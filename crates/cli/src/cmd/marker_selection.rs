@@ -48,6 +48,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::check_outputs([Some(args.output.as_path()), args.png.as_deref()])?;
     let model =
         Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
     let name = &args.candidates;

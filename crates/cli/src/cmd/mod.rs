@@ -17,3 +17,14 @@ pub mod render;
 pub mod rgbd_synthetic;
 pub mod stage_bars;
 pub mod train;
+
+use std::path::Path;
+
+/// Checks that every given output can be written (folder exists and takes a file, no
+/// non-regular file in the way) before a command starts its long work.
+pub fn check_outputs<'a>(paths: impl IntoIterator<Item = Option<&'a Path>>) -> anyhow::Result<()> {
+    for path in paths.into_iter().flatten() {
+        bodykit_smpl::atomic::check_writable(path)?;
+    }
+    Ok(())
+}

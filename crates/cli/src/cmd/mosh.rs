@@ -276,17 +276,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         inp.ignored.len()
     );
     // Every output can be written: found now, not after the fit.
-    for path in [
-        Some(&args.output),
-        args.report.as_ref(),
-        args.glb.as_ref(),
-        args.png.as_ref(),
-    ]
-    .into_iter()
-    .flatten()
-    {
-        bodykit_smpl::atomic::check_writable(path)?;
-    }
+    super::check_outputs([
+        Some(args.output.as_path()),
+        args.report.as_deref(),
+        args.glb.as_deref(),
+        args.png.as_deref(),
+    ])?;
     let mut opts = MoshOptions::default();
     opts.stage1.num_frames = args.shape_frames;
     opts.stage2.soft_tissue = args.soft_tissue;

@@ -46,6 +46,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.every == 0 || !positive(args.widen) || !positive(args.floor_std) {
         bail!("--every, --widen and --floor-std must be positive");
     }
+    super::check_outputs([Some(args.output.as_path())])?;
     let model =
         Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
     let layout_name = args
