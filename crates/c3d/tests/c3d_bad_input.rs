@@ -5,13 +5,10 @@
 use std::path::{Path, PathBuf};
 
 use bodykit_c3d::{write_bytes, C3d, PointKind, Points, Problem, WriteOptions, BLOCK};
+use bodykit_testdata::test_data;
 
 fn mocap(name: &str) -> PathBuf {
-    Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/mocap"
-    ))
-    .join(name)
+    test_data(&format!("mocap/{name}"))
 }
 
 /// A small valid float file: 3 points (labels A, BB, CCC), 4 frames.

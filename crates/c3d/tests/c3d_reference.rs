@@ -1,4 +1,4 @@
-//! Every real C3D file in `shared/mocap/` read as ezc3d 1.7.2 reads it
+//! Every real C3D file in `testdata/mocap/` read as ezc3d 1.7.2 reads it
 //! (`reference_ezc3d.json`): labels, rate, frame range, units, invalid fraction, and every
 //! point's coordinates in metres (or missing) at the first, middle and last frame.
 //!
@@ -12,13 +12,11 @@
 use std::path::PathBuf;
 
 use bodykit_c3d::C3d;
+use bodykit_testdata::test_data;
 use serde_json::Value;
 
 fn mocap_dir() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/mocap"
-    ))
+    test_data("mocap")
 }
 
 fn reference() -> Vec<Value> {

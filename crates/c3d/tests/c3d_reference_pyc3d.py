@@ -3,7 +3,7 @@
 ezc3d drops the 6 analog words per frame of c3dorg_Sample28_dynamic.C3D (its ANALOG group has
 no RATE), so from frame 1 on it reads the points at the wrong stride. The `c3d` package from
 PyPI reads the header's analog count; this script records its reading in the same layout as
-shared/mocap/reference_ezc3d.json. Run: python3 c3d_reference_pyc3d.py (makes .venv beside it).
+testdata/mocap/reference_ezc3d.json. Run: python3 c3d_reference_pyc3d.py (makes .venv beside it).
 """
 import json
 import os
@@ -23,7 +23,7 @@ if sys.prefix != VENV:
 import c3d  # noqa: E402
 import numpy as np  # noqa: E402
 
-MOCAP = os.path.join(HERE, "..", "..", "..", "..", "shared", "mocap")
+MOCAP = os.path.join(HERE, "..", "..", "..", "testdata", "mocap")
 out = []
 for name in FILES:
     # These files' POINT:UNITS are mm (or empty, which means mm).

@@ -200,10 +200,7 @@ fn more_than_255_points_use_labels2() {
 
 #[test]
 fn real_files_survive_rewriting_in_every_format() {
-    let dir = std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/mocap"
-    ));
+    let dir = bodykit_testdata::test_data("mocap");
     let tmp = std::env::temp_dir().join(format!("bodykit-c3d-rt-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
     for name in [

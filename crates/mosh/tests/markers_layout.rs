@@ -4,13 +4,11 @@
 use std::path::PathBuf;
 
 use bodykit_mosh::markers::{LayoutError, MarkerLayout};
+use bodykit_testdata::test_data;
 use serde_json::Value;
 
 fn shared_layout_path() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/markersets/cmu41_smpl.json"
-    ))
+    test_data("markersets/cmu41_smpl.json")
 }
 
 #[test]

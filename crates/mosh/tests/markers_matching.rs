@@ -1,17 +1,12 @@
 //! Label matching on real C3D files: CMU (subject prefix), OpenSim/Vicon Plug-in Gait
 //! (aliases, virtual joint centres), a Vicon file listing model outputs, duplicate labels.
 
-use std::path::PathBuf;
-
 use bodykit_c3d::{C3d, PointKind};
 use bodykit_mosh::markers::{match_labels, match_points, IgnoreReason, LabelMatch, MarkerLayout};
+use bodykit_testdata::test_data;
 
 fn read(name: &str) -> C3d {
-    let dir = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/mocap"
-    ));
-    C3d::read(dir.join(name)).unwrap()
+    C3d::read(test_data(&format!("mocap/{name}"))).unwrap()
 }
 
 fn cmu41() -> MarkerLayout {

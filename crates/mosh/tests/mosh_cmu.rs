@@ -1,4 +1,4 @@
-//! MoSh on real CMU mocap (`../shared/mocap/cmu_85_02.c3d`) with 5 held-out markers.
+//! MoSh on real CMU mocap (`testdata/mocap/cmu_85_02.c3d`) with 5 held-out markers.
 
 use bodykit_c3d::C3d;
 use bodykit_mosh::input;
@@ -7,14 +7,11 @@ use bodykit_mosh::output;
 use bodykit_mosh::pipeline::{self, MoshOptions};
 use bodykit_mosh::prior::PosePrior;
 use bodykit_smpl::Model;
+use bodykit_testdata::test_data;
 
 #[test]
 fn cmu_85_02_with_held_out_markers() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/mocap/cmu_85_02.c3d"
-    );
-    let c3d = C3d::read(path).unwrap();
+    let c3d = C3d::read(test_data("mocap/cmu_85_02.c3d")).unwrap();
     let model = Model::load("default").unwrap();
     let layout = markerset_default::place(&model).unwrap();
     let holdout: Vec<String> = ["LUPA", "RUPA", "LTHI", "RTHI", "T10"]
