@@ -141,7 +141,7 @@ fn report_step(progress: Progress, stage: &str, done: usize, total: usize) -> Re
     }
 }
 
-/// Builds the models from the assets in `makehuman` (the `shared/makehuman` folder).
+/// Builds the models from the assets in `makehuman` (the folder `scripts/deps` fetches into `.cache/makehuman`).
 pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Result<DefaultModels> {
     settings.validate()?;
     let (f, m) = (settings.female, settings.male);

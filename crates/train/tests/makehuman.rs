@@ -10,10 +10,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 fn makehuman() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/makehuman"
-    ))
+    bodykit_testdata::test_data("makehuman")
 }
 
 /// Adult assets, loaded once for all tests of this file.

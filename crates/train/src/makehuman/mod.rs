@@ -1,4 +1,5 @@
-//! Loading the CC0 MakeHuman assets of `shared/makehuman/` (see its FORMAT.md).
+//! Loading the CC0 MakeHuman assets that `scripts/deps` fetches into `.cache/makehuman/` (see
+//! its FORMAT.md, also in `testdata/makehuman/`).
 //!
 //! Everything is converted on load: decimetres → metres, 1-based OBJ indices → 0-based.
 
