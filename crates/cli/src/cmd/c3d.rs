@@ -206,11 +206,9 @@ mod tests {
     /// The exported npz read back with npyz holds the file's positions, labels and rate.
     #[test]
     fn export_round_trips_through_npz() {
-        let c3d_path = Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/mocap/ezc3d_BTS.c3d"
-        ));
-        let p = C3d::read(c3d_path).unwrap().points;
+        let p = C3d::read(bodykit_testdata::test_data("mocap/ezc3d_BTS.c3d"))
+            .unwrap()
+            .points;
         let out =
             std::env::temp_dir().join(format!("bodykit-c3d-export-{}.npz", std::process::id()));
         write_npz(&p, &out).unwrap();

@@ -96,7 +96,7 @@ fn parse_gender(s: &str) -> Result<Gender, String> {
 
 #[derive(clap::Args)]
 pub struct DefaultModelArgs {
-    /// The MakeHuman asset folder (shared/makehuman).
+    /// The MakeHuman asset folder (`scripts/deps` fetches it into `.cache/makehuman`).
     #[arg(long)]
     makehuman: PathBuf,
     /// Neutral model file (.bkm); `<stem>-female.bkm` and `<stem>-male.bkm` go beside it.
