@@ -1,5 +1,6 @@
-//! Where the tests' data files are: one function, [`test_data`], used by every test that reads
-//! a file, so a missing file fails the test with the command that provides it.
+//! Where the tests' shared data files are (the committed `testdata/` and the sets `scripts/deps`
+//! fetches): one function, [`test_data`], so a missing file fails with the command providing it.
+//! Fixtures that belong to one crate stay beside its tests.
 
 use std::path::{Path, PathBuf};
 
