@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use bodykit_c3d::{write, C3d, PointKind, Points, WriteOptions};
+use bodykit_c3d::{write, C3d, Points, WriteOptions};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 const MARKERS: usize = 50;
@@ -24,17 +24,11 @@ fn synthetic(frames: usize) -> Points {
             }
         })
         .collect();
-    Points {
-        labels: (0..MARKERS).map(|i| format!("M{i:02}")).collect(),
-        descriptions: vec![String::new(); MARKERS],
-        kinds: vec![PointKind::Marker; MARKERS],
-        rate: 120.0,
-        first_frame: 0,
-        n_frames: frames,
-        declared_frames: frames,
-        units: "mm".into(),
+    Points::markers(
+        (0..MARKERS).map(|i| format!("M{i:02}")).collect(),
+        120.0,
         positions,
-    }
+    )
 }
 
 fn bench(c: &mut Criterion) {

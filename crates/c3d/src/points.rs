@@ -77,6 +77,24 @@ pub struct Points {
 }
 
 impl Points {
+    /// Markers only, from frame 0, stored in millimetres: `positions` frame-major in metres,
+    /// `positions.len() / labels.len()` frames.
+    pub fn markers(labels: Vec<String>, rate: f64, positions: Vec<[f64; 3]>) -> Points {
+        let m = labels.len();
+        let n_frames = positions.len().checked_div(m).unwrap_or(0);
+        Points {
+            descriptions: vec![String::new(); m],
+            kinds: vec![PointKind::Marker; m],
+            rate,
+            first_frame: 0,
+            n_frames,
+            declared_frames: n_frames,
+            units: "mm".into(),
+            positions,
+            labels,
+        }
+    }
+
     /// Number of points per frame.
     pub fn n_points(&self) -> usize {
         self.labels.len()

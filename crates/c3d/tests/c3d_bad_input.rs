@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use bodykit_c3d::{write_bytes, C3d, PointKind, Points, Problem, WriteOptions, BLOCK};
+use bodykit_c3d::{write_bytes, C3d, Points, Problem, WriteOptions, BLOCK};
 use bodykit_testdata::test_data;
 
 fn mocap(name: &str) -> PathBuf {
@@ -13,17 +13,11 @@ fn mocap(name: &str) -> PathBuf {
 
 /// A small valid float file: 3 points (labels A, BB, CCC), 4 frames.
 fn small_file() -> Vec<u8> {
-    let points = Points {
-        labels: vec!["A".into(), "BB".into(), "CCC".into()],
-        descriptions: vec![String::new(); 3],
-        kinds: vec![PointKind::Marker; 3],
-        rate: 100.0,
-        first_frame: 0,
-        n_frames: 4,
-        declared_frames: 4,
-        units: "mm".into(),
-        positions: (0..12).map(|k| [k as f64 * 0.01, 0.2, 0.3]).collect(),
-    };
+    let points = Points::markers(
+        vec!["A".into(), "BB".into(), "CCC".into()],
+        100.0,
+        (0..12).map(|k| [k as f64 * 0.01, 0.2, 0.3]).collect(),
+    );
     write_bytes(&points, &WriteOptions::default()).unwrap()
 }
 

@@ -165,19 +165,13 @@ fn dec_floats_follow_the_vax_f_layout() {
 }
 
 fn simple_points(m: usize, n: usize) -> Points {
-    Points {
-        labels: (0..m).map(|i| format!("M{i}")).collect(),
-        descriptions: vec![String::new(); m],
-        kinds: vec![PointKind::Marker; m],
-        rate: 120.0,
-        first_frame: 0,
-        n_frames: n,
-        declared_frames: n,
-        units: "mm".into(),
-        positions: (0..m * n)
+    Points::markers(
+        (0..m).map(|i| format!("M{i}")).collect(),
+        120.0,
+        (0..m * n)
             .map(|k| [k as f64 * 1e-3, -(k as f64) * 1e-3, 0.5])
             .collect(),
-    }
+    )
 }
 
 #[test]

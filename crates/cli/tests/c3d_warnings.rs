@@ -3,21 +3,15 @@
 
 use std::process::Command;
 
-use bodykit_c3d::{write_bytes, PointKind, Points, WriteOptions};
+use bodykit_c3d::{write_bytes, Points, WriteOptions};
 
 #[test]
 fn a_non_utf8_label_is_read_with_a_warning_naming_it() {
-    let points = Points {
-        labels: vec!["LASI".into(), "RASI".into()],
-        descriptions: vec![String::new(); 2],
-        kinds: vec![PointKind::Marker; 2],
-        rate: 100.0,
-        first_frame: 0,
-        n_frames: 2,
-        declared_frames: 2,
-        units: "mm".into(),
-        positions: vec![[0.1, 1.0, 0.0]; 4],
-    };
+    let points = Points::markers(
+        vec!["LASI".into(), "RASI".into()],
+        100.0,
+        vec![[0.1, 1.0, 0.0]; 4],
+    );
     let mut bytes = write_bytes(&points, &WriteOptions::default()).unwrap();
     let at = bytes.windows(4).position(|w| w == b"RASI").unwrap();
     bytes[at + 1] = 0xFF;

@@ -3,25 +3,17 @@
 
 use std::process::Command;
 
-use bodykit_c3d::{write, PointKind, Points, WriteOptions};
+use bodykit_c3d::{write, Points, WriteOptions};
 use bodykit_mosh::markers::MarkerLayout;
 
 #[test]
 fn a_missing_output_folder_is_reported_before_fitting() {
     let layout = MarkerLayout::load("cmu41-smpl").unwrap();
     let labels: Vec<String> = layout.markers().into_iter().map(|m| m.label).collect();
-    let (m, n) = (labels.len(), 3);
-    let points = Points {
-        descriptions: vec![String::new(); m],
-        kinds: vec![PointKind::Marker; m],
-        rate: 120.0,
-        first_frame: 0,
-        n_frames: n,
-        declared_frames: n,
-        units: "mm".into(),
-        positions: (0..m * n).map(|i| [0.01 * i as f64, 1.0, 0.5]).collect(),
-        labels,
-    };
+    let positions = (0..3 * labels.len())
+        .map(|i| [0.01 * i as f64, 1.0, 0.5])
+        .collect();
+    let points = Points::markers(labels, 120.0, positions);
     let dir = tempfile::tempdir().unwrap();
     let c3d = dir.path().join("capture.c3d");
     write(&c3d, &points, &WriteOptions::default()).unwrap();
