@@ -1,7 +1,7 @@
 //! External check of `model convert -o SMPL_*.pkl` with the real smplx, numpy and scipy
 //! (`crates/smpl/tests/smplx_check/check_pkl.py`): smplx loads the files as they are and poses
-//! like `bodykit forward` to 1e-6 m. Runs where a Python with smplx and torch is found
-//! (`SMPLX_PYTHON`, or the venv `smplx_check/run.sh` makes), else prints "skipped: ...".
+//! like `bodykit forward` to 1e-6 m. Ignored by plain `cargo test`: it needs a Python with
+//! smplx and torch (`SMPLX_PYTHON`, or the venv `smplx_check/run.sh` makes and runs it with).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -25,13 +25,13 @@ fn smplx_python() -> Option<PathBuf> {
 }
 
 #[test]
+#[ignore = "needs Python with smplx and torch: run crates/smpl/tests/smplx_check/run.sh"]
 fn smplx_loads_converted_pkl_and_poses_like_bodykit() {
-    let Some(python) = smplx_python() else {
-        eprintln!("skipped: no Python with smplx, torch and scipy (run crates/smpl/tests/smplx_check/run.sh)");
-        return;
-    };
+    let python = smplx_python().expect(
+        "no Python with smplx, torch and scipy: crates/smpl/tests/smplx_check/run.sh makes one",
+    );
     let work = tempfile::tempdir().unwrap();
-    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../smpl/tests/fixtures/chumpy");
+    let fixtures = bodykit_testdata::test_data("smpl/chumpy");
     let out = Command::new(python)
         .arg(check_dir().join("check_pkl.py"))
         .arg(env!("CARGO_BIN_EXE_bodykit"))

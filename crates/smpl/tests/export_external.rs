@@ -1,10 +1,10 @@
-//! External checks of the glTF export, run only where the tools are installed (CI machines
-//! without them print "skipped: ..."): the Khronos glTF-Validator must report 0 errors and
-//! 0 warnings; Blender 3.4 and three.js's GLTFLoader must import the GLB and evaluate vertices
+//! External checks of the glTF export, ignored by plain `cargo test` (they need the tools, and
+//! fail naming a missing one): the Khronos glTF-Validator must report 0 errors and 0 warnings;
+//! Blender 3.4 and three.js's GLTFLoader must import the GLB and evaluate vertices
 //! within 0.01 mm of `Model::forward` at several frames, for a body in SMPL's Y-up axes and
 //! for a MoSh-style Z-up capture with sparse morph targets, which must stand (head above
 //! foot) in both, and in Blender match the capture's OBJs as they are. `gltf_check/run.sh`
-//! installs the tools and runs this with `--nocapture`.
+//! installs the tools and runs these with `--ignored --nocapture`.
 
 mod export_support;
 
@@ -44,6 +44,14 @@ enum World {
     /// A Z-up capture world exported as `bodykit mosh` does (`GltfOptions::up` = +Z), with
     /// the body whose correctives are sparse morph targets.
     ZUp,
+}
+
+/// Fails the test, naming the missing `tool` and what installs it, unless `present`.
+fn require(present: bool, tool: &str) {
+    assert!(
+        present,
+        "{tool} is not installed: crates/smpl/tests/gltf_check/run.sh installs it and runs these"
+    );
 }
 
 /// The exported files: an animated GLB and .gltf, a static GLB of one frame, and references:
@@ -189,11 +197,9 @@ fn assert_stands(result: &serde_json::Value, viewer: &str) {
 const TOLERANCE_M: f64 = 1e-5;
 
 #[test]
+#[ignore = "needs the glTF validator, three.js and Blender: run crates/smpl/tests/gltf_check/run.sh"]
 fn khronos_validator_reports_no_errors_or_warnings() {
-    if !node_package("gltf-validator") {
-        println!("skipped: gltf-validator not installed (run crates/smpl/tests/gltf_check/run.sh)");
-        return;
-    }
+    require(node_package("gltf-validator"), "gltf-validator");
     for (name, world) in [("validator", World::YUp), ("validator_zup", World::ZUp)] {
         let fixture = Fixture::new(name, world);
         for file in ["body.glb", "body.gltf", "frame.glb"] {
@@ -222,11 +228,9 @@ fn blender(fixture: &Fixture, reference: &str) -> serde_json::Value {
 }
 
 #[test]
+#[ignore = "needs the glTF validator, three.js and Blender: run crates/smpl/tests/gltf_check/run.sh"]
 fn blender_import_matches_the_forward_pass() {
-    if !installed("blender") {
-        println!("skipped: blender not installed (apt-get install blender python3-numpy)");
-        return;
-    }
+    require(installed("blender"), "blender");
     let fixture = Fixture::new("blender", World::YUp);
     let result = blender(&fixture, "reference.json");
     println!("blender (y-up, dense morph targets): {result}");
@@ -235,11 +239,9 @@ fn blender_import_matches_the_forward_pass() {
 }
 
 #[test]
+#[ignore = "needs the glTF validator, three.js and Blender: run crates/smpl/tests/gltf_check/run.sh"]
 fn blender_shows_a_z_up_capture_standing_in_its_own_coordinates() {
-    if !installed("blender") {
-        println!("skipped: blender not installed (apt-get install blender python3-numpy)");
-        return;
-    }
+    require(installed("blender"), "blender");
     let fixture = Fixture::new("blender_zup", World::ZUp);
     // Blender's importer turns glTF's +Y up back to its own +Z: the capture's OBJ as it is.
     let result = blender(&fixture, "capture.json");
@@ -258,11 +260,9 @@ fn three(fixture: &Fixture) -> serde_json::Value {
 }
 
 #[test]
+#[ignore = "needs the glTF validator, three.js and Blender: run crates/smpl/tests/gltf_check/run.sh"]
 fn three_js_import_matches_the_forward_pass() {
-    if !node_package("three") {
-        println!("skipped: three not installed (run crates/smpl/tests/gltf_check/run.sh)");
-        return;
-    }
+    require(node_package("three"), "three");
     for (name, world) in [("three", World::YUp), ("three_zup", World::ZUp)] {
         let result = three(&Fixture::new(name, world));
         println!("three.js {name}: {result}");
