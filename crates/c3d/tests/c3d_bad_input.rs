@@ -2,7 +2,7 @@
 //! truncation anywhere, section pointers past the end, absurd counts, non-UTF-8 labels, NaN
 //! coordinates, unknown processors; plus the committed fuzz regression inputs.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use bodykit_c3d::{write_bytes, C3d, Points, Problem, WriteOptions, BLOCK};
 use bodykit_testdata::test_data;
@@ -207,10 +207,11 @@ fn errors_name_the_file() {
     assert!(missing.contains("/nonexistent/walk.c3d"), "{missing}");
 }
 
-/// Inputs the fuzzer once crashed the reader with (`fuzz/regressions/`), read without panic.
+/// Inputs the fuzzer once crashed the reader with (`testdata/c3d/fuzz-regressions/`), read
+/// without panic.
 #[test]
 fn fuzz_regressions_do_not_panic() {
-    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/regressions"));
+    let dir = test_data("c3d/fuzz-regressions");
     let mut n = 0;
     for entry in std::fs::read_dir(dir).unwrap() {
         let bytes = std::fs::read(entry.unwrap().path()).unwrap();

@@ -1,7 +1,7 @@
 //! `bodykit model info/convert` and `bodykit forward` on the official-layout SMPL pickles
-//! written by the real chumpy (crates/smpl/tests/fixtures/chumpy), both Python forms.
+//! written by the real chumpy (testdata/smpl/chumpy), both Python forms.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 use bodykit_smpl::array::Field;
@@ -11,9 +11,7 @@ use bodykit_smpl::Model;
 const FORMS: [&str; 2] = ["smpl_tiny_py3.pkl", "smpl_tiny_py2.pkl"];
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../smpl/tests/fixtures/chumpy")
-        .join(name)
+    bodykit_testdata::test_data(&format!("smpl/chumpy/{name}"))
 }
 
 /// Runs `bodykit args...`, asserting success; returns stdout.

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 pub fn fixture(name: &str) -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures")).join(name)
+    bodykit_testdata::test_data(&format!("smpl/{name}"))
 }
 
 pub fn synth() -> bodykit_smpl::Model {

@@ -1,6 +1,5 @@
-//! Where the tests' shared data files are (the committed `testdata/` and the sets `scripts/deps`
+//! Where the tests' data files are (the committed `testdata/` and the sets `scripts/deps`
 //! fetches): one function, [`test_data`], so a missing file fails with the command providing it.
-//! Fixtures that belong to one crate stay beside its tests.
 
 use std::path::{Path, PathBuf};
 

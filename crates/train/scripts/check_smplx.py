@@ -9,7 +9,7 @@ current interpreter). For each of default, default-female and default-male it
      to smplx's 300 columns in memory, else smplx keeps only 10 of the 20 betas),
   2. poses it at fixed random betas / poses / translations (body 0: zero pose),
   3. runs `bodykit forward` (batched f32) on the same inputs and prints the max difference.
-With --write-fixture it also writes crates/train/tests/fixtures/smplx_default.npz (the inputs, the
+With --write-fixture it also writes testdata/train/smplx_default.npz (the inputs, the
 smplx joints and every 20th smplx vertex, f64), which the Rust test tests/smplx_default.rs checks
 bodykit's f64 forward pass against to 1e-6 m. Rerun it whenever the committed models change.
 """
@@ -30,7 +30,7 @@ import numpy as np
 MODELS = ["default", "default-female", "default-male"]
 BODIES = 4
 VERTEX_STEP = 20
-FIXTURE = os.path.join(ROOT, "crates", "train", "tests", "fixtures", "smplx_default.npz")
+FIXTURE = os.path.join(ROOT, "testdata", "train", "smplx_default.npz")
 
 
 def smplx_forward(path, betas, poses, trans):

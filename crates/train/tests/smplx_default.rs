@@ -8,11 +8,7 @@ use bodykit_smpl::{Model, Skinning};
 use std::collections::HashMap;
 
 fn fixture() -> HashMap<String, Field> {
-    read_npz(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/smplx_default.npz"
-    )))
-    .unwrap()
+    read_npz(&bodykit_testdata::test_data("train/smplx_default.npz")).unwrap()
 }
 
 fn get(fields: &HashMap<String, Field>, key: &str) -> (Vec<usize>, Vec<f64>) {

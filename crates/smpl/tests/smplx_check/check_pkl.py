@@ -7,7 +7,7 @@ model_type='smpl': smplx takes the model type from the file name), poses fixed b
 and compares the vertices and the 24 joints against `bodykit forward` on the source model, and for
 the real-chumpy fixture also against the published formula's outputs evaluated by chumpy.
 
-usage: check_pkl.py BODYKIT WORKDIR FIXTURES   (FIXTURES: crates/smpl/tests/fixtures/chumpy)
+usage: check_pkl.py BODYKIT WORKDIR FIXTURES   (FIXTURES: testdata/smpl/chumpy)
 Prints one line per check and a closing 'N passed, N failed'; exits non-zero on a failure.
 """
 
