@@ -60,13 +60,12 @@ fn model_convert_writes_an_npz_holding_the_same_model() {
         ]);
         let a = Model::load(pkl.to_str().unwrap()).unwrap();
         let b = Model::load(npz.to_str().unwrap()).unwrap();
-        assert_eq!(a.v_template, b.v_template, "{form}");
-        assert_eq!(a.shapedirs, b.shapedirs, "{form}");
-        assert_eq!(a.posedirs, b.posedirs, "{form}");
-        assert_eq!(a.weights, b.weights, "{form}");
-        assert_eq!(a.faces, b.faces, "{form}");
-        assert_eq!(a.parents, b.parents, "{form}");
-        assert_eq!(a.j_regressor, b.j_regressor, "{form}");
+        // Every field equal; only `source` (the file path) differs.
+        let b = Model {
+            source: a.source.clone(),
+            ..b
+        };
+        assert!(a == b, "{form}: the converted npz holds another model");
     }
 }
 
