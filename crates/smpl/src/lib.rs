@@ -31,6 +31,7 @@ pub use batch::{BatchModel, BatchOutput};
 pub use error::SmplError;
 pub use forward::{Output, Skinning};
 pub use jacobian::JacobianModel;
+pub use load::ModelFormat;
 pub use model::{Gender, Model};
 pub use node::BodyNode;
 pub use params::Params;

@@ -1,4 +1,5 @@
-//! `Model::load`: a model by file path (`.pkl`, `.npz`) or built-in name.
+//! `Model::load` and `Model::save`: a model by file path (`.pkl`, `.npz`, `.bkm`) or built-in
+//! name.
 
 use std::path::Path;
 
@@ -45,6 +46,15 @@ impl Model {
         model_from_fields(&fields, &file)
     }
 
+    /// Writes the model in the format its extension names ([`ModelFormat::of`]), atomically.
+    pub fn save(&self, path: &Path) -> Result<(), SmplError> {
+        match ModelFormat::of(path)? {
+            ModelFormat::Npz => self.save_npz(path),
+            ModelFormat::Pkl => self.save_pkl(path),
+            ModelFormat::Compact => crate::compact::save(self, path),
+        }
+    }
+
     /// Writes the model as an `.npz` in the smplx/AMASS layout (atomically).
     pub fn save_npz(&self, path: &Path) -> Result<(), SmplError> {
         npz::write_model_npz(self, path)
@@ -53,5 +63,32 @@ impl Model {
     /// Writes the model as an SMPL `.pkl` that smplx and the official SMPL code load (atomically).
     pub fn save_pkl(&self, path: &Path) -> Result<(), SmplError> {
         crate::pickle_write::write_model_pkl(self, path)
+    }
+}
+
+/// The model file formats [`Model::save`] writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelFormat {
+    /// `.npz`: the smplx/AMASS layout, dense `J_regressor`.
+    Npz,
+    /// `.pkl`: a protocol-2 pickle of numpy arrays, as the official SMPL files hold.
+    Pkl,
+    /// `.bkm`: bodykit's compact format (f32, sparse), as the built-in models are stored.
+    Compact,
+}
+
+impl ModelFormat {
+    /// The format a path's extension names.
+    pub fn of(path: &Path) -> Result<ModelFormat, SmplError> {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("npz") => Ok(ModelFormat::Npz),
+            Some(e) if e.eq_ignore_ascii_case("pkl") => Ok(ModelFormat::Pkl),
+            Some(e) if e.eq_ignore_ascii_case("bkm") => Ok(ModelFormat::Compact),
+            _ => Err(SmplError::value(
+                path.display().to_string(),
+                "extension",
+                "a model file must end in .npz, .pkl or .bkm (the extension picks the format)",
+            )),
+        }
     }
 }

@@ -1,4 +1,5 @@
-//! Sub-models: the first joints of a larger rig (e.g. the 22 body joints of SMPL+H).
+//! Sub-models: the first joints of a larger rig (e.g. the 22 body joints of SMPL+H), or the
+//! first shape components.
 
 use crate::error::SmplError;
 use crate::model::Model;
@@ -52,5 +53,30 @@ impl Model {
         };
         model.validate()?;
         Ok(model)
+    }
+
+    /// The model with only its first `num_betas` shape components (columns of `shapedirs`).
+    pub fn first_betas(&self, num_betas: usize) -> Result<Model, SmplError> {
+        if num_betas > self.num_betas {
+            return Err(SmplError::value(
+                &self.source,
+                "num_betas",
+                format!(
+                    "cannot keep {num_betas} of {} shape components",
+                    self.num_betas
+                ),
+            ));
+        }
+        let shapedirs = self
+            .shapedirs
+            .chunks_exact(self.num_betas.max(1))
+            .flat_map(|row| &row[..num_betas])
+            .copied()
+            .collect();
+        Ok(Model {
+            shapedirs,
+            num_betas,
+            ..self.clone()
+        })
     }
 }

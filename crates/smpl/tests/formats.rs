@@ -4,7 +4,7 @@ mod common;
 
 use bodykit_smpl::array::Field;
 use bodykit_smpl::npz::{read_npz, write_f32_npz};
-use bodykit_smpl::{Gender, Model, SmplError};
+use bodykit_smpl::{Gender, Model, Skinning, SmplError};
 use common::{fixture, same_data};
 
 fn load(name: &str) -> Model {
@@ -220,4 +220,62 @@ fn validate_names_field_and_sizes() {
         .unwrap_err()
         .to_string()
         .contains("kintree_table"));
+}
+
+/// `Model::save` picks the format by extension: npz and pkl hold the same model, the compact
+/// `.bkm` (f16 blend shapes, relative error ≤ 2⁻¹¹) poses the same body to 0.1 mm, and an
+/// unknown extension names the path.
+#[test]
+fn save_picks_the_format_by_extension() {
+    let model = load("synth_py2.pkl");
+    let dir = tempfile::tempdir().unwrap();
+    for ext in ["npz", "pkl"] {
+        let path = dir.path().join(format!("m.{ext}"));
+        model.save(&path).unwrap();
+        same_data(&model, &Model::load_file(&path).unwrap(), ext);
+    }
+    let path = dir.path().join("m.BKM");
+    model.save(&path).unwrap();
+    let compact = Model::load_file(&path).unwrap();
+    let betas = common::noise(model.num_betas, 3, 2.0);
+    let pose = common::noise(3 * model.num_joints(), 4, 0.5);
+    let pose_of = |m: &Model| {
+        m.forward(&betas, &pose, [0.1, 0.2, 0.3], Skinning::Lbs)
+            .unwrap()
+    };
+    let gap = common::max_dist(&pose_of(&model).vertices, &pose_of(&compact).vertices);
+    assert!(
+        gap < 1e-4,
+        "bkm poses {gap} m away from the model it stores"
+    );
+
+    let err = model
+        .save(&dir.path().join("m.obj"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("m.obj") && err.contains(".bkm"), "{err}");
+}
+
+/// `first_betas(n)` poses as the full model with the later shape components at zero.
+#[test]
+fn first_betas_is_the_model_with_later_betas_zero() {
+    let model = load("synth_py2.pkl");
+    let n = model.num_betas / 2;
+    let part = model.first_betas(n).unwrap();
+    assert_eq!(part.num_betas, n);
+    let betas = common::noise(n, 5, 2.0);
+    let full: Vec<f64> = betas
+        .iter()
+        .copied()
+        .chain(vec![0.0; model.num_betas - n])
+        .collect();
+    let pose = common::noise(3 * model.num_joints(), 6, 0.5);
+    let a = model
+        .forward(&full, &pose, [0.0; 3], Skinning::Lbs)
+        .unwrap();
+    let b = part
+        .forward(&betas, &pose, [0.0; 3], Skinning::Lbs)
+        .unwrap();
+    assert!(common::max_dist(&a.vertices, &b.vertices) < 1e-12);
+    assert!(model.first_betas(model.num_betas + 1).is_err());
 }

@@ -1,9 +1,9 @@
-//! `bodykit model info MODEL` and `bodykit model convert IN -o OUT.npz|OUT.pkl`.
+//! `bodykit model info MODEL` and `bodykit model convert IN -o OUT.npz|OUT.pkl|OUT.bkm`.
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context};
-use bodykit_smpl::Model;
+use anyhow::Context;
+use bodykit_smpl::{Model, ModelFormat};
 
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -12,10 +12,12 @@ pub enum Command {
         /// Model file (.pkl, .npz) or built-in name.
         model: String,
     },
-    /// Convert a model to an .npz (smplx / AMASS layout) or an SMPL .pkl (smplx, official code).
+    /// Convert a model to an .npz (smplx / AMASS layout), an SMPL .pkl (smplx, official code) or
+    /// a compact .bkm.
     ///
     /// The output's extension picks the format. `.npz`: the smplx/AMASS layout, dense
-    /// `J_regressor`. `.pkl`: a protocol-2 pickle of numpy arrays as the official SMPL files hold
+    /// `J_regressor`. `.bkm`: bodykit's compact f32 format (the default model: 2.7 MB, its npz
+    /// 79 MB). `.pkl`: a protocol-2 pickle of numpy arrays as the official SMPL files hold
     /// them (`J_regressor` a scipy `csc_matrix`, no chumpy), which `smplx.create(path,
     /// model_type='smpl')` and `pickle.load(f, encoding='latin1')` load as they are. smplx takes
     /// the model type of a file path from its name (the text before the first `_`): name it
@@ -32,7 +34,7 @@ pub enum Command {
     Convert {
         /// Model file (.pkl, .npz) or built-in name.
         input: String,
-        /// Output path: .npz or .pkl.
+        /// Output path: .npz, .pkl or .bkm (compact, as the built-in models are stored).
         #[arg(short, long)]
         output: PathBuf,
         /// Keep only the first JOINTS joints (e.g. 22 for the body of SMPL+H).
@@ -76,19 +78,16 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             joints,
             betas,
         } => {
-            let format = OutputFormat::of(&output)?;
+            let format = ModelFormat::of(&output)?;
             let mut m = Model::load(&input).with_context(|| format!("loading model {input}"))?;
             if let Some(k) = joints {
                 m = m.body_part(k)?;
             }
             if let Some(nb) = betas {
-                m = first_betas(m, nb)?;
+                m = m.first_betas(nb)?;
             }
-            match format {
-                OutputFormat::Npz => m.save_npz(&output),
-                OutputFormat::Pkl => m.save_pkl(&output),
-            }
-            .with_context(|| format!("writing {}", output.display()))?;
+            m.save(&output)
+                .with_context(|| format!("writing {}", output.display()))?;
             println!(
                 "wrote {} ({} vertices, {} joints, {} betas)",
                 output.display(),
@@ -96,7 +95,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 m.num_joints(),
                 m.num_betas
             );
-            if let OutputFormat::Pkl = format {
+            if format == ModelFormat::Pkl {
                 for note in smplx_notes(&output, &m) {
                     eprintln!("note: {note}");
                 }
@@ -137,42 +136,4 @@ fn smplx_notes(path: &Path, m: &Model) -> Vec<String> {
         ));
     }
     notes
-}
-
-/// The model file formats `convert` writes, chosen by the output's extension.
-enum OutputFormat {
-    Npz,
-    Pkl,
-}
-
-impl OutputFormat {
-    fn of(path: &Path) -> anyhow::Result<OutputFormat> {
-        match path.extension().and_then(|e| e.to_str()) {
-            Some(e) if e.eq_ignore_ascii_case("npz") => Ok(OutputFormat::Npz),
-            Some(e) if e.eq_ignore_ascii_case("pkl") => Ok(OutputFormat::Pkl),
-            _ => bail!(
-                "{}: the output must end in .npz or .pkl (the extension picks the format)",
-                path.display()
-            ),
-        }
-    }
-}
-
-/// `m` with only its first `num_betas` shape components (columns of `shapedirs`).
-fn first_betas(mut m: Model, num_betas: usize) -> anyhow::Result<Model> {
-    if num_betas > m.num_betas {
-        bail!(
-            "{}: --betas {num_betas}, but the model has only {} shape components",
-            m.source,
-            m.num_betas
-        );
-    }
-    m.shapedirs = m
-        .shapedirs
-        .chunks_exact(m.num_betas.max(1))
-        .flat_map(|row| &row[..num_betas])
-        .copied()
-        .collect();
-    m.num_betas = num_betas;
-    Ok(m)
 }
