@@ -26,6 +26,12 @@ pub enum MoshError {
     NoUsableFrames { needed: usize },
     #[error(transparent)]
     Model(#[from] SmplError),
+    /// A C3D file could not be read or written.
+    #[error(transparent)]
+    C3d(#[from] bodykit_c3d::C3dError),
+    /// The GLB could not be built or written.
+    #[error(transparent)]
+    Export(#[from] bodykit_smpl::export::ExportError),
     #[error(transparent)]
     Solver(#[from] AutodiffError),
     #[error("{path}: {source}")]

@@ -30,7 +30,7 @@ pub struct Input {
 pub fn parse_frames(spec: &str, n: usize) -> Result<Range<usize>, MoshError> {
     let bad = || {
         MoshError::Input(format!(
-            "--frames {spec}: expected A:B with 0 <= A < B <= {n}"
+            "frame range {spec}: expected A:B with 0 <= A < B <= {n}"
         ))
     };
     let (a, b) = spec.split_once(':').ok_or_else(bad)?;
@@ -81,7 +81,7 @@ pub fn from_points(
             .any(|(_, l)| l.eq_ignore_ascii_case(h))
         {
             return Err(MoshError::Input(format!(
-                "--holdout {h}: not a matched marker (matched: {})",
+                "held-out marker {h}: not a matched marker (matched: {})",
                 matched
                     .matched
                     .iter()

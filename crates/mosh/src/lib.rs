@@ -3,10 +3,13 @@
 pub mod markers;
 
 pub mod body;
+pub mod demo;
 pub mod energy;
 mod error;
+pub mod fit_preview;
 pub mod gender;
 pub mod input;
+pub mod job;
 pub mod latent;
 pub mod markerset_default;
 pub mod output;

@@ -281,6 +281,32 @@ pub fn place_named(model: &Model, name: &str) -> Option<Result<MarkerLayout, Mos
     }
 }
 
+/// The layout called `name` for `model`: a set placed on it ([`NAMES`]), else
+/// [`layout_file`].
+pub fn layout_on(model: &Model, name: &str) -> Result<MarkerLayout, MoshError> {
+    place_named(model, name).unwrap_or_else(|| layout_file(name))
+}
+
+/// A built-in file layout or a moshpp JSON path ([`MarkerLayout::load`]).
+pub fn layout_file(name: &str) -> Result<MarkerLayout, MoshError> {
+    MarkerLayout::load(name).map_err(|e| {
+        MoshError::Input(format!(
+            "marker layout {name}: {e} (sets placed on the model: {})",
+            NAMES.join(", ")
+        ))
+    })
+}
+
+/// Name of the CMU 41-marker layout of a model: placed on it for the built-in model
+/// (`builtin`), the moshpp file `cmu41-smpl` for SMPL files.
+pub fn default_layout(builtin: bool) -> &'static str {
+    if builtin {
+        NAME
+    } else {
+        "cmu41-smpl"
+    }
+}
+
 /// Places every definition of `lists` on `model`: each marker is the vertex nearest to where
 /// its ray first leaves the rest-pose mesh.
 fn place_definitions(model: &Model, lists: &[&[Definition]]) -> Result<MarkerLayout, MoshError> {

@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
-use bodykit_smpl::export::{self, Axis, GltfDocument, GltfOptions, Motion};
+use bodykit_smpl::export::{self, Axis, GltfDocument, GltfOptions, Motion, Up};
 use bodykit_smpl::{Model, Params, Skinning};
 
 /// Frame rate used when neither `--fps` nor the parameter file gives one.
@@ -36,48 +36,20 @@ pub struct Args {
     /// Up axis of the parameters' world (x, y, z, -x, -y, -z), turned to glTF's +Y; `auto`
     /// takes the body's mean pelvis-to-head direction (AMASS files: +z). OBJ/PLY keep the
     /// world as it is.
-    #[arg(long, default_value = "auto", value_parser = parse_up)]
+    #[arg(long, default_value = "auto")]
     up: Up,
 }
 
-/// Where the up axis of a motion's world comes from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Up {
-    /// Inferred (from the file's hints, else the body).
-    Auto,
-    /// Given by the user.
-    Given(Axis),
-}
-
-/// Parses `--up`: `auto` or an axis.
-pub fn parse_up(s: &str) -> Result<Up, String> {
-    match s.trim().eq_ignore_ascii_case("auto") {
-        true => Ok(Up::Auto),
-        false => s.parse().map(Up::Given),
-    }
-}
-
-/// The up axis `up` names, for `auto` inferred from the body of `motion` and `screen` (a
-/// capture's POINT:Y_SCREEN, if any); and how it was found. Vendors disagree on Y_SCREEN's
-/// sign (Qualisys writes -Z for a Z-up world), so it gives the axis and the body the sign.
+/// The up axis `up` names (see [`Up::resolve`]), with the flag to give in the error when the
+/// body cannot tell it.
 pub fn resolve_up(
     up: Up,
     screen: Option<Axis>,
     model: &Model,
     motion: &Motion,
-) -> anyhow::Result<(Axis, String)> {
-    let inferring = "inferring the up axis (give --up)";
-    Ok(match (up, screen) {
-        (Up::Given(axis), _) => (axis, "given".into()),
-        (Up::Auto, Some(screen)) => (
-            screen.signed_along(export::up::body_up(model, motion).context(inferring)?),
-            format!("the axis of the C3D's POINT:Y_SCREEN {screen}, signed pelvis to head"),
-        ),
-        (Up::Auto, None) => (
-            Axis::of_body(model, motion).context(inferring)?,
-            "the body's pelvis-to-head direction".into(),
-        ),
-    })
+) -> anyhow::Result<(Axis, &'static str)> {
+    up.resolve(screen, model, motion)
+        .context("inferring the up axis (give --up)")
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -13,7 +13,7 @@ use bodykit_mosh::synth;
 use bodykit_smpl::Model;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::mosh::layout_on;
+use bodykit_mosh::markerset_default::layout_on;
 
 /// Rank the markers of a layout by how much shape accuracy each adds (greedy elimination).
 #[derive(clap::Args)]

@@ -10,7 +10,7 @@ use bodykit_mosh::stage1;
 use bodykit_smpl::Model;
 use glam::DVec3;
 
-use super::mosh::layout_on;
+use bodykit_mosh::markerset_default::layout_on;
 
 #[derive(clap::Subcommand)]
 pub enum Command {

@@ -12,7 +12,7 @@ use bodykit_mosh::pipeline::{self, MoshOptions};
 use bodykit_mosh::prior::{PosePrior, PosePriorFile};
 use bodykit_smpl::Model;
 
-use super::mosh::{default_layout, layout_on};
+use bodykit_mosh::markerset_default::{default_layout, layout_on};
 
 /// Estimate a pose prior (mean, covariance) from poses MoSh fits to C3D files.
 #[derive(clap::Args)]
@@ -52,7 +52,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let layout_name = args
         .markerset
         .as_deref()
-        .unwrap_or(default_layout(&args.model));
+        .unwrap_or(default_layout(args.model == "default"));
     let layout = layout_on(&model, layout_name)?;
     if model.num_joints() != 24 {
         bail!(

@@ -19,7 +19,7 @@ pub mod up;
 pub use error::ExportError;
 pub use gltf::{GltfDocument, GltfOptions};
 pub use motion::Motion;
-pub use up::Axis;
+pub use up::{Axis, Up};
 
 use std::path::Path;
 

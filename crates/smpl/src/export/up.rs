@@ -118,6 +118,51 @@ pub fn body_up(model: &Model, motion: &Motion) -> Result<DVec3, ExportError> {
     Ok(sum / motion.num_frames() as f64)
 }
 
+/// Where the up axis of a motion's world comes from: `auto` or an axis (`"auto"`, `"-z"`, ...).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Up {
+    /// Inferred from the capture's screen axis if any, else the body.
+    Auto,
+    /// Given by the user.
+    Given(Axis),
+}
+
+impl Up {
+    /// The axis this names, for `Auto` inferred from the body of `motion` and `screen` (a
+    /// capture's POINT:Y_SCREEN, if any); and how it was found. Vendors disagree on Y_SCREEN's
+    /// sign (Qualisys writes -Z for a Z-up world), so it gives the axis and the body the sign.
+    pub fn resolve(
+        self,
+        screen: Option<Axis>,
+        model: &Model,
+        motion: &Motion,
+    ) -> Result<(Axis, &'static str), ExportError> {
+        Ok(match (self, screen) {
+            (Up::Given(axis), _) => (axis, "given"),
+            (Up::Auto, Some(screen)) => (
+                screen.signed_along(body_up(model, motion)?),
+                "the capture's screen-up axis (C3D POINT:Y_SCREEN), signed pelvis to head",
+            ),
+            (Up::Auto, None) => (
+                Axis::of_body(model, motion)?,
+                "the body's pelvis-to-head direction",
+            ),
+        })
+    }
+}
+
+impl FromStr for Up {
+    type Err = String;
+
+    /// `auto` (case ignored) or an axis as [`Axis`] parses it.
+    fn from_str(s: &str) -> Result<Up, String> {
+        match s.trim().eq_ignore_ascii_case("auto") {
+            true => Ok(Up::Auto),
+            false => s.parse().map(Up::Given),
+        }
+    }
+}
+
 impl fmt::Display for Axis {
     /// `+x`, `-z`, ...
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {

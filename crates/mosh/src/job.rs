@@ -1,0 +1,251 @@
+//! One MoSh run as `bodykit mosh` does it: a read C3D capture in; the body model its gender
+//! setting picks (for `Auto`, the neutral fit's shape is classified and the gendered model
+//! refitted); the AMASS-style npz, and optionally the report, an animated GLB and the fit's
+//! preview PNG, out. Every output path is checked before the fit starts.
+
+use std::ops::Range;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use bodykit_c3d::C3d;
+use bodykit_smpl::export::{Axis, GltfDocument, GltfOptions, Motion, Up};
+use bodykit_smpl::{Gender, Model};
+
+use crate::fit_preview::fit_sheet;
+use crate::gender::GenderClassifier;
+use crate::input::{self, Input};
+use crate::markerset_default;
+use crate::output::{self, npz_bytes, Report};
+use crate::pipeline::{self, MoshOptions, MoshResult};
+use crate::prior::PosePrior;
+use crate::MoshError;
+
+/// Bodies of each gender the classifier of [`GenderChoice::Auto`] trains on, and its seed.
+const CLASSIFIER_SAMPLES: (usize, u64) = (2000, 0);
+
+/// Which gendered built-in model to fit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GenderChoice {
+    /// Fit the neutral model, classify its shape, refit the female or male model.
+    Auto,
+    /// This one.
+    Given(Gender),
+}
+
+impl FromStr for GenderChoice {
+    type Err = String;
+
+    /// `auto`, `female`, `male` or `neutral`.
+    fn from_str(s: &str) -> Result<GenderChoice, String> {
+        match s {
+            "auto" => Ok(GenderChoice::Auto),
+            _ => Gender::parse(s)
+                .map(GenderChoice::Given)
+                .ok_or_else(|| format!("gender {s:?}: expected auto, female, male or neutral")),
+        }
+    }
+}
+
+/// What to fit and where to write it.
+pub struct Job {
+    /// Marker layout name or path ([`markerset_default::layout_on`]); `None`: CMU 41.
+    pub markerset: Option<String>,
+    /// Body model: `default` (gendered by `gender`) or a model file.
+    pub model: String,
+    /// Gender of the built-in model; ignored for a model file.
+    pub gender: GenderChoice,
+    /// Frames to fit, `None` for all.
+    pub frames: Option<Range<usize>>,
+    /// Labels not fitted, only measured.
+    pub holdout: Vec<String>,
+    /// Stage I and II options.
+    pub options: MoshOptions,
+    /// Up axis of the capture's world, for the GLB (turned to +y) and the preview.
+    pub up: Up,
+    /// The AMASS-style npz.
+    pub npz: PathBuf,
+    /// The JSON report, if wanted.
+    pub report: Option<PathBuf>,
+    /// The animated GLB, if wanted.
+    pub glb: Option<PathBuf>,
+    /// The preview PNG ([`fit_sheet`]), if wanted.
+    pub png: Option<PathBuf>,
+}
+
+/// A fit: the model it used, the result, and the gender it names (`female (auto)`, ...).
+pub struct Fitted {
+    /// The model fitted.
+    pub model: Model,
+    /// Shape, poses and markers.
+    pub result: MoshResult,
+    /// Gender of `model`, with `(auto)` when classified.
+    pub gender: String,
+}
+
+impl Job {
+    /// Fits `c3d` and writes the outputs; `log` receives progress lines. Returns the report.
+    pub fn run(&self, c3d: &C3d, log: &mut dyn FnMut(&str)) -> Result<Report, MoshError> {
+        Ok(self.run_fitted(c3d, log)?.1)
+    }
+
+    /// [`Job::run`], also returning the fit.
+    pub fn run_fitted(
+        &self,
+        c3d: &C3d,
+        log: &mut dyn FnMut(&str),
+    ) -> Result<(Fitted, Report), MoshError> {
+        let points = &c3d.points;
+        let frames = self.frames.clone().unwrap_or(0..points.n_frames);
+        let layout_name = self
+            .markerset
+            .as_deref()
+            .unwrap_or(markerset_default::default_layout(self.model == "default"));
+        // A set placed on a model is placed on the one named; gendered ones share its vertices.
+        let layout = match markerset_default::NAMES.contains(&layout_name) {
+            true => markerset_default::layout_on(&Model::load(&self.model)?, layout_name)?,
+            false => markerset_default::layout_file(layout_name)?,
+        };
+        let inp = input::from_points(points, &layout, layout_name, &self.holdout, frames)?;
+        log(&format!(
+            "{} frames at {} Hz, {} markers fitted, {} held out, {} labels ignored",
+            inp.fit.num_frames(),
+            points.rate,
+            inp.fit.labels.len(),
+            inp.heldout.as_ref().map_or(0, |h| h.labels.len()),
+            inp.ignored.len()
+        ));
+        let outputs = [
+            Some(&self.npz),
+            self.report.as_ref(),
+            self.glb.as_ref(),
+            self.png.as_ref(),
+        ];
+        for path in outputs.into_iter().flatten() {
+            bodykit_smpl::atomic::check_writable(path)?;
+        }
+        let fitted = fit_gendered(&self.model, self.gender, &inp, &self.options, log)?;
+        let (model, result) = (&fitted.model, &fitted.result);
+
+        let gender_name = fitted.gender.split(' ').next().unwrap_or("neutral");
+        let arrays = output::amass_arrays(result, &inp.fit, gender_name, points.rate);
+        output::write_atomic(&self.npz, &npz_bytes(&arrays)?)?;
+        let report = output::report(
+            result,
+            &inp.fit,
+            inp.heldout.as_ref(),
+            inp.ignored.clone(),
+            fitted.gender.clone(),
+        );
+        if let Some(path) = &self.report {
+            output::write_atomic(path, report.to_json().as_bytes())?;
+        }
+        if self.glb.is_some() || self.png.is_some() {
+            self.write_views(c3d, &inp, model, result, log)?;
+        }
+        Ok((fitted, report))
+    }
+
+    /// The GLB and the preview PNG, both with the capture's up axis as vertical.
+    fn write_views(
+        &self,
+        c3d: &C3d,
+        inp: &Input,
+        model: &Model,
+        result: &MoshResult,
+        log: &mut dyn FnMut(&str),
+    ) -> Result<(), MoshError> {
+        let frames = 0..inp.fit.num_frames();
+        let poses: Vec<f64> = (frames.clone())
+            .flat_map(|t| {
+                result
+                    .fit_or_nearest(t)
+                    .map(|f| f.pose.clone())
+                    .unwrap_or_default()
+            })
+            .collect();
+        let trans: Vec<[f64; 3]> = frames
+            .filter_map(|t| result.fit_or_nearest(t).map(|f| f.trans.to_array()))
+            .collect();
+        let motion = Motion {
+            betas: &result.shape.betas,
+            poses: &poses,
+            trans: &trans,
+            fps: c3d.points.rate,
+        };
+        let (up, how) = self.up.resolve(screen_up(c3d), model, &motion)?;
+        log(&format!(
+            "capture up axis {up} ({how}): glTF turned to +y, preview panels upright"
+        ));
+        if let Some(path) = &self.glb {
+            let options = GltfOptions {
+                up,
+                ..GltfOptions::default()
+            };
+            GltfDocument::animated(model, &motion, &options)?.write(path)?;
+        }
+        if let (Some(path), Some(sheet)) = (&self.png, fit_sheet(model, result, inp, up)?) {
+            sheet.save_png(path)?;
+        }
+        Ok(())
+    }
+}
+
+/// Fits `inp` with the model `model_name` names: a model file as it is, or the built-in model
+/// of `gender`.
+pub fn fit_gendered(
+    model_name: &str,
+    gender: GenderChoice,
+    inp: &Input,
+    options: &MoshOptions,
+    log: &mut dyn FnMut(&str),
+) -> Result<Fitted, MoshError> {
+    let run = |model: &Model| {
+        let prior = PosePrior::for_joints(model.num_joints());
+        pipeline::run(model, &inp.fit, inp.heldout.as_ref(), &prior, options)
+    };
+    let fitted = |model: Model, gender: String| -> Result<Fitted, MoshError> {
+        let result = run(&model)?;
+        Ok(Fitted {
+            model,
+            result,
+            gender,
+        })
+    };
+    if model_name != "default" {
+        let model = Model::load(model_name)?;
+        let gender = model.gender.as_str().to_string();
+        return fitted(model, gender);
+    }
+    match gender {
+        GenderChoice::Given(g) => fitted(builtin(g)?, g.as_str().to_string()),
+        GenderChoice::Auto => {
+            let neutral = builtin(Gender::Neutral)?;
+            let first = run(&neutral)?;
+            let (female, male) = (builtin(Gender::Female)?, builtin(Gender::Male)?);
+            let (samples, seed) = CLASSIFIER_SAMPLES;
+            let classifier = GenderClassifier::train(&neutral, &female, &male, samples, seed)?;
+            let g = classifier.predict(&first.shape.betas);
+            let score = classifier.score(&first.shape.betas);
+            log(&format!("gender: {} (score {score:.2})", g.as_str()));
+            let model = if g == Gender::Female { female } else { male };
+            fitted(model, format!("{} (auto)", g.as_str()))
+        }
+    }
+}
+
+/// The built-in model of gender `g`.
+fn builtin(g: Gender) -> Result<Model, MoshError> {
+    Ok(Model::load(match g {
+        Gender::Female => "default-female",
+        Gender::Male => "default-male",
+        Gender::Neutral => "default",
+    })?)
+}
+
+/// The capture's up axis as the file states it: POINT:Y_SCREEN, the world axis shown
+/// vertically on the vendor's screen (`+Z` in Vicon files, `-Z` in Qualisys' Z-up ones),
+/// when present and readable.
+pub fn screen_up(c3d: &C3d) -> Option<Axis> {
+    let text = c3d.parameters.get("POINT", "Y_SCREEN")?.strings()?;
+    std::str::from_utf8(text.first()?).ok()?.parse().ok()
+}
