@@ -31,6 +31,9 @@ pub enum TrainError {
     /// The assembled model failed bodykit-smpl's validation or encoding.
     #[error("model: {0}")]
     Model(String),
+    /// An output file could not be written (or will not be writable).
+    #[error(transparent)]
+    Output(#[from] bodykit_smpl::SmplError),
 }
 
 impl TrainError {

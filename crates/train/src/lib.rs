@@ -11,6 +11,7 @@ pub mod ground_truth;
 pub mod makehuman;
 pub mod mesh_file;
 pub mod nnls;
+pub mod outputs;
 pub mod pca;
 pub mod pose_blendshapes;
 pub mod pose_sampling;
@@ -23,6 +24,7 @@ pub mod sampling;
 pub mod shape_family;
 pub mod shape_training;
 pub mod skeleton;
+pub mod smpl_training;
 
 pub use default_model::{build, DefaultModels, ModelReport, Settings};
 pub use error::{Result, TrainError};
