@@ -2,6 +2,7 @@
 
 pub mod markers;
 
+pub mod benchmark;
 pub mod body;
 pub mod demo;
 pub mod energy;
