@@ -206,17 +206,3 @@ fn errors_name_the_file() {
     let missing = C3d::read("/nonexistent/walk.c3d").unwrap_err().to_string();
     assert!(missing.contains("/nonexistent/walk.c3d"), "{missing}");
 }
-
-/// Inputs the fuzzer once crashed the reader with (`testdata/c3d/fuzz-regressions/`), read
-/// without panic.
-#[test]
-fn fuzz_regressions_do_not_panic() {
-    let dir = test_data("c3d/fuzz-regressions");
-    let mut n = 0;
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let bytes = std::fs::read(entry.unwrap().path()).unwrap();
-        let _ = C3d::from_bytes(&bytes);
-        n += 1;
-    }
-    assert!(n > 0);
-}

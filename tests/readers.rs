@@ -1,0 +1,71 @@
+//! One entry point per file reader, shared by the `cargo fuzz` targets (`fuzz/`) and the tests
+//! that replay their corpus and crash regressions in CI: any bytes give a value or an error,
+//! never a panic, and a value that reads is one the rest of bodykit can use.
+
+use bodykit_c3d::C3d;
+use bodykit_mosh::markers::MarkerLayout;
+use bodykit_smpl::{compact, layout::model_from_fields, pickle, Model, Params, Skinning};
+
+/// The readers, by the name of their fuzz target and corpus folder.
+pub const READERS: &[(&str, fn(&[u8]))] = &[
+    ("c3d", c3d),
+    ("pickle", pickle),
+    ("compact", compact),
+    ("marker_layout", marker_layout),
+];
+
+/// C3D: a file that reads is internally consistent.
+pub fn c3d(data: &[u8]) {
+    if let Ok(c3d) = C3d::from_bytes(data) {
+        let p = &c3d.points;
+        assert_eq!(p.positions.len(), p.n_frames * p.n_points());
+        assert!(p.n_frames <= p.declared_frames);
+        assert_eq!(p.kinds.len(), p.n_points());
+        assert_eq!(p.descriptions.len(), p.n_points());
+        let _ = p.invalid_fraction_per_point();
+        let _ = p.last_frame();
+    }
+}
+
+/// SMPL `.pkl`: fields that parse become a model, or body parameters, or an error.
+pub fn pickle(data: &[u8]) {
+    if let Ok(fields) = pickle::parse_pickle(data, "fuzz.pkl") {
+        if let Ok(model) = model_from_fields(&fields, "fuzz.pkl") {
+            evaluates(&model);
+        }
+        let _ = Params::from_fields(&fields, "fuzz.pkl");
+    }
+}
+
+/// The compact `BKMODEL` format: a model that decodes validates and evaluates.
+pub fn compact(data: &[u8]) {
+    if let Ok(model) = compact::decode(data, "fuzz.bkmodel") {
+        evaluates(&model);
+    }
+}
+
+/// moshpp marker-layout JSON: a layout that parses has unique labels and bounded offsets.
+pub fn marker_layout(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Ok(layout) = MarkerLayout::from_json_str(text, "fuzz.json") {
+        assert!(!layout.is_empty());
+        assert_eq!(layout.markers().len(), layout.len());
+        layout
+            .validate("fuzz.json")
+            .expect("a parsed layout validates");
+        let again = MarkerLayout::from_json_str(&layout.to_json_string(), "again.json")
+            .expect("a parsed layout's JSON parses again");
+        assert_eq!(again.markers(), layout.markers());
+    }
+}
+
+/// A model that reads passes validation and poses at zero parameters without a panic.
+fn evaluates(model: &Model) {
+    model.validate().expect("a model that reads validates");
+    if model.num_vertices() * model.num_joints() <= 1 << 20 {
+        let pose = vec![0.0; 3 * model.num_joints()];
+        let _ = model.forward(&[], &pose, [0.0; 3], Skinning::Lbs);
+    }
+}
