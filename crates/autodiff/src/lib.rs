@@ -6,7 +6,8 @@
 //! - [`LeastSquares`] / [`Node`]: residuals or sub-functions with their Jacobians.
 //! - [`DenseNormal`]: JᵀJ and Jᵀr summed from residual rows in parallel, never storing
 //!   J, for the dense solvers of problems with few parameters (Ceres style).
-//! - [`solve`]: Powell's dogleg (chumpy's method), Levenberg–Marquardt, L-BFGS.
+//! - [`solve`]: Powell's dogleg (chumpy's method), Levenberg–Marquardt.
+//! - [`RobustLoss`]: robust losses ρ(‖r‖²) and their reweighting scales (MoSh's Cauchy).
 //! - [`check`]: central finite-difference Jacobian checks for every crate's tests.
 
 #![warn(missing_docs)]

@@ -1,9 +1,7 @@
-//! Dogleg, LM, L-BFGS and IRLS on problems with known minima, plus bad input.
+//! Dogleg and LM on problems with known minima, robust losses, plus bad input.
 
 use bodykit_autodiff::problems::BundleAdjustment;
-use bodykit_autodiff::solve::{
-    irls, lbfgs, least_squares_objective, robust_cost, Callback, IrlsOptions, LbfgsOptions,
-};
+use bodykit_autodiff::solve::Callback;
 use bodykit_autodiff::{
     dogleg, levenberg_marquardt, AutoDiff, AutodiffError, Csr, DoglegOptions, LeastSquares,
     LinearSolver, LmOptions, ResidualFn, RobustLoss, Scalar, Termination,
@@ -91,13 +89,6 @@ fn rosenbrock_reaches_the_minimum() {
     let l = levenberg_marquardt(&p, &[-1.2, 1.0], &LmOptions::default()).unwrap();
     assert!(l.termination.converged(), "{l:?}");
     assert!(dist(&l.x, &[1.0, 1.0]) < 1e-8, "{l:?}");
-    let b = lbfgs(
-        least_squares_objective(&p),
-        &[-1.2, 1.0],
-        &LbfgsOptions::default(),
-    )
-    .unwrap();
-    assert!(dist(&b.x, &[1.0, 1.0]) < 1e-5, "{b:?}");
 }
 
 #[test]
@@ -219,68 +210,22 @@ fn chumpy_e3_stops_on_small_relative_improvement() {
 }
 
 #[test]
-fn robust_losses_reject_outliers() {
-    // Line fit y = 2t + 1 with 20% gross outliers.
-    struct Line(Vec<(f64, f64)>);
-    impl ResidualFn for Line {
-        fn num_params(&self) -> usize {
-            2
-        }
-        fn num_residuals(&self) -> usize {
-            self.0.len()
-        }
-        fn residuals<S: Scalar>(&self, x: &[S]) -> Vec<S> {
-            self.0.iter().map(|&(t, y)| x[0] * t + x[1] - y).collect()
-        }
-    }
-    let data: Vec<(f64, f64)> = (0..50)
-        .map(|i| {
-            let t = i as f64 * 0.1;
-            let y = 2.0 * t + 1.0 + if i % 5 == 0 { 8.0 } else { 0.0 };
-            (t, y)
-        })
-        .collect();
-    let p = AutoDiff(Line(data));
-    let ls = dogleg(&p, &[0.0, 0.0], &DoglegOptions::default()).unwrap();
-    assert!(
-        dist(&ls.x, &[2.0, 1.0]) > 0.5,
-        "plain LS is biased: {:?}",
-        ls.x
-    );
-    for loss in [
-        RobustLoss::Huber { delta: 0.1 },
-        RobustLoss::GemanMcClure { sigma: 0.5 },
-        RobustLoss::L1 { eps: 1e-6 },
-    ] {
-        let opts = IrlsOptions {
-            loss,
-            max_rounds: 100,
-            ..Default::default()
-        };
-        let r = irls(&p, &[0.0, 0.0], &opts).unwrap();
-        let tol = if let RobustLoss::Huber { .. } = loss {
-            0.1
-        } else {
-            1e-3
-        };
-        assert!(dist(&r.x, &[2.0, 1.0]) < tol, "{loss:?}: {r:?}");
-        assert!(r.final_cost < r.initial_cost);
-        let res = p.evaluate(&r.x, false).unwrap().0;
-        assert!((robust_cost(&res, loss, 1) - r.final_cost).abs() < 1e-12);
-    }
-}
-
-#[test]
 fn robust_loss_weights_are_derivatives() {
     for loss in [
         RobustLoss::Huber { delta: 0.7 },
         RobustLoss::GemanMcClure { sigma: 0.5 },
+        RobustLoss::Cauchy { scale: 0.4 },
         RobustLoss::L1 { eps: 0.1 },
     ] {
         for s in [0.01, 0.3, 2.0, 9.0] {
             let h = 1e-6;
             let fd = (loss.rho(s + h) - loss.rho(s - h)) / (2.0 * h);
             assert!((fd - loss.weight(s)).abs() < 1e-6, "{loss:?} at {s}");
+            let e = s.sqrt();
+            assert!(
+                (loss.scale(e) - loss.weight(s).sqrt()).abs() < 1e-15,
+                "{loss:?} at {s}"
+            );
         }
         assert!(
             (loss.rho(1e-8) / 1e-8 - 1.0).abs() < 1e-3,
@@ -343,16 +288,6 @@ fn bad_input_gives_typed_errors() {
     assert!(matches!(
         dogleg(&p, &[0.0, 0.0], &neg),
         Err(AutodiffError::Invalid { .. })
-    ));
-    let bad_block = IrlsOptions {
-        block_size: 3,
-        ..Default::default()
-    };
-    assert!(irls(&p, &[0.0, 0.0], &bad_block).is_err());
-    let inf = |_: &[f64], _: &mut [f64]| Ok(f64::INFINITY);
-    assert!(matches!(
-        lbfgs(inf, &[0.0], &LbfgsOptions::default()),
-        Err(AutodiffError::NonFinite { .. })
     ));
 }
 

@@ -2,10 +2,11 @@
 //! or moved) are flagged as suspect and down-weighted, and any single gross error in a frame
 //! is softened by a Cauchy loss, so neither can drag the body.
 
+use bodykit_autodiff::RobustLoss;
 use glam::DVec3;
 
-/// Scale of the per-frame Cauchy loss (metres): errors well below it keep full weight.
-pub const CAUCHY_SCALE: f64 = 0.04;
+/// The per-frame Cauchy loss, scale 4 cm: errors well below it keep full weight.
+pub const FRAME_LOSS: RobustLoss = RobustLoss::Cauchy { scale: 0.04 };
 
 /// A marker is suspect when its median error exceeds this (metres)…
 pub const SUSPECT_ABS: f64 = 0.03;
@@ -16,14 +17,8 @@ pub const SUSPECT_REL: f64 = 3.0;
 /// Data weight of a suspect marker.
 pub const SUSPECT_WEIGHT: f64 = 0.2;
 
-/// Residual scale `1/√(1 + (e/c)²)` of the Cauchy loss `c² log(1 + e²/c²)` at error `e`, as
-/// used for iteratively reweighted least squares.
-pub fn cauchy_scale(error: f64) -> f64 {
-    1.0 / (1.0 + (error / CAUCHY_SCALE).powi(2)).sqrt()
-}
-
-/// Per-frame data weights: the persistent weight of each marker times the Cauchy scale of its
-/// predicted error.
+/// Per-frame data weights: the persistent weight of each marker times the [`FRAME_LOSS`] scale
+/// of its predicted error (iteratively reweighted least squares).
 pub fn frame_weights(
     persistent: &[f64],
     predicted: &[DVec3],
@@ -33,7 +28,7 @@ pub fn frame_weights(
         .iter()
         .zip(predicted.iter().zip(observed))
         .map(|(w, (p, o))| match o {
-            Some(o) => w * cauchy_scale(p.distance(*o)),
+            Some(o) => w * FRAME_LOSS.scale(p.distance(*o)),
             None => *w,
         })
         .collect()

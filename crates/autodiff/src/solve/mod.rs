@@ -1,19 +1,14 @@
-//! Nonlinear least-squares and scalar minimisers, with shared options and reports.
+//! Nonlinear least-squares solvers, with shared options and reports.
 //!
 //! [`dogleg`] is Powell's dogleg with the Gauss–Newton Hessian (chumpy's `minimize`
 //! with `method='dogleg'`, options `e_1, e_2, e_3, delta_0, max_iter`);
-//! [`levenberg_marquardt`] the damped alternative; [`lbfgs`] minimises scalar
-//! objectives from a gradient callback; [`irls`] adds robust losses by reweighting.
+//! [`levenberg_marquardt`] the damped alternative.
 
 mod dogleg;
-mod irls;
 mod iterate;
-mod lbfgs;
 mod lm;
 
 pub use dogleg::{dogleg, DoglegOptions};
-pub use irls::{irls, robust_cost, IrlsOptions};
-pub use lbfgs::{lbfgs, least_squares_objective, LbfgsOptions};
 pub use lm::{levenberg_marquardt, LmOptions};
 
 use std::fmt;
@@ -24,7 +19,7 @@ use std::sync::Arc;
 pub struct Progress<'a> {
     /// Outer iterations completed so far.
     pub iteration: usize,
-    /// Current cost (½‖r‖² for least squares, f for scalar objectives).
+    /// Current cost ½‖r‖².
     pub cost: f64,
     /// ‖g‖∞ of the current gradient; NaN at a final point that stopped on its cost
     /// (zero or below e_3) and so was not linearised again.
@@ -51,8 +46,6 @@ pub enum Termination {
     ZeroCost,
     /// `max_iter` iterations were used up without meeting a tolerance.
     MaxIterations,
-    /// The line search found no acceptable step (L-BFGS).
-    LineSearchFailed,
     /// The progress callback asked to stop.
     Interrupted,
 }
@@ -84,7 +77,7 @@ pub struct SolveReport {
     pub final_cost: f64,
     /// Why the solver stopped.
     pub termination: Termination,
-    /// Residual (or objective) evaluations, including those of rejected steps.
+    /// Residual evaluations, including those of rejected steps.
     pub evaluations: usize,
 }
 
