@@ -8,6 +8,7 @@
 //!   J, for the dense solvers of problems with few parameters (Ceres style).
 //! - [`solve`]: Powell's dogleg (chumpy's method), Levenberg–Marquardt.
 //! - [`RobustLoss`]: robust losses ρ(‖r‖²) and their reweighting scales (MoSh's Cauchy).
+//! - [`random::SplitMix64`]: the seeded generator behind every crate's synthetic data.
 //! - [`check`]: central finite-difference Jacobian checks for every crate's tests.
 
 #![warn(missing_docs)]
@@ -24,6 +25,7 @@ mod node;
 mod normal;
 mod problem;
 pub mod problems;
+pub mod random;
 mod residual_fn;
 pub mod rotation;
 mod scalar;

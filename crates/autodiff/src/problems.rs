@@ -1,32 +1,13 @@
 //! Synthetic benchmark problems shared by tests, benches and the chumpy comparison:
 //! sparse bundle adjustment and rigid+scale point-set alignment. Data are generated
-//! deterministically from a seed (SplitMix64), so every consumer sees the same numbers.
+//! deterministically from a seed ([`SplitMix64`]), so every consumer sees the same numbers.
 
+use crate::random::SplitMix64;
 use crate::rotation::{mat3_vec, rodrigues};
 use crate::{
     Array, ArrayProblem, AutodiffError, Csr, FixedAutoDiff, Jet, LeastSquares, ResidualFn, Scalar,
 };
 use std::ops::Range;
-
-/// SplitMix64: a tiny deterministic generator (no dependency, same stream everywhere).
-#[derive(Clone, Debug)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
 
 /// Bundle adjustment: cameras `[ω (axis-angle), t]` and 3D points, pinhole
 /// projections u = f·(Rω X + t)ₓᵧ / z. The first `fixed_cameras` cameras are held
@@ -64,7 +45,7 @@ impl BundleAdjustment {
         npoints: usize,
         views: usize,
     ) -> BundleAdjustmentInstance {
-        let mut rng = SplitMix64(seed);
+        let mut rng = SplitMix64::new(seed);
         let cameras: Vec<[f64; 6]> = (0..ncams)
             .map(|i| {
                 let phi = 2.0 * std::f64::consts::PI * i as f64 / ncams as f64;
@@ -72,14 +53,14 @@ impl BundleAdjustment {
                     0.0,
                     phi,
                     0.0,
-                    rng.uniform(-0.1, 0.1),
-                    rng.uniform(-0.1, 0.1),
+                    rng.range(-0.1, 0.1),
+                    rng.range(-0.1, 0.1),
                     10.0,
                 ]
             })
             .collect();
         let points: Vec<[f64; 3]> = (0..npoints)
-            .map(|_| std::array::from_fn(|_| rng.uniform(-1.2, 1.2)))
+            .map(|_| std::array::from_fn(|_| rng.range(-1.2, 1.2)))
             .collect();
         let mut problem = BundleAdjustment {
             focal: 500.0,
@@ -108,7 +89,7 @@ impl BundleAdjustment {
             .enumerate()
             .map(|(k, v)| {
                 let s = if k < ncam_params { 0.01 } else { 0.05 };
-                v + rng.uniform(-s, s)
+                v + rng.range(-s, s)
             })
             .collect();
         BundleAdjustmentInstance { problem, truth, x0 }
@@ -202,17 +183,17 @@ impl AlignmentData {
     /// `n` points uniform in a 1 m cube, a rotation of about 0.9 rad, translation
     /// ~0.5 m, scale 1.2, and uniform noise of ±1 mm.
     pub fn synthetic(seed: u64, n: usize) -> AlignmentData {
-        let mut rng = SplitMix64(seed);
+        let mut rng = SplitMix64::new(seed);
         let truth = [0.3, -0.8, 0.25, 0.4, -0.2, 0.5, 1.2];
         let rot = rodrigues(&[truth[0], truth[1], truth[2]]);
         let source: Vec<[f64; 3]> = (0..n)
-            .map(|_| std::array::from_fn(|_| rng.uniform(-0.5, 0.5)))
+            .map(|_| std::array::from_fn(|_| rng.range(-0.5, 0.5)))
             .collect();
         let target = source
             .iter()
             .map(|p| {
                 let q = mat3_vec(&rot, p);
-                std::array::from_fn(|k| truth[6] * q[k] + truth[3 + k] + rng.uniform(-1e-3, 1e-3))
+                std::array::from_fn(|k| truth[6] * q[k] + truth[3 + k] + rng.range(-1e-3, 1e-3))
             })
             .collect();
         AlignmentData {

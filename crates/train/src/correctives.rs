@@ -7,7 +7,7 @@
 use crate::error::{Result, TrainError};
 use crate::pose_blendshapes::{self, PoseSample, Support};
 use crate::pose_sampling::PoseSampler;
-use crate::sampling::SplitMix64;
+use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::{Model, Skinning};
 use half::f16;
 use rayon::prelude::*;
@@ -123,7 +123,7 @@ impl Bodies {
     ) -> Result<Bodies> {
         let nb = model.num_betas;
         let betas: Vec<Vec<f64>> = (0..shapes)
-            .map(|_| (0..nb).map(|_| gaussian(rng)).collect())
+            .map(|_| (0..nb).map(|_| rng.gaussian()).collect())
             .collect();
         let pose_sets: Vec<Vec<Vec<f64>>> = (0..shapes)
             .map(|_| sampler.sample_many(poses, rng))
@@ -271,13 +271,6 @@ pub fn train(model: &Model, settings: &Settings) -> Result<(Vec<f64>, Report)> {
 
 /// Mixed into the seed for the held-out bodies' generator.
 const HELD_OUT_STREAM: u64 = 0x5E_ED0F_4E1D_0075;
-
-/// Standard normal draw (Box–Muller, one of the pair).
-fn gaussian(rng: &mut SplitMix64) -> f64 {
-    let u = 1.0 - rng.uniform();
-    let v = rng.uniform();
-    (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-}
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()

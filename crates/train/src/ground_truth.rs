@@ -11,8 +11,8 @@ use crate::error::{Result, TrainError};
 use crate::pose_sampling::PoseSampler;
 use crate::pose_training::mirror::mirror_map;
 use crate::registrations::Registrations;
-use crate::sampling::SplitMix64;
 use crate::skeleton::NUM_JOINTS;
+use bodykit_autodiff::random::SplitMix64;
 
 /// How the truth model is derived from a base model.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -132,7 +132,7 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
     let mut rng = SplitMix64::new(settings.seed);
     let mut draws = Vec::new();
     for s in 0..settings.subjects {
-        let betas: Vec<f64> = (0..truth.num_betas).map(|_| gaussian(&mut rng)).collect();
+        let betas: Vec<f64> = (0..truth.num_betas).map(|_| rng.gaussian()).collect();
         for _ in 0..settings.poses_per_subject {
             let pose = sampler.sample(&mut rng);
             let trans = [0; 3].map(|_| settings.max_trans * (2.0 * rng.uniform() - 1.0));
@@ -156,7 +156,7 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
             let mut rng = SplitMix64::new(*noise_seed);
             let noisy = clean
                 .iter()
-                .map(|p| p.map(|x| x + settings.noise * gaussian(&mut rng)))
+                .map(|p| p.map(|x| x + settings.noise * rng.gaussian()))
                 .collect();
             Ok((clean, noisy))
         })
@@ -191,13 +191,6 @@ fn check_joints(model: &Model) -> Result<()> {
             model.num_joints()
         ),
     ))
-}
-
-/// A standard normal variate (Box–Muller).
-fn gaussian(rng: &mut SplitMix64) -> f64 {
-    let u = 1.0 - rng.uniform();
-    let v = rng.uniform();
-    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
 }
 
 /// Unscaled pose blend shapes: for vertex v, joint k among its influences and rotation element e, the

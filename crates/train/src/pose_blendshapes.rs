@@ -297,7 +297,7 @@ fn check(model: &Model, samples: &[PoseSample], settings: &Settings) -> Result<(
 mod tests {
     use super::*;
     use crate::pose_sampling::euler_xyz_to_axis_angle;
-    use crate::sampling::SplitMix64;
+    use bodykit_autodiff::random::SplitMix64;
     use bodykit_smpl::{Gender, Skinning};
 
     /// A 4-joint chain (root, 1, 2 under 1, 3 under root) with 8 vertices, each blended from up

@@ -2,33 +2,7 @@
 
 use crate::error::{Result, TrainError};
 use crate::makehuman::{Factor, MacroParams};
-
-/// SplitMix64: a tiny generator whose output is fixed by its definition, so a seed rebuilds the same
-/// model whatever `rand` version is around (`rand::rngs::StdRng` documents no such guarantee).
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    pub fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1) with 53 random bits.
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    fn range(&mut self, (lo, hi): (f64, f64)) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-}
+use bodykit_autodiff::random::SplitMix64;
 
 /// Closed ranges the sampler draws each macro variable from, uniformly; race is uniform on the simplex.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -103,12 +77,12 @@ impl Ranges {
                 let e = [(); 3].map(|_| -(1.0 - rng.uniform()).ln());
                 let sum: f64 = e.iter().sum();
                 MacroParams {
-                    gender: rng.range(self.gender),
-                    age: rng.range(self.age),
-                    muscle: rng.range(self.muscle),
-                    weight: rng.range(self.weight),
-                    height: rng.range(self.height),
-                    proportions: rng.range(self.proportions),
+                    gender: rng.range(self.gender.0, self.gender.1),
+                    age: rng.range(self.age.0, self.age.1),
+                    muscle: rng.range(self.muscle.0, self.muscle.1),
+                    weight: rng.range(self.weight.0, self.weight.1),
+                    height: rng.range(self.height.0, self.height.1),
+                    proportions: rng.range(self.proportions.0, self.proportions.1),
                     race: e.map(|x| x / sum),
                 }
             })

@@ -1,9 +1,9 @@
 //! A reduced rebuild of the default models, checked against the committed (embedded) ones and
 //! against the properties the thesis asks of 𝒥 and 𝒮.
 
+use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::{Gender, Model, Skinning};
 use bodykit_train::pose_sampling::PoseSampler;
-use bodykit_train::sampling::SplitMix64;
 use bodykit_train::{build, correctives, report, DefaultModels, Settings};
 use std::ops::ControlFlow;
 use std::path::PathBuf;

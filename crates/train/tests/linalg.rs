@@ -1,8 +1,8 @@
 //! NNLS against brute-force enumeration of active sets; PCA against an explicit SVD of the bodies.
 
+use bodykit_autodiff::random::SplitMix64;
 use bodykit_train::nnls;
 use bodykit_train::pca::{Pca, TargetSpan};
-use bodykit_train::sampling::SplitMix64;
 use bodykit_train::shape_family::ShapeFamily;
 use faer::Mat;
 
