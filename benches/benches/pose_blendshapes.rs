@@ -2,10 +2,10 @@
 //! model (13,380 vertices, ≤ 4 influences): 2 shapes × 20 random poses posed by DQBS, Sparse-SMPL
 //! support, as `bodykit train default-model` runs it for the pose correctives (10 × 60 there).
 
+use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::{Model, Skinning};
 use bodykit_train::pose_blendshapes::{solve, PoseSample, Settings};
 use bodykit_train::pose_sampling::PoseSampler;
-use bodykit_train::sampling::SplitMix64;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 fn bench(c: &mut Criterion) {
