@@ -3,13 +3,9 @@
 //! `BODYKIT_BENCH_MODEL=path.npz` benchmarks that model file instead (bench/peers/smplx_forward.py
 //! uses it to time bodykit and smplx on the same model).
 
-use bodykit_smpl::layout::SMPL_JOINT_NAMES;
+use bodykit_smpl::joints;
 use bodykit_smpl::{BatchModel, Gender, JacobianModel, Model, Skinning};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-
-const SMPL_PARENTS: [usize; 24] = [
-    0, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
-];
 
 /// Uniform numbers in [-1, 1) from a xorshift generator (benchmark data only).
 struct Noise(u64);
@@ -60,12 +56,8 @@ fn synthetic_model() -> Model {
             })
             .collect(),
         weights,
-        parents: SMPL_PARENTS
-            .iter()
-            .enumerate()
-            .map(|(j, &p)| (j > 0).then_some(p))
-            .collect(),
-        joint_names: SMPL_JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+        parents: joints::PARENTS.to_vec(),
+        joint_names: joints::NAMES.iter().map(|s| s.to_string()).collect(),
         gender: Gender::Neutral,
         source: "synthetic benchmark model".into(),
         v_template,

@@ -12,7 +12,7 @@
 
 use glam::DVec3;
 
-use bodykit_smpl::Model;
+use bodykit_smpl::{joints, Model};
 
 use crate::markers::{MarkerLayout, MarkerSet};
 use crate::MoshError;
@@ -28,22 +28,6 @@ pub const NAMES: [&str; 2] = [NAME, NAME_67];
 
 /// Distance of a 14 mm CMU marker's centre from the skin (base plus radius), metres.
 pub const DISTANCE_FROM_SKIN: f64 = 0.0095;
-
-/// SMPL-24 joint indices used as anchors.
-mod joint {
-    pub const L_HIP: usize = 1;
-    pub const SPINE1: usize = 3;
-    pub const L_KNEE: usize = 4;
-    pub const L_ANKLE: usize = 7;
-    pub const SPINE3: usize = 9;
-    pub const L_FOOT: usize = 10;
-    pub const NECK: usize = 12;
-    pub const HEAD: usize = 15;
-    pub const L_SHOULDER: usize = 16;
-    pub const L_ELBOW: usize = 18;
-    pub const L_WRIST: usize = 20;
-    pub const L_HAND: usize = 22;
-}
 
 /// Where along a segment the anchor sits: `from + t (to - from) + offset`.
 #[derive(Clone, Copy, Debug)]
@@ -114,7 +98,7 @@ const fn arm(
 
 /// The placements (T-pose rest frame: y up, +z front, +x the body's left).
 const DEFINITIONS: &[Definition] = {
-    use joint::*;
+    use joints::*;
     &[
         // A head band sits high on the forehead and low on the back of the head.
         def("LFHD", at(HEAD, [0.0, 0.07, 0.0]), [0.45, 0.1, 1.0], true),
@@ -133,96 +117,161 @@ const DEFINITIONS: &[Definition] = {
         ),
         def(
             "LSHO",
-            at(L_SHOULDER, [-0.01, 0.0, 0.0]),
+            at(LEFT_SHOULDER, [-0.01, 0.0, 0.0]),
             [0.0, 1.0, -0.1],
             true,
         ),
         arm(
             "LUPA",
-            along(L_SHOULDER, L_ELBOW, 0.5),
+            along(LEFT_SHOULDER, LEFT_ELBOW, 0.5),
             [0.0, 0.5, -1.0],
-            (L_SHOULDER, L_ELBOW),
+            (LEFT_SHOULDER, LEFT_ELBOW),
         ),
         arm(
             "LELB",
-            at(L_ELBOW, [0.0, 0.0, 0.0]),
+            at(LEFT_ELBOW, [0.0, 0.0, 0.0]),
             [0.0, 0.3, -1.0],
-            (L_SHOULDER, L_ELBOW),
+            (LEFT_SHOULDER, LEFT_ELBOW),
         ),
         arm(
             "LFRM",
-            along(L_ELBOW, L_WRIST, 0.5),
+            along(LEFT_ELBOW, LEFT_WRIST, 0.5),
             [0.0, 1.0, -0.4],
-            (L_ELBOW, L_WRIST),
+            (LEFT_ELBOW, LEFT_WRIST),
         ),
         arm(
             "LWRA",
-            at(L_WRIST, [0.0, 0.0, 0.0]),
+            at(LEFT_WRIST, [0.0, 0.0, 0.0]),
             [0.0, 0.0, 1.0],
-            (L_ELBOW, L_WRIST),
+            (LEFT_ELBOW, LEFT_WRIST),
         ),
         arm(
             "LWRB",
-            at(L_WRIST, [0.0, 0.0, 0.0]),
+            at(LEFT_WRIST, [0.0, 0.0, 0.0]),
             [0.0, 0.0, -1.0],
-            (L_ELBOW, L_WRIST),
+            (LEFT_ELBOW, LEFT_WRIST),
         ),
         arm(
             "LFIN",
-            along(L_WRIST, L_HAND, 0.5),
+            along(LEFT_WRIST, LEFT_HAND, 0.5),
             [0.0, 1.0, 0.0],
-            (L_WRIST, L_HAND),
+            (LEFT_WRIST, LEFT_HAND),
         ),
-        def("LFWT", at(L_HIP, [0.03, 0.08, 0.0]), [0.3, 0.0, 1.0], true),
+        def(
+            "LFWT",
+            at(LEFT_HIP, [0.03, 0.08, 0.0]),
+            [0.3, 0.0, 1.0],
+            true,
+        ),
         def(
             "LBWT",
-            at(L_HIP, [-0.03, 0.08, 0.0]),
+            at(LEFT_HIP, [-0.03, 0.08, 0.0]),
             [0.25, 0.0, -1.0],
             true,
         ),
-        def("LTHI", along(L_HIP, L_KNEE, 0.55), [1.0, 0.0, 0.2], true),
-        def("LKNE", at(L_KNEE, [0.0, 0.0, 0.0]), [1.0, 0.0, 0.0], true),
-        def("LSHN", along(L_KNEE, L_ANKLE, 0.5), [1.0, 0.0, 0.3], true),
-        def("LANK", at(L_ANKLE, [0.0, 0.0, 0.0]), [1.0, 0.0, 0.0], true),
+        def(
+            "LTHI",
+            along(LEFT_HIP, LEFT_KNEE, 0.55),
+            [1.0, 0.0, 0.2],
+            true,
+        ),
+        def(
+            "LKNE",
+            at(LEFT_KNEE, [0.0, 0.0, 0.0]),
+            [1.0, 0.0, 0.0],
+            true,
+        ),
+        def(
+            "LSHN",
+            along(LEFT_KNEE, LEFT_ANKLE, 0.5),
+            [1.0, 0.0, 0.3],
+            true,
+        ),
+        def(
+            "LANK",
+            at(LEFT_ANKLE, [0.0, 0.0, 0.0]),
+            [1.0, 0.0, 0.0],
+            true,
+        ),
         def(
             "LHEE",
-            at(L_ANKLE, [0.0, -0.04, 0.0]),
+            at(LEFT_ANKLE, [0.0, -0.04, 0.0]),
             [0.0, 0.0, -1.0],
             true,
         ),
-        def("LTOE", at(L_FOOT, [0.0, 0.0, 0.04]), [0.0, 1.0, 0.3], true),
-        def("LMT5", at(L_FOOT, [0.0, 0.0, 0.0]), [1.0, 0.3, 0.0], true),
+        def(
+            "LTOE",
+            at(LEFT_FOOT, [0.0, 0.0, 0.04]),
+            [0.0, 1.0, 0.3],
+            true,
+        ),
+        def(
+            "LMT5",
+            at(LEFT_FOOT, [0.0, 0.0, 0.0]),
+            [1.0, 0.3, 0.0],
+            true,
+        ),
     ]
 };
 
 /// The markers `ext67` adds to [`DEFINITIONS`], all mirrored.
 const EXTRA_67: &[Definition] = {
-    use joint::*;
+    use joints::*;
     &[
         arm(
             "LUPF",
-            along(L_SHOULDER, L_ELBOW, 0.45),
+            along(LEFT_SHOULDER, LEFT_ELBOW, 0.45),
             [0.0, 0.2, 1.0],
-            (L_SHOULDER, L_ELBOW),
+            (LEFT_SHOULDER, LEFT_ELBOW),
         ),
         arm(
             "LFRF",
-            along(L_ELBOW, L_WRIST, 0.4),
+            along(LEFT_ELBOW, LEFT_WRIST, 0.4),
             [0.0, -0.3, 1.0],
-            (L_ELBOW, L_WRIST),
+            (LEFT_ELBOW, LEFT_WRIST),
         ),
         arm(
             "LELM",
-            at(L_ELBOW, [0.0, 0.0, 0.0]),
+            at(LEFT_ELBOW, [0.0, 0.0, 0.0]),
             [0.0, -0.2, 1.0],
-            (L_SHOULDER, L_ELBOW),
+            (LEFT_SHOULDER, LEFT_ELBOW),
         ),
-        def("LTHF", along(L_HIP, L_KNEE, 0.4), [0.0, 0.0, 1.0], true),
-        def("LTHB", along(L_HIP, L_KNEE, 0.5), [0.0, 0.0, -1.0], true),
-        def("LKNM", at(L_KNEE, [0.0, 0.0, 0.0]), [-1.0, 0.0, 0.0], true),
-        def("LSHB", along(L_KNEE, L_ANKLE, 0.35), [0.0, 0.0, -1.0], true),
-        def("LANM", at(L_ANKLE, [0.0, 0.0, 0.0]), [-1.0, 0.0, 0.0], true),
-        def("LMT1", at(L_FOOT, [0.0, 0.0, 0.0]), [-1.0, 0.3, 0.0], true),
+        def(
+            "LTHF",
+            along(LEFT_HIP, LEFT_KNEE, 0.4),
+            [0.0, 0.0, 1.0],
+            true,
+        ),
+        def(
+            "LTHB",
+            along(LEFT_HIP, LEFT_KNEE, 0.5),
+            [0.0, 0.0, -1.0],
+            true,
+        ),
+        def(
+            "LKNM",
+            at(LEFT_KNEE, [0.0, 0.0, 0.0]),
+            [-1.0, 0.0, 0.0],
+            true,
+        ),
+        def(
+            "LSHB",
+            along(LEFT_KNEE, LEFT_ANKLE, 0.35),
+            [0.0, 0.0, -1.0],
+            true,
+        ),
+        def(
+            "LANM",
+            at(LEFT_ANKLE, [0.0, 0.0, 0.0]),
+            [-1.0, 0.0, 0.0],
+            true,
+        ),
+        def(
+            "LMT1",
+            at(LEFT_FOOT, [0.0, 0.0, 0.0]),
+            [-1.0, 0.3, 0.0],
+            true,
+        ),
         def(
             "LCHE",
             between(NECK, SPINE3, 0.5, [0.1, 0.0, 0.0]),
@@ -236,18 +285,14 @@ const EXTRA_67: &[Definition] = {
             true,
         ),
         def("LABD", at(SPINE1, [0.07, 0.0, 0.0]), [0.0, 0.0, 1.0], true),
-        def("LGTR", at(L_HIP, [0.0, -0.02, 0.0]), [1.0, 0.0, 0.0], true),
+        def(
+            "LGTR",
+            at(LEFT_HIP, [0.0, -0.02, 0.0]),
+            [1.0, 0.0, 0.0],
+            true,
+        ),
     ]
 };
-
-/// The mirror image of joint `j` in the SMPL-24 tree (left ↔ right).
-fn mirror_joint(j: usize) -> usize {
-    match j {
-        1 | 4 | 7 | 10 | 13 | 16 | 18 | 20 | 22 => j + 1,
-        2 | 5 | 8 | 11 | 14 | 17 | 19 | 21 | 23 => j - 1,
-        _ => j,
-    }
-}
 
 /// Ray parameter of the first crossing of `origin + s dir` (s > 0) with triangle `p`
 /// (Möller–Trumbore).
@@ -307,7 +352,7 @@ fn place_definitions(model: &Model, lists: &[&[Definition]]) -> Result<MarkerLay
         for &right in sides {
             let flip = |v: [f64; 3]| DVec3::new(if right { -v[0] } else { v[0] }, v[1], v[2]);
             let (from, to) = if right {
-                (mirror_joint(d.anchor.from), mirror_joint(d.anchor.to))
+                (joints::mirror(d.anchor.from), joints::mirror(d.anchor.to))
             } else {
                 (d.anchor.from, d.anchor.to)
             };
@@ -315,7 +360,7 @@ fn place_definitions(model: &Model, lists: &[&[Definition]]) -> Result<MarkerLay
             let mut dir = flip(d.dir);
             if let Some((a, b)) = d.limb {
                 let (a, b) = if right {
-                    (mirror_joint(a), mirror_joint(b))
+                    (joints::mirror(a), joints::mirror(b))
                 } else {
                     (a, b)
                 };

@@ -4,35 +4,8 @@ use std::collections::HashMap;
 
 use crate::array::{Array, Field};
 use crate::error::SmplError;
+use crate::joints;
 use crate::model::{Gender, Model};
-
-/// SMPL's 24 joint names, root first.
-pub const SMPL_JOINT_NAMES: [&str; 24] = [
-    "pelvis",
-    "left_hip",
-    "right_hip",
-    "spine1",
-    "left_knee",
-    "right_knee",
-    "spine2",
-    "left_ankle",
-    "right_ankle",
-    "spine3",
-    "left_foot",
-    "right_foot",
-    "neck",
-    "left_collar",
-    "right_collar",
-    "head",
-    "left_shoulder",
-    "right_shoulder",
-    "left_elbow",
-    "right_elbow",
-    "left_wrist",
-    "right_wrist",
-    "left_hand",
-    "right_hand",
-];
 
 /// SMPL+H finger chains (15 per hand after the 22 body joints), in AMASS order.
 const SMPLH_FINGERS: [&str; 5] = ["index", "middle", "pinky", "ring", "thumb"];
@@ -40,12 +13,10 @@ const SMPLH_FINGERS: [&str; 5] = ["index", "middle", "pinky", "ring", "thumb"];
 /// Default joint names when a file carries none.
 pub fn default_joint_names(k: usize) -> Vec<String> {
     match k {
-        24 => SMPL_JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+        24 => joints::NAMES.iter().map(|s| s.to_string()).collect(),
         52 => {
-            let mut names: Vec<String> = SMPL_JOINT_NAMES[..22]
-                .iter()
-                .map(|s| s.to_string())
-                .collect();
+            let mut names: Vec<String> =
+                joints::NAMES[..22].iter().map(|s| s.to_string()).collect();
             for side in ["left", "right"] {
                 for finger in SMPLH_FINGERS {
                     for link in 1..=3 {

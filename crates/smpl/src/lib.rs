@@ -13,6 +13,7 @@ pub mod export;
 pub mod forward;
 pub mod influences;
 pub mod jacobian;
+pub mod joints;
 pub mod kinematics;
 pub mod layout;
 pub mod lbs;

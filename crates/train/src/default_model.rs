@@ -13,8 +13,9 @@ use crate::pca::{HeldOutError, Pca, TargetSpan};
 use crate::regressor::{self, RegressorSettings};
 use crate::sampling::Ranges;
 use crate::shape_family::ShapeFamily;
-use crate::skeleton::{self, JOINT_NAMES, NUM_JOINTS, PARENTS};
+use crate::skeleton;
 use bodykit_autodiff::random::SplitMix64;
+use bodykit_smpl::joints::{NAMES, NUM_JOINTS, PARENTS};
 use bodykit_smpl::{Gender, Model};
 use faer::Mat;
 use std::ops::ControlFlow;
@@ -203,7 +204,7 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
             j_regressor,
             weights: skin.clone(),
             parents: PARENTS.to_vec(),
-            joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+            joint_names: NAMES.iter().map(|s| s.to_string()).collect(),
             gender,
             source: name.to_string(),
         };

@@ -11,8 +11,8 @@ use crate::error::{Result, TrainError};
 use crate::pose_sampling::PoseSampler;
 use crate::pose_training::mirror::mirror_map;
 use crate::registrations::Registrations;
-use crate::skeleton::NUM_JOINTS;
 use bodykit_autodiff::random::SplitMix64;
+use bodykit_smpl::joints::NUM_JOINTS;
 
 /// How the truth model is derived from a base model.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -2,8 +2,8 @@
 //! pose training and of the default model's correctives. Each joint's local rotation is
 //! R = Rx(a) Ry(b) Rz(c) with (a, b, c) uniform in its limit box, returned as axis-angle θ.
 
-use crate::skeleton::NUM_JOINTS;
 use bodykit_autodiff::random::SplitMix64;
+use bodykit_smpl::joints::NUM_JOINTS;
 
 /// Euler-XYZ limits of one joint's local rotation relative to the rest pose (radians), in SMPL
 /// axes: x = the subject's left, y = up, z = forward. |b| stays below π/2 so (a, b, c) is unique.

@@ -5,7 +5,7 @@
 use crate::error::{Result, TrainError};
 use crate::nnls;
 use crate::shape_family::ShapeFamily;
-use crate::skeleton::{JOINT_NAMES, NUM_JOINTS, PARENTS};
+use bodykit_smpl::joints::{NAMES, NUM_JOINTS, PARENTS};
 use faer::Mat;
 use rayon::prelude::*;
 
@@ -62,7 +62,7 @@ pub fn fit(
                     stage: "joint regressor",
                     what: format!(
                         "no candidate vertex for joint {} within {} m",
-                        JOINT_NAMES[j], settings.radius
+                        NAMES[j], settings.radius
                     ),
                 });
             }

@@ -4,7 +4,7 @@
 
 use crate::default_model::ModelReport;
 use crate::preview::{self, Image, View};
-use crate::skeleton::JOINT_NAMES;
+use bodykit_smpl::joints::NAMES;
 use bodykit_smpl::{Gender, Model, SmplError};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -55,7 +55,7 @@ pub fn components_chart(reports: &[ModelReport]) -> Image {
 pub fn joints_csv(reports: &[ModelReport]) -> String {
     let mut s = String::from("model,joint,training_samples,heldout_samples,regressor_nonzeros,heldout_joint_error_mean_mm,heldout_joint_error_max_mm\n");
     for r in reports {
-        let rows = JOINT_NAMES
+        let rows = NAMES
             .iter()
             .zip(&r.joint_errors)
             .map(|(name, &e)| (*name, e))

@@ -3,7 +3,8 @@
 
 use crate::error::{Result, TrainError};
 use crate::makehuman::{Assets, Factor, MacroParams};
-use crate::skeleton::{JOINT_CUBES, NUM_JOINTS};
+use crate::skeleton::JOINT_CUBES;
+use bodykit_smpl::joints::NUM_JOINTS;
 use faer::Mat;
 
 /// Dense base shape and target offsets restricted to the body vertices and the 24 joint cubes.

@@ -3,65 +3,7 @@
 
 use crate::error::{Result, TrainError};
 use crate::makehuman::BoneWeights;
-
-/// Number of SMPL joints.
-pub const NUM_JOINTS: usize = 24;
-
-/// SMPL joint names in SMPL order.
-pub const JOINT_NAMES: [&str; NUM_JOINTS] = [
-    "pelvis",
-    "L_hip",
-    "R_hip",
-    "spine1",
-    "L_knee",
-    "R_knee",
-    "spine2",
-    "L_ankle",
-    "R_ankle",
-    "spine3",
-    "L_foot",
-    "R_foot",
-    "neck",
-    "L_collar",
-    "R_collar",
-    "head",
-    "L_shoulder",
-    "R_shoulder",
-    "L_elbow",
-    "R_elbow",
-    "L_wrist",
-    "R_wrist",
-    "L_hand",
-    "R_hand",
-];
-
-/// SMPL kinematic tree: parent of each joint (root = None), parents precede children.
-pub const PARENTS: [Option<usize>; NUM_JOINTS] = [
-    None,
-    Some(0),
-    Some(0),
-    Some(0),
-    Some(1),
-    Some(2),
-    Some(3),
-    Some(4),
-    Some(5),
-    Some(6),
-    Some(7),
-    Some(8),
-    Some(9),
-    Some(9),
-    Some(9),
-    Some(12),
-    Some(13),
-    Some(14),
-    Some(16),
-    Some(17),
-    Some(18),
-    Some(19),
-    Some(20),
-    Some(21),
-];
+use bodykit_smpl::joints::{self, NUM_JOINTS};
 
 /// The MakeHuman joint cube whose centre is each SMPL joint.
 pub const JOINT_CUBES: [&str; NUM_JOINTS] = [
@@ -102,22 +44,22 @@ pub fn joint_of_bone(bone: &str) -> Option<usize> {
     let paired = |left: usize| side(bone).map(|s| left + s);
     let stem = bone.rsplit_once('_').map_or(bone, |(s, _)| s);
     match bone {
-        "Root" | "pelvis" => Some(0),
-        "spine_01" => Some(3),
-        "spine_02" => Some(6),
-        "spine_03" => Some(9),
-        "neck_01" => Some(12),
-        "head" => Some(15),
-        _ if FINGERS.iter().any(|f| bone.starts_with(f)) => paired(22),
+        "Root" | "pelvis" => Some(joints::PELVIS),
+        "spine_01" => Some(joints::SPINE1),
+        "spine_02" => Some(joints::SPINE2),
+        "spine_03" => Some(joints::SPINE3),
+        "neck_01" => Some(joints::NECK),
+        "head" => Some(joints::HEAD),
+        _ if FINGERS.iter().any(|f| bone.starts_with(f)) => paired(joints::LEFT_HAND),
         _ => match stem {
-            "thigh" => paired(1),
-            "calf" => paired(4),
-            "foot" => paired(7),
-            "ball" => paired(10),
-            "clavicle" => paired(13),
-            "upperarm" => paired(16),
-            "lowerarm" => paired(18),
-            "hand" => paired(20),
+            "thigh" => paired(joints::LEFT_HIP),
+            "calf" => paired(joints::LEFT_KNEE),
+            "foot" => paired(joints::LEFT_ANKLE),
+            "ball" => paired(joints::LEFT_FOOT),
+            "clavicle" => paired(joints::LEFT_COLLAR),
+            "upperarm" => paired(joints::LEFT_SHOULDER),
+            "lowerarm" => paired(joints::LEFT_ELBOW),
+            "hand" => paired(joints::LEFT_WRIST),
             _ => None,
         },
     }

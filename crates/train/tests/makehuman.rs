@@ -1,9 +1,10 @@
 //! Asset loading and the macro-target rules of FORMAT.md, checked against the numbers it states.
 
+use bodykit_smpl::joints::{self, NUM_JOINTS};
 use bodykit_train::makehuman::{Assets, BaseMesh, Factor, MacroParams};
 use bodykit_train::sampling::Ranges;
 use bodykit_train::shape_family::ShapeFamily;
-use bodykit_train::skeleton::{self, JOINT_NAMES, NUM_JOINTS};
+use bodykit_train::skeleton;
 use std::collections::HashMap;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -127,30 +128,27 @@ fn default_human_matches_format_md() {
     );
     // Joint-cube centres relative to the pelvis (FORMAT.md's table, ±2 mm).
     let j = family.joints(&w);
-    let rel = |name: &str| {
-        let k = JOINT_NAMES.iter().position(|n| *n == name).unwrap();
-        [0, 1, 2].map(|c| j[(0, 3 * k + c)] - j[(0, c)])
-    };
+    let rel = |k: usize| [0, 1, 2].map(|c| j[(0, 3 * k + c)] - j[(0, c)]);
     let close = |a: f64, b: f64| (a - b).abs() < 0.002;
     assert!(
-        close(rel("L_hip")[0], 0.101)
-            && close(rel("R_hip")[0], -0.101)
-            && close(rel("L_hip")[1], -0.008)
+        close(rel(joints::LEFT_HIP)[0], 0.101)
+            && close(rel(joints::RIGHT_HIP)[0], -0.101)
+            && close(rel(joints::LEFT_HIP)[1], -0.008)
     );
-    assert!(close(rel("L_knee")[1], -0.399) && close(rel("R_ankle")[1], -0.805));
-    for (name, y) in [
-        ("spine1", 0.080),
-        ("spine2", 0.146),
-        ("spine3", 0.221),
-        ("neck", 0.540),
-        ("head", 0.641),
+    assert!(close(rel(joints::LEFT_KNEE)[1], -0.399) && close(rel(joints::RIGHT_ANKLE)[1], -0.805));
+    for (k, y) in [
+        (joints::SPINE1, 0.080),
+        (joints::SPINE2, 0.146),
+        (joints::SPINE3, 0.221),
+        (joints::NECK, 0.540),
+        (joints::HEAD, 0.641),
     ] {
-        assert!(close(rel(name)[1], y), "{name} at {:?}", rel(name));
+        assert!(close(rel(k)[1], y), "{} at {:?}", joints::NAMES[k], rel(k));
     }
     assert!(
-        close(rel("L_shoulder")[0], 0.170)
-            && close(rel("R_shoulder")[0], -0.170)
-            && close(rel("L_shoulder")[1], 0.446)
+        close(rel(joints::LEFT_SHOULDER)[0], 0.170)
+            && close(rel(joints::RIGHT_SHOULDER)[0], -0.170)
+            && close(rel(joints::LEFT_SHOULDER)[1], 0.446)
     );
 }
 

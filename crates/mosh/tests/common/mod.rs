@@ -4,13 +4,9 @@
 #![allow(dead_code)]
 
 use bodykit_mosh::energy::Placement;
+use bodykit_smpl::joints::PARENTS;
 use bodykit_smpl::{Gender, Model};
 use glam::DVec3;
-
-/// SMPL-24 parents.
-const PARENTS: [i32; 24] = [
-    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
-];
 
 /// Rest joint positions (metres, y up, facing +z, +x the body's left).
 const JOINTS: [[f64; 3]; 24] = [
@@ -76,7 +72,7 @@ pub fn toy_model() -> Model {
     let mut bones: Vec<(usize, DVec3, DVec3)> = Vec::new();
     for (j, &joint) in JOINTS.iter().enumerate() {
         let start = DVec3::from_array(joint);
-        for c in (0..24).filter(|&c| PARENTS[c] == j as i32) {
+        for c in (0..24).filter(|&c| PARENTS[c] == Some(j)) {
             bones.push((j, start, DVec3::from_array(JOINTS[c])));
         }
         if let Some(e) = leaf_end(j) {
@@ -147,10 +143,7 @@ pub fn toy_model() -> Model {
         posedirs: vec![0.0; 3 * n * 9 * 23],
         j_regressor: regressor,
         weights,
-        parents: PARENTS
-            .iter()
-            .map(|&p| (p >= 0).then_some(p as usize))
-            .collect(),
+        parents: PARENTS.to_vec(),
         joint_names: (0..24).map(|j| format!("joint{j}")).collect(),
         gender: Gender::Neutral,
         source: "toy".into(),

@@ -8,11 +8,7 @@ use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Gender, Model};
 use glam::{DQuat, DVec3};
 
-pub const PARENTS: [i32; 24] = [
-    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
-];
-
-pub use bodykit_smpl::layout::SMPL_JOINT_NAMES as NAMES;
+use bodykit_smpl::joints::{self, NAMES, PARENTS};
 
 /// Rough SMPL rest joint locations (metres, y up, facing +z).
 const JOINTS: [[f64; 3]; 24] = [
@@ -45,9 +41,9 @@ const JOINTS: [[f64; 3]; 24] = [
 const RING: usize = 6;
 const RADIUS: f64 = 0.04;
 
-/// A vertex of the head's ring (joint 15) and one of the left foot's (joint 10).
-pub const HEAD_VERTEX: usize = 15 * RING;
-pub const FOOT_VERTEX: usize = 10 * RING;
+/// A vertex of the head's ring and one of the left foot's.
+pub const HEAD_VERTEX: usize = joints::HEAD * RING;
+pub const FOOT_VERTEX: usize = joints::LEFT_FOOT * RING;
 
 /// Deterministic xorshift generator for the synthetic blend shapes and poses.
 pub struct Rng(u64);
@@ -74,15 +70,15 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
     let mut centres: Vec<([f64; 3], [f64; 3])> =
         (0..k).map(|j| (JOINTS[j], bone_direction(j))).collect();
     for j in 1..k {
-        let p = PARENTS[j] as usize;
+        let p = PARENTS[j].unwrap();
         centres.push((lerp(JOINTS[p], JOINTS[j], 0.5), bone_direction(j)));
     }
     let v_template: Vec<[f64; 3]> = centres.iter().flat_map(|&(c, d)| ring(c, d)).collect();
     let n = v_template.len();
     let mut faces = Vec::new();
-    for (j, &parent) in PARENTS.iter().enumerate().skip(1) {
+    for (j, parent) in PARENTS.iter().enumerate().skip(1) {
         let mid = k + j - 1;
-        strip(&mut faces, parent as usize, mid);
+        strip(&mut faces, parent.unwrap(), mid);
         strip(&mut faces, mid, j);
     }
     let j_regressor = (0..k)
@@ -108,7 +104,7 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
         posedirs,
         j_regressor,
         weights,
-        parents: PARENTS.iter().map(|&p| usize::try_from(p).ok()).collect(),
+        parents: PARENTS.to_vec(),
         joint_names: NAMES.iter().map(|s| s.to_string()).collect(),
         gender: Gender::Neutral,
         source: "synthetic export test body".into(),
@@ -140,7 +136,7 @@ fn bone_direction(j: usize) -> [f64; 3] {
     if j == 0 {
         return [0.0, 1.0, 0.0];
     }
-    let p = PARENTS[j] as usize;
+    let p = PARENTS[j].unwrap();
     normalize(sub(JOINTS[j], JOINTS[p]))
 }
 
