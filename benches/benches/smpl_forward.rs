@@ -3,34 +3,29 @@
 //! `BODYKIT_BENCH_MODEL=path.npz` benchmarks that model file instead (bench/peers/smplx_forward.py
 //! uses it to time bodykit and smplx on the same model).
 
+use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::joints;
 use bodykit_smpl::{BatchModel, Gender, JacobianModel, Model, Skinning};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
-/// Uniform numbers in [-1, 1) from a xorshift generator (benchmark data only).
-struct Noise(u64);
-
-impl Noise {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        2.0 * (self.0 >> 11) as f64 / (1u64 << 53) as f64 - 1.0
-    }
-}
-
 fn synthetic_model() -> Model {
     let (n, k, nb) = (6890, 24, 10);
-    let mut rng = Noise(0x5eed);
+    let mut rng = SplitMix64::new(0x5eed);
     let v_template: Vec<[f64; 3]> = (0..n)
-        .map(|_| [rng.next() * 0.4, rng.next() * 0.9, rng.next() * 0.2])
+        .map(|_| {
+            [
+                rng.range(-1.0, 1.0) * 0.4,
+                rng.range(-1.0, 1.0) * 0.9,
+                rng.range(-1.0, 1.0) * 0.2,
+            ]
+        })
         .collect();
     let mut weights = vec![0.0; n * k];
     for v in 0..n {
         let first = (v * k) / n;
         let mut sum = 0.0;
         for i in 0..4 {
-            let w = 1.0 + rng.next();
+            let w = 1.0 + rng.range(-1.0, 1.0);
             weights[v * k + (first + i * 5) % k] += w;
             sum += w;
         }
@@ -43,10 +38,12 @@ fn synthetic_model() -> Model {
             .step_by(2)
             .map(|i| [i, i + 1, i + 2])
             .collect(),
-        shapedirs: (0..3 * n * nb).map(|_| 0.01 * rng.next()).collect(),
+        shapedirs: (0..3 * n * nb)
+            .map(|_| 0.01 * rng.range(-1.0, 1.0))
+            .collect(),
         num_betas: nb,
         posedirs: (0..3 * n * 9 * (k - 1))
-            .map(|_| 0.001 * rng.next())
+            .map(|_| 0.001 * rng.range(-1.0, 1.0))
             .collect(),
         j_regressor: (0..k)
             .map(|j| {
@@ -83,10 +80,10 @@ fn forward_batches(c: &mut Criterion) {
     // One output buffer reused across iterations, as a caller posing many batches would.
     let mut out = batch.forward(&[], 0, &[], &[], Skinning::Lbs).unwrap();
     for b in [1usize, 16, 256, 1024] {
-        let mut rng = Noise(b as u64 + 1);
-        let betas: Vec<f64> = (0..b * nb).map(|_| 2.0 * rng.next()).collect();
-        let poses: Vec<f64> = (0..b * k3).map(|_| 0.5 * rng.next()).collect();
-        let trans: Vec<f64> = (0..b * 3).map(|_| rng.next()).collect();
+        let mut rng = SplitMix64::new(b as u64 + 1);
+        let betas: Vec<f64> = (0..b * nb).map(|_| 2.0 * rng.range(-1.0, 1.0)).collect();
+        let poses: Vec<f64> = (0..b * k3).map(|_| 0.5 * rng.range(-1.0, 1.0)).collect();
+        let trans: Vec<f64> = (0..b * 3).map(|_| rng.range(-1.0, 1.0)).collect();
         group.throughput(Throughput::Elements(b as u64));
         group.bench_with_input(BenchmarkId::from_parameter(b), &b, |bench, _| {
             bench.iter(|| {
@@ -101,10 +98,12 @@ fn forward_batches(c: &mut Criterion) {
 
 fn pose_jacobian(c: &mut Criterion) {
     let model = bench_model();
-    let mut rng = Noise(99);
-    let betas: Vec<f64> = (0..model.num_betas.min(10)).map(|_| rng.next()).collect();
+    let mut rng = SplitMix64::new(99);
+    let betas: Vec<f64> = (0..model.num_betas.min(10))
+        .map(|_| rng.range(-1.0, 1.0))
+        .collect();
     let pose: Vec<f64> = (0..3 * model.num_joints())
-        .map(|_| 0.5 * rng.next())
+        .map(|_| 0.5 * rng.range(-1.0, 1.0))
         .collect();
     let mut group = c.benchmark_group("smpl_jacobian_f64");
     group.sample_size(20);

@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests: fixture paths and loading.
 #![allow(dead_code)]
 
+use bodykit_autodiff::random::SplitMix64;
 use std::path::PathBuf;
 
 pub fn fixture(name: &str) -> PathBuf {
@@ -24,17 +25,10 @@ pub fn same_data(a: &bodykit_smpl::Model, b: &bodykit_smpl::Model, what: &str) {
     assert_eq!(a.j_regressor, b.j_regressor, "{what}");
 }
 
-/// A deterministic pseudo-random vector in [-scale, scale] (xorshift; no rand dependency needed).
+/// A deterministic pseudo-random vector in [-scale, scale).
 pub fn noise(len: usize, seed: u64, scale: f64) -> Vec<f64> {
-    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    (0..len)
-        .map(|_| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            scale * (2.0 * (s >> 11) as f64 / (1u64 << 53) as f64 - 1.0)
-        })
-        .collect()
+    let mut rng = SplitMix64::new(seed);
+    (0..len).map(|_| rng.range(-scale, scale)).collect()
 }
 
 pub fn max_dist(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {

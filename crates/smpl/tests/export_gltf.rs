@@ -282,7 +282,7 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
         .forward(&[], &[0.0; 72], [0.0; 3], Skinning::Lbs)
         .unwrap()
         .rest_vertices;
-    let mut rng = export_support::Rng::new(3);
+    let mut rng = bodykit_autodiff::random::SplitMix64::new(3);
     let displacements: Vec<_> = targets
         .targets
         .iter()
@@ -297,7 +297,12 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
     ] {
         let pose: Vec<f64> = (0..24)
             .flat_map(|_| {
-                let axis = DVec3::new(rng.uniform(), rng.uniform(), rng.uniform()).normalize();
+                let axis = DVec3::new(
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                )
+                .normalize();
                 (axis * angle).to_array()
             })
             .collect();

@@ -8,6 +8,7 @@ use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Gender, Model};
 use glam::{DQuat, DVec3};
 
+use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::joints::{self, NAMES, PARENTS};
 
 /// Rough SMPL rest joint locations (metres, y up, facing +z).
@@ -45,26 +46,9 @@ const RADIUS: f64 = 0.04;
 pub const HEAD_VERTEX: usize = joints::HEAD * RING;
 pub const FOOT_VERTEX: usize = joints::LEFT_FOOT * RING;
 
-/// Deterministic xorshift generator for the synthetic blend shapes and poses.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-
-    /// Uniform in [-1, 1).
-    pub fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-}
-
 /// The synthetic body. `posedir_scale` 0 gives a model without pose correctives.
 pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
-    let mut rng = Rng::new(7);
+    let mut rng = SplitMix64::new(7);
     let k = JOINTS.len();
     // Ring centres: one per joint, then one half-way along each bone.
     let mut centres: Vec<([f64; 3], [f64; 3])> =
@@ -91,10 +75,10 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
     let weights = skin_weights(&v_template, max_influences);
     let num_betas = 10;
     let shapedirs = (0..3 * n * num_betas)
-        .map(|_| 0.02 * rng.uniform())
+        .map(|_| 0.02 * rng.range(-1.0, 1.0))
         .collect();
     let posedirs = (0..3 * n * 9 * (k - 1))
-        .map(|_| posedir_scale * rng.uniform())
+        .map(|_| posedir_scale * rng.range(-1.0, 1.0))
         .collect();
     Model::new(Model {
         v_template,
@@ -115,10 +99,10 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
 /// A smooth test motion: `frames` poses with every joint rotating, large root rotation
 /// and translation, so each frame exercises the whole skeleton.
 pub fn motion(frames: usize) -> (Vec<f64>, Vec<f64>, Vec<[f64; 3]>) {
-    let mut rng = Rng::new(11);
-    let betas: Vec<f64> = (0..10).map(|_| 1.5 * rng.uniform()).collect();
-    let phase: Vec<f64> = (0..72).map(|_| 3.0 * rng.uniform()).collect();
-    let amplitude: Vec<f64> = (0..72).map(|_| 0.8 * rng.uniform()).collect();
+    let mut rng = SplitMix64::new(11);
+    let betas: Vec<f64> = (0..10).map(|_| 1.5 * rng.range(-1.0, 1.0)).collect();
+    let phase: Vec<f64> = (0..72).map(|_| 3.0 * rng.range(-1.0, 1.0)).collect();
+    let amplitude: Vec<f64> = (0..72).map(|_| 0.8 * rng.range(-1.0, 1.0)).collect();
     let mut poses = Vec::with_capacity(72 * frames);
     let mut trans = Vec::with_capacity(frames);
     for t in 0..frames {
