@@ -77,3 +77,34 @@ fn rodrigues_derivative_is_exact_at_and_near_zero() {
         assert_rotation(&rodrigues(&r));
     }
 }
+
+/// The Rodrigues formula smpl's kinematics carried before it called [`rodrigues`] (#18):
+/// `I + a K + b K²` with a two-term series below θ² = 1e-12.
+fn rodrigues_as_smpl_had_it(w: [f64; 3]) -> [f64; 9] {
+    let theta2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    let k = [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]];
+    let (a, b) = if theta2 < 1e-12 {
+        (1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0)
+    } else {
+        let theta = theta2.sqrt();
+        (theta.sin() / theta, (1.0 - theta.cos()) / theta2)
+    };
+    std::array::from_fn(|e| {
+        let (i, j) = (e / 3, e % 3);
+        let k2: f64 = (0..3).map(|l| k[i][l] * k[l][j]).sum();
+        a * k[i][j] + b * k2 + if i == j { 1.0 } else { 0.0 }
+    })
+}
+
+#[test]
+fn rodrigues_agrees_with_smpls_former_copy() {
+    for scale in [0.0, 1e-9, 1e-7, 1e-5, 1e-3, 0.1, 1.0, 3.0] {
+        for dir in [[1.0, 0.0, 0.0], [0.3, -0.5, 0.8], [-0.7, 0.2, 0.1]] {
+            let w = dir.map(|d: f64| d * scale);
+            let (got, want) = (rodrigues(&w), rodrigues_as_smpl_had_it(w));
+            for (g, h) in got.iter().zip(&want) {
+                assert!((g - h).abs() <= 1e-15, "{w:?}: {got:?} vs {want:?}");
+            }
+        }
+    }
+}

@@ -1,15 +1,16 @@
 //! Dual-quaternion blend skinning (Kavan et al. 2008, thesis Sec 5.3): blend unit dual
 //! quaternions of the G'_k, normalise, apply — the blend is always rigid.
 
-use crate::kinematics::Mat3;
+use crate::kinematics::{row_major, Mat3};
 use crate::real::Real;
+use bodykit_autodiff::rotation;
 
 /// Unit dual quaternion q₀ + ε q_ε as [w, x, y, z, w_ε, x_ε, y_ε, z_ε].
 pub type DualQuat<T> = [T; 8];
 
 /// Dual quaternion of the rigid transform x ↦ R x + t.
 pub fn from_rigid(r: &Mat3, t: [f64; 3]) -> DualQuat<f64> {
-    let q = quat_from_matrix(r);
+    let q = rotation::quat_from_matrix(&row_major(r));
     // q_ε = ½ (0, t) q₀
     let [w, x, y, z] = q;
     let qe = [
@@ -19,46 +20,6 @@ pub fn from_rigid(r: &Mat3, t: [f64; 3]) -> DualQuat<f64> {
         0.5 * (t[0] * y - t[1] * x + t[2] * w),
     ];
     [w, x, y, z, qe[0], qe[1], qe[2], qe[3]]
-}
-
-/// Shepperd's method: unit quaternion [w, x, y, z] of a rotation matrix.
-pub fn quat_from_matrix(r: &Mat3) -> [f64; 4] {
-    let tr = r[0][0] + r[1][1] + r[2][2];
-    let q = if tr > 0.0 {
-        let s = 2.0 * (tr + 1.0).sqrt();
-        [
-            0.25 * s,
-            (r[2][1] - r[1][2]) / s,
-            (r[0][2] - r[2][0]) / s,
-            (r[1][0] - r[0][1]) / s,
-        ]
-    } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
-        let s = 2.0 * (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt();
-        [
-            (r[2][1] - r[1][2]) / s,
-            0.25 * s,
-            (r[0][1] + r[1][0]) / s,
-            (r[0][2] + r[2][0]) / s,
-        ]
-    } else if r[1][1] > r[2][2] {
-        let s = 2.0 * (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt();
-        [
-            (r[0][2] - r[2][0]) / s,
-            (r[0][1] + r[1][0]) / s,
-            0.25 * s,
-            (r[1][2] + r[2][1]) / s,
-        ]
-    } else {
-        let s = 2.0 * (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt();
-        [
-            (r[1][0] - r[0][1]) / s,
-            (r[0][2] + r[2][0]) / s,
-            (r[1][2] + r[2][1]) / s,
-            0.25 * s,
-        ]
-    };
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
 }
 
 /// Blends the influences' dual quaternions (antipodality resolved against the heaviest one),

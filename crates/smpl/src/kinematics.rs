@@ -2,6 +2,7 @@
 //! world transforms G_k and rest-relative transforms G'_k = G_k G_k(θ*)⁻¹.
 
 use crate::model::Model;
+use bodykit_autodiff::rotation;
 
 /// 3×3 matrix, row-major rows.
 pub type Mat3 = [[f64; 3]; 3];
@@ -135,25 +136,22 @@ impl JointRegressor {
     }
 }
 
-/// Rodrigues' formula (eq 5.1): rotation matrix of an axis-angle vector.
+/// Rodrigues' formula (eq 5.1): rotation matrix of an axis-angle vector (autodiff's
+/// [`rotation::rodrigues`] as a [`Mat3`]).
 pub fn rodrigues(w: [f64; 3]) -> Mat3 {
-    let theta2 = dot(w, w);
-    let k = skew(w);
-    let k2 = mat_mul(&k, &k);
-    // sin θ/θ and (1 − cos θ)/θ², with Taylor series near zero.
-    let (a, b) = if theta2 < 1e-12 {
-        (1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0)
-    } else {
-        let theta = theta2.sqrt();
-        (theta.sin() / theta, (1.0 - theta.cos()) / theta2)
-    };
-    let mut r = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            r[i][j] = a * k[i][j] + b * k2[i][j] + if i == j { 1.0 } else { 0.0 };
-        }
-    }
-    r
+    let m = rotation::rodrigues(&w);
+    [[m[0], m[1], m[2]], [m[3], m[4], m[5]], [m[6], m[7], m[8]]]
+}
+
+/// Axis-angle vector of a rotation matrix, the log map inverting [`rodrigues`] (autodiff's
+/// [`rotation::axis_angle_from_matrix`] on a [`Mat3`]).
+pub fn axis_angle(r: &Mat3) -> [f64; 3] {
+    rotation::axis_angle_from_matrix(&row_major(r))
+}
+
+/// The nine entries of `r`, row by row (autodiff's rotation layout).
+pub fn row_major(r: &Mat3) -> [f64; 9] {
+    std::array::from_fn(|k| r[k / 3][k % 3])
 }
 
 /// Left Jacobian of SO(3): column c is u with `∂exp(w)/∂w_c = [u]× exp(w)`.

@@ -3,6 +3,7 @@
 //! R = Rx(a) Ry(b) Rz(c) with (a, b, c) uniform in its limit box, returned as axis-angle θ.
 
 use bodykit_autodiff::random::SplitMix64;
+use bodykit_autodiff::rotation::{quat_mul, quat_to_axis_angle};
 use bodykit_smpl::joints::NUM_JOINTS;
 
 /// Euler-XYZ limits of one joint's local rotation relative to the rest pose (radians), in SMPL
@@ -122,27 +123,14 @@ impl PoseSampler {
 
 /// Axis-angle vector of Rx(a) Ry(b) Rz(c), through the quaternion qx ⊗ qy ⊗ qz (angle ≤ π).
 pub fn euler_xyz_to_axis_angle([a, b, c]: [f64; 3]) -> [f64; 3] {
-    let (sa, ca) = (0.5 * a).sin_cos();
-    let (sb, cb) = (0.5 * b).sin_cos();
-    let (sc, cc) = (0.5 * c).sin_cos();
-    // (ca + sa i)(cb + sb j) = ca cb + sa cb i + ca sb j + sa sb k, then ⊗ (cc + sc k).
-    let (w0, x0, y0, z0) = (ca * cb, sa * cb, ca * sb, sa * sb);
-    let mut q = [
-        w0 * cc - z0 * sc,
-        x0 * cc + y0 * sc,
-        y0 * cc - x0 * sc,
-        z0 * cc + w0 * sc,
-    ];
-    if q[0] < 0.0 {
-        q = q.map(|x| -x);
-    }
-    let s = (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    if s < 1e-12 {
-        // Small angle: θ ≈ 2 v.
-        return [2.0 * q[1], 2.0 * q[2], 2.0 * q[3]];
-    }
-    let angle = 2.0 * s.atan2(q[0]);
-    [q[1] / s * angle, q[2] / s * angle, q[3] / s * angle]
+    let about = |axis: usize, angle: f64| {
+        let (s, c) = (0.5 * angle).sin_cos();
+        let mut q = [c, 0.0, 0.0, 0.0];
+        q[1 + axis] = s;
+        q
+    };
+    let q = quat_mul(&quat_mul(&about(0, a), &about(1, b)), &about(2, c));
+    quat_to_axis_angle(&q)
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 //! unchanged (up to the pose correctives, whose features change). E_D cannot fix it, so after each
 //! subject step the subject is aligned to the reference template by Procrustes and its poses follow.
 
-use bodykit_smpl::kinematics::{mat_mul, mat_vec, rodrigues, transpose, Mat3};
+use bodykit_smpl::kinematics::{axis_angle, mat_mul, mat_vec, rodrigues, transpose, Mat3};
 use faer::Mat;
 
 /// Moves `template` and `joints` onto `reference` rigidly (rotation about the centroids) and rewrites the
@@ -70,35 +70,6 @@ pub fn procrustes(a: &[[f64; 3]], b: &[[f64; 3]]) -> Mat3 {
     core::array::from_fn(|r| {
         core::array::from_fn(|c| (0..3).map(|i| v[(r, i)] * d[i] * u[(c, i)]).sum::<f64>())
     })
-}
-
-/// The axis-angle vector of a rotation matrix (log map), angle in [0, π].
-pub fn axis_angle(r: &Mat3) -> [f64; 3] {
-    let cos = ((r[0][0] + r[1][1] + r[2][2] - 1.0) / 2.0).clamp(-1.0, 1.0);
-    let angle = cos.acos();
-    let s = [r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]];
-    if angle < 1e-6 {
-        return s.map(|x| 0.5 * x);
-    }
-    if angle < std::f64::consts::PI - 1e-3 {
-        let f = angle / (2.0 * angle.sin());
-        return s.map(|x| f * x);
-    }
-    // Near π: the axis from the largest diagonal entry of (R + I)/2 = a aᵀ.
-    let i = (0..3)
-        .max_by(|&a, &b| r[a][a].total_cmp(&r[b][b]))
-        .unwrap_or(0);
-    let mut axis = [0.0; 3];
-    axis[i] = ((r[i][i] + 1.0) / 2.0).max(0.0).sqrt();
-    for j in (0..3).filter(|&j| j != i) {
-        axis[j] = (r[i][j] + r[j][i]) / (4.0 * axis[i]);
-    }
-    let sign = if (0..3).map(|c| axis[c] * s[c]).sum::<f64>() < 0.0 {
-        -1.0
-    } else {
-        1.0
-    };
-    axis.map(|a| sign * angle * a)
 }
 
 #[cfg(test)]

@@ -4,8 +4,9 @@
 
 use bodykit_autodiff::{dogleg, AutodiffError, Csr, DenseNormal, DoglegOptions, LeastSquares};
 
-use super::gauge::{axis_angle, procrustes};
+use super::gauge::procrustes;
 use super::posing::Skin;
+use bodykit_smpl::kinematics::axis_angle;
 
 /// A rest body: template (N) and rest joints (K).
 #[derive(Clone, Copy)]
