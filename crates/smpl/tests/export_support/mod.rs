@@ -8,11 +8,8 @@ use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Gender, Model};
 use glam::{DQuat, DVec3};
 
-pub const PARENTS: [i32; 24] = [
-    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21,
-];
-
-pub use bodykit_smpl::layout::SMPL_JOINT_NAMES as NAMES;
+use bodykit_autodiff::random::SplitMix64;
+use bodykit_smpl::joints::{self, NAMES, PARENTS};
 
 /// Rough SMPL rest joint locations (metres, y up, facing +z).
 const JOINTS: [[f64; 3]; 24] = [
@@ -45,44 +42,27 @@ const JOINTS: [[f64; 3]; 24] = [
 const RING: usize = 6;
 const RADIUS: f64 = 0.04;
 
-/// A vertex of the head's ring (joint 15) and one of the left foot's (joint 10).
-pub const HEAD_VERTEX: usize = 15 * RING;
-pub const FOOT_VERTEX: usize = 10 * RING;
-
-/// Deterministic xorshift generator for the synthetic blend shapes and poses.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-
-    /// Uniform in [-1, 1).
-    pub fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-}
+/// A vertex of the head's ring and one of the left foot's.
+pub const HEAD_VERTEX: usize = joints::HEAD * RING;
+pub const FOOT_VERTEX: usize = joints::LEFT_FOOT * RING;
 
 /// The synthetic body. `posedir_scale` 0 gives a model without pose correctives.
 pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
-    let mut rng = Rng::new(7);
+    let mut rng = SplitMix64::new(7);
     let k = JOINTS.len();
     // Ring centres: one per joint, then one half-way along each bone.
     let mut centres: Vec<([f64; 3], [f64; 3])> =
         (0..k).map(|j| (JOINTS[j], bone_direction(j))).collect();
     for j in 1..k {
-        let p = PARENTS[j] as usize;
+        let p = PARENTS[j].unwrap();
         centres.push((lerp(JOINTS[p], JOINTS[j], 0.5), bone_direction(j)));
     }
     let v_template: Vec<[f64; 3]> = centres.iter().flat_map(|&(c, d)| ring(c, d)).collect();
     let n = v_template.len();
     let mut faces = Vec::new();
-    for (j, &parent) in PARENTS.iter().enumerate().skip(1) {
+    for (j, parent) in PARENTS.iter().enumerate().skip(1) {
         let mid = k + j - 1;
-        strip(&mut faces, parent as usize, mid);
+        strip(&mut faces, parent.unwrap(), mid);
         strip(&mut faces, mid, j);
     }
     let j_regressor = (0..k)
@@ -95,10 +75,10 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
     let weights = skin_weights(&v_template, max_influences);
     let num_betas = 10;
     let shapedirs = (0..3 * n * num_betas)
-        .map(|_| 0.02 * rng.uniform())
+        .map(|_| 0.02 * rng.range(-1.0, 1.0))
         .collect();
     let posedirs = (0..3 * n * 9 * (k - 1))
-        .map(|_| posedir_scale * rng.uniform())
+        .map(|_| posedir_scale * rng.range(-1.0, 1.0))
         .collect();
     Model::new(Model {
         v_template,
@@ -108,7 +88,7 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
         posedirs,
         j_regressor,
         weights,
-        parents: PARENTS.iter().map(|&p| usize::try_from(p).ok()).collect(),
+        parents: PARENTS.to_vec(),
         joint_names: NAMES.iter().map(|s| s.to_string()).collect(),
         gender: Gender::Neutral,
         source: "synthetic export test body".into(),
@@ -119,10 +99,10 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
 /// A smooth test motion: `frames` poses with every joint rotating, large root rotation
 /// and translation, so each frame exercises the whole skeleton.
 pub fn motion(frames: usize) -> (Vec<f64>, Vec<f64>, Vec<[f64; 3]>) {
-    let mut rng = Rng::new(11);
-    let betas: Vec<f64> = (0..10).map(|_| 1.5 * rng.uniform()).collect();
-    let phase: Vec<f64> = (0..72).map(|_| 3.0 * rng.uniform()).collect();
-    let amplitude: Vec<f64> = (0..72).map(|_| 0.8 * rng.uniform()).collect();
+    let mut rng = SplitMix64::new(11);
+    let betas: Vec<f64> = (0..10).map(|_| 1.5 * rng.range(-1.0, 1.0)).collect();
+    let phase: Vec<f64> = (0..72).map(|_| 3.0 * rng.range(-1.0, 1.0)).collect();
+    let amplitude: Vec<f64> = (0..72).map(|_| 0.8 * rng.range(-1.0, 1.0)).collect();
     let mut poses = Vec::with_capacity(72 * frames);
     let mut trans = Vec::with_capacity(frames);
     for t in 0..frames {
@@ -140,7 +120,7 @@ fn bone_direction(j: usize) -> [f64; 3] {
     if j == 0 {
         return [0.0, 1.0, 0.0];
     }
-    let p = PARENTS[j] as usize;
+    let p = PARENTS[j].unwrap();
     normalize(sub(JOINTS[j], JOINTS[p]))
 }
 
