@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use bodykit_smpl::array::Field;
-use bodykit_smpl::npz::read_npz;
+use bodykit_io::array::Field;
+use bodykit_io::npz::read_npz;
 use bodykit_smpl::Model;
 
 const FORMS: [&str; 2] = ["smpl_tiny_py3.pkl", "smpl_tiny_py2.pkl"];

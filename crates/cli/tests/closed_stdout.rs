@@ -5,7 +5,7 @@
 use std::os::unix::process::ExitStatusExt;
 use std::process::{Command, Stdio};
 
-use bodykit_smpl::npz::write_f32_npz;
+use bodykit_io::npz::write_f32_npz;
 
 /// Runs `bodykit args...` with its stdout a pipe whose reading end is closed at once;
 /// returns the exit status and stderr.

@@ -7,7 +7,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use bodykit_smpl::npz::write_f32_npz;
+use bodykit_io::npz::write_f32_npz;
 use serde_json::Value;
 
 /// Runs `bodykit ARGS`, asserting success; returns stdout and stderr together.

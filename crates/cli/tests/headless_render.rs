@@ -4,7 +4,7 @@
 
 use std::process::Command;
 
-use bodykit_smpl::npz::write_f32_npz;
+use bodykit_io::npz::write_f32_npz;
 
 #[test]
 fn gpu_render_without_a_session_prints_no_display_probe() {

@@ -143,7 +143,7 @@ fn write_png_atomic(
     color: image::ExtendedColorType,
 ) -> Result<(), DrError> {
     use image::ImageEncoder;
-    bodykit_smpl::atomic::write_with(path, |out| {
+    bodykit_io::atomic::write_with(path, |out| {
         image::codecs::png::PngEncoder::new(out)
             .write_image(bytes, w, h, color)
             .map_err(std::io::Error::other)

@@ -258,9 +258,9 @@ fn short_fit_lowers_the_energy_and_writes_fit_npz() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("FIT.npz");
     r.save_npz(&path).unwrap();
-    let f = bodykit_smpl::npz::read_npz(&path).unwrap();
+    let f = bodykit_io::npz::read_npz(&path).unwrap();
     let shape = |k: &str| {
-        bodykit_smpl::npz::expect_array(&f, "FIT.npz", k)
+        bodykit_io::npz::expect_array(&f, "FIT.npz", k)
             .unwrap()
             .shape
             .clone()

@@ -28,6 +28,9 @@ pub enum MoshError {
     Model(#[from] SmplError),
     #[error(transparent)]
     Solver(#[from] AutodiffError),
+    /// A file could not be written (bodykit-io names it).
+    #[error(transparent)]
+    File(#[from] bodykit_io::Error),
     #[error("{path}: {source}")]
     Io {
         path: String,

@@ -1,9 +1,7 @@
 //! MoSh results on disk: an AMASS-compatible `.npz` (poses, trans, betas, gender, markers) and
-//! the `--report` JSON, both written atomically (temporary file in the same folder, renamed).
+//! the `--report` JSON, both written with [`bodykit_io::atomic`].
 
-use std::io::Write;
-use std::path::Path;
-
+use bodykit_io::npz::{Compression, NpzWriter};
 use glam::DVec3;
 use serde::Serialize;
 
@@ -50,77 +48,34 @@ impl NpyArray {
         }
     }
 
-    /// The `.npy` file bytes (format version 1.0, little-endian).
-    pub fn to_npy(&self) -> Vec<u8> {
-        let (descr, shape, body) = match self {
-            NpyArray::F64 { shape, data } => (
-                "<f8".to_string(),
-                shape,
-                data.iter()
-                    .flat_map(|v| v.to_le_bytes())
-                    .collect::<Vec<u8>>(),
-            ),
-            NpyArray::Str { shape, data } => {
-                let width = data
-                    .iter()
-                    .map(|s| s.chars().count())
-                    .max()
-                    .unwrap_or(0)
-                    .max(1);
-                let mut body = Vec::with_capacity(4 * width * data.len());
-                for s in data {
-                    let n = s.chars().count();
-                    for c in s.chars().chain(std::iter::repeat_n('\0', width - n)) {
-                        body.extend_from_slice(&(c as u32).to_le_bytes());
-                    }
-                }
-                (format!("<U{width}"), shape, body)
-            }
-        };
-        let dims = match shape.len() {
-            0 => String::new(),
-            1 => format!("{},", shape[0]),
-            _ => shape
-                .iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", "),
-        };
-        let mut header =
-            format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({dims}), }}");
-        let total = 10 + header.len() + 1;
-        header.extend(std::iter::repeat_n(' ', total.next_multiple_of(64) - total));
-        header.push('\n');
-        let mut out = Vec::with_capacity(10 + header.len() + body.len());
-        out.extend_from_slice(b"\x93NUMPY\x01\x00");
-        out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-        out.extend_from_slice(header.as_bytes());
-        out.extend_from_slice(&body);
-        out
+    /// Adds this array to `npz` as `name.npy` (`<f8`, or `<U` as wide as the longest string).
+    fn write_to<W: std::io::Write + std::io::Seek>(
+        &self,
+        npz: &mut NpzWriter<W>,
+        name: &str,
+    ) -> std::io::Result<()> {
+        let dims = |shape: &[usize]| shape.iter().map(|&d| d as u64).collect::<Vec<u64>>();
+        match self {
+            NpyArray::F64 { shape, data } => npz.array(name, &dims(shape), data),
+            NpyArray::Str { shape, data } => npz.strings(name, &dims(shape), data),
+        }
     }
 }
 
-/// Bytes of an `.npz` holding `arrays` as `name.npy` members.
+/// Bytes of a deflated `.npz` holding `arrays` as `name.npy` members.
 pub fn npz_bytes(arrays: &[(&str, NpyArray)]) -> Result<Vec<u8>, MoshError> {
-    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated);
-    let io = |e: std::io::Error| MoshError::Io {
-        path: "npz".into(),
-        source: e,
-    };
-    for (name, array) in arrays {
-        zip.start_file(format!("{name}.npy"), opts)
-            .map_err(|e| io(std::io::Error::other(e)))?;
-        zip.write_all(&array.to_npy()).map_err(io)?;
+    let mut npz = NpzWriter::new(std::io::Cursor::new(Vec::new()), Compression::Deflated);
+    let written = arrays
+        .iter()
+        .try_for_each(|(name, array)| array.write_to(&mut npz, name))
+        .and_then(|()| npz.finish());
+    match written {
+        Ok(cursor) => Ok(cursor.into_inner()),
+        Err(source) => Err(MoshError::Io {
+            path: "npz".into(),
+            source,
+        }),
     }
-    let cursor = zip.finish().map_err(|e| io(std::io::Error::other(e)))?;
-    Ok(cursor.into_inner())
-}
-
-/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MoshError> {
-    Ok(bodykit_smpl::atomic::write_bytes(path, bytes)?)
 }
 
 /// Stage timings (seconds).

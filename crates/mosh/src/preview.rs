@@ -8,8 +8,8 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use crate::output::write_atomic;
 use crate::MoshError;
+use bodykit_io::atomic::write_bytes;
 
 /// Observed-marker colour.
 pub const GREEN: [u8; 3] = [40, 200, 60];
@@ -428,7 +428,7 @@ impl Canvas {
             path: path.display().to_string(),
             source: std::io::Error::other(e),
         })?;
-        write_atomic(path, &bytes)
+        Ok(write_bytes(path, &bytes)?)
     }
 }
 

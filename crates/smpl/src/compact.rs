@@ -389,7 +389,7 @@ fn decode_posedirs(
 /// Writes `model` to `path` atomically (temporary file in the same folder, then rename).
 pub fn save(model: &Model, path: &Path) -> Result<(), SmplError> {
     let bytes = encode(model)?;
-    crate::atomic::write_bytes(path, &bytes)
+    Ok(bodykit_io::atomic::write_bytes(path, &bytes)?)
 }
 
 /// Reads a compact model file.

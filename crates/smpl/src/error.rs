@@ -33,6 +33,9 @@ pub enum SmplError {
     /// The file is not a well-formed pickle/npz/npy.
     #[error("{file}: corrupt or unsupported file: {message}")]
     Format { file: String, message: String },
+    /// Reading an npz or writing a file failed (bodykit-io names the file and the array).
+    #[error(transparent)]
+    File(#[from] bodykit_io::Error),
     /// The model name is neither a readable file nor a built-in model.
     #[error("unknown model `{0}` (not a .pkl/.npz file or a built-in name)")]
     UnknownModel(String),

@@ -2,9 +2,9 @@
 
 use std::collections::HashMap;
 
-use crate::array::{Array, Field};
 use crate::error::SmplError;
 use crate::model::{Gender, Model};
+use bodykit_io::array::{Array, Field};
 
 /// SMPL's 24 joint names, root first.
 pub const SMPL_JOINT_NAMES: [&str; 24] = [

@@ -1,8 +1,6 @@
 //! bodykit-smpl: the SMPL body model (Loper 2017, ch. 5) — model data, file formats,
 //! LBS/DQBS forward pass, analytic Jacobians, batched evaluation and body measurements.
 
-pub mod array;
-pub mod atomic;
 pub mod batch;
 pub mod blend;
 pub mod builtin;

@@ -32,7 +32,7 @@ impl Model {
                 source,
             })?;
         let fields = match &magic[..head] {
-            b"PK" => npz::read_npz(path)?,
+            b"PK" => bodykit_io::npz::read_npz(path)?,
             b"BK" => return crate::compact::load(path),
             [first, ..] if pickle::starts_like_pickle(*first) => pickle::read_pickle(path)?,
             _ => {

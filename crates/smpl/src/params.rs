@@ -7,10 +7,10 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use crate::array::{Array, Field};
 use crate::error::SmplError;
 use crate::model::Model;
-use crate::npz::{expect_array, read_npz};
+use bodykit_io::array::{Array, Field};
+use bodykit_io::npz::{expect_array, read_npz};
 
 /// Largest |pose| value, radians: over a thousand turns, where f32 still resolves 1 mrad.
 pub const POSE_LIMIT: f64 = 1e4;

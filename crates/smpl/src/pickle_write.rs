@@ -134,7 +134,9 @@ pub fn write_model_pkl(model: &Model, path: &Path) -> Result<(), SmplError> {
         ("joint_names", Entry::StrList(&model.joint_names)),
         ("gender", Entry::Str(model.gender.as_str())),
     ];
-    crate::atomic::write_with(path, |out| write_dict(out, &entries))
+    Ok(bodykit_io::atomic::write_with(path, |out| {
+        write_dict(out, &entries)
+    })?)
 }
 
 /// `J_regressor`'s K sparse rows (vertices already checked `< n`) as a (K, N) CSC matrix:
@@ -182,7 +184,7 @@ fn csc_from_rows(
 }
 
 /// The whole pickle: `PROTO 2`, the dict, `STOP`.
-fn write_dict(out: &mut impl Write, entries: &[(&str, Entry)]) -> io::Result<()> {
+fn write_dict(out: &mut (impl Write + ?Sized), entries: &[(&str, Entry)]) -> io::Result<()> {
     out.write_all(&[0x80, 2, b'}'])?;
     if !entries.is_empty() {
         out.write_all(b"(")?;
@@ -217,7 +219,7 @@ fn write_dict(out: &mut impl Write, entries: &[(&str, Entry)]) -> io::Result<()>
 /// A scipy `csc_matrix` as scipy pickles it at protocol 2: `NEWOBJ` of the class, then `BUILD`
 /// with its `__dict__` (`_shape`, `maxprint`, `indptr`, `indices`, `data`).
 fn write_csc(
-    out: &mut impl Write,
+    out: &mut (impl Write + ?Sized),
     (rows, cols): (usize, usize),
     indptr: &[i32],
     indices: &[i32],
@@ -250,7 +252,7 @@ fn vector(data: Data) -> NdArray {
 
 /// A numpy array as `ndarray.__reduce__` gives it: `_reconstruct(ndarray, (0,), b'b')`, then
 /// `BUILD` with `(1, shape, dtype, is_fortran=False, raw bytes)`.
-fn write_ndarray(out: &mut impl Write, array: &NdArray) -> io::Result<()> {
+fn write_ndarray(out: &mut (impl Write + ?Sized), array: &NdArray) -> io::Result<()> {
     let count = array
         .shape
         .iter()
@@ -280,7 +282,7 @@ fn write_ndarray(out: &mut impl Write, array: &NdArray) -> io::Result<()> {
 }
 
 /// `numpy.dtype(descr, False, True)` with its `BUILD` state `(3, '<', None, None, None, -1, -1, 0)`.
-fn write_dtype(out: &mut impl Write, descr: &str) -> io::Result<()> {
+fn write_dtype(out: &mut (impl Write + ?Sized), descr: &str) -> io::Result<()> {
     write_global(out, "numpy", "dtype")?;
     write_str(out, descr)?;
     out.write_all(&[0x89, 0x88, 0x87, b'R', b'('])?;
@@ -296,12 +298,12 @@ fn write_dtype(out: &mut impl Write, descr: &str) -> io::Result<()> {
 }
 
 /// `GLOBAL module name`.
-fn write_global(out: &mut impl Write, module: &str, name: &str) -> io::Result<()> {
+fn write_global(out: &mut (impl Write + ?Sized), module: &str, name: &str) -> io::Result<()> {
     write!(out, "c{module}\n{name}\n")
 }
 
 /// A tuple of non-negative ints (`EMPTY_TUPLE`, `TUPLE1..3`, or `MARK … TUPLE`).
-fn write_tuple_of_ints(out: &mut impl Write, items: &[usize]) -> io::Result<()> {
+fn write_tuple_of_ints(out: &mut (impl Write + ?Sized), items: &[usize]) -> io::Result<()> {
     if items.len() > 3 {
         out.write_all(b"(")?;
     }
@@ -318,7 +320,7 @@ fn write_tuple_of_ints(out: &mut impl Write, items: &[usize]) -> io::Result<()> 
 }
 
 /// A non-negative int the way Python picks its opcode: `BININT1`, `BININT2`, `BININT`, `LONG1`.
-fn write_int(out: &mut impl Write, value: usize) -> io::Result<()> {
+fn write_int(out: &mut (impl Write + ?Sized), value: usize) -> io::Result<()> {
     match value {
         0..=0xff => out.write_all(&[b'K', value as u8]),
         0x100..=0xffff => {
@@ -342,7 +344,7 @@ fn write_int(out: &mut impl Write, value: usize) -> io::Result<()> {
 }
 
 /// `BINUNICODE`: a u32 byte length and UTF-8.
-fn write_str(out: &mut impl Write, s: &str) -> io::Result<()> {
+fn write_str(out: &mut (impl Write + ?Sized), s: &str) -> io::Result<()> {
     let len = u32::try_from(s.len()).map_err(|_| {
         io::Error::new(
             io::ErrorKind::InvalidInput,
@@ -355,7 +357,7 @@ fn write_str(out: &mut impl Write, s: &str) -> io::Result<()> {
 }
 
 /// Bytes as Python 3 pickles them at protocol 2: `_codecs.encode(latin-1 text, 'latin1')`.
-fn write_bytes(out: &mut impl Write, bytes: &[u8]) -> io::Result<()> {
+fn write_bytes(out: &mut (impl Write + ?Sized), bytes: &[u8]) -> io::Result<()> {
     write_global(out, "_codecs", "encode")?;
     let text: String = bytes.iter().map(|&b| char::from(b)).collect();
     write_str(out, &text)?;

@@ -136,10 +136,10 @@ fn the_crafted_archive_loads_when_honest() {
 #[test]
 fn numpy_layouts_read_as_the_plain_file() {
     let layouts = common::fixture("npy_layouts/layouts.npz");
-    let fields = bodykit_smpl::npz::read_npz(&layouts).unwrap();
+    let fields = bodykit_io::npz::read_npz(&layouts).unwrap();
     assert_eq!(
         fields.get("gender"),
-        Some(&bodykit_smpl::array::Field::Text(vec!["female".into()]))
+        Some(&bodykit_io::array::Field::Text(vec!["female".into()]))
     );
     assert!(!fields.contains_key("extra"));
     let plain = Params::load(&common::fixture("npy_layouts/plain.npz")).unwrap();
@@ -170,8 +170,8 @@ fn a_maximally_compressed_array_loads() {
     zip.finish().unwrap();
     let ratio = 8e6 / std::fs::metadata(&path).unwrap().len() as f64;
     assert!(ratio > 900.0, "ratio {ratio}");
-    let fields = bodykit_smpl::npz::read_npz(&path).unwrap();
-    let zeros = bodykit_smpl::npz::expect_array(&fields, "zeros.npz", "zeros").unwrap();
+    let fields = bodykit_io::npz::read_npz(&path).unwrap();
+    let zeros = bodykit_io::npz::expect_array(&fields, "zeros.npz", "zeros").unwrap();
     assert_eq!(zeros.shape, [1_000_000]);
     assert!(zeros.data.iter().all(|&x| x == 0.0));
 }

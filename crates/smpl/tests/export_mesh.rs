@@ -7,7 +7,7 @@ use std::fs;
 use std::path::Path;
 
 use bodykit_smpl::export::{self, ExportError};
-use bodykit_smpl::{Skinning, SmplError};
+use bodykit_smpl::Skinning;
 
 /// A fresh empty directory for one test's files, removed when dropped.
 fn scratch(name: &str) -> tempfile::TempDir {
@@ -192,7 +192,7 @@ fn bad_meshes_are_errors_and_write_nothing() {
     }
     let err = export::write_mesh(&dir.join("missing/x.obj"), &tri, &[[0, 1, 2]]).unwrap_err();
     assert!(
-        matches!(err, ExportError::Model(SmplError::Io { .. }))
+        matches!(err, ExportError::Write(bodykit_io::Error::Io { .. }))
             && err.to_string().contains("missing"),
         "{err}"
     );

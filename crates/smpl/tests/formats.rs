@@ -2,8 +2,8 @@
 
 mod common;
 
-use bodykit_smpl::array::Field;
-use bodykit_smpl::npz::{read_npz, write_f32_npz};
+use bodykit_io::array::Field;
+use bodykit_io::npz::{read_npz, write_f32_npz};
 use bodykit_smpl::{Gender, Model, SmplError};
 use common::{fixture, same_data};
 
@@ -165,7 +165,10 @@ fn corrupt_npz_is_a_format_error() {
     let (_dir, path) = tmp("garbage.npz");
     std::fs::write(&path, b"PK\x03\x04 this is not a zip").unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err();
-    assert!(matches!(err, SmplError::Format { .. }), "{err}");
+    assert!(
+        matches!(err, SmplError::File(bodykit_io::Error::Format { .. })),
+        "{err}"
+    );
 }
 
 #[test]

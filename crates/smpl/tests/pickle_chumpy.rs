@@ -3,8 +3,8 @@
 
 mod common;
 
-use bodykit_smpl::array::{Array, Field};
-use bodykit_smpl::npz::read_npz;
+use bodykit_io::array::{Array, Field};
+use bodykit_io::npz::read_npz;
 use bodykit_smpl::{Model, Skinning};
 use common::fixture;
 

@@ -6,8 +6,8 @@ mod common;
 
 use std::collections::HashMap;
 
-use bodykit_smpl::array::{Csc, Field};
-use bodykit_smpl::npz::read_npz;
+use bodykit_io::array::{Csc, Field};
+use bodykit_io::npz::read_npz;
 use bodykit_smpl::pickle::read_pickle;
 use bodykit_smpl::Model;
 use common::{fixture, same_data};

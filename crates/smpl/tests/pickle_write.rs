@@ -4,8 +4,8 @@
 
 mod common;
 
-use bodykit_smpl::array::Field;
-use bodykit_smpl::npz::read_npz;
+use bodykit_io::array::Field;
+use bodykit_io::npz::read_npz;
 use bodykit_smpl::{Model, Skinning};
 use common::fixture;
 

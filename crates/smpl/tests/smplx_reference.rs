@@ -2,8 +2,8 @@
 
 mod common;
 
-use bodykit_smpl::array::Field;
-use bodykit_smpl::npz::read_npz;
+use bodykit_io::array::Field;
+use bodykit_io::npz::read_npz;
 use bodykit_smpl::{BatchModel, Skinning};
 
 struct Reference {

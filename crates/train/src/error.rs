@@ -28,6 +28,9 @@ pub enum TrainError {
     /// The progress callback asked the build to stop.
     #[error("interrupted")]
     Interrupted,
+    /// An npz could not be read or a file could not be written (bodykit-io names it).
+    #[error(transparent)]
+    File(#[from] bodykit_io::Error),
     /// The assembled model failed bodykit-smpl's validation or encoding.
     #[error("model: {0}")]
     Model(String),

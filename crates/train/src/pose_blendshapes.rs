@@ -103,7 +103,7 @@ pub fn solve(model: &Model, samples: &[PoseSample], settings: &Settings) -> Resu
                     row[9 * (j - 1)..9 * j].copy_from_slice(&scratch.x[c * m + 9 * b..][..9]);
                 }
             }
-            Ok(())
+            Ok::<_, TrainError>(())
         })?;
     Ok(posedirs)
 }

@@ -3,11 +3,10 @@
 //! `bodykit train`): a folder of OBJ/PLY files, one subfolder per subject, or an `.npz` with
 //! `vertices` (R, N, 3) in metres and `subject` (R,) integer ids.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use bodykit_smpl::array::Field;
-use npyz::WriterBuilder;
+use bodykit_io::npz::Compression;
+use bodykit_io::Field;
 
 use crate::error::{Result, TrainError};
 
@@ -204,7 +203,7 @@ impl Registrations {
     /// Loads an `.npz` with `vertices` (R, N, 3) and `subject` (R,) non-negative integers.
     pub fn load_npz(path: &Path, num_vertices: usize) -> Result<Self> {
         let bad = |what: String| TrainError::malformed(path, None, what);
-        let fields = bodykit_smpl::npz::read_npz(path).map_err(|e| bad(e.to_string()))?;
+        let fields = bodykit_io::npz::read_npz(path).map_err(|e| bad(e.to_string()))?;
         let array = |key: &str| match fields.get(key) {
             Some(Field::Array(a)) => Ok(a),
             Some(other) => Err(bad(format!(
@@ -262,25 +261,16 @@ impl Registrations {
             self.vertices.first().map_or(0, Vec::len) as u64,
         );
         let subject: Vec<i64> = self.subject.iter().map(|&s| s as i64).collect();
-        bodykit_smpl::atomic::write_with(path, |file| {
-            let mut npz = npyz::npz::NpzWriter::new(file);
-            let mut w = npz
-                .array::<f64>("vertices", Default::default())?
-                .default_dtype()
-                .shape(&[r, n, 3])
-                .begin_nd()?;
-            w.extend(self.vertices.iter().flatten().flatten().copied())?;
-            w.finish()?;
-            let mut w = npz
-                .array::<i64>("subject", Default::default())?
-                .default_dtype()
-                .shape(&[r])
-                .begin_nd()?;
-            w.extend(subject.iter().copied())?;
-            w.finish()?;
-            npz.zip_writer().flush()
-        })
-        .map_err(|e| TrainError::Model(e.to_string()))
+        Ok(bodykit_io::npz::write_npz(
+            path,
+            Compression::Deflated,
+            |npz| {
+                let vertices: Vec<f64> =
+                    self.vertices.iter().flatten().flatten().copied().collect();
+                npz.array("vertices", &[r, n, 3], &vertices)?;
+                npz.array("subject", &[r], &subject)
+            },
+        )?)
     }
 }
 

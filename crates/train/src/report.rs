@@ -230,7 +230,7 @@ pub fn correctives_figure(model: &Model, errors: &[(f64, f64)], size: usize) -> 
 
 /// Writes `text` to `path` atomically.
 pub fn save_text(path: &Path, text: &str) -> Result<(), SmplError> {
-    bodykit_smpl::atomic::write_bytes(path, text.as_bytes())
+    Ok(bodykit_io::atomic::write_bytes(path, text.as_bytes())?)
 }
 
 /// Writes `image` as PNG to `path` atomically.
@@ -244,5 +244,5 @@ pub fn save_png(path: &Path, image: &Image) -> Result<(), SmplError> {
         image::ExtendedColorType::Rgb8,
     )
     .map_err(|e| SmplError::format(path.display().to_string(), e.to_string()))?;
-    bodykit_smpl::atomic::write_bytes(path, &png)
+    Ok(bodykit_io::atomic::write_bytes(path, &png)?)
 }

@@ -2,9 +2,9 @@
 //! and bad input (wrong vertex count, non-finite vertices, missing keys, too few subjects) is an
 //! error naming the file.
 
+use bodykit_io::npz::Compression;
 use bodykit_smpl::export::{obj, ply};
 use bodykit_train::Registrations;
-use npyz::WriterBuilder;
 use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
@@ -30,29 +30,16 @@ const FACES: [[u32; 3]; 2] = [[0, 1, 2], [1, 3, 2]];
 
 /// An npz with `vertices` f64 of `shape` and `subject` i64 (either may be left out).
 fn write_npz(path: &Path, vertices: Option<(&[u64], &[f64])>, subject: Option<&[i64]>) {
-    let mut npz = npyz::npz::NpzWriter::create(path).unwrap();
-    if let Some((shape, data)) = vertices {
-        let mut w = npz
-            .array::<f64>("vertices", Default::default())
-            .unwrap()
-            .default_dtype()
-            .shape(shape)
-            .begin_nd()
-            .unwrap();
-        w.extend(data.iter().copied()).unwrap();
-        w.finish().unwrap();
-    }
-    if let Some(ids) = subject {
-        let mut w = npz
-            .array::<i64>("subject", Default::default())
-            .unwrap()
-            .default_dtype()
-            .shape(&[ids.len() as u64])
-            .begin_nd()
-            .unwrap();
-        w.extend(ids.iter().copied()).unwrap();
-        w.finish().unwrap();
-    }
+    bodykit_io::npz::write_npz(path, Compression::Deflated, |npz| {
+        if let Some((shape, data)) = vertices {
+            npz.array("vertices", shape, data)?;
+        }
+        if let Some(ids) = subject {
+            npz.array("subject", &[ids.len() as u64], ids)?;
+        }
+        Ok(())
+    })
+    .unwrap();
 }
 
 #[test]

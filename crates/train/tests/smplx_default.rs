@@ -2,8 +2,8 @@
 //! converted each with `bodykit model convert`, loaded it into smplx.SMPL and posed it at fixed random
 //! betas, poses and translations; bodykit's f64 forward pass must give the same joints and vertices.
 
-use bodykit_smpl::array::Field;
-use bodykit_smpl::npz::read_npz;
+use bodykit_io::array::Field;
+use bodykit_io::npz::read_npz;
 use bodykit_smpl::{Model, Skinning};
 use std::collections::HashMap;
 

@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
+use bodykit_io::npz::{expect_array, read_npz};
 use bodykit_mosh::retarget;
-use bodykit_smpl::npz::{expect_array, read_npz};
 use bodykit_smpl::{Model, Params, Skinning};
 
 /// Pose a MoSh result (OUT.npz of `bodykit mosh`), exaggerating its soft tissue or moving it

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use bodykit_c3d::{C3d, Points};
-use npyz::WriterBuilder;
+use bodykit_io::npz::{write_npz, Compression};
 
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -17,7 +17,7 @@ pub enum Command {
         json: bool,
     },
     /// Write the points as npz: marker_data (T,M,3) metres with NaN where missing,
-    /// marker_labels (M,), mocap_framerate.
+    /// marker_labels (M,), mocap_framerate (`-o -` writes it to stdout).
     Export {
         file: PathBuf,
         #[arg(short, long, value_name = "MARKERS.npz")]
@@ -52,7 +52,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         }
         Command::Export { file, output } => {
             let c3d = read(&file)?;
-            write_npz(&c3d.points, &output)
+            export_npz(&c3d.points, &output)
                 .with_context(|| format!("{}: cannot write markers", output.display()))?;
             let p = &c3d.points;
             eprintln!(
@@ -148,62 +148,22 @@ fn info_text(file: &Path, c3d: &C3d) -> String {
     s
 }
 
-/// Writes the npz atomically ([`bodykit_smpl::atomic`]).
-fn write_npz(p: &Points, path: &Path) -> anyhow::Result<()> {
-    Ok(bodykit_smpl::atomic::write_with(path, |out| {
-        write_npz_to(p, out).map_err(std::io::Error::other)
-    })?)
-}
-
-fn write_npz_to(p: &Points, out: impl std::io::Write + std::io::Seek) -> anyhow::Result<()> {
-    let mut npz = npyz::npz::NpzWriter::new(out);
-    let options = npyz::zip::write::FileOptions::default();
+/// Writes the npz atomically, or to stdout for `-` ([`bodykit_io::atomic`]).
+fn export_npz(p: &Points, path: &Path) -> Result<(), bodykit_io::Error> {
     let (t, m) = (p.n_frames as u64, p.n_points() as u64);
-
-    let mut data = npz
-        .array::<f64>("marker_data", options)?
-        .default_dtype()
-        .shape(&[t, m, 3])
-        .begin_nd()?;
-    data.extend(p.positions.iter().flatten().copied())?;
-    data.finish()?;
-
-    // numpy unicode strings: `<U{n}` holds n code points.
-    let n = p
-        .labels
-        .iter()
-        .map(|l| l.chars().count())
-        .max()
-        .unwrap_or(0)
-        .max(1);
-    let dtype = npyz::DType::Plain(format!("<U{n}").parse()?);
-    let mut labels = npz
-        .array::<str>("marker_labels", options)?
-        .dtype(dtype)
-        .shape(&[m])
-        .begin_nd()?;
-    for label in &p.labels {
-        labels.push(label.as_str())?;
-    }
-    labels.finish()?;
-
-    let mut rate = npz
-        .array::<f64>("mocap_framerate", options)?
-        .default_dtype()
-        .shape(&[])
-        .begin_nd()?;
-    rate.push(&p.rate)?;
-    rate.finish()?;
-
-    npz.zip_writer().finish()?;
-    Ok(())
+    let positions: Vec<f64> = p.positions.iter().flatten().copied().collect();
+    write_npz(path, Compression::Deflated, |npz| {
+        npz.array("marker_data", &[t, m, 3], &positions)?;
+        npz.strings("marker_labels", &[m], &p.labels)?;
+        npz.array("mocap_framerate", &[], &[p.rate])
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The exported npz read back with npyz holds the file's positions, labels and rate.
+    /// The exported npz read back holds the file's positions, labels and rate.
     #[test]
     fn export_round_trips_through_npz() {
         let p = C3d::read(bodykit_testdata::test_data("mocap/ezc3d_BTS.c3d"))
@@ -211,32 +171,27 @@ mod tests {
             .points;
         let out =
             std::env::temp_dir().join(format!("bodykit-c3d-export-{}.npz", std::process::id()));
-        write_npz(&p, &out).unwrap();
-        let mut npz = npyz::npz::NpzArchive::open(&out).unwrap();
-        let data = npz.by_name("marker_data").unwrap().unwrap();
-        assert_eq!(data.shape(), &[p.n_frames as u64, p.n_points() as u64, 3]);
-        let values: Vec<f64> = data.into_vec().unwrap();
+        export_npz(&p, &out).unwrap();
+        let npz = bodykit_io::npz::read_npz(&out).unwrap();
+        let data = bodykit_io::npz::expect_array(&npz, "", "marker_data").unwrap();
+        assert_eq!(data.shape, [p.n_frames, p.n_points(), 3]);
         let expected: Vec<f64> = p.positions.iter().flatten().copied().collect();
-        assert_eq!(values.len(), expected.len());
-        assert!(values
+        assert_eq!(data.data.len(), expected.len());
+        assert!(data
+            .data
             .iter()
             .zip(&expected)
             .all(|(a, b)| a == b || a.is_nan() && b.is_nan()));
-        assert!(values.iter().any(|v| v.is_nan()), "BTS has missing samples");
-        let labels: Vec<String> = npz
-            .by_name("marker_labels")
-            .unwrap()
-            .unwrap()
-            .into_vec()
-            .unwrap();
-        assert_eq!(labels, p.labels);
-        let rate: Vec<f64> = npz
-            .by_name("mocap_framerate")
-            .unwrap()
-            .unwrap()
-            .into_vec()
-            .unwrap();
-        assert_eq!(rate, vec![p.rate]);
+        assert!(
+            data.data.iter().any(|v| v.is_nan()),
+            "BTS has missing samples"
+        );
+        assert_eq!(
+            npz["marker_labels"],
+            bodykit_io::Field::Text(p.labels.clone())
+        );
+        let rate = bodykit_io::npz::expect_array(&npz, "", "mocap_framerate").unwrap();
+        assert_eq!(rate.data, vec![p.rate]);
         std::fs::remove_file(&out).unwrap();
     }
 }

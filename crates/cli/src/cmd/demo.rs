@@ -6,11 +6,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use bodykit_c3d::{PointKind, Points, WriteOptions};
+use bodykit_io::npz::{expect_array, read_npz};
 use bodykit_mosh::energy::Placement;
 use bodykit_mosh::markerset_default;
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::synth::{self, SynthOptions};
-use bodykit_smpl::npz::{expect_array, read_npz};
 use bodykit_smpl::{export, Model, Skinning};
 
 /// Markers held out of the fit to measure prediction error, as in the thesis.

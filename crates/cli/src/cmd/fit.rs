@@ -109,7 +109,7 @@ fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
     }))? + "\n";
     print!("{text}");
     if let Some(path) = &args.measurements {
-        bodykit_smpl::atomic::write_bytes(path, text.as_bytes())
+        bodykit_io::atomic::write_bytes(path, text.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }

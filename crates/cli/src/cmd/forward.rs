@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use bodykit_smpl::npz::write_f32_npz;
+use bodykit_io::atomic::is_stdout;
+use bodykit_io::npz::write_f32_npz;
 use bodykit_smpl::{BatchModel, Model, Params, Skinning};
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -21,7 +22,7 @@ pub struct Args {
     /// Parameters: `betas`, `poses` (B, ≥3K), `trans`; AMASS motion files as they are.
     #[arg(long)]
     params: PathBuf,
-    /// Output .npz with `vertices` and `joints`.
+    /// Output .npz with `vertices` and `joints` (`-` for stdout).
     #[arg(short, long)]
     output: PathBuf,
     #[arg(long, value_enum, default_value = "lbs")]
@@ -43,7 +44,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// Poses every body of `params` (batched, f32) and writes `vertices` (B, N, 3) and `joints`
-/// (B, K, 3) to `output`.
+/// (B, K, 3) to `output` (`-` for stdout).
 pub fn write_posed(
     model: &Model,
     params: &Params,
@@ -78,9 +79,15 @@ pub fn write_posed(
         ],
     )
     .with_context(|| format!("writing {}", output.display()))?;
-    println!(
+    let summary = format!(
         "wrote {} ({b} bodies, {n} vertices, {k} joints)",
         output.display()
     );
+    // With `-o -` stdout carries the npz, so the summary goes to stderr.
+    if is_stdout(output) {
+        eprintln!("{summary}");
+    } else {
+        println!("{summary}");
+    }
     Ok(())
 }

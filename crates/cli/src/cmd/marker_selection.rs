@@ -5,8 +5,8 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Context;
+use bodykit_io::atomic::write_bytes;
 use bodykit_mosh::body::Body;
-use bodykit_mosh::output::write_atomic;
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::selection::{self, SelectionStep};
 use bodykit_mosh::synth;
@@ -95,7 +95,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     })?;
     bar.finish_and_clear();
-    write_atomic(&args.output, csv(&steps).as_bytes())?;
+    write_bytes(&args.output, csv(&steps).as_bytes())?;
     if let Some(path) = &args.png {
         let n = candidates.len();
         let mut mm = vec![f64::NAN; n + 1];

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
+use bodykit_io::atomic::{is_stdout, write_bytes};
 use bodykit_smpl::measure::{measure, measure_shape};
 use bodykit_smpl::{Model, Params, Skinning};
 
@@ -22,7 +23,7 @@ pub struct Args {
     /// Measure the shape in the model's rest pose instead of the file's pose.
     #[arg(long)]
     pub rest_pose: bool,
-    /// Also write the JSON to this file.
+    /// Also write the JSON to this file (`-`: to stdout only, printed once).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
 }
@@ -61,8 +62,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     });
     let text = serde_json::to_string_pretty(&json)? + "\n";
     if let Some(path) = &args.output {
-        bodykit_smpl::atomic::write_bytes(path, text.as_bytes())?;
+        write_bytes(path, text.as_bytes())?;
     }
-    print!("{text}");
+    if !args.output.as_deref().is_some_and(is_stdout) {
+        print!("{text}");
+    }
     Ok(())
 }

@@ -24,7 +24,7 @@ use std::path::Path;
 /// non-regular file in the way) before a command starts its long work.
 pub fn check_outputs<'a>(paths: impl IntoIterator<Item = Option<&'a Path>>) -> anyhow::Result<()> {
     for path in paths.into_iter().flatten() {
-        bodykit_smpl::atomic::check_writable(path)?;
+        bodykit_io::atomic::check_writable(path)?;
     }
     Ok(())
 }

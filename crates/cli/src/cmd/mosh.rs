@@ -289,7 +289,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let gender_name = gender.split(' ').next().unwrap_or("neutral").to_string();
     let arrays = output::amass_arrays(&result, &inp.fit, &gender_name, points.rate);
-    output::write_atomic(&args.output, &npz_bytes(&arrays)?)?;
+    bodykit_io::atomic::write_bytes(&args.output, &npz_bytes(&arrays)?)?;
     let report = output::report(
         &result,
         &inp.fit,
@@ -314,7 +314,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     if let Some(path) = &args.report {
-        output::write_atomic(path, report.to_json().as_bytes())?;
+        bodykit_io::atomic::write_bytes(path, report.to_json().as_bytes())?;
     }
     if args.glb.is_none() && args.png.is_none() {
         return Ok(());

@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use bodykit_mosh::output::write_atomic;
+use bodykit_io::atomic::write_bytes;
 use bodykit_mosh::pipeline::{self, MoshOptions};
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::stage1::Stage1Options;
@@ -171,7 +171,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             subjects,
             mean,
         };
-        write_atomic(
+        write_bytes(
             path,
             (serde_json::to_string_pretty(&report)? + "\n").as_bytes(),
         )?;

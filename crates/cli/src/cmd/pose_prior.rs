@@ -6,8 +6,8 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
+use bodykit_io::atomic::write_bytes;
 use bodykit_mosh::input;
-use bodykit_mosh::output::write_atomic;
 use bodykit_mosh::pipeline::{self, MoshOptions};
 use bodykit_mosh::prior::{PosePrior, PosePriorFile};
 use bodykit_smpl::Model;
@@ -117,7 +117,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         covariance,
     };
     let text = serde_json::to_string(&file)? + "\n";
-    write_atomic(&args.output, text.as_bytes())?;
+    write_bytes(&args.output, text.as_bytes())?;
     eprintln!(
         "{}: prior from {} poses",
         args.output.display(),

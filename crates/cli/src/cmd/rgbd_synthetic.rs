@@ -11,9 +11,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use bodykit_dr::raster::{best_available, CpuRasterizer, GpuRasterizer, Rasterizer};
 use bodykit_dr::rgbd::synth::{self, SynthOptions};
+use bodykit_io::npz::read_npz;
 use bodykit_mosh::synth::{posed_v2v, shape_v2v};
 use bodykit_smpl::measure::{measure_shape, Measurements};
-use bodykit_smpl::npz::read_npz;
 use bodykit_smpl::{Model, Params};
 use glam::DVec3;
 use serde::Serialize;
@@ -69,7 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print!("{}", report.table());
         if let Some(path) = &args.report {
             let text = serde_json::to_string_pretty(&report)? + "\n";
-            bodykit_smpl::atomic::write_bytes(path, text.as_bytes())?;
+            bodykit_io::atomic::write_bytes(path, text.as_bytes())?;
         }
         return Ok(());
     }
@@ -234,7 +234,7 @@ fn evaluate_subject(
         )?;
     }
     let offset = |fields: &std::collections::HashMap<_, _>| {
-        bodykit_smpl::npz::expect_array(fields, "", "color_offset")
+        bodykit_io::npz::expect_array(fields, "", "color_offset")
             .ok()
             .filter(|a| a.data.len() == 3)
             .map(|a| DVec3::new(a.data[0], a.data[1], a.data[2]))
@@ -315,7 +315,7 @@ impl Report {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use bodykit_smpl::npz::write_f32_npz;
+    use bodykit_io::npz::write_f32_npz;
 
     /// Writes `params` (one β row, per-view poses and trans) as a FIT.npz.
     fn write_fit(path: &Path, betas: &[f64], truth: &Params, offset: [f64; 3]) {
@@ -359,7 +359,7 @@ mod tests {
             let fields = read_npz(&d.join(synth::TRUTH_NPZ)).unwrap();
             let offset = fields["color_offset"].clone();
             let offset = match offset {
-                bodykit_smpl::array::Field::Array(a) => [a.data[0], a.data[1], a.data[2]],
+                bodykit_io::array::Field::Array(a) => [a.data[0], a.data[1], a.data[2]],
                 _ => panic!("color_offset"),
             };
             (Params::from_fields(&fields, "truth").unwrap(), offset, d)

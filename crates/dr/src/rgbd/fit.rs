@@ -178,7 +178,7 @@ impl FitResult {
         let trans: Vec<f64> = self.trans.concat();
         let albedo: Vec<f64> = self.appearance.albedo.concat();
         let (views, k3) = (self.poses.len() as u64, self.poses[0].len() as u64);
-        bodykit_smpl::npz::write_f32_npz(
+        bodykit_io::npz::write_f32_npz(
             path,
             &[
                 ("betas", &[self.betas.len() as u64], &f(&self.betas)),

@@ -604,7 +604,7 @@ impl Capture {
             .save_png(&dir.join(BACKGROUND_COLOR))?;
         let write_text = |name: &str, text: String| {
             let path = dir.join(name);
-            bodykit_smpl::atomic::write_bytes(&path, (text + "\n").as_bytes())
+            bodykit_io::atomic::write_bytes(&path, (text + "\n").as_bytes())
                 .map_err(|e| io(&path, &e))
         };
         write_text(CAMERA_FILE, self.cameras().to_json())?;
@@ -622,7 +622,7 @@ impl Capture {
         let sh = f32s(&mut t.sh.iter().copied());
         let offset = f32s(&mut t.color_offset.iter().copied());
         let path = dir.join(TRUTH_NPZ);
-        bodykit_smpl::npz::write_f32_npz(
+        bodykit_io::npz::write_f32_npz(
             &path,
             &[
                 ("betas", &[betas.len() as u64], &betas),

@@ -198,9 +198,9 @@ impl MarkerLayout {
         serde_json::to_string_pretty(self).expect("marker layout serialises")
     }
 
-    /// Writes moshpp JSON atomically ([`bodykit_smpl::atomic`]).
+    /// Writes moshpp JSON atomically ([`bodykit_io::atomic`]).
     pub fn save(&self, path: &Path) -> Result<(), LayoutError> {
         let json = self.to_json_string();
-        Ok(bodykit_smpl::atomic::write_bytes(path, json.as_bytes())?)
+        Ok(bodykit_io::atomic::write_bytes(path, json.as_bytes())?)
     }
 }

@@ -46,7 +46,7 @@ pub enum LayoutError {
     },
     /// The layout file could not be written.
     #[error(transparent)]
-    Write(#[from] bodykit_smpl::SmplError),
+    Write(#[from] bodykit_io::Error),
     #[error(
         "{source_name}: not a moshpp marker layout (expected {{\"markersets\": [...]}}): {source}"
     )]

@@ -19,9 +19,12 @@ pub enum ExportError {
     /// The glTF JSON could not be serialised.
     #[error("glTF JSON: {0}")]
     Json(#[from] serde_json::Error),
-    /// Evaluating the body model or writing the file failed.
+    /// Evaluating the body model failed.
     #[error(transparent)]
     Model(#[from] SmplError),
+    /// Writing the file failed.
+    #[error(transparent)]
+    Write(#[from] bodykit_io::Error),
 }
 
 impl ExportError {

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::{extension, ExportError, GltfDocument};
-use crate::atomic::write_bytes;
+use bodykit_io::atomic::write_bytes;
 
 const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
 const GLB_VERSION: u32 = 2;

@@ -1,11 +1,10 @@
 //! Wavefront OBJ: `v x y z` lines (shortest round-trip decimal of each f64) and 1-based
 //! triangle `f` lines.
 
-use std::io::Write;
 use std::path::Path;
 
 use super::{check_faces, check_vertices, ExportError};
-use crate::atomic::write_with;
+use bodykit_io::atomic::write_with;
 
 /// Writes a triangle mesh to `path` as OBJ, atomically.
 pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), ExportError> {

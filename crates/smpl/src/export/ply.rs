@@ -1,11 +1,10 @@
 //! Binary little-endian PLY: float32 vertex positions and `uchar`-counted `int` triangle lists,
 //! the layout MeshLab, Blender and Open3D read.
 
-use std::io::Write;
 use std::path::Path;
 
 use super::{check_faces, check_vertices, ExportError};
-use crate::atomic::write_with;
+use bodykit_io::atomic::write_with;
 
 /// Writes a triangle mesh to `path` as binary PLY, atomically.
 pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), ExportError> {

@@ -6,8 +6,8 @@ use std::collections::HashMap;
 use super::globals::{Global, SparseFormat};
 use super::numpy::array;
 use super::value::{index, Arena, Node, Object, Value};
-use crate::array::{Array, Csc, Field};
 use crate::error::SmplError;
+use bodykit_io::array::{Array, Csc, Field};
 
 /// Every top-level entry a model could use (numbers as 0-d arrays); `None`, tuples, sets and
 /// nested dicts are skipped.

@@ -38,8 +38,8 @@ mod value;
 use std::collections::HashMap;
 use std::path::Path;
 
-use crate::array::Field;
 use crate::error::SmplError;
+use bodykit_io::array::Field;
 
 /// Reads a model pickle file into its named fields.
 pub fn read_pickle(path: &Path) -> Result<HashMap<String, Field>, SmplError> {

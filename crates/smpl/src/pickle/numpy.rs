@@ -25,7 +25,7 @@ pub(super) fn array(v: &Value, arena: &Arena) -> Result<Array, String> {
         _ => Err("not a numpy array".into()),
     }
 }
-use crate::array::{decode_array, Array};
+use bodykit_io::array::{decode_array, Array};
 
 /// A dtype's type string (`f8`, `<i4`) and byte order (`<`, `>`, `|`).
 fn dtype(v: &Value, arena: &Arena) -> Result<(String, String), String> {

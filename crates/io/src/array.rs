@@ -1,25 +1,34 @@
-//! The values a model file holds, independent of its container (pickle or npz).
+//! The values a numpy file holds, independent of its container (npz here, a pickle in
+//! bodykit-smpl): numeric arrays as f64, scipy sparse matrices and strings.
 
 /// An n-d numeric array in C order, converted to f64 (exact for every integer a model holds).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Array {
+    /// Size of each dimension; empty for a 0-d scalar.
     pub shape: Vec<usize>,
+    /// The elements, row-major.
     pub data: Vec<f64>,
 }
 
 /// A sparse (rows, cols) matrix in compressed-sparse-column form, as scipy stores it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Csc {
+    /// (rows, cols).
     pub shape: (usize, usize),
+    /// The non-zero values, column by column.
     pub data: Vec<f64>,
+    /// The row of each value.
     pub indices: Vec<usize>,
+    /// Where each column starts in `data` (cols + 1 entries).
     pub indptr: Vec<usize>,
 }
 
-/// One named entry of a model file.
+/// One named entry of a file.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Field {
+    /// A dense numeric array.
     Array(Array),
+    /// A scipy sparse matrix (pickles only).
     Sparse(Csc),
     /// Strings: `bs_style`, `joint_names`, ...
     Text(Vec<String>),

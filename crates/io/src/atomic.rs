@@ -6,24 +6,41 @@
 //! so concurrent writers never share one; it is removed on any failure. A target that exists
 //! but is not a regular file (a device such as `/dev/null`, a directory) is refused rather than
 //! replaced.
+//!
+//! The path `-` means stdout (as coreutils read it): the output is made in memory and written
+//! out whole only once `write` has succeeded, then flushed, with no temporary file. A closed
+//! stdout is an error here (`BrokenPipe`) for a program that ignores SIGPIPE; a program that
+//! restores SIGPIPE's default ends quietly at that write, as coreutils do.
 
-use std::fs::{File, OpenOptions};
-use std::io::{BufWriter, Write};
+use std::fs::OpenOptions;
+use std::io::{BufWriter, Cursor, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::error::SmplError;
+use crate::Error;
+
+/// What [`write_with`]'s `write` writes to: a buffered temporary file, or memory for stdout.
+/// Both seek, so that zip (npz) writers work on either.
+pub trait Sink: Write + Seek {}
+
+impl<T: Write + Seek> Sink for T {}
+
+/// Whether `path` is `-`, which [`write_with`] takes for stdout.
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
 
 /// Calls `write` on a buffered temporary file in `path`'s directory, then flushes, fsyncs and
-/// renames it to `path`. Every I/O error, the final flush's included, is returned.
+/// renames it to `path`; for `path` `-`, on memory then written to stdout. Every I/O error, the
+/// final flush's included, is returned.
 pub fn write_with(
     path: &Path,
-    write: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,
-) -> Result<(), SmplError> {
-    let err = |source| SmplError::Io {
-        path: path.to_owned(),
-        source,
-    };
+    write: impl FnOnce(&mut dyn Sink) -> std::io::Result<()>,
+) -> Result<(), Error> {
+    let err = |source| Error::io(path, source);
+    if is_stdout(path) {
+        return to_stdout(write).map_err(err);
+    }
     let tmp = temporary_beside(path).map_err(err)?;
     let result = (|| {
         let mut file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
@@ -40,19 +57,28 @@ pub fn write_with(
     result.map_err(err)
 }
 
-/// Writes `bytes` to `path` atomically ([`write_with`]).
-pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), SmplError> {
+/// `write`'s whole output, then a flush, on stdout.
+fn to_stdout(write: impl FnOnce(&mut dyn Sink) -> std::io::Result<()>) -> std::io::Result<()> {
+    let mut buf = Cursor::new(Vec::new());
+    write(&mut buf)?;
+    let mut stdout = std::io::stdout().lock();
+    stdout.write_all(buf.get_ref())?;
+    stdout.flush()
+}
+
+/// Writes `bytes` to `path` (`-` for stdout) atomically ([`write_with`]).
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     write_with(path, |out| out.write_all(bytes))
 }
 
 /// Checks, before long work, that [`write_with`] could write `path`: its directory exists and
 /// takes a new file (a probe file is created and removed), and `path` is not something other
-/// than a regular file.
-pub fn check_writable(path: &Path) -> Result<(), SmplError> {
-    let err = |source| SmplError::Io {
-        path: path.to_owned(),
-        source,
-    };
+/// than a regular file. Stdout (`-`) always passes.
+pub fn check_writable(path: &Path) -> Result<(), Error> {
+    if is_stdout(path) {
+        return Ok(());
+    }
+    let err = |source| Error::io(path, source);
     let probe = temporary_beside(path).map_err(err)?;
     OpenOptions::new()
         .write(true)
@@ -122,5 +148,22 @@ mod tests {
         let err = write_bytes(dir.path(), b"x").unwrap_err().to_string();
         assert!(err.contains("not a regular file"), "{err}");
         assert!(dir.path().is_dir());
+    }
+
+    /// `-o /dev/null` or `/dev/full` (as root) must not replace the device node (#23).
+    #[cfg(unix)]
+    #[test]
+    fn refuses_to_replace_device_nodes() {
+        use std::os::unix::fs::FileTypeExt;
+        for dev in ["/dev/null", "/dev/full"] {
+            let err = write_bytes(Path::new(dev), b"x").unwrap_err().to_string();
+            assert!(
+                err.contains("not a regular file") && err.contains(dev),
+                "{err}"
+            );
+            assert!(check_writable(Path::new(dev)).is_err());
+            let kind = std::fs::metadata(dev).unwrap().file_type();
+            assert!(kind.is_char_device(), "{dev} was replaced");
+        }
     }
 }
