@@ -55,6 +55,7 @@ pub fn run(
     seed: u64,
     log: &mut dyn FnMut(&str),
 ) -> Result<Demo, MoshError> {
+    bodykit_io::atomic::check_not_stdout(out)?;
     std::fs::create_dir_all(out).map_err(|source| MoshError::Io {
         path: out.display().to_string(),
         source,

@@ -34,6 +34,9 @@ pub enum MoshError {
     Export(#[from] bodykit_smpl::export::ExportError),
     #[error(transparent)]
     Solver(#[from] AutodiffError),
+    /// A file could not be written (bodykit-io names it).
+    #[error(transparent)]
+    File(#[from] bodykit_io::Error),
     #[error("{path}: {source}")]
     Io {
         path: String,

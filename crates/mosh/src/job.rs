@@ -121,14 +121,14 @@ impl Job {
             self.png.as_ref(),
         ];
         for path in outputs.into_iter().flatten() {
-            bodykit_smpl::atomic::check_writable(path)?;
+            bodykit_io::atomic::check_writable(path)?;
         }
         let fitted = fit_gendered(&self.model, self.gender, &inp, &self.options, log)?;
         let (model, result) = (&fitted.model, &fitted.result);
 
         let gender_name = fitted.gender.split(' ').next().unwrap_or("neutral");
         let arrays = output::amass_arrays(result, &inp.fit, gender_name, points.rate);
-        output::write_atomic(&self.npz, &npz_bytes(&arrays)?)?;
+        bodykit_io::atomic::write_bytes(&self.npz, &npz_bytes(&arrays)?)?;
         let report = output::report(
             result,
             &inp.fit,
@@ -137,7 +137,7 @@ impl Job {
             fitted.gender.clone(),
         );
         if let Some(path) = &self.report {
-            output::write_atomic(path, report.to_json().as_bytes())?;
+            bodykit_io::atomic::write_bytes(path, report.to_json().as_bytes())?;
         }
         if self.glb.is_some() || self.png.is_some() {
             self.write_views(c3d, &inp, model, result, log)?;

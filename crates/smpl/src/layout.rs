@@ -2,10 +2,10 @@
 
 use std::collections::HashMap;
 
-use crate::array::{Array, Field};
 use crate::error::SmplError;
 use crate::joints;
 use crate::model::{Gender, Model};
+use bodykit_io::array::{Array, Field};
 
 /// SMPL+H finger chains (15 per hand after the 22 body joints), in AMASS order.
 const SMPLH_FINGERS: [&str; 5] = ["index", "middle", "pinky", "ring", "thumb"];

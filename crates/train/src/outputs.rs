@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use bodykit_smpl::atomic::check_writable;
+use bodykit_io::atomic::{check_not_stdout, check_writable};
 
 use crate::default_model::DefaultModels;
 use crate::evaluation::EvalReport;
@@ -57,9 +57,10 @@ impl DefaultModelFiles {
             .map(PathBuf::as_path)
     }
 
-    /// Errors unless every file can be written.
+    /// Errors unless every file can be written (none of them to stdout: they are many).
     pub fn check(&self) -> Result<()> {
-        self.all().try_for_each(|p| Ok(check_writable(p)?))
+        self.all()
+            .try_for_each(|p| Ok(check_not_stdout(p).and_then(|()| check_writable(p))?))
     }
 
     /// Writes the models and reports of `built`.
@@ -107,11 +108,12 @@ impl EvalFiles {
         }
     }
 
-    /// Errors unless every file can be written.
+    /// Errors unless every file can be written (the report to stdout alone is not: its table
+    /// and chart go beside it).
     pub fn check(&self) -> Result<()> {
         [&self.json, &self.csv, &self.png]
             .into_iter()
-            .try_for_each(|p| Ok(check_writable(p)?))
+            .try_for_each(|p| Ok(check_not_stdout(p).and_then(|()| check_writable(p))?))
     }
 
     /// Writes `report`.

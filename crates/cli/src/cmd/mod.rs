@@ -23,8 +23,7 @@ use std::path::Path;
 /// Checks that every given output can be written (folder exists and takes a file, no
 /// non-regular file in the way) before a command starts its long work.
 pub fn check_outputs<'a>(paths: impl IntoIterator<Item = Option<&'a Path>>) -> anyhow::Result<()> {
-    for path in paths.into_iter().flatten() {
-        bodykit_smpl::atomic::check_writable(path)?;
-    }
-    Ok(())
+    Ok(bodykit_io::atomic::check_outputs(
+        paths.into_iter().flatten(),
+    )?)
 }

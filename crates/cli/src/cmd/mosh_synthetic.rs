@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
+use bodykit_io::atomic::write_bytes;
 use bodykit_mosh::benchmark::{self, Settings, SubjectErrors};
-use bodykit_mosh::output::write_atomic;
 use bodykit_mosh::stage1::Stage1Options;
 use bodykit_mosh::synth;
 
@@ -38,7 +38,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.output {
-        bodykit_smpl::atomic::check_writable(path)?;
+        bodykit_io::atomic::check_writable(path)?;
     }
     let settings = Settings {
         markerset: args.markerset,
@@ -60,7 +60,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         settings.heldout_labels.len()
     );
     if let Some(path) = &args.output {
-        write_atomic(
+        write_bytes(
             path,
             (serde_json::to_string_pretty(&report)? + "\n").as_bytes(),
         )?;

@@ -69,7 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.output.display()
         );
     }
-    bodykit_smpl::atomic::check_writable(&args.output)?;
+    bodykit_io::atomic::check_writable(&args.output)?;
     let template = load_model(&args.template)?;
     let multipose = load_registrations(&args.multipose, &template)?;
     let multishape = load_registrations(&args.multishape, &template)?;
