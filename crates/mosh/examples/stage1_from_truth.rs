@@ -87,7 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             };
             x = dogleg(&problem, &x, &dopts)?.x;
         }
-        let v2v = 1e3 * synth::shape_v2v(&model, &x[..nb], &truth.betas);
+        let v2v = 1e3 * bodykit_smpl::metrics::shape_v2v(&model, &x[..nb], &truth.betas);
         println!("subject {seed}: shape v2v {v2v:.2} mm from the truth");
         total += v2v;
     }

@@ -19,6 +19,9 @@ use crate::stage1;
 use crate::surface;
 use crate::MoshError;
 
+/// The body errors of the benchmark (re-exported from `bodykit_smpl::metrics`, their one home).
+pub use bodykit_smpl::metrics::{posed_v2v, shape_v2v};
+
 /// Generator settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SynthOptions {
@@ -218,31 +221,6 @@ pub fn generate(
             frames,
         },
     })
-}
-
-/// Mean vertex distance between the rest (T-pose) meshes of two shapes (metres).
-pub fn shape_v2v(model: &Model, a: &[f64], b: &[f64]) -> f64 {
-    let body = Body::new(model);
-    let n = model.num_vertices() as u32;
-    (0..n)
-        .map(|v| body.rest_vertex(a, v).distance(body.rest_vertex(b, v)))
-        .sum::<f64>()
-        / n as f64
-}
-
-/// Mean vertex distance between two posed bodies (metres).
-pub fn posed_v2v(
-    model: &Model,
-    a: (&[f64], &[f64], DVec3),
-    b: (&[f64], &[f64], DVec3),
-) -> Result<f64, MoshError> {
-    let va = model
-        .forward(a.0, a.1, a.2.to_array(), Skinning::Lbs)?
-        .vertices;
-    let vb = model
-        .forward(b.0, b.1, b.2.to_array(), Skinning::Lbs)?
-        .vertices;
-    Ok(bodykit_smpl::kinematics::mean_distance(&va, &vb))
 }
 
 /// Registered meshes for marker selection (Sec 3.7): `subjects` random shapes (β ~ N(0, I))

@@ -26,8 +26,8 @@ fn synthetic_sequence_is_recovered() {
         result.stage2_s,
         result.fits.len()
     );
-    let shape = synth::shape_v2v(&model, &result.shape.betas, &seq.betas);
-    let zero = synth::shape_v2v(&model, &vec![0.0; model.num_betas], &seq.betas);
+    let shape = bodykit_smpl::metrics::shape_v2v(&model, &result.shape.betas, &seq.betas);
+    let zero = bodykit_smpl::metrics::shape_v2v(&model, &vec![0.0; model.num_betas], &seq.betas);
     assert!(
         shape < 0.3 * zero,
         "shape v2v {shape} m (mean shape: {zero} m)"
@@ -37,7 +37,7 @@ fn synthetic_sequence_is_recovered() {
     let mut v2v = 0.0;
     for (t, fit) in result.fits.iter().enumerate() {
         let fit = fit.as_ref().expect("no frame is all-missing");
-        v2v += synth::posed_v2v(
+        v2v += bodykit_smpl::metrics::posed_v2v(
             &model,
             (&result.shape.betas, &fit.pose, fit.trans),
             (&seq.betas, &seq.poses[t], seq.trans[t]),

@@ -18,6 +18,7 @@ pub mod layout;
 pub mod lbs;
 mod load;
 pub mod measure;
+pub mod metrics;
 pub mod model;
 pub mod node;
 pub mod npz;
