@@ -7,9 +7,9 @@
 
 use std::time::Duration;
 
-use bodykit_dr::rgbd::synth::{self, SynthOptions};
-use bodykit_dr::rgbd::{fit, Capture, FitOptions};
 use bodykit_dr::{Camera, CpuRasterizer};
+use bodykit_rgbd::synth::{self, SynthOptions};
+use bodykit_rgbd::{fit, Capture, FitOptions};
 use bodykit_smpl::Model;
 use criterion::{criterion_group, criterion_main, Criterion};
 

@@ -4,10 +4,19 @@
 //! coordinates `(x, y) = (q_x / q_z, q_y / q_z)`, is distorted with OpenCV's model
 //! `(k1, k2, p1, p2, k3)` and lands at pixel `(u, v) = (fx x'' + cx, fy y'' + cy)`.
 //! Pixel `(i, j)` (column, row) is centred at `(u, v) = (i, j)`, as in OpenCV.
+//!
+//! A camera file (`CAM.json`, [`CameraFile`]) holds one camera or an RGB-D pair in one schema.
+
+use std::path::Path;
 
 use bodykit_autodiff::{rotation::rodrigues, Jet, Scalar};
+use serde_json::Value;
 
 use crate::DrError;
+
+/// Undistortion fixed-point iterations of [`Camera::unproject`] (OpenCV's `undistortPoints`
+/// default is 5).
+const UNDISTORT_ITERS: usize = 8;
 
 /// Number of camera parameters: `fx fy cx cy k1 k2 p1 p2 k3 rt(3) t(3)`.
 pub const NUM_CAMERA_PARAMS: usize = 15;
@@ -200,6 +209,52 @@ impl Camera {
         )
     }
 
+    /// World point of pixel `(u, v)` at camera-space depth `z`: the inverse of
+    /// [`Camera::project`], distortion undone by OpenCV's fixed-point iteration.
+    pub fn unproject(&self, u: f64, v: f64, z: f64) -> [f64; 3] {
+        let [k1, k2, p1, p2, k3] = self.dist;
+        let (xd, yd) = ((u - self.cx) / self.fx, (v - self.cy) / self.fy);
+        let (mut x, mut y) = (xd, yd);
+        for _ in 0..UNDISTORT_ITERS {
+            let r2 = x * x + y * y;
+            let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+            let dx = 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
+            let dy = p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
+            x = (xd - dx) / radial;
+            y = (yd - dy) / radial;
+        }
+        let q = [x * z, y * z, z];
+        let r = rodrigues(&self.rt);
+        // p = Rᵀ (q − t)
+        let d = [q[0] - self.t[0], q[1] - self.t[1], q[2] - self.t[2]];
+        std::array::from_fn(|a| r[a] * d[0] + r[3 + a] * d[1] + r[6 + a] * d[2])
+    }
+
+    /// The camera centre in world coordinates, `−Rᵀ t`.
+    pub fn centre(&self) -> [f64; 3] {
+        let r = rodrigues(&self.rt);
+        let t = self.t;
+        std::array::from_fn(|a| -(r[a] * t[0] + r[3 + a] * t[1] + r[6 + a] * t[2]))
+    }
+
+    /// Reads a one-camera `CAM.json` ([`CameraFile`]); errors name the file and the field.
+    pub fn load(path: &Path) -> Result<Self, DrError> {
+        let file = path.display().to_string();
+        Self::from_json_str(&read_camera_file(path)?, &file)
+    }
+
+    /// Parses a one-camera `CAM.json` (`file` names it in errors).
+    pub fn from_json_str(text: &str, file: &str) -> Result<Self, DrError> {
+        match CameraFile::from_json_str(text, file)? {
+            CameraFile::Single(c) => Ok(c),
+            CameraFile::Rgbd(_) => Err(file_error(
+                file,
+                "holds an RGB-D pair (`depth` and `color` objects); one camera has fx … height \
+                 at the top level beside `rt` and `t`",
+            )),
+        }
+    }
+
     /// `∂(u, v, q_z)/∂camera` per point: three rows of [`NUM_CAMERA_PARAMS`] columns, from Jets.
     pub fn param_jacobian(&self, points: &[[f64; 3]]) -> Vec<[[f64; NUM_CAMERA_PARAMS]; 3]> {
         let c = Jet::<NUM_CAMERA_PARAMS>::vars(self.params());
@@ -239,4 +294,226 @@ pub fn project_camera_space<S: Scalar>(
 pub fn project_point<S: Scalar>(c: &[S; NUM_CAMERA_PARAMS], p: [S; 3]) -> [S; 3] {
     let r = rodrigues(&[c[9], c[10], c[11]]);
     project_camera_space(c, &r, p)
+}
+
+/// Largest focal length a camera file may give (pixels): 1e6 px sees a 640 px image as 0.04°,
+/// beyond any lens a body is filmed with; larger values are typing errors (e.g. µm for px).
+pub const MAX_FOCAL_PX: f64 = 1e6;
+
+/// The intrinsic keys of a camera in a camera file, in file order.
+const INTRINSIC_KEYS: [&str; 11] = [
+    "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "width", "height",
+];
+
+/// A `CAM.json` in OpenCV conventions (metres, radians; `x_cam = R(rt) x_world + t`). Both
+/// layouts share the intrinsic keys `fx fy cx cy` (pixels), `k1 k2 p1 p2 k3`, `width height`
+/// and the top-level extrinsics `rt` (Rodrigues) and `t`:
+/// - one camera (`bodykit render`): the intrinsics at the top level;
+/// - an RGB-D pair (`bodykit fit rgbd`): the intrinsics in objects `depth` and `color`, `rt`/`t`
+///   of the depth camera, and `color_offset_guess`.
+///
+/// Limits: every value finite, `0 < fx, fy ≤` [`MAX_FOCAL_PX`], `width` and `height` positive
+/// integers within the rasteriser's limits. A UTF-8 byte-order mark is skipped.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CameraFile {
+    /// One camera, extrinsics included.
+    Single(Camera),
+    /// A depth and a colour camera.
+    Rgbd(RgbdCameras),
+}
+
+/// Depth and colour cameras of an RGB-D capture (fixed for all views; the person turns). The
+/// colour camera sits at the depth camera shifted by an offset (added to `t`, i.e. in
+/// depth-camera coordinates) that a fit estimates, starting from `color_offset_guess`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RgbdCameras {
+    /// The depth camera, extrinsics included.
+    pub depth: Camera,
+    /// The colour camera's intrinsics and size, with the depth camera's extrinsics (offset 0).
+    pub color: Camera,
+    /// Start of the colour-camera offset, metres, depth-camera coordinates.
+    pub color_offset_guess: [f64; 3],
+}
+
+impl RgbdCameras {
+    /// The colour camera at `offset` from the depth camera.
+    pub fn color_at(&self, offset: [f64; 3]) -> Camera {
+        let mut c = self.color.clone();
+        c.t = std::array::from_fn(|i| self.depth.t[i] + offset[i]);
+        c
+    }
+
+    /// Reads an RGB-D `CAM.json` ([`CameraFile`]); errors name the file and the field.
+    pub fn load(path: &Path) -> Result<Self, DrError> {
+        let file = path.display().to_string();
+        Self::from_json_str(&read_camera_file(path)?, &file)
+    }
+
+    /// Parses an RGB-D `CAM.json` (`file` names it in errors).
+    pub fn from_json_str(text: &str, file: &str) -> Result<Self, DrError> {
+        match CameraFile::from_json_str(text, file)? {
+            CameraFile::Rgbd(c) => Ok(c),
+            CameraFile::Single(_) => Err(file_error(
+                file,
+                "holds one camera; an RGB-D capture needs objects `depth` and `color` (fx … \
+                 height each) beside `rt`, `t` and `color_offset_guess`",
+            )),
+        }
+    }
+}
+
+impl CameraFile {
+    /// Parses `CAM.json` text (`file` names it in errors): the RGB-D layout when the top level
+    /// has `depth` or `color`, else one camera.
+    pub fn from_json_str(text: &str, file: &str) -> Result<Self, DrError> {
+        // A UTF-8 byte-order mark, as some Windows editors write, is not JSON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let root: Value =
+            serde_json::from_str(text).map_err(|e| file_error(file, &format!("not JSON: {e}")))?;
+        if !root.is_object() {
+            return Err(file_error(file, "not a JSON object"));
+        }
+        let (rt, t) = (vec3(&root, "rt", file)?, vec3(&root, "t", file)?);
+        if root.get("depth").is_none() && root.get("color").is_none() {
+            return Ok(CameraFile::Single(camera(&root, "", file, rt, t)?));
+        }
+        let field = |name: &str| root.get(name).ok_or_else(|| missing(file, name));
+        Ok(CameraFile::Rgbd(RgbdCameras {
+            depth: camera(field("depth")?, "depth.", file, rt, t)?,
+            color: camera(field("color")?, "color.", file, rt, t)?,
+            color_offset_guess: vec3(&root, "color_offset_guess", file)?,
+        }))
+    }
+
+    /// The `CAM.json` text (the inverse of [`CameraFile::from_json_str`]).
+    pub fn to_json(&self) -> String {
+        match self {
+            CameraFile::Single(c) => {
+                let mut v = intrinsics_json(c);
+                v["rt"] = c.rt.into();
+                v["t"] = c.t.into();
+                v.to_string()
+            }
+            CameraFile::Rgbd(c) => serde_json::json!({
+                "depth": intrinsics_json(&c.depth),
+                "color": intrinsics_json(&c.color),
+                "rt": c.depth.rt,
+                "t": c.depth.t,
+                "color_offset_guess": c.color_offset_guess,
+            })
+            .to_string(),
+        }
+    }
+}
+
+/// The text of the camera file at `path`.
+fn read_camera_file(path: &Path) -> Result<String, DrError> {
+    std::fs::read_to_string(path)
+        .map_err(|e| DrError::invalid("camera file", format!("{}: {e}", path.display())))
+}
+
+fn file_error(file: &str, detail: &str) -> DrError {
+    DrError::invalid("camera file", format!("{file}: {detail}"))
+}
+
+fn missing(file: &str, key: &str) -> DrError {
+    file_error(file, &format!("missing field `{key}`"))
+}
+
+/// Field `key` of `obj`: an array of 3 finite numbers.
+fn vec3(obj: &Value, key: &str, file: &str) -> Result<[f64; 3], DrError> {
+    let bad = || {
+        file_error(
+            file,
+            &format!("field `{key}` must be an array of 3 finite numbers"),
+        )
+    };
+    let a = obj.get(key).ok_or_else(|| missing(file, key))?;
+    let a = a.as_array().filter(|a| a.len() == 3).ok_or_else(bad)?;
+    let mut out = [0.0; 3];
+    for (o, v) in out.iter_mut().zip(a) {
+        *o = v.as_f64().filter(|v| v.is_finite()).ok_or_else(bad)?;
+    }
+    Ok(out)
+}
+
+/// The camera of intrinsics object `obj` (keys named `{prefix}{key}` in errors) with
+/// extrinsics `rt`, `t`, checked against the limits of [`CameraFile`].
+fn camera(
+    obj: &Value,
+    prefix: &str,
+    file: &str,
+    rt: [f64; 3],
+    t: [f64; 3],
+) -> Result<Camera, DrError> {
+    let mut v = [0.0; 11];
+    for (o, key) in v.iter_mut().zip(INTRINSIC_KEYS) {
+        let field = format!("{prefix}{key}");
+        *o = obj
+            .get(key)
+            .ok_or_else(|| missing(file, &field))?
+            .as_f64()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| file_error(file, &format!("field `{field}` must be a finite number")))?;
+    }
+    for (f, key) in [(v[0], "fx"), (v[1], "fy")] {
+        if !(f > 0.0 && f <= MAX_FOCAL_PX) {
+            return Err(file_error(
+                file,
+                &format!(
+                    "field `{prefix}{key}` must be in (0, {MAX_FOCAL_PX:e}] pixels, found {f}"
+                ),
+            ));
+        }
+    }
+    let size = |x: f64, key: &str| {
+        if x >= 1.0 && x.fract() == 0.0 && x <= u32::MAX as f64 {
+            Ok(x as u32)
+        } else {
+            Err(file_error(
+                file,
+                &format!("field `{prefix}{key}` must be a positive integer, found {x}"),
+            ))
+        }
+    };
+    let cam = Camera {
+        fx: v[0],
+        fy: v[1],
+        cx: v[2],
+        cy: v[3],
+        dist: [v[4], v[5], v[6], v[7], v[8]],
+        rt,
+        t,
+        width: size(v[9], "width")?,
+        height: size(v[10], "height")?,
+    };
+    cam.validate().map_err(|e| match prefix.strip_suffix('.') {
+        Some(name) => file_error(file, &format!("camera `{name}`: {e}")),
+        None => file_error(file, &e.to_string()),
+    })?;
+    Ok(cam)
+}
+
+/// The intrinsics object of `c` (keys in file order).
+fn intrinsics_json(c: &Camera) -> Value {
+    let v = [
+        c.fx,
+        c.fy,
+        c.cx,
+        c.cy,
+        c.dist[0],
+        c.dist[1],
+        c.dist[2],
+        c.dist[3],
+        c.dist[4],
+        c.width as f64,
+        c.height as f64,
+    ];
+    Value::Object(
+        INTRINSIC_KEYS
+            .iter()
+            .zip(v)
+            .map(|(k, v)| (k.to_string(), Value::from(v)))
+            .collect(),
+    )
 }

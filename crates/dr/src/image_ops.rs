@@ -84,8 +84,9 @@ impl Image {
         }
     }
 
-    /// Writes an 8-bit PNG (values clamped to `[0, 1]`), atomically.
-    pub fn save_png(&self, path: &std::path::Path) -> Result<(), DrError> {
+    /// The bytes of an 8-bit PNG (values clamped to `[0, 1]`); the caller writes them (e.g.
+    /// atomically), so the renderer does no file I/O.
+    pub fn encode_png(&self) -> Result<Vec<u8>, DrError> {
         let bytes: Vec<u8> = self
             .data
             .iter()
@@ -101,12 +102,12 @@ impl Image {
                 ))
             }
         };
-        write_png_atomic(path, &bytes, self.width as u32, self.height as u32, color)
+        encode_png(&bytes, self.width as u32, self.height as u32, color)
     }
 
-    /// Writes a 16-bit greyscale PNG of a 1-channel depth image in millimetres (Kinect
-    /// convention; 0 = no data for non-finite or non-positive depth), atomically.
-    pub fn save_depth_png_mm(&self, path: &std::path::Path) -> Result<(), DrError> {
+    /// The bytes of a 16-bit greyscale PNG of a 1-channel depth image in millimetres (Kinect
+    /// convention; 0 = no data for non-finite or non-positive depth).
+    pub fn encode_depth_png_mm(&self) -> Result<Vec<u8>, DrError> {
         if self.channels != 1 {
             return Err(DrError::invalid(
                 "depth png",
@@ -125,8 +126,7 @@ impl Image {
             })
             .flat_map(u16::to_ne_bytes)
             .collect();
-        write_png_atomic(
-            path,
+        encode_png(
             &bytes,
             self.width as u32,
             self.height as u32,
@@ -135,20 +135,19 @@ impl Image {
     }
 }
 
-fn write_png_atomic(
-    path: &std::path::Path,
+/// PNG file bytes of `w × h` pixels `bytes` of type `color`.
+fn encode_png(
     bytes: &[u8],
     w: u32,
     h: u32,
     color: image::ExtendedColorType,
-) -> Result<(), DrError> {
+) -> Result<Vec<u8>, DrError> {
     use image::ImageEncoder;
-    bodykit_smpl::atomic::write_with(path, |out| {
-        image::codecs::png::PngEncoder::new(out)
-            .write_image(bytes, w, h, color)
-            .map_err(std::io::Error::other)
-    })
-    .map_err(|e| DrError::invalid("png", e.to_string()))
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(bytes, w, h, color)
+        .map_err(|e| DrError::invalid("png", e.to_string()))?;
+    Ok(out)
 }
 
 /// OpenCV's `BORDER_REFLECT_101` index into `0..n` (clamped when `n < 3`).

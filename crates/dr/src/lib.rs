@@ -1,31 +1,26 @@
 //! bodykit-dr: a differentiable renderer (OpenDR, Loper 2017 ch. 4) whose currency is triangles.
 //!
 //! - [`raster`]: projected triangles → per-pixel triangle id, barycentrics, depth
-//!   ([`CpuRasterizer`] reference, [`GpuRasterizer`] on wgpu);
-//! - [`boundary`]: occlusion-boundary pixels and pixel classes (Sec 4.4.3);
+//!   ([`CpuRasterizer`] reference, [`GpuRasterizer`] on wgpu) and, in [`raster::boundary`],
+//!   occlusion-boundary pixels and pixel classes (Sec 4.4.3);
 //! - [`gpu`]: the headless wgpu device;
 //! - [`camera`]: OpenCV projection `U(V, C)` and its Jacobians (Sec 4.4.2);
 //! - [`normals`], [`light`]: per-vertex brightness `A` (spherical harmonics, point lights);
 //! - [`render`]: colour / textured / depth / silhouette images `f(V, C, A)` and a [`Node`] of them;
 //! - [`deriv`]: `∂f/∂U` by the thesis filters, chained to vertices, camera, `A`, texture;
-//! - [`image_ops`]: images, Gaussian pyramids, edge images, moments with derivatives;
-//! - [`hello_world`]: the Fig 4-2/4-3 earth fit;
-//! - [`rgbd`]: body shape from colour + depth images (Sec 4.6.1).
+//! - [`image_ops`]: images, Gaussian pyramids, edge images, moments with derivatives.
 //!
 //! [`Node`]: bodykit_autodiff::Node
 
-pub mod boundary;
 pub mod camera;
 pub mod deriv;
 pub mod error;
 pub mod gpu;
-pub mod hello_world;
 pub mod image_ops;
 pub mod light;
 pub mod normals;
 pub mod raster;
 pub mod render;
-pub mod rgbd;
 
 pub use camera::Camera;
 pub use error::DrError;

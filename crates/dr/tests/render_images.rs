@@ -228,7 +228,7 @@ fn png_writers_round_trip() {
     std::fs::create_dir_all(&dir).unwrap();
     let depth = Image::from_data(3, 1, 1, vec![1.234, 0.0, 2.5]).unwrap();
     let p = dir.join("d.png");
-    depth.save_depth_png_mm(&p).unwrap();
+    std::fs::write(&p, depth.encode_depth_png_mm().unwrap()).unwrap();
     let back = image::open(&p).unwrap().into_luma16();
     assert_eq!(back.as_raw(), &vec![1234u16, 0, 2500]);
     std::fs::remove_dir_all(&dir).unwrap();

@@ -10,14 +10,14 @@ use std::collections::BTreeSet;
 use bodykit_autodiff::solve::{dogleg, DoglegOptions, SolveReport};
 use bodykit_autodiff::{AutodiffError, Csr, LeastSquares, LinearSolver};
 
-use crate::camera::Camera;
-use crate::image_ops::Image;
-use crate::light::sh_basis;
-use crate::normals::vertex_normals;
-use crate::raster::CpuRasterizer;
-use crate::render::{Attributes, Renderer};
-use crate::rgbd::energy::Appearances;
-use crate::DrError;
+use crate::energy::Appearances;
+use bodykit_dr::camera::Camera;
+use bodykit_dr::image_ops::Image;
+use bodykit_dr::light::sh_basis;
+use bodykit_dr::normals::vertex_normals;
+use bodykit_dr::raster::CpuRasterizer;
+use bodykit_dr::render::{Attributes, Renderer};
+use bodykit_dr::DrError;
 
 /// Weights of the appearance problem.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,6 +1,6 @@
 //! The geometry energy of Eqs 4.3–4.6 as residuals of the body and camera unknowns
 //! `[β | θ₁ | t₁ | … | θₙ | tₙ | colour offset]` (albedo and light held fixed, see
-//! [`crate::rgbd::appearance`] for their half of the alternation):
+//! [`crate::appearance`] for their half of the alternation):
 //!
 //! - depth `E_D`, two forms, each residual mapped to `r (r² + 1)^((ρ−2)/4)` so its square is a
 //!   smoothed `|r|^ρ` (ρ annealed from 2 to 1 by the fit): point-to-plane distances of the
@@ -20,16 +20,16 @@ use bodykit_autodiff::{Array, AutodiffError, Scalar};
 use bodykit_smpl::kinematics::{cross, dot, sub};
 use bodykit_smpl::{BodyNode, Model};
 
-use crate::camera::Camera;
-use crate::image_ops::{gaussian_pyramid, Image, Normalization};
-use crate::light::{Light, SphericalHarmonics};
-use crate::normals::vertex_normals;
-use crate::raster::{CpuRasterizer, RasterBuffers, RasterInput, Rasterizer};
-use crate::render::{Appearance, Background, Renderer, SceneNode};
-use crate::rgbd::images::Capture;
-use crate::rgbd::nearest::Grid;
-use crate::rgbd::points::{camera_centre, depth_pixels, pixel_point, Plane};
-use crate::DrError;
+use crate::images::Capture;
+use crate::nearest::Grid;
+use crate::points::{depth_pixels, pixel_point, Plane};
+use bodykit_dr::camera::Camera;
+use bodykit_dr::image_ops::{gaussian_pyramid, Image, Normalization};
+use bodykit_dr::light::{Light, SphericalHarmonics};
+use bodykit_dr::normals::vertex_normals;
+use bodykit_dr::raster::{CpuRasterizer, RasterBuffers, RasterInput, Rasterizer};
+use bodykit_dr::render::{Appearance, Background, Renderer, SceneNode};
+use bodykit_dr::DrError;
 
 /// Depth points farther than this from their model correspondence cost a constant (metres).
 const POINT_GATE: f64 = 0.1;
@@ -114,10 +114,13 @@ struct ViewScene {
 
 /// Everything the geometry residuals need at one scale of the capture.
 pub struct GeometryEnergy<'m> {
+    /// The capture at this scale.
     pub capture: Capture,
+    /// The floor of the background shot.
     pub floor: Plane,
     /// Footpad vertex indices of each foot.
     pub feet: [Vec<usize>; 2],
+    /// Weights of the terms.
     pub weights: Weights,
     /// Gaussian-pyramid levels of the image terms.
     pub levels: usize,
@@ -127,6 +130,7 @@ pub struct GeometryEnergy<'m> {
     pub use_color: bool,
     /// Whether the rendered-depth image term takes part (the point term always does).
     pub use_depth_image: bool,
+    /// Albedo and light, held fixed in the geometry solves.
     pub appearance: Appearances,
     body: BodyNode<'m>,
     body_faces: Vec<[u32; 3]>,
@@ -389,7 +393,7 @@ impl<'m> GeometryEnergy<'m> {
             .collect();
         let normals = vertex_normals(&verts, &self.body_faces)?.normals;
         let cam = &self.capture.cameras.depth;
-        let eye = camera_centre(cam);
+        let eye = cam.centre();
         let front = (0..n).filter(|&i| dot(normals[i], sub(eye, verts[i])) > 0.0);
         let grid = Grid::new(&verts, front);
         let s = 1.0 / self.weights.sigma_depth;

@@ -9,7 +9,7 @@
 //! 3. body geometry (β, θ, t) at 1/4 scale from the depth points, floor and priors (ρ = 2), the
 //!    pose prior stiffened while far-start correspondences are poor;
 //! 4. body geometry at 1/2 scale with ρ = 1;
-//! 5. albedo and light with the geometry fixed ([`crate::rgbd::appearance`]), then the colour
+//! 5. albedo and light with the geometry fixed ([`crate::appearance`]), then the colour
 //!    offset from the colour term;
 //! 6. albedo and light again.
 //!
@@ -30,11 +30,11 @@ use bodykit_autodiff::solve::{dogleg, Callback, DoglegOptions, SolveReport, Term
 use bodykit_autodiff::{Array, ArrayProblem};
 use bodykit_smpl::{Model, Skinning};
 
-use crate::rgbd::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
-use crate::rgbd::energy::{Appearances, GeometryEnergy, Unknowns, Weights};
-use crate::rgbd::images::Capture;
-use crate::rgbd::points::{camera_centre, depth_points, floor_plane, Plane};
-use crate::DrError;
+use crate::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
+use crate::energy::{Appearances, GeometryEnergy, Unknowns, Weights};
+use crate::images::Capture;
+use crate::points::{depth_points, floor_plane, Plane};
+use bodykit_dr::DrError;
 
 /// A progress callback: `(stage, iteration, max iterations)`; `false` stops the fit.
 pub type FitProgress = Arc<dyn Fn(&str, usize, usize) -> bool + Send + Sync>;
@@ -72,7 +72,9 @@ pub struct FitOptions {
     pub appearance_halvings: usize,
     /// Dogleg iterations of each appearance solve.
     pub appearance_iter: usize,
+    /// Weights of the geometry terms.
     pub weights: Weights,
+    /// Weights of the appearance terms.
     pub appearance_weights: AppearanceWeights,
     /// Turn of the person between consecutive views (radians; the direction is estimated).
     pub view_step: f64,
@@ -138,24 +140,30 @@ impl FitOptions {
 /// Time and solver outcome of one stage.
 #[derive(Clone, Debug)]
 pub struct StageReport {
+    /// The stage's name.
     pub name: String,
+    /// Wall time (s).
     pub seconds: f64,
+    /// The solver's outcome.
     pub solve: SolveReport,
 }
 
 /// The fitted unknowns and how the fit went.
 #[derive(Clone, Debug)]
 pub struct FitResult {
+    /// Shape coefficients β.
     pub betas: Vec<f64>,
     /// Per view, `3K` axis-angle values.
     pub poses: Vec<Vec<f64>>,
     /// Per view.
     pub trans: Vec<[f64; 3]>,
+    /// Per-vertex albedo and SH light.
     pub appearance: Appearances,
     /// Colour camera translation relative to the depth camera (depth-camera coordinates).
     pub color_offset: [f64; 3],
     /// The floor of the background shot.
     pub floor: Plane,
+    /// Time and outcome of each stage, in order.
     pub stages: Vec<StageReport>,
     /// Whether the progress callback stopped the fit early.
     pub interrupted: bool,
@@ -195,24 +203,6 @@ impl FitResult {
         )
         .map_err(|e| DrError::invalid("fit output", e.to_string()))
     }
-}
-
-/// Mean distance (metres) between the rest-pose bodies of shapes `a` and `b` (missing
-/// components are 0): the shape error of the benchmark.
-pub fn shape_v2v(model: &Model, a: &[f64], b: &[f64]) -> Result<f64, DrError> {
-    let rest = |beta: &[f64]| {
-        model
-            .forward(
-                beta,
-                &vec![0.0; 3 * model.num_joints()],
-                [0.0; 3],
-                Skinning::Lbs,
-            )
-            .map(|o| o.vertices)
-            .map_err(|e| DrError::invalid("body model", e.to_string()))
-    };
-    let (va, vb) = (rest(a)?, rest(b)?);
-    Ok(bodykit_smpl::kinematics::mean_distance(&va, &vb))
 }
 
 /// Footpad vertices: within this height of the template's lowest vertex (metres).
@@ -495,6 +485,7 @@ fn appearance_stage(
 /// The unknowns: a start for [`fit_from`] and the running estimate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
+    /// Shape coefficients β.
     pub betas: Vec<f64>,
     /// Per view, `3K` axis-angle values.
     pub poses: Vec<Vec<f64>>,
@@ -502,6 +493,7 @@ pub struct Estimate {
     pub trans: Vec<[f64; 3]>,
     /// Colour camera translation relative to the depth camera (depth-camera coordinates).
     pub offset: [f64; 3],
+    /// Per-vertex albedo and SH light.
     pub appearance: Appearances,
 }
 
@@ -554,7 +546,7 @@ fn person_median(capture: &Capture, i: usize) -> glam::DVec3 {
 /// camera: the person's median point moved [`BODY_HALF_DEPTH`] behind the visible surface.
 fn data_centre(capture: &Capture, i: usize, up: glam::DVec3) -> (glam::DVec3, glam::DVec3) {
     let median = person_median(capture, i);
-    let to_cam = glam::DVec3::from_array(camera_centre(&capture.cameras.depth)) - median;
+    let to_cam = glam::DVec3::from_array(capture.cameras.depth.centre()) - median;
     let facing = (to_cam - up * to_cam.dot(up)).normalize_or(glam::DVec3::Z);
     (median - facing * BODY_HALF_DEPTH, facing)
 }

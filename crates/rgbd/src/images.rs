@@ -5,10 +5,10 @@
 
 use std::path::Path;
 
-use crate::camera::Camera;
-use crate::image_ops::Image;
-use crate::rgbd::camera_file::RgbdCameras;
-use crate::DrError;
+use bodykit_dr::camera::Camera;
+use bodykit_dr::camera::RgbdCameras;
+use bodykit_dr::image_ops::Image;
+use bodykit_dr::DrError;
 
 /// Depth closer than the background by more than `PERSON_MARGIN + PERSON_MARGIN_PER_M2 · z²`
 /// is the person (metres; the second part is ≈ 5σ of Kinect-like noise on both shots).
@@ -27,6 +27,7 @@ pub struct Capture {
     pub depth: Vec<Image>,
     /// Depth of the empty scene (metres, 0 = no data).
     pub background: Image,
+    /// The depth and colour cameras.
     pub cameras: RgbdCameras,
 }
 
@@ -123,7 +124,7 @@ impl Capture {
     }
 
     /// The capture of a synthetic benchmark scene (validated like a loaded one).
-    pub fn from_synth(s: &crate::rgbd::synth::Capture) -> Result<Self, DrError> {
+    pub fn from_synth(s: &crate::synth::Capture) -> Result<Self, DrError> {
         let mut color = s.color_camera.clone();
         color.t = s.depth_camera.t;
         let cameras = RgbdCameras {
@@ -186,8 +187,11 @@ impl Capture {
 /// Names of the capture's images for error messages.
 #[derive(Clone, Debug, Default)]
 pub struct Names {
+    /// Per colour view.
     pub color: Vec<String>,
+    /// Per depth view.
     pub depth: Vec<String>,
+    /// The background depth shot.
     pub background: String,
 }
 

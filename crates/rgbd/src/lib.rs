@@ -1,19 +1,25 @@
-//! Body shape from colour + depth images (thesis Sec 4.6.1): a body model, SH light, per-vertex
-//! albedo and the colour–depth camera offset fitted to Kinect-like captures of a person in two
-//! or more views plus a background depth shot.
+#![doc = include_str!("../README.md")]
 //!
-//! - [`camera_file`]: `CAM.json`, the depth and colour cameras;
-//! - [`images`]: the validated capture (colour PNGs, 16-bit millimetre depth PNGs);
-//! - [`points`]: depth pixels to world points, the floor plane of the background;
-//! - [`nearest`]: nearest-vertex queries of the point-to-surface depth term;
-//! - [`energy`]: the geometry residuals (depth, colour, floor, priors; Eqs 4.3–4.6);
-//! - [`appearance`]: albedo and light at fixed geometry (Eqs 4.4, 4.7);
-//! - [`fit`](mod@fit): the coarse-to-fine alternation and its output file;
-//! - [`panels`]: the Fig 4-9 panels;
-//! - [`synth`]: synthetic Kinect-like captures of known bodies (the benchmark data).
+//! # Files
+//!
+//! Observations:
+//! - `images.rs`: [`Capture`], the validated views (colour PNGs, 16-bit millimetre depth PNGs),
+//!   the background depth shot and the cameras ([`bodykit_dr::camera::RgbdCameras`], `CAM.json`).
+//! - `points.rs`: depth pixels to world points, the floor plane of the background.
+//!
+//! The fit:
+//! - `nearest.rs`: nearest-vertex queries of the point-to-surface depth term.
+//! - `energy.rs`: the geometry residuals (depth, colour, floor, priors; Eqs 4.3–4.6).
+//! - `appearance.rs`: albedo and light at fixed geometry (Eqs 4.4, 4.7).
+//! - `fit.rs`: [`fit()`], the coarse-to-fine alternation, and [`FitResult`], its output file.
+//! - `panels.rs`: the Fig 4-9 panels.
+//!
+//! The benchmark:
+//! - `synth.rs`: synthetic Kinect-like captures of known bodies.
+
+#![warn(missing_docs)]
 
 pub mod appearance;
-pub mod camera_file;
 pub mod energy;
 pub mod fit;
 pub mod images;
@@ -22,6 +28,5 @@ pub mod panels;
 pub mod points;
 pub mod synth;
 
-pub use camera_file::RgbdCameras;
 pub use fit::{fit, FitOptions, FitResult};
 pub use images::Capture;

@@ -6,15 +6,14 @@ use bodykit_autodiff::rotation::{axis_angle_from_matrix, rodrigues};
 use bodykit_smpl::Model;
 use glam::{DMat3, DQuat, DVec3};
 
-use crate::camera::Camera;
-use crate::image_ops::Image;
-use crate::light::{Light, SphericalHarmonics};
-use crate::raster::CpuRasterizer;
-use crate::render::{Attributes, Renderer};
-use crate::rgbd::fit::FitResult;
-use crate::rgbd::images::Capture;
-use crate::rgbd::points::unproject;
-use crate::DrError;
+use crate::fit::FitResult;
+use crate::images::Capture;
+use bodykit_dr::camera::Camera;
+use bodykit_dr::image_ops::Image;
+use bodykit_dr::light::{Light, SphericalHarmonics};
+use bodykit_dr::raster::CpuRasterizer;
+use bodykit_dr::render::{Attributes, Renderer};
+use bodykit_dr::DrError;
 
 /// The side view's turn about the vertical through the body (radians).
 const SIDE_ANGLE: f64 = std::f64::consts::FRAC_PI_3;
@@ -106,7 +105,7 @@ fn side_view(
             continue;
         }
         let (u, v) = ((p % depth.width) as f64, (p / depth.width) as f64);
-        let world = unproject(depth_cam, u, v, z);
+        let world = depth_cam.unproject(u, v, z);
         if (DVec3::from_array(world) - centre).length() > CLOUD_RADIUS {
             continue;
         }

@@ -1,36 +1,13 @@
-//! Depth pixels back to world points (the inverse of [`Camera::project`], distortion undone by
-//! OpenCV's fixed-point iteration), and the floor plane of the background shot: RANSAC over
-//! planes seen edge-on by the camera (a floor, not a back wall), refined by least squares.
+//! Depth pixels back to world points ([`Camera::unproject`]) and the floor plane of the
+//! background shot: RANSAC over planes seen edge-on by the camera (a floor, not a back wall),
+//! refined by least squares.
 
 use bodykit_autodiff::rotation::rodrigues;
 use bodykit_smpl::kinematics::{cross, dot, sub};
 
-use crate::camera::Camera;
-use crate::image_ops::Image;
-use crate::DrError;
-
-/// Undistortion fixed-point iterations (OpenCV's `undistortPoints` default is 5).
-const UNDISTORT_ITERS: usize = 8;
-
-/// World point of pixel `(u, v)` at camera-space depth `z`.
-pub fn unproject(camera: &Camera, u: f64, v: f64, z: f64) -> [f64; 3] {
-    let [k1, k2, p1, p2, k3] = camera.dist;
-    let (xd, yd) = ((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy);
-    let (mut x, mut y) = (xd, yd);
-    for _ in 0..UNDISTORT_ITERS {
-        let r2 = x * x + y * y;
-        let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-        let dx = 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
-        let dy = p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
-        x = (xd - dx) / radial;
-        y = (yd - dy) / radial;
-    }
-    let q = [x * z, y * z, z];
-    let r = rodrigues(&camera.rt);
-    // p = Rᵀ (q − t)
-    let d = [q[0] - camera.t[0], q[1] - camera.t[1], q[2] - camera.t[2]];
-    std::array::from_fn(|a| r[a] * d[0] + r[3 + a] * d[1] + r[6 + a] * d[2])
-}
+use bodykit_dr::camera::Camera;
+use bodykit_dr::image_ops::Image;
+use bodykit_dr::DrError;
 
 /// Row-major indices of the pixels of `depth` (metres, 0 = no data) with data where `keep`
 /// holds.
@@ -43,7 +20,7 @@ pub fn depth_pixels(depth: &Image, keep: impl Fn(usize) -> bool) -> Vec<usize> {
 /// World point of pixel `p` (row-major) of `depth`.
 pub fn pixel_point(camera: &Camera, depth: &Image, p: usize) -> [f64; 3] {
     let (u, v) = ((p % depth.width) as f64, (p / depth.width) as f64);
-    unproject(camera, u, v, depth.data[p])
+    camera.unproject(u, v, depth.data[p])
 }
 
 /// World points of the pixels of `depth` (metres, 0 = no data) where `keep` holds.
@@ -54,17 +31,12 @@ pub fn depth_points(camera: &Camera, depth: &Image, keep: impl Fn(usize) -> bool
         .collect()
 }
 
-/// The camera centre in world coordinates, `−Rᵀ t`.
-pub fn camera_centre(camera: &Camera) -> [f64; 3] {
-    let r = rodrigues(&camera.rt);
-    let t = camera.t;
-    std::array::from_fn(|a| -(r[a] * t[0] + r[3 + a] * t[1] + r[6 + a] * t[2]))
-}
-
 /// A plane `n · p + d = 0` with unit normal `n` pointing to the camera's side.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plane {
+    /// Unit normal `n`.
     pub normal: [f64; 3],
+    /// Offset `d`.
     pub offset: f64,
 }
 
@@ -98,7 +70,7 @@ pub fn floor_plane(camera: &Camera, background: &Image) -> Result<Plane, DrError
     if pts.len() < 3 {
         return Err(no_floor());
     }
-    let centre = camera_centre(camera);
+    let centre = camera.centre();
     let r = rodrigues(&camera.rt);
     let view = [r[6], r[7], r[8]];
     let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
@@ -209,11 +181,11 @@ mod tests {
         let c = camera();
         let p = [0.3, 0.4, 0.5];
         let pr = c.project(&[p]).unwrap();
-        let back = unproject(&c, pr.uv[0][0], pr.uv[0][1], pr.depth[0]);
+        let back = c.unproject(pr.uv[0][0], pr.uv[0][1], pr.depth[0]);
         for a in 0..3 {
             assert!((back[a] - p[a]).abs() < 1e-9, "{back:?} vs {p:?}");
         }
-        let centre = camera_centre(&c);
+        let centre = c.centre();
         assert!((centre[1] - 1.2).abs() < 1e-12 && (centre[2] - 3.0).abs() < 1e-12);
     }
 
@@ -221,13 +193,13 @@ mod tests {
     fn floor_of_a_floor_and_a_wall() {
         let c = camera();
         // background: floor y = 0 up to a wall at z = −2
-        let centre = glam::DVec3::from_array(camera_centre(&c));
+        let centre = glam::DVec3::from_array(c.centre());
         let r = rodrigues(&c.rt);
         let mut depth = Image::filled(64, 48, 1, 0.0);
         for v in 0..48 {
             for u in 0..64 {
                 // ray through the pixel (no distortion for the ray: small error is fine here)
-                let q = unproject(&c, u as f64, v as f64, 1.0);
+                let q = c.unproject(u as f64, v as f64, 1.0);
                 let dir = glam::DVec3::from_array(q) - centre;
                 let hits = [(-centre.y / dir.y), (-2.0 - centre.z) / dir.z];
                 let s = hits

@@ -20,9 +20,9 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal, StandardNormal};
 use serde_json::json;
 
-use crate::render::{Attributes, Background, Renderer};
-use crate::rgbd::camera_file::RgbdCameras;
-use crate::{Camera, DrError, Image, Light, Rasterizer, SphericalHarmonics};
+use bodykit_dr::camera::{CameraFile, RgbdCameras};
+use bodykit_dr::render::{Attributes, Background, Renderer};
+use bodykit_dr::{Camera, DrError, Image, Light, Rasterizer, SphericalHarmonics};
 
 /// Kinect-like depth noise: Gaussian with `σ = sigma_per_m2 · z²`, quantised to `quantum`, plus
 /// missing pixels (random dropout and dropout at depth discontinuities, where the IR pattern is
@@ -546,8 +546,9 @@ pub const CAMERA_FILE: &str = "CAM.json";
 pub const TRUTH_JSON: &str = "truth.json";
 /// Ground truth in `FIT.npz` layout (`betas`, `poses`, `trans`, `albedo`, `sh`, `color_offset`).
 pub const TRUTH_NPZ: &str = "truth.npz";
-/// Background depth (16-bit mm) and colour shots.
+/// Background depth shot (16-bit mm).
 pub const BACKGROUND_DEPTH: &str = "background_depth.png";
+/// Background colour shot.
 pub const BACKGROUND_COLOR: &str = "background_color.png";
 
 /// Colour PNG of view `k`.
@@ -594,20 +595,21 @@ impl Capture {
             DrError::invalid("output", format!("{}: {e}", what.display()))
         };
         std::fs::create_dir_all(dir).map_err(|e| io(dir, &e))?;
-        for (k, (c, d)) in self.color.iter().zip(&self.depth).enumerate() {
-            c.save_png(&dir.join(color_file(k)))?;
-            d.save_depth_png_mm(&dir.join(depth_file(k)))?;
-        }
-        self.background_depth
-            .save_depth_png_mm(&dir.join(BACKGROUND_DEPTH))?;
-        self.background_color
-            .save_png(&dir.join(BACKGROUND_COLOR))?;
-        let write_text = |name: &str, text: String| {
+        let write = |name: &str, bytes: &[u8]| {
             let path = dir.join(name);
-            bodykit_smpl::atomic::write_bytes(&path, (text + "\n").as_bytes())
-                .map_err(|e| io(&path, &e))
+            bodykit_smpl::atomic::write_bytes(&path, bytes).map_err(|e| io(&path, &e))
         };
-        write_text(CAMERA_FILE, self.cameras().to_json())?;
+        for (k, (c, d)) in self.color.iter().zip(&self.depth).enumerate() {
+            write(&color_file(k), &c.encode_png()?)?;
+            write(&depth_file(k), &d.encode_depth_png_mm()?)?;
+        }
+        write(
+            BACKGROUND_DEPTH,
+            &self.background_depth.encode_depth_png_mm()?,
+        )?;
+        write(BACKGROUND_COLOR, &self.background_color.encode_png()?)?;
+        let write_text = |name: &str, text: String| write(name, (text + "\n").as_bytes());
+        write_text(CAMERA_FILE, CameraFile::Rgbd(self.cameras()).to_json())?;
         let truth = serde_json::to_string_pretty(&self.truth_json())
             .map_err(|e| DrError::invalid("truth", e.to_string()))?;
         write_text(TRUTH_JSON, truth)?;

@@ -4,15 +4,14 @@
 //! `benchmark_fit` (ignored) runs the full default fit on the default benchmark capture.
 
 use bodykit_autodiff::{compare, Array, ArrayProblem, LeastSquares};
-use bodykit_dr::rgbd::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
-use bodykit_dr::rgbd::energy::{Appearances, GeometryEnergy, Unknowns};
-use bodykit_dr::rgbd::fit::{
-    fit_from, footpad_vertices, initial_estimate, shape_v2v, Estimate, GeometryStage,
-};
-use bodykit_dr::rgbd::points::floor_plane;
-use bodykit_dr::rgbd::synth::{self, DepthNoise, SynthOptions};
-use bodykit_dr::rgbd::{fit, Capture, FitOptions};
 use bodykit_dr::{Camera, CpuRasterizer};
+use bodykit_rgbd::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
+use bodykit_rgbd::energy::{Appearances, GeometryEnergy, Unknowns};
+use bodykit_rgbd::fit::{fit_from, footpad_vertices, initial_estimate, Estimate, GeometryStage};
+use bodykit_rgbd::points::floor_plane;
+use bodykit_rgbd::synth::{self, DepthNoise, SynthOptions};
+use bodykit_rgbd::{fit, Capture, FitOptions};
+use bodykit_smpl::metrics::shape_v2v;
 use bodykit_smpl::{Model, Skinning};
 
 /// A 160×120 capture (both cameras) of benchmark body `seed`.
@@ -213,14 +212,13 @@ fn bad_input_names_the_file_or_field() {
     assert!(e.contains("1 colour and 2 depth"), "{e}");
     // depth in the wrong bit depth: an 8-bit PNG
     let eight = p("depth_8bit.png");
-    s.depth[0].save_png(&eight).unwrap();
+    std::fs::write(&eight, s.depth[0].encode_png().unwrap()).unwrap();
     let e = load(&[&c0, &c1], &[&eight, &d1], &bg, &cam);
     assert!(e.contains("depth_8bit.png") && e.contains("16-bit"), "{e}");
     // mismatched image size
     let wrong = p("color_small.png");
-    bodykit_dr::Image::filled(80, 60, 3, 0.5)
-        .save_png(&wrong)
-        .unwrap();
+    let small = bodykit_dr::Image::filled(80, 60, 3, 0.5);
+    std::fs::write(&wrong, small.encode_png().unwrap()).unwrap();
     let e = load(&[&c0, &wrong], &[&d0, &d1], &bg, &cam);
     assert!(
         e.contains("color_small.png") && e.contains("expected 160x120x3"),
@@ -271,7 +269,7 @@ fn short_fit_lowers_the_energy_and_writes_fit_npz() {
     assert_eq!(shape("albedo"), vec![model.num_vertices(), 3]);
     assert_eq!(shape("sh"), vec![9]);
     assert_eq!(shape("color_offset"), vec![3]);
-    let panels = bodykit_dr::rgbd::panels::panels(&model, &cap, &r).unwrap();
+    let panels = bodykit_rgbd::panels::panels(&model, &cap, &r).unwrap();
     assert_eq!((panels.width, panels.height), (3 * 160, 2 * 120));
 }
 
@@ -305,7 +303,7 @@ fn body_solve_from_the_truth_keeps_the_shape() {
         ..FitOptions::quick()
     };
     let r = fit_from(&model, &cap, start, &opts).unwrap();
-    let v2v = shape_v2v(&model, &r.betas, &t.betas).unwrap();
+    let v2v = shape_v2v(&model, &r.betas, &t.betas);
     eprintln!("shape v2v from the truth: {:.2} mm", v2v * 1e3);
     assert!(v2v < 2e-3, "shape moved {v2v} m from the truth");
 }
@@ -362,8 +360,8 @@ fn benchmark_fit() {
             st.solve.termination
         );
     }
-    let v2v = shape_v2v(&model, &r.betas, &s.truth.betas).unwrap();
-    let mean = shape_v2v(&model, &[], &s.truth.betas).unwrap();
+    let v2v = shape_v2v(&model, &r.betas, &s.truth.betas);
+    let mean = shape_v2v(&model, &[], &s.truth.betas);
     eprintln!(
         "fit {:.1} s; shape v2v {:.1} mm (mean shape: {:.1} mm)",
         t.elapsed().as_secs_f64(),

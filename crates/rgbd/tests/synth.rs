@@ -2,9 +2,9 @@
 //! statistics, and the files written for `bodykit fit rgbd`.
 
 use bodykit_dr::camera::project_point;
-use bodykit_dr::rgbd::synth::{self, DepthNoise, SynthOptions};
-use bodykit_dr::rgbd::RgbdCameras;
+use bodykit_dr::camera::RgbdCameras;
 use bodykit_dr::{Camera, CpuRasterizer, Image};
+use bodykit_rgbd::synth::{self, DepthNoise, SynthOptions};
 use bodykit_smpl::Model;
 use glam::DVec3;
 use rand::rngs::StdRng;
@@ -22,7 +22,7 @@ fn capture(noise: DepthNoise, seed: u64) -> synth::Capture {
 
 /// World point seen at pixel (u, v) with camera depth z.
 fn back_project(cam: &Camera, u: f64, v: f64, z: f64) -> DVec3 {
-    DVec3::from(bodykit_dr::rgbd::points::unproject(cam, u, v, z))
+    DVec3::from(cam.unproject(u, v, z))
 }
 
 /// Without noise every background pixel lies on the floor (y = 0) or the wall (z = −1.5) to

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::Context;
-use bodykit_dr::rgbd::panels::panels;
-use bodykit_dr::rgbd::{fit, Capture, FitOptions};
+use bodykit_rgbd::panels::panels;
+use bodykit_rgbd::{fit, Capture, FitOptions};
 use bodykit_smpl::measure::measure_shape;
 use bodykit_smpl::Model;
 
@@ -114,8 +114,8 @@ fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
         println!("wrote {}", path.display());
     }
     if let Some(png) = &args.png {
-        panels(&model, &capture, &result)?
-            .save_png(png)
+        let bytes = panels(&model, &capture, &result)?.encode_png()?;
+        bodykit_smpl::atomic::write_bytes(png, &bytes)
             .with_context(|| format!("writing {}", png.display()))?;
         println!("wrote {}", png.display());
     }

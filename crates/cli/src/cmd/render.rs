@@ -1,7 +1,7 @@
 //! `bodykit render`: pose a body model and render it (SH-lit grey, depth) to PNG. The camera
 //! file's format, with a complete example ([`EXAMPLE_CAMERA`]), is in `render --help`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use bodykit_dr::render::{Attributes, Renderer};
@@ -61,7 +61,7 @@ fn camera_help() -> String {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut camera = load_camera(&args.camera)?;
+    let mut camera = Camera::load(&args.camera)?;
     camera.width = args.width.unwrap_or(camera.width);
     camera.height = args.height.unwrap_or(camera.height);
     let model =
@@ -83,7 +83,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let renderer = Renderer::new(model.faces.clone(), rasterizer);
     let (color, depth) = render_body(&renderer, &camera, &out.vertices, args.depth.is_some())?;
-    color.save_png(&args.output)?;
+    bodykit_smpl::atomic::write_bytes(&args.output, &color.encode_png()?)?;
     println!(
         "wrote {} ({}x{})",
         args.output.display(),
@@ -91,7 +91,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         camera.height
     );
     if let (Some(path), Some(depth)) = (&args.depth, depth) {
-        depth.save_depth_png_mm(path)?;
+        bodykit_smpl::atomic::write_bytes(path, &depth.encode_depth_png_mm()?)?;
         println!("wrote {} (16-bit depth, mm)", path.display());
     }
     Ok(())
@@ -127,64 +127,6 @@ fn render_body(
     Ok((color, depth))
 }
 
-/// Reads `CAM.json`; every field is required.
-fn load_camera(path: &Path) -> anyhow::Result<Camera> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    parse_camera(&text, path)
-}
-
-/// Parses the text of a `CAM.json` read from `path` (named in errors).
-fn parse_camera(text: &str, path: &Path) -> anyhow::Result<Camera> {
-    // A UTF-8 byte-order mark, as some Windows editors write, is not JSON.
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let json: serde_json::Value = serde_json::from_str(text)
-        .with_context(|| format!("{}: not valid JSON", path.display()))?;
-    let num = |key: &str| -> anyhow::Result<f64> {
-        json.get(key)
-            .and_then(|v| v.as_f64())
-            .with_context(|| format!("{}: field `{key}` must be a number", path.display()))
-    };
-    let vec3 = |key: &str| -> anyhow::Result<[f64; 3]> {
-        let v: Vec<f64> = json
-            .get(key)
-            .and_then(|v| v.as_array())
-            .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-            .unwrap_or_default();
-        v.try_into().map_err(|_| {
-            anyhow::anyhow!(
-                "{}: field `{key}` must be an array of 3 numbers",
-                path.display()
-            )
-        })
-    };
-    let size = |key: &str| -> anyhow::Result<u32> {
-        let v = num(key)?;
-        if v.fract() != 0.0 || !(1.0..=65535.0).contains(&v) {
-            bail!(
-                "{}: field `{key}` must be a positive integer, found {v}",
-                path.display()
-            );
-        }
-        Ok(v as u32)
-    };
-    let camera = Camera {
-        fx: num("fx")?,
-        fy: num("fy")?,
-        cx: num("cx")?,
-        cy: num("cy")?,
-        dist: [num("k1")?, num("k2")?, num("p1")?, num("p2")?, num("k3")?],
-        rt: vec3("rt")?,
-        t: vec3("t")?,
-        width: size("width")?,
-        height: size("height")?,
-    };
-    camera
-        .validate()
-        .with_context(|| format!("{}", path.display()))?;
-    Ok(camera)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,24 +138,26 @@ mod tests {
             .render_help()
             .to_string();
         let json = &help[help.find('{').unwrap()..=help.rfind('}').unwrap()];
-        let cam = parse_camera(json, Path::new("--help")).unwrap();
+        let cam = Camera::from_json_str(json, "--help").unwrap();
         assert_eq!((cam.width, cam.height), (640, 480));
         assert_eq!(json, EXAMPLE_CAMERA);
     }
 
     #[test]
     fn example_camera_parses_and_bad_fields_are_named() {
-        let path = Path::new("CAM.json");
-        let cam = parse_camera(EXAMPLE_CAMERA, path).unwrap();
-        let bom = parse_camera(&format!("\u{feff}{EXAMPLE_CAMERA}"), path).unwrap();
+        let path = "CAM.json";
+        let cam = Camera::from_json_str(EXAMPLE_CAMERA, path).unwrap();
+        let bom = Camera::from_json_str(&format!("\u{feff}{EXAMPLE_CAMERA}"), path).unwrap();
         assert_eq!(bom.params(), cam.params());
         assert_eq!((cam.width, cam.height), (640, 480));
         assert_eq!((cam.fx, cam.cy, cam.t[2]), (600.0, 239.5, 3.0));
         let missing = EXAMPLE_CAMERA.replace("\"k3\": 0.0,", "");
-        let err = parse_camera(&missing, path).unwrap_err().to_string();
+        let err = Camera::from_json_str(&missing, path)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("k3"), "{err}");
         let bad = EXAMPLE_CAMERA.replace("\"width\": 640", "\"width\": 0.5");
-        let err = parse_camera(&bad, path).unwrap_err().to_string();
+        let err = Camera::from_json_str(&bad, path).unwrap_err().to_string();
         assert!(err.contains("width"), "{err}");
     }
 
@@ -221,7 +165,7 @@ mod tests {
     /// image centre, depth there is ~3 m (the camera distance) and 0 off the body.
     #[test]
     fn an_oversized_image_is_refused_before_rendering() {
-        let mut cam = parse_camera(EXAMPLE_CAMERA, Path::new("CAM.json")).unwrap();
+        let mut cam = Camera::from_json_str(EXAMPLE_CAMERA, "CAM.json").unwrap();
         (cam.width, cam.height) = (16384, 16384);
         let renderer = Renderer::new(vec![[0, 1, 2]], Box::new(CpuRasterizer::default()));
         let verts = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]];
@@ -240,7 +184,7 @@ mod tests {
                 Skinning::Lbs,
             )
             .unwrap();
-        let mut cam = parse_camera(EXAMPLE_CAMERA, Path::new("CAM.json")).unwrap();
+        let mut cam = Camera::from_json_str(EXAMPLE_CAMERA, "CAM.json").unwrap();
         (cam.fx, cam.fy, cam.cx, cam.cy) = (150.0, 150.0, 79.5, 59.5);
         (cam.width, cam.height) = (160, 120);
         let renderer = Renderer::new(model.faces.clone(), Box::new(CpuRasterizer::default()));

@@ -1,5 +1,5 @@
 //! `bodykit rgbd-synthetic`: the synthetic benchmark of `bodykit fit rgbd` (issue #9, thesis
-//! Sec 4.6.1). `-o DIR` writes one capture folder per subject (`bodykit_dr::rgbd::synth`:
+//! Sec 4.6.1). `-o DIR` writes one capture folder per subject (`bodykit_rgbd::synth`:
 //! colour/depth PNGs of two views, the background shots, `CAM.json`, `truth.json`,
 //! `truth.npz`); `--evaluate DIR` compares each folder's fit (`FIT.npz`) with its truth: shape
 //! v2v error (rest pose), posed v2v error per view, colour-offset error, measurement errors and
@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use bodykit_dr::raster::{best_available, CpuRasterizer, GpuRasterizer, Rasterizer};
-use bodykit_dr::rgbd::synth::{self, SynthOptions};
-use bodykit_mosh::synth::{posed_v2v, shape_v2v};
+use bodykit_rgbd::synth::{self, SynthOptions};
 use bodykit_smpl::measure::{measure_shape, Measurements};
+use bodykit_smpl::metrics::{posed_v2v, shape_v2v};
 use bodykit_smpl::npz::read_npz;
 use bodykit_smpl::{Model, Params};
 use glam::DVec3;
@@ -63,6 +63,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::check_outputs([args.report.as_deref()])?;
     let model = Model::load("default")?;
     if let Some(dir) = &args.evaluate {
         let report = evaluate(&model, dir, &args.fit)?;

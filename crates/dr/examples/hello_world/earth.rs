@@ -1,10 +1,10 @@
 //! The procedural "earth" of the hello-world example (Fig 4-2): a UV sphere with per-corner
 //! texture coordinates (seam-safe) and a synthetic map (oceans, continents, ice caps).
 
-use crate::image_ops::Image;
-use crate::raster::meshes::uv_sphere;
-use crate::render::{Texture, TexturedSurface};
-use crate::DrError;
+use bodykit_dr::image_ops::Image;
+use bodykit_dr::raster::meshes::uv_sphere;
+use bodykit_dr::render::{Texture, TexturedSurface};
+use bodykit_dr::DrError;
 
 /// Vertices, faces and texture of a textured mesh.
 pub type TexturedMesh = (Vec<[f64; 3]>, Vec<[u32; 3]>, TexturedSurface);

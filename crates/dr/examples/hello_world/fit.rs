@@ -9,13 +9,13 @@ use std::path::Path;
 use bodykit_autodiff::solve::{dogleg, DoglegOptions, SolveReport};
 use bodykit_autodiff::{Array, ArrayProblem, AutodiffError};
 
-use crate::camera::Camera;
-use crate::image_ops::{gaussian_pyramid, Image, Normalization};
-use crate::light::SphericalHarmonics;
-use crate::raster::Rasterizer;
-use crate::render::earth::earth;
-use crate::render::{Appearance, Renderer, SceneNode};
-use crate::DrError;
+use crate::earth::earth;
+use bodykit_dr::camera::Camera;
+use bodykit_dr::image_ops::{gaussian_pyramid, Image, Normalization};
+use bodykit_dr::light::SphericalHarmonics;
+use bodykit_dr::raster::Rasterizer;
+use bodykit_dr::render::{Appearance, Renderer, SceneNode};
+use bodykit_dr::DrError;
 
 /// Translation, Rodrigues rotation and the 9 SH coefficients of the earth (Fig 4-3's unknowns).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,13 +88,16 @@ pub struct Panels {
 
 impl Panels {
     /// Writes `observed.png`, `initial_difference.png`, `final_difference.png`, `result.png`.
-    pub fn save(&self, dir: &Path) -> Result<(), DrError> {
-        self.observed.save_png(&dir.join("observed.png"))?;
-        self.initial_difference
-            .save_png(&dir.join("initial_difference.png"))?;
-        self.final_difference
-            .save_png(&dir.join("final_difference.png"))?;
-        self.result.save_png(&dir.join("result.png"))
+    pub fn save(&self, dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
+        for (name, image) in [
+            ("observed", &self.observed),
+            ("initial_difference", &self.initial_difference),
+            ("final_difference", &self.final_difference),
+            ("result", &self.result),
+        ] {
+            std::fs::write(dir.join(format!("{name}.png")), image.encode_png()?)?;
+        }
+        Ok(())
     }
 }
 

@@ -1,12 +1,18 @@
 //! OpenDR's "hello world" (thesis Fig 4-2 to 4-4): fits the SH-lit earth of
-//! [`bodykit_dr::hello_world`] from a ≥ 20 % offset start (translation, then translation +
+//! [`fit`] from a ≥ 20 % offset start (translation, then translation +
 //! rotation + light) and writes the Fig 4-4 panels (observed, initial |difference|, final
 //! |difference|, result) as PNG.
 //!
-//! `cargo run --release -p bodykit-dr --example hello_world -- [OUT_DIR] [--gpu]`
+//! `cargo run --release -p bodykit-dr --example hello_world -- [OUT_DIR] [--gpu]`; `cargo test
+//! -p bodykit-dr` runs its reduced-size test.
 
-use bodykit_dr::hello_world::{EarthPose, HelloWorld};
+mod earth;
+mod fit;
+#[cfg(test)]
+mod tests;
+
 use bodykit_dr::{CpuRasterizer, GpuRasterizer, Image, Rasterizer};
+use fit::{EarthPose, HelloWorld};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();

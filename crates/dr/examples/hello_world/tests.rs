@@ -1,7 +1,7 @@
 //! The Fig 4-2/4-3 hello world at reduced size: from a start ≥ 20 % off, the two-stage
 //! Gaussian-pyramid fit recovers the hidden translation and rotation and explains the image.
 
-use bodykit_dr::hello_world::{EarthPose, HelloWorld};
+use crate::fit::{EarthPose, HelloWorld};
 use bodykit_dr::CpuRasterizer;
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {

@@ -17,7 +17,7 @@
 
 use rayon::prelude::*;
 
-use crate::raster::{
+use super::{
     border_blocked, PixelClass, PixelRect, RasterBuffers, RasterInput, BLOCKED_DOWN, BLOCKED_LEFT,
     BLOCKED_RIGHT, BLOCKED_UP,
 };
@@ -281,7 +281,7 @@ const EDGE_GROUP_SIZE: u32 = 64;
 impl BoundaryPass {
     pub fn new(device: &wgpu::Device) -> Self {
         let module =
-            device.create_shader_module(wgpu::include_wgsl!("../../../shaders/boundary.wgsl"));
+            device.create_shader_module(wgpu::include_wgsl!("../../../../shaders/boundary.wgsl"));
         let pipeline = |entry| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),

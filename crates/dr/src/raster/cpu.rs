@@ -12,8 +12,8 @@ use std::sync::Mutex;
 
 use rayon::prelude::*;
 
+use super::boundary::{classify_cpu, EdgeTable};
 use super::{RasterBuffers, RasterInput, Rasterizer};
-use crate::boundary::{classify_cpu, EdgeTable};
 use crate::DrError;
 
 /// Rows per parallel band.

@@ -1,5 +1,5 @@
 //! wgpu rasteriser: one render pass (`shaders/raster.wgsl`) writes triangle id, barycentrics and depth;
-//! the boundary compute passes ([`crate::boundary::BoundaryPass`]) mark occlusion boundaries, classify
+//! the boundary compute passes ([`boundary::BoundaryPass`]) mark occlusion boundaries, classify
 //! pixels and pack everything into 12 bytes per pixel that are read back and unpacked in parallel
 //! (depth and the third barycentric are recomputed on the CPU). Pipelines are built once; buffers and
 //! textures are kept and reused while the image size and mesh capacity fit, and the edge table is
@@ -11,11 +11,11 @@ use wgpu::util::DeviceExt;
 
 use rayon::prelude::*;
 
-use super::{border_blocked, PixelClass, PixelRect, RasterBuffers, RasterInput, Rasterizer, NEAR};
-use crate::boundary::{
+use super::boundary::{
     raster_row_bytes, silhouette_edges, BoundaryPass, BoundaryResources, EdgeTable,
     OUTPUT_META_SHIFT, OUTPUT_WORDS_PER_PIXEL,
 };
+use super::{border_blocked, PixelClass, PixelRect, RasterBuffers, RasterInput, Rasterizer, NEAR};
 use crate::gpu::GpuContext;
 use crate::DrError;
 

@@ -9,6 +9,7 @@
 //! - triangles with zero projected area are skipped;
 //! - faces using a vertex with z ≤ [`NEAR`] are rejected with [`DrError::BehindCamera`] (no clipping).
 
+pub mod boundary;
 mod cpu;
 mod gpu;
 pub mod meshes;
@@ -201,7 +202,7 @@ pub struct RasterBuffers {
     pub bary: Vec<[f32; 3]>,
     /// Camera-space z (`f32::INFINITY` on background).
     pub depth: Vec<f32>,
-    /// 1 where the pixel is an occlusion-boundary pixel (see [`crate::boundary`]).
+    /// 1 where the pixel is an occlusion-boundary pixel (see [`boundary`]).
     pub boundary: Vec<u8>,
     /// Pixel class (Sec 4.4.3).
     pub class: Vec<PixelClass>,

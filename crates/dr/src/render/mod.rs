@@ -6,7 +6,6 @@
 //! textured), depth (A = camera-space z) and silhouette (A = 1). [`boundary_image`] shows the
 //! occlusion-boundary pixels.
 
-pub mod earth;
 pub mod node;
 pub mod texture;
 
