@@ -16,7 +16,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 fn capture(model: &Model, opts: SynthOptions) -> Capture {
     let s = synth::synthesize(model, Box::new(CpuRasterizer::default()), &opts)
         .expect("synthetic capture");
-    Capture::from_synth(&s).expect("capture")
+    s.capture
 }
 
 fn bench(c: &mut Criterion) {

@@ -96,8 +96,10 @@ fn missing_and_bad_fields_are_named() {
         err.contains("`depth.width` must be a positive integer"),
         "{err}"
     );
-    let missing = single_json().replace("\"k3\":0.0,", "");
-    assert!(single_error(&missing).contains("missing field `k3`"));
+    let mut single: Value = serde_json::from_str(&single_json()).unwrap();
+    single.as_object_mut().unwrap().remove("k3");
+    let err = single_error(&single.to_string());
+    assert!(err.contains("missing field `k3`"), "{err}");
 }
 
 #[test]

@@ -123,24 +123,6 @@ impl Capture {
         )
     }
 
-    /// The capture of a synthetic benchmark scene (validated like a loaded one).
-    pub fn from_synth(s: &crate::synth::Capture) -> Result<Self, DrError> {
-        let mut color = s.color_camera.clone();
-        color.t = s.depth_camera.t;
-        let cameras = RgbdCameras {
-            depth: s.depth_camera.clone(),
-            color,
-            color_offset_guess: s.color_offset_guess,
-        };
-        Self::new(
-            s.color.clone(),
-            s.depth.clone(),
-            s.background_depth.clone(),
-            cameras,
-            &Names::default(),
-        )
-    }
-
     /// Number of views.
     pub fn num_views(&self) -> usize {
         self.depth.len()

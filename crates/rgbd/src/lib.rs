@@ -16,10 +16,12 @@
 //!
 //! The benchmark:
 //! - `synth.rs`: synthetic Kinect-like captures of known bodies.
+//! - `benchmark.rs`: a folder of them and the [`benchmark::evaluate`] of fits to them.
 
 #![warn(missing_docs)]
 
 pub mod appearance;
+pub mod benchmark;
 pub mod energy;
 pub mod fit;
 pub mod images;

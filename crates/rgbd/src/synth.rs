@@ -24,6 +24,8 @@ use bodykit_dr::camera::{CameraFile, RgbdCameras};
 use bodykit_dr::render::{Attributes, Background, Renderer};
 use bodykit_dr::{Camera, DrError, Image, Light, Rasterizer, SphericalHarmonics};
 
+use crate::images::{Capture, Names};
+
 /// Kinect-like depth noise: Gaussian with `σ = sigma_per_m2 · z²`, quantised to `quantum`, plus
 /// missing pixels (random dropout and dropout at depth discontinuities, where the IR pattern is
 /// shadowed). Missing pixels read 0.
@@ -190,22 +192,14 @@ pub struct Truth {
     pub measurements: Measurements,
 }
 
-/// A synthetic capture: images as the fit reads them, the cameras and the truth.
+/// A synthetic subject: its capture as the fit reads it and the truth behind it.
 #[derive(Clone, Debug)]
-pub struct Capture {
-    /// World → depth camera (the same for every view).
-    pub depth_camera: Camera,
-    /// The colour camera (`t = depth t + truth.color_offset`).
-    pub color_camera: Camera,
-    /// The colour camera offset given to the fit as its starting guess.
-    pub color_offset_guess: [f64; 3],
-    /// RGB image per view, values in [0, 1].
-    pub color: Vec<Image>,
-    /// Noisy depth per view (metres, multiples of the noise quantum, 0 = missing).
-    pub depth: Vec<Image>,
-    /// Noisy depth of the scene without the person.
-    pub background_depth: Image,
-    /// Colour of the scene without the person.
+pub struct Subject {
+    /// RGB per view (values in [0, 1]), noisy depth per view (metres, multiples of the noise
+    /// quantum, 0 = missing), the noisy background depth, and the cameras: the colour camera at
+    /// offset 0 with the fit's starting guess beside it.
+    pub capture: Capture,
+    /// Colour of the scene without the person (written beside the capture; the fit ignores it).
     pub background_color: Image,
     /// Ground truth.
     pub truth: Truth,
@@ -238,7 +232,7 @@ pub fn synthesize(
     model: &Model,
     rasterizer: Box<dyn Rasterizer + Send + Sync>,
     opts: &SynthOptions,
-) -> Result<Capture, DrError> {
+) -> Result<Subject, DrError> {
     if model.num_joints() != 24 {
         return Err(DrError::invalid(
             "model",
@@ -336,13 +330,17 @@ pub fn synthesize(
     }
     let (background_color, background_depth) =
         shot(&room.verts, &room.faces, &room.albedo, &mut rng)?;
-    Ok(Capture {
-        depth_camera,
-        color_camera,
+    let cameras = RgbdCameras {
+        color: Camera {
+            t: depth_camera.t,
+            ..color_camera
+        },
+        depth: depth_camera,
         color_offset_guess: offset_guess,
-        color,
-        depth,
-        background_depth,
+    };
+    let capture = Capture::new(color, depth, background_depth, cameras, &Names::default())?;
+    Ok(Subject {
+        capture,
         background_color,
         truth: Truth {
             betas,
@@ -561,16 +559,10 @@ pub fn depth_file(k: usize) -> String {
     format!("depth_{k}.png")
 }
 
-impl Capture {
-    /// The cameras as `CAM.json` holds them (colour camera at offset 0, the guess beside it).
-    pub fn cameras(&self) -> RgbdCameras {
-        let mut color = self.color_camera.clone();
-        color.t = self.depth_camera.t;
-        RgbdCameras {
-            depth: self.depth_camera.clone(),
-            color,
-            color_offset_guess: self.color_offset_guess,
-        }
+impl Subject {
+    /// The true colour camera (`t = depth t + truth.color_offset`).
+    pub fn color_camera(&self) -> Camera {
+        self.capture.cameras.color_at(self.truth.color_offset)
     }
 
     /// The truth as JSON (measurements in cm).
@@ -584,7 +576,7 @@ impl Capture {
             "color_offset": t.color_offset,
             "floor": t.floor,
             "measurements": t.measurements,
-            "views": self.color.len(),
+            "views": self.capture.num_views(),
         })
     }
 
@@ -599,17 +591,15 @@ impl Capture {
             let path = dir.join(name);
             bodykit_smpl::atomic::write_bytes(&path, bytes).map_err(|e| io(&path, &e))
         };
-        for (k, (c, d)) in self.color.iter().zip(&self.depth).enumerate() {
-            write(&color_file(k), &c.encode_png()?)?;
-            write(&depth_file(k), &d.encode_depth_png_mm()?)?;
+        let c = &self.capture;
+        for (k, (color, depth)) in c.color.iter().zip(&c.depth).enumerate() {
+            write(&color_file(k), &color.encode_png()?)?;
+            write(&depth_file(k), &depth.encode_depth_png_mm()?)?;
         }
-        write(
-            BACKGROUND_DEPTH,
-            &self.background_depth.encode_depth_png_mm()?,
-        )?;
+        write(BACKGROUND_DEPTH, &c.background.encode_depth_png_mm()?)?;
         write(BACKGROUND_COLOR, &self.background_color.encode_png()?)?;
         let write_text = |name: &str, text: String| write(name, (text + "\n").as_bytes());
-        write_text(CAMERA_FILE, CameraFile::Rgbd(self.cameras()).to_json())?;
+        write_text(CAMERA_FILE, CameraFile::Rgbd(c.cameras.clone()).to_json())?;
         let truth = serde_json::to_string_pretty(&self.truth_json())
             .map_err(|e| DrError::invalid("truth", e.to_string()))?;
         write_text(TRUTH_JSON, truth)?;

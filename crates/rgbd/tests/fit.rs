@@ -15,7 +15,7 @@ use bodykit_smpl::metrics::shape_v2v;
 use bodykit_smpl::{Model, Skinning};
 
 /// A 160×120 capture (both cameras) of benchmark body `seed`.
-fn small(seed: u64, noise: DepthNoise, color_noise: f64) -> synth::Capture {
+fn small(seed: u64, noise: DepthNoise, color_noise: f64) -> synth::Subject {
     let model = Model::load("default").unwrap();
     let cam = |f: f64| Camera {
         dist: [-0.02, 0.01, 0.0, 0.0, 0.0],
@@ -32,7 +32,7 @@ fn small(seed: u64, noise: DepthNoise, color_noise: f64) -> synth::Capture {
     synth::synthesize(&model, Box::new(CpuRasterizer::default()), &opts).unwrap()
 }
 
-fn truth_vertices(model: &Model, s: &synth::Capture) -> Vec<Vec<[f64; 3]>> {
+fn truth_vertices(model: &Model, s: &synth::Subject) -> Vec<Vec<[f64; 3]>> {
     let t = &s.truth;
     (0..t.poses.len())
         .map(|i| {
@@ -44,14 +44,14 @@ fn truth_vertices(model: &Model, s: &synth::Capture) -> Vec<Vec<[f64; 3]>> {
         .collect()
 }
 
-fn appearance_problem(model: &Model, s: &synth::Capture) -> AppearanceProblem {
+fn appearance_problem(model: &Model, s: &synth::Subject) -> AppearanceProblem {
     let verts = truth_vertices(model, s);
-    let cams = vec![s.color_camera.clone(); verts.len()];
+    let cams = vec![s.color_camera(); verts.len()];
     AppearanceProblem::new(
         &model.faces,
         &verts,
         &cams,
-        &s.color,
+        &s.capture.color,
         s.truth.sh[0],
         AppearanceWeights::default(),
     )
@@ -134,7 +134,7 @@ fn appearance_recovers_light_and_colours_at_known_geometry() {
 fn geometry_energy_is_lowest_at_the_truth() {
     let model = Model::load("default").unwrap();
     let s = small(5, DepthNoise::default(), 0.01);
-    let cap = Capture::from_synth(&s).unwrap();
+    let cap = s.capture.clone();
     let floor = floor_plane(&cap.cameras.depth, &cap.background).unwrap();
     assert!(
         (floor.normal[1] - 1.0).abs() < 0.01 && floor.offset.abs() < 0.01,
@@ -212,7 +212,7 @@ fn bad_input_names_the_file_or_field() {
     assert!(e.contains("1 colour and 2 depth"), "{e}");
     // depth in the wrong bit depth: an 8-bit PNG
     let eight = p("depth_8bit.png");
-    std::fs::write(&eight, s.depth[0].encode_png().unwrap()).unwrap();
+    std::fs::write(&eight, s.capture.depth[0].encode_png().unwrap()).unwrap();
     let e = load(&[&c0, &c1], &[&eight, &d1], &bg, &cam);
     assert!(e.contains("depth_8bit.png") && e.contains("16-bit"), "{e}");
     // mismatched image size
@@ -248,7 +248,7 @@ fn bad_input_names_the_file_or_field() {
 fn short_fit_lowers_the_energy_and_writes_fit_npz() {
     let model = Model::load("default").unwrap();
     let s = small(7, DepthNoise::default(), 0.01);
-    let cap = Capture::from_synth(&s).unwrap();
+    let cap = s.capture.clone();
     let opts = FitOptions::quick();
     let r = fit(&model, &cap, &opts).unwrap();
     let geometry = &r.stages[1].solve;
@@ -280,7 +280,7 @@ fn short_fit_lowers_the_energy_and_writes_fit_npz() {
 fn body_solve_from_the_truth_keeps_the_shape() {
     let model = Model::load("default").unwrap();
     let s = small(8, DepthNoise::none(), 0.0);
-    let cap = Capture::from_synth(&s).unwrap();
+    let cap = s.capture.clone();
     let t = &s.truth;
     let start = Estimate {
         betas: t.betas[..10].to_vec(),
@@ -314,7 +314,7 @@ fn body_solve_from_the_truth_keeps_the_shape() {
 fn fit_from_a_start_a_metre_away() {
     let model = Model::load("default").unwrap();
     let s = small(9, DepthNoise::default(), 0.01);
-    let cap = Capture::from_synth(&s).unwrap();
+    let cap = s.capture.clone();
     let floor = floor_plane(&cap.cameras.depth, &cap.background).unwrap();
     let mut start = initial_estimate(&model, &cap, &floor, 10).unwrap();
     for t in &mut start.trans {
@@ -346,7 +346,7 @@ fn benchmark_fit() {
         },
     )
     .unwrap();
-    let cap = Capture::from_synth(&s).unwrap();
+    let cap = s.capture.clone();
     let t = std::time::Instant::now();
     let r = fit(&model, &cap, &FitOptions::default()).unwrap();
     for st in &r.stages {

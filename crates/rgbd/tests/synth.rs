@@ -10,7 +10,7 @@ use glam::DVec3;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 
-fn capture(noise: DepthNoise, seed: u64) -> synth::Capture {
+fn capture(noise: DepthNoise, seed: u64) -> synth::Subject {
     let model = Model::load("default").unwrap();
     let opts = SynthOptions {
         seed,
@@ -30,7 +30,7 @@ fn back_project(cam: &Camera, u: f64, v: f64, z: f64) -> DVec3 {
 #[test]
 fn background_depth_matches_the_floor_and_wall_planes() {
     let cap = capture(DepthNoise::none(), 1);
-    let (d, cam) = (&cap.background_depth, &cap.depth_camera);
+    let (d, cam) = (&cap.capture.background, &cap.capture.cameras.depth);
     let (mut floor, mut wall) = (0, 0);
     for y in 0..d.height {
         for x in 0..d.width {
@@ -59,8 +59,8 @@ fn background_depth_matches_the_floor_and_wall_planes() {
 fn the_body_stands_in_front_of_the_background() {
     let cap = capture(DepthNoise::none(), 2);
     let model = Model::load("default").unwrap();
-    for (k, d) in cap.depth.iter().enumerate() {
-        let bg = &cap.background_depth;
+    for (k, d) in cap.capture.depth.iter().enumerate() {
+        let bg = &cap.capture.background;
         let closer = d
             .data
             .iter()
@@ -93,7 +93,7 @@ fn the_body_stands_in_front_of_the_background() {
             .map(|v| v[1])
             .fold(f64::INFINITY, f64::min);
         assert!(min_y.abs() < 1e-9, "view {k}: feet at y = {min_y}");
-        let [u, v, z] = project_point(&cap.depth_camera.params(), out.joints[0]);
+        let [u, v, z] = project_point(&cap.capture.cameras.depth.params(), out.joints[0]);
         let p = d.index(u.round() as usize, v.round() as usize, 0);
         assert!(
             d.data[p] < z && d.data[p] > z - 0.2,
@@ -102,7 +102,7 @@ fn the_body_stands_in_front_of_the_background() {
         );
     }
     for a in 0..3 {
-        let off = cap.color_camera.t[a] - cap.depth_camera.t[a];
+        let off = cap.color_camera().t[a] - cap.capture.cameras.depth.t[a];
         assert!((off - cap.truth.color_offset[a]).abs() < 1e-12);
     }
 }
@@ -146,7 +146,7 @@ fn point_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
 fn body_depth_lies_on_the_true_mesh() {
     let cap = capture(DepthNoise::none(), 4);
     let model = Model::load("default").unwrap();
-    for (k, d) in cap.depth.iter().enumerate() {
+    for (k, d) in cap.capture.depth.iter().enumerate() {
         let t = &cap.truth;
         let verts: Vec<DVec3> = model
             .forward(
@@ -162,10 +162,10 @@ fn body_depth_lies_on_the_true_mesh() {
             .collect();
         let mut dist: Vec<f64> = (0..d.data.len())
             .step_by(31)
-            .filter(|&p| d.data[p] < cap.background_depth.data[p] - 0.05)
+            .filter(|&p| d.data[p] < cap.capture.background.data[p] - 0.05)
             .map(|p| {
                 let q = back_project(
-                    &cap.depth_camera,
+                    &cap.capture.cameras.depth,
                     (p % d.width) as f64,
                     (p / d.width) as f64,
                     d.data[p],
@@ -245,7 +245,7 @@ fn capture_files_round_trip() {
         let c = image::open(dir.path().join(synth::color_file(k))).unwrap();
         let c = c.as_rgb8().expect("8-bit RGB");
         assert_eq!(c.dimensions(), (640, 480));
-        let want = &cap.color[k];
+        let want = &cap.capture.color[k];
         let diff = c
             .as_raw()
             .iter()
@@ -256,7 +256,7 @@ fn capture_files_round_trip() {
         let d = image::open(dir.path().join(synth::depth_file(k))).unwrap();
         let d = d.as_luma16().expect("16-bit depth");
         assert_eq!(d.dimensions(), (640, 480));
-        let mm: Vec<f64> = cap.depth[k]
+        let mm: Vec<f64> = cap.capture.depth[k]
             .data
             .iter()
             .map(|z| (z * 1000.0).round())
@@ -266,9 +266,9 @@ fn capture_files_round_trip() {
     let b = image::open(dir.path().join(synth::BACKGROUND_DEPTH)).unwrap();
     assert!(b.as_luma16().is_some());
     let cams = RgbdCameras::load(&dir.path().join(synth::CAMERA_FILE)).unwrap();
-    assert_eq!(cams, cap.cameras());
-    assert_eq!(cams.depth, cap.depth_camera);
-    assert_eq!(cams.color_at(cap.truth.color_offset), cap.color_camera);
+    assert_eq!(cams, cap.capture.cameras);
+    assert_eq!(cams.depth, cap.capture.cameras.depth);
+    assert_eq!(cams.color_at(cap.truth.color_offset), cap.color_camera());
     let f = |v: &serde_json::Value| v.as_f64().unwrap();
     let arr = |v: &serde_json::Value| -> Vec<f64> { v.as_array().unwrap().iter().map(f).collect() };
     let truth: serde_json::Value =
