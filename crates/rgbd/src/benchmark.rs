@@ -1,7 +1,7 @@
 //! The synthetic benchmark (issue #9, thesis Sec 4.6.1): a folder of subject captures
-//! ([`write_subject`] each) and the evaluation of fits to them ([`evaluate`]): shape v2v error (rest
-//! pose), posed v2v error per view, colour-offset error, measurement errors and their RMSE
-//! (rest pose), fit seconds. `bench/rgbd/README.md` says how the benchmark runs.
+//! ([`write_subject`] each) and the evaluation of fits to them ([`evaluate`]): shape v2v error
+//! (rest pose), posed v2v error per view, colour-offset error, measurement errors and their
+//! RMSE (rest pose), fit seconds. `bench/rgbd/README.md` says how the benchmark runs.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
