@@ -7,16 +7,16 @@
 
 use std::time::Duration;
 
-use bodykit_dr::rgbd::synth::{self, SynthOptions};
-use bodykit_dr::rgbd::{fit, Capture, FitOptions};
 use bodykit_dr::{Camera, CpuRasterizer};
+use bodykit_rgbd::synth::{self, SynthOptions};
+use bodykit_rgbd::{fit, Capture, FitOptions};
 use bodykit_smpl::Model;
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn capture(model: &Model, opts: SynthOptions) -> Capture {
     let s = synth::synthesize(model, Box::new(CpuRasterizer::default()), &opts)
         .expect("synthetic capture");
-    Capture::from_synth(&s).expect("capture")
+    s.capture
 }
 
 fn bench(c: &mut Criterion) {

@@ -4,7 +4,7 @@
 //! markers, which are not fitted. Shape error on the rest-pose vertices, per-frame vertex error
 //! of the posed body, observed and held-out marker error, per subject and on average.
 
-use bodykit_smpl::Model;
+use bodykit_smpl::{metrics, Model};
 use serde::Serialize;
 
 use crate::pipeline::{self, MoshOptions};
@@ -94,7 +94,7 @@ pub fn run(settings: &Settings, each: &mut dyn FnMut(&SubjectErrors)) -> Result<
         let mut frame_err = Vec::new();
         for (t, f) in result.fits.iter().enumerate() {
             let Some(f) = f else { continue };
-            frame_err.push(synth::posed_v2v(
+            frame_err.push(metrics::posed_v2v(
                 &model,
                 (&result.frame_betas(f), &f.pose, f.trans),
                 (&truth.betas, &truth.poses[t], truth.trans[t]),
@@ -107,8 +107,8 @@ pub fn run(settings: &Settings, each: &mut dyn FnMut(&SubjectErrors)) -> Result<
         let zero = vec![0.0; model.num_betas];
         let e = SubjectErrors {
             seed,
-            shape_v2v_mm: 1000.0 * synth::shape_v2v(&model, &result.shape.betas, &truth.betas),
-            mean_shape_v2v_mm: 1000.0 * synth::shape_v2v(&model, &zero, &truth.betas),
+            shape_v2v_mm: 1000.0 * metrics::shape_v2v(&model, &result.shape.betas, &truth.betas),
+            mean_shape_v2v_mm: 1000.0 * metrics::shape_v2v(&model, &zero, &truth.betas),
             per_frame_v2v_mm: 1000.0 * frame_err.iter().sum::<f64>()
                 / frame_err.len().max(1) as f64,
             observed_mm: mm(pipeline::marker_errors(&sim, &fit.frames).1),

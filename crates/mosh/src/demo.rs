@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use bodykit_c3d::{Points, WriteOptions};
 use bodykit_smpl::export::{self, Up};
-use bodykit_smpl::{Gender, Model, Skinning};
+use bodykit_smpl::{metrics, Gender, Model, Skinning};
 
 use crate::energy::Placement;
 use crate::job::{GenderChoice, Job};
@@ -127,8 +127,8 @@ pub fn run(
     Ok(Demo {
         c3d: c3d_path,
         markers: labels.len(),
-        shape_error: synth::shape_v2v(&model, betas, &truth.betas),
-        mean_shape_error: synth::shape_v2v(&model, &vec![0.0; model.num_betas], &truth.betas),
+        shape_error: metrics::shape_v2v(&model, betas, &truth.betas),
+        mean_shape_error: metrics::shape_v2v(&model, &vec![0.0; model.num_betas], &truth.betas),
         synth: opts,
         report,
         job,

@@ -220,31 +220,6 @@ pub fn generate(
     })
 }
 
-/// Mean vertex distance between the rest (T-pose) meshes of two shapes (metres).
-pub fn shape_v2v(model: &Model, a: &[f64], b: &[f64]) -> f64 {
-    let body = Body::new(model);
-    let n = model.num_vertices() as u32;
-    (0..n)
-        .map(|v| body.rest_vertex(a, v).distance(body.rest_vertex(b, v)))
-        .sum::<f64>()
-        / n as f64
-}
-
-/// Mean vertex distance between two posed bodies (metres).
-pub fn posed_v2v(
-    model: &Model,
-    a: (&[f64], &[f64], DVec3),
-    b: (&[f64], &[f64], DVec3),
-) -> Result<f64, MoshError> {
-    let va = model
-        .forward(a.0, a.1, a.2.to_array(), Skinning::Lbs)?
-        .vertices;
-    let vb = model
-        .forward(b.0, b.1, b.2.to_array(), Skinning::Lbs)?
-        .vertices;
-    Ok(bodykit_smpl::kinematics::mean_distance(&va, &vb))
-}
-
 /// Registered meshes for marker selection (Sec 3.7): `subjects` random shapes (β ~ N(0, I))
 /// each in `poses` random poses (every body-joint axis drawn from the prior's marginal with
 /// half its spread, root at rest), every vertex coordinate perturbed by Gaussian `noise`
