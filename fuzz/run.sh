@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
 # Fuzzes bodykit's file readers with cargo-fuzz (nightly + libFuzzer, AddressSanitizer):
-#   fuzz/run.sh [TARGET...]        (default: every target; FUZZ_SECONDS per target, 600)
+#   fuzz/run.sh [TARGET...]        (default: every target; FUZZ_SECONDS per target, 600;
+#                                   BODYKIT: a built bodykit binary, else it is built)
 # Each target starts from its committed corpus (testdata/fuzz/corpus/<target>) plus seeds made
 # from the repository's real files (and ../shared's captures when that folder is beside the
 # clone); afterwards the corpus is minimised back into testdata/fuzz/corpus/<target> and every
 # crash is copied to testdata/fuzz/regressions/<target>, where tests/tests/fuzz_replay.rs replays
-# both on stable in CI. An allocation over 256 MB or an RSS over 2 GB counts as a crash.
+# both on stable in CI. An RSS over 2 GB counts as a crash (tests/tests/reader_memory.rs bounds
+# every reader's allocations).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 seconds=${FUZZ_SECONDS:-600}
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(c3d pickle npz compact marker_layout cam_json camera_json)
+[ ${#targets[@]} -gt 0 ] || targets=(c3d pickle npz compact marker_layout camera_json)
 command -v cargo-fuzz >/dev/null || cargo install --locked cargo-fuzz
 rustup toolchain list | grep -q nightly || rustup toolchain install nightly --profile minimal
 
@@ -22,16 +24,26 @@ seed() {
   case $1 in
     c3d) files=(testdata/mocap/*.[cC]3[dD]); [ -d ../shared/mocap ] && mapfile -t -O ${#files[@]} files < <(find ../shared/mocap -iname '*.c3d') ;;
     pickle) files=(testdata/smpl/pickles/*.pkl) ;;
-    npz) files=(testdata/smpl/npy_layouts/*.npz testdata/smpl/pickles/tiny_arrays.npz testdata/smpl/smplx_ref.npz testdata/smpl/synth_smplh.npz testdata/train/*.npz) ;;
+    # Zip archives end in their directory: only whole ones (under 64 kB) are seeds.
+    npz) files=(testdata/smpl/npy_layouts/*.npz testdata/smpl/pickles/tiny_arrays.npz testdata/smpl/smplx_ref.npz)
+      "${BODYKIT:-target/debug/bodykit}" model convert testdata/smpl/pickles/plain_p5.pkl -o "$dir/plain_p5.npz" >/dev/null ;;
     compact)
-      cargo build -q -p bodykit-cli
+      local bodykit=${BODYKIT:-target/debug/bodykit}
+      [ -n "${BODYKIT:-}" ] || cargo build -q -p bodykit-cli
       files=()
       for m in testdata/smpl/pickles/plain_p5.pkl testdata/smpl/pickles/chumpy_p2.pkl testdata/smpl/synth_smplh.npz; do
-        target/debug/bodykit model convert "$m" -o "$dir/$(basename "$m").bkm" >/dev/null
+        "$bodykit" model convert "$m" -o "$dir/$(basename "$m").bkm" >/dev/null
       done ;;
     marker_layout) files=(testdata/markersets/*.json crates/mosh/data/cmu41_*.json crates/mosh/data/ext67_default.json) ;;
-    cam_json) files=(testdata/rgbd/*/CAM.json) ;;
-    camera_json) files=(crates/cli/tests/data/camera*.json) ;;
+    camera_json)
+      # The RGB-D pair `rgbd-synthetic` writes and the one-camera example of `render --help`.
+      local bodykit=${BODYKIT:-target/debug/bodykit}
+      [ -n "${BODYKIT:-}" ] || cargo build -q -p bodykit-cli
+      "$bodykit" rgbd-synthetic -o "$dir/synth" --subjects 2 --rasterizer cpu >/dev/null
+      files=("$dir"/synth/subject_*/CAM.json)
+      for f in "${files[@]}"; do cp "$f" "$dir/$(basename "$(dirname "$f")")_CAM.json"; done
+      rm -rf "$dir/synth"; files=()
+      "$bodykit" render --help | sed -n '/^ *{/,/^ *}/p' > "$dir/render_camera.json" ;;
   esac
   for f in "${files[@]}"; do
     [ -f "$f" ] && head -c 65536 "$f" > "$dir/$(basename "$f")"
@@ -50,18 +62,22 @@ PY
   fi
 }
 
-(cd fuzz && cargo +nightly fuzz build) # a build failure stops here, not as a "crash" below
+# No sanitizer: the readers are safe Rust, and without ASan the builds and runs are several times
+# faster on small machines; debug assertions (overflow checks) stay on. Build failures stop here,
+# not as a "crash" below.
+fuzz=(cargo +nightly fuzz)
+(cd fuzz && "${fuzz[@]}" build -s none)
 for t in "${targets[@]}"; do
   seed "$t"
   corpus=testdata/fuzz/corpus/$t work=fuzz/work/$t crashes=testdata/fuzz/regressions/$t
   mkdir -p "$corpus" "$work" fuzz/artifacts/$t
   cp -n "$corpus"/* fuzz/seeds/$t/* "$work"/ 2>/dev/null || true
   echo "== $t: $(ls "$work" | wc -l) inputs, $seconds s"
-  (cd fuzz && cargo +nightly fuzz run "$t" "../$work" -- -max_total_time="$seconds" \
-      -max_len=65536 -malloc_limit_mb=256 -rss_limit_mb=2048 -timeout=20 \
+  (cd fuzz && "${fuzz[@]}" run -s none "$t" "../$work" -- -max_total_time="$seconds" \
+      -max_len=65536 -rss_limit_mb=2048 -timeout=20 \
       -artifact_prefix="artifacts/$t/" -print_final_stats=1) || echo "== $t: stopped on a crash"
   rm -rf "$corpus.new" && mkdir -p "$corpus.new"
-  (cd fuzz && cargo +nightly fuzz cmin "$t" "../$work" -- -max_len=65536 >/dev/null 2>&1) || true
+  (cd fuzz && "${fuzz[@]}" cmin -s none "$t" "../$work" -- -max_len=65536 >/dev/null 2>&1) || true
   cp "$work"/* "$corpus.new"/ && rm -rf "$corpus" && mv "$corpus.new" "$corpus"
   if compgen -G "fuzz/artifacts/$t/*" >/dev/null; then
     mkdir -p "$crashes" && cp fuzz/artifacts/$t/* "$crashes"/

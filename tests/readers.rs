@@ -2,7 +2,11 @@
 //! that replay their corpus and crash regressions in CI: any bytes give a value or an error,
 //! never a panic, and a value that reads is one the rest of bodykit can use.
 
+use std::collections::HashMap;
+
 use bodykit_c3d::C3d;
+use bodykit_dr::camera::{CameraFile, MAX_FOCAL_PX};
+use bodykit_io::{npz, Field};
 use bodykit_mosh::markers::MarkerLayout;
 use bodykit_smpl::{compact, layout::model_from_fields, pickle, Model, Params, Skinning};
 
@@ -10,8 +14,10 @@ use bodykit_smpl::{compact, layout::model_from_fields, pickle, Model, Params, Sk
 pub const READERS: &[(&str, fn(&[u8]))] = &[
     ("c3d", c3d),
     ("pickle", pickle),
+    ("npz", npz),
     ("compact", compact),
     ("marker_layout", marker_layout),
+    ("camera_json", camera_json),
 ];
 
 /// C3D: a file that reads is internally consistent.
@@ -30,10 +36,14 @@ pub fn c3d(data: &[u8]) {
 /// SMPL `.pkl`: fields that parse become a model, or body parameters, or an error.
 pub fn pickle(data: &[u8]) {
     if let Ok(fields) = pickle::parse_pickle(data, "fuzz.pkl") {
-        if let Ok(model) = model_from_fields(&fields, "fuzz.pkl") {
-            evaluates(&model);
-        }
-        let _ = Params::from_fields(&fields, "fuzz.pkl");
+        model_or_params(&fields, "fuzz.pkl");
+    }
+}
+
+/// smplx/AMASS `.npz` (models and motion files alike).
+pub fn npz(data: &[u8]) {
+    if let Ok(fields) = npz::parse_npz(data, "fuzz.npz") {
+        model_or_params(&fields, "fuzz.npz");
     }
 }
 
@@ -59,6 +69,35 @@ pub fn marker_layout(data: &[u8]) {
             .expect("a parsed layout's JSON parses again");
         assert_eq!(again.markers(), layout.markers());
     }
+}
+
+/// `CAM.json`, both layouts (one camera, as `bodykit render` takes; an RGB-D pair, as
+/// `bodykit fit rgbd` does): a file that parses has sane intrinsics and writes back as itself.
+pub fn camera_json(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Ok(file) = CameraFile::from_json_str(text, "CAM.json") {
+        let cameras = match &file {
+            CameraFile::Single(c) => vec![c],
+            CameraFile::Rgbd(r) => vec![&r.depth, &r.color],
+        };
+        for c in cameras {
+            assert!(c.fx > 0.0 && c.fx <= MAX_FOCAL_PX && c.fy > 0.0 && c.fy <= MAX_FOCAL_PX);
+            assert!(c.width > 0 && c.height > 0);
+        }
+        let again = CameraFile::from_json_str(&file.to_json(), "again.json")
+            .expect("a parsed camera file's JSON parses again");
+        assert_eq!(again, file);
+    }
+}
+
+/// Fields of a model or parameter file: a model that reads evaluates; parameters read or not.
+fn model_or_params(fields: &HashMap<String, Field>, file: &str) {
+    if let Ok(model) = model_from_fields(fields, file) {
+        evaluates(&model);
+    }
+    let _ = Params::from_fields(fields, file);
 }
 
 /// A model that reads passes validation and poses at zero parameters without a panic.

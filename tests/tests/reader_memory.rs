@@ -17,8 +17,10 @@ use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 const FACTOR: &[(&str, usize)] = &[
     ("c3d", 16),
     ("pickle", 16),
+    ("npz", 16),
     ("compact", 64),
     ("marker_layout", 64),
+    ("camera_json", 64),
 ];
 /// Fixed allowance for small tables and formatting, whatever the input's size.
 const SLACK: usize = 4 << 20;

@@ -11,7 +11,7 @@
 //! - `array.rs`: [`Array`], [`Csc`] and [`Field`], the values a numpy file holds, and
 //!   [`array::decode_array`] for raw numpy bytes.
 //! - `npy.rs`: one `.npy` member, its header checked against its size (private).
-//! - `npz.rs`: [`npz::read_npz`] (bounded) and [`npz::NpzWriter`] / [`npz::write_npz`].
+//! - `npz.rs`: [`npz::read_npz`] and [`npz::parse_npz`] (bounded) and [`npz::NpzWriter`] / [`npz::write_npz`].
 //!
 //! Errors:
 //! - `error.rs`: [`Error`], naming the file and the array.

@@ -6,8 +6,9 @@ use std::io::Read;
 use crate::array::{decode_array, shape_str, Field};
 use crate::Error;
 
-/// Initial buffer for an entry's data; a larger one grows only as the data actually arrives.
-const FIRST_CHUNK: usize = 1 << 26;
+/// Initial buffer for an entry's data; a larger one grows (doubling) only as the data actually
+/// arrives, so a size the header claims costs nothing until the bytes are there.
+const FIRST_CHUNK: usize = 1 << 16;
 
 /// Reads one `.npy` member of `size` bytes (numeric or `U`/`S` string arrays) from `r`, checking
 /// its header against `size` before reading the data, and that the data ends there.

@@ -26,17 +26,31 @@ pub const MAX_ENTRY: u64 = 1 << 32;
 
 /// Reads every array of an `.npz` archive; object arrays are skipped (they hold pickles).
 pub fn read_npz(path: &Path) -> Result<HashMap<String, Field>, Error> {
-    let file = path.display().to_string();
     let io = |source| Error::io(path, source);
     let f = std::fs::File::open(path).map_err(io)?;
     let file_len = f.metadata().map_err(io)?.len();
-    let mut zip = zip::ZipArchive::new(std::io::BufReader::new(f))
-        .map_err(|e| Error::format(&file, format!("not a zip/npz archive: {e}")))?;
+    read_archive(std::io::BufReader::new(f), file_len, &path.display().to_string())
+}
+
+/// [`read_npz`] on the bytes of an archive; `file` names it in errors.
+pub fn parse_npz(bytes: &[u8], file: &str) -> Result<HashMap<String, Field>, Error> {
+    read_archive(std::io::Cursor::new(bytes), bytes.len() as u64, file)
+}
+
+/// The arrays of the `file_len`-byte archive `archive`: no entry may declare more than
+/// [`MAX_RATIO`] times its compressed size (nor [`MAX_ENTRY`]), checked before it is read.
+fn read_archive(
+    archive: impl std::io::Read + std::io::Seek,
+    file_len: u64,
+    file: &str,
+) -> Result<HashMap<String, Field>, Error> {
+    let mut zip = zip::ZipArchive::new(archive)
+        .map_err(|e| Error::format(file, format!("not a zip/npz archive: {e}")))?;
     let mut out = HashMap::new();
     for i in 0..zip.len() {
         let mut entry = zip
             .by_index(i)
-            .map_err(|e| Error::format(&file, format!("zip entry {i}: {e}")))?;
+            .map_err(|e| Error::format(file, format!("zip entry {i}: {e}")))?;
         let Some(key) = entry.name().strip_suffix(".npy").map(str::to_string) else {
             continue;
         };
@@ -47,14 +61,14 @@ pub fn read_npz(path: &Path) -> Result<HashMap<String, Field>, Error> {
             .min(MAX_ENTRY);
         if size > cap {
             return Err(Error::format(
-                &file,
+                file,
                 format!(
                     "`{key}`: zip entry declares {size} bytes uncompressed from {packed} \
                      compressed (archive of {file_len} bytes); at most {cap} are read"
                 ),
             ));
         }
-        if let Some(field) = read_npy(&mut entry, size, &file, &key)? {
+        if let Some(field) = read_npy(&mut entry, size, file, &key)? {
             out.insert(key, field);
         }
     }
