@@ -13,7 +13,8 @@ use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 /// Peak heap per input byte each reader may use, beyond [`SLACK`]. The compact format's sparse
 /// pose blend shapes expand to dense (see `bodykit_smpl::compact`); every other reader keeps
-/// what it reads in at most a few copies.
+/// what it reads in at most a few copies. For npz the input's size is that of its members as
+/// they inflate ([`content_len`]): a zip may legitimately hold 1000 times its size.
 const FACTOR: &[(&str, usize)] = &[
     ("c3d", 16),
     ("pickle", 16),
@@ -58,6 +59,24 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
+
+/// The bytes a reader of `name` may be charged for: the input, or for npz the larger of the
+/// input and what its members inflate to (zip's own reading, each member cut at 256 MB).
+fn content_len(name: &str, bytes: &[u8]) -> usize {
+    if name != "npz" {
+        return bytes.len();
+    }
+    let Ok(mut zip) = zip::ZipArchive::new(std::io::Cursor::new(bytes)) else {
+        return bytes.len();
+    };
+    let inflated: u64 = (0..zip.len())
+        .filter_map(|i| {
+            let entry = zip.by_index(i).ok()?;
+            std::io::copy(&mut std::io::Read::take(entry, 1 << 28), &mut std::io::sink()).ok()
+        })
+        .sum();
+    bytes.len().max(inflated as usize)
+}
 
 /// Heap bytes `read` holds at its peak beyond what was live before it.
 fn peak_of(read: fn(&[u8]), bytes: &[u8]) -> usize {
@@ -142,11 +161,13 @@ fn peak_memory_is_a_small_multiple_of_the_input() {
             .collect();
         seeds.sort();
         let check = |bytes: &[u8]| {
+            let content = content_len(name, bytes);
             let peak = peak_of(*read, bytes);
-            let limit = factor * bytes.len() + SLACK;
+            let limit = factor * content + SLACK;
             prop_assert!(
                 peak <= limit,
-                "{name}: {} input bytes peaked at {peak} heap bytes (limit {limit})",
+                "{name}: {} input bytes ({content} as read) peaked at {peak} heap bytes \
+                 (limit {limit})",
                 bytes.len()
             );
             Ok(())
