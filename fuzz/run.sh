@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Fuzzes bodykit's file readers with cargo-fuzz (nightly + libFuzzer, AddressSanitizer):
+# Fuzzes bodykit's file readers with cargo-fuzz (nightly + libFuzzer; no sanitizer, see below):
 #   fuzz/run.sh [TARGET...]        (default: every target; FUZZ_SECONDS per target, 600;
 #                                   BODYKIT: a built bodykit binary, else it is built)
 # Each target starts from its committed corpus (testdata/fuzz/corpus/<target>) plus seeds made

@@ -47,14 +47,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let model = Model::load("default")?;
     if let Some(dir) = &args.evaluate {
         let report = evaluate(&model, dir, &args.fit)?;
-        print!("{}", report.table());
+        // The file first, then the table (unless the report itself went to stdout).
         if let Some(path) = &args.report {
             let text = serde_json::to_string_pretty(&report)? + "\n";
             bodykit_io::atomic::write_bytes(path, text.as_bytes())?;
+            if bodykit_io::atomic::is_stdout(path) {
+                return Ok(());
+            }
         }
+        print!("{}", report.table());
         return Ok(());
     }
     let dir = args.output.as_ref().context("-o DIR or --evaluate DIR")?;
+    bodykit_io::atomic::check_not_stdout(dir)?;
     let rasterizer = || -> anyhow::Result<Box<dyn Rasterizer + Send + Sync>> {
         Ok(match args.rasterizer.as_str() {
             "cpu" => Box::new(CpuRasterizer::default()),
