@@ -66,6 +66,7 @@ PY
 # faster on small machines; debug assertions (overflow checks) stay on. Build failures stop here,
 # not as a "crash" below.
 fuzz=(cargo +nightly fuzz)
+host=$(rustc -vV | sed -n 's/^host: //p')
 (cd fuzz && "${fuzz[@]}" build -s none)
 for t in "${targets[@]}"; do
   seed "$t"
@@ -76,9 +77,11 @@ for t in "${targets[@]}"; do
   (cd fuzz && "${fuzz[@]}" run -s none "$t" "../$work" -- -max_total_time="$seconds" \
       -max_len=65536 -rss_limit_mb=2048 -timeout=20 \
       -artifact_prefix="artifacts/$t/" -print_final_stats=1) || echo "== $t: stopped on a crash"
+  # Minimise by set cover (fewer and smaller files than cargo fuzz cmin's greedy merge): the
+  # committed corpus keeps every feature the run found.
   rm -rf "$corpus.new" && mkdir -p "$corpus.new"
-  (cd fuzz && "${fuzz[@]}" cmin -s none "$t" "../$work" -- -max_len=65536 >/dev/null 2>&1) || true
-  cp "$work"/* "$corpus.new"/ && rm -rf "$corpus" && mv "$corpus.new" "$corpus"
+  "fuzz/target/$host/release/$t" -set_cover_merge=1 -max_len=65536 "$corpus.new" "$work" >/dev/null 2>&1
+  rm -rf "$corpus" && mv "$corpus.new" "$corpus"
   if compgen -G "fuzz/artifacts/$t/*" >/dev/null; then
     mkdir -p "$crashes" && cp fuzz/artifacts/$t/* "$crashes"/
     echo "== $t: crashes copied to $crashes"
