@@ -78,7 +78,7 @@ fn unknown_extension_and_too_many_betas_are_errors() {
     let obj = dir.path().join("model.obj");
     let out = bodykit(&["model", "convert", "default", "-o", obj.to_str().unwrap()]);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains(".npz or .pkl"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(".npz, .pkl or .bkm"));
     let pkl = dir.path().join("SMPL_NEUTRAL.pkl");
     let out = bodykit(&[
         "model",
@@ -92,7 +92,7 @@ fn unknown_extension_and_too_many_betas_are_errors() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("--betas 500") && err.contains("shape components"),
+        err.contains("`num_betas`: cannot keep 500 of 20 shape components"),
         "{err}"
     );
     assert!(!pkl.exists() && !obj.exists());
