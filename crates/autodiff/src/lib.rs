@@ -1,15 +1,32 @@
-//! bodykit-autodiff: the Rust counterpart of Chumpy (Loper 2017, Sec 4.4.4).
+#![doc = include_str!("../README.md")]
 //!
-//! - [`Scalar`], [`Jet`], [`DynJet`]: dual numbers so small functions ([`rotation`],
-//!   projections) are written once and differentiated exactly.
-//! - [`sparse::Csr`]: sparse Jacobians and the chain rule.
-//! - [`LeastSquares`] / [`Node`]: residuals or sub-functions with their Jacobians.
-//! - [`DenseNormal`]: JᵀJ and Jᵀr summed from residual rows in parallel, never storing
-//!   J, for the dense solvers of problems with few parameters (Ceres style).
-//! - [`solve`]: Powell's dogleg (chumpy's method), Levenberg–Marquardt.
-//! - [`RobustLoss`]: robust losses ρ(‖r‖²) and their reweighting scales (MoSh's Cauchy).
-//! - [`random::SplitMix64`]: the seeded generator behind every crate's synthetic data.
-//! - [`check`]: central finite-difference Jacobian checks for every crate's tests.
+//! # Files
+//!
+//! Differentiable values:
+//! - `scalar.rs`: [`Scalar`], a small function written once for `f64` and for dual numbers.
+//! - `jet.rs`, `dynjet.rs`, `dual.rs`: [`Jet`] (fixed gradient width), [`DynJet`] (run-time
+//!   width) and the derivative rules they share.
+//! - `rotation.rs`: [`rotation`], Rodrigues' formula, quaternions and 3×3 helpers over `Scalar`.
+//! - `array/`: [`Array`], Chumpy's differentiable arrays (`mod.rs` the value, `ops.rs` the
+//!   graph's operations, `kernels.rs` local Jacobians, `accumulation.rs` forward and reverse
+//!   passes, `problem.rs` [`ArrayProblem`], chumpy's `minimize`).
+//! - `node.rs`: [`Node`], a sub-function with a hand-derived Jacobian inside an array graph.
+//!
+//! Problems and solvers:
+//! - `sparse.rs`: [`Csr`], sparse Jacobians and the chain rule.
+//! - `problem.rs`: [`LeastSquares`], the residual interface every solver minimises.
+//! - `residual_fn.rs`: [`ResidualFn`], residuals over `Scalar` with Jacobians from Jets.
+//! - `normal.rs`: [`DenseNormal`], JᵀJ and Jᵀr summed row by row in parallel, never storing J.
+//! - `linsolve.rs`: [`solve_spd`] and [`LinearSolver`], the damped normal-equation solves.
+//! - `solve/`: [`dogleg`] (Powell's, chumpy's method) and [`levenberg_marquardt`], their options
+//!   and [`SolveReport`].
+//! - `loss.rs`: [`RobustLoss`], robust losses ρ(‖r‖²) and their reweighting (MoSh's Cauchy).
+//!
+//! Support:
+//! - `check.rs`: [`check`], central finite-difference Jacobian checks for every crate's tests.
+//! - `problems.rs`: [`problems`], seeded benchmark problems (bundle adjustment, alignment).
+//! - `random.rs`: [`random::SplitMix64`], the workspace's one seeded generator.
+//! - `error.rs`: [`AutodiffError`], shapes, non-finite values, failed solves.
 
 #![warn(missing_docs)]
 
