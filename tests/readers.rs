@@ -10,8 +10,11 @@ use bodykit_io::{npz, Field};
 use bodykit_mosh::markers::MarkerLayout;
 use bodykit_smpl::{compact, layout::model_from_fields, pickle, Model, Params, Skinning};
 
+/// A reader's entry point: it must return (or panic, which is the bug a fuzzer finds).
+pub type Reader = fn(&[u8]);
+
 /// The readers, by the name of their fuzz target and corpus folder.
-pub const READERS: &[(&str, fn(&[u8]))] = &[
+pub const READERS: &[(&str, Reader)] = &[
     ("c3d", c3d),
     ("pickle", pickle),
     ("npz", npz),
