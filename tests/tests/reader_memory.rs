@@ -72,7 +72,11 @@ fn content_len(name: &str, bytes: &[u8]) -> usize {
     let inflated: u64 = (0..zip.len())
         .filter_map(|i| {
             let entry = zip.by_index(i).ok()?;
-            std::io::copy(&mut std::io::Read::take(entry, 1 << 28), &mut std::io::sink()).ok()
+            std::io::copy(
+                &mut std::io::Read::take(entry, 1 << 28),
+                &mut std::io::sink(),
+            )
+            .ok()
         })
         .sum();
     bytes.len().max(inflated as usize)

@@ -50,7 +50,15 @@ fn measure_forward_and_c3d_export_write_their_file_to_stdout() {
 fn folder_outputs_refuse_stdout() {
     let dir = tempfile::tempdir().unwrap();
     for args in [
-        &["rgbd-synthetic", "-o", "-", "--subjects", "1", "--rasterizer", "cpu"][..],
+        &[
+            "rgbd-synthetic",
+            "-o",
+            "-",
+            "--subjects",
+            "1",
+            "--rasterizer",
+            "cpu",
+        ][..],
         &["demo", "--out", "-", "--frames", "2"],
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_bodykit"))
@@ -62,6 +70,10 @@ fn folder_outputs_refuse_stdout() {
         assert!(!out.status.success(), "{args:?} accepted `-`");
         assert!(stderr.contains("not stdout"), "{args:?}: {stderr}");
         assert!(out.stdout.is_empty(), "{args:?} printed to stdout");
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "{args:?}");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "{args:?}"
+        );
     }
 }

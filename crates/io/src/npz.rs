@@ -29,7 +29,11 @@ pub fn read_npz(path: &Path) -> Result<HashMap<String, Field>, Error> {
     let io = |source| Error::io(path, source);
     let f = std::fs::File::open(path).map_err(io)?;
     let file_len = f.metadata().map_err(io)?.len();
-    read_archive(std::io::BufReader::new(f), file_len, &path.display().to_string())
+    read_archive(
+        std::io::BufReader::new(f),
+        file_len,
+        &path.display().to_string(),
+    )
 }
 
 /// [`read_npz`] on the bytes of an archive; `file` names it in errors.
