@@ -10,10 +10,12 @@
 //! - faces using a vertex with z ≤ [`NEAR`] are rejected with [`DrError::BehindCamera`] (no clipping).
 
 pub mod boundary;
+mod choice;
 mod cpu;
 mod gpu;
 pub mod meshes;
 
+pub use choice::Choice;
 pub use cpu::CpuRasterizer;
 pub use gpu::GpuRasterizer;
 
