@@ -17,6 +17,9 @@
 //! The benchmark:
 //! - `synth.rs`: synthetic Kinect-like captures of known bodies.
 //! - `benchmark.rs`: a folder of them and the [`benchmark::evaluate`] of fits to them.
+//!
+//! Views of a body:
+//! - `render.rs`: [`render::render_first_body`], the grey and depth PNGs of `bodykit render`.
 
 #![warn(missing_docs)]
 
@@ -28,6 +31,7 @@ pub mod images;
 pub mod nearest;
 pub mod panels;
 pub mod points;
+pub mod render;
 pub mod synth;
 
 pub use fit::{fit, FitOptions, FitResult};

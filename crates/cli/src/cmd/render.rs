@@ -1,12 +1,13 @@
-//! `bodykit render`: pose a body model and render it (SH-lit grey, depth) to PNG. The camera
-//! file's format, with a complete example ([`EXAMPLE_CAMERA`]), is in `render --help`.
+//! `bodykit render`: pose a body model and render it (SH-lit grey, depth) to PNG
+//! ([`bodykit_rgbd::render`]). The camera file's format, with a complete example
+//! ([`EXAMPLE_CAMERA`]), is in `render --help`.
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context};
-use bodykit_dr::render::{Attributes, Renderer};
-use bodykit_dr::{Camera, CpuRasterizer, Image, Light, Rasterizer, SphericalHarmonics};
-use bodykit_smpl::{Model, Params, Skinning};
+use anyhow::Context;
+use bodykit_dr::Camera;
+use bodykit_rgbd::render::{render_first_body, PngOutputs};
+use bodykit_smpl::{Model, Params};
 
 /// A complete `CAM.json`: 640×480, 600 px focal length, turned by π about x (y down, looking
 /// at the body's front), 3 m away. `render --help` prints it.
@@ -67,64 +68,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let model =
         Model::load(&args.model).with_context(|| format!("loading model {}", args.model))?;
     let params = Params::load(&args.params)?;
-    if params.num_bodies() == 0 {
-        bail!("{}: no bodies in the parameter file", args.params.display());
-    }
-    let out = model.forward(
-        params.betas_for(0, &model),
-        params.pose_for(0, &model)?,
-        params.trans[0],
-        Skinning::Lbs,
-    )?;
-    let rasterizer: Box<dyn Rasterizer + Send + Sync> = match args.rasterizer.as_str() {
-        "cpu" => Box::new(CpuRasterizer::default()),
-        "gpu" => Box::new(bodykit_dr::raster::GpuRasterizer::new()?),
-        _ => bodykit_dr::raster::best_available().0,
+    let out = PngOutputs {
+        color: &args.output,
+        depth: args.depth.as_deref(),
     };
-    let renderer = Renderer::new(model.faces.clone(), rasterizer);
-    let (color, depth) = render_body(&renderer, &camera, &out.vertices, args.depth.is_some())?;
-    bodykit_io::atomic::write_bytes(&args.output, &color.encode_png()?)?;
+    render_first_body(&model, &params, &camera, args.rasterizer.parse()?, &out)?;
     println!(
         "wrote {} ({}x{})",
         args.output.display(),
         camera.width,
         camera.height
     );
-    if let (Some(path), Some(depth)) = (&args.depth, depth) {
-        bodykit_io::atomic::write_bytes(path, &depth.encode_depth_png_mm()?)?;
+    if let Some(path) = &args.depth {
         println!("wrote {} (16-bit depth, mm)", path.display());
     }
     Ok(())
-}
-
-/// The SH-lit grey image of `vertices` and, if asked, its depth image (metres, 0 = no body).
-fn render_body(
-    renderer: &Renderer,
-    camera: &Camera,
-    vertices: &[[f64; 3]],
-    with_depth: bool,
-) -> anyhow::Result<(Image, Option<Image>)> {
-    let light = SphericalHarmonics {
-        coeffs: [2.2, 0.6, 0.3, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0],
-        color: [1.0; 3],
-    };
-    let shading = light.shade(
-        vertices,
-        &renderer.faces,
-        &vec![[0.75; 3]; vertices.len()],
-        false,
-    )?;
-    let colors = shading.colors.concat();
-    let attrs = Attributes::PerVertex {
-        values: &colors,
-        channels: 3,
-    };
-    let color = renderer.render(camera, vertices, attrs)?.image;
-    let depth = with_depth
-        .then(|| renderer.render(camera, vertices, Attributes::Depth))
-        .transpose()?
-        .map(|f| f.image);
-    Ok((color, depth))
 }
 
 #[cfg(test)]
@@ -161,53 +119,24 @@ mod tests {
         assert!(err.contains("width"), "{err}");
     }
 
-    /// The default body seen by the example camera (reduced to 160×120): the body covers the
-    /// image centre, depth there is ~3 m (the camera distance) and 0 off the body.
+    /// What the help says of the example camera: it looks at a body standing at the origin,
+    /// from 3 m in front (the default body's pelvis and head are in the image, ~3 m deep).
     #[test]
-    fn an_oversized_image_is_refused_before_rendering() {
-        let mut cam = Camera::from_json_str(EXAMPLE_CAMERA, "CAM.json").unwrap();
-        (cam.width, cam.height) = (16384, 16384);
-        let renderer = Renderer::new(vec![[0, 1, 2]], Box::new(CpuRasterizer::default()));
-        let verts = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]];
-        let err = render_body(&renderer, &cam, &verts, true).unwrap_err();
-        assert!(err.to_string().contains("16384x16384"), "{err}");
-    }
-
-    #[test]
-    fn default_body_renders_with_depth() {
-        let model = Model::load("default").unwrap();
-        let out = model
-            .forward(
-                &vec![0.0; model.num_betas],
-                &vec![0.0; 3 * model.num_joints()],
-                [0.0; 3],
-                Skinning::Lbs,
-            )
-            .unwrap();
-        let mut cam = Camera::from_json_str(EXAMPLE_CAMERA, "CAM.json").unwrap();
-        (cam.fx, cam.fy, cam.cx, cam.cy) = (150.0, 150.0, 79.5, 59.5);
-        (cam.width, cam.height) = (160, 120);
-        let renderer = Renderer::new(model.faces.clone(), Box::new(CpuRasterizer::default()));
-        let (color, depth) = render_body(&renderer, &cam, &out.vertices, true).unwrap();
-        let depth = depth.unwrap();
-        let covered = depth.data.iter().filter(|&&d| d > 0.0).count();
+    fn example_camera_looks_at_the_default_body() {
+        use bodykit_smpl::joints::{HEAD, PELVIS};
+        let cam = Camera::from_json_str(EXAMPLE_CAMERA, "CAM.json").unwrap();
+        let joints = Model::load("default").unwrap().rest_joints(&[]);
+        let seen = cam.project(&[joints[PELVIS], joints[HEAD]]).unwrap();
+        for (uv, z) in seen.uv.iter().zip(&seen.depth) {
+            assert!(
+                (0.0..640.0).contains(&uv[0]) && (0.0..480.0).contains(&uv[1]),
+                "{uv:?}"
+            );
+            assert!((z - 3.0).abs() < 0.3, "depth {z}");
+        }
         assert!(
-            covered > 300 && covered < 160 * 120 / 2,
-            "{covered} body pixels"
+            seen.uv[1][1] < seen.uv[0][1],
+            "the head is above the pelvis (y down)"
         );
-        let body: Vec<f64> = depth.data.iter().copied().filter(|&d| d > 0.0).collect();
-        let mean = body.iter().sum::<f64>() / body.len() as f64;
-        assert!((mean - 3.0).abs() < 0.2, "mean body depth {mean}");
-        let p = depth.index(80, 60, 0);
-        assert!(
-            depth.data[p] > 2.7 && depth.data[p] < 3.3,
-            "centre depth {}",
-            depth.data[p]
-        );
-        assert!(
-            color.data[3 * p] > 0.1,
-            "the lit body is not black at the centre"
-        );
-        assert_eq!(depth.data[0], 0.0);
     }
 }

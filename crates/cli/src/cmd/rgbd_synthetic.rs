@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use bodykit_dr::raster::{best_available, CpuRasterizer, GpuRasterizer, Rasterizer};
+use bodykit_dr::raster::Choice;
 use bodykit_rgbd::benchmark::{evaluate, subject_dir, write_subject};
 use bodykit_smpl::Model;
 
@@ -60,16 +60,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let dir = args.output.as_ref().context("-o DIR or --evaluate DIR")?;
     bodykit_io::atomic::check_not_stdout(dir)?;
-    let rasterizer = || -> anyhow::Result<Box<dyn Rasterizer + Send + Sync>> {
-        Ok(match args.rasterizer.as_str() {
-            "cpu" => Box::new(CpuRasterizer::default()),
-            "gpu" => Box::new(GpuRasterizer::new()?),
-            _ => best_available().0,
-        })
-    };
+    let rasterizer: Choice = args.rasterizer.parse()?;
     for i in 0..args.subjects {
         let out = subject_dir(dir, i);
-        write_subject(&model, rasterizer()?, args.seed + i as u64, &out)?;
+        write_subject(&model, rasterizer.open()?, args.seed + i as u64, &out)?;
         println!("wrote {}", out.display());
     }
     Ok(())
