@@ -12,6 +12,7 @@ pub mod gender;
 pub mod input;
 pub mod job;
 pub mod latent;
+pub mod marker_npz;
 pub mod markerset_default;
 pub mod output;
 pub mod pipeline;

@@ -1,11 +1,11 @@
-//! `bodykit c3d info|export`: what a C3D file holds, and its markers as an AMASS-style npz.
+//! `bodykit c3d info|export`: what a C3D file holds, and its markers as an AMASS-style npz
+//! ([`bodykit_mosh::marker_npz`]).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use bodykit_c3d::{C3d, Points};
-use bodykit_io::npz::{write_npz, Compression};
+use bodykit_c3d::C3d;
 
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -52,7 +52,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         }
         Command::Export { file, output } => {
             let c3d = read(&file)?;
-            export_npz(&c3d.points, &output)
+            bodykit_mosh::marker_npz::write(&c3d.points, &output)
                 .with_context(|| format!("{}: cannot write markers", output.display()))?;
             let p = &c3d.points;
             eprintln!(
@@ -100,98 +100,47 @@ fn info_json(file: &Path, c3d: &C3d) -> serde_json::Value {
 }
 
 fn info_text(file: &Path, c3d: &C3d) -> String {
-    use std::fmt::Write;
     let p = &c3d.points;
-    let mut s = String::new();
-    // Writing to a String cannot fail.
-    let mut line = |text: String| writeln!(s, "{text}").expect("string write");
-    line(format!("file        {}", file.display()));
-    line(format!("processor   {:?}", c3d.processor));
-    line(format!("points      {}", p.n_points()));
-    line(format!("rate        {} Hz", p.rate));
-    line(format!(
-        "frames      {} ({}..={})",
+    let mut s = format!(
+        "file        {}\n\
+         processor   {:?}\n\
+         points      {}\n\
+         rate        {} Hz\n\
+         frames      {} ({}..={})\n",
+        file.display(),
+        c3d.processor,
+        p.n_points(),
+        p.rate,
         p.n_frames,
         p.first_frame,
         p.last_frame()
-    ));
+    );
     if p.declared_frames > p.n_frames {
-        line(format!(
-            "warning     the file declares {} frames but holds only {}",
+        s += &format!(
+            "warning     the file declares {} frames but holds only {}\n",
             p.declared_frames, p.n_frames
-        ));
+        );
     }
-    line(format!("units       {}", p.units));
-    line(format!(
-        "missing     {:.1}% of samples",
+    s += &format!("units       {}\n", p.units);
+    s += &format!(
+        "missing     {:.1}% of samples\n",
         100.0 * p.invalid_fraction()
-    ));
+    );
     if p.n_points() > 0 {
         let width = p.labels.iter().map(|l| l.len()).max().unwrap_or(0).max(5);
-        line(format!(
-            "\n{:>4}  {:<width$}  {:<8}  missing",
+        s += &format!(
+            "\n{:>4}  {:<width$}  {:<8}  missing\n",
             "#", "label", "kind"
-        ));
-        let rows = p
-            .labels
-            .iter()
-            .zip(&p.kinds)
-            .zip(p.invalid_fraction_per_point());
-        for (i, ((label, kind), invalid)) in rows.enumerate() {
+        );
+        let rows = p.labels.iter().zip(&p.kinds);
+        for (i, ((label, kind), invalid)) in rows.zip(p.invalid_fraction_per_point()).enumerate() {
+            // PointKind's Display ignores widths: pad its string.
             let kind = kind.to_string();
-            line(format!(
-                "{i:>4}  {label:<width$}  {kind:<8}  {:>5.1}%",
+            s += &format!(
+                "{i:>4}  {label:<width$}  {kind:<8}  {:>5.1}%\n",
                 100.0 * invalid
-            ));
+            );
         }
     }
     s
-}
-
-/// Writes the npz atomically, or to stdout for `-` ([`bodykit_io::atomic`]).
-fn export_npz(p: &Points, path: &Path) -> Result<(), bodykit_io::Error> {
-    let (t, m) = (p.n_frames as u64, p.n_points() as u64);
-    let positions: Vec<f64> = p.positions.iter().flatten().copied().collect();
-    write_npz(path, Compression::Deflated, |npz| {
-        npz.array("marker_data", &[t, m, 3], &positions)?;
-        npz.strings("marker_labels", &[m], &p.labels)?;
-        npz.array("mocap_framerate", &[], &[p.rate])
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The exported npz read back holds the file's positions, labels and rate.
-    #[test]
-    fn export_round_trips_through_npz() {
-        let p = C3d::read(bodykit_testdata::test_data("mocap/ezc3d_BTS.c3d"))
-            .unwrap()
-            .points;
-        let out =
-            std::env::temp_dir().join(format!("bodykit-c3d-export-{}.npz", std::process::id()));
-        export_npz(&p, &out).unwrap();
-        let npz = bodykit_io::npz::read_npz(&out).unwrap();
-        let data = bodykit_io::npz::expect_array(&npz, "", "marker_data").unwrap();
-        assert_eq!(data.shape, [p.n_frames, p.n_points(), 3]);
-        let expected: Vec<f64> = p.positions.iter().flatten().copied().collect();
-        assert_eq!(data.data.len(), expected.len());
-        assert!(data
-            .data
-            .iter()
-            .zip(&expected)
-            .all(|(a, b)| a == b || a.is_nan() && b.is_nan()));
-        assert!(
-            data.data.iter().any(|v| v.is_nan()),
-            "BTS has missing samples"
-        );
-        assert_eq!(
-            npz["marker_labels"],
-            bodykit_io::Field::Text(p.labels.clone())
-        );
-        let rate = bodykit_io::npz::expect_array(&npz, "", "mocap_framerate").unwrap();
-        assert_eq!(rate.data, vec![p.rate]);
-        std::fs::remove_file(&out).unwrap();
-    }
 }
