@@ -1,5 +1,6 @@
-//! OBJ and binary PLY export: round trips through independent readers (`tobj`, and a PLY
-//! parser written here from the format spec), atomicity, and bad input.
+//! Static meshes: OBJ and binary PLY export round trips through independent readers (`tobj`,
+//! and a PLY parser written here from the format spec), atomicity, bad input, and the static
+//! glTF of one posed frame read back with the `gltf` crate.
 
 mod export_support;
 
@@ -9,13 +10,7 @@ use std::path::Path;
 use bodykit_smpl::export::{self, ExportError};
 use bodykit_smpl::Skinning;
 
-/// A fresh empty directory for one test's files, removed when dropped.
-fn scratch(name: &str) -> tempfile::TempDir {
-    tempfile::Builder::new()
-        .prefix(&format!("bodykit-export-mesh-{name}-"))
-        .tempdir()
-        .unwrap()
-}
+use export_support::scratch;
 
 /// A posed body: vertices far from the origin in every axis and a non-trivial face list.
 fn posed_body() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
@@ -197,4 +192,36 @@ fn bad_meshes_are_errors_and_write_nothing() {
         "{err}"
     );
     assert_only(dir, &[]);
+}
+
+#[test]
+fn static_mesh_holds_the_posed_frame_only() {
+    let model = export_support::model(4, 0.01);
+    let (betas, poses, trans) = export_support::motion(1);
+    let out = model
+        .forward(&betas, &poses, trans[0], Skinning::Lbs)
+        .unwrap();
+    let tmp = scratch("static");
+    let dir = tmp.path();
+    export::write_mesh(&dir.join("frame.glb"), &out.vertices, &model.faces).unwrap();
+    let gltf = gltf::Gltf::open(dir.join("frame.glb")).unwrap();
+    let blob = gltf.blob.clone().unwrap();
+    assert_eq!(
+        (
+            gltf.skins().len(),
+            gltf.animations().len(),
+            gltf.nodes().len()
+        ),
+        (0, 0, 1)
+    );
+    let primitive = gltf.meshes().next().unwrap().primitives().next().unwrap();
+    let reader = primitive.reader(|_| Some(&blob));
+    let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+    let expected: Vec<[f32; 3]> = out.vertices.iter().map(|v| v.map(|x| x as f32)).collect();
+    assert_eq!(positions, expected);
+    let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
+    assert_eq!(
+        indices,
+        model.faces.iter().flatten().copied().collect::<Vec<_>>()
+    );
 }

@@ -39,6 +39,10 @@ const JOINTS: [[f64; 3]; 24] = [
     [-0.77, 1.39, -0.03],
 ];
 
+/// Frame rate and length of the glTF tests' motions.
+pub const FPS: f64 = 30.0;
+pub const FRAMES: usize = 8;
+
 const RING: usize = 6;
 const RADIUS: f64 = 0.04;
 
@@ -249,4 +253,12 @@ pub fn localised_model() -> Model {
         }
     }
     model
+}
+
+/// A fresh empty directory for one test's files, removed when dropped.
+pub fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("bodykit-export-{name}-"))
+        .tempdir()
+        .unwrap()
 }
