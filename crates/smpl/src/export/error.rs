@@ -25,9 +25,45 @@ pub enum ExportError {
     /// Writing the file failed.
     #[error(transparent)]
     Write(#[from] bodykit_io::Error),
+    /// A parameter file (named) cannot be exported as asked.
+    #[error("{file}: {message}")]
+    Params { file: String, message: String },
+    /// The frame asked for is not in the parameter file.
+    #[error("frame {frame}: {file} has {frames} frames")]
+    FrameRange {
+        frame: usize,
+        file: String,
+        frames: usize,
+    },
+    /// The body could not tell its world's up axis: give one.
+    #[error("inferring the up axis (give `up`)")]
+    UpAxis(#[source] Box<ExportError>),
+    /// Building or writing the file `path` failed.
+    #[error("writing {}", path.display())]
+    Writing {
+        path: PathBuf,
+        #[source]
+        source: Box<ExportError>,
+    },
 }
 
 impl ExportError {
+    /// Shorthand for [`ExportError::Params`] of the file `params` came from.
+    pub(crate) fn params(params: &crate::Params, message: impl Into<String>) -> Self {
+        ExportError::Params {
+            file: params.source.clone(),
+            message: message.into(),
+        }
+    }
+
+    /// Shorthand for [`ExportError::Writing`].
+    pub(crate) fn writing(path: &std::path::Path, source: ExportError) -> Self {
+        ExportError::Writing {
+            path: path.to_path_buf(),
+            source: Box::new(source),
+        }
+    }
+
     /// Shorthand for [`ExportError::Input`].
     pub(crate) fn input(field: impl Into<String>, message: impl Into<String>) -> Self {
         ExportError::Input {

@@ -1,6 +1,6 @@
 //! Writing bodies to files: OBJ and binary PLY for single meshes, glTF 2.0 / GLB for a
 //! skinned, animated subject (rest mesh, skeleton, pose correctives as sparse morph targets),
-//! turned +Y up from the motion's world.
+//! turned +Y up from the motion's world; [`write_params`] picks among them for a parameter file.
 //!
 //! Every writer is atomic (a temporary file beside the target, then a rename) and checks its
 //! input first: bad indices or non-finite values are errors, never panics or partial files.
@@ -11,6 +11,7 @@ mod glb;
 pub mod gltf;
 mod motion;
 pub mod obj;
+pub mod params_file;
 pub mod ply;
 pub mod pose_targets;
 pub mod skin;
@@ -19,6 +20,7 @@ pub mod up;
 pub use error::ExportError;
 pub use gltf::{GltfDocument, GltfOptions};
 pub use motion::Motion;
+pub use params_file::{write_params, Exported, ParamsExport};
 pub use up::{Axis, Up};
 
 use std::path::Path;
