@@ -13,7 +13,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use bodykit_smpl::export::{self, Axis, GltfDocument, GltfOptions, Motion};
-use bodykit_smpl::Skinning;
 
 const FPS: f64 = 30.0;
 const FRAMES: usize = 10;
@@ -93,20 +92,13 @@ impl Fixture {
         doc.write(&dir.join("body.gltf")).unwrap();
         let (mut gltf_axes, mut capture) = (Vec::new(), Vec::new());
         for &t in &CHECKED_FRAMES {
-            let out = model
-                .forward(
-                    &betas,
-                    &poses[72 * t..72 * (t + 1)],
-                    trans[t],
-                    Skinning::Lbs,
-                )
-                .unwrap();
+            let posed = export_support::posed(&model, (&betas, &poses, &trans), t);
             let vertices = match world {
-                World::YUp => out.vertices.clone(),
+                World::YUp => posed.clone(),
                 World::ZUp => {
                     let obj = dir.join(format!("frame{t}.obj"));
-                    export::obj::write(&obj, &out.vertices, &model.faces).unwrap();
-                    read_obj(&obj)
+                    export::obj::write(&obj, &posed, &model.faces).unwrap();
+                    export_support::read_obj(&obj)
                 }
             };
             capture.extend(vertices.iter().flatten().flat_map(|x| x.to_le_bytes()));
@@ -117,7 +109,7 @@ impl Fixture {
             });
             gltf_axes.extend(turned.flatten().flat_map(|x| x.to_le_bytes()));
             if t == CHECKED_FRAMES[1] {
-                GltfDocument::static_mesh(&out.vertices, &model.faces, up)
+                GltfDocument::static_mesh(&posed, &model.faces, up)
                     .unwrap()
                     .write(&dir.join("frame.glb"))
                     .unwrap();
@@ -146,19 +138,6 @@ impl Fixture {
     fn path(&self, name: &str) -> String {
         self.dir.join(name).to_string_lossy().into_owned()
     }
-}
-
-/// The vertices of an OBJ file: its `v x y z` lines, parsed as f64.
-fn read_obj(path: &Path) -> Vec<[f64; 3]> {
-    fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter_map(|line| line.strip_prefix("v "))
-        .map(|xyz| {
-            let c: Vec<f64> = xyz.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            [c[0], c[1], c[2]]
-        })
-        .collect()
 }
 
 /// Runs a command, returning stdout; panics with its output when it fails.

@@ -10,7 +10,7 @@ mod skinned_gltf;
 use std::fs;
 
 use bodykit_smpl::export::skin::Skin;
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::Model;
 use glam::{DMat4, DQuat, DVec3};
 
 use export_support::{scratch, FPS, FRAMES};
@@ -32,15 +32,8 @@ fn check_round_trip(model: &Model, reference: &Model) -> Skinned {
     }
     assert_eq!(skinned.times.len(), FRAMES);
     for t in 0..FRAMES {
-        let expected = reference
-            .forward(
-                &betas,
-                &poses[72 * t..72 * (t + 1)],
-                trans[t],
-                Skinning::Lbs,
-            )
-            .unwrap();
-        let deviation = max_deviation(&skinned.evaluate(t), &expected.vertices);
+        let expected = export_support::posed(reference, (&betas, &poses, &trans), t);
+        let deviation = max_deviation(&skinned.evaluate(t), &expected);
         assert!(
             deviation < 1e-5,
             "frame {t}: glTF deviates {deviation} m from the forward pass"
@@ -132,11 +125,9 @@ fn gltf_with_bin_file_holds_the_same_asset_as_glb() {
     let split = Skinned::read(&document, &buffers);
     let glb = gltf::Gltf::open(dir.join("body.glb")).unwrap();
     let packed = Skinned::read(&glb.document, &[glb.blob.clone().unwrap()]);
-    let expected = model
-        .forward(&betas, &poses[72 * 3..], trans[3], Skinning::Lbs)
-        .unwrap();
+    let expected = export_support::posed(&model, (&betas, &poses, &trans), 3);
     assert_eq!(split.evaluate(3), packed.evaluate(3));
-    assert!(max_deviation(&split.evaluate(3), &expected.vertices) < 1e-5);
+    assert!(max_deviation(&split.evaluate(3), &expected) < 1e-5);
     assert_eq!(split.times[1], (1.0f64 / 24.0) as f32);
 }
 

@@ -6,7 +6,6 @@ mod export_support;
 mod skinned_gltf;
 
 use bodykit_smpl::export::{self, GltfDocument, GltfOptions, Motion};
-use bodykit_smpl::Skinning;
 use glam::DVec3;
 
 use export_support::{FPS, FRAMES};
@@ -50,15 +49,7 @@ fn z_up_motion_is_written_standing_along_gltf_y() {
     assert_eq!(skinned.parents[skinned.joints[0]], Some(y_up.index()));
     let (head, foot) = (export_support::HEAD_VERTEX, export_support::FOOT_VERTEX);
     for t in 0..FRAMES {
-        let capture = model
-            .forward(
-                &betas,
-                &poses[72 * t..72 * (t + 1)],
-                trans[t],
-                Skinning::Lbs,
-            )
-            .unwrap()
-            .vertices;
+        let capture = export_support::posed(&model, (&betas, &poses, &trans), t);
         // Z-up to Y-up by the closed form (x, y, z) -> (x, z, -y).
         let expected: Vec<[f64; 3]> = capture.iter().map(|&[x, y, z]| [x, z, -y]).collect();
         let got = skinned.evaluate(t);

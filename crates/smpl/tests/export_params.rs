@@ -8,7 +8,7 @@ mod export_support;
 use std::path::Path;
 
 use bodykit_smpl::export::{write_params, Axis, ExportError, Exported, ParamsExport, Up};
-use bodykit_smpl::{Model, Params, Skinning};
+use bodykit_smpl::{Model, Params};
 
 use export_support::{scratch, TestMotion};
 
@@ -24,19 +24,6 @@ fn params((betas, poses, trans): TestMotion, framerate: Option<f64>) -> Params {
         framerate,
         source: "motion.npz".into(),
     }
-}
-
-/// The vertices of an OBJ file.
-fn obj_vertices(path: &Path) -> Vec<[f64; 3]> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            [c[0], c[1], c[2]]
-        })
-        .collect()
 }
 
 /// The keyframe times of the first animation of a GLB file.
@@ -56,7 +43,8 @@ fn keyframe_times(path: &Path) -> Vec<f32> {
 #[test]
 fn a_frame_is_written_as_the_forward_pass_posed_mesh() {
     let model = export_support::model(4, 0.01);
-    let motion = params(export_support::motion(3), None);
+    let (betas, poses, trans) = export_support::motion(3);
+    let motion = params((betas.clone(), poses.clone(), trans.clone()), None);
     let tmp = scratch("params-frame");
     let path = tmp.path().join("frame.obj");
     let options = ParamsExport {
@@ -64,16 +52,8 @@ fn a_frame_is_written_as_the_forward_pass_posed_mesh() {
         ..ParamsExport::default()
     };
     let exported = write_params(&model, &motion, &path, &options).unwrap();
-    let expected = model
-        .forward(
-            motion.betas_for(2, &model),
-            motion.pose_for(2, &model).unwrap(),
-            motion.trans[2],
-            Skinning::Lbs,
-        )
-        .unwrap()
-        .vertices;
-    assert_eq!(obj_vertices(&path), expected);
+    let expected = export_support::posed(&model, (&betas, &poses, &trans), 2);
+    assert_eq!(export_support::read_obj(&path), expected);
     let Exported::Frame {
         frame,
         vertices,

@@ -5,8 +5,9 @@
 #![allow(dead_code)] // each test file uses a different part
 
 use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
-use bodykit_smpl::{Gender, Model};
+use bodykit_smpl::{Gender, Model, Skinning};
 use glam::{DQuat, DVec3};
+use std::path::Path;
 
 use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::joints::{self, NAMES, PARENTS};
@@ -261,4 +262,30 @@ pub fn scratch(name: &str) -> tempfile::TempDir {
         .prefix(&format!("bodykit-export-{name}-"))
         .tempdir()
         .unwrap()
+}
+
+/// The vertices of frame `t` of a motion posed by `model`'s forward pass (LBS).
+pub fn posed(
+    model: &Model,
+    (betas, poses, trans): (&[f64], &[f64], &[[f64; 3]]),
+    t: usize,
+) -> Vec<[f64; 3]> {
+    let pose = &poses[72 * t..72 * (t + 1)];
+    model
+        .forward(betas, pose, trans[t], Skinning::Lbs)
+        .unwrap()
+        .vertices
+}
+
+/// The vertices of an OBJ file: its `v x y z` lines, parsed as f64.
+pub fn read_obj(path: &Path) -> Vec<[f64; 3]> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter_map(|line| line.strip_prefix("v "))
+        .map(|xyz| {
+            let c: Vec<f64> = xyz.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            [c[0], c[1], c[2]]
+        })
+        .collect()
 }
