@@ -54,6 +54,9 @@ pub enum DrError {
     /// A sparse-matrix operation of the autodiff crate failed (shape mismatch in a chain rule).
     #[error(transparent)]
     Autodiff(#[from] bodykit_autodiff::AutodiffError),
+    /// A file could not be written (bodykit-io names it).
+    #[error(transparent)]
+    File(#[from] bodykit_io::Error),
     /// Any other invalid input: `context` names the argument, `detail` says expected vs found.
     #[error("invalid {context}: {detail}")]
     Invalid { context: String, detail: String },

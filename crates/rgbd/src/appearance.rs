@@ -12,7 +12,7 @@ use bodykit_autodiff::{AutodiffError, Csr, LeastSquares, LinearSolver};
 
 use crate::energy::Appearances;
 use bodykit_dr::camera::Camera;
-use bodykit_dr::image_ops::Image;
+use bodykit_dr::image::Image;
 use bodykit_dr::light::sh_basis;
 use bodykit_dr::normals::vertex_normals;
 use bodykit_dr::raster::CpuRasterizer;

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use bodykit_dr::camera::Camera;
 use bodykit_dr::camera::RgbdCameras;
-use bodykit_dr::image_ops::Image;
+use bodykit_dr::image::Image;
 use bodykit_dr::DrError;
 
 /// Depth closer than the background by more than `PERSON_MARGIN + PERSON_MARGIN_PER_M2 · z²`

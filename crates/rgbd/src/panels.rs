@@ -9,7 +9,7 @@ use glam::{DMat3, DQuat, DVec3};
 use crate::fit::FitResult;
 use crate::images::Capture;
 use bodykit_dr::camera::Camera;
-use bodykit_dr::image_ops::Image;
+use bodykit_dr::image::Image;
 use bodykit_dr::light::{Light, SphericalHarmonics};
 use bodykit_dr::raster::CpuRasterizer;
 use bodykit_dr::render::{Attributes, Renderer};
@@ -49,7 +49,7 @@ pub fn panels(model: &Model, capture: &Capture, result: &FitResult) -> Result<Im
             .into_iter()
             .enumerate()
         {
-            blit(&mut out, img, k * w, i * h);
+            out.paste(img, k * w, i * h);
         }
     }
     Ok(out)
@@ -128,20 +128,7 @@ fn side_view(
         } else {
             [0.5, 0.5, 0.5]
         };
-        img.data[q * 3..q * 3 + 3].copy_from_slice(&color);
+        img.put(x as usize, y as usize, color);
     }
     Ok(img)
-}
-
-/// Copies `src` into `dst` at `(x0, y0)` (clipped; grey sources become RGB).
-fn blit(dst: &mut Image, src: &Image, x0: usize, y0: usize) {
-    for y in 0..src.height.min(dst.height.saturating_sub(y0)) {
-        for x in 0..src.width.min(dst.width.saturating_sub(x0)) {
-            for c in 0..3 {
-                let v = src.data[src.index(x, y, c.min(src.channels - 1))];
-                let i = dst.index(x0 + x, y0 + y, c);
-                dst.data[i] = v;
-            }
-        }
-    }
 }

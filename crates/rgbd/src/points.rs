@@ -6,7 +6,7 @@ use bodykit_autodiff::rotation::rodrigues;
 use bodykit_smpl::kinematics::{cross, dot, sub};
 
 use bodykit_dr::camera::Camera;
-use bodykit_dr::image_ops::Image;
+use bodykit_dr::image::Image;
 use bodykit_dr::DrError;
 
 /// Row-major indices of the pixels of `depth` (metres, 0 = no data) with data where `keep`

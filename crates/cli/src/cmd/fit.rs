@@ -114,9 +114,7 @@ fn rgbd(args: RgbdArgs) -> anyhow::Result<()> {
         println!("wrote {}", path.display());
     }
     if let Some(png) = &args.png {
-        let bytes = panels(&model, &capture, &result)?.encode_png()?;
-        bodykit_io::atomic::write_bytes(png, &bytes)
-            .with_context(|| format!("writing {}", png.display()))?;
+        panels(&model, &capture, &result)?.save_png(png)?;
         println!("wrote {}", png.display());
     }
     Ok(())

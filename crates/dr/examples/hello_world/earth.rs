@@ -1,7 +1,7 @@
 //! The procedural "earth" of the hello-world example (Fig 4-2): a UV sphere with per-corner
 //! texture coordinates (seam-safe) and a synthetic map (oceans, continents, ice caps).
 
-use bodykit_dr::image_ops::Image;
+use bodykit_dr::image::Image;
 use bodykit_dr::raster::meshes::uv_sphere;
 use bodykit_dr::render::{Texture, TexturedSurface};
 use bodykit_dr::DrError;

@@ -11,7 +11,8 @@ use bodykit_autodiff::{Array, ArrayProblem, AutodiffError};
 
 use crate::earth::earth;
 use bodykit_dr::camera::Camera;
-use bodykit_dr::image_ops::{gaussian_pyramid, Image, Normalization};
+use bodykit_dr::image::Image;
+use bodykit_dr::image_ops::{gaussian_pyramid, Normalization};
 use bodykit_dr::light::SphericalHarmonics;
 use bodykit_dr::raster::Rasterizer;
 use bodykit_dr::render::{Appearance, Renderer, SceneNode};
@@ -95,7 +96,7 @@ impl Panels {
             ("final_difference", &self.final_difference),
             ("result", &self.result),
         ] {
-            std::fs::write(dir.join(format!("{name}.png")), image.encode_png()?)?;
+            image.save_png(&dir.join(format!("{name}.png")))?;
         }
         Ok(())
     }

@@ -11,7 +11,7 @@ use bodykit_autodiff::sparse::Csr;
 use rayon::prelude::*;
 
 use crate::camera::{Projection, NUM_CAMERA_PARAMS};
-use crate::image_ops::Image;
+use crate::image::Image;
 use crate::raster::{PixelClass, RasterBuffers};
 
 /// Pixels per parallel task in the per-pixel loops.

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use crate::camera::{Camera, Projection};
 use crate::deriv::{wrt_attributes, ScreenGradient};
-use crate::image_ops::Image;
+use crate::image::Image;
 use crate::normals::check_faces;
 use crate::raster::{RasterBuffers, RasterInput, Rasterizer};
 use crate::DrError;

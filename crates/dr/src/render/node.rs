@@ -6,7 +6,7 @@
 use bodykit_autodiff::{AutodiffError, Csr, Node};
 
 use crate::camera::{Camera, NUM_CAMERA_PARAMS};
-use crate::image_ops::Image;
+use crate::image::Image;
 use crate::light::Light;
 use crate::render::{Attributes, Renderer, Wrt};
 use crate::DrError;

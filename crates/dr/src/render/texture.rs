@@ -4,7 +4,7 @@
 
 use bodykit_autodiff::sparse::Csr;
 
-use crate::image_ops::Image;
+use crate::image::Image;
 use crate::DrError;
 
 /// A texture and its mip levels (level 0 = the base image; each further level halves each side,
