@@ -34,6 +34,9 @@ pub enum MoshError {
     Export(#[from] bodykit_smpl::export::ExportError),
     #[error(transparent)]
     Solver(#[from] AutodiffError),
+    /// A preview could not be drawn or written (bodykit-dr says why).
+    #[error(transparent)]
+    Render(#[from] bodykit_dr::DrError),
     /// A file could not be written (bodykit-io names it).
     #[error(transparent)]
     File(#[from] bodykit_io::Error),

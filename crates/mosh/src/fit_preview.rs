@@ -2,6 +2,7 @@
 //! balls) and simulated (red rings) markers, each panel captioned with its frame and that
 //! frame's mean marker errors, the capture's up axis vertical so the floor stays level.
 
+use bodykit_dr::image::Image;
 use bodykit_smpl::export::Axis;
 use bodykit_smpl::{Model, Skinning};
 use glam::{DQuat, DVec3};
@@ -9,7 +10,7 @@ use glam::{DQuat, DVec3};
 use crate::energy::Frame;
 use crate::input::Input;
 use crate::pipeline::{marker_errors, MoshResult};
-use crate::preview::{Canvas, Marker, Panel, Sheet};
+use crate::preview::{Marker, Panel, Sheet};
 use crate::stage2::FrameFit;
 use crate::MoshError;
 
@@ -22,7 +23,7 @@ pub fn fit_sheet(
     result: &MoshResult,
     inp: &Input,
     up: Axis,
-) -> Result<Option<Canvas>, MoshError> {
+) -> Result<Option<Image>, MoshError> {
     let fitted: Vec<(usize, &FrameFit)> = (result.fits.iter().enumerate())
         .filter_map(|(t, f)| f.as_ref().map(|f| (t, f)))
         .collect();
@@ -86,7 +87,7 @@ pub fn fit_sheet(
         (Marker::observed(DVec3::ZERO), "observed"),
         (Marker::simulated(DVec3::ZERO), "simulated"),
     ];
-    Ok(Some(Sheet::new(HEIGHT).draw(&panels, &legend)))
+    Ok(Some(Sheet::new(HEIGHT).draw(&panels, &legend)?))
 }
 
 /// Mean distance of simulated markers `sim` from `observed` ones, as `1.23 cm` (`-` if none).

@@ -4,7 +4,8 @@
 
 mod common;
 
-use bodykit_mosh::preview::{Canvas, Marker, Panel, Sheet, BACKGROUND, GREEN, RED};
+use bodykit_dr::image::Image;
+use bodykit_mosh::preview::{Marker, Panel, Sheet, BACKGROUND, GREEN, RED};
 use bodykit_smpl::{Model, Skinning};
 use glam::DVec3;
 
@@ -51,7 +52,7 @@ fn markers(vertices: &[DVec3], up: DVec3) -> Vec<Marker> {
 
 /// The bounding box `[x0, y0, x1, y1]` (inclusive) of non-background pixels in the rectangle
 /// at `(x, y)` of size `w×h`, or `None` if it is blank.
-fn drawn_box(c: &Canvas, x: usize, y: usize, w: usize, h: usize) -> Option<[usize; 4]> {
+fn drawn_box(c: &Image, x: usize, y: usize, w: usize, h: usize) -> Option<[usize; 4]> {
     let mut b: Option<[usize; 4]> = None;
     for py in y..y + h {
         for px in x..x + w {
@@ -116,10 +117,10 @@ fn panels_frame_their_bodies_far_from_the_origin_whichever_way_is_up() {
         })
         .collect();
     let sheet = Sheet::new(300);
-    let canvas = sheet.draw(&panels, &[]);
+    let canvas = sheet.draw(&panels, &[]).unwrap();
     let (w, h, m) = (sheet.panel_width, sheet.body_height, sheet.margin);
-    assert_eq!(canvas.width(), w * panels.len());
-    assert_eq!(canvas.height(), h);
+    assert_eq!(canvas.width, w * panels.len());
+    assert_eq!(canvas.height, h);
     let reach = m as f64 + sheet.ring_radii().1.ceil();
     let mut fill: f64 = 0.0;
     for i in 0..panels.len() {
@@ -153,9 +154,9 @@ fn panels_frame_their_bodies_far_from_the_origin_whichever_way_is_up() {
 }
 
 /// The pixels of `color`, as pixel-centre coordinates.
-fn pixels(canvas: &Canvas, color: [u8; 3]) -> Vec<(f64, f64)> {
-    (0..canvas.height())
-        .flat_map(|y| (0..canvas.width()).map(move |x| (x, y)))
+fn pixels(canvas: &Image, color: [f64; 3]) -> Vec<(f64, f64)> {
+    (0..canvas.height)
+        .flat_map(|y| (0..canvas.width).map(move |x| (x, y)))
         .filter(|&(x, y)| canvas.pixel(x, y) == color)
         .map(|(x, y)| (x as f64 + 0.5, y as f64 + 0.5))
         .collect()
@@ -183,7 +184,7 @@ fn a_simulated_marker_on_an_observed_one_leaves_both_visible() {
             forward: DVec3::Z,
             caption: String::new(),
         };
-        sheet.draw(&[panel], &[])
+        sheet.draw(&[panel], &[]).unwrap()
     };
     // The simulated marker comes first: rings are drawn after balls whatever the order.
     let exact = draw(vec![Marker::simulated(spot), Marker::observed(spot), back]);
@@ -253,10 +254,10 @@ fn captions_and_legend_have_their_own_strips() {
         (Marker::simulated(DVec3::ZERO), "simulated"),
     ];
     let sheet = Sheet::new(400);
-    let canvas = sheet.draw(&panels, &legend);
+    let canvas = sheet.draw(&panels, &legend).unwrap();
     let (w, h, m) = (sheet.panel_width, sheet.body_height, sheet.margin);
     let top = sheet.caption_height(3);
-    assert_eq!(canvas.height(), top + h + sheet.legend_height());
+    assert_eq!(canvas.height, top + h + sheet.legend_height());
     for (i, caption) in captions.iter().enumerate() {
         // The caption's ink: as many pixels as its glyphs set in the 8×8 font, scaled.
         let s = sheet.text_scale;
@@ -292,16 +293,61 @@ fn captions_and_legend_have_their_own_strips() {
         assert!(b[1] >= top + m && b[3] + m < top + h, "panel {i}: {b:?}");
     }
     // The legend strip shows a green ball and a red ring, and text.
-    let strip = |color: [u8; 3]| {
-        (top + h..canvas.height())
-            .flat_map(|y| (0..canvas.width()).map(move |x| (x, y)))
+    let strip = |color: [f64; 3]| {
+        (top + h..canvas.height)
+            .flat_map(|y| (0..canvas.width).map(move |x| (x, y)))
             .filter(|&(x, y)| canvas.pixel(x, y) == color)
             .count()
     };
     assert!(strip(GREEN) > 0 && strip(RED) > 0);
-    let text = (top + h..canvas.height())
-        .flat_map(|y| (0..canvas.width()).map(move |x| (x, y)))
+    let text = (top + h..canvas.height)
+        .flat_map(|y| (0..canvas.width).map(move |x| (x, y)))
         .filter(|&(x, y)| ![BACKGROUND, GREEN, RED].contains(&canvas.pixel(x, y)))
         .count();
     assert!(text > 0, "legend text");
+}
+
+#[test]
+fn a_marker_ball_lands_where_its_point_projects() {
+    // A flat 1 m × 2 m rectangle facing the viewer: a marker on it lands at the same fractions
+    // of the rectangle's drawn box as of the rectangle.
+    let (x0, x1, y0, y1) = (-0.5, 0.5, 0.0, 2.0);
+    let vertices = vec![
+        DVec3::new(x0, y0, 0.0),
+        DVec3::new(x1, y0, 0.0),
+        DVec3::new(x1, y1, 0.0),
+        DVec3::new(x0, y1, 0.0),
+    ];
+    let faces = [[0, 1, 2], [0, 2, 3]];
+    let sheet = Sheet::new(300);
+    for spot in [DVec3::new(0.2, 1.5, 0.01), DVec3::new(-0.35, 0.3, 0.01)] {
+        let panel = Panel {
+            vertices: vertices.clone(),
+            faces: &faces,
+            markers: vec![Marker::observed(spot)],
+            up: DVec3::Y,
+            forward: DVec3::Z,
+            caption: String::new(),
+        };
+        let canvas = sheet.draw(&[panel], &[]).unwrap();
+        let b = drawn_box(&canvas, 0, 0, canvas.width, canvas.height).unwrap();
+        // Pixel-centre coordinates as `pixels` gives them: the box's edges are b[0] and b[2] + 1.
+        let fraction = |t: f64, lo: usize, hi: usize| lo as f64 + t * (hi + 1 - lo) as f64;
+        let want = (
+            fraction((spot.x - x0) / (x1 - x0), b[0], b[2]),
+            fraction((y1 - spot.y) / (y1 - y0), b[1], b[3]),
+        );
+        let green = pixels(&canvas, GREEN);
+        let n = green.len() as f64;
+        let got = (
+            green.iter().map(|p| p.0).sum::<f64>() / n,
+            green.iter().map(|p| p.1).sum::<f64>() / n,
+        );
+        assert!(
+            (got.0 - want.0).hypot(got.1 - want.1) < 1.0,
+            "marker at {spot}: drawn at {got:?}, projects to {want:?}"
+        );
+        let area = std::f64::consts::PI * sheet.ball_radius.powi(2);
+        assert!((n - area).abs() < 0.5 * area, "{n} green px");
+    }
 }

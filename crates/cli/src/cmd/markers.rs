@@ -69,7 +69,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         let balls: Vec<preview::Marker> = markers.iter().map(|&m| ball(m)).collect();
         let panels = preview::front_back(&verts, &model.faces, &balls, DVec3::Y, DVec3::Z);
         preview::Sheet::new(800)
-            .draw(&panels, &[(ball(DVec3::ZERO), &format!("{name} marker"))])
+            .draw(&panels, &[(ball(DVec3::ZERO), &format!("{name} marker"))])?
             .save_png(path)?;
         eprintln!("{}: front and back views", path.display());
     }
