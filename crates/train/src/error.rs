@@ -34,6 +34,9 @@ pub enum TrainError {
     /// The assembled model failed bodykit-smpl's validation or encoding.
     #[error("model: {0}")]
     Model(String),
+    /// A report figure could not be drawn or written (bodykit-dr says why).
+    #[error(transparent)]
+    Render(#[from] bodykit_dr::DrError),
     /// A model could not be encoded or written (bodykit-smpl names the file).
     #[error(transparent)]
     Output(#[from] bodykit_smpl::SmplError),

@@ -16,8 +16,8 @@ use rayon::prelude::*;
 use crate::default_model::Progress;
 use crate::error::{Result, TrainError};
 use crate::fit::{self, Edges, Fit, FitOptions};
-use crate::preview::Image;
 use crate::registrations::Registrations;
+use bodykit_dr::image::Image;
 use bodykit_smpl::kinematics::mean_distance;
 
 /// What to evaluate.
@@ -202,8 +202,8 @@ impl EvalReport {
         };
         crate::chart::log_lines(
             &[
-                ([210, 40, 40], series(&self.model_generalisation_mm)),
-                ([40, 80, 210], series(&self.pose_generalisation_mm)),
+                ([0.82, 0.16, 0.16], series(&self.model_generalisation_mm)),
+                ([0.16, 0.31, 0.82], series(&self.pose_generalisation_mm)),
             ],
             0.1,
             100.0,

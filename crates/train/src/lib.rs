@@ -16,7 +16,6 @@ pub mod pca;
 pub mod pose_blendshapes;
 pub mod pose_sampling;
 pub mod pose_training;
-pub mod preview;
 pub mod registrations;
 pub mod regressor;
 pub mod report;

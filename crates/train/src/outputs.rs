@@ -75,15 +75,12 @@ impl DefaultModelFiles {
         let reports = &built.reports;
         report::save_text(csv, &report::components_csv(reports))?;
         report::save_text(joints, &report::joints_csv(reports))?;
-        report::save_png(chart, &report::components_chart(reports))?;
-        report::save_png(comps, &report::components_figure(&built.neutral, 3, 256))?;
-        report::save_png(seg, &report::segmentation_figure(&built.neutral, 384))?;
+        report::components_chart(reports).save_png(chart)?;
+        report::components_figure(&built.neutral, 3, 256)?.save_png(comps)?;
+        report::segmentation_figure(&built.neutral, 384)?.save_png(seg)?;
         report::save_text(corr, &report::correctives_csv(reports))?;
         let neutral_errors = &reports[2].correctives.held_out.per_vertex;
-        report::save_png(
-            heat,
-            &report::correctives_figure(&built.neutral, neutral_errors, 384),
-        )?;
+        report::correctives_figure(&built.neutral, neutral_errors, 384)?.save_png(heat)?;
         Ok(())
     }
 }
@@ -121,7 +118,7 @@ impl EvalFiles {
         let text = serde_json::to_string_pretty(&report.json()).expect("JSON values serialise");
         report::save_text(&self.json, &text)?;
         report::save_text(&self.csv, &report.csv())?;
-        report::save_png(&self.png, &report.chart())?;
+        report.chart().save_png(&self.png)?;
         Ok(())
     }
 }

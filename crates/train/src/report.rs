@@ -3,11 +3,17 @@
 //! CSV and heat map of the pose correctives' errors against DQBS.
 
 use crate::default_model::ModelReport;
-use crate::preview::{self, Image, View};
+use bodykit_dr::image::Image;
+use bodykit_dr::ortho::OrthoCamera;
+use bodykit_dr::DrError;
 use bodykit_smpl::joints::NAMES;
 use bodykit_smpl::{Gender, Model, SmplError};
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// Directions towards the viewer of the front view (from +z, the body's left on the image's
+/// right) and the back view; y is up in both.
+const FRONT_BACK: [[f64; 3]; 2] = [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
 
 /// One row per model and number of components.
 pub fn components_csv(reports: &[ModelReport]) -> String {
@@ -29,18 +35,18 @@ pub fn components_csv(reports: &[ModelReport]) -> String {
 }
 
 /// Line colour of each model in [`components_chart`]: female red, male blue, neutral green.
-pub fn model_colour(gender: Gender) -> [u8; 3] {
+pub fn model_colour(gender: Gender) -> [f64; 3] {
     match gender {
-        Gender::Female => [210, 40, 40],
-        Gender::Male => [40, 80, 210],
-        Gender::Neutral => [30, 150, 60],
+        Gender::Female => [0.82, 0.16, 0.16],
+        Gender::Male => [0.16, 0.31, 0.82],
+        Gender::Neutral => [0.12, 0.59, 0.24],
     }
 }
 
 /// PNG companion of [`components_csv`]: held-out mean vertex error (mm, log scale) against
 /// the number of components (x ticks every 5), one line per model in [`model_colour`].
 pub fn components_chart(reports: &[ModelReport]) -> Image {
-    let series: Vec<([u8; 3], Vec<f64>)> = reports
+    let series: Vec<([f64; 3], Vec<f64>)> = reports
         .iter()
         .map(|r| {
             let mm = r.held_out.iter().map(|h| h.mean * 1e3).collect();
@@ -111,10 +117,32 @@ fn frame<'a>(bodies: impl IntoIterator<Item = &'a [[f64; 3]]>) -> (f64, f64, f64
     (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), half)
 }
 
+/// A white `size`² panel of `vertices` seen from `forward` (one of [`FRONT_BACK`]) showing the
+/// square `frame` (centre x, y and half side, metres), faces coloured by
+/// `color(face, barycentrics)` and shaded.
+fn panel(
+    vertices: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    color: &dyn Fn(usize, [f64; 3]) -> [f64; 3],
+    forward: [f64; 3],
+    (cx, cy, half): (f64, f64, f64),
+    size: usize,
+) -> Result<Image, DrError> {
+    let scale = size as f64 / (2.0 * half);
+    let camera = OrthoCamera::new(
+        forward,
+        [0.0, 1.0, 0.0],
+        [cx, cy, 0.0],
+        scale,
+        (size as u32, size as u32),
+    )?;
+    Ok(camera.draw(vertices, faces, color, [1.0; 3])?.image)
+}
+
 /// Rows: the first `rows` components; columns: −2σ, mean, +2σ (front view), all at one scale.
-pub fn components_figure(model: &Model, rows: usize, size: usize) -> Image {
+pub fn components_figure(model: &Model, rows: usize, size: usize) -> Result<Image, DrError> {
     let rows = rows.min(model.num_betas);
-    let grey = |_| [0.75, 0.75, 0.78];
+    let grey = |_, _| [0.75, 0.75, 0.78];
     let bodies: Vec<Vec<[f64; 3]>> = (0..rows)
         .flat_map(|k| {
             [-2.0, 0.0, 2.0].map(|x| {
@@ -125,17 +153,17 @@ pub fn components_figure(model: &Model, rows: usize, size: usize) -> Image {
         })
         .collect();
     let frame = frame(bodies.iter().map(Vec::as_slice));
-    let mut img = Image::new(3 * size, rows * size);
+    let mut img = Image::rgb(3 * size, rows * size, [1.0; 3]);
     for (i, body) in bodies.iter().enumerate() {
-        let panel = preview::render(body, &model.faces, &grey, View::Front, frame, size);
+        let panel = panel(body, &model.faces, &grey, FRONT_BACK[0], frame, size)?;
         img.paste(&panel, (i % 3) * size, (i / 3) * size);
     }
-    img
+    Ok(img)
 }
 
 /// Front and back views coloured by each face's dominant joint (largest skin weight of its first
 /// vertex).
-pub fn segmentation_figure(model: &Model, size: usize) -> Image {
+pub fn segmentation_figure(model: &Model, size: usize) -> Result<Image, DrError> {
     let dominant = crate::pose_training::initial::segmentation(model);
     // Neighbouring joints can get similar hues: odd tree depths are drawn darker to tell them apart.
     let depth = |mut j: usize| {
@@ -145,21 +173,40 @@ pub fn segmentation_figure(model: &Model, size: usize) -> Image {
         }
         d
     };
-    let color = |f: usize| {
+    let color = |f: usize, _| {
         let j = dominant[model.faces[f][0] as usize];
         let dim = if depth(j) % 2 == 1 { 0.6 } else { 1.0 };
-        preview::palette(j).map(|c| c * dim)
+        palette(j).map(|c| c * dim)
     };
     let frame = frame([model.v_template.as_slice()]);
-    let mut img = Image::new(2 * size, size);
-    for (i, view) in [View::Front, View::Back].into_iter().enumerate() {
-        img.paste(
-            &preview::render(&model.v_template, &model.faces, &color, view, frame, size),
-            i * size,
-            0,
-        );
+    let mut img = Image::rgb(2 * size, size, [1.0; 3]);
+    for (i, forward) in FRONT_BACK.into_iter().enumerate() {
+        let view = panel(
+            &model.v_template,
+            &model.faces,
+            &color,
+            forward,
+            frame,
+            size,
+        )?;
+        img.paste(&view, i * size, 0);
     }
-    img
+    Ok(img)
+}
+
+/// A distinct colour per index (golden-angle hues).
+fn palette(i: usize) -> [f64; 3] {
+    let h = (i as f64 * 0.618_033_988_75).fract() * 6.0;
+    let x = 1.0 - (h % 2.0 - 1.0).abs();
+    let (r, g, b) = match h as usize {
+        0 => (1.0, x, 0.0),
+        1 => (x, 1.0, 0.0),
+        2 => (0.0, 1.0, x),
+        3 => (0.0, x, 1.0),
+        4 => (x, 0.0, 1.0),
+        _ => (1.0, 0.0, x),
+    };
+    [0.25 + 0.75 * r, 0.25 + 0.75 * g, 0.25 + 0.75 * b]
 }
 
 /// One row per model and body set: plain LBS and LBS + correctives against the DQBS targets.
@@ -188,25 +235,32 @@ pub fn correctives_csv(reports: &[ModelReport]) -> String {
 /// Per-vertex error (mean over the bodies) at which the heat map saturates (m).
 pub const HEAT_MAX: f64 = 0.005;
 
-/// Heat map of the held-out errors against DQBS on the rest template, front and back: top row
-/// plain LBS, bottom row LBS + correctives; white = 0, through yellow and red to black at
-/// [`HEAT_MAX`] and above.
-pub fn correctives_figure(model: &Model, errors: &[(f64, f64)], size: usize) -> Image {
-    let heat = |e: f64| {
-        let t = (e / HEAT_MAX).clamp(0.0, 1.0);
-        let ramp = [
-            [1.0, 1.0, 1.0],
-            [1.0, 0.9, 0.2],
-            [0.85, 0.1, 0.05],
-            [0.1, 0.0, 0.0],
-        ];
-        let x = 3.0 * t;
-        let i = (x as usize).min(2);
-        let f = x - i as f64;
-        std::array::from_fn(|c| ramp[i][c] * (1.0 - f) + ramp[i + 1][c] * f)
-    };
+/// The heat-map colour of a per-vertex error `e` (m): white at 0, through yellow and red to
+/// black at [`HEAT_MAX`] and above, darker with every step.
+pub fn heat(e: f64) -> [f64; 3] {
+    let t = (e / HEAT_MAX).clamp(0.0, 1.0);
+    let ramp = [
+        [1.0, 1.0, 1.0],
+        [1.0, 0.9, 0.2],
+        [0.85, 0.1, 0.05],
+        [0.1, 0.0, 0.0],
+    ];
+    let x = 3.0 * t;
+    let i = (x as usize).min(2);
+    let f = x - i as f64;
+    std::array::from_fn(|c| ramp[i][c] * (1.0 - f) + ramp[i + 1][c] * f)
+}
+
+/// Heat map ([`heat`]) of the held-out errors `errors` (per vertex: plain LBS, LBS +
+/// correctives) against DQBS on the rest template, front and back: top row plain LBS, bottom row
+/// LBS + correctives, each error interpolated across the faces.
+pub fn correctives_figure(
+    model: &Model,
+    errors: &[(f64, f64)],
+    size: usize,
+) -> Result<Image, DrError> {
     let frame = frame([model.v_template.as_slice()]);
-    let mut img = Image::new(2 * size, 2 * size);
+    let mut img = Image::rgb(2 * size, 2 * size, [1.0; 3]);
     for row in 0..2 {
         let of = |v: u32| {
             let e = errors[v as usize];
@@ -216,33 +270,29 @@ pub fn correctives_figure(model: &Model, errors: &[(f64, f64)], size: usize) -> 
                 e.1
             }
         };
-        let color = |f: usize| heat(model.faces[f].iter().map(|&v| of(v)).sum::<f64>() / 3.0);
-        for (i, view) in [View::Front, View::Back].into_iter().enumerate() {
-            img.paste(
-                &preview::render(&model.v_template, &model.faces, &color, view, frame, size),
-                i * size,
-                row * size,
-            );
+        let color = |f: usize, b: [f64; 3]| {
+            heat(
+                (model.faces[f].iter().zip(b))
+                    .map(|(&v, b)| b * of(v))
+                    .sum(),
+            )
+        };
+        for (i, forward) in FRONT_BACK.into_iter().enumerate() {
+            let view = panel(
+                &model.v_template,
+                &model.faces,
+                &color,
+                forward,
+                frame,
+                size,
+            )?;
+            img.paste(&view, i * size, row * size);
         }
     }
-    img
+    Ok(img)
 }
 
 /// Writes `text` to `path` atomically.
 pub fn save_text(path: &Path, text: &str) -> Result<(), SmplError> {
     Ok(bodykit_io::atomic::write_bytes(path, text.as_bytes())?)
-}
-
-/// Writes `image` as PNG to `path` atomically.
-pub fn save_png(path: &Path, image: &Image) -> Result<(), SmplError> {
-    let mut png = Vec::new();
-    image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut png),
-        &image.rgb,
-        image.width as u32,
-        image.height as u32,
-        image::ExtendedColorType::Rgb8,
-    )
-    .map_err(|e| SmplError::format(path.display().to_string(), e.to_string()))?;
-    Ok(bodykit_io::atomic::write_bytes(path, &png)?)
 }

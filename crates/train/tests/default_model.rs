@@ -173,7 +173,7 @@ fn shape_space_explains_the_held_out_bodies() {
         let ys = |cols: std::ops::Range<usize>| -> Vec<usize> {
             (0..chart.height)
                 .flat_map(|y| cols.clone().map(move |x| (x, y)))
-                .filter(|&(x, y)| chart.rgb[3 * (y * chart.width + x)..][..3] == colour)
+                .filter(|&(x, y)| chart.pixel(x, y) == colour)
                 .map(|(_, y)| y)
                 .collect()
         };

@@ -102,9 +102,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         for s in &steps {
             mm[s.count] = 1e3 * s.rmse;
         }
-        let image =
-            bodykit_train::chart::log_lines(&[([200, 40, 40], mm)], 1.0, 1000.0, (640, 400));
-        bodykit_train::report::save_png(path, &image)?;
+        let red = [0.78, 0.16, 0.16];
+        bodykit_train::chart::log_lines(&[(red, mm)], 1.0, 1000.0, (640, 400)).save_png(path)?;
     }
     eprintln!(
         "{}: {} steps; the last {} markers kept: {}",
