@@ -114,9 +114,16 @@ impl OrthoCamera {
         let normals = vertex_normals(vertices, faces)?.normals;
         let projected: Vec<[f64; 3]> = vertices.iter().map(|&p| self.project(p)).collect();
         let heights = faces.iter().flatten().map(|&v| projected[v as usize][2]);
-        let (lo, hi) = heights.fold((0.0, 0.0), |(lo, hi): (f64, f64), h| (lo.min(h), hi.max(h)));
-        // Depth = eye − height: every used vertex at least EYE_DISTANCE × extent in front.
-        let eye = hi + EYE_DISTANCE * (hi - lo).max(1e-3);
+        let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
+            (lo.min(h), hi.max(h))
+        });
+        // Depth = eye − height: every used vertex at least EYE_DISTANCE × extent in front (any
+        // eye without faces).
+        let eye = if lo <= hi {
+            hi + EYE_DISTANCE * (hi - lo).max(1e-3)
+        } else {
+            1.0
+        };
         let pix: Vec<[f32; 3]> = (projected.iter())
             .map(|q| [q[0] as f32, q[1] as f32, (eye - q[2]) as f32])
             .collect();

@@ -30,7 +30,7 @@ fn inside_distance(t: [[f64; 2]; 3], p: [f64; 2]) -> f64 {
 }
 
 #[test]
-fn a_triangle_covers_its_projected_silhouette_to_within_a_pixel() {
+fn a_triangle_covers_exactly_the_pixel_centres_its_projection_holds() {
     let (w, h, scale, centre) = (64u32, 48u32, 40.0, [0.1, -0.2, 3.0]);
     let camera = front(centre, scale, (w, h));
     let tri = [[-0.55, -0.6, 3.0], [0.6, -0.1, 3.2], [-0.2, 0.3, 2.9]];
@@ -116,7 +116,9 @@ fn square(x: f64, y: f64, z: f64, half: f64) -> Vec<[f64; 3]> {
 
 #[test]
 fn the_nearer_surface_shows_with_its_height() {
-    let camera = front([0.0; 3], 20.0, (40, 40));
+    // Heights are measured from the plane through the centre, here 50 m behind the squares:
+    // they stay exact to 0.1 mm however far that plane is.
+    let camera = front([0.0, 0.0, -50.0], 20.0, (40, 40));
     let mut v = square(-0.2, 0.0, 0.1, 0.5);
     v.extend(square(0.2, 0.0, -0.3, 0.5));
     let faces = [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]];
@@ -133,11 +135,11 @@ fn the_nearer_surface_shows_with_its_height() {
     // Overlap (x from −0.3 to 0.3 m: columns 14 to 25): the near square.
     let (c, height) = at(20);
     assert!(c[0] > 0.5 && c[2] == 0.0, "{c:?}");
-    assert!((height - 0.1).abs() < 1e-4, "{height}");
+    assert!((height - 50.1).abs() < 1e-4, "{height}");
     // Right of the near square: the far one.
     let (c, height) = at(32);
     assert!(c[2] > 0.5 && c[0] == 0.0, "{c:?}");
-    assert!((height + 0.3).abs() < 1e-4, "{height}");
+    assert!((height - 49.7).abs() < 1e-4, "{height}");
     let reversed = [faces[2], faces[3], faces[0], faces[1]];
     let swapped = |f: usize, b| color((f + 2) % 4, b);
     let again = camera.draw(&v, &reversed, &swapped, WHITE).unwrap();

@@ -178,20 +178,26 @@ pub fn segmentation_figure(model: &Model, size: usize) -> Result<Image, DrError>
         let dim = if depth(j) % 2 == 1 { 0.6 } else { 1.0 };
         palette(j).map(|c| c * dim)
     };
-    let frame = frame([model.v_template.as_slice()]);
     let mut img = Image::rgb(2 * size, size, [1.0; 3]);
-    for (i, forward) in FRONT_BACK.into_iter().enumerate() {
-        let view = panel(
-            &model.v_template,
-            &model.faces,
-            &color,
-            forward,
-            frame,
-            size,
-        )?;
-        img.paste(&view, i * size, 0);
-    }
+    rest_front_back(&mut img, model, &color, size, 0)?;
     Ok(img)
+}
+
+/// The rest template from the front and the back side by side in row `row` of `size`² panels
+/// of `img`, faces coloured by `color(face, barycentrics)`.
+fn rest_front_back(
+    img: &mut Image,
+    model: &Model,
+    color: &dyn Fn(usize, [f64; 3]) -> [f64; 3],
+    size: usize,
+    row: usize,
+) -> Result<(), DrError> {
+    let frame = frame([model.v_template.as_slice()]);
+    for (i, forward) in FRONT_BACK.into_iter().enumerate() {
+        let view = panel(&model.v_template, &model.faces, color, forward, frame, size)?;
+        img.paste(&view, i * size, row * size);
+    }
+    Ok(())
 }
 
 /// A distinct colour per index (golden-angle hues).
@@ -259,7 +265,6 @@ pub fn correctives_figure(
     errors: &[(f64, f64)],
     size: usize,
 ) -> Result<Image, DrError> {
-    let frame = frame([model.v_template.as_slice()]);
     let mut img = Image::rgb(2 * size, 2 * size, [1.0; 3]);
     for row in 0..2 {
         let of = |v: u32| {
@@ -271,23 +276,10 @@ pub fn correctives_figure(
             }
         };
         let color = |f: usize, b: [f64; 3]| {
-            heat(
-                (model.faces[f].iter().zip(b))
-                    .map(|(&v, b)| b * of(v))
-                    .sum(),
-            )
+            let corners = model.faces[f];
+            heat((0..3).map(|k| b[k] * of(corners[k])).sum())
         };
-        for (i, forward) in FRONT_BACK.into_iter().enumerate() {
-            let view = panel(
-                &model.v_template,
-                &model.faces,
-                &color,
-                forward,
-                frame,
-                size,
-            )?;
-            img.paste(&view, i * size, row * size);
-        }
+        rest_front_back(&mut img, model, &color, size, row)?;
     }
     Ok(img)
 }
