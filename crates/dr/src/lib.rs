@@ -1,4 +1,6 @@
-//! bodykit-dr: a differentiable renderer (OpenDR, Loper 2017 ch. 4) whose currency is triangles.
+#![doc = include_str!("../README.md")]
+//!
+//! # Files
 //!
 //! - [`raster`]: projected triangles → per-pixel triangle id, barycentrics, depth
 //!   ([`CpuRasterizer`] reference, [`GpuRasterizer`] on wgpu) and, in [`raster::boundary`],
