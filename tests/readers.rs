@@ -105,6 +105,6 @@ fn evaluates(model: &Model) {
     model.validate().expect("a model that reads validates");
     if model.num_vertices() * model.num_joints() <= 1 << 20 {
         let pose = vec![0.0; 3 * model.num_joints()];
-        let _ = model.forward(&[], &pose, [0.0; 3], Skinning::Lbs);
+        let _ = model.forward(&[], &pose, glam::DVec3::ZERO, Skinning::Lbs);
     }
 }

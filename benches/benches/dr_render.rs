@@ -15,7 +15,9 @@ use bodykit_dr::raster::meshes::subdivided_tetrahedron;
 use bodykit_dr::raster::{GpuRasterizer, RasterInput};
 use bodykit_dr::render::{Appearance, Attributes, Renderer, SceneNode, Wrt};
 use bodykit_dr::{Camera, CpuRasterizer, Rasterizer, SphericalHarmonics};
+use bodykit_smpl::points::flat;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use glam::DVec3;
 
 fn rasterizer(gpu: bool) -> Box<dyn Rasterizer + Send + Sync> {
     if gpu {
@@ -27,7 +29,7 @@ fn rasterizer(gpu: bool) -> Box<dyn Rasterizer + Send + Sync> {
 
 fn camera(w: u32, h: u32) -> Camera {
     let mut c = Camera::pinhole(1.2 * w as f64, w, h);
-    c.t = [0.0, 0.0, 3.0];
+    c.t = DVec3::new(0.0, 0.0, 3.0);
     c
 }
 
@@ -57,7 +59,7 @@ fn tetrahedron(c: &mut Criterion) {
         color: [1.0; 3],
     };
     let light_x = Array::vector(bodykit_dr::Light::params(&light));
-    let v0 = Array::constant(mesh.verts.concat(), &[n, 3]).unwrap();
+    let v0 = Array::constant(flat(&mesh.verts).to_vec(), &[n, 3]).unwrap();
     let x = [0.05, -0.02, 0.0, 0.3, 0.5, 0.1];
     let mut g = c.benchmark_group("dr_render/tetrahedron_1024");
     g.sample_size(10)
@@ -100,10 +102,9 @@ fn tetrahedron(c: &mut Criterion) {
                     })
                 });
                 // All vertices analytically (3N columns), vs forward FD estimated from 16 columns.
-                let xv: Vec<f64> = mesh
-                    .verts
-                    .concat()
-                    .into_iter()
+                let xv: Vec<f64> = flat(&mesh.verts)
+                    .iter()
+                    .copied()
                     .chain(bodykit_dr::Light::params(&light))
                     .collect();
                 g.bench_function(BenchmarkId::new("render+dV_analytic", &id), |b| {
@@ -166,7 +167,10 @@ fn body_26k(c: &mut Criterion) {
         for (w, h) in SIZES {
             // 3 m in front of the body, turned by π about x (image y down); f = 600 px at 640×480.
             let mut cam = Camera::pinhole(600.0 * w as f64 / 640.0, w, h);
-            (cam.rt, cam.t) = ([std::f64::consts::PI, 0.0, 0.0], [0.0, 0.05, 3.0]);
+            (cam.rt, cam.t) = (
+                DVec3::new(std::f64::consts::PI, 0.0, 0.0),
+                DVec3::new(0.0, 0.05, 3.0),
+            );
             let id = format!("{tag}/{w}x{h}");
             let pix = cam.project(&verts).unwrap().raster_vertices();
             let input = RasterInput {

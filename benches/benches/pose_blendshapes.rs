@@ -18,12 +18,12 @@ fn bench(c: &mut Criterion) {
     for s in 0..2 {
         let betas: Vec<f64> = (0..model.num_betas).map(|_| rng.uniform() - 0.5).collect();
         let rest = model
-            .forward(&betas, &zero, [0.0; 3], Skinning::Lbs)
+            .forward(&betas, &zero, glam::DVec3::ZERO, Skinning::Lbs)
             .unwrap();
         subjects.push((rest.rest_vertices, model.rest_joints(&betas)));
         for pose in sampler.sample_many(20, &mut rng) {
             let target = model
-                .forward(&betas, &pose, [0.0; 3], Skinning::Dqbs)
+                .forward(&betas, &pose, glam::DVec3::ZERO, Skinning::Dqbs)
                 .unwrap();
             bodies.push((s, pose, target.vertices));
         }
@@ -34,7 +34,7 @@ fn bench(c: &mut Criterion) {
             template: &subjects[*s].0,
             joints: &subjects[*s].1,
             pose,
-            trans: [0.0; 3],
+            trans: glam::DVec3::ZERO,
             target,
         })
         .collect();

@@ -9,6 +9,7 @@ use bodykit_train::pose_training::initial;
 use bodykit_train::pose_training::mirror::mirror_map;
 use bodykit_train::pose_training::subject::Priors;
 use criterion::{criterion_group, criterion_main, Criterion};
+use glam::DVec3;
 
 fn bench(c: &mut Criterion) {
     let base = bodykit_smpl::Model::load("default").expect("built-in model");
@@ -29,14 +30,19 @@ fn bench(c: &mut Criterion) {
     let rest: Vec<_> = (0..subjects)
         .map(|i| {
             truth
-                .forward(&data.betas[i * poses], &zero, [0.0; 3], Default::default())
+                .forward(
+                    &data.betas[i * poses],
+                    &zero,
+                    DVec3::ZERO,
+                    Default::default(),
+                )
                 .expect("rest body")
         })
         .collect();
-    let templates: Vec<Vec<[f64; 3]>> = rest.iter().map(|b| b.rest_vertices.clone()).collect();
-    let joints: Vec<Vec<[f64; 3]>> = rest.iter().map(|b| b.joints.clone()).collect();
+    let templates: Vec<Vec<DVec3>> = rest.iter().map(|b| b.rest_vertices.clone()).collect();
+    let joints: Vec<Vec<DVec3>> = rest.iter().map(|b| b.joints.clone()).collect();
     let params: Vec<Vec<f64>> = (0..data.poses.len())
-        .map(|r| [data.poses[r].as_slice(), &data.trans[r]].concat())
+        .map(|r| [data.poses[r].as_slice(), data.trans[r].as_ref()].concat())
         .collect();
     let observed: Vec<Observed> = (0..params.len())
         .map(|r| Observed {

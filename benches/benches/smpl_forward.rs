@@ -7,17 +7,18 @@ use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::joints;
 use bodykit_smpl::{BatchModel, Gender, JacobianModel, Model, Skinning};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use glam::DVec3;
 
 fn synthetic_model() -> Model {
     let (n, k, nb) = (6890, 24, 10);
     let mut rng = SplitMix64::new(0x5eed);
-    let v_template: Vec<[f64; 3]> = (0..n)
+    let v_template: Vec<DVec3> = (0..n)
         .map(|_| {
-            [
+            DVec3::new(
                 rng.range(-1.0, 1.0) * 0.4,
                 rng.range(-1.0, 1.0) * 0.9,
                 rng.range(-1.0, 1.0) * 0.2,
-            ]
+            )
         })
         .collect();
     let mut weights = vec![0.0; n * k];
@@ -113,14 +114,14 @@ fn pose_jacobian(c: &mut Criterion) {
     group.bench_function("all_vertices", |b| {
         b.iter(|| {
             prepared
-                .forward_jacobian_into(&betas, &pose, [0.0; 3], None, &mut jac)
+                .forward_jacobian_into(&betas, &pose, DVec3::ZERO, None, &mut jac)
                 .unwrap()
         })
     });
     group.bench_function("all_vertices_fresh_buffer", |b| {
         b.iter(|| {
             model
-                .forward_jacobian(&betas, &pose, [0.0; 3], None)
+                .forward_jacobian(&betas, &pose, DVec3::ZERO, None)
                 .unwrap()
         })
     });
@@ -128,14 +129,14 @@ fn pose_jacobian(c: &mut Criterion) {
     group.bench_function("41_vertices", |b| {
         b.iter(|| {
             model
-                .forward_jacobian(&betas, &pose, [0.0; 3], Some(&markers))
+                .forward_jacobian(&betas, &pose, DVec3::ZERO, Some(&markers))
                 .unwrap()
         })
     });
     group.bench_function("forward_single_body", |b| {
         b.iter(|| {
             model
-                .forward(&betas, &pose, [0.0; 3], Skinning::Lbs)
+                .forward(&betas, &pose, DVec3::ZERO, Skinning::Lbs)
                 .unwrap()
         })
     });

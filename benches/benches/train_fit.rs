@@ -14,7 +14,12 @@ fn bench(c: &mut Criterion) {
     let pose: Vec<f64> = (0..k3).map(|i| 0.3 * (1.7 * i as f64).sin()).collect();
     let betas: Vec<f64> = (0..10).map(|i| (0.9 * i as f64).cos()).collect();
     let target = model
-        .forward(&betas, &pose, [0.1, 0.0, 0.2], Skinning::Lbs)
+        .forward(
+            &betas,
+            &pose,
+            glam::DVec3::new(0.1, 0.0, 0.2),
+            Skinning::Lbs,
+        )
         .expect("forward")
         .vertices;
     let edges = Edges::new(&model.faces, model.num_vertices());

@@ -47,7 +47,12 @@ fn betas_keeps_the_first_components_in_pkl_and_npz() {
         .collect();
     let padded: Vec<f64> = betas.iter().copied().chain(vec![0.0; nb - 10]).collect();
     let reference = full
-        .forward(&padded, &pose, [0.1, -0.2, 0.3], Skinning::Lbs)
+        .forward(
+            &padded,
+            &pose,
+            glam::DVec3::new(0.1, -0.2, 0.3),
+            Skinning::Lbs,
+        )
         .unwrap();
     for name in ["SMPL_NEUTRAL.pkl", "model.npz"] {
         let m = convert(&dir.path().join(name), &["--betas", "10"]);
@@ -56,7 +61,12 @@ fn betas_keeps_the_first_components_in_pkl_and_npz() {
             assert_eq!(row, &full_row[..10], "{name}");
         }
         let out = m
-            .forward(&betas, &pose, [0.1, -0.2, 0.3], Skinning::Lbs)
+            .forward(
+                &betas,
+                &pose,
+                glam::DVec3::new(0.1, -0.2, 0.3),
+                Skinning::Lbs,
+            )
             .unwrap();
         assert_eq!(out.vertices, reference.vertices, "{name}");
     }

@@ -10,6 +10,7 @@
 use std::path::Path;
 
 use bodykit_autodiff::{rotation::rodrigues, Jet, Scalar};
+use glam::{DMat3, DVec3};
 use serde_json::Value;
 
 use crate::DrError;
@@ -40,9 +41,9 @@ pub struct Camera {
     /// Distortion `[k1, k2, p1, p2, k3]` (OpenCV order).
     pub dist: [f64; 5],
     /// World-to-camera rotation as a Rodrigues vector (radians).
-    pub rt: [f64; 3],
+    pub rt: DVec3,
     /// World-to-camera translation (metres).
-    pub t: [f64; 3],
+    pub t: DVec3,
     /// Image width in pixels.
     pub width: u32,
     /// Image height in pixels.
@@ -56,10 +57,10 @@ pub struct Projection {
     pub uv: Vec<[f64; 2]>,
     /// Camera-space depth `q_z` per vertex (metres).
     pub depth: Vec<f64>,
-    /// `∂(u, v)/∂p` per vertex: two rows of three.
-    pub duv_dp: Vec<[[f64; 3]; 2]>,
+    /// `∂(u, v)/∂p` per vertex: the gradients of u and of v.
+    pub duv_dp: Vec<[DVec3; 2]>,
     /// `∂q_z/∂p` per vertex (the third row of R).
-    pub dz_dp: Vec<[f64; 3]>,
+    pub dz_dp: Vec<DVec3>,
 }
 
 impl Projection {
@@ -83,8 +84,8 @@ impl Camera {
             cx: (width as f64 - 1.0) / 2.0,
             cy: (height as f64 - 1.0) / 2.0,
             dist: [0.0; 5],
-            rt: [0.0; 3],
-            t: [0.0; 3],
+            rt: DVec3::ZERO,
+            t: DVec3::ZERO,
             width,
             height,
         }
@@ -95,8 +96,8 @@ impl Camera {
         let mut p = [0.0; NUM_CAMERA_PARAMS];
         p[..4].copy_from_slice(&[self.fx, self.fy, self.cx, self.cy]);
         p[4..9].copy_from_slice(&self.dist);
-        p[9..12].copy_from_slice(&self.rt);
-        p[12..].copy_from_slice(&self.t);
+        self.rt.write_to_slice(&mut p[9..12]);
+        self.t.write_to_slice(&mut p[12..]);
         p
     }
 
@@ -114,8 +115,8 @@ impl Camera {
             cx: p[2],
             cy: p[3],
             dist: [p[4], p[5], p[6], p[7], p[8]],
-            rt: [p[9], p[10], p[11]],
-            t: [p[12], p[13], p[14]],
+            rt: DVec3::from_slice(&p[9..]),
+            t: DVec3::from_slice(&p[12..]),
             width: self.width,
             height: self.height,
         })
@@ -146,9 +147,9 @@ impl Camera {
     /// Projects `points` and their Jacobians w.r.t. the points (analytic, checked against
     /// Jets and finite differences in the tests). Errors on non-finite points or points not in
     /// front of the camera (`q_z <= 0`), naming the first offending vertex.
-    pub fn project(&self, points: &[[f64; 3]]) -> Result<Projection, DrError> {
+    pub fn project(&self, points: &[DVec3]) -> Result<Projection, DrError> {
         self.validate()?;
-        let r = rodrigues(&self.rt);
+        let r = self.rotation();
         let mut out = Projection {
             uv: Vec::with_capacity(points.len()),
             depth: Vec::with_capacity(points.len()),
@@ -156,42 +157,34 @@ impl Camera {
             dz_dp: Vec::with_capacity(points.len()),
         };
         for (i, p) in points.iter().enumerate() {
-            if p.iter().any(|c| !c.is_finite()) {
+            if !p.is_finite() {
                 return Err(DrError::invalid(
                     "vertices",
-                    format!("vertex {i} is not finite: {p:?}"),
+                    format!("vertex {i} is not finite: {p}"),
                 ));
             }
-            let q: [f64; 3] = std::array::from_fn(|a| {
-                r[3 * a] * p[0] + r[3 * a + 1] * p[1] + r[3 * a + 2] * p[2] + self.t[a]
-            });
-            if q[2] <= 0.0 {
+            let q = r * *p + self.t;
+            if q.z <= 0.0 {
                 return Err(DrError::invalid(
                     "vertices",
-                    format!(
-                        "vertex {i} is behind the camera (camera-space z = {})",
-                        q[2]
-                    ),
+                    format!("vertex {i} is behind the camera (camera-space z = {})", q.z),
                 ));
             }
             let (uv, dq) = self.distort_with_jacobian(q);
-            // ∂uv/∂p = ∂uv/∂q · R
-            let duv = std::array::from_fn(|a| {
-                std::array::from_fn(|b| (0..3).map(|c| dq[a][c] * r[3 * c + b]).sum())
-            });
+            // ∂uv/∂p = ∂uv/∂q · R, i.e. Rᵀ times each row.
             out.uv.push(uv);
-            out.depth.push(q[2]);
-            out.duv_dp.push(duv);
-            out.dz_dp.push([r[6], r[7], r[8]]);
+            out.depth.push(q.z);
+            out.duv_dp.push(dq.map(|row| r.transpose() * row));
+            out.dz_dp.push(r.row(2));
         }
         Ok(out)
     }
 
     /// Pixel position of camera-space point `q` and `∂(u, v)/∂q`.
-    fn distort_with_jacobian(&self, q: [f64; 3]) -> ([f64; 2], [[f64; 3]; 2]) {
+    fn distort_with_jacobian(&self, q: DVec3) -> ([f64; 2], [DVec3; 2]) {
         let [k1, k2, p1, p2, k3] = self.dist;
-        let iz = 1.0 / q[2];
-        let (x, y) = (q[0] * iz, q[1] * iz);
+        let iz = 1.0 / q.z;
+        let (x, y) = (q.x * iz, q.y * iz);
         let r2 = x * x + y * y;
         let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
         let drad = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2);
@@ -202,7 +195,8 @@ impl Camera {
         let dyd_dx = 2.0 * x * y * drad + 2.0 * p1 * x + 2.0 * p2 * y;
         let dyd_dy = radial + 2.0 * y * y * drad + 6.0 * p1 * y + 2.0 * p2 * x;
         // ∂(x, y)/∂q = [[1/z, 0, -x/z], [0, 1/z, -y/z]]
-        let row = |a: f64, b: f64, f: f64| [f * a * iz, f * b * iz, -f * (a * x + b * y) * iz];
+        let row =
+            |a: f64, b: f64, f: f64| DVec3::new(f * a * iz, f * b * iz, -f * (a * x + b * y) * iz);
         (
             [self.fx * xd + self.cx, self.fy * yd + self.cy],
             [row(dxd_dx, dxd_dy, self.fx), row(dyd_dx, dyd_dy, self.fy)],
@@ -211,7 +205,7 @@ impl Camera {
 
     /// World point of pixel `(u, v)` at camera-space depth `z`: the inverse of
     /// [`Camera::project`], distortion undone by OpenCV's fixed-point iteration.
-    pub fn unproject(&self, u: f64, v: f64, z: f64) -> [f64; 3] {
+    pub fn unproject(&self, u: f64, v: f64, z: f64) -> DVec3 {
         let [k1, k2, p1, p2, k3] = self.dist;
         let (xd, yd) = ((u - self.cx) / self.fx, (v - self.cy) / self.fy);
         let (mut x, mut y) = (xd, yd);
@@ -223,18 +217,18 @@ impl Camera {
             x = (xd - dx) / radial;
             y = (yd - dy) / radial;
         }
-        let q = [x * z, y * z, z];
-        let r = rodrigues(&self.rt);
         // p = Rᵀ (q − t)
-        let d = [q[0] - self.t[0], q[1] - self.t[1], q[2] - self.t[2]];
-        std::array::from_fn(|a| r[a] * d[0] + r[3 + a] * d[1] + r[6 + a] * d[2])
+        self.rotation().transpose() * (DVec3::new(x * z, y * z, z) - self.t)
     }
 
     /// The camera centre in world coordinates, `−Rᵀ t`.
-    pub fn centre(&self) -> [f64; 3] {
-        let r = rodrigues(&self.rt);
-        let t = self.t;
-        std::array::from_fn(|a| -(r[a] * t[0] + r[3 + a] * t[1] + r[6 + a] * t[2]))
+    pub fn centre(&self) -> DVec3 {
+        -(self.rotation().transpose() * self.t)
+    }
+
+    /// The world-to-camera rotation R(rt).
+    pub fn rotation(&self) -> DMat3 {
+        DMat3::from_cols_array(&rodrigues(self.rt.as_ref())).transpose()
     }
 
     /// Reads a one-camera `CAM.json` ([`CameraFile`]); errors name the file and the field.
@@ -256,13 +250,13 @@ impl Camera {
     }
 
     /// `∂(u, v, q_z)/∂camera` per point: three rows of [`NUM_CAMERA_PARAMS`] columns, from Jets.
-    pub fn param_jacobian(&self, points: &[[f64; 3]]) -> Vec<[[f64; NUM_CAMERA_PARAMS]; 3]> {
+    pub fn param_jacobian(&self, points: &[DVec3]) -> Vec<[[f64; NUM_CAMERA_PARAMS]; 3]> {
         let c = Jet::<NUM_CAMERA_PARAMS>::vars(self.params());
         let r = rodrigues(&[c[9], c[10], c[11]]);
         points
             .iter()
             .map(|p| {
-                let p = p.map(Jet::constant);
+                let p = p.to_array().map(Jet::constant);
                 let [u, v, z] = project_camera_space(&c, &r, p);
                 [u.d, v.d, z.d]
             })
@@ -272,7 +266,8 @@ impl Camera {
 
 /// Generic projection of world point `p` given camera parameters `c` (in
 /// [`Camera::params`] order) and the precomputed rotation `r = rodrigues(c[9..12])`:
-/// returns `[u, v, q_z]`. Used with Jets for the camera Jacobian and in tests.
+/// returns `[u, v, q_z]`. Used with Jets for the camera Jacobian and in tests; generic over
+/// autodiff's [`Scalar`], which glam vectors cannot hold, so points are `[S; 3]` here.
 pub fn project_camera_space<S: Scalar>(
     c: &[S; NUM_CAMERA_PARAMS],
     r: &[S; 9],
@@ -332,14 +327,14 @@ pub struct RgbdCameras {
     /// The colour camera's intrinsics and size, with the depth camera's extrinsics (offset 0).
     pub color: Camera,
     /// Start of the colour-camera offset, metres, depth-camera coordinates.
-    pub color_offset_guess: [f64; 3],
+    pub color_offset_guess: DVec3,
 }
 
 impl RgbdCameras {
     /// The colour camera at `offset` from the depth camera.
-    pub fn color_at(&self, offset: [f64; 3]) -> Camera {
+    pub fn color_at(&self, offset: DVec3) -> Camera {
         let mut c = self.color.clone();
-        c.t = std::array::from_fn(|i| self.depth.t[i] + offset[i]);
+        c.t = self.depth.t + offset;
         c
     }
 
@@ -385,21 +380,22 @@ impl CameraFile {
         }))
     }
 
-    /// The `CAM.json` text (the inverse of [`CameraFile::from_json_str`]).
+    /// The `CAM.json` text (the inverse of [`CameraFile::from_json_str`]); vectors are written
+    /// as JSON arrays (`to_array`: glam is built without serde).
     pub fn to_json(&self) -> String {
         match self {
             CameraFile::Single(c) => {
                 let mut v = intrinsics_json(c);
-                v["rt"] = c.rt.into();
-                v["t"] = c.t.into();
+                v["rt"] = c.rt.to_array().into();
+                v["t"] = c.t.to_array().into();
                 v.to_string()
             }
             CameraFile::Rgbd(c) => serde_json::json!({
                 "depth": intrinsics_json(&c.depth),
                 "color": intrinsics_json(&c.color),
-                "rt": c.depth.rt,
-                "t": c.depth.t,
-                "color_offset_guess": c.color_offset_guess,
+                "rt": c.depth.rt.to_array(),
+                "t": c.depth.t.to_array(),
+                "color_offset_guess": c.color_offset_guess.to_array(),
             })
             .to_string(),
         }
@@ -421,7 +417,7 @@ fn missing(file: &str, key: &str) -> DrError {
 }
 
 /// Field `key` of `obj`: an array of 3 finite numbers.
-fn vec3(obj: &Value, key: &str, file: &str) -> Result<[f64; 3], DrError> {
+fn vec3(obj: &Value, key: &str, file: &str) -> Result<DVec3, DrError> {
     let bad = || {
         file_error(
             file,
@@ -430,8 +426,8 @@ fn vec3(obj: &Value, key: &str, file: &str) -> Result<[f64; 3], DrError> {
     };
     let a = obj.get(key).ok_or_else(|| missing(file, key))?;
     let a = a.as_array().filter(|a| a.len() == 3).ok_or_else(bad)?;
-    let mut out = [0.0; 3];
-    for (o, v) in out.iter_mut().zip(a) {
+    let mut out = DVec3::ZERO;
+    for (o, v) in out.as_mut().iter_mut().zip(a) {
         *o = v.as_f64().filter(|v| v.is_finite()).ok_or_else(bad)?;
     }
     Ok(out)
@@ -439,13 +435,7 @@ fn vec3(obj: &Value, key: &str, file: &str) -> Result<[f64; 3], DrError> {
 
 /// The camera of intrinsics object `obj` (keys named `{prefix}{key}` in errors) with
 /// extrinsics `rt`, `t`, checked against the limits of [`CameraFile`].
-fn camera(
-    obj: &Value,
-    prefix: &str,
-    file: &str,
-    rt: [f64; 3],
-    t: [f64; 3],
-) -> Result<Camera, DrError> {
+fn camera(obj: &Value, prefix: &str, file: &str, rt: DVec3, t: DVec3) -> Result<Camera, DrError> {
     let mut v = [0.0; 11];
     for (o, key) in v.iter_mut().zip(INTRINSIC_KEYS) {
         let field = format!("{prefix}{key}");

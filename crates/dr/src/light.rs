@@ -6,8 +6,9 @@
 //! the RGB light colour.
 
 use bodykit_autodiff::sparse::Csr;
+use glam::DVec3;
 
-use crate::normals::{dot, vertex_normals};
+use crate::normals::vertex_normals;
 use crate::DrError;
 
 /// Per-vertex colours and, when asked for, their Jacobians (rows `3v + c`).
@@ -30,9 +31,9 @@ pub struct LightTerm {
     /// The term `b`.
     pub b: f64,
     /// `∂b/∂n`.
-    pub db_dn: [f64; 3],
+    pub db_dn: DVec3,
     /// `∂b/∂v` (direct, not through the normal).
-    pub db_dv: [f64; 3],
+    pub db_dv: DVec3,
     /// `∂b/∂params` without the colour.
     pub db_dp: Vec<f64>,
 }
@@ -46,14 +47,14 @@ pub trait Light {
     /// Replaces the parameters; errors on a wrong length.
     fn set_params(&mut self, p: &[f64]) -> Result<(), DrError>;
     /// Light term of vertex `v` with unit normal `n`.
-    fn term(&self, n: [f64; 3], v: [f64; 3]) -> LightTerm;
+    fn term(&self, n: DVec3, v: DVec3) -> LightTerm;
     /// A boxed copy (for parameter updates behind `dyn Light`).
     fn boxed_clone(&self) -> Box<dyn Light>;
 
     /// Shades the mesh: per-vertex colours and optionally their Jacobians.
     fn shade(
         &self,
-        v: &[[f64; 3]],
+        v: &[DVec3],
         faces: &[[u32; 3]],
         albedo: &[[f64; 3]],
         jacobian: bool,
@@ -64,7 +65,7 @@ pub trait Light {
 
 fn shade<L: Light + ?Sized>(
     light: &L,
-    v: &[[f64; 3]],
+    v: &[DVec3],
     faces: &[[u32; 3]],
     albedo: &[[f64; 3]],
     jacobian: bool,
@@ -110,7 +111,7 @@ fn shade<L: Light + ?Sized>(
     let n = v.len();
     let np = p.len();
     // ∂b_v/∂V through the normals, plus the direct term; then scale per channel.
-    let g: Vec<[f64; 3]> = terms.iter().map(|t| t.db_dn).collect();
+    let g: Vec<DVec3> = terms.iter().map(|t| t.db_dn).collect();
     let mut db_dv = normals.pullback(v, faces, &g);
     for (i, t) in terms.iter().enumerate() {
         db_dv.extend((0..3).map(|k| (i, 3 * i + k, t.db_dv[k])));
@@ -164,13 +165,13 @@ pub struct SphericalHarmonics {
 }
 
 /// The 9 orthonormal real SH basis functions at unit vector `n` and their gradients.
-pub fn sh_basis(n: [f64; 3]) -> ([f64; 9], [[f64; 3]; 9]) {
+pub fn sh_basis(n: DVec3) -> ([f64; 9], [DVec3; 9]) {
     const C0: f64 = 0.282_094_791_773_878_1; // 1/(2√π)
     const C1: f64 = 0.488_602_511_902_919_9; // √3/(2√π)
     const C2: f64 = 1.092_548_430_592_079_2; // √15/(2√π)
     const C3: f64 = 0.315_391_565_252_52; // √5/(4√π)
     const C4: f64 = 0.546_274_215_296_039_6; // √15/(4√π)
-    let [x, y, z] = n;
+    let DVec3 { x, y, z } = n;
     (
         [
             C0,
@@ -184,15 +185,15 @@ pub fn sh_basis(n: [f64; 3]) -> ([f64; 9], [[f64; 3]; 9]) {
             C4 * (x * x - y * y),
         ],
         [
-            [0.0, 0.0, 0.0],
-            [0.0, C1, 0.0],
-            [0.0, 0.0, C1],
-            [C1, 0.0, 0.0],
-            [C2 * y, C2 * x, 0.0],
-            [0.0, C2 * z, C2 * y],
-            [0.0, 0.0, 6.0 * C3 * z],
-            [C2 * z, 0.0, C2 * x],
-            [2.0 * C4 * x, -2.0 * C4 * y, 0.0],
+            DVec3::ZERO,
+            DVec3::new(0.0, C1, 0.0),
+            DVec3::new(0.0, 0.0, C1),
+            DVec3::new(C1, 0.0, 0.0),
+            DVec3::new(C2 * y, C2 * x, 0.0),
+            DVec3::new(0.0, C2 * z, C2 * y),
+            DVec3::new(0.0, 0.0, 6.0 * C3 * z),
+            DVec3::new(C2 * z, 0.0, C2 * x),
+            DVec3::new(2.0 * C4 * x, -2.0 * C4 * y, 0.0),
         ],
     )
 }
@@ -213,12 +214,13 @@ impl Light for SphericalHarmonics {
     fn boxed_clone(&self) -> Box<dyn Light> {
         Box::new(self.clone())
     }
-    fn term(&self, n: [f64; 3], _v: [f64; 3]) -> LightTerm {
+    fn term(&self, n: DVec3, _v: DVec3) -> LightTerm {
         let (y, dy) = sh_basis(n);
+        let db_dn = |k: usize| (0..9).map(|i| self.coeffs[i] * dy[i][k]).sum();
         LightTerm {
             b: self.coeffs.iter().zip(&y).map(|(c, y)| c * y).sum(),
-            db_dn: std::array::from_fn(|k| (0..9).map(|i| self.coeffs[i] * dy[i][k]).sum()),
-            db_dv: [0.0; 3],
+            db_dn: DVec3::new(db_dn(0), db_dn(1), db_dn(2)),
+            db_dv: DVec3::ZERO,
             db_dp: y.to_vec(),
         }
     }
@@ -228,7 +230,7 @@ impl Light for SphericalHarmonics {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointLight {
     /// Light position, metres.
-    pub position: [f64; 3],
+    pub position: DVec3,
     /// RGB light colour.
     pub color: [f64; 3],
 }
@@ -238,41 +240,46 @@ impl Light for PointLight {
         6
     }
     fn params(&self) -> Vec<f64> {
-        self.position.iter().chain(&self.color).copied().collect()
+        self.position
+            .as_ref()
+            .iter()
+            .chain(&self.color)
+            .copied()
+            .collect()
     }
     fn set_params(&mut self, p: &[f64]) -> Result<(), DrError> {
         check_len("point light", 6, p)?;
-        self.position.copy_from_slice(&p[..3]);
+        self.position = DVec3::from_slice(p);
         self.color.copy_from_slice(&p[3..]);
         Ok(())
     }
     fn boxed_clone(&self) -> Box<dyn Light> {
         Box::new(self.clone())
     }
-    fn term(&self, n: [f64; 3], v: [f64; 3]) -> LightTerm {
+    fn term(&self, n: DVec3, v: DVec3) -> LightTerm {
         let dark = LightTerm {
             b: 0.0,
-            db_dn: [0.0; 3],
-            db_dv: [0.0; 3],
+            db_dn: DVec3::ZERO,
+            db_dv: DVec3::ZERO,
             db_dp: vec![0.0; 3],
         };
-        let d: [f64; 3] = std::array::from_fn(|k| self.position[k] - v[k]);
-        let len = dot(d, d).sqrt();
+        let d = self.position - v;
+        let len = d.length();
         if len == 0.0 {
             return dark;
         }
-        let l = d.map(|x| x / len);
-        let b = dot(n, l);
+        let l = d / len;
+        let b = n.dot(l);
         if b <= 0.0 {
             return dark;
         }
         // ∂b/∂L = (I − l lᵀ) n / |d| = (n − b l)/|d|; ∂b/∂v = −∂b/∂L
-        let db_dl: [f64; 3] = std::array::from_fn(|k| (n[k] - b * l[k]) / len);
+        let db_dl = (n - b * l) / len;
         LightTerm {
             b,
             db_dn: l,
-            db_dv: db_dl.map(|x| -x),
-            db_dp: db_dl.to_vec(),
+            db_dv: -db_dl,
+            db_dp: db_dl.as_ref().to_vec(),
         }
     }
 }

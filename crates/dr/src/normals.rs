@@ -4,6 +4,7 @@
 //! (isolated or only in degenerate faces) gets a zero normal and zero derivatives.
 
 use bodykit_autodiff::sparse::Csr;
+use glam::DVec3;
 
 use crate::DrError;
 
@@ -11,7 +12,7 @@ use crate::DrError;
 #[derive(Clone, Debug)]
 pub struct VertexNormals {
     /// Unit normal per vertex (zero where undefined).
-    pub normals: Vec<[f64; 3]>,
+    pub normals: Vec<DVec3>,
     /// `|m_v|` per vertex, the length of the summed face cross products.
     lengths: Vec<f64>,
 }
@@ -29,45 +30,26 @@ pub fn check_faces(faces: &[[u32; 3]], num_vertices: usize) -> Result<(), DrErro
     Ok(())
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-/// Cross product `a × b`.
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn corners(v: &[[f64; 3]], face: &[u32; 3]) -> [[f64; 3]; 3] {
+fn corners(v: &[DVec3], face: &[u32; 3]) -> [DVec3; 3] {
     face.map(|i| v[i as usize])
 }
 
 /// Vertex normals of the mesh `(v, faces)`.
-pub fn vertex_normals(v: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<VertexNormals, DrError> {
+pub fn vertex_normals(v: &[DVec3], faces: &[[u32; 3]]) -> Result<VertexNormals, DrError> {
     check_faces(faces, v.len())?;
-    let mut m = vec![[0.0f64; 3]; v.len()];
+    let mut m = vec![DVec3::ZERO; v.len()];
     for face in faces {
         let [a, b, c] = corners(v, face);
-        let n = cross(sub(b, a), sub(c, a));
+        let n = (b - a).cross(c - a);
         for &i in face {
-            for k in 0..3 {
-                m[i as usize][k] += n[k];
-            }
+            m[i as usize] += n;
         }
     }
-    let lengths: Vec<f64> = m.iter().map(|x| dot(*x, *x).sqrt()).collect();
+    let lengths: Vec<f64> = m.iter().map(|x| x.length()).collect();
     let normals = m
         .iter()
         .zip(&lengths)
-        .map(|(x, &l)| if l > 0.0 { x.map(|c| c / l) } else { [0.0; 3] })
+        .map(|(&x, &l)| if l > 0.0 { x / l } else { DVec3::ZERO })
         .collect();
     Ok(VertexNormals { normals, lengths })
 }
@@ -78,34 +60,33 @@ impl VertexNormals {
     /// gradient `g_v = ∂s_v/∂n_v` changes through the normals.
     pub fn pullback(
         &self,
-        v: &[[f64; 3]],
+        v: &[DVec3],
         faces: &[[u32; 3]],
-        g: &[[f64; 3]],
+        g: &[DVec3],
     ) -> Vec<(usize, usize, f64)> {
         // w_v = ∂(g·n)/∂m = (I − n nᵀ) g / |m|
-        let w: Vec<[f64; 3]> = (0..v.len())
+        let w: Vec<DVec3> = (0..v.len())
             .map(|i| {
                 let (n, l) = (self.normals[i], self.lengths[i]);
                 if l == 0.0 {
-                    return [0.0; 3];
+                    return DVec3::ZERO;
                 }
-                let gn = dot(g[i], n);
-                std::array::from_fn(|k| (g[i][k] - gn * n[k]) / l)
+                (g[i] - g[i].dot(n) * n) / l
             })
             .collect();
         let mut out = Vec::with_capacity(faces.len() * 27);
         for face in faces {
             let [a, b, c] = corners(v, face);
-            let (e1, e2) = (sub(b, a), sub(c, a));
+            let (e1, e2) = (b - a, c - a);
             for &row in face {
                 let wr = w[row as usize];
                 // w · (e1 × e2): ∂/∂b = e2 × w, ∂/∂c = w × e1, ∂/∂a = −(both)
-                let db = cross(e2, wr);
-                let dc = cross(wr, e1);
-                let da = [-db[0] - dc[0], -db[1] - dc[1], -db[2] - dc[2]];
+                let db = e2.cross(wr);
+                let dc = wr.cross(e1);
+                let da = -db - dc;
                 for (&col, d) in face.iter().zip([da, db, dc]) {
-                    for (k, &dk) in d.iter().enumerate() {
-                        out.push((row as usize, 3 * col as usize + k, dk));
+                    for k in 0..3 {
+                        out.push((row as usize, 3 * col as usize + k, d[k]));
                     }
                 }
             }
@@ -114,11 +95,11 @@ impl VertexNormals {
     }
 
     /// The full `3N × 3N` Jacobian `∂n/∂V` (row `3v + k` is normal component k of vertex v).
-    pub fn jacobian(&self, v: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<Csr, DrError> {
+    pub fn jacobian(&self, v: &[DVec3], faces: &[[u32; 3]]) -> Result<Csr, DrError> {
         let n = v.len();
         let mut trip = Vec::new();
         for k in 0..3 {
-            let mut g = vec![[0.0; 3]; n];
+            let mut g = vec![DVec3::ZERO; n];
             g.iter_mut().for_each(|x| x[k] = 1.0);
             trip.extend(
                 self.pullback(v, faces, &g)

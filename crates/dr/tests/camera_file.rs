@@ -3,12 +3,13 @@
 
 use bodykit_dr::camera::{CameraFile, RgbdCameras, MAX_FOCAL_PX};
 use bodykit_dr::Camera;
+use glam::DVec3;
 use serde_json::Value;
 
 fn cams() -> RgbdCameras {
     let mut depth = Camera::pinhole(100.0, 64, 48);
-    depth.rt = [0.1, 0.2, 0.3];
-    depth.t = [0.0, 0.5, 3.0];
+    depth.rt = DVec3::new(0.1, 0.2, 0.3);
+    depth.t = DVec3::new(0.0, 0.5, 3.0);
     depth.dist = [0.01, -0.02, 0.0, 0.0, 0.001];
     let mut color = Camera::pinhole(120.0, 80, 60);
     color.rt = depth.rt;
@@ -16,7 +17,7 @@ fn cams() -> RgbdCameras {
     RgbdCameras {
         depth,
         color,
-        color_offset_guess: [0.025, 0.0, 0.0],
+        color_offset_guess: DVec3::new(0.025, 0.0, 0.0),
     }
 }
 
@@ -55,7 +56,10 @@ fn json_round_trip() {
     );
     let bom = format!("\u{feff}{}", rgbd_json());
     assert_eq!(RgbdCameras::from_json_str(&bom, "CAM.json").unwrap(), c);
-    assert_eq!(c.color_at([0.1, 0.0, 0.0]).t, [0.1, 0.5, 3.0]);
+    assert_eq!(
+        c.color_at(DVec3::new(0.1, 0.0, 0.0)).t,
+        DVec3::new(0.1, 0.5, 3.0)
+    );
     assert_eq!(
         Camera::from_json_str(&single_json(), "CAM.json").unwrap(),
         c.depth

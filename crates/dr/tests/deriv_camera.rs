@@ -4,6 +4,7 @@
 use bodykit_autodiff::fd_jacobian;
 use bodykit_dr::camera::{project_point, NUM_CAMERA_PARAMS};
 use bodykit_dr::Camera;
+use glam::DVec3;
 
 fn camera() -> Camera {
     Camera {
@@ -12,18 +13,18 @@ fn camera() -> Camera {
         cx: 320.0,
         cy: 240.0,
         dist: [-0.2, 0.1, 0.003, -0.002, 0.02],
-        rt: [0.1, -0.3, 0.2],
-        t: [0.2, -0.1, 4.0],
+        rt: DVec3::new(0.1, -0.3, 0.2),
+        t: DVec3::new(0.2, -0.1, 4.0),
         width: 640,
         height: 480,
     }
 }
 
-const POINTS: [[f64; 3]; 4] = [
-    [0.3, -0.2, 0.5],
-    [-0.8, 0.6, -0.4],
-    [0.0, 0.0, 0.0],
-    [1.2, 0.9, 0.3],
+const POINTS: [DVec3; 4] = [
+    DVec3::new(0.3, -0.2, 0.5),
+    DVec3::new(-0.8, 0.6, -0.4),
+    DVec3::ZERO,
+    DVec3::new(1.2, 0.9, 0.3),
 ];
 
 #[test]
@@ -33,17 +34,16 @@ fn point_jacobian_matches_finite_differences() {
         let proj = cam.project(&[p]).unwrap();
         let fd = fd_jacobian(
             |x| {
-                let q = cam.project(&[[x[0], x[1], x[2]]]).unwrap();
+                let q = cam.project(&[DVec3::from_slice(x)]).unwrap();
                 vec![q.uv[0][0], q.uv[0][1], q.depth[0]]
             },
-            &p,
+            &p.to_array(),
             1e-6,
         );
-        let analytic: Vec<f64> = proj.duv_dp[0]
+        let [du, dv] = proj.duv_dp[0];
+        let analytic: Vec<f64> = [du, dv, proj.dz_dp[0]]
             .iter()
-            .flatten()
-            .chain(&proj.dz_dp[0])
-            .copied()
+            .flat_map(|g| g.to_array())
             .collect();
         for (a, f) in analytic.iter().zip(&fd) {
             assert!(
@@ -62,7 +62,7 @@ fn camera_jacobian_matches_finite_differences() {
         let fd = fd_jacobian(
             |c| {
                 let c: [f64; NUM_CAMERA_PARAMS] = c.try_into().unwrap();
-                project_point(&c, *p).to_vec()
+                project_point(&c, p.to_array()).to_vec()
             },
             &cam.params(),
             1e-6,
@@ -81,7 +81,7 @@ fn generic_and_analytic_projection_agree() {
     let cam = camera();
     let proj = cam.project(&POINTS).unwrap();
     for (i, p) in POINTS.iter().enumerate() {
-        let g = project_point(&cam.params(), *p);
+        let g = project_point(&cam.params(), p.to_array());
         assert!((g[0] - proj.uv[i][0]).abs() < 1e-9 && (g[1] - proj.uv[i][1]).abs() < 1e-9);
         assert!((g[2] - proj.depth[i]).abs() < 1e-12);
     }
@@ -91,7 +91,9 @@ fn generic_and_analytic_projection_agree() {
 fn pinhole_follows_opencv_pixel_convention() {
     // The optical axis hits the principal point; pixel (i, j) is centred at (u, v) = (i, j).
     let cam = Camera::pinhole(100.0, 5, 3);
-    let p = cam.project(&[[0.0, 0.0, 2.0], [0.02, -0.04, 2.0]]).unwrap();
+    let p = cam
+        .project(&[DVec3::new(0.0, 0.0, 2.0), DVec3::new(0.02, -0.04, 2.0)])
+        .unwrap();
     assert_eq!(p.uv[0], [2.0, 1.0]);
     assert!((p.uv[1][0] - 3.0).abs() < 1e-12 && (p.uv[1][1] + 1.0).abs() < 1e-12);
 }
@@ -99,13 +101,13 @@ fn pinhole_follows_opencv_pixel_convention() {
 #[test]
 fn bad_points_and_cameras_are_rejected() {
     let cam = camera();
-    let behind = [[0.0, 0.0, -10.0]];
+    let behind = [DVec3::new(0.0, 0.0, -10.0)];
     assert!(cam
         .project(&behind)
         .unwrap_err()
         .to_string()
         .contains("behind the camera"));
-    let nan = [[f64::NAN, 0.0, 0.0]];
+    let nan = [DVec3::new(f64::NAN, 0.0, 0.0)];
     assert!(cam
         .project(&nan)
         .unwrap_err()

@@ -209,7 +209,7 @@ fn depth_jacobian_matches_finite_differences_inside() {
         camera_is_input: true,
         observed: None,
     };
-    let mut x: Vec<f64> = verts.concat();
+    let mut x = flat(&verts);
     x.extend(camera.params());
     let frame = renderer.render(&camera, &verts, Attributes::Depth).unwrap();
     let mask = smooth_mask(&frame.buffers, 2);

@@ -6,21 +6,30 @@ use bodykit_dr::light::sh_basis;
 use bodykit_dr::normals::vertex_normals;
 use bodykit_dr::raster::meshes::uv_sphere;
 use bodykit_dr::{Light, PointLight, SphericalHarmonics};
+use glam::DVec3;
 
-fn mesh() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+fn mesh() -> (Vec<DVec3>, Vec<[u32; 3]>) {
     let m = uv_sphere(5, 6);
     // Bumpy so that normals are not radial.
     let v = m
         .verts
         .iter()
         .enumerate()
-        .map(|(i, p)| p.map(|c| c * (1.0 + 0.1 * (i as f64 * 1.7).sin())))
+        .map(|(i, &p)| p * (1.0 + 0.1 * (i as f64 * 1.7).sin()))
         .collect();
     (v, m.faces)
 }
 
-fn to_verts(x: &[f64]) -> Vec<[f64; 3]> {
+fn to_verts(x: &[f64]) -> Vec<DVec3> {
+    x.chunks_exact(3).map(DVec3::from_slice).collect()
+}
+
+fn to_colors(x: &[f64]) -> Vec<[f64; 3]> {
     x.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+fn flat(points: &[DVec3]) -> Vec<f64> {
+    points.iter().flat_map(|p| p.to_array()).collect()
 }
 
 #[test]
@@ -28,16 +37,13 @@ fn normal_jacobian_matches_finite_differences() {
     let (v, f) = mesh();
     let n = vertex_normals(&v, &f).unwrap();
     for (a, p) in n.normals.iter().zip(&v) {
-        assert!((a.iter().map(|c| c * c).sum::<f64>() - 1.0).abs() < 1e-12);
-        assert!(
-            a.iter().zip(p).map(|(x, y)| x * y).sum::<f64>() > 0.0,
-            "normals point outward"
-        );
+        assert!((a.length_squared() - 1.0).abs() < 1e-12);
+        assert!(a.dot(*p) > 0.0, "normals point outward");
     }
     let j = n.jacobian(&v, &f).unwrap().to_dense();
     let fd = fd_jacobian(
-        |x| vertex_normals(&to_verts(x), &f).unwrap().normals.concat(),
-        &v.concat(),
+        |x| flat(&vertex_normals(&to_verts(x), &f).unwrap().normals),
+        &flat(&v),
         1e-6,
     );
     let d = compare(&j, &fd);
@@ -46,10 +52,14 @@ fn normal_jacobian_matches_finite_differences() {
 
 #[test]
 fn sh_basis_gradient_matches_finite_differences() {
-    let n = [0.3, -0.5, 0.8];
+    let n = DVec3::new(0.3, -0.5, 0.8);
     let (_, g) = sh_basis(n);
-    let fd = fd_jacobian(|x| sh_basis([x[0], x[1], x[2]]).0.to_vec(), &n, 1e-6);
-    let d = compare(&g.concat(), &fd);
+    let fd = fd_jacobian(
+        |x| sh_basis(DVec3::from_slice(x)).0.to_vec(),
+        &n.to_array(),
+        1e-6,
+    );
+    let d = compare(&flat(&g), &fd);
     assert!(d.max_abs < 1e-8, "{d:?}");
 }
 
@@ -71,7 +81,7 @@ fn check_light(light: &mut dyn Light) {
                 .colors
                 .concat()
         },
-        &v.concat(),
+        &flat(&v),
         1e-6,
     );
     let d = compare(&s.d_verts.unwrap().to_dense(), &fd_v);
@@ -91,7 +101,7 @@ fn check_light(light: &mut dyn Light) {
     let fd_a = fd_jacobian(
         |a| {
             light
-                .shade(&v, &f, &to_verts(a), false)
+                .shade(&v, &f, &to_colors(a), false)
                 .unwrap()
                 .colors
                 .concat()
@@ -114,7 +124,7 @@ fn spherical_harmonics_jacobians_match_finite_differences() {
 #[test]
 fn point_light_jacobians_match_finite_differences() {
     check_light(&mut PointLight {
-        position: [2.0, 3.0, 4.0],
+        position: DVec3::new(2.0, 3.0, 4.0),
         color: [0.9, 1.0, 0.7],
     });
 }
@@ -138,7 +148,7 @@ fn bad_light_input_is_rejected() {
         .to_string()
         .contains("10000"));
     let mut p = PointLight {
-        position: [0.0; 3],
+        position: DVec3::ZERO,
         color: [1.0; 3],
     };
     assert!(p.set_params(&[1.0; 4]).is_err());

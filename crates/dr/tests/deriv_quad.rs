@@ -8,19 +8,20 @@ mod deriv_support;
 use bodykit_dr::render::{Attributes, Renderer, Wrt};
 use bodykit_dr::{Camera, CpuRasterizer, PixelClass};
 use deriv_support::{correlation, smooth_mask};
+use glam::DVec3;
 
-const Q: [[f64; 3]; 4] = [
-    [-0.5, -0.5, 2.0],
-    [0.5, -0.5, 2.0],
-    [0.5, 0.5, 2.0],
-    [-0.5, 0.5, 2.0],
+const Q: [DVec3; 4] = [
+    DVec3::new(-0.5, -0.5, 2.0),
+    DVec3::new(0.5, -0.5, 2.0),
+    DVec3::new(0.5, 0.5, 2.0),
+    DVec3::new(-0.5, 0.5, 2.0),
 ];
 const COLORS: [f64; 12] = [0.9, 0.2, 0.1, 0.2, 0.8, 0.3, 0.1, 0.3, 0.9, 0.7, 0.7, 0.2];
 
-fn rotated(theta: f64) -> Vec<[f64; 3]> {
+fn rotated(theta: f64) -> Vec<DVec3> {
     let (s, c) = theta.sin_cos();
     Q.iter()
-        .map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]])
+        .map(|p| DVec3::new(c * p.x - s * p.y, s * p.x + c * p.y, p.z))
         .collect()
 }
 

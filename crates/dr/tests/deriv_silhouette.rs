@@ -10,6 +10,7 @@ use bodykit_autodiff::{Array, ArrayProblem, AutodiffError, Csr, Node};
 use bodykit_dr::raster::meshes::uv_sphere;
 use bodykit_dr::render::{Appearance, Attributes, Renderer, SceneNode, Wrt};
 use bodykit_dr::{Camera, CpuRasterizer};
+use glam::DVec3;
 
 /// The silhouette node with the Jacobian rows of boundary pixels set to zero.
 struct WithoutBoundary<'a>(SceneNode<'a>);
@@ -23,7 +24,7 @@ impl Node for WithoutBoundary<'_> {
     }
     fn eval(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
         let (y, j) = self.0.eval(x, jacobian)?;
-        let verts: Vec<[f64; 3]> = x.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let verts: Vec<DVec3> = x.chunks_exact(3).map(DVec3::from_slice).collect();
         let frame = self
             .0
             .renderer
@@ -41,9 +42,10 @@ impl Node for WithoutBoundary<'_> {
     }
 }
 
-fn fit(node: &dyn Node, v0: &[[f64; 3]], start: [f64; 3]) -> Vec<f64> {
+fn fit(node: &dyn Node, v0: &[DVec3], start: [f64; 3]) -> Vec<f64> {
     let n = v0.len();
-    let base = Array::constant(v0.concat(), &[n, 3]).unwrap();
+    let flat = v0.iter().flat_map(|v| v.to_array()).collect();
+    let base = Array::constant(flat, &[n, 3]).unwrap();
     let problem = ArrayProblem::new(
         vec![vec![3]],
         |vars: &[Array]| base.add(&vars[0])?.apply(node),
@@ -57,25 +59,22 @@ fn fit(node: &dyn Node, v0: &[[f64; 3]], start: [f64; 3]) -> Vec<f64> {
     dogleg(&problem, &start, &opts).unwrap().x
 }
 
-fn scene() -> (Vec<[f64; 3]>, Renderer, Camera) {
+fn scene() -> (Vec<DVec3>, Renderer, Camera) {
     let mesh = uv_sphere(12, 16);
     let renderer = Renderer::new(mesh.faces, Box::new(CpuRasterizer::default()));
     let mut camera = Camera::pinhole(50.0, 48, 36);
-    camera.t = [0.0, 0.0, 3.5];
+    camera.t = DVec3::new(0.0, 0.0, 3.5);
     (mesh.verts, renderer, camera)
 }
 
 /// Offset of the start from the optimum (t = 0): 30 % of the radius sideways, 25 % up and
-/// 0.4 m (11 %) too far, so the silhouettes overlap only partly.
+/// 0.4 m (11 %) too far, so the silhouettes overlap only partly (the fit's parameter vector).
 const START: [f64; 3] = [0.3, -0.25, 0.4];
 
 #[test]
 fn silhouette_gradient_lives_on_boundary_pixels_only() {
     let (verts, renderer, camera) = scene();
-    let moved: Vec<[f64; 3]> = verts
-        .iter()
-        .map(|v| [v[0] + START[0], v[1] + START[1], v[2] + START[2]])
-        .collect();
+    let moved: Vec<DVec3> = verts.iter().map(|&v| v + DVec3::from(START)).collect();
     let frame = renderer
         .render(&camera, &moved, Attributes::Silhouette)
         .unwrap();

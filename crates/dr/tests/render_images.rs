@@ -7,6 +7,7 @@ use bodykit_dr::render::{
     boundary_image, Attributes, Background, Renderer, Texture, TexturedSurface,
 };
 use bodykit_dr::{gaussian_pyramid, Camera, CpuRasterizer, Image, Normalization};
+use glam::DVec3;
 
 fn quad_renderer() -> Renderer {
     Renderer::new(
@@ -16,8 +17,13 @@ fn quad_renderer() -> Renderer {
 }
 
 /// A fronto-parallel square at depth `z` covering ±`s` metres.
-fn quad(s: f64, z: f64) -> Vec<[f64; 3]> {
-    vec![[-s, -s, z], [s, -s, z], [s, s, z], [-s, s, z]]
+fn quad(s: f64, z: f64) -> Vec<DVec3> {
+    vec![
+        DVec3::new(-s, -s, z),
+        DVec3::new(s, -s, z),
+        DVec3::new(s, s, z),
+        DVec3::new(-s, s, z),
+    ]
 }
 
 #[test]
@@ -80,9 +86,9 @@ fn textured_quad_shows_its_texture() {
     let r = quad_renderer().with_texture(surface).unwrap();
     let cam = Camera::pinhole(40.0, 32, 32);
     // Image y points down, world y up: flip y so texture v (up) matches image up.
-    let v: Vec<[f64; 3]> = quad(0.8, 2.0)
+    let v: Vec<DVec3> = quad(0.8, 2.0)
         .into_iter()
-        .map(|p| [p[0], -p[1], p[2]])
+        .map(|p| DVec3::new(p.x, -p.y, p.z))
         .collect();
     let ones = [1.0; 4];
     let img = r
@@ -148,7 +154,7 @@ fn pyramid_edges_and_moments_are_the_closed_forms() {
 fn bad_input_gives_clear_errors() {
     let r = quad_renderer();
     let cam = Camera::pinhole(40.0, 32, 24);
-    let err = |v: &[[f64; 3]], a: Attributes| r.render(&cam, v, a).unwrap_err().to_string();
+    let err = |v: &[DVec3], a: Attributes| r.render(&cam, v, a).unwrap_err().to_string();
     assert!(err(&quad(0.5, -1.0), Attributes::Silhouette).contains("behind the camera"));
     let mut nan = quad(0.5, 2.0);
     nan[2][0] = f64::NAN;
@@ -172,10 +178,10 @@ fn bad_input_gives_clear_errors() {
         .contains("image size"));
     // Degenerate triangles are skipped, not an error.
     let flat = vec![
-        [0.0, 0.0, 2.0],
-        [0.0, 0.0, 2.0],
-        [0.0, 0.0, 2.0],
-        [0.1, 0.1, 2.0],
+        DVec3::new(0.0, 0.0, 2.0),
+        DVec3::new(0.0, 0.0, 2.0),
+        DVec3::new(0.0, 0.0, 2.0),
+        DVec3::new(0.1, 0.1, 2.0),
     ];
     let img = r.render(&cam, &flat, Attributes::Silhouette).unwrap().image;
     assert!(img.data.iter().all(|&v| v == 0.0));

@@ -64,15 +64,7 @@ impl<'m> Body<'m> {
 
     /// Rest-pose vertex `v` for shape `betas` (θ = 0 makes the pose blend shapes vanish).
     pub fn rest_vertex(&self, betas: &[f64], v: u32) -> DVec3 {
-        let m = self.model;
-        let nb = m.num_betas;
-        let t = m.v_template[v as usize];
-        let mut p = [t[0], t[1], t[2]];
-        for (c, pc) in p.iter_mut().enumerate() {
-            let row = &m.shapedirs[(3 * v as usize + c) * nb..(3 * v as usize + c + 1) * nb];
-            *pc += row.iter().zip(betas).map(|(s, b)| s * b).sum::<f64>();
-        }
-        DVec3::from_array(p)
+        self.model.shaped_vertex(betas, v as usize)
     }
 
     /// `∂(rest vertex v)_c / ∂β`: a row of the shape blend shapes.
@@ -112,22 +104,18 @@ impl<'m> Body<'m> {
         jacobian: bool,
     ) -> Result<PosedVertices, SmplError> {
         let ncols = self.num_betas() + self.num_pose() + 3;
-        let to_vec = |v: &[[f64; 3]]| v.iter().map(|&p| DVec3::from_array(p)).collect();
         if !jacobian {
-            let p = self
-                .posing
-                .posed_vertices(betas, pose, trans.to_array(), vids)?;
             return Ok(PosedVertices {
-                positions: to_vec(&p),
+                positions: self.posing.posed_vertices(betas, pose, trans, vids)?,
                 jacobian: Vec::new(),
                 ncols,
             });
         }
-        let (out, jacobian) =
-            self.posing
-                .forward_jacobian(betas, pose, trans.to_array(), Some(vids))?;
+        let (out, jacobian) = self
+            .posing
+            .forward_jacobian(betas, pose, trans, Some(vids))?;
         Ok(PosedVertices {
-            positions: to_vec(&out.vertices),
+            positions: out.vertices,
             jacobian,
             ncols,
         })

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use bodykit_c3d::{Points, WriteOptions};
 use bodykit_smpl::export::{self, Up};
 use bodykit_smpl::{metrics, Gender, Model, Skinning};
+use glam::DVec3;
 
 use crate::energy::Placement;
 use crate::job::{GenderChoice, Job};
@@ -114,14 +115,14 @@ pub fn run(
     let rest = model.forward(
         betas,
         &vec![0.0; 3 * model.num_joints()],
-        [0.0; 3],
+        DVec3::ZERO,
         Skinning::Lbs,
     )?;
     export::obj::write(&rest_obj, &rest.vertices, &model.faces)?;
     let mid_frame = frames / 2;
     let posed_obj = out.join("fitted_posed.obj");
     if let Some(f) = fitted.result.fit_or_nearest(mid_frame) {
-        let posed = model.forward(betas, &f.pose, f.trans.to_array(), Skinning::Lbs)?;
+        let posed = model.forward(betas, &f.pose, f.trans, Skinning::Lbs)?;
         export::obj::write(&posed_obj, &posed.vertices, &model.faces)?;
     }
     Ok(Demo {

@@ -141,7 +141,8 @@ pub(crate) fn chain_corners<'r>(
     for (k, dk) in d.iter().enumerate() {
         for (j, g) in dk.iter().enumerate() {
             let r = row(k, j);
-            for (c, gc) in g.to_array().into_iter().enumerate() {
+            for c in 0..3 {
+                let gc = g[c];
                 if gc != 0.0 {
                     for (o, v) in dst[c * n..(c + 1) * n].iter_mut().zip(r) {
                         *o += gc * v;
@@ -170,7 +171,7 @@ pub(crate) fn push_block(
 
 /// Pushes a 3-vector residual scaled by `scale`.
 pub(crate) fn push3(r: &mut Vec<f64>, v: DVec3, scale: f64) {
-    r.extend_from_slice(&(v * scale).to_array());
+    r.extend_from_slice((v * scale).as_ref());
 }
 
 /// Parameter layout of [`ShapeProblem`]: `[β | m̃ (3M) | (pose 3K, trans 3) per frame]`.

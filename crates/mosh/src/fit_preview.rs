@@ -38,12 +38,7 @@ pub fn fit_sheet(
     let up = up.vector();
     let mut posed = Vec::new();
     for &(_, f) in &frames {
-        let out = model.forward(
-            &result.frame_betas(f),
-            &f.pose,
-            f.trans.to_array(),
-            Skinning::Lbs,
-        )?;
+        let out = model.forward(&result.frame_betas(f), &f.pose, f.trans, Skinning::Lbs)?;
         posed.push(out.vertices);
     }
     let panels: Vec<Panel> = frames
@@ -70,7 +65,7 @@ pub fn fit_sheet(
                 caption += &format!("\nheld-out {}", error_cm(sim, &h.frames[t]));
             }
             Panel {
-                vertices: vertices.iter().map(|&v| DVec3::from_array(v)).collect(),
+                vertices,
                 faces: &model.faces,
                 markers,
                 up,

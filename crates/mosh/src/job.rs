@@ -10,6 +10,7 @@ use std::str::FromStr;
 use bodykit_c3d::C3d;
 use bodykit_smpl::export::{Axis, GltfDocument, GltfOptions, Motion, Up};
 use bodykit_smpl::{Gender, Model};
+use glam::DVec3;
 
 use crate::fit_preview::fit_sheet;
 use crate::gender::GenderClassifier;
@@ -163,8 +164,8 @@ impl Job {
                     .unwrap_or_default()
             })
             .collect();
-        let trans: Vec<[f64; 3]> = frames
-            .filter_map(|t| result.fit_or_nearest(t).map(|f| f.trans.to_array()))
+        let trans: Vec<DVec3> = frames
+            .filter_map(|t| result.fit_or_nearest(t).map(|f| f.trans))
             .collect();
         let motion = Motion {
             betas: &result.shape.betas,

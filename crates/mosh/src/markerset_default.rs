@@ -35,7 +35,7 @@ struct Anchor {
     from: usize,
     to: usize,
     t: f64,
-    offset: [f64; 3],
+    offset: DVec3,
 }
 
 /// One marker: label of its left (or midline) version, anchor, ray direction (made
@@ -44,12 +44,12 @@ struct Anchor {
 struct Definition {
     label: &'static str,
     anchor: Anchor,
-    dir: [f64; 3],
+    dir: DVec3,
     limb: Option<(usize, usize)>,
     mirrored: bool,
 }
 
-const fn at(j: usize, offset: [f64; 3]) -> Anchor {
+const fn at(j: usize, offset: DVec3) -> Anchor {
     Anchor {
         from: j,
         to: j,
@@ -59,10 +59,10 @@ const fn at(j: usize, offset: [f64; 3]) -> Anchor {
 }
 
 const fn along(from: usize, to: usize, t: f64) -> Anchor {
-    between(from, to, t, [0.0; 3])
+    between(from, to, t, DVec3::ZERO)
 }
 
-const fn between(from: usize, to: usize, t: f64, offset: [f64; 3]) -> Anchor {
+const fn between(from: usize, to: usize, t: f64, offset: DVec3) -> Anchor {
     Anchor {
         from,
         to,
@@ -71,7 +71,7 @@ const fn between(from: usize, to: usize, t: f64, offset: [f64; 3]) -> Anchor {
     }
 }
 
-const fn def(label: &'static str, anchor: Anchor, dir: [f64; 3], mirrored: bool) -> Definition {
+const fn def(label: &'static str, anchor: Anchor, dir: DVec3, mirrored: bool) -> Definition {
     Definition {
         label,
         anchor,
@@ -81,12 +81,7 @@ const fn def(label: &'static str, anchor: Anchor, dir: [f64; 3], mirrored: bool)
     }
 }
 
-const fn arm(
-    label: &'static str,
-    anchor: Anchor,
-    dir: [f64; 3],
-    limb: (usize, usize),
-) -> Definition {
+const fn arm(label: &'static str, anchor: Anchor, dir: DVec3, limb: (usize, usize)) -> Definition {
     Definition {
         label,
         anchor,
@@ -101,114 +96,144 @@ const DEFINITIONS: &[Definition] = {
     use joints::*;
     &[
         // A head band sits high on the forehead and low on the back of the head.
-        def("LFHD", at(HEAD, [0.0, 0.07, 0.0]), [0.45, 0.1, 1.0], true),
-        def("LBHD", at(HEAD, [0.0, 0.0, 0.0]), [0.45, 0.1, -1.0], true),
-        def("C7", at(NECK, [0.0, 0.0, 0.0]), [0.0, 0.25, -1.0], false),
+        def(
+            "LFHD",
+            at(HEAD, DVec3::new(0.0, 0.07, 0.0)),
+            DVec3::new(0.45, 0.1, 1.0),
+            true,
+        ),
+        def(
+            "LBHD",
+            at(HEAD, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(0.45, 0.1, -1.0),
+            true,
+        ),
+        def(
+            "C7",
+            at(NECK, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(0.0, 0.25, -1.0),
+            false,
+        ),
         // The trunk markers are placed between the neck and spine3 joints, which sit far apart
         // in the default skeleton: the sternum and T10 about 60 % of the way down.
-        def("T10", along(NECK, SPINE3, 0.6), [0.0, 0.0, -1.0], false),
-        def("CLAV", at(NECK, [0.0, -0.04, 0.0]), [0.0, 0.0, 1.0], false),
-        def("STRN", along(NECK, SPINE3, 0.6), [0.0, 0.0, 1.0], false),
+        def(
+            "T10",
+            along(NECK, SPINE3, 0.6),
+            DVec3::new(0.0, 0.0, -1.0),
+            false,
+        ),
+        def(
+            "CLAV",
+            at(NECK, DVec3::new(0.0, -0.04, 0.0)),
+            DVec3::new(0.0, 0.0, 1.0),
+            false,
+        ),
+        def(
+            "STRN",
+            along(NECK, SPINE3, 0.6),
+            DVec3::new(0.0, 0.0, 1.0),
+            false,
+        ),
         def(
             "RBAC",
-            between(NECK, SPINE3, 0.33, [-0.1, 0.0, 0.0]),
-            [0.0, 0.0, -1.0],
+            between(NECK, SPINE3, 0.33, DVec3::new(-0.1, 0.0, 0.0)),
+            DVec3::new(0.0, 0.0, -1.0),
             false,
         ),
         def(
             "LSHO",
-            at(LEFT_SHOULDER, [-0.01, 0.0, 0.0]),
-            [0.0, 1.0, -0.1],
+            at(LEFT_SHOULDER, DVec3::new(-0.01, 0.0, 0.0)),
+            DVec3::new(0.0, 1.0, -0.1),
             true,
         ),
         arm(
             "LUPA",
             along(LEFT_SHOULDER, LEFT_ELBOW, 0.5),
-            [0.0, 0.5, -1.0],
+            DVec3::new(0.0, 0.5, -1.0),
             (LEFT_SHOULDER, LEFT_ELBOW),
         ),
         arm(
             "LELB",
-            at(LEFT_ELBOW, [0.0, 0.0, 0.0]),
-            [0.0, 0.3, -1.0],
+            at(LEFT_ELBOW, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(0.0, 0.3, -1.0),
             (LEFT_SHOULDER, LEFT_ELBOW),
         ),
         arm(
             "LFRM",
             along(LEFT_ELBOW, LEFT_WRIST, 0.5),
-            [0.0, 1.0, -0.4],
+            DVec3::new(0.0, 1.0, -0.4),
             (LEFT_ELBOW, LEFT_WRIST),
         ),
         arm(
             "LWRA",
-            at(LEFT_WRIST, [0.0, 0.0, 0.0]),
-            [0.0, 0.0, 1.0],
+            at(LEFT_WRIST, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(0.0, 0.0, 1.0),
             (LEFT_ELBOW, LEFT_WRIST),
         ),
         arm(
             "LWRB",
-            at(LEFT_WRIST, [0.0, 0.0, 0.0]),
-            [0.0, 0.0, -1.0],
+            at(LEFT_WRIST, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(0.0, 0.0, -1.0),
             (LEFT_ELBOW, LEFT_WRIST),
         ),
         arm(
             "LFIN",
             along(LEFT_WRIST, LEFT_HAND, 0.5),
-            [0.0, 1.0, 0.0],
+            DVec3::new(0.0, 1.0, 0.0),
             (LEFT_WRIST, LEFT_HAND),
         ),
         def(
             "LFWT",
-            at(LEFT_HIP, [0.03, 0.08, 0.0]),
-            [0.3, 0.0, 1.0],
+            at(LEFT_HIP, DVec3::new(0.03, 0.08, 0.0)),
+            DVec3::new(0.3, 0.0, 1.0),
             true,
         ),
         def(
             "LBWT",
-            at(LEFT_HIP, [-0.03, 0.08, 0.0]),
-            [0.25, 0.0, -1.0],
+            at(LEFT_HIP, DVec3::new(-0.03, 0.08, 0.0)),
+            DVec3::new(0.25, 0.0, -1.0),
             true,
         ),
         def(
             "LTHI",
             along(LEFT_HIP, LEFT_KNEE, 0.55),
-            [1.0, 0.0, 0.2],
+            DVec3::new(1.0, 0.0, 0.2),
             true,
         ),
         def(
             "LKNE",
-            at(LEFT_KNEE, [0.0, 0.0, 0.0]),
-            [1.0, 0.0, 0.0],
+            at(LEFT_KNEE, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(1.0, 0.0, 0.0),
             true,
         ),
         def(
             "LSHN",
             along(LEFT_KNEE, LEFT_ANKLE, 0.5),
-            [1.0, 0.0, 0.3],
+            DVec3::new(1.0, 0.0, 0.3),
             true,
         ),
         def(
             "LANK",
-            at(LEFT_ANKLE, [0.0, 0.0, 0.0]),
-            [1.0, 0.0, 0.0],
+            at(LEFT_ANKLE, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(1.0, 0.0, 0.0),
             true,
         ),
         def(
             "LHEE",
-            at(LEFT_ANKLE, [0.0, -0.04, 0.0]),
-            [0.0, 0.0, -1.0],
+            at(LEFT_ANKLE, DVec3::new(0.0, -0.04, 0.0)),
+            DVec3::new(0.0, 0.0, -1.0),
             true,
         ),
         def(
             "LTOE",
-            at(LEFT_FOOT, [0.0, 0.0, 0.04]),
-            [0.0, 1.0, 0.3],
+            at(LEFT_FOOT, DVec3::new(0.0, 0.0, 0.04)),
+            DVec3::new(0.0, 1.0, 0.3),
             true,
         ),
         def(
             "LMT5",
-            at(LEFT_FOOT, [0.0, 0.0, 0.0]),
-            [1.0, 0.3, 0.0],
+            at(LEFT_FOOT, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(1.0, 0.3, 0.0),
             true,
         ),
     ]
@@ -221,74 +246,79 @@ const EXTRA_67: &[Definition] = {
         arm(
             "LUPF",
             along(LEFT_SHOULDER, LEFT_ELBOW, 0.45),
-            [0.0, 0.2, 1.0],
+            DVec3::new(0.0, 0.2, 1.0),
             (LEFT_SHOULDER, LEFT_ELBOW),
         ),
         arm(
             "LFRF",
             along(LEFT_ELBOW, LEFT_WRIST, 0.4),
-            [0.0, -0.3, 1.0],
+            DVec3::new(0.0, -0.3, 1.0),
             (LEFT_ELBOW, LEFT_WRIST),
         ),
         arm(
             "LELM",
-            at(LEFT_ELBOW, [0.0, 0.0, 0.0]),
-            [0.0, -0.2, 1.0],
+            at(LEFT_ELBOW, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(0.0, -0.2, 1.0),
             (LEFT_SHOULDER, LEFT_ELBOW),
         ),
         def(
             "LTHF",
             along(LEFT_HIP, LEFT_KNEE, 0.4),
-            [0.0, 0.0, 1.0],
+            DVec3::new(0.0, 0.0, 1.0),
             true,
         ),
         def(
             "LTHB",
             along(LEFT_HIP, LEFT_KNEE, 0.5),
-            [0.0, 0.0, -1.0],
+            DVec3::new(0.0, 0.0, -1.0),
             true,
         ),
         def(
             "LKNM",
-            at(LEFT_KNEE, [0.0, 0.0, 0.0]),
-            [-1.0, 0.0, 0.0],
+            at(LEFT_KNEE, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(-1.0, 0.0, 0.0),
             true,
         ),
         def(
             "LSHB",
             along(LEFT_KNEE, LEFT_ANKLE, 0.35),
-            [0.0, 0.0, -1.0],
+            DVec3::new(0.0, 0.0, -1.0),
             true,
         ),
         def(
             "LANM",
-            at(LEFT_ANKLE, [0.0, 0.0, 0.0]),
-            [-1.0, 0.0, 0.0],
+            at(LEFT_ANKLE, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(-1.0, 0.0, 0.0),
             true,
         ),
         def(
             "LMT1",
-            at(LEFT_FOOT, [0.0, 0.0, 0.0]),
-            [-1.0, 0.3, 0.0],
+            at(LEFT_FOOT, DVec3::new(0.0, 0.0, 0.0)),
+            DVec3::new(-1.0, 0.3, 0.0),
             true,
         ),
         def(
             "LCHE",
-            between(NECK, SPINE3, 0.5, [0.1, 0.0, 0.0]),
-            [0.0, 0.0, 1.0],
+            between(NECK, SPINE3, 0.5, DVec3::new(0.1, 0.0, 0.0)),
+            DVec3::new(0.0, 0.0, 1.0),
             true,
         ),
         def(
             "LSCA",
-            between(NECK, SPINE3, 0.45, [0.09, 0.0, 0.0]),
-            [0.0, 0.0, -1.0],
+            between(NECK, SPINE3, 0.45, DVec3::new(0.09, 0.0, 0.0)),
+            DVec3::new(0.0, 0.0, -1.0),
             true,
         ),
-        def("LABD", at(SPINE1, [0.07, 0.0, 0.0]), [0.0, 0.0, 1.0], true),
+        def(
+            "LABD",
+            at(SPINE1, DVec3::new(0.07, 0.0, 0.0)),
+            DVec3::new(0.0, 0.0, 1.0),
+            true,
+        ),
         def(
             "LGTR",
-            at(LEFT_HIP, [0.0, -0.02, 0.0]),
-            [1.0, 0.0, 0.0],
+            at(LEFT_HIP, DVec3::new(0.0, -0.02, 0.0)),
+            DVec3::new(1.0, 0.0, 0.0),
             true,
         ),
     ]
@@ -362,21 +392,13 @@ fn place_definitions(model: &Model, lists: &[&[Definition]]) -> Result<MarkerLay
             model.num_joints()
         )));
     }
-    let verts: Vec<DVec3> = model
-        .v_template
-        .iter()
-        .map(|&v| DVec3::from_array(v))
-        .collect();
-    let joints: Vec<DVec3> = model
-        .regress_joints(&model.v_template)
-        .into_iter()
-        .map(DVec3::from_array)
-        .collect();
+    let verts = &model.v_template;
+    let joints = model.regress_joints(verts);
     let mut indices = std::collections::BTreeMap::new();
     for d in lists.iter().flat_map(|l| l.iter()) {
         let sides: &[bool] = if d.mirrored { &[false, true] } else { &[false] };
         for &right in sides {
-            let flip = |v: [f64; 3]| DVec3::new(if right { -v[0] } else { v[0] }, v[1], v[2]);
+            let flip = |v: DVec3| DVec3::new(if right { -v.x } else { v.x }, v.y, v.z);
             let (from, to) = if right {
                 (joints::mirror(d.anchor.from), joints::mirror(d.anchor.to))
             } else {

@@ -141,7 +141,7 @@ pub fn amass_arrays(
         .collect();
     let np = fits.first().map_or(0, |f| f.pose.len());
     let nb = result.shape.betas.len();
-    let flat3 = |v: &mut Vec<f64>, p: DVec3| v.extend_from_slice(&p.to_array());
+    let flat3 = |v: &mut Vec<f64>, p: DVec3| v.extend_from_slice(p.as_ref());
     let mut trans = Vec::with_capacity(3 * t);
     let mut sim = Vec::with_capacity(3 * t * m);
     for f in &fits {

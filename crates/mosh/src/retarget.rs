@@ -4,6 +4,7 @@
 //! character's mesh, then applies the motion's poses, translations and β_t to it (3.9.2).
 
 use bodykit_smpl::Model;
+use glam::DVec3;
 
 use crate::MoshError;
 
@@ -19,7 +20,7 @@ pub fn frame_betas(betas: &[f64], betas_t: Option<&[f64]>, factor: f64) -> Vec<f
 /// `model` with its mean shape T̄ replaced by `character` (same vertex count and order). The
 /// joints follow from the joint regressor applied to the character; shape and pose blend
 /// shapes and skin weights are kept, so β_t deform the character as they deformed the actor.
-pub fn recentred(model: &Model, character: &[[f64; 3]], source: &str) -> Result<Model, MoshError> {
+pub fn recentred(model: &Model, character: &[DVec3], source: &str) -> Result<Model, MoshError> {
     if character.len() != model.num_vertices() {
         return Err(MoshError::Input(format!(
             "{source}: character mesh has {} vertices, model {} has {}; retargeting needs the \
@@ -29,10 +30,7 @@ pub fn recentred(model: &Model, character: &[[f64; 3]], source: &str) -> Result<
             model.num_vertices()
         )));
     }
-    if let Some(i) = character
-        .iter()
-        .position(|p| !p.iter().all(|c| c.is_finite()))
-    {
+    if let Some(i) = character.iter().position(|p| !p.is_finite()) {
         return Err(MoshError::Input(format!(
             "{source}: vertex {i} is not finite"
         )));

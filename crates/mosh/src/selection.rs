@@ -69,7 +69,7 @@ impl LeastSquares for VertexFit<'_> {
             .map_err(|e| AutodiffError::invalid("marker selection body model", e))?;
         let mut r = Vec::with_capacity(self.num_residuals());
         for (p, t) in posed.positions.iter().zip(&self.targets) {
-            r.extend_from_slice(&(CM * (*p - *t)).to_array());
+            r.extend_from_slice((CM * (*p - *t)).as_ref());
         }
         let sb = SHAPE_WEIGHT.sqrt();
         r.extend(betas.iter().map(|b| sb * b));
@@ -121,21 +121,19 @@ fn fit_error(
         .map(|(t, p)| *t - *p)
         .sum::<DVec3>()
         / vids.len() as f64;
-    x0[nb + np..].copy_from_slice(&shift.to_array());
+    shift.write_to_slice(&mut x0[nb + np..]);
     let opts = DoglegOptions {
         max_iter: 50,
         ..DoglegOptions::default()
     };
     let x = dogleg(&problem, &x0, &opts)?.x;
     let (betas, pose, trans) = problem.split(&x);
-    let fitted = body
-        .model
-        .forward(betas, pose, trans.to_array(), Skinning::Lbs)?;
+    let fitted = body.model.forward(betas, pose, trans, Skinning::Lbs)?;
     Ok(fitted
         .vertices
         .iter()
         .zip(registration)
-        .map(|(p, q)| DVec3::from_array(*p).distance_squared(*q))
+        .map(|(p, q)| p.distance_squared(*q))
         .sum())
 }
 

@@ -134,11 +134,11 @@ pub fn fit_shape(
     let tracker = Tracker::new(body, &betas, &attachments, prior, vec![1.0; m]);
     let s2 = Stage2Options::default();
     let mut x = vec![0.0; nb];
-    x.extend(latent.iter().flat_map(|p| p.to_array()));
+    x.extend_from_slice(bodykit_smpl::points::flat(&latent));
     for obs in &selected {
         let fit = tracker.cold_start(obs, &s2)?;
         x.extend_from_slice(&fit.pose);
-        x.extend_from_slice(&fit.trans.to_array());
+        x.extend_from_slice(fit.trans.as_ref());
     }
 
     let mut weights = vec![1.0; m];

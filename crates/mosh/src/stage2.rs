@@ -4,7 +4,9 @@
 //! chunk's cold start has settled before its kept frames begin.
 
 use bodykit_autodiff::solve::{dogleg, DoglegOptions};
-use glam::{DMat3, DVec3};
+use bodykit_smpl::kinematics::axis_angle;
+use bodykit_smpl::rigid::{centroid, procrustes};
+use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::body::Body;
@@ -81,7 +83,7 @@ impl FrameFit {
     /// The parameter vector `[pose | trans | β_t]`.
     fn params(&self) -> Vec<f64> {
         let mut x = self.pose.clone();
-        x.extend_from_slice(&self.trans.to_array());
+        x.extend_from_slice(self.trans.as_ref());
         if let Some(bt) = &self.betas_t {
             x.extend_from_slice(bt);
         }
@@ -191,9 +193,9 @@ impl<'a> Tracker<'a> {
             })
             .collect();
         let root = self.body.model.rest_joints(self.betas)[0];
-        let (rot, trans) = rigid_init(&rest, observed, DVec3::from_array(root))?;
+        let (rot, trans) = rigid_init(&rest, observed, root)?;
         let mut pose = vec![0.0; np];
-        pose[..3].copy_from_slice(&rot);
+        rot.write_to_slice(&mut pose[..3]);
         let mut fit = FrameFit {
             pose,
             trans,
@@ -284,48 +286,20 @@ pub fn rigid_init(
     rest: &[DVec3],
     observed: &[Option<DVec3>],
     root: DVec3,
-) -> Result<([f64; 3], DVec3), MoshError> {
-    let pairs: Vec<(DVec3, DVec3)> = rest
+) -> Result<(DVec3, DVec3), MoshError> {
+    let (a, b): (Vec<DVec3>, Vec<DVec3>) = rest
         .iter()
         .zip(observed)
         .filter_map(|(r, o)| o.map(|o| (*r, o)))
-        .collect();
-    if pairs.len() < 3 {
+        .unzip();
+    if a.len() < 3 {
         return Err(MoshError::Input(format!(
             "rigid alignment needs at least 3 observed markers, found {}",
-            pairs.len()
+            a.len()
         )));
     }
-    let k = pairs.len() as f64;
-    let ca = pairs.iter().map(|p| p.0).sum::<DVec3>() / k;
-    let cb = pairs.iter().map(|p| p.1).sum::<DVec3>() / k;
-    let mut h = nalgebra::Matrix3::<f64>::zeros();
-    for (a, b) in &pairs {
-        let a = a - ca;
-        let b = b - cb;
-        h += nalgebra::Vector3::new(b.x, b.y, b.z)
-            * nalgebra::Vector3::new(a.x, a.y, a.z).transpose();
-    }
-    let svd = h.svd(true, true);
-    let (u, vt) = (svd.u.expect("requested"), svd.v_t.expect("requested"));
-    let mut d = nalgebra::Matrix3::identity();
-    if (u * vt).determinant() < 0.0 {
-        d[(2, 2)] = -1.0;
-    }
-    let r = u * d * vt;
-    let rot = nalgebra::Rotation3::from_matrix_unchecked(r).scaled_axis();
-    let rg = DMat3::from_cols_array(&[
-        r[(0, 0)],
-        r[(1, 0)],
-        r[(2, 0)],
-        r[(0, 1)],
-        r[(1, 1)],
-        r[(2, 1)],
-        r[(0, 2)],
-        r[(1, 2)],
-        r[(2, 2)],
-    ]);
+    let r = procrustes(&a, &b);
     // Observed ≈ R (rest - root) + root + t with the centroids aligned.
-    let trans = cb - rg * (ca - root) - root;
-    Ok(([rot.x, rot.y, rot.z], trans))
+    let trans = centroid(&b) - r * (centroid(&a) - root) - root;
+    Ok((axis_angle(&r), trans))
 }

@@ -4,7 +4,7 @@
 //! like a C3D file's. Ground truth stays available for shape and pose errors.
 
 use bodykit_smpl::{Model, Skinning};
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal, StandardNormal};
@@ -110,9 +110,6 @@ pub fn worn_markers(
     Ok((labels, placements))
 }
 
-/// Rotation taking SMPL's y-up frame to a z-up capture frame (+90° about x).
-const Y_UP_TO_Z_UP: [f64; 3] = [std::f64::consts::FRAC_PI_2, 0.0, 0.0];
-
 /// Generates a sequence for markers `placements` (labelled `labels`) on `model`.
 pub fn generate(
     model: &Model,
@@ -169,7 +166,8 @@ pub fn generate(
         .collect();
     let mut poses = Vec::with_capacity(opts.num_frames);
     let mut trans = Vec::with_capacity(opts.num_frames);
-    let up = nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::from(Y_UP_TO_Z_UP));
+    // SMPL's y-up frame to the z-up capture frame: +90° about x.
+    let up = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
     for t in 0..opts.num_frames {
         let time = t as f64 / opts.fps;
         let mut pose = vec![0.0; 3 * k];
@@ -177,10 +175,8 @@ pub fn generate(
             .map(|c| opts.amplitude * (std::f64::consts::TAU * freqs[c] * time + phases[c]).sin())
             .collect();
         pose[3..3 + prior.dim()].copy_from_slice(&prior.colour(&z));
-        let yaw =
-            nalgebra::Rotation3::from_scaled_axis(nalgebra::Vector3::new(0.0, 0.6 * time, 0.0));
-        let root = (up * yaw).scaled_axis();
-        pose[..3].copy_from_slice(&[root.x, root.y, root.z]);
+        let yaw = DQuat::from_rotation_y(0.6 * time);
+        (up * yaw).to_scaled_axis().write_to_slice(&mut pose[..3]);
         poses.push(pose);
         trans.push(DVec3::new(0.8 * time, 0.1 * (time * 2.0).sin(), 0.0));
     }
@@ -248,18 +244,17 @@ pub fn registrations(
                 *p = prior.mean[c - 3] + 0.5 * spread[c - 3] * z;
             }
             let verts = model
-                .forward(&betas, &pose, [0.0; 3], Skinning::Lbs)?
+                .forward(&betas, &pose, DVec3::ZERO, Skinning::Lbs)?
                 .vertices;
             out.push(
                 verts
                     .iter()
                     .map(|v| {
-                        DVec3::from_array(*v)
-                            + DVec3::new(
-                                noise.sample(&mut rng),
-                                noise.sample(&mut rng),
-                                noise.sample(&mut rng),
-                            )
+                        *v + DVec3::new(
+                            noise.sample(&mut rng),
+                            noise.sample(&mut rng),
+                            noise.sample(&mut rng),
+                        )
                     })
                     .collect(),
             );

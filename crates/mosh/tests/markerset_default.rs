@@ -5,9 +5,10 @@ use std::collections::HashMap;
 
 use bodykit_mosh::markerset_default::{self, NAME, NAME_67};
 use bodykit_smpl::Model;
+use glam::DVec3;
 
 /// Rest-pose position of every marker's vertex, by label.
-fn positions(model: &Model, name: &str) -> HashMap<String, [f64; 3]> {
+fn positions(model: &Model, name: &str) -> HashMap<String, DVec3> {
     let layout = markerset_default::place_named(model, name)
         .unwrap()
         .unwrap();

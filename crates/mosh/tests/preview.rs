@@ -16,14 +16,9 @@ fn body(model: &Model, root: DVec3, arms: f64, trans: DVec3) -> Vec<DVec3> {
     pose[3 * 16 + 2] = -arms;
     pose[3 * 17 + 2] = arms;
     let out = model
-        .forward(
-            &vec![0.0; model.num_betas],
-            &pose,
-            trans.to_array(),
-            Skinning::Lbs,
-        )
+        .forward(&vec![0.0; model.num_betas], &pose, trans, Skinning::Lbs)
         .unwrap();
-    out.vertices.iter().map(|&v| DVec3::from_array(v)).collect()
+    out.vertices
 }
 
 /// Markers a centimetre off a spread of vertices, plus a stray one 30 cm beyond the body's

@@ -2,6 +2,7 @@
 
 use bodykit_mosh::retarget::{frame_betas, recentred};
 use bodykit_smpl::{Model, Skinning};
+use glam::DVec3;
 
 #[test]
 fn frame_betas_scale_only_the_soft_tissue() {
@@ -24,10 +25,10 @@ fn recentring_on_the_actors_shape_reproduces_the_actor() {
     let pose: Vec<f64> = (0..3 * k)
         .map(|i| ((i * 11 % 7) as f64 - 3.0) * 0.08)
         .collect();
-    let trans = [0.1, -0.2, 0.3];
+    let trans = DVec3::new(0.1, -0.2, 0.3);
     let zero_pose = vec![0.0; 3 * k];
     let actor = model
-        .forward(&betas, &zero_pose, [0.0; 3], Skinning::Lbs)
+        .forward(&betas, &zero_pose, DVec3::ZERO, Skinning::Lbs)
         .unwrap();
     let character = recentred(&model, &actor.vertices, "actor.obj").unwrap();
     let total = frame_betas(&betas, Some(&betas_t), 1.0);
@@ -44,7 +45,7 @@ fn recentring_on_the_actors_shape_reproduces_the_actor() {
         .vertices
         .iter()
         .zip(&got.vertices)
-        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .map(|(a, b)| (*a - *b).abs().max_element())
         .fold(0.0, f64::max);
     assert!(err < 1e-9, "max vertex difference {err} m");
 }
@@ -52,7 +53,7 @@ fn recentring_on_the_actors_shape_reproduces_the_actor() {
 #[test]
 fn recentring_rejects_another_topology() {
     let model = Model::load("default").unwrap();
-    let err = recentred(&model, &[[0.0; 3]; 10], "cube.obj")
+    let err = recentred(&model, &[DVec3::ZERO; 10], "cube.obj")
         .unwrap_err()
         .to_string();
     assert!(

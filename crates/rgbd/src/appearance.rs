@@ -68,7 +68,7 @@ impl AppearanceProblem {
     /// body pixels of `colors[i]`; `sh0` is the held SH coefficient 0.
     pub fn new(
         faces: &[[u32; 3]],
-        verts: &[Vec<[f64; 3]>],
+        verts: &[Vec<glam::DVec3>],
         cameras: &[Camera],
         colors: &[Image],
         sh0: f64,

@@ -180,12 +180,12 @@ fn evaluate_subject(
             (
                 fit.betas_for(v, model),
                 fit.pose_for(v, model)?,
-                DVec3::from(fit.trans[v]),
+                fit.trans[v],
             ),
             (
                 truth.betas_for(v, model),
                 truth.pose_for(v, model)?,
-                DVec3::from(truth.trans[v]),
+                truth.trans[v],
             ),
         )?;
     }

@@ -17,8 +17,9 @@
 use std::ops::Range;
 
 use bodykit_autodiff::{Array, AutodiffError, Scalar};
-use bodykit_smpl::kinematics::{cross, dot, sub};
+use bodykit_smpl::points::from_flat;
 use bodykit_smpl::{BodyNode, Model};
+use glam::DVec3;
 
 use crate::images::Capture;
 use crate::nearest::Grid;
@@ -108,7 +109,7 @@ struct ViewScene {
     depth_weight: Vec<f64>,
     color_obs: Image,
     /// The person's depth points (world coordinates) and their pixels (row-major).
-    points: Vec<[f64; 3]>,
+    points: Vec<DVec3>,
     pixels: Vec<usize>,
 }
 
@@ -343,7 +344,7 @@ impl<'m> GeometryEnergy<'m> {
             parts.push(vars[1 + 2 * i].take(&body_pose)?.scale(1.0 / w.sigma_pose));
         }
         parts.push(vars[0].scale(1.0 / w.sigma_shape));
-        let guess = Array::vector(self.capture.cameras.color_offset_guess.to_vec());
+        let guess = Array::vector(self.capture.cameras.color_offset_guess.as_ref().to_vec());
         parts.push(offset.sub(&guess)?.scale(1.0 / w.sigma_offset));
         Ok(Array::concat(&parts.iter().collect::<Vec<_>>()))
     }
@@ -353,7 +354,7 @@ impl<'m> GeometryEnergy<'m> {
     /// (a heel, the arch, a shape's curved sole), give 0. Which vertices count is decided at the
     /// current vertices and held in the derivative; the cost stays continuous.
     fn floor_residuals(&self, v: &Array, foot: &[usize]) -> Result<Array, AutodiffError> {
-        let normal = Array::constant(self.floor.normal.to_vec(), &[3, 1])?;
+        let normal = Array::constant(self.floor.normal.as_ref().to_vec(), &[3, 1])?;
         let dist = v
             .reshape(&[self.num_vertices, 3])?
             .rows(foot)?
@@ -386,15 +387,11 @@ impl<'m> GeometryEnergy<'m> {
     /// surface curves away behind that vertex's tangent plane.
     fn point_residuals(&self, view: &ViewScene, v: &Array) -> Result<Array, AutodiffError> {
         let n = self.num_vertices;
-        let verts: Vec<[f64; 3]> = v
-            .value()
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect();
+        let verts = from_flat(v.value());
         let normals = vertex_normals(&verts, &self.body_faces)?.normals;
         let cam = &self.capture.cameras.depth;
         let eye = cam.centre();
-        let front = (0..n).filter(|&i| dot(normals[i], sub(eye, verts[i])) > 0.0);
+        let front = (0..n).filter(|&i| normals[i].dot(eye - verts[i]) > 0.0);
         let grid = Grid::new(&verts, front);
         let s = 1.0 / self.weights.sigma_depth;
         let raster = self.rasterize(cam, &verts)?;
@@ -408,26 +405,29 @@ impl<'m> GeometryEnergy<'m> {
                 Some(f) => {
                     let c = self.body_faces[f].map(|i| i as usize);
                     let b = raster.bary[px].map(f64::from);
-                    let e = cross(sub(verts[c[1]], verts[c[0]]), sub(verts[c[2]], verts[c[0]]));
-                    let len = dot(e, e).sqrt().max(1e-12);
-                    (c, b, e.map(|x| x / len))
+                    let e = (verts[c[1]] - verts[c[0]]).cross(verts[c[2]] - verts[c[0]]);
+                    (c, b, e / e.length().max(1e-12))
                 }
                 None => {
                     let i = grid.nearest(p).unwrap_or(0);
                     ([i; 3], [1.0, 0.0, 0.0], normals[i])
                 }
             };
-            let at: [f64; 3] =
-                std::array::from_fn(|a| (0..3).map(|k| bary[k] * verts[idx[k]][a]).sum());
+            let at = (0..3).fold(DVec3::ZERO, |at, k| at + bary[k] * verts[idx[k]]);
             // correspondences beyond the gate (mixed pixels at depth edges, clutter) count as a
             // constant `gate / σ` (a truncated quadratic: moving away cannot shed points)
-            let inside = dot(sub(p, at), sub(p, at)) < POINT_GATE * POINT_GATE;
+            let inside = p.distance_squared(at) < POINT_GATE * POINT_GATE;
             for k in 0..3 {
                 corners.push(idx[k]);
-                weights.extend(normal.map(|c| if inside { c * bary[k] * s } else { 0.0 }));
+                let w = if inside {
+                    normal * bary[k] * s
+                } else {
+                    DVec3::ZERO
+                };
+                weights.extend_from_slice(w.as_ref());
             }
             target.push(if inside {
-                dot(p, normal) * s
+                p.dot(normal) * s
             } else {
                 -POINT_GATE * s
             });
@@ -444,11 +444,7 @@ impl<'m> GeometryEnergy<'m> {
     }
 
     /// The body at `verts` rasterised by `camera` (visible triangle and barycentrics per pixel).
-    fn rasterize(
-        &self,
-        camera: &Camera,
-        verts: &[[f64; 3]],
-    ) -> Result<RasterBuffers, AutodiffError> {
+    fn rasterize(&self, camera: &Camera, verts: &[DVec3]) -> Result<RasterBuffers, AutodiffError> {
         let projected = camera.project(verts)?.raster_vertices();
         Ok(self.raster.rasterize(&RasterInput {
             verts: &projected,
@@ -468,12 +464,8 @@ impl<'m> GeometryEnergy<'m> {
         v: &Array,
         offset: &Array,
     ) -> Result<Array, AutodiffError> {
-        let color_cam = self.capture.cameras.color_at([0.0; 3]);
-        let verts: Vec<[f64; 3]> = v
-            .value()
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect();
+        let color_cam = self.capture.cameras.color_at(DVec3::ZERO);
+        let verts = from_flat(v.value());
         let light = SphericalHarmonics {
             coeffs: self.appearance.sh,
             color: [1.0; 3],

@@ -25,10 +25,13 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use bodykit_autodiff::rotation::axis_angle_from_matrix;
 use bodykit_autodiff::solve::{dogleg, Callback, DoglegOptions, SolveReport, Termination};
 use bodykit_autodiff::{Array, ArrayProblem};
+use bodykit_smpl::kinematics::axis_angle;
+use bodykit_smpl::points::flat;
+use bodykit_smpl::rigid::centroid;
 use bodykit_smpl::{Model, Skinning};
+use glam::{DMat3, DQuat, DVec3};
 
 use crate::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
 use crate::energy::{Appearances, GeometryEnergy, Unknowns, Weights};
@@ -156,11 +159,11 @@ pub struct FitResult {
     /// Per view, `3K` axis-angle values.
     pub poses: Vec<Vec<f64>>,
     /// Per view.
-    pub trans: Vec<[f64; 3]>,
+    pub trans: Vec<DVec3>,
     /// Per-vertex albedo and SH light.
     pub appearance: Appearances,
     /// Colour camera translation relative to the depth camera (depth-camera coordinates).
-    pub color_offset: [f64; 3],
+    pub color_offset: DVec3,
     /// The floor of the background shot.
     pub floor: Plane,
     /// Time and outcome of each stage, in order.
@@ -171,7 +174,7 @@ pub struct FitResult {
 
 impl FitResult {
     /// Posed vertices of view `i`.
-    pub fn vertices(&self, model: &Model, i: usize) -> Result<Vec<[f64; 3]>, DrError> {
+    pub fn vertices(&self, model: &Model, i: usize) -> Result<Vec<DVec3>, DrError> {
         Ok(model
             .forward(&self.betas, &self.poses[i], self.trans[i], Skinning::Lbs)
             .map_err(|e| DrError::invalid("body model", e.to_string()))?
@@ -183,7 +186,7 @@ impl FitResult {
     pub fn save_npz(&self, path: &std::path::Path) -> Result<(), DrError> {
         let f = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
         let poses: Vec<f64> = self.poses.concat();
-        let trans: Vec<f64> = self.trans.concat();
+
         let albedo: Vec<f64> = self.appearance.albedo.concat();
         let (views, k3) = (self.poses.len() as u64, self.poses[0].len() as u64);
         bodykit_io::npz::write_f32_npz(
@@ -191,14 +194,14 @@ impl FitResult {
             &[
                 ("betas", &[self.betas.len() as u64], &f(&self.betas)),
                 ("poses", &[views, k3], &f(&poses)),
-                ("trans", &[views, 3], &f(&trans)),
+                ("trans", &[views, 3], &f(flat(&self.trans))),
                 (
                     "albedo",
                     &[self.appearance.albedo.len() as u64, 3],
                     &f(&albedo),
                 ),
                 ("sh", &[9], &f(&self.appearance.sh)),
-                ("color_offset", &[3], &f(&self.color_offset)),
+                ("color_offset", &[3], &f(self.color_offset.as_ref())),
             ],
         )
         .map_err(|e| DrError::invalid("fit output", e.to_string()))
@@ -322,8 +325,8 @@ fn run(
         // the capture protocol fixes the turn between views, not its direction: a rigid stage
         // places the bodies turned each way and keeps the better solve
         let starts = if stage.unknowns == Unknowns::Rigid {
-            let up = glam::DVec3::from_array(floor.normal);
-            let centres: Vec<glam::DVec3> = (0..state.poses.len())
+            let up = floor.normal;
+            let centres: Vec<DVec3> = (0..state.poses.len())
                 .map(|i| data_centre(&energy.capture, i, up).0)
                 .collect();
             let turns: &[(&str, f64)] = if state.poses.len() > 1 {
@@ -426,18 +429,19 @@ fn solve_stage(
 fn placed(
     model: &Model,
     state: &Estimate,
-    centres: &[glam::DVec3],
+    centres: &[DVec3],
     floor: &Plane,
     step: f64,
 ) -> Result<Estimate, DrError> {
-    let up = glam::DVec3::from_array(floor.normal);
     let mut s = state.clone();
     for (i, &target) in centres.iter().enumerate() {
-        let base = glam::DQuat::from_scaled_axis(glam::DVec3::from_slice(&s.poses[i][..3]));
-        let turn = glam::DQuat::from_axis_angle(up, step * i as f64);
-        s.poses[i][..3].copy_from_slice(&(turn * base).to_scaled_axis().to_array());
+        let base = DQuat::from_scaled_axis(DVec3::from_slice(&s.poses[i][..3]));
+        let turn = DQuat::from_axis_angle(floor.normal, step * i as f64);
+        (turn * base)
+            .to_scaled_axis()
+            .write_to_slice(&mut s.poses[i][..3]);
         let shift = placement(&s.vertices(model, i)?, target, floor);
-        s.trans[i] = (glam::DVec3::from_array(s.trans[i]) + shift).to_array();
+        s.trans[i] += shift;
     }
     Ok(s)
 }
@@ -490,9 +494,9 @@ pub struct Estimate {
     /// Per view, `3K` axis-angle values.
     pub poses: Vec<Vec<f64>>,
     /// Per view.
-    pub trans: Vec<[f64; 3]>,
+    pub trans: Vec<DVec3>,
     /// Colour camera translation relative to the depth camera (depth-camera coordinates).
-    pub offset: [f64; 3],
+    pub offset: DVec3,
     /// Per-vertex albedo and SH light.
     pub appearance: Appearances,
 }
@@ -502,9 +506,9 @@ impl Estimate {
         let mut x = self.betas.clone();
         for (p, t) in self.poses.iter().zip(&self.trans) {
             x.extend_from_slice(p);
-            x.extend_from_slice(t);
+            x.extend_from_slice(t.as_ref());
         }
-        x.extend_from_slice(&self.offset);
+        x.extend_from_slice(self.offset.as_ref());
         x
     }
 
@@ -515,13 +519,13 @@ impl Estimate {
         for (p, t) in self.poses.iter_mut().zip(&mut self.trans) {
             let k3 = p.len();
             p.copy_from_slice(&x[o..o + k3]);
-            t.copy_from_slice(&x[o + k3..o + k3 + 3]);
+            *t = DVec3::from_slice(&x[o + k3..]);
             o += k3 + 3;
         }
-        self.offset.copy_from_slice(&x[o..o + 3]);
+        self.offset = DVec3::from_slice(&x[o..]);
     }
 
-    fn vertices(&self, model: &Model, i: usize) -> Result<Vec<[f64; 3]>, DrError> {
+    fn vertices(&self, model: &Model, i: usize) -> Result<Vec<DVec3>, DrError> {
         Ok(model
             .forward(&self.betas, &self.poses[i], self.trans[i], Skinning::Lbs)
             .map_err(|e| DrError::invalid("body model", e.to_string()))?
@@ -531,7 +535,7 @@ impl Estimate {
 
 /// Per-coordinate median of view `i`'s person points (robust to scene pixels that pass the
 /// person mask).
-fn person_median(capture: &Capture, i: usize) -> glam::DVec3 {
+fn person_median(capture: &Capture, i: usize) -> DVec3 {
     let mask = capture.person_mask(i);
     let pts = depth_points(&capture.cameras.depth, &capture.depth[i], |p| mask[p]);
     let median = |a: usize| {
@@ -539,26 +543,23 @@ fn person_median(capture: &Capture, i: usize) -> glam::DVec3 {
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied().unwrap_or(0.0)
     };
-    glam::DVec3::new(median(0), median(1), median(2))
+    DVec3::new(median(0), median(1), median(2))
 }
 
 /// Where view `i`'s body centre should be, and the horizontal direction from there to the
 /// camera: the person's median point moved [`BODY_HALF_DEPTH`] behind the visible surface.
-fn data_centre(capture: &Capture, i: usize, up: glam::DVec3) -> (glam::DVec3, glam::DVec3) {
+fn data_centre(capture: &Capture, i: usize, up: DVec3) -> (DVec3, DVec3) {
     let median = person_median(capture, i);
-    let to_cam = glam::DVec3::from_array(capture.cameras.depth.centre()) - median;
-    let facing = (to_cam - up * to_cam.dot(up)).normalize_or(glam::DVec3::Z);
+    let to_cam = capture.cameras.depth.centre() - median;
+    let facing = (to_cam - up * to_cam.dot(up)).normalize_or(DVec3::Z);
     (median - facing * BODY_HALF_DEPTH, facing)
 }
 
 /// The translation that moves `vertices` horizontally onto `centre` and vertically onto the
 /// floor (lowest vertex on it).
-fn placement(vertices: &[[f64; 3]], centre: glam::DVec3, floor: &Plane) -> glam::DVec3 {
-    let up = glam::DVec3::from_array(floor.normal);
-    let mean = vertices
-        .iter()
-        .fold(glam::DVec3::ZERO, |a, p| a + glam::DVec3::from_array(*p))
-        / vertices.len() as f64;
+fn placement(vertices: &[DVec3], centre: DVec3, floor: &Plane) -> DVec3 {
+    let up = floor.normal;
+    let mean = centroid(vertices);
     let lowest = vertices
         .iter()
         .map(|p| floor.distance(*p))
@@ -575,22 +576,20 @@ pub fn initial_estimate(
     floor: &Plane,
     nb: usize,
 ) -> Result<Estimate, DrError> {
-    let up = glam::DVec3::from_array(floor.normal);
+    let up = floor.normal;
     let k3 = 3 * model.num_joints();
     let mut poses = Vec::new();
     let mut trans = Vec::new();
     for i in 0..capture.num_views() {
         let (centre, facing) = data_centre(capture, i, up);
-        let rot = glam::DMat3::from_cols(up.cross(facing), up, facing);
-        let root = axis_angle_from_matrix(&rot.transpose().to_cols_array());
+        let rot = DMat3::from_cols(up.cross(facing), up, facing);
         let mut pose = vec![0.0; k3];
-        pose[..3].copy_from_slice(&root);
+        axis_angle(&rot).write_to_slice(&mut pose[..3]);
         let out = model
-            .forward(&vec![0.0; nb], &pose, [0.0; 3], Skinning::Lbs)
+            .forward(&vec![0.0; nb], &pose, DVec3::ZERO, Skinning::Lbs)
             .map_err(|e| DrError::invalid("body model", e.to_string()))?;
-        let t = placement(&out.vertices, centre, floor);
         poses.push(pose);
-        trans.push(t.to_array());
+        trans.push(placement(&out.vertices, centre, floor));
     }
     let n = model.num_vertices();
     Ok(Estimate {

@@ -304,9 +304,9 @@ mod tests {
     fn half_camera_keeps_projections() {
         let mut cam = Camera::pinhole(200.0, 64, 48);
         cam.cx = 30.2;
-        cam.t = [0.0, 0.0, 2.0];
+        cam.t = glam::DVec3::new(0.0, 0.0, 2.0);
         let half = half_camera(&cam);
-        let p = [[0.1, -0.2, 0.3]];
+        let p = [glam::DVec3::new(0.1, -0.2, 0.3)];
         let (full, small) = (cam.project(&p).unwrap(), half.project(&p).unwrap());
         // a full-resolution pixel u lies at (u − 0.5) / 2 in the half image
         for d in 0..2 {

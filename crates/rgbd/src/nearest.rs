@@ -3,6 +3,8 @@
 
 use std::collections::HashMap;
 
+use glam::{DVec3, I64Vec3};
+
 /// Grid cell size (metres): about the spacing of depth points on the body at fitting scales.
 const CELL: f64 = 0.05;
 /// Shells searched before falling back to brute force (queries far from every candidate).
@@ -10,20 +12,20 @@ const MAX_SHELLS: i64 = 4;
 
 /// Candidate points bucketed by grid cell.
 pub struct Grid<'a> {
-    points: &'a [[f64; 3]],
-    cells: HashMap<[i64; 3], Vec<usize>>,
+    points: &'a [DVec3],
+    cells: HashMap<I64Vec3, Vec<usize>>,
     all: Vec<usize>,
 }
 
-fn cell(p: [f64; 3]) -> [i64; 3] {
-    p.map(|c| (c / CELL).floor() as i64)
+fn cell(p: DVec3) -> I64Vec3 {
+    (p / CELL).floor().as_i64vec3()
 }
 
 impl<'a> Grid<'a> {
     /// A grid over `points[i]` for the indices `candidates`.
-    pub fn new(points: &'a [[f64; 3]], candidates: impl IntoIterator<Item = usize>) -> Self {
+    pub fn new(points: &'a [DVec3], candidates: impl IntoIterator<Item = usize>) -> Self {
         let all: Vec<usize> = candidates.into_iter().collect();
-        let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        let mut cells: HashMap<I64Vec3, Vec<usize>> = HashMap::new();
         for &i in &all {
             cells.entry(cell(points[i])).or_default().push(i);
         }
@@ -32,16 +34,12 @@ impl<'a> Grid<'a> {
 
     /// Index of the candidate nearest to `q` (exact): searched in growing shells of cells
     /// around `q`'s, by brute force beyond `MAX_SHELLS`; `None` without candidates.
-    pub fn nearest(&self, q: [f64; 3]) -> Option<usize> {
+    pub fn nearest(&self, q: DVec3) -> Option<usize> {
         if self.cells.is_empty() {
             return None;
         }
         let c = cell(q);
-        let d2 = |i: usize| {
-            (0..3)
-                .map(|a| (q[a] - self.points[i][a]).powi(2))
-                .sum::<f64>()
-        };
+        let d2 = |i: usize| q.distance_squared(self.points[i]);
         let mut best: Option<(f64, usize)> = None;
         for radius in 1..=MAX_SHELLS {
             for dx in -radius..=radius {
@@ -50,7 +48,7 @@ impl<'a> Grid<'a> {
                         if dx.abs().max(dy.abs()).max(dz.abs()) < radius && radius > 1 {
                             continue;
                         }
-                        let key = [c[0] + dx, c[1] + dy, c[2] + dz];
+                        let key = c + I64Vec3::new(dx, dy, dz);
                         for &i in self.cells.get(&key).into_iter().flatten() {
                             let d = d2(i);
                             if best.is_none_or(|(b, _)| d < b) {
@@ -80,10 +78,10 @@ mod tests {
 
     #[test]
     fn matches_brute_force() {
-        let pts: Vec<[f64; 3]> = (0..500)
+        let pts: Vec<DVec3> = (0..500)
             .map(|i| {
                 let t = i as f64 * 0.37;
-                [t.sin() * 0.4, (t * 1.3).cos() * 0.8, (t * 0.7).sin() * 0.2]
+                DVec3::new(t.sin() * 0.4, (t * 1.3).cos() * 0.8, (t * 0.7).sin() * 0.2)
             })
             .collect();
         let grid = Grid::new(&pts, (0..pts.len()).filter(|i| i % 3 != 0));
@@ -91,7 +89,8 @@ mod tests {
             let s = k as f64 * 0.11;
             // some queries far outside the points (the brute-force fallback)
             let far = if k % 7 == 0 { 3.0 } else { 1.0 };
-            let q = [s.cos() * 0.6 * far, s.sin() * 1.1, (s * 2.0).cos() * 0.5];
+            let q = DVec3::new(s.cos() * 0.6 * far, s.sin() * 1.1, (s * 2.0).cos() * 0.5);
+            // An independent distance: summed squared coordinate differences.
             let brute = (0..pts.len())
                 .filter(|i| i % 3 != 0)
                 .min_by(|&a, &b| {

@@ -2,7 +2,7 @@
 //! (fitted albedo, light and colour offset), and the captured point cloud (person green,
 //! scene grey) with the fitted body seen from 60° around the vertical.
 
-use bodykit_autodiff::rotation::{axis_angle_from_matrix, rodrigues};
+use bodykit_autodiff::rotation::axis_angle_from_matrix;
 use bodykit_smpl::Model;
 use glam::{DMat3, DQuat, DVec3};
 
@@ -62,21 +62,20 @@ fn side_view(
     capture: &Capture,
     result: &FitResult,
     i: usize,
-    verts: &[[f64; 3]],
+    verts: &[DVec3],
     renderer: &Renderer,
 ) -> Result<Image, DrError> {
     let depth_cam = &capture.cameras.depth;
-    let centre = verts
-        .iter()
-        .fold(DVec3::ZERO, |a, v| a + DVec3::from_array(*v))
-        / verts.len() as f64;
-    let up = DVec3::from_array(result.floor.normal);
+    let centre = verts.iter().fold(DVec3::ZERO, |a, v| a + *v) / verts.len() as f64;
+    let up = result.floor.normal;
     let turn = DMat3::from_quat(DQuat::from_axis_angle(up, SIDE_ANGLE));
-    let r = DMat3::from_cols_array(&rodrigues(&depth_cam.rt)).transpose();
-    let t = DVec3::from_array(depth_cam.t) + r * (centre - turn * centre);
+    let r = depth_cam.rotation();
+    let t = depth_cam.t + r * (centre - turn * centre);
     let view = Camera {
-        rt: axis_angle_from_matrix(&(r * turn).transpose().to_cols_array()),
-        t: t.to_array(),
+        rt: DVec3::from(axis_angle_from_matrix(
+            &(r * turn).transpose().to_cols_array(),
+        )),
+        t,
         ..capture.cameras.color.clone()
     };
     let grey = SphericalHarmonics {
@@ -99,17 +98,17 @@ fn side_view(
     let mask = capture.person_mask(i);
     let depth = &capture.depth[i];
     let (w, h) = (img.width, img.height);
-    let rv = rodrigues(&view.rt);
+    let view_z = view.rotation().row(2);
     for (p, (&z, &person)) in depth.data.iter().zip(&mask).enumerate() {
         if z <= 0.0 {
             continue;
         }
         let (u, v) = ((p % depth.width) as f64, (p / depth.width) as f64);
         let world = depth_cam.unproject(u, v, z);
-        if (DVec3::from_array(world) - centre).length() > CLOUD_RADIUS {
+        if (world - centre).length() > CLOUD_RADIUS {
             continue;
         }
-        let qz = (0..3).map(|a| rv[6 + a] * world[a]).sum::<f64>() + view.t[2];
+        let qz = view_z.dot(world) + view.t.z;
         if qz <= 0.0 {
             continue;
         }

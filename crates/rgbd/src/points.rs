@@ -2,12 +2,11 @@
 //! background shot: RANSAC over planes seen edge-on by the camera (a floor, not a back wall),
 //! refined by least squares.
 
-use bodykit_autodiff::rotation::rodrigues;
-use bodykit_smpl::kinematics::{cross, dot, sub};
-
 use bodykit_dr::camera::Camera;
 use bodykit_dr::image_ops::Image;
 use bodykit_dr::DrError;
+use bodykit_smpl::rigid::centroid;
+use glam::{DMat3, DVec3};
 
 /// Row-major indices of the pixels of `depth` (metres, 0 = no data) with data where `keep`
 /// holds.
@@ -18,13 +17,13 @@ pub fn depth_pixels(depth: &Image, keep: impl Fn(usize) -> bool) -> Vec<usize> {
 }
 
 /// World point of pixel `p` (row-major) of `depth`.
-pub fn pixel_point(camera: &Camera, depth: &Image, p: usize) -> [f64; 3] {
+pub fn pixel_point(camera: &Camera, depth: &Image, p: usize) -> DVec3 {
     let (u, v) = ((p % depth.width) as f64, (p / depth.width) as f64);
     camera.unproject(u, v, depth.data[p])
 }
 
 /// World points of the pixels of `depth` (metres, 0 = no data) where `keep` holds.
-pub fn depth_points(camera: &Camera, depth: &Image, keep: impl Fn(usize) -> bool) -> Vec<[f64; 3]> {
+pub fn depth_points(camera: &Camera, depth: &Image, keep: impl Fn(usize) -> bool) -> Vec<DVec3> {
     depth_pixels(depth, keep)
         .into_iter()
         .map(|p| pixel_point(camera, depth, p))
@@ -35,15 +34,15 @@ pub fn depth_points(camera: &Camera, depth: &Image, keep: impl Fn(usize) -> bool
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plane {
     /// Unit normal `n`.
-    pub normal: [f64; 3],
+    pub normal: DVec3,
     /// Offset `d`.
     pub offset: f64,
 }
 
 impl Plane {
     /// Signed distance of `p` (positive on the camera's side).
-    pub fn distance(&self, p: [f64; 3]) -> f64 {
-        dot(self.normal, p) + self.offset
+    pub fn distance(&self, p: DVec3) -> f64 {
+        self.normal.dot(p) + self.offset
     }
 }
 
@@ -71,8 +70,7 @@ pub fn floor_plane(camera: &Camera, background: &Image) -> Result<Plane, DrError
         return Err(no_floor());
     }
     let centre = camera.centre();
-    let r = rodrigues(&camera.rt);
-    let view = [r[6], r[7], r[8]];
+    let view = camera.rotation().row(2);
     let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
     let mut next = |n: usize| {
         state ^= state << 13;
@@ -86,7 +84,7 @@ pub fn floor_plane(camera: &Camera, background: &Image) -> Result<Plane, DrError
         let Some(plane) = plane_through(pts[a], pts[b], pts[c], centre) else {
             continue;
         };
-        if dot(plane.normal, view).abs() > MAX_VIEW_COSINE {
+        if plane.normal.dot(view).abs() > MAX_VIEW_COSINE {
             continue;
         }
         let count = pts
@@ -101,7 +99,7 @@ pub fn floor_plane(camera: &Camera, background: &Image) -> Result<Plane, DrError
     if count < pts.len() / 20 {
         return Err(no_floor());
     }
-    let inliers: Vec<[f64; 3]> = pts
+    let inliers: Vec<DVec3> = pts
         .into_iter()
         .filter(|&p| plane.distance(p).abs() < FLOOR_INLIER)
         .collect();
@@ -109,26 +107,26 @@ pub fn floor_plane(camera: &Camera, background: &Image) -> Result<Plane, DrError
 }
 
 /// The plane through three points, oriented to `towards`; `None` if they are collinear.
-fn plane_through(a: [f64; 3], b: [f64; 3], c: [f64; 3], towards: [f64; 3]) -> Option<Plane> {
-    let n = cross(sub(b, a), sub(c, a));
-    let len = dot(n, n).sqrt();
+fn plane_through(a: DVec3, b: DVec3, c: DVec3, towards: DVec3) -> Option<Plane> {
+    let n = (b - a).cross(c - a);
+    let len = n.length();
     if len < 1e-9 {
         return None;
     }
-    Some(orient(n.map(|v| v / len), a, towards))
+    Some(orient(n / len, a, towards))
 }
 
 /// The plane of normal `n` through `p`, flipped so that `towards` is on its positive side.
-fn orient(n: [f64; 3], p: [f64; 3], towards: [f64; 3]) -> Plane {
+fn orient(n: DVec3, p: DVec3, towards: DVec3) -> Plane {
     let plane = Plane {
         normal: n,
-        offset: -dot(n, p),
+        offset: -n.dot(p),
     };
     if plane.distance(towards) >= 0.0 {
         plane
     } else {
         Plane {
-            normal: n.map(|v| -v),
+            normal: -n,
             offset: -plane.offset,
         }
     }
@@ -136,28 +134,22 @@ fn orient(n: [f64; 3], p: [f64; 3], towards: [f64; 3]) -> Plane {
 
 /// Least-squares plane of the inliers (smallest eigenvector of their scatter, by inverse
 /// iteration from the RANSAC normal).
-fn refine(pts: &[[f64; 3]], start: Plane, towards: [f64; 3]) -> Plane {
-    let n = pts.len() as f64;
-    let mean: [f64; 3] = std::array::from_fn(|a| pts.iter().map(|p| p[a]).sum::<f64>() / n);
-    let mut s = [[0.0; 3]; 3];
-    for p in pts {
-        let d = sub(*p, mean);
-        for a in 0..3 {
-            for b in 0..3 {
-                s[a][b] += d[a] * d[b];
-            }
-        }
+fn refine(pts: &[DVec3], start: Plane, towards: DVec3) -> Plane {
+    let mean = centroid(pts);
+    let mut s = DMat3::ZERO;
+    for &p in pts {
+        let d = p - mean;
+        s += DMat3::from_cols(d * d.x, d * d.y, d * d.z);
     }
-    let inv = glam::DMat3::from_cols_array_2d(&s);
-    if inv.determinant().abs() < 1e-18 {
+    if s.determinant().abs() < 1e-18 {
         return orient(start.normal, mean, towards);
     }
-    let inv = inv.inverse();
-    let mut v = glam::DVec3::from_array(start.normal);
+    let inv = s.inverse();
+    let mut v = start.normal;
     for _ in 0..20 {
         v = (inv * v).normalize();
     }
-    orient(v.to_array(), mean, towards)
+    orient(v, mean, towards)
 }
 
 #[cfg(test)]
@@ -171,48 +163,46 @@ mod tests {
         // world → camera: flip y and z (camera y down, looking along world −z), tilt 0.3 rad
         let r =
             glam::DQuat::from_rotation_x(0.3) * glam::DQuat::from_rotation_x(std::f64::consts::PI);
-        c.rt = r.to_scaled_axis().to_array();
-        c.t = (-(r * glam::DVec3::new(0.0, 1.2, 3.0))).to_array();
+        c.rt = r.to_scaled_axis();
+        c.t = -(r * DVec3::new(0.0, 1.2, 3.0));
         c
     }
 
     #[test]
     fn unproject_inverts_project() {
         let c = camera();
-        let p = [0.3, 0.4, 0.5];
+        let p = DVec3::new(0.3, 0.4, 0.5);
         let pr = c.project(&[p]).unwrap();
         let back = c.unproject(pr.uv[0][0], pr.uv[0][1], pr.depth[0]);
-        for a in 0..3 {
-            assert!((back[a] - p[a]).abs() < 1e-9, "{back:?} vs {p:?}");
-        }
+        assert!(back.abs_diff_eq(p, 1e-9), "{back:?} vs {p:?}");
         let centre = c.centre();
-        assert!((centre[1] - 1.2).abs() < 1e-12 && (centre[2] - 3.0).abs() < 1e-12);
+        assert!((centre.y - 1.2).abs() < 1e-12 && (centre.z - 3.0).abs() < 1e-12);
     }
 
     #[test]
     fn floor_of_a_floor_and_a_wall() {
         let c = camera();
         // background: floor y = 0 up to a wall at z = −2
-        let centre = glam::DVec3::from_array(c.centre());
-        let r = rodrigues(&c.rt);
+        let centre = c.centre();
+        let view = c.rotation().row(2);
         let mut depth = Image::filled(64, 48, 1, 0.0);
         for v in 0..48 {
             for u in 0..64 {
                 // ray through the pixel (no distortion for the ray: small error is fine here)
                 let q = c.unproject(u as f64, v as f64, 1.0);
-                let dir = glam::DVec3::from_array(q) - centre;
+                let dir = q - centre;
                 let hits = [(-centre.y / dir.y), (-2.0 - centre.z) / dir.z];
                 let s = hits
                     .into_iter()
                     .filter(|s| *s > 0.0)
                     .fold(f64::INFINITY, f64::min);
                 let p = centre + dir * s;
-                let z = r[6] * p.x + r[7] * p.y + r[8] * p.z + c.t[2];
+                let z = view.dot(p) + c.t.z;
                 depth.data[v * 64 + u] = z;
             }
         }
         let plane = floor_plane(&c, &depth).unwrap();
-        assert!((plane.normal[1] - 1.0).abs() < 1e-6, "{plane:?}");
+        assert!((plane.normal.y - 1.0).abs() < 1e-6, "{plane:?}");
         assert!(plane.offset.abs() < 1e-6, "{plane:?}");
     }
 }

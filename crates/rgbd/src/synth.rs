@@ -13,6 +13,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use bodykit_smpl::measure::{measure_shape, Measurements};
+use bodykit_smpl::points::flat;
 use bodykit_smpl::{Model, Skinning};
 use glam::{DMat3, DQuat, DVec3};
 use rand::rngs::StdRng;
@@ -179,13 +180,13 @@ pub struct Truth {
     /// Axis-angle pose per view (3K values each, root first).
     pub poses: Vec<Vec<f64>>,
     /// Translation per view (metres).
-    pub trans: Vec<[f64; 3]>,
+    pub trans: Vec<DVec3>,
     /// Per-vertex RGB albedo of the body.
     pub albedo: Vec<[f64; 3]>,
     /// SH lighting coefficients (world-space normals, white light).
     pub sh: [f64; 9],
     /// Colour camera translation minus the depth camera's (`t_color = t + color_offset`).
-    pub color_offset: [f64; 3],
+    pub color_offset: DVec3,
     /// The floor plane `n · x + d = 0` (world; `[0, 1, 0, 0]`).
     pub floor: [f64; 4],
     /// Body measurements of β in the rest pose ([`measure_shape`]).
@@ -219,8 +220,8 @@ const R_ELBOW: usize = 19;
 
 /// Depth camera centre (world) and the point it looks at: 3 m in front of the body, 1 m high,
 /// so that bodies up to 2.2 m tall and 0.5 m of floor in front of them are in view.
-const CAMERA_CENTRE: [f64; 3] = [0.0, 1.0, 3.0];
-const CAMERA_TARGET: [f64; 3] = [0.0, 0.95, 0.0];
+const CAMERA_CENTRE: DVec3 = DVec3::new(0.0, 1.0, 3.0);
+const CAMERA_TARGET: DVec3 = DVec3::new(0.0, 0.95, 0.0);
 /// Floor extent (x, z) and the wall behind the body (z, height), metres.
 const ROOM_X: f64 = 3.0;
 const FLOOR_Z: [f64; 2] = [-1.5, 2.0];
@@ -253,20 +254,16 @@ pub fn synthesize(
         let pose = random_pose(arm_raise, yaw0 + k as f64 * opts.view_step, &mut rng);
         let step = Normal::new(0.0, 0.05).expect("σ > 0");
         let out = model
-            .forward(&betas, &pose, [0.0; 3], Skinning::Lbs)
+            .forward(&betas, &pose, DVec3::ZERO, Skinning::Lbs)
             .map_err(|e| DrError::invalid("body", e.to_string()))?;
         // feet on the floor, the body near the origin
         let min_y = out
             .vertices
             .iter()
-            .map(|v| v[1])
+            .map(|v| v.y)
             .fold(f64::INFINITY, f64::min);
-        let t = [step.sample(&mut rng), -min_y, step.sample(&mut rng)];
-        let verts: Vec<[f64; 3]> = out
-            .vertices
-            .iter()
-            .map(|v| [v[0] + t[0], v[1] + t[1], v[2] + t[2]])
-            .collect();
+        let t = DVec3::new(step.sample(&mut rng), -min_y, step.sample(&mut rng));
+        let verts: Vec<DVec3> = out.vertices.iter().map(|&v| v + t).collect();
         poses.push(pose);
         trans.push(t);
         bodies.push(verts);
@@ -285,9 +282,10 @@ pub fn synthesize(
         0.0,
         0.0,
     ];
-    let offset_guess = [-0.025, 0.0, 0.0];
+    let offset_guess = DVec3::new(-0.025, 0.0, 0.0);
     let jitter = Normal::new(0.0, 0.005).expect("σ > 0");
-    let color_offset = offset_guess.map(|g| g + jitter.sample(&mut rng));
+    let mut draw = || jitter.sample(&mut rng);
+    let color_offset = offset_guess + DVec3::new(draw(), draw(), draw());
 
     let (depth_camera, color_camera) = cameras(opts, color_offset);
     let room = Room::new(&mut rng);
@@ -296,30 +294,29 @@ pub fn synthesize(
         color: [1.0; 3],
     };
     let mut renderer = Renderer::new(room.faces.clone(), rasterizer);
-    let mut shot =
-        |verts: &[[f64; 3]], faces: &[[u32; 3]], albedo: &[[f64; 3]], rng: &mut StdRng| {
-            renderer.faces = faces.to_vec();
-            let colors = light.shade(verts, faces, albedo, false)?.colors.concat();
-            renderer.background = Background::Constant(vec![0.0]);
-            let mut color = renderer
-                .render(
-                    &color_camera,
-                    verts,
-                    Attributes::PerVertex {
-                        values: &colors,
-                        channels: 3,
-                    },
-                )?
-                .image;
-            let noise = Normal::new(0.0, opts.color_noise.max(0.0)).expect("σ ≥ 0");
-            for c in &mut color.data {
-                *c = (*c + noise.sample(rng)).clamp(0.0, 1.0);
-            }
-            let depth = renderer
-                .render(&depth_camera, verts, Attributes::Depth)?
-                .image;
-            Ok::<_, DrError>((color, opts.noise.apply(&depth, rng)?))
-        };
+    let mut shot = |verts: &[DVec3], faces: &[[u32; 3]], albedo: &[[f64; 3]], rng: &mut StdRng| {
+        renderer.faces = faces.to_vec();
+        let colors = light.shade(verts, faces, albedo, false)?.colors.concat();
+        renderer.background = Background::Constant(vec![0.0]);
+        let mut color = renderer
+            .render(
+                &color_camera,
+                verts,
+                Attributes::PerVertex {
+                    values: &colors,
+                    channels: 3,
+                },
+            )?
+            .image;
+        let noise = Normal::new(0.0, opts.color_noise.max(0.0)).expect("σ ≥ 0");
+        for c in &mut color.data {
+            *c = (*c + noise.sample(rng)).clamp(0.0, 1.0);
+        }
+        let depth = renderer
+            .render(&depth_camera, verts, Attributes::Depth)?
+            .image;
+        Ok::<_, DrError>((color, opts.noise.apply(&depth, rng)?))
+    };
     let mut color = Vec::new();
     let mut depth = Vec::new();
     for body in &bodies {
@@ -434,9 +431,9 @@ fn body_albedo(model: &Model, rng: &mut StdRng) -> Vec<[f64; 3]> {
 
 /// The depth camera looking from [`CAMERA_CENTRE`] at [`CAMERA_TARGET`] and the colour camera
 /// offset from it.
-fn cameras(opts: &SynthOptions, offset: [f64; 3]) -> (Camera, Camera) {
-    let c = DVec3::from(CAMERA_CENTRE);
-    let forward = (DVec3::from(CAMERA_TARGET) - c).normalize();
+fn cameras(opts: &SynthOptions, offset: DVec3) -> (Camera, Camera) {
+    let c = CAMERA_CENTRE;
+    let forward = (CAMERA_TARGET - c).normalize();
     let right = forward.cross(DVec3::Y).normalize();
     let down = forward.cross(right);
     // rows of R are the camera axes in world coordinates
@@ -444,8 +441,8 @@ fn cameras(opts: &SynthOptions, offset: [f64; 3]) -> (Camera, Camera) {
     let (axis, angle) = DQuat::from_mat3(&r).to_axis_angle();
     // the same rotation with an angle in [−π, π]
     let angle = if angle > PI { angle - 2.0 * PI } else { angle };
-    let rt = (axis * angle).to_array();
-    let t = (-(r * c)).to_array();
+    let rt = axis * angle;
+    let t = -(r * c);
     let depth = Camera {
         rt,
         t,
@@ -453,7 +450,7 @@ fn cameras(opts: &SynthOptions, offset: [f64; 3]) -> (Camera, Camera) {
     };
     let color = Camera {
         rt,
-        t: std::array::from_fn(|a| t[a] + offset[a]),
+        t: t + offset,
         ..opts.color_camera.clone()
     };
     (depth, color)
@@ -461,7 +458,7 @@ fn cameras(opts: &SynthOptions, offset: [f64; 3]) -> (Camera, Camera) {
 
 /// Triangles with per-vertex albedo: the floor (`y = 0`) and back wall as grids of grey vertices with random per-vertex albedo.
 struct Room {
-    verts: Vec<[f64; 3]>,
+    verts: Vec<DVec3>,
     faces: Vec<[u32; 3]>,
     albedo: Vec<[f64; 3]>,
 }
@@ -475,17 +472,17 @@ impl Room {
         };
         let floor_depth = FLOOR_Z[1] - FLOOR_Z[0];
         room.grid(
-            [-ROOM_X, 0.0, FLOOR_Z[1]],
-            [2.0 * ROOM_X, 0.0, 0.0],
-            [0.0, 0.0, -floor_depth],
+            DVec3::new(-ROOM_X, 0.0, FLOOR_Z[1]),
+            DVec3::new(2.0 * ROOM_X, 0.0, 0.0),
+            DVec3::new(0.0, 0.0, -floor_depth),
             (24, 14),
             (0.35, 0.6),
             rng,
         );
         room.grid(
-            [-ROOM_X, 0.0, FLOOR_Z[0]],
-            [2.0 * ROOM_X, 0.0, 0.0],
-            [0.0, WALL_HEIGHT, 0.0],
+            DVec3::new(-ROOM_X, 0.0, FLOOR_Z[0]),
+            DVec3::new(2.0 * ROOM_X, 0.0, 0.0),
+            DVec3::new(0.0, WALL_HEIGHT, 0.0),
             (24, 12),
             (0.6, 0.8),
             rng,
@@ -497,9 +494,9 @@ impl Room {
     /// facing `u × v`, with grey albedo drawn from `grey`.
     fn grid(
         &mut self,
-        origin: [f64; 3],
-        u: [f64; 3],
-        v: [f64; 3],
+        origin: DVec3,
+        u: DVec3,
+        v: DVec3,
         n: (usize, usize),
         grey: (f64, f64),
         rng: &mut StdRng,
@@ -508,8 +505,7 @@ impl Room {
         for j in 0..=n.1 {
             for i in 0..=n.0 {
                 let (a, b) = (i as f64 / n.0 as f64, j as f64 / n.1 as f64);
-                self.verts
-                    .push(std::array::from_fn(|d| origin[d] + a * u[d] + b * v[d]));
+                self.verts.push(origin + a * u + b * v);
                 self.albedo.push([rng.gen_range(grey.0..grey.1); 3]);
             }
         }
@@ -524,7 +520,7 @@ impl Room {
     }
 
     /// The scene with a body in it: body vertices first, then the room's.
-    fn with_body(&self, body: &[[f64; 3]], faces: &[[u32; 3]], albedo: &[[f64; 3]]) -> Room {
+    fn with_body(&self, body: &[DVec3], faces: &[[u32; 3]], albedo: &[[f64; 3]]) -> Room {
         let n = body.len() as u32;
         Room {
             verts: [body, &self.verts].concat(),
@@ -565,15 +561,15 @@ impl Subject {
         self.capture.cameras.color_at(self.truth.color_offset)
     }
 
-    /// The truth as JSON (measurements in cm).
+    /// The truth as JSON (measurements in cm; vectors as arrays, glam being built without serde).
     pub fn truth_json(&self) -> serde_json::Value {
         let t = &self.truth;
         json!({
             "betas": t.betas,
             "poses": t.poses,
-            "trans": t.trans,
+            "trans": t.trans.iter().map(|v| v.to_array()).collect::<Vec<_>>(),
             "sh": t.sh,
-            "color_offset": t.color_offset,
+            "color_offset": t.color_offset.to_array(),
             "floor": t.floor,
             "measurements": t.measurements,
             "views": self.capture.num_views(),
@@ -609,10 +605,10 @@ impl Subject {
         let pose_dim = t.poses.first().map_or(0, Vec::len) as u64;
         let betas = f32s(&mut t.betas.iter().copied());
         let poses = f32s(&mut t.poses.iter().flatten().copied());
-        let trans = f32s(&mut t.trans.iter().flatten().copied());
+        let trans = f32s(&mut flat(&t.trans).iter().copied());
         let albedo = f32s(&mut t.albedo.iter().flatten().copied());
         let sh = f32s(&mut t.sh.iter().copied());
-        let offset = f32s(&mut t.color_offset.iter().copied());
+        let offset = f32s(&mut t.color_offset.as_ref().iter().copied());
         let path = dir.join(TRUTH_NPZ);
         bodykit_io::npz::write_f32_npz(
             &path,

@@ -15,7 +15,7 @@ use bodykit_smpl::{Model, Params};
 fn write_fit(path: &Path, betas: &[f64], truth: &Params, offset: [f64; 3]) {
     let f = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
     let views = truth.num_bodies() as u64;
-    let trans: Vec<f64> = truth.trans.iter().flatten().copied().collect();
+    let trans = bodykit_smpl::points::flat(&truth.trans);
     write_f32_npz(
         path,
         &[
@@ -25,7 +25,7 @@ fn write_fit(path: &Path, betas: &[f64], truth: &Params, offset: [f64; 3]) {
                 &[views, truth.pose_dim as u64][..],
                 &f(&truth.poses),
             ),
-            ("trans", &[views, 3][..], &f(&trans)),
+            ("trans", &[views, 3][..], &f(trans)),
             ("color_offset", &[3][..], &f(&offset)),
         ],
     )

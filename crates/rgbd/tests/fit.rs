@@ -32,7 +32,7 @@ fn small(seed: u64, noise: DepthNoise, color_noise: f64) -> synth::Subject {
     synth::synthesize(&model, Box::new(CpuRasterizer::default()), &opts).unwrap()
 }
 
-fn truth_vertices(model: &Model, s: &synth::Subject) -> Vec<Vec<[f64; 3]>> {
+fn truth_vertices(model: &Model, s: &synth::Subject) -> Vec<Vec<glam::DVec3>> {
     let t = &s.truth;
     (0..t.poses.len())
         .map(|i| {
@@ -157,9 +157,9 @@ fn geometry_energy_is_lowest_at_the_truth() {
     let mut x = t.betas[..10].to_vec();
     for (p, tr) in t.poses.iter().zip(&t.trans) {
         x.extend(p);
-        x.extend(tr);
+        x.extend_from_slice(tr.as_ref());
     }
-    x.extend(t.color_offset);
+    x.extend_from_slice(t.color_offset.as_ref());
     let p = ArrayProblem::new(e.shapes(), |v: &[Array]| e.residuals(v), &x).unwrap();
     let cost = |x: &[f64]| bodykit_autodiff::cost(&p.evaluate(x, false).unwrap().0);
     let at_truth = cost(&x);
@@ -318,14 +318,11 @@ fn fit_from_a_start_a_metre_away() {
     let floor = floor_plane(&cap.cameras.depth, &cap.background).unwrap();
     let mut start = initial_estimate(&model, &cap, &floor, 10).unwrap();
     for t in &mut start.trans {
-        *t = [t[0] + 1.0, t[1] + 0.5, t[2] - 1.0];
+        *t += glam::DVec3::new(1.0, 0.5, -1.0);
     }
     let r = fit_from(&model, &cap, start, &FitOptions::quick()).unwrap();
     for (k, (fitted, truth)) in r.trans.iter().zip(&s.truth.trans).enumerate() {
-        let err = (0..3)
-            .map(|a| (fitted[a] - truth[a]).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        let err = fitted.distance(*truth);
         assert!(err < 0.05, "view {k}: translation {fitted:?} vs {truth:?}");
     }
 }

@@ -22,7 +22,7 @@ fn capture(noise: DepthNoise, seed: u64) -> synth::Subject {
 
 /// World point seen at pixel (u, v) with camera depth z.
 fn back_project(cam: &Camera, u: f64, v: f64, z: f64) -> DVec3 {
-    DVec3::from(cam.unproject(u, v, z))
+    cam.unproject(u, v, z)
 }
 
 /// Without noise every background pixel lies on the floor (y = 0) or the wall (z = −1.5) to
@@ -93,7 +93,10 @@ fn the_body_stands_in_front_of_the_background() {
             .map(|v| v[1])
             .fold(f64::INFINITY, f64::min);
         assert!(min_y.abs() < 1e-9, "view {k}: feet at y = {min_y}");
-        let [u, v, z] = project_point(&cap.capture.cameras.depth.params(), out.joints[0]);
+        let [u, v, z] = project_point(
+            &cap.capture.cameras.depth.params(),
+            out.joints[0].to_array(),
+        );
         let p = d.index(u.round() as usize, v.round() as usize, 0);
         assert!(
             d.data[p] < z && d.data[p] > z - 0.2,
@@ -156,10 +159,7 @@ fn body_depth_lies_on_the_true_mesh() {
                 bodykit_smpl::Skinning::Lbs,
             )
             .unwrap()
-            .vertices
-            .into_iter()
-            .map(DVec3::from)
-            .collect();
+            .vertices;
         let mut dist: Vec<f64> = (0..d.data.len())
             .step_by(31)
             .filter(|&p| d.data[p] < cap.capture.background.data[p] - 0.05)

@@ -181,7 +181,13 @@ impl<'a, T: Real> BatchModel<'a, T> {
                 let mut g = vec![T::zero_impl(); 12 * k * b.next_multiple_of(LANES)];
                 for (i, rig) in rigs.iter().enumerate() {
                     for (j, a) in rel_affines(rig).iter().enumerate() {
-                        for (e, &x) in a.iter().enumerate() {
+                        for e in 0..12 {
+                            let (r, c) = (e / 4, e % 4);
+                            let x = if c < 3 {
+                                a.matrix3.row(r)[c]
+                            } else {
+                                a.translation[r]
+                            };
                             g[(((i / LANES) * k + j) * 12 + e) * LANES + i % LANES] =
                                 T::from_f64(x);
                         }

@@ -2,6 +2,7 @@
 //! over many bodies, or as dot products for a few selected vertices.
 
 use faer::{Accum, MatMut, MatRef, Par};
+use glam::DVec3;
 
 use crate::real::Real;
 
@@ -44,17 +45,18 @@ impl<T: Real> BlendData<'_, T> {
             faer::linalg::matmul::matmul(dst, Accum::Add, p, f, T::one_impl(), par);
         }
     }
+}
 
+impl BlendData<'_, f64> {
     /// Rest position of one vertex `v` of one body.
-    pub fn rest_vertex(&self, v: usize, betas: &[T], feats: &[T]) -> [T; 3] {
-        let mut p = [T::zero_impl(); 3];
-        for (c, pc) in p.iter_mut().enumerate() {
+    pub fn rest_vertex(&self, v: usize, betas: &[f64], feats: &[f64]) -> DVec3 {
+        let coord = |c: usize| {
             let row = 3 * v + c;
             let s = &self.shapedirs[row * self.num_betas..][..betas.len()];
             let q = &self.posedirs[row * self.num_pose_features..][..self.num_pose_features];
-            *pc = self.template[row] + dot(s, betas) + dot(q, feats);
-        }
-        p
+            self.template[row] + dot(s, betas) + dot(q, feats)
+        };
+        DVec3::new(coord(0), coord(1), coord(2))
     }
 }
 

@@ -66,7 +66,7 @@ pub fn encode(model: &Model) -> Result<Vec<u8>, SmplError> {
     for p in &model.parents {
         out.extend_from_slice(&p.map_or(-1, |p| p as i32).to_le_bytes());
     }
-    for &x in model.v_template.iter().flatten() {
+    for &x in crate::points::flat(&model.v_template) {
         out.extend_from_slice(&(x as f32).to_le_bytes());
     }
     let narrow = n <= u16::MAX as usize + 1;
@@ -170,8 +170,8 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
     let parents = (0..k)
         .map(|_| Ok(usize::try_from(i32::from_le_bytes(r.array("parents")?)).ok()))
         .collect::<Result<Vec<_>, SmplError>>()?;
-    let mut v_template = vec![[0.0; 3]; n];
-    for c in v_template.iter_mut().flatten() {
+    let mut v_template = vec![glam::DVec3::ZERO; n];
+    for c in crate::points::flat_mut(&mut v_template) {
         *c = f32::from_le_bytes(r.array("v_template")?) as f64;
     }
     let width = r.u8("faces")?;
@@ -494,7 +494,9 @@ mod tests {
             }
         }
         Model::new(Model {
-            v_template: (0..n).map(|v| [v as f64 * 0.5, 1.0, -0.25]).collect(),
+            v_template: (0..n)
+                .map(|v| glam::DVec3::new(v as f64 * 0.5, 1.0, -0.25))
+                .collect(),
             faces: vec![[0, 1, 2], [2, 3, 4]],
             shapedirs: (0..3 * n * 2).map(|i| i as f64 / 128.0).collect(),
             num_betas: 2,

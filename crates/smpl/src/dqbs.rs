@@ -1,15 +1,17 @@
 //! Dual-quaternion blend skinning (Kavan et al. 2008, thesis Sec 5.3): blend unit dual
 //! quaternions of the G'_k, normalise, apply — the blend is always rigid.
 
-use crate::kinematics::{row_major, Mat3};
-use crate::real::Real;
 use bodykit_autodiff::rotation;
+use glam::{DMat3, DVec3};
+
+use crate::kinematics::row_major;
+use crate::real::Real;
 
 /// Unit dual quaternion q₀ + ε q_ε as [w, x, y, z, w_ε, x_ε, y_ε, z_ε].
 pub type DualQuat<T> = [T; 8];
 
 /// Dual quaternion of the rigid transform x ↦ R x + t.
-pub fn from_rigid(r: &Mat3, t: [f64; 3]) -> DualQuat<f64> {
+pub fn from_rigid(r: &DMat3, t: DVec3) -> DualQuat<f64> {
     let q = rotation::quat_from_matrix(&row_major(r));
     // q_ε = ½ (0, t) q₀
     let [w, x, y, z] = q;
@@ -23,7 +25,8 @@ pub fn from_rigid(r: &Mat3, t: [f64; 3]) -> DualQuat<f64> {
 }
 
 /// Blends the influences' dual quaternions (antipodality resolved against the heaviest one),
-/// normalises and applies the rigid result to `p`.
+/// normalises and applies the rigid result to `p`. Generic over [`Real`] (f32 batches, f64
+/// single bodies), which glam's vectors are not, so points are `[T; 3]` here.
 #[inline]
 pub fn skin_vertex<T: Real>(influences: &[(u32, T)], dqs: &[DualQuat<T>], p: [T; 3]) -> [T; 3] {
     let zero = T::zero_impl();

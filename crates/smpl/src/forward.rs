@@ -1,12 +1,15 @@
 //! The model function M(β, θ, t) of eqs 5.5–5.13 for one body in f64.
 
+use glam::{DAffine3, DVec3};
+
 use crate::blend::BlendData;
 use crate::dqbs::{self, DualQuat};
 use crate::error::SmplError;
 use crate::influences::Influences;
 use crate::kinematics::{JointRegressor, Rig};
-use crate::lbs::{self, Affine};
+use crate::lbs;
 use crate::model::{check_finite, Model};
+use crate::points::flat_mut;
 
 /// Blend skinning function W(·).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -22,13 +25,13 @@ pub enum Skinning {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Output {
     /// Posed vertices M(β, θ) + t (N, or the selected vertices for a restricted Jacobian).
-    pub vertices: Vec<[f64; 3]>,
+    pub vertices: Vec<DVec3>,
     /// Posed joint centres G_k(θ, J)·0 + t, K.
-    pub joints: Vec<[f64; 3]>,
+    pub joints: Vec<DVec3>,
     /// Rest-relative joint transforms G'_k = G_k(θ) G_k(θ*)⁻¹ (without t), K.
-    pub transforms: Vec<[[f64; 4]; 4]>,
+    pub transforms: Vec<DAffine3>,
     /// Shaped and pose-corrected rest mesh T̄ + B_S(β) + B_P(θ) (same vertices as `vertices`).
-    pub rest_vertices: Vec<[f64; 3]>,
+    pub rest_vertices: Vec<DVec3>,
 }
 
 impl Model {
@@ -38,29 +41,36 @@ impl Model {
         &self,
         betas: &[f64],
         pose: &[f64],
-        trans: [f64; 3],
+        trans: DVec3,
         skinning: Skinning,
     ) -> Result<Output, SmplError> {
-        self.check_params(betas, pose, &trans)?;
+        self.check_params(betas, pose, trans)?;
         let rig = self.rig(betas, pose);
         let feats = rig.pose_feature();
         let n = self.num_vertices();
-        let mut rest = vec![0.0; 3 * n];
-        self.blend_data()
-            .rest_gemm(betas, betas.len(), &feats, &mut rest, faer::Par::Seq);
-        let rest: Vec<[f64; 3]> = rest.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let mut rest = vec![DVec3::ZERO; n];
+        self.blend_data().rest_gemm(
+            betas,
+            betas.len(),
+            &feats,
+            flat_mut(&mut rest),
+            faer::Par::Seq,
+        );
         let influences = Influences::<f64>::from_dense(&self.weights, self.num_joints());
         let vertices = match skinning {
             Skinning::Lbs => {
                 let g = rel_affines(&rig);
                 (0..n)
-                    .map(|v| add_t(lbs::skin_vertex(influences.of(v), &g, rest[v]), trans))
+                    .map(|v| lbs::skin_vertex(influences.of(v), &g, rest[v]) + trans)
                     .collect()
             }
             Skinning::Dqbs => {
                 let dq = rel_dual_quats(&rig);
                 (0..n)
-                    .map(|v| add_t(dqbs::skin_vertex(influences.of(v), &dq, rest[v]), trans))
+                    .map(|v| {
+                        DVec3::from(dqbs::skin_vertex(influences.of(v), &dq, rest[v].into()))
+                            + trans
+                    })
                     .collect()
             }
         };
@@ -72,9 +82,9 @@ impl Model {
         &self,
         betas: &[f64],
         pose: &[f64],
-        trans: [f64; 3],
+        trans: DVec3,
         sel: &[u32],
-    ) -> Result<Vec<[f64; 3]>, SmplError> {
+    ) -> Result<Vec<DVec3>, SmplError> {
         self.posed_vertices_with(&JointRegressor::new(self), betas, pose, trans, sel)
     }
 
@@ -84,10 +94,10 @@ impl Model {
         regressor: &JointRegressor,
         betas: &[f64],
         pose: &[f64],
-        trans: [f64; 3],
+        trans: DVec3,
         sel: &[u32],
-    ) -> Result<Vec<[f64; 3]>, SmplError> {
-        self.check_params(betas, pose, &trans)?;
+    ) -> Result<Vec<DVec3>, SmplError> {
+        self.check_params(betas, pose, trans)?;
         let n = self.num_vertices();
         if let Some(&bad) = sel.iter().find(|&&v| v as usize >= n) {
             return Err(SmplError::value(
@@ -111,21 +121,13 @@ impl Model {
                     .filter(|(_, &w)| w != 0.0)
                     .map(|(j, &w)| (j as u32, w))
                     .collect();
-                add_t(
-                    lbs::skin_vertex(&influences, &g, data.rest_vertex(v, betas, &feats)),
-                    trans,
-                )
+                lbs::skin_vertex(&influences, &g, data.rest_vertex(v, betas, &feats)) + trans
             })
             .collect())
     }
 
     /// Checks parameter lengths (|β| ≤ num_betas, |θ| = 3K) and finiteness.
-    pub fn check_params(
-        &self,
-        betas: &[f64],
-        pose: &[f64],
-        trans: &[f64; 3],
-    ) -> Result<(), SmplError> {
+    pub fn check_params(&self, betas: &[f64], pose: &[f64], trans: DVec3) -> Result<(), SmplError> {
         if betas.len() > self.num_betas {
             return Err(SmplError::shape(
                 "parameters",
@@ -148,11 +150,11 @@ impl Model {
         }
         check_finite("parameters", "betas", betas.iter())?;
         check_finite("parameters", "pose", pose.iter())?;
-        check_finite("parameters", "trans", trans.iter())
+        check_finite("parameters", "trans", trans.as_ref().iter())
     }
 
     /// Rest joints J(β) = 𝒥(T̄ + 𝒮β) (eq 5.10).
-    pub fn rest_joints(&self, betas: &[f64]) -> Vec<[f64; 3]> {
+    pub fn rest_joints(&self, betas: &[f64]) -> Vec<DVec3> {
         JointRegressor::new(self).joints(betas)
     }
 
@@ -164,7 +166,7 @@ impl Model {
     /// The model matrices as f64 slices, borrowed.
     pub(crate) fn blend_data(&self) -> BlendData<'_, f64> {
         BlendData {
-            template: self.v_template.as_flattened(),
+            template: crate::points::flat(&self.v_template),
             shapedirs: &self.shapedirs,
             posedirs: &self.posedirs,
             num_betas: self.num_betas,
@@ -176,32 +178,23 @@ impl Model {
     pub(crate) fn output(
         &self,
         rig: &Rig,
-        trans: [f64; 3],
-        vertices: Vec<[f64; 3]>,
-        rest_vertices: Vec<[f64; 3]>,
+        trans: DVec3,
+        vertices: Vec<DVec3>,
+        rest_vertices: Vec<DVec3>,
     ) -> Output {
         Output {
             vertices,
-            joints: rig.world_trans.iter().map(|&j| add_t(j, trans)).collect(),
-            transforms: (0..self.num_joints())
-                .map(|k| rig.rel_transform(k))
-                .collect(),
+            joints: rig.world_trans.iter().map(|&j| j + trans).collect(),
+            transforms: rel_affines(rig),
             rest_vertices,
         }
     }
 }
 
-/// G'_k of every joint as 3×4 affine matrices.
-pub(crate) fn rel_affines(rig: &Rig) -> Vec<Affine<f64>> {
-    rig.world_rot
-        .iter()
-        .zip(&rig.rel_trans)
-        .map(|(r, t)| {
-            [
-                r[0][0], r[0][1], r[0][2], t[0], r[1][0], r[1][1], r[1][2], t[1], r[2][0], r[2][1],
-                r[2][2], t[2],
-            ]
-        })
+/// G'_k of every joint.
+pub(crate) fn rel_affines(rig: &Rig) -> Vec<DAffine3> {
+    (0..rig.world_rot.len())
+        .map(|k| rig.rel_transform(k))
         .collect()
 }
 
@@ -212,8 +205,4 @@ pub(crate) fn rel_dual_quats(rig: &Rig) -> Vec<DualQuat<f64>> {
         .zip(&rig.rel_trans)
         .map(|(r, &t)| dqbs::from_rigid(r, t))
         .collect()
-}
-
-fn add_t(p: [f64; 3], t: [f64; 3]) -> [f64; 3] {
-    [p[0] + t[0], p[1] + t[1], p[2] + t[2]]
 }

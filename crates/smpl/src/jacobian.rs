@@ -14,12 +14,11 @@
 use faer::traits::pulp::{Arch, Simd, WithSimd};
 use rayon::prelude::*;
 
+use glam::{DAffine3, DMat3, DVec3};
+
 use crate::error::SmplError;
 use crate::forward::{rel_affines, Output};
-use crate::kinematics::{
-    cross, left_jacobian, mat_mul, mat_vec, skew, sub, JointRegressor, Mat3, Rig,
-};
-use crate::lbs::{self, Affine};
+use crate::kinematics::{left_jacobian, row_major, skew, JointRegressor, Rig};
 use crate::model::Model;
 
 /// Vertices per rayon task.
@@ -28,7 +27,7 @@ const CHUNK: usize = 64;
 /// Per-body quantities shared by all vertex rows of the Jacobian.
 struct JointRates {
     /// ω_jc world-frame rotation rates, K×3.
-    omega: Vec<[[f64; 3]; 3]>,
+    omega: Vec<[DVec3; 3]>,
     /// ∂vec(R_j)/∂θ_j of the non-root joints, (K−1): row e holds element e of ∂R_j/∂θ_jc for
     /// c = 0, 1, 2 and, in the fourth lane, the pose feature f_{9(j−1)+e}, so one 4-wide
     /// multiply-add per pose blend shape of a vertex gives both its 3 pose columns (𝒫_v D) and
@@ -43,9 +42,9 @@ struct JointRates {
 struct Body<'a> {
     model: &'a Model,
     betas: &'a [f64],
-    trans: [f64; 3],
+    trans: DVec3,
     rig: &'a Rig,
-    g: &'a [Affine<f64>],
+    g: &'a [DAffine3],
     rates: &'a JointRates,
 }
 
@@ -61,7 +60,7 @@ impl Model {
         &self,
         betas: &[f64],
         pose: &[f64],
-        trans: [f64; 3],
+        trans: DVec3,
         vertices: Option<&[u32]>,
     ) -> Result<(Output, Vec<f64>), SmplError> {
         JacobianModel::new(self).forward_jacobian(betas, pose, trans, vertices)
@@ -74,7 +73,7 @@ impl Model {
         &self,
         betas: &[f64],
         pose: &[f64],
-        trans: [f64; 3],
+        trans: DVec3,
         vertices: Option<&[u32]>,
         jac: &mut Vec<f64>,
     ) -> Result<Output, SmplError> {
@@ -108,9 +107,9 @@ impl<'a> JacobianModel<'a> {
         &self,
         betas: &[f64],
         pose: &[f64],
-        trans: [f64; 3],
+        trans: DVec3,
         sel: &[u32],
-    ) -> Result<Vec<[f64; 3]>, SmplError> {
+    ) -> Result<Vec<DVec3>, SmplError> {
         self.model
             .posed_vertices_with(&self.regressor, betas, pose, trans, sel)
     }
@@ -120,7 +119,7 @@ impl<'a> JacobianModel<'a> {
         &self,
         betas: &[f64],
         pose: &[f64],
-        trans: [f64; 3],
+        trans: DVec3,
         vertices: Option<&[u32]>,
     ) -> Result<(Output, Vec<f64>), SmplError> {
         let mut jac = Vec::new();
@@ -133,12 +132,12 @@ impl<'a> JacobianModel<'a> {
         &self,
         betas: &[f64],
         pose: &[f64],
-        trans: [f64; 3],
+        trans: DVec3,
         vertices: Option<&[u32]>,
         jac: &mut Vec<f64>,
     ) -> Result<Output, SmplError> {
         let model = self.model;
-        model.check_params(betas, pose, &trans)?;
+        model.check_params(betas, pose, trans)?;
         let n = model.num_vertices();
         if let Some(&bad) = vertices.and_then(|s| s.iter().find(|&&v| v as usize >= n)) {
             return Err(SmplError::value(
@@ -170,8 +169,8 @@ impl<'a> JacobianModel<'a> {
             rates: &rates,
         };
         jac.resize(3 * sel.len() * ncols, 0.0);
-        let mut rest = vec![[0.0; 3]; sel.len()];
-        let mut posed = vec![[0.0; 3]; sel.len()];
+        let mut rest = vec![DVec3::ZERO; sel.len()];
+        let mut posed = vec![DVec3::ZERO; sel.len()];
         jac.par_chunks_mut(3 * ncols * CHUNK)
             .zip(rest.par_chunks_mut(CHUNK))
             .zip(posed.par_chunks_mut(CHUNK))
@@ -179,7 +178,7 @@ impl<'a> JacobianModel<'a> {
             .for_each_init(
                 || Scratch {
                     influences: Vec::with_capacity(k),
-                    sub_p: vec![[0.0; 3]; k],
+                    sub_p: vec![DVec3::ZERO; k],
                     sub_w: vec![0.0; k],
                     pose_rows: vec![0.0; 3 * (3 * k + 1)],
                 },
@@ -205,19 +204,16 @@ impl<'a> JacobianModel<'a> {
         let mut omega = Vec::with_capacity(k);
         let mut d_pose = Vec::with_capacity(k.saturating_sub(1));
         for j in 0..k {
-            let jl = left_jacobian([pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]]);
-            let parent_rot: Mat3 = match model.parents[j] {
-                Some(p) => rig.world_rot[p],
-                None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            };
-            let mut om = [[0.0; 3]; 3];
+            let jl = left_jacobian(DVec3::from_slice(&pose[3 * j..]));
+            let parent_rot = model.parents[j].map_or(DMat3::IDENTITY, |p| rig.world_rot[p]);
+            let mut om = [DVec3::ZERO; 3];
             let mut dp = [[0.0; 4]; 9];
             for c in 0..3 {
-                let u = [jl[0][c], jl[1][c], jl[2][c]];
-                om[c] = mat_vec(&parent_rot, u);
-                let d = mat_mul(&skew(u), &rig.local[j]);
-                for (e, row) in dp.iter_mut().enumerate() {
-                    row[c] = d[e / 3][e % 3];
+                let u = jl.col(c);
+                om[c] = parent_rot * u;
+                let d = row_major(&(skew(u) * rig.local[j]));
+                for (row, de) in dp.iter_mut().zip(d) {
+                    row[c] = de;
                 }
             }
             omega.push(om);
@@ -229,18 +225,16 @@ impl<'a> JacobianModel<'a> {
             }
         }
         // ∂J_k/∂β_b = (𝒥𝒮)_kb, then chained through the tree like the joints themselves.
-        let d_joint = |j: usize, b: usize| -> [f64; 3] {
-            core::array::from_fn(|c| self.regressor.shapedirs[(3 * j + c) * model.num_betas + b])
+        let d_joint = |j: usize, b: usize| {
+            let coord = |c: usize| self.regressor.shapedirs[(3 * j + c) * model.num_betas + b];
+            DVec3::new(coord(0), coord(1), coord(2))
         };
-        let mut d_world: Vec<Vec<[f64; 3]>> = Vec::with_capacity(k);
+        let mut d_world: Vec<Vec<DVec3>> = Vec::with_capacity(k);
         for j in 0..k {
             let dw = (0..nb)
                 .map(|b| match model.parents[j] {
                     None => d_joint(j, b),
-                    Some(p) => {
-                        let r = mat_vec(&rig.world_rot[p], sub(d_joint(j, b), d_joint(p, b)));
-                        crate::kinematics::add(r, d_world[p][b])
-                    }
+                    Some(p) => rig.world_rot[p] * (d_joint(j, b) - d_joint(p, b)) + d_world[p][b],
                 })
                 .collect();
             d_world.push(dw);
@@ -248,9 +242,9 @@ impl<'a> JacobianModel<'a> {
         let mut d_trans_beta = vec![0.0; 3 * k * nb];
         for j in 0..k {
             for b in 0..nb {
-                let d = sub(d_world[j][b], mat_vec(&rig.world_rot[j], d_joint(j, b)));
-                for (r, x) in d.into_iter().enumerate() {
-                    d_trans_beta[(3 * j + r) * nb + b] = x;
+                let d = d_world[j][b] - rig.world_rot[j] * d_joint(j, b);
+                for r in 0..3 {
+                    d_trans_beta[(3 * j + r) * nb + b] = d[r];
                 }
             }
         }
@@ -267,7 +261,7 @@ struct Scratch {
     /// The nonzero (joint, weight) pairs of the current vertex.
     influences: Vec<(usize, f64)>,
     /// Subtree sums Σ_{k ∈ sub(j)} w_k G'_k p and Σ_{k ∈ sub(j)} w_k, K.
-    sub_p: Vec<[f64; 3]>,
+    sub_p: Vec<DVec3>,
     sub_w: Vec<f64>,
     /// 𝒫_i D of the current vertex: 3 rows of 3K + 1 (pose column order, root columns 0, one
     /// pad so each joint's 3 columns are one 4-wide store).
@@ -280,8 +274,8 @@ struct Rows<'a, 'b> {
     body: &'a Body<'a>,
     sel: &'b [u32],
     rows: &'b mut [f64],
-    rest: &'b mut [[f64; 3]],
-    posed: &'b mut [[f64; 3]],
+    rest: &'b mut [DVec3],
+    posed: &'b mut [DVec3],
     scratch: &'b mut Scratch,
 }
 
@@ -307,12 +301,7 @@ impl Body<'_> {
     /// Fills the 3 Jacobian rows of vertex `v` and returns its rest position T̄_v + 𝒮_v β + 𝒫_v f
     /// and its posed position.
     #[inline(always)]
-    fn vertex_rows(
-        &self,
-        v: usize,
-        scratch: &mut Scratch,
-        rows: &mut [f64],
-    ) -> ([f64; 3], [f64; 3]) {
+    fn vertex_rows(&self, v: usize, scratch: &mut Scratch, rows: &mut [f64]) -> (DVec3, DVec3) {
         let m = self.model;
         let k = m.num_joints();
         let nb = self.betas.len();
@@ -329,6 +318,7 @@ impl Body<'_> {
         let width = 3 * k + 1;
         let mut p = m.v_template[v];
         for (r, (pr, q)) in p
+            .as_mut()
             .iter_mut()
             .zip(pose_rows.chunks_exact_mut(width))
             .enumerate()
@@ -362,26 +352,22 @@ impl Body<'_> {
                 .map(|(j, &w)| (j, w)),
         );
         // Blended [R | t] and subtree sums of w_k G'_k p and w_k along each influence's chain.
-        sub_p.fill([0.0; 3]);
+        sub_p.fill(DVec3::ZERO);
         sub_w.fill(0.0);
-        let mut blended: Affine<f64> = [0.0; 12];
+        let mut blended = DAffine3::ZERO;
         for &(j, w) in influences.iter() {
-            for (b, &gj) in blended.iter_mut().zip(&g[j]) {
-                *b += w * gj;
-            }
-            let h = lbs::apply(&g[j], p).map(|x| x * w);
+            blended.matrix3 += g[j].matrix3 * w;
+            blended.translation += g[j].translation * w;
+            let h = g[j].transform_point3(p) * w;
             let mut a = Some(j);
             while let Some(i) = a {
                 sub_w[i] += w;
-                for (s, hc) in sub_p[i].iter_mut().zip(h) {
-                    *s += hc;
-                }
+                sub_p[i] += h;
                 a = m.parents[i];
             }
         }
-        let posed = lbs::apply(&blended, p);
-        let rot: [[f64; 3]; 3] =
-            core::array::from_fn(|r| core::array::from_fn(|c| blended[4 * r + c]));
+        let posed = blended.transform_point3(p);
+        let rot = row_major(&blended.matrix3);
         let (r0, r12) = rows.split_at_mut(ncols);
         let (r1, r2) = r12.split_at_mut(ncols);
         let mut out = [r0, r1, r2];
@@ -389,7 +375,7 @@ impl Body<'_> {
         for (r, row) in out.iter_mut().enumerate() {
             let dst = &mut row[..nb];
             dst.fill(0.0);
-            for (c, &mrc) in rot[r].iter().enumerate() {
+            for (c, &mrc) in rot[3 * r..][..3].iter().enumerate() {
                 let s = &m.shapedirs[(3 * v + c) * m.num_betas..][..nb];
                 for (d, &x) in dst.iter_mut().zip(s) {
                     *d = mrc.mul_add(x, *d);
@@ -406,7 +392,7 @@ impl Body<'_> {
         let (q0, q12) = pose_rows.split_at(width);
         let (q1, q2) = q12.split_at(width);
         for (r, row) in out.iter_mut().enumerate() {
-            let [a, b, c] = rot[r];
+            let (a, b, c) = (rot[3 * r], rot[3 * r + 1], rot[3 * r + 2]);
             for (((d, &x), &y), &z) in row[nb..nb + 3 * k].iter_mut().zip(q0).zip(q1).zip(q2) {
                 *d = a.mul_add(x, b.mul_add(y, c * z));
             }
@@ -414,11 +400,11 @@ impl Body<'_> {
         // Pose columns, part 2: rotation of the subtree about joint j, for the joints whose
         // subtree influences the vertex.
         for j in (0..k).filter(|&j| sub_w[j] != 0.0) {
-            let arm = sub(sub_p[j], self.rig.world_trans[j].map(|x| x * sub_w[j]));
+            let arm = sub_p[j] - self.rig.world_trans[j] * sub_w[j];
             for c in 0..3 {
-                let d = cross(rates.omega[j][c], arm);
-                for (row, dr) in out.iter_mut().zip(d) {
-                    row[nb + 3 * j + c] += dr;
+                let d = rates.omega[j][c].cross(arm);
+                for (r, row) in out.iter_mut().enumerate() {
+                    row[nb + 3 * j + c] += d[r];
                 }
             }
         }
@@ -428,13 +414,6 @@ impl Body<'_> {
                 row[nb + 3 * k + c] = if r == c { 1.0 } else { 0.0 };
             }
         }
-        (
-            p,
-            [
-                posed[0] + self.trans[0],
-                posed[1] + self.trans[1],
-                posed[2] + self.trans[2],
-            ],
-        )
+        (p, posed + self.trans)
     }
 }

@@ -1,33 +1,32 @@
 //! Per-body skeleton state (eqs 5.1, 5.3, 5.4, 5.10): joints J(β), local rotations,
 //! world transforms G_k and rest-relative transforms G'_k = G_k G_k(θ*)⁻¹.
 
-use crate::model::Model;
 use bodykit_autodiff::rotation;
+use glam::{DAffine3, DMat3, DVec3};
 
-/// 3×3 matrix, row-major rows.
-pub type Mat3 = [[f64; 3]; 3];
+use crate::model::Model;
 
 /// Skeleton of one body at (β, θ), all in f64.
 #[derive(Debug, Clone)]
 pub struct Rig {
     /// Rest joints J(β) = 𝒥(T̄ + B_S(β)), K.
-    pub joints: Vec<[f64; 3]>,
+    pub joints: Vec<DVec3>,
     /// Local rotations exp(ω_k), K.
-    pub local: Vec<Mat3>,
+    pub local: Vec<DMat3>,
     /// World rotations of G_k (= rotation of G'_k), K.
-    pub world_rot: Vec<Mat3>,
+    pub world_rot: Vec<DMat3>,
     /// World translations of G_k: posed joint positions (without the global translation), K.
-    pub world_trans: Vec<[f64; 3]>,
+    pub world_trans: Vec<DVec3>,
     /// Translations of G'_k: world_trans_k − world_rot_k · joints_k, K.
-    pub rel_trans: Vec<[f64; 3]>,
+    pub rel_trans: Vec<DVec3>,
 }
 
 impl Rig {
     /// Builds the skeleton from already-regressed rest joints and a 3K pose vector.
-    pub fn new(model: &Model, joints: Vec<[f64; 3]>, pose: &[f64]) -> Rig {
+    pub fn new(model: &Model, joints: Vec<DVec3>, pose: &[f64]) -> Rig {
         let k = model.num_joints();
-        let local: Vec<Mat3> = (0..k)
-            .map(|j| rodrigues([pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]]))
+        let local: Vec<DMat3> = (0..k)
+            .map(|j| rodrigues(DVec3::from_slice(&pose[3 * j..])))
             .collect();
         let mut world_rot = Vec::with_capacity(k);
         let mut world_trans = Vec::with_capacity(k);
@@ -38,14 +37,14 @@ impl Rig {
                     world_trans.push(joints[j]);
                 }
                 Some(p) => {
-                    let bone = sub(joints[j], joints[p]);
-                    world_rot.push(mat_mul(&world_rot[p], &local[j]));
-                    world_trans.push(add(mat_vec(&world_rot[p], bone), world_trans[p]));
+                    let bone = joints[j] - joints[p];
+                    world_rot.push(world_rot[p] * local[j]);
+                    world_trans.push(world_rot[p] * bone + world_trans[p]);
                 }
             }
         }
         let rel_trans = (0..k)
-            .map(|j| sub(world_trans[j], mat_vec(&world_rot[j], joints[j])))
+            .map(|j| world_trans[j] - world_rot[j] * joints[j])
             .collect();
         Rig {
             joints,
@@ -60,25 +59,17 @@ impl Rig {
     pub fn pose_feature(&self) -> Vec<f64> {
         let mut f = Vec::with_capacity(9 * self.local.len().saturating_sub(1));
         for r in &self.local[1..] {
-            for (a, row) in r.iter().enumerate() {
-                for (b, &x) in row.iter().enumerate() {
-                    f.push(x - if a == b { 1.0 } else { 0.0 });
-                }
-            }
+            f.extend(row_major(&(*r - DMat3::IDENTITY)));
         }
         f
     }
 
-    /// G'_k as a 4×4 matrix.
-    pub fn rel_transform(&self, j: usize) -> [[f64; 4]; 4] {
-        let r = &self.world_rot[j];
-        let t = self.rel_trans[j];
-        [
-            [r[0][0], r[0][1], r[0][2], t[0]],
-            [r[1][0], r[1][1], r[1][2], t[1]],
-            [r[2][0], r[2][1], r[2][2], t[2]],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
+    /// G'_k = [R_k | a_k].
+    pub fn rel_transform(&self, j: usize) -> DAffine3 {
+        DAffine3 {
+            matrix3: self.world_rot[j],
+            translation: self.rel_trans[j],
+        }
     }
 }
 
@@ -87,7 +78,7 @@ impl Rig {
 #[derive(Debug, Clone)]
 pub struct JointRegressor {
     /// 𝒥T̄, K.
-    pub template: Vec<[f64; 3]>,
+    pub template: Vec<DVec3>,
     /// ∂J/∂β = 𝒥𝒮, (3K, nb) row-major: `[(3k + c) * nb + b]`.
     pub shapedirs: Vec<f64>,
     num_betas: usize,
@@ -98,7 +89,7 @@ impl JointRegressor {
     pub fn new(model: &Model) -> Self {
         let nb = model.num_betas;
         let k = model.num_joints();
-        let mut template = vec![[0.0; 3]; k];
+        let mut template = vec![DVec3::ZERO; k];
         let mut shapedirs = vec![0.0; 3 * k * nb];
         for (j, row) in model.j_regressor.iter().enumerate() {
             for &(v, w) in row {
@@ -121,44 +112,48 @@ impl JointRegressor {
     }
 
     /// Rest joints J(β) for `betas` (≤ num_betas values, missing ones are 0).
-    pub fn joints(&self, betas: &[f64]) -> Vec<[f64; 3]> {
+    pub fn joints(&self, betas: &[f64]) -> Vec<DVec3> {
         let nb = self.num_betas;
         self.template
             .iter()
             .enumerate()
             .map(|(j, t)| {
-                core::array::from_fn(|c| {
+                let coord = |c: usize| {
                     let s = &self.shapedirs[(3 * j + c) * nb..][..betas.len()];
                     t[c] + s.iter().zip(betas).map(|(a, b)| a * b).sum::<f64>()
-                })
+                };
+                DVec3::new(coord(0), coord(1), coord(2))
             })
             .collect()
     }
 }
 
 /// Rodrigues' formula (eq 5.1): rotation matrix of an axis-angle vector (autodiff's
-/// [`rotation::rodrigues`] as a [`Mat3`]).
-pub fn rodrigues(w: [f64; 3]) -> Mat3 {
-    let m = rotation::rodrigues(&w);
-    [[m[0], m[1], m[2]], [m[3], m[4], m[5]], [m[6], m[7], m[8]]]
+/// [`rotation::rodrigues`]).
+pub fn rodrigues(w: DVec3) -> DMat3 {
+    from_row_major(&rotation::rodrigues(w.as_ref()))
 }
 
 /// Axis-angle vector of a rotation matrix, the log map inverting [`rodrigues`] (autodiff's
-/// [`rotation::axis_angle_from_matrix`] on a [`Mat3`]).
-pub fn axis_angle(r: &Mat3) -> [f64; 3] {
-    rotation::axis_angle_from_matrix(&row_major(r))
+/// [`rotation::axis_angle_from_matrix`]).
+pub fn axis_angle(r: &DMat3) -> DVec3 {
+    DVec3::from(rotation::axis_angle_from_matrix(&row_major(r)))
 }
 
 /// The nine entries of `r`, row by row (autodiff's rotation layout).
-pub fn row_major(r: &Mat3) -> [f64; 9] {
-    std::array::from_fn(|k| r[k / 3][k % 3])
+pub fn row_major(r: &DMat3) -> [f64; 9] {
+    r.transpose().to_cols_array()
+}
+
+/// The matrix of nine entries given row by row (autodiff's rotation layout).
+pub fn from_row_major(m: &[f64; 9]) -> DMat3 {
+    DMat3::from_cols_array(m).transpose()
 }
 
 /// Left Jacobian of SO(3): column c is u with `∂exp(w)/∂w_c = [u]× exp(w)`.
-pub fn left_jacobian(w: [f64; 3]) -> Mat3 {
-    let theta2 = dot(w, w);
+pub fn left_jacobian(w: DVec3) -> DMat3 {
+    let theta2 = w.dot(w);
     let k = skew(w);
-    let k2 = mat_mul(&k, &k);
     // (1 − cos θ)/θ² and (θ − sin θ)/θ³.
     let (a, b) = if theta2 < 1e-12 {
         (0.5 - theta2 / 24.0, 1.0 / 6.0 - theta2 / 120.0)
@@ -169,67 +164,20 @@ pub fn left_jacobian(w: [f64; 3]) -> Mat3 {
             (theta - theta.sin()) / (theta2 * theta),
         )
     };
-    let mut m = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            m[i][j] = a * k[i][j] + b * k2[i][j] + if i == j { 1.0 } else { 0.0 };
-        }
-    }
-    m
+    k * a + (k * k) * b + DMat3::IDENTITY
 }
 
-/// Skew-symmetric cross-product matrix `[w]×`.
-pub fn skew(w: [f64; 3]) -> Mat3 {
-    [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
-}
-
-pub fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    let mut c = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
-        }
-    }
-    c
-}
-
-pub fn mat_vec(a: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [dot(a[0], v), dot(a[1], v), dot(a[2], v)]
-}
-
-pub fn transpose(a: &Mat3) -> Mat3 {
-    [
-        [a[0][0], a[1][0], a[2][0]],
-        [a[0][1], a[1][1], a[2][1]],
-        [a[0][2], a[1][2], a[2][2]],
-    ]
-}
-
-pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+/// Skew-symmetric cross-product matrix `[w]×` (glam has none): `skew(w) * v == w.cross(v)`.
+pub fn skew(w: DVec3) -> DMat3 {
+    DMat3::from_cols(
+        DVec3::new(0.0, w.z, -w.y),
+        DVec3::new(-w.z, 0.0, w.x),
+        DVec3::new(w.y, -w.x, 0.0),
+    )
 }
 
 /// Mean Euclidean distance between corresponding points (the v2v error of two meshes).
-pub fn mean_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    let d = a
-        .iter()
-        .zip(b)
-        .map(|(&p, &q)| dot(sub(p, q), sub(p, q)).sqrt());
+pub fn mean_distance(a: &[DVec3], b: &[DVec3]) -> f64 {
+    let d = a.iter().zip(b).map(|(p, q)| p.distance(*q));
     d.sum::<f64>() / a.len().max(1) as f64
 }

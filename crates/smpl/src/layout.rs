@@ -191,11 +191,7 @@ pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<
     };
 
     let model = Model {
-        v_template: vt
-            .data
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect(),
+        v_template: crate::points::from_flat(&vt.data),
         faces,
         shapedirs: sd.data.clone(),
         num_betas: sd.shape[2],

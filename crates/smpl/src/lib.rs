@@ -25,7 +25,9 @@ pub mod params;
 mod part;
 pub mod pickle;
 pub mod pickle_write;
+pub mod points;
 pub mod real;
+pub mod rigid;
 
 pub use batch::{BatchModel, BatchOutput};
 pub use error::SmplError;

@@ -18,6 +18,7 @@
 
 use std::collections::HashMap;
 
+use glam::DVec3;
 use serde::Serialize;
 
 use crate::error::SmplError;
@@ -74,9 +75,9 @@ impl Measurements {
 
 /// Measures the mesh `verts` (faces `faces`) whose posed joints are `joints` (SMPL order).
 pub fn measure(
-    verts: &[[f64; 3]],
+    verts: &[DVec3],
     faces: &[[u32; 3]],
-    joints: &[[f64; 3]],
+    joints: &[DVec3],
 ) -> Result<Measurements, SmplError> {
     let bad = |key: &str, message: String| SmplError::value("mesh", key, message);
     if joints.len() < NUM_LANDMARK_JOINTS {
@@ -97,20 +98,20 @@ pub fn measure(
             format!("face {f} refers to a vertex beyond {}", verts.len()),
         ));
     }
-    if verts.is_empty() || verts.iter().flatten().any(|c| !c.is_finite()) {
+    if verts.is_empty() || verts.iter().any(|v| !v.is_finite()) {
         return Err(bad("vertices", "empty or not finite".into()));
     }
-    let y = |j: usize| joints[j][1];
+    let y = |j: usize| joints[j].y;
     let (min_y, max_y) = verts
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v[1]), hi.max(v[1]))
+            (lo.min(v.y), hi.max(v.y))
         });
     // the spine's vertical axis: mean horizontal position of pelvis and spine joints
     let axis = {
         let ids = [PELVIS, SPINE[0], SPINE[1], SPINE[2]];
-        let mean = |d: usize| ids.iter().map(|&j| joints[j][d]).sum::<f64>() / ids.len() as f64;
-        [mean(0), mean(2)]
+        let mean = ids.iter().map(|&j| joints[j]).sum::<DVec3>() / ids.len() as f64;
+        [mean.x, mean.z]
     };
     let girth_at = |h: f64| torso_girth(verts, faces, h, axis);
     let shoulder_y = (y(SHOULDERS[0]) + y(SHOULDERS[1])) / 2.0;
@@ -127,12 +128,7 @@ pub fn measure(
     })?;
     let hip = search(crotch_y + HIP_ABOVE_CROTCH, y(PELVIS), &girth_at, f64::max)
         .ok_or_else(|| bad("hip", "no torso contour between crotch and pelvis".into()))?;
-    let dist = |a: usize, b: usize| {
-        (0..3)
-            .map(|d| (joints[a][d] - joints[b][d]).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    };
+    let dist = |a: usize, b: usize| joints[a].distance(joints[b]);
     let arm = ARMS
         .iter()
         .map(|[s, e, w]| dist(*s, *e) + dist(*e, *w))
@@ -151,7 +147,7 @@ pub fn measure(
 /// Measures `model` at shape `betas` in its rest pose (θ = 0), the pose-free shape measurements.
 pub fn measure_shape(model: &Model, betas: &[f64]) -> Result<Measurements, SmplError> {
     let pose = vec![0.0; 3 * model.num_joints()];
-    let out = model.forward(betas, &pose, [0.0; 3], Skinning::Lbs)?;
+    let out = model.forward(betas, &pose, DVec3::ZERO, Skinning::Lbs)?;
     measure(&out.vertices, &model.faces, &out.joints)
 }
 
@@ -169,12 +165,10 @@ fn search(
 }
 
 /// Height of the crotch: the lowest vertex below the pelvis near the midsagittal plane.
-fn crotch_height(verts: &[[f64; 3]], joints: &[[f64; 3]]) -> Option<f64> {
+fn crotch_height(verts: &[DVec3], joints: &[DVec3]) -> Option<f64> {
     let p = joints[PELVIS];
-    let (lx, lz) = (
-        joints[L_HIP][0] - joints[R_HIP][0],
-        joints[L_HIP][2] - joints[R_HIP][2],
-    );
+    let hips = joints[L_HIP] - joints[R_HIP];
+    let (lx, lz) = (hips.x, hips.z);
     let norm = lx.hypot(lz);
     if norm == 0.0 {
         return None;
@@ -183,18 +177,18 @@ fn crotch_height(verts: &[[f64; 3]], joints: &[[f64; 3]]) -> Option<f64> {
     verts
         .iter()
         .filter(|v| {
-            let (dx, dz) = (v[0] - p[0], v[2] - p[2]);
-            v[1] < p[1]
+            let (dx, dz) = (v.x - p.x, v.z - p.z);
+            v.y < p.y
                 && (dx * lx + dz * lz).abs() < MIDLINE_HALF_WIDTH
                 && (dz * lx - dx * lz).abs() < MIDLINE_HALF_DEPTH
         })
-        .map(|v| v[1])
+        .map(|v| v.y)
         .reduce(f64::min)
 }
 
 /// Perimeter of the convex hull of the largest contour of the slice `y = h` whose hull
 /// contains `axis` (x, z); None when no contour surrounds it.
-pub fn torso_girth(verts: &[[f64; 3]], faces: &[[u32; 3]], h: f64, axis: [f64; 2]) -> Option<f64> {
+pub fn torso_girth(verts: &[DVec3], faces: &[[u32; 3]], h: f64, axis: [f64; 2]) -> Option<f64> {
     contours(verts, faces, h)
         .into_iter()
         .map(|points| convex_hull(&points))
@@ -205,11 +199,11 @@ pub fn torso_girth(verts: &[[f64; 3]], faces: &[[u32; 3]], h: f64, axis: [f64; 2
 
 /// The slice of the mesh by the plane `y = h` as connected contours of (x, z) points, one
 /// point per crossed edge (vertices exactly on the plane count as above it).
-pub fn contours(verts: &[[f64; 3]], faces: &[[u32; 3]], h: f64) -> Vec<Vec<[f64; 2]>> {
+pub fn contours(verts: &[DVec3], faces: &[[u32; 3]], h: f64) -> Vec<Vec<[f64; 2]>> {
     let mut edge_ids: HashMap<(u32, u32), usize> = HashMap::new();
     let mut points: Vec<[f64; 2]> = Vec::new();
     let mut parent: Vec<usize> = Vec::new();
-    let above = |i: u32| verts[i as usize][1] >= h;
+    let above = |i: u32| verts[i as usize].y >= h;
     for f in faces {
         let mut ends = [0usize; 2];
         let mut n = 0;
@@ -221,8 +215,8 @@ pub fn contours(verts: &[[f64; 3]], faces: &[[u32; 3]], h: f64) -> Vec<Vec<[f64;
             let key = (a.min(b), a.max(b));
             let id = *edge_ids.entry(key).or_insert_with(|| {
                 let (p, q) = (verts[key.0 as usize], verts[key.1 as usize]);
-                let s = (h - p[1]) / (q[1] - p[1]);
-                points.push([p[0] + s * (q[0] - p[0]), p[2] + s * (q[2] - p[2])]);
+                let s = (h - p.y) / (q.y - p.y);
+                points.push([p.x + s * (q.x - p.x), p.z + s * (q.z - p.z)]);
                 parent.push(points.len() - 1);
                 points.len() - 1
             });
@@ -305,16 +299,16 @@ mod tests {
     use super::*;
 
     /// A closed prism of radii (rx, rz) around (cx, cz), `n` sides, from y = y0 to y1.
-    fn prism(n: usize, r: [f64; 2], c: [f64; 2], y: [f64; 2]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    fn prism(n: usize, r: [f64; 2], c: [f64; 2], y: [f64; 2]) -> (Vec<DVec3>, Vec<[u32; 3]>) {
         let mut v = Vec::new();
         for &yy in &y {
             for i in 0..n {
                 let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
-                v.push([c[0] + r[0] * a.cos(), yy, c[1] + r[1] * a.sin()]);
+                v.push(DVec3::new(c[0] + r[0] * a.cos(), yy, c[1] + r[1] * a.sin()));
             }
         }
-        v.push([c[0], y[0], c[1]]);
-        v.push([c[0], y[1], c[1]]);
+        v.push(DVec3::new(c[0], y[0], c[1]));
+        v.push(DVec3::new(c[0], y[1], c[1]));
         let n32 = n as u32;
         let (bot, top) = (2 * n32, 2 * n32 + 1);
         let mut f = Vec::new();
@@ -329,20 +323,20 @@ mod tests {
     }
 
     /// UV ellipsoid with semi-axes (a, b, c) along x, y, z: `rings` latitude rings, `n` sides.
-    fn ellipsoid(n: usize, rings: usize, r: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-        let mut v = vec![[0.0, -r[1], 0.0]];
+    fn ellipsoid(n: usize, rings: usize, r: DVec3) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let mut v = vec![DVec3::new(0.0, -r.y, 0.0)];
         for k in 1..rings {
             let lat = std::f64::consts::PI * (k as f64 / rings as f64 - 0.5);
             for i in 0..n {
                 let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
-                v.push([
-                    r[0] * lat.cos() * a.cos(),
-                    r[1] * lat.sin(),
-                    r[2] * lat.cos() * a.sin(),
-                ]);
+                v.push(DVec3::new(
+                    r.x * lat.cos() * a.cos(),
+                    r.y * lat.sin(),
+                    r.z * lat.cos() * a.sin(),
+                ));
             }
         }
-        v.push([0.0, r[1], 0.0]);
+        v.push(DVec3::new(0.0, r.y, 0.0));
         let id = |k: usize, i: usize| (1 + (k - 1) * n + i % n) as u32;
         let top = (v.len() - 1) as u32;
         let mut f = Vec::new();
@@ -378,7 +372,7 @@ mod tests {
     #[test]
     fn ellipsoid_equator_matches_ramanujan() {
         let (a, c) = (0.17, 0.11);
-        let (v, f) = ellipsoid(720, 41, [a, 0.3, c]);
+        let (v, f) = ellipsoid(720, 41, DVec3::new(a, 0.3, c));
         // rings 20 and 21 of 41 lie at latitudes ∓π/82, so the slice at y = 0 is the ellipse
         // scaled by cos(π/82) (sampled by a 720-gon)
         let got = torso_girth(&v, &f, 0.0, [0.0, 0.0]).unwrap();
@@ -395,7 +389,7 @@ mod tests {
         b[..betas.len()].copy_from_slice(betas);
         let mut p = vec![0.0; 3 * model.num_joints()];
         p[..pose.len()].copy_from_slice(pose);
-        let out = model.forward(&b, &p, [0.0; 3], Skinning::Lbs).unwrap();
+        let out = model.forward(&b, &p, DVec3::ZERO, Skinning::Lbs).unwrap();
         (model, out)
     }
 
@@ -424,14 +418,8 @@ mod tests {
         let (model, out) = default_body(&[0.8, -0.5, 0.3], &[]);
         let m = measure(&out.vertices, &model.faces, &out.joints).unwrap();
         let (s, c) = 0.7f64.sin_cos();
-        let t = [0.4, -1.2, 2.5];
-        let move_ = |p: &[f64; 3]| {
-            [
-                c * p[0] + s * p[2] + t[0],
-                p[1] + t[1],
-                -s * p[0] + c * p[2] + t[2],
-            ]
-        };
+        let t = DVec3::new(0.4, -1.2, 2.5);
+        let move_ = |p: &DVec3| DVec3::new(c * p.x + s * p.z, p.y, -s * p.x + c * p.z) + t;
         let v: Vec<_> = out.vertices.iter().map(move_).collect();
         let j: Vec<_> = out.joints.iter().map(move_).collect();
         let n = measure(&v, &model.faces, &j).unwrap();
@@ -446,7 +434,7 @@ mod tests {
         let err = measure(&out.vertices, &model.faces, &out.joints[..10]).unwrap_err();
         assert!(err.to_string().contains("joints"), "{err}");
         let mut v = out.vertices.clone();
-        v[5][1] = f64::NAN;
+        v[5].y = f64::NAN;
         assert!(measure(&v, &model.faces, &out.joints).is_err());
     }
 }

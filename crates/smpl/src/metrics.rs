@@ -9,16 +9,15 @@ use crate::{Model, Skinning, SmplError};
 /// Mean vertex distance between the rest (T-pose) meshes of shapes `a` and `b` (metres); a
 /// missing β component counts as 0 and one beyond the model's is ignored.
 pub fn shape_v2v(model: &Model, a: &[f64], b: &[f64]) -> f64 {
-    let nb = model.num_betas;
-    let rest = |betas: &[f64], v: usize| {
-        let t = model.v_template[v];
-        DVec3::from_array(std::array::from_fn(|c| {
-            let row = &model.shapedirs[(3 * v + c) * nb..(3 * v + c + 1) * nb];
-            t[c] + row.iter().zip(betas).map(|(s, b)| s * b).sum::<f64>()
-        }))
-    };
     let n = model.num_vertices();
-    (0..n).map(|v| rest(a, v).distance(rest(b, v))).sum::<f64>() / n as f64
+    (0..n)
+        .map(|v| {
+            model
+                .shaped_vertex(a, v)
+                .distance(model.shaped_vertex(b, v))
+        })
+        .sum::<f64>()
+        / n as f64
 }
 
 /// Mean vertex distance between two posed bodies `(betas, pose, trans)` (metres, LBS).
@@ -29,7 +28,7 @@ pub fn posed_v2v(
 ) -> Result<f64, SmplError> {
     let posed = |(betas, pose, trans): (&[f64], &[f64], DVec3)| {
         model
-            .forward(betas, pose, trans.to_array(), Skinning::Lbs)
+            .forward(betas, pose, trans, Skinning::Lbs)
             .map(|o| o.vertices)
     };
     Ok(mean_distance(&posed(a)?, &posed(b)?))

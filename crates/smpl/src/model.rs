@@ -1,6 +1,9 @@
 //! The SMPL model data Φ = {T̄, 𝒲, 𝒮, 𝒥, 𝒫} plus kinematic tree and metadata (thesis Sec 5.3).
 
+use glam::DVec3;
+
 use crate::error::SmplError;
+use crate::points::flat;
 
 /// Gender of a model file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -35,7 +38,7 @@ impl Gender {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
     /// Template T̄ in the rest pose θ*, `N` vertices (metres).
-    pub v_template: Vec<[f64; 3]>,
+    pub v_template: Vec<DVec3>,
     /// Triangles, `F` of them, indices into the vertices.
     pub faces: Vec<[u32; 3]>,
     /// Shape blend shapes 𝒮, (3N, num_betas) row-major: `[(3v+c)*nb + b]`.
@@ -129,7 +132,7 @@ impl Model {
                 format!("({},)", self.joint_names.len()),
             ));
         }
-        check_finite(src, "v_template", self.v_template.iter().flatten())?;
+        check_finite(src, "v_template", flat(&self.v_template).iter())?;
         check_finite(src, "shapedirs", self.shapedirs.iter())?;
         check_finite(src, "posedirs", self.posedirs.iter())?;
         check_finite(src, "weights", self.weights.iter())?;
@@ -186,22 +189,32 @@ impl Model {
         Ok(())
     }
 
-    /// Joint-to-rest-pose regression J = 𝒥 V for any rest mesh `verts` (N).
-    pub fn regress_joints(&self, verts: &[[f64; 3]]) -> Vec<[f64; 3]> {
-        self.j_regressor
-            .iter()
-            .map(|row| {
-                let mut j = [0.0; 3];
-                for &(v, w) in row {
-                    let p = verts[v as usize];
-                    for c in 0..3 {
-                        j[c] += w * p[c];
-                    }
-                }
-                j
-            })
-            .collect()
+    /// Vertex `v` of the shaped rest mesh T̄ + 𝒮β in the zero pose (`betas` beyond
+    /// `num_betas` are ignored, missing ones are 0).
+    pub fn shaped_vertex(&self, betas: &[f64], v: usize) -> DVec3 {
+        let nb = self.num_betas;
+        let offset = |c: usize| {
+            let row = &self.shapedirs[(3 * v + c) * nb..][..nb];
+            row.iter().zip(betas).map(|(s, b)| s * b).sum::<f64>()
+        };
+        self.v_template[v] + DVec3::new(offset(0), offset(1), offset(2))
     }
+
+    /// Joint-to-rest-pose regression J = 𝒥 V for any rest mesh `verts` (N).
+    pub fn regress_joints(&self, verts: &[DVec3]) -> Vec<DVec3> {
+        regress(&self.j_regressor, verts)
+    }
+}
+
+/// J = 𝒥 V for any sparse regressor (K rows of (vertex, weight)) and vertices `verts`.
+pub fn regress(regressor: &[Vec<(u32, f64)>], verts: &[DVec3]) -> Vec<DVec3> {
+    regressor
+        .iter()
+        .map(|row| {
+            row.iter()
+                .fold(DVec3::ZERO, |j, &(v, w)| j + w * verts[v as usize])
+        })
+        .collect()
 }
 
 /// Errors on the first non-finite value of `values`.

@@ -2,10 +2,12 @@
 //! analytic LBS Jacobian, so fitting code composes it with any other residual.
 
 use bodykit_autodiff::{AutodiffError, Csr, Node};
+use glam::DVec3;
 
 use crate::error::SmplError;
 use crate::jacobian::JacobianModel;
 use crate::model::Model;
+use crate::points::flat;
 
 /// `[betas (num_betas) | pose (3K) | trans (3)]` ↦ xyz of the chosen vertices (all if `None`).
 #[derive(Debug, Clone)]
@@ -18,7 +20,7 @@ pub struct BodyNode<'a> {
 }
 
 /// A parameter vector split into (betas, pose, trans).
-type Split<'x> = (&'x [f64], &'x [f64], [f64; 3]);
+type Split<'x> = (&'x [f64], &'x [f64], DVec3);
 
 impl<'a> BodyNode<'a> {
     /// A node over the first `num_betas` shape components and the given vertex subset.
@@ -63,7 +65,7 @@ impl<'a> BodyNode<'a> {
         let k3 = 3 * self.model.num_joints();
         let (betas, rest) = x.split_at(self.num_betas);
         let (pose, t) = rest.split_at(k3);
-        Ok((betas, pose, [t[0], t[1], t[2]]))
+        Ok((betas, pose, DVec3::from_slice(t)))
     }
 }
 
@@ -88,7 +90,7 @@ impl Node for BodyNode<'_> {
                 .jacobian
                 .forward_jacobian(betas, pose, trans, sel)
                 .map_err(to_ad)?;
-            let y: Vec<f64> = out.vertices.iter().flatten().copied().collect();
+            let y = flat(&out.vertices).to_vec();
             let csr = Csr::from_dense(y.len(), self.input_len(), &jac)?;
             Ok((y, Some(csr)))
         } else {
@@ -104,7 +106,7 @@ impl Node for BodyNode<'_> {
                         .vertices
                 }
             };
-            Ok((verts.into_iter().flatten().collect(), None))
+            Ok((flat(&verts).to_vec(), None))
         }
     }
 }

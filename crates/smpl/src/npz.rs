@@ -28,7 +28,11 @@ pub fn write_model_npz(model: &Model, path: &Path) -> Result<(), SmplError> {
     let faces: Vec<i64> = model.faces.iter().flatten().map(|&i| i as i64).collect();
     let pose_features = model.num_pose_features() as u64;
     Ok(write_npz(path, Compression::Stored, |npz| {
-        npz.array("v_template", &[n, 3], model.v_template.as_flattened())?;
+        npz.array(
+            "v_template",
+            &[n, 3],
+            crate::points::flat(&model.v_template),
+        )?;
         npz.array("f", &[model.faces.len() as u64, 3], &faces)?;
         npz.array("shapedirs", &[n, 3, nb], &model.shapedirs)?;
         npz.array("posedirs", &[n, 3, pose_features], &model.posedirs)?;

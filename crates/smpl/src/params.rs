@@ -7,10 +7,13 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use crate::error::SmplError;
-use crate::model::Model;
 use bodykit_io::array::{Array, Field};
 use bodykit_io::npz::{expect_array, read_npz};
+use glam::DVec3;
+
+use crate::error::SmplError;
+use crate::model::Model;
+use crate::points::from_flat;
 
 /// Largest |pose| value, radians: over a thousand turns, where f32 still resolves 1 mrad.
 pub const POSE_LIMIT: f64 = 1e4;
@@ -29,7 +32,7 @@ pub struct Params {
     pub poses: Vec<f64>,
     pub pose_dim: usize,
     /// (B,) translations; zeros when the file has no `trans`.
-    pub trans: Vec<[f64; 3]>,
+    pub trans: Vec<DVec3>,
     /// Frames per second (`mocap_framerate` or `fps`), when given.
     pub framerate: Option<f64>,
     pub source: String,
@@ -80,7 +83,7 @@ impl Params {
             }
         };
         let trans = match fields.get("trans") {
-            None => vec![[0.0; 3]; b],
+            None => vec![DVec3::ZERO; b],
             Some(_) => {
                 let a = expect_array(fields, &file, "trans")?;
                 check_bounds(&file, "trans", a, TRANS_LIMIT, "m")?;
@@ -94,7 +97,7 @@ impl Params {
                         a.shape_str(),
                     ));
                 }
-                a.data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+                from_flat(&a.data)
             }
         };
         let framerate = ["mocap_framerate", "fps"]

@@ -87,11 +87,7 @@ pub fn write_model_pkl(model: &Model, path: &Path) -> Result<(), SmplError> {
         .chain(0..k as i64)
         .collect();
     let faces: Vec<u32> = model.faces.iter().flatten().copied().collect();
-    let joints: Vec<f64> = model
-        .regress_joints(&model.v_template)
-        .into_iter()
-        .flatten()
-        .collect();
+    let joints = model.regress_joints(&model.v_template);
     let regressor = csc_from_rows(&model.j_regressor, n, &model.source)?;
     let f64_array = |shape: Vec<usize>, data| {
         Entry::Array(NdArray {
@@ -102,7 +98,7 @@ pub fn write_model_pkl(model: &Model, path: &Path) -> Result<(), SmplError> {
     let entries = [
         (
             "v_template",
-            f64_array(vec![n, 3], model.v_template.as_flattened()),
+            f64_array(vec![n, 3], crate::points::flat(&model.v_template)),
         ),
         (
             "shapedirs",
@@ -128,7 +124,7 @@ pub fn write_model_pkl(model: &Model, path: &Path) -> Result<(), SmplError> {
                 data: Data::U32(&faces),
             }),
         ),
-        ("J", f64_array(vec![k, 3], &joints)),
+        ("J", f64_array(vec![k, 3], crate::points::flat(&joints))),
         ("bs_style", Entry::Str("lbs")),
         ("bs_type", Entry::Str("lrotmin")),
         ("joint_names", Entry::StrList(&model.joint_names)),

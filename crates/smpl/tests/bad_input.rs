@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use bodykit_smpl::params::{BETA_LIMIT, POSE_LIMIT, TRANS_LIMIT};
 use bodykit_smpl::{compact, BatchModel, Model, Params, Skinning};
+use glam::DVec3;
 
 /// An `.npy` member: `descr` and `shape` as numpy writes them into the header, then `data`.
 fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
@@ -128,7 +129,10 @@ fn the_crafted_archive_loads_when_honest() {
     let p = Params::load(&path).unwrap();
     assert_eq!((p.num_bodies(), p.pose_dim, p.num_betas), (2, 72, 10));
     assert_eq!(p.poses[73], 0.01);
-    assert_eq!(p.trans, vec![[0., 1., 2.], [3., 4., 5.]]);
+    assert_eq!(
+        p.trans,
+        vec![DVec3::new(0., 1., 2.), DVec3::new(3., 4., 5.)]
+    );
 }
 
 /// The checked reader still reads every layout numpy writes (fixtures/npy_layouts/make.py):
@@ -323,22 +327,17 @@ fn parameters_at_the_limits_give_finite_vertices() {
             .map(|i| if i % 2 == 0 { POSE_LIMIT } else { -POSE_LIMIT })
             .collect();
         let betas = vec![BETA_LIMIT; model.num_betas];
-        let trans = [TRANS_LIMIT, -TRANS_LIMIT, TRANS_LIMIT];
+        let trans = DVec3::new(TRANS_LIMIT, -TRANS_LIMIT, TRANS_LIMIT);
         for skinning in [Skinning::Lbs, Skinning::Dqbs] {
             let out = model.forward(&betas, &pose, trans, skinning).unwrap();
-            assert!(out.vertices.iter().flatten().all(|x| x.is_finite()));
+            assert!(out.vertices.iter().all(|v| v.is_finite()));
             let batch = BatchModel::<f32>::new(&model)
-                .forward(&betas, betas.len(), &pose, &trans, skinning)
+                .forward(&betas, betas.len(), &pose, trans.as_ref(), skinning)
                 .unwrap();
             assert!(batch.vertices.iter().all(|x| x.is_finite()));
         }
         let huge = vec![1e300; 3 * k];
-        let out = model.forward(&[], &huge, [0.0; 3], Skinning::Lbs);
-        assert!(out
-            .unwrap()
-            .vertices
-            .iter()
-            .flatten()
-            .any(|x| !x.is_finite()));
+        let out = model.forward(&[], &huge, DVec3::ZERO, Skinning::Lbs);
+        assert!(out.unwrap().vertices.iter().any(|v| !v.is_finite()));
     }
 }

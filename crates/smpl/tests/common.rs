@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use bodykit_autodiff::random::SplitMix64;
+use glam::DVec3;
 use std::path::PathBuf;
 
 pub fn fixture(name: &str) -> PathBuf {
@@ -31,12 +32,10 @@ pub fn noise(len: usize, seed: u64, scale: f64) -> Vec<f64> {
     (0..len).map(|_| rng.range(-scale, scale)).collect()
 }
 
-pub fn max_dist(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+pub fn max_dist(a: &[DVec3], b: &[DVec3]) -> f64 {
     assert_eq!(a.len(), b.len());
     a.iter()
         .zip(b)
-        .map(|(p, q)| {
-            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
-        })
+        .map(|(p, q)| p.distance(*q))
         .fold(0.0, f64::max)
 }

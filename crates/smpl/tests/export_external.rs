@@ -14,6 +14,7 @@ use std::process::Command;
 
 use bodykit_smpl::export::{self, Axis, GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::Skinning;
+use glam::DVec3;
 
 const FPS: f64 = 30.0;
 const FRAMES: usize = 10;
@@ -109,13 +110,14 @@ impl Fixture {
                     read_obj(&obj)
                 }
             };
-            capture.extend(vertices.iter().flatten().flat_map(|x| x.to_le_bytes()));
+            let bytes = |v: DVec3| v.to_array().into_iter().flat_map(f64::to_le_bytes);
+            capture.extend(vertices.iter().flat_map(|&v| bytes(v)));
             // Capture to glTF axes: +Z up to +Y up is (x, y, z) -> (x, z, -y).
-            let turned = vertices.iter().map(|&[x, y, z]| match world {
-                World::YUp => [x, y, z],
-                World::ZUp => [x, z, -y],
+            let turned = vertices.iter().map(|&v| match world {
+                World::YUp => v,
+                World::ZUp => DVec3::new(v.x, v.z, -v.y),
             });
-            gltf_axes.extend(turned.flatten().flat_map(|x| x.to_le_bytes()));
+            gltf_axes.extend(turned.flat_map(bytes));
             if t == CHECKED_FRAMES[1] {
                 GltfDocument::static_mesh(&out.vertices, &model.faces, up)
                     .unwrap()
@@ -149,14 +151,14 @@ impl Fixture {
 }
 
 /// The vertices of an OBJ file: its `v x y z` lines, parsed as f64.
-fn read_obj(path: &Path) -> Vec<[f64; 3]> {
+fn read_obj(path: &Path) -> Vec<DVec3> {
     fs::read_to_string(path)
         .unwrap()
         .lines()
         .filter_map(|line| line.strip_prefix("v "))
         .map(|xyz| {
             let c: Vec<f64> = xyz.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            [c[0], c[1], c[2]]
+            DVec3::from_slice(&c)
         })
         .collect()
 }

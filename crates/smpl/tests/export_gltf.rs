@@ -8,7 +8,7 @@ use std::fs;
 
 use bodykit_smpl::export::{self, skin::Skin, ExportError, GltfDocument, GltfOptions, Motion};
 use bodykit_smpl::{Model, Skinning};
-use glam::{DMat4, DQuat, DVec3, DVec4};
+use glam::{DMat4, DQuat, DVec3};
 use gltf::animation::util::ReadOutputs;
 
 const FPS: f64 = 30.0;
@@ -120,7 +120,7 @@ impl Skinned {
     }
 
     /// World-space vertices at keyframe `frame`, by the glTF 2.0 spec's skinning equations.
-    fn evaluate(&self, frame: usize) -> Vec<[f64; 3]> {
+    fn evaluate(&self, frame: usize) -> Vec<DVec3> {
         let mut trs = self.rest.clone();
         for (node, keys) in &self.rotations {
             trs[*node].1 = keys[frame];
@@ -167,19 +167,18 @@ impl Skinned {
                 for (&j, &w) in self.skin_joints[v].iter().zip(&self.skin_weights[v]) {
                     skinning += joint_matrices[j as usize] * f64::from(w);
                 }
-                let q = skinning * DVec4::new(p.x, p.y, p.z, 1.0);
-                [q.x, q.y, q.z]
+                (skinning * p.extend(1.0)).truncate()
             })
             .collect()
     }
 }
 
 /// Largest per-coordinate distance between two vertex lists.
-fn max_deviation(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+fn max_deviation(a: &[DVec3], b: &[DVec3]) -> f64 {
     assert_eq!(a.len(), b.len());
     a.iter()
         .zip(b)
-        .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
+        .map(|(p, q)| (*p - *q).abs().max_element())
         .fold(0.0, f64::max)
 }
 
@@ -279,7 +278,7 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
     let model = export_support::model(4, 0.01);
     let targets = export::pose_targets::PoseTargets::new(&model);
     let rest = model
-        .forward(&[], &[0.0; 72], [0.0; 3], Skinning::Lbs)
+        .forward(&[], &[0.0; 72], DVec3::ZERO, Skinning::Lbs)
         .unwrap()
         .rest_vertices;
     let mut rng = bodykit_autodiff::random::SplitMix64::new(3);
@@ -306,7 +305,9 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
                 (axis * angle).to_array()
             })
             .collect();
-        let out = model.forward(&[], &pose, [0.0; 3], Skinning::Lbs).unwrap();
+        let out = model
+            .forward(&[], &pose, DVec3::ZERO, Skinning::Lbs)
+            .unwrap();
         // Pose features recomputed here from the matrices of the axis-angle vectors.
         let features: Vec<f64> = (1..24)
             .flat_map(|j| {
@@ -431,7 +432,7 @@ fn static_mesh_holds_the_posed_frame_only() {
     let primitive = gltf.meshes().next().unwrap().primitives().next().unwrap();
     let reader = primitive.reader(|_| Some(&blob));
     let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
-    let expected: Vec<[f32; 3]> = out.vertices.iter().map(|v| v.map(|x| x as f32)).collect();
+    let expected: Vec<[f32; 3]> = out.vertices.iter().map(|v| v.as_vec3().into()).collect();
     assert_eq!(positions, expected);
     let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
     assert_eq!(
@@ -472,10 +473,7 @@ fn joint_nodes_carry_the_model_joint_names_and_bind_pose() {
             "joint {k}"
         );
         assert!(
-            global
-                .w_axis
-                .truncate()
-                .abs_diff_eq(DVec3::from(rest_joints[k]), 1e-6),
+            global.w_axis.truncate().abs_diff_eq(rest_joints[k], 1e-6),
             "joint {k}"
         );
         assert_eq!(
@@ -602,7 +600,7 @@ fn z_up_motion_is_written_standing_along_gltf_y() {
             .unwrap()
             .vertices;
         // Z-up to Y-up by the closed form (x, y, z) -> (x, z, -y).
-        let expected: Vec<[f64; 3]> = capture.iter().map(|&[x, y, z]| [x, z, -y]).collect();
+        let expected: Vec<DVec3> = capture.iter().map(|v| DVec3::new(v.x, v.z, -v.y)).collect();
         let got = skinned.evaluate(t);
         let deviation = max_deviation(&got, &expected);
         assert!(deviation < 1e-5, "frame {t}: {deviation} m from R·forward");

@@ -8,6 +8,7 @@ use std::path::Path;
 
 use bodykit_smpl::export::{self, ExportError};
 use bodykit_smpl::Skinning;
+use glam::DVec3;
 
 /// A fresh empty directory for one test's files, removed when dropped.
 fn scratch(name: &str) -> tempfile::TempDir {
@@ -18,7 +19,7 @@ fn scratch(name: &str) -> tempfile::TempDir {
 }
 
 /// A posed body: vertices far from the origin in every axis and a non-trivial face list.
-fn posed_body() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+fn posed_body() -> (Vec<DVec3>, Vec<[u32; 3]>) {
     let model = export_support::model(4, 0.01);
     let (betas, poses, trans) = export_support::motion(3);
     let out = model
@@ -76,21 +77,21 @@ fn obj_round_trips_through_tobj() {
 #[test]
 fn obj_keeps_full_f64_precision() {
     let vertices = vec![
-        [0.1, -1.0 / 3.0, 1e-17],
-        [12345.678901234567, 2.0, -0.0],
-        [1.0, 1.0, 1.0],
+        DVec3::new(0.1, -1.0 / 3.0, 1e-17),
+        DVec3::new(12345.678901234567, 2.0, -0.0),
+        DVec3::ONE,
     ];
     let tmp = scratch("obj-precision");
     let dir = tmp.path();
     let path = dir.join("tri.obj");
     export::obj::write(&path, &vertices, &[[0, 1, 2]]).unwrap();
     let text = fs::read_to_string(&path).unwrap();
-    let read: Vec<[f64; 3]> = text
+    let read: Vec<DVec3> = text
         .lines()
         .filter_map(|l| l.strip_prefix("v "))
         .map(|l| {
             let x: Vec<f64> = l.split_whitespace().map(|s| s.parse().unwrap()).collect();
-            [x[0], x[1], x[2]]
+            DVec3::from_slice(&x)
         })
         .collect();
     assert_eq!(read, vertices);
@@ -153,7 +154,7 @@ fn ply_round_trips() {
     let path = dir.join("body.ply");
     export::ply::write(&path, &vertices, &faces).unwrap();
     let (read_v, read_f) = read_ply(&fs::read(&path).unwrap());
-    let expected_v: Vec<[f32; 3]> = vertices.iter().map(|v| v.map(|x| x as f32)).collect();
+    let expected_v: Vec<[f32; 3]> = vertices.iter().map(|v| v.as_vec3().into()).collect();
     assert_eq!(read_v, expected_v);
     let expected_f: Vec<[i32; 3]> = faces.iter().map(|f| f.map(|i| i as i32)).collect();
     assert_eq!(read_f, expected_f);
@@ -182,11 +183,11 @@ fn write_mesh_dispatches_on_extension_and_overwrites() {
 fn bad_meshes_are_errors_and_write_nothing() {
     let tmp = scratch("bad");
     let dir = tmp.path();
-    let tri = vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let tri = vec![DVec3::ZERO, DVec3::X, DVec3::Y];
     for path in [dir.join("x.obj"), dir.join("x.ply")] {
         let err = export::write_mesh(&path, &tri, &[[0, 1, 3]]).unwrap_err();
         assert!(err.to_string().contains("face 0"), "{err}");
-        let nan = vec![[0.0; 3], [f64::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let nan = vec![DVec3::ZERO, DVec3::new(f64::NAN, 0.0, 0.0), DVec3::Y];
         let err = export::write_mesh(&path, &nan, &[[0, 1, 2]]).unwrap_err();
         assert!(err.to_string().contains("vertex 1"), "{err}");
     }

@@ -4,15 +4,16 @@
 mod common;
 
 use bodykit_autodiff::{compare, fd_jacobian};
+use bodykit_smpl::points::{flat, from_flat};
 use bodykit_smpl::{BatchModel, JacobianModel, Model, Skinning};
 use common::{max_dist, noise, synth};
+use glam::{DAffine3, DVec3};
 
-fn params(model: &Model, seed: u64) -> (Vec<f64>, Vec<f64>, [f64; 3]) {
-    let t = noise(3, seed + 2, 0.5);
+fn params(model: &Model, seed: u64) -> (Vec<f64>, Vec<f64>, DVec3) {
     (
         noise(model.num_betas, seed, 1.5),
         noise(3 * model.num_joints(), seed + 1, 0.6),
-        [t[0], t[1], t[2]],
+        DVec3::from_slice(&noise(3, seed + 2, 0.5)),
     )
 }
 
@@ -22,18 +23,18 @@ fn pose_blend_shapes_vanish_at_rest() {
     let (betas, _, _) = params(&model, 1);
     let rest = vec![0.0; 72];
     let out = model
-        .forward(&betas, &rest, [0.0; 3], Skinning::Lbs)
+        .forward(&betas, &rest, DVec3::ZERO, Skinning::Lbs)
         .unwrap();
     // T̄ + B_S(β) computed independently, straight from eq 5.8.
     let nb = model.num_betas;
-    let shaped: Vec<[f64; 3]> = (0..model.num_vertices())
+    let shaped: Vec<DVec3> = (0..model.num_vertices())
         .map(|v| {
-            std::array::from_fn(|c| {
-                model.v_template[v][c]
-                    + (0..nb)
-                        .map(|b| model.shapedirs[(3 * v + c) * nb + b] * betas[b])
-                        .sum::<f64>()
-            })
+            let offset = |c: usize| {
+                (0..nb)
+                    .map(|b| model.shapedirs[(3 * v + c) * nb + b] * betas[b])
+                    .sum::<f64>()
+            };
+            model.v_template[v] + DVec3::new(offset(0), offset(1), offset(2))
         })
         .collect();
     assert!(max_dist(&out.rest_vertices, &shaped) < 1e-12);
@@ -43,11 +44,7 @@ fn pose_blend_shapes_vanish_at_rest() {
     );
     assert!(max_dist(&out.joints, &model.regress_joints(&shaped)) < 1e-12);
     for g in &out.transforms {
-        for (i, row) in g.iter().enumerate() {
-            for (j, &x) in row.iter().enumerate() {
-                assert!((x - if i == j { 1.0 } else { 0.0 }).abs() < 1e-12);
-            }
-        }
+        assert!(g.abs_diff_eq(DAffine3::IDENTITY, 1e-12), "{g:?}");
     }
 }
 
@@ -90,11 +87,11 @@ fn rigidly_rotated_limb_keeps_edge_lengths() {
     let mut pose = vec![0.0; 72];
     pose[3 * elbow..3 * elbow + 3].copy_from_slice(&[0.3, 1.2, -0.4]);
     let rest = model
-        .forward(&[], &vec![0.0; 72], [0.0; 3], Skinning::Lbs)
+        .forward(&[], &vec![0.0; 72], DVec3::ZERO, Skinning::Lbs)
         .unwrap();
     let mut edges = 0;
     for skinning in [Skinning::Lbs, Skinning::Dqbs] {
-        let out = model.forward(&[], &pose, [0.0; 3], skinning).unwrap();
+        let out = model.forward(&[], &pose, DVec3::ZERO, skinning).unwrap();
         for f in &model.faces {
             for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
                 let (a, b) = (a as usize, b as usize);
@@ -125,7 +122,7 @@ fn dqbs_blends_stay_rigid_where_lbs_collapses() {
     let mut pose = vec![0.0; 72];
     pose[3 * elbow + 1] = 150f64.to_radians();
     let rest = model
-        .forward(&[], &vec![0.0; 72], [0.0; 3], Skinning::Lbs)
+        .forward(&[], &vec![0.0; 72], DVec3::ZERO, Skinning::Lbs)
         .unwrap();
     let centre = rest.joints[elbow];
     let k = model.num_joints();
@@ -139,9 +136,13 @@ fn dqbs_blends_stay_rigid_where_lbs_collapses() {
         !moved.is_empty(),
         "fixture needs vertices blended across the elbow"
     );
-    let dist = |p: [f64; 3]| max_dist(&[p], &[centre]);
-    let lbs = model.forward(&[], &pose, [0.0; 3], Skinning::Lbs).unwrap();
-    let dqbs = model.forward(&[], &pose, [0.0; 3], Skinning::Dqbs).unwrap();
+    let dist = |p: DVec3| p.distance(centre);
+    let lbs = model
+        .forward(&[], &pose, DVec3::ZERO, Skinning::Lbs)
+        .unwrap();
+    let dqbs = model
+        .forward(&[], &pose, DVec3::ZERO, Skinning::Dqbs)
+        .unwrap();
     let mut worst_lbs: f64 = 0.0;
     for &v in &moved {
         let d0 = dist(rest.vertices[v]);
@@ -191,7 +192,7 @@ fn batch_equals_single_body_for_both_skinnings() {
     for skinning in [Skinning::Lbs, Skinning::Dqbs] {
         let out = batch.forward(&betas, 10, &poses, &trans, skinning).unwrap();
         for i in 0..b {
-            let t = [trans[3 * i], trans[3 * i + 1], trans[3 * i + 2]];
+            let t = DVec3::from_slice(&trans[3 * i..]);
             let one = model
                 .forward(
                     &betas[10 * i..10 * i + 10],
@@ -201,10 +202,7 @@ fn batch_equals_single_body_for_both_skinnings() {
                 )
                 .unwrap();
             let n = model.num_vertices();
-            let got: Vec<[f64; 3]> = out.vertices[i * 3 * n..(i + 1) * 3 * n]
-                .chunks(3)
-                .map(|c| [c[0], c[1], c[2]])
-                .collect();
+            let got = from_flat(&out.vertices[i * 3 * n..(i + 1) * 3 * n]);
             assert!(
                 max_dist(&got, &one.vertices) < 1e-12,
                 "{skinning:?} body {i}: {}",
@@ -217,13 +215,16 @@ fn batch_equals_single_body_for_both_skinnings() {
 fn flat_vertices(model: &Model, x: &[f64], sel: Option<&[u32]>) -> Vec<f64> {
     let nb = model.num_betas;
     let k = model.num_joints();
-    let t = [x[nb + 3 * k], x[nb + 3 * k + 1], x[nb + 3 * k + 2]];
+    let t = DVec3::from_slice(&x[nb + 3 * k..]);
     let out = model
         .forward(&x[..nb], &x[nb..nb + 3 * k], t, Skinning::Lbs)
         .unwrap();
     match sel {
-        None => out.vertices.iter().flatten().copied().collect(),
-        Some(s) => s.iter().flat_map(|&v| out.vertices[v as usize]).collect(),
+        None => flat(&out.vertices).to_vec(),
+        Some(s) => s
+            .iter()
+            .flat_map(|&v| out.vertices[v as usize].to_array())
+            .collect(),
     }
 }
 
@@ -232,7 +233,7 @@ fn jacobian_matches_central_differences() {
     let model = synth();
     for seed in [11, 12] {
         let (betas, pose, t) = params(&model, seed);
-        let x = [betas.clone(), pose.clone(), t.to_vec()].concat();
+        let x = [betas.clone(), pose.clone(), t.to_array().to_vec()].concat();
         let (out, jac) = model.forward_jacobian(&betas, &pose, t, None).unwrap();
         let full = model.forward(&betas, &pose, t, Skinning::Lbs).unwrap();
         assert!(max_dist(&out.vertices, &full.vertices) < 1e-12);
@@ -275,7 +276,7 @@ fn jacobian_of_a_vertex_subset_is_the_matching_rows() {
             full[3 * v as usize * cols..3 * (v as usize + 1) * cols]
         );
     }
-    let x = [betas.clone(), pose.clone(), t.to_vec()].concat();
+    let x = [betas.clone(), pose.clone(), t.to_array().to_vec()].concat();
     let fd = fd_jacobian(|x| flat_vertices(&model, x, Some(&sel)), &x, 1e-6);
     assert!(compare(&jac, &fd).max_rel < 1e-6);
 }
@@ -284,7 +285,7 @@ fn jacobian_of_a_vertex_subset_is_the_matching_rows() {
 fn bad_parameters_are_errors_naming_the_field() {
     let model = synth();
     let err = model
-        .forward(&[0.0; 10], &[0.0; 69], [0.0; 3], Skinning::Lbs)
+        .forward(&[0.0; 10], &[0.0; 69], DVec3::ZERO, Skinning::Lbs)
         .unwrap_err()
         .to_string();
     assert!(
@@ -292,19 +293,19 @@ fn bad_parameters_are_errors_naming_the_field() {
         "{err}"
     );
     let err = model
-        .forward(&[0.0; 11], &[0.0; 72], [0.0; 3], Skinning::Lbs)
+        .forward(&[0.0; 11], &[0.0; 72], DVec3::ZERO, Skinning::Lbs)
         .unwrap_err()
         .to_string();
     assert!(err.contains("`betas`"), "{err}");
     let mut pose = [0.0; 72];
     pose[40] = f64::NAN;
     let err = model
-        .forward(&[0.0; 10], &pose, [0.0; 3], Skinning::Lbs)
+        .forward(&[0.0; 10], &pose, DVec3::ZERO, Skinning::Lbs)
         .unwrap_err()
         .to_string();
     assert!(err.contains("`pose`") && err.contains("NaN"), "{err}");
     let err = model
-        .forward_jacobian(&[], &[0.0; 72], [0.0; 3], Some(&[100_000]))
+        .forward_jacobian(&[], &[0.0; 72], DVec3::ZERO, Some(&[100_000]))
         .unwrap_err()
         .to_string();
     assert!(err.contains("out of range"), "{err}");

@@ -5,8 +5,10 @@ mod common;
 
 use bodykit_io::array::{Array, Field};
 use bodykit_io::npz::read_npz;
+use bodykit_smpl::points::flat;
 use bodykit_smpl::{Model, Skinning};
 use common::fixture;
+use glam::DVec3;
 
 fn expected() -> impl Fn(&str) -> Array {
     let fields = read_npz(&fixture("chumpy/smpl_tiny_expected.npz")).unwrap();
@@ -33,21 +35,20 @@ fn forward_matches_chumpy(name: &str) {
     let (n, k) = (600, 24);
     let mut worst = 0.0f64;
     for b in 0..6 {
-        let t = &trans.data[3 * b..3 * b + 3];
         let out = model
             .forward(
                 &betas.data[10 * b..10 * b + 10],
                 &poses.data[72 * b..72 * b + 72],
-                [t[0], t[1], t[2]],
+                DVec3::from_slice(&trans.data[3 * b..]),
                 Skinning::Lbs,
             )
             .unwrap();
         let ev = max_abs(
-            out.vertices.iter().flatten().copied(),
+            flat(&out.vertices).iter().copied(),
             &vertices.data[b * 3 * n..(b + 1) * 3 * n],
         );
         let ej = max_abs(
-            out.joints.iter().flatten().copied(),
+            flat(&out.joints).iter().copied(),
             &joints.data[b * 3 * k..(b + 1) * 3 * k],
         );
         assert!(ev < 1e-9 && ej < 1e-9, "{name} body {b}: {ev:e} / {ej:e} m");

@@ -6,8 +6,10 @@ mod common;
 
 use bodykit_io::array::Field;
 use bodykit_io::npz::read_npz;
+use bodykit_smpl::points::from_flat;
 use bodykit_smpl::{Model, Skinning};
 use common::fixture;
+use glam::DVec3;
 
 /// Writes `model` as a `.pkl` into a fresh directory and loads it back.
 fn round_trip(model: &Model) -> (tempfile::TempDir, Model) {
@@ -60,18 +62,11 @@ fn real_chumpy_model_round_trips_and_poses_like_the_published_formula() {
             .forward(
                 &betas.data[10 * i..10 * (i + 1)],
                 &poses.data[72 * i..72 * (i + 1)],
-                [
-                    trans.data[3 * i],
-                    trans.data[3 * i + 1],
-                    trans.data[3 * i + 2],
-                ],
+                DVec3::from_slice(&trans.data[3 * i..]),
                 Skinning::Lbs,
             )
             .unwrap();
-        let truth: Vec<[f64; 3]> = vertices.data[3 * n * i..3 * n * (i + 1)]
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect();
+        let truth = from_flat(&vertices.data[3 * n * i..3 * n * (i + 1)]);
         worst = worst.max(common::max_dist(&out.vertices, &truth));
     }
     assert!(worst < 1e-9, "max vertex error {worst} m");
@@ -105,7 +100,7 @@ fn written_file_keeps_the_official_keys() {
     };
     let regressed = model.regress_joints(&model.v_template);
     assert_eq!(joints.shape, vec![24, 3]);
-    assert_eq!(joints.data, regressed.as_flattened());
+    assert_eq!(joints.data, bodykit_smpl::points::flat(&regressed));
 }
 
 #[test]

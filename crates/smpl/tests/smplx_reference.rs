@@ -4,7 +4,9 @@ mod common;
 
 use bodykit_io::array::Field;
 use bodykit_io::npz::read_npz;
+use bodykit_smpl::points::flat;
 use bodykit_smpl::{BatchModel, Skinning};
+use glam::DVec3;
 
 struct Reference {
     betas: Vec<f64>,
@@ -42,7 +44,7 @@ fn forward_f64_matches_smplx_to_1e6() {
     let r = reference();
     let (n, k) = (model.num_vertices(), model.num_joints());
     for b in 0..r.bodies {
-        let t = [r.trans[3 * b], r.trans[3 * b + 1], r.trans[3 * b + 2]];
+        let t = DVec3::from_slice(&r.trans[3 * b..]);
         let out = model
             .forward(
                 &r.betas[10 * b..10 * b + 10],
@@ -52,11 +54,11 @@ fn forward_f64_matches_smplx_to_1e6() {
             )
             .unwrap();
         let ev = max_abs(
-            out.vertices.iter().flatten().copied(),
+            flat(&out.vertices).iter().copied(),
             &r.vertices[b * 3 * n..(b + 1) * 3 * n],
         );
         let ej = max_abs(
-            out.joints.iter().flatten().copied(),
+            flat(&out.joints).iter().copied(),
             &r.joints[b * 3 * k..(b + 1) * 3 * k],
         );
         assert!(

@@ -9,6 +9,7 @@ use crate::pose_blendshapes::{self, PoseSample, Support};
 use crate::pose_sampling::PoseSampler;
 use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::{Model, Skinning};
+use glam::DVec3;
 use half::f16;
 use rayon::prelude::*;
 
@@ -95,15 +96,15 @@ pub struct Report {
 /// One sampled shape: β, its rest mesh T̄ + B_S(β) and rest joints J(β).
 struct Shape {
     betas: Vec<f64>,
-    rest: Vec<[f64; 3]>,
-    joints: Vec<[f64; 3]>,
+    rest: Vec<DVec3>,
+    joints: Vec<DVec3>,
 }
 
 /// One shape in one pose and its DQBS-posed vertices.
 struct Posed {
     shape: usize,
     pose: Vec<f64>,
-    target: Vec<[f64; 3]>,
+    target: Vec<DVec3>,
 }
 
 /// A set of sampled shapes and their posed bodies.
@@ -132,7 +133,7 @@ impl Bodies {
         let shapes = betas
             .into_par_iter()
             .map(|b| {
-                let rest = model.forward(&b, &zero_pose, [0.0; 3], Skinning::Lbs)?;
+                let rest = model.forward(&b, &zero_pose, DVec3::ZERO, Skinning::Lbs)?;
                 Ok(Shape {
                     joints: model.rest_joints(&b),
                     rest: rest.rest_vertices,
@@ -149,7 +150,7 @@ impl Bodies {
         let posed = jobs
             .into_par_iter()
             .map(|(i, pose)| {
-                let out = model.forward(&shapes[i].betas, &pose, [0.0; 3], Skinning::Dqbs)?;
+                let out = model.forward(&shapes[i].betas, &pose, DVec3::ZERO, Skinning::Dqbs)?;
                 Ok(Posed {
                     shape: i,
                     pose,
@@ -168,7 +169,7 @@ impl Bodies {
                 template: &self.shapes[p.shape].rest,
                 joints: &self.shapes[p.shape].joints,
                 pose: &p.pose,
-                trans: [0.0; 3],
+                trans: DVec3::ZERO,
                 target: &p.target,
             })
             .collect()
@@ -182,12 +183,12 @@ impl Bodies {
             .par_iter()
             .map(|p| {
                 let beta = &self.shapes[p.shape].betas;
-                let a = plain.forward(beta, &p.pose, [0.0; 3], Skinning::Lbs)?;
-                let b = corrected.forward(beta, &p.pose, [0.0; 3], Skinning::Lbs)?;
+                let a = plain.forward(beta, &p.pose, DVec3::ZERO, Skinning::Lbs)?;
+                let b = corrected.forward(beta, &p.pose, DVec3::ZERO, Skinning::Lbs)?;
                 Ok(p.target
                     .iter()
                     .zip(a.vertices.iter().zip(&b.vertices))
-                    .map(|(t, (p, q))| (dist(*t, *p), dist(*t, *q)))
+                    .map(|(t, (p, q))| (t.distance(*p), t.distance(*q)))
                     .collect::<Vec<_>>())
             })
             .collect::<std::result::Result<Vec<_>, bodykit_smpl::SmplError>>()
@@ -271,10 +272,6 @@ pub fn train(model: &Model, settings: &Settings) -> Result<(Vec<f64>, Report)> {
 
 /// Mixed into the seed for the held-out bodies' generator.
 const HELD_OUT_STREAM: u64 = 0x5E_ED0F_4E1D_0075;
-
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
 
 fn model_error(e: bodykit_smpl::SmplError) -> TrainError {
     TrainError::Model(e.to_string())

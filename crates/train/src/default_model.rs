@@ -196,7 +196,7 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
         report_step(progress, &stage, 2, 4)?;
         let per_joint = joint_errors(&family, &j_regressor, &w_test);
         let model = Model {
-            v_template: crate::pca::as_points(&pca.mean),
+            v_template: bodykit_smpl::points::from_flat(&pca.mean),
             faces: faces.clone(),
             shapedirs: pca.shapedirs(),
             num_betas: settings.components,

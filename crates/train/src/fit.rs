@@ -12,8 +12,11 @@ use std::sync::Mutex;
 use bodykit_autodiff::{
     levenberg_marquardt, AutodiffError, Csr, DenseNormal, LeastSquares, LinearSolver, LmOptions,
 };
+use bodykit_smpl::points::flat;
+use bodykit_smpl::rigid::centroid;
 use bodykit_smpl::{JacobianModel, Model, Skinning};
 use faer::MatRef;
+use glam::DVec3;
 
 use crate::error::{Result, TrainError};
 
@@ -24,7 +27,7 @@ pub struct Fit {
     pub betas: Vec<f64>,
     /// Axis-angle pose, 3K.
     pub pose: Vec<f64>,
-    pub trans: [f64; 3],
+    pub trans: DVec3,
 }
 
 impl Fit {
@@ -33,12 +36,12 @@ impl Fit {
         Fit {
             betas,
             pose: vec![0.0; 3 * model.num_joints()],
-            trans: [0.0; 3],
+            trans: DVec3::ZERO,
         }
     }
 
     /// Posed LBS vertices of `model` at these parameters.
-    pub fn vertices(&self, model: &Model) -> Result<Vec<[f64; 3]>> {
+    pub fn vertices(&self, model: &Model) -> Result<Vec<DVec3>> {
         Ok(model
             .forward(&self.betas, &self.pose, self.trans, Skinning::Lbs)
             .map_err(|e| TrainError::Model(e.to_string()))?
@@ -74,14 +77,13 @@ impl Edges {
     }
 
     /// Edge differences x_b − x_a of per-vertex 3-vectors, 3E values.
-    fn differences(&self, x: &[[f64; 3]]) -> Vec<f64> {
-        self.edges
+    fn differences(&self, x: &[DVec3]) -> Vec<f64> {
+        let d: Vec<DVec3> = self
+            .edges
             .iter()
-            .flat_map(|&[a, b]| {
-                let (a, b) = (x[a as usize], x[b as usize]);
-                [b[0] - a[0], b[1] - a[1], b[2] - a[2]]
-            })
-            .collect()
+            .map(|&[a, b]| x[b as usize] - x[a as usize])
+            .collect();
+        flat(&d).to_vec()
     }
 
     /// L applied to the rows of a 3N × `w` row-major matrix (each vertex owns 3 rows).
@@ -118,7 +120,7 @@ enum Residuals<'e> {
 /// `fixed_betas` the shape is a constant and x starts at θ.
 struct FitProblem<'a> {
     model: JacobianModel<'a>,
-    target: &'a [[f64; 3]],
+    target: &'a [DVec3],
     /// Free shape coefficients (0 when the shape is fixed).
     free_betas: usize,
     fixed_betas: &'a [f64],
@@ -133,7 +135,7 @@ impl FitProblem<'_> {
     }
 
     /// (betas, pose, trans) of x.
-    fn split<'x>(&'x self, x: &'x [f64]) -> (&'x [f64], &'x [f64], [f64; 3]) {
+    fn split<'x>(&'x self, x: &'x [f64]) -> (&'x [f64], &'x [f64], DVec3) {
         let (betas, rest) = if self.free_betas > 0 {
             x.split_at(self.free_betas)
         } else {
@@ -141,8 +143,8 @@ impl FitProblem<'_> {
         };
         let (pose, t) = rest.split_at(3 * self.num_joints());
         let trans = match self.residuals {
-            Residuals::Vertices => [t[0], t[1], t[2]],
-            Residuals::Edges(_) => [0.0; 3],
+            Residuals::Vertices => DVec3::from_slice(t),
+            Residuals::Edges(_) => DVec3::ZERO,
         };
         (betas, pose, trans)
     }
@@ -156,11 +158,11 @@ impl FitProblem<'_> {
     }
 
     /// Model minus target per vertex.
-    fn vertex_residuals(&self, posed: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    fn vertex_residuals(&self, posed: &[DVec3]) -> Vec<DVec3> {
         posed
             .iter()
             .zip(self.target)
-            .map(|(p, v)| [p[0] - v[0], p[1] - v[1], p[2] - v[2]])
+            .map(|(p, v)| *p - *v)
             .collect()
     }
 
@@ -169,7 +171,7 @@ impl FitProblem<'_> {
         &self,
         x: &[f64],
         jac: &mut Vec<f64>,
-    ) -> std::result::Result<Vec<[f64; 3]>, AutodiffError> {
+    ) -> std::result::Result<Vec<DVec3>, AutodiffError> {
         let (betas, pose, trans) = self.split(x);
         let out = self
             .model
@@ -211,7 +213,7 @@ impl LeastSquares for FitProblem<'_> {
             let row = |i: usize| &jac[i * width + first..i * width + first + n];
             let (r, rows): (Vec<f64>, Vec<f64>) = match self.residuals {
                 Residuals::Vertices => (
-                    d.into_iter().flatten().collect(),
+                    flat(&d).to_vec(),
                     (0..3 * self.target.len()).flat_map(row).copied().collect(),
                 ),
                 Residuals::Edges(e) => (
@@ -239,7 +241,7 @@ impl LeastSquares for FitProblem<'_> {
             .vertices;
         let d = self.vertex_residuals(&posed);
         Ok(match self.residuals {
-            Residuals::Vertices => (d.into_iter().flatten().collect(), None),
+            Residuals::Vertices => (flat(&d).to_vec(), None),
             Residuals::Edges(e) => (e.differences(&d), None),
         })
     }
@@ -252,11 +254,11 @@ impl LeastSquares for FitProblem<'_> {
         let (first, n) = self.columns(betas.len());
         let rows = 3 * self.target.len();
         let j = MatRef::from_row_major_slice(&jac, rows, width).subcols(first, n);
-        let d: Vec<f64> = d.into_iter().flatten().collect();
+        let d = flat(&d);
         // Weighted residuals and Jacobian: identity for vertices, L for edges.
         let (jtj, jtr, cost) = match self.residuals {
             Residuals::Vertices => {
-                let r = MatRef::from_column_major_slice(&d, rows, 1);
+                let r = MatRef::from_column_major_slice(d, rows, 1);
                 (
                     j.transpose() * j,
                     j.transpose() * r,
@@ -266,7 +268,7 @@ impl LeastSquares for FitProblem<'_> {
             Residuals::Edges(e) => {
                 let lj = e.laplacian_rows(&jac, width);
                 let lj = MatRef::from_row_major_slice(&lj, rows, width).subcols(first, n);
-                let ld = e.laplacian_rows(&d, 1);
+                let ld = e.laplacian_rows(d, 1);
                 let cost = 0.5 * d.iter().zip(&ld).map(|(a, b)| a * b).sum::<f64>();
                 let lr = MatRef::from_column_major_slice(&ld, rows, 1);
                 (j.transpose() * lj, j.transpose() * lr, cost)
@@ -315,7 +317,7 @@ fn solve(problem: &FitProblem, x0: &[f64], opts: &FitOptions) -> Result<Vec<f64>
         })
 }
 
-fn check_target(model: &Model, target: &[[f64; 3]]) -> Result<()> {
+fn check_target(model: &Model, target: &[DVec3]) -> Result<()> {
     if target.len() != model.num_vertices() {
         return Err(TrainError::setting(
             "registration",
@@ -335,7 +337,7 @@ pub fn fit_pose_to_edges(
     model: &Model,
     edges: &Edges,
     betas: &[f64],
-    target: &[[f64; 3]],
+    target: &[DVec3],
     pose0: &[f64],
     opts: &FitOptions,
 ) -> Result<Vec<f64>> {
@@ -356,7 +358,7 @@ pub fn fit_pose_to_edges(
 pub fn fit_vertices(
     model: &Model,
     num_betas: usize,
-    target: &[[f64; 3]],
+    target: &[DVec3],
     init: &Fit,
     opts: &FitOptions,
 ) -> Result<Fit> {
@@ -378,7 +380,7 @@ pub fn fit_vertices(
         .map(|b| init.betas.get(b).copied().unwrap_or(0.0))
         .collect();
     x0.extend(&init.pose);
-    x0.extend(init.trans);
+    x0.extend_from_slice(init.trans.as_ref());
     let problem = FitProblem {
         model: JacobianModel::new(model),
         target,
@@ -391,11 +393,7 @@ pub fn fit_vertices(
     Ok(Fit {
         betas: x[..num_betas].to_vec(),
         pose: x[num_betas..num_betas + k3].to_vec(),
-        trans: [
-            x[num_betas + k3],
-            x[num_betas + k3 + 1],
-            x[num_betas + k3 + 2],
-        ],
+        trans: DVec3::from_slice(&x[num_betas + k3..]),
     })
 }
 
@@ -403,14 +401,14 @@ pub fn fit_vertices(
 pub fn fit_pose_vertices(
     model: &Model,
     betas: &[f64],
-    target: &[[f64; 3]],
+    target: &[DVec3],
     init: &Fit,
     opts: &FitOptions,
 ) -> Result<Fit> {
     check_target(model, target)?;
     let k3 = 3 * model.num_joints();
     let mut x0 = init.pose.clone();
-    x0.extend(init.trans);
+    x0.extend_from_slice(init.trans.as_ref());
     let problem = FitProblem {
         model: JacobianModel::new(model),
         target,
@@ -423,7 +421,7 @@ pub fn fit_pose_vertices(
     Ok(Fit {
         betas: betas.to_vec(),
         pose: x[..k3].to_vec(),
-        trans: [x[k3], x[k3 + 1], x[k3 + 2]],
+        trans: DVec3::from_slice(&x[k3..]),
     })
 }
 
@@ -433,7 +431,7 @@ pub fn initial_fit(
     model: &Model,
     edges: &Edges,
     betas: &[f64],
-    target: &[[f64; 3]],
+    target: &[DVec3],
     opts: &FitOptions,
 ) -> Result<Fit> {
     let pose0 = vec![0.0; 3 * model.num_joints()];
@@ -447,24 +445,17 @@ impl Fit {
         model: &Model,
         betas: Vec<f64>,
         pose: Vec<f64>,
-        target: &[[f64; 3]],
+        target: &[DVec3],
     ) -> Result<Fit> {
         let mut fit = Fit {
             betas,
             pose,
-            trans: [0.0; 3],
+            trans: DVec3::ZERO,
         };
         let posed = fit.vertices(model)?;
-        let (c_model, c_target) = (centroid(&posed), centroid(target));
-        fit.trans = std::array::from_fn(|c| c_target[c] - c_model[c]);
+        fit.trans = centroid(target) - centroid(&posed);
         Ok(fit)
     }
-}
-
-/// Mean of points.
-pub fn centroid(points: &[[f64; 3]]) -> [f64; 3] {
-    let n = points.len().max(1) as f64;
-    std::array::from_fn(|c| points.iter().map(|p| p[c]).sum::<f64>() / n)
 }
 
 #[cfg(test)]
@@ -480,7 +471,7 @@ mod tests {
         let pose: Vec<f64> = (0..k3).map(|i| 0.2 * ((i as f64) * 1.7).sin()).collect();
         let betas = [0.5, -1.0, 0.3];
         let target = model
-            .forward(&[1.0], &pose, [0.1, 0.0, 0.0], Skinning::Lbs)
+            .forward(&[1.0], &pose, DVec3::new(0.1, 0.0, 0.0), Skinning::Lbs)
             .unwrap()
             .vertices;
         let edges = Edges::new(&model.faces, model.num_vertices());

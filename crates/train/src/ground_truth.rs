@@ -3,8 +3,9 @@
 //! Gaussian vertex noise, together with the β, θ and translation of every registration. Everything is
 //! deterministic from a seed.
 
-use bodykit_smpl::kinematics::{mat_vec, sub, Rig};
+use bodykit_smpl::kinematics::{from_row_major, Rig};
 use bodykit_smpl::{Model, Skinning};
+use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use crate::error::{Result, TrainError};
@@ -42,13 +43,13 @@ pub struct TruthData {
     /// The noisy meshes with their subject ids.
     pub registrations: Registrations,
     /// The same meshes without noise.
-    pub clean: Vec<Vec<[f64; 3]>>,
+    pub clean: Vec<Vec<DVec3>>,
     /// Shape coefficients β of each registration (its subject's).
     pub betas: Vec<Vec<f64>>,
     /// Pose θ (3K axis-angle values) of each registration.
     pub poses: Vec<Vec<f64>>,
     /// Global translation of each registration (m).
-    pub trans: Vec<[f64; 3]>,
+    pub trans: Vec<DVec3>,
 }
 
 /// How registrations are drawn.
@@ -135,7 +136,8 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
         let betas: Vec<f64> = (0..truth.num_betas).map(|_| rng.gaussian()).collect();
         for _ in 0..settings.poses_per_subject {
             let pose = sampler.sample(&mut rng);
-            let trans = [0; 3].map(|_| settings.max_trans * (2.0 * rng.uniform() - 1.0));
+            let mut offset = || settings.max_trans * (2.0 * rng.uniform() - 1.0);
+            let trans = DVec3::new(offset(), offset(), offset());
             let noise_seed = rng.next_u64();
             draws.push((
                 settings.first_subject + s as u32,
@@ -154,13 +156,14 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
                 .map_err(|e| TrainError::Model(e.to_string()))?
                 .vertices;
             let mut rng = SplitMix64::new(*noise_seed);
+            let mut noise = || settings.noise * rng.gaussian();
             let noisy = clean
                 .iter()
-                .map(|p| p.map(|x| x + settings.noise * rng.gaussian()))
+                .map(|p| DVec3::new(p.x + noise(), p.y + noise(), p.z + noise()))
                 .collect();
             Ok((clean, noisy))
         })
-        .collect::<Result<Vec<(Vec<[f64; 3]>, Vec<[f64; 3]>)>>>()?
+        .collect::<Result<Vec<(Vec<DVec3>, Vec<DVec3>)>>>()?
         .into_iter()
         .unzip();
     let registrations = Registrations::new(
@@ -200,8 +203,8 @@ fn corrective_directions(model: &Model, seed: u64) -> Vec<f64> {
     let (n, k) = (model.num_vertices(), model.num_joints());
     let npf = model.num_pose_features();
     let mut rng = SplitMix64::new(seed ^ 0x5EED_C0DE);
-    let coeffs: Vec<[[f64; 3]; 3]> = (0..npf)
-        .map(|_| [[0.0; 3]; 3].map(|row| row.map(|_: f64| 2.0 * rng.uniform() - 1.0)))
+    let coeffs: Vec<DMat3> = (0..npf)
+        .map(|_| from_row_major(&[0.0; 9].map(|_: f64| 2.0 * rng.uniform() - 1.0)))
         .collect();
     let joints = model.regress_joints(&model.v_template);
     let mut posedirs = vec![0.0; 3 * n * npf];
@@ -211,12 +214,11 @@ fn corrective_directions(model: &Model, seed: u64) -> Vec<f64> {
             if w == 0.0 {
                 continue;
             }
-            let d = sub(model.v_template[v], joint);
-            let len = d.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-6);
-            let d = d.map(|x| x / len);
+            let d = model.v_template[v] - joint;
+            let d = d / d.length().max(1e-6);
             for e in 0..9 {
                 let f = 9 * (j - 1) + e;
-                let off = mat_vec(&coeffs[f], d);
+                let off = coeffs[f] * d;
                 for c in 0..3 {
                     posedirs[(3 * v + c) * npf + f] = w * off[c];
                 }
@@ -277,13 +279,13 @@ fn reduce(base: &Model, target: usize) -> Result<Model> {
         .collect();
     keep.sort_unstable();
     keep.dedup();
-    let pts: Vec<[f64; 3]> = keep.iter().map(|&v| base.v_template[v]).collect();
-    let nearest = |p: [f64; 3], skip: Option<usize>| -> Vec<(f64, usize)> {
+    let pts: Vec<DVec3> = keep.iter().map(|&v| base.v_template[v]).collect();
+    let nearest = |p: DVec3, skip: Option<usize>| -> Vec<(f64, usize)> {
         let mut d: Vec<(f64, usize)> = pts
             .iter()
             .enumerate()
             .filter(|&(i, _)| Some(i) != skip)
-            .map(|(i, q)| ((0..3).map(|c| (q[c] - p[c]).powi(2)).sum::<f64>(), i))
+            .map(|(i, q)| (q.distance_squared(p), i))
             .collect();
         let m = NEIGHBOURS.min(d.len());
         if m > 0 {

@@ -5,10 +5,12 @@
 
 use std::path::Path;
 
+use glam::DVec3;
+
 use crate::error::{Result, TrainError};
 
 /// Reads the vertices of an `.obj` or `.ply` file.
-pub fn read_vertices(path: &Path) -> Result<Vec<[f64; 3]>> {
+pub fn read_vertices(path: &Path) -> Result<Vec<DVec3>> {
     let bytes = std::fs::read(path).map_err(|source| TrainError::Io {
         path: path.to_owned(),
         source,
@@ -28,7 +30,7 @@ pub fn read_vertices(path: &Path) -> Result<Vec<[f64; 3]>> {
 }
 
 /// The `v x y z [w]` lines of an OBJ file.
-fn obj_vertices(path: &Path, bytes: &[u8]) -> Result<Vec<[f64; 3]>> {
+fn obj_vertices(path: &Path, bytes: &[u8]) -> Result<Vec<DVec3>> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| TrainError::malformed(path, None, format!("not UTF-8 text: {e}")))?;
     let mut out = Vec::new();
@@ -37,8 +39,8 @@ fn obj_vertices(path: &Path, bytes: &[u8]) -> Result<Vec<[f64; 3]>> {
         if words.next() != Some("v") {
             continue;
         }
-        let mut p = [0.0; 3];
-        for c in &mut p {
+        let mut p = DVec3::ZERO;
+        for c in p.as_mut() {
             *c = words
                 .next()
                 .and_then(|w| w.parse().ok())
@@ -112,7 +114,7 @@ impl Scalar {
 }
 
 /// The vertex element of a PLY file (it must come first: registrations are vertex-first).
-fn ply_vertices(path: &Path, bytes: &[u8]) -> Result<Vec<[f64; 3]>> {
+fn ply_vertices(path: &Path, bytes: &[u8]) -> Result<Vec<DVec3>> {
     let bad = |what: String| TrainError::malformed(path, None, what);
     let end = bytes
         .windows(11)
@@ -183,7 +185,7 @@ fn ply_vertices(path: &Path, bytes: &[u8]) -> Result<Vec<[f64; 3]>> {
                     if vals.len() < props.len() {
                         return Err(bad(format!("vertex {v}: expected {} numbers", props.len())));
                     }
-                    Ok(xyz.map(|i| vals[i]))
+                    Ok(DVec3::from(xyz.map(|i| vals[i])))
                 })
                 .collect()
         }
@@ -209,10 +211,10 @@ fn ply_vertices(path: &Path, bytes: &[u8]) -> Result<Vec<[f64; 3]>> {
                 .chunks_exact(stride)
                 .take(count)
                 .map(|row| {
-                    xyz.map(|i| {
+                    DVec3::from(xyz.map(|i| {
                         let t = props[i].1;
                         t.decode(&row[offsets[i]..offsets[i] + t.size()], big)
-                    })
+                    }))
                 })
                 .collect())
         }

@@ -182,9 +182,7 @@ impl<'a> Pca<'a> {
 /// The sign convention of every PCA here: each direction points outwards on average (positive dot
 /// with T̄ − centroid). Returns the columns of `components` that point inwards (to be negated).
 fn inward_directions(mean: &[f64], components: &Mat<f64>) -> Vec<usize> {
-    let centroid: [f64; 3] = std::array::from_fn(|c| {
-        mean.iter().skip(c).step_by(3).sum::<f64>() / (mean.len() / 3) as f64
-    });
+    let centroid = bodykit_smpl::rigid::centroid(&bodykit_smpl::points::from_flat(mean));
     (0..components.ncols())
         .filter(|&k| {
             let dot: f64 = (0..mean.len())
@@ -285,9 +283,4 @@ impl SamplePca {
     pub fn shapedirs(&self) -> Vec<f64> {
         scaled_directions(&self.components, &self.variances)
     }
-}
-
-/// A flat 3N vector (a PCA mean) as N points.
-pub fn as_points(flat: &[f64]) -> Vec<[f64; 3]> {
-    flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect()
 }

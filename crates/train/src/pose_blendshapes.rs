@@ -6,6 +6,7 @@
 use crate::error::{Result, TrainError};
 use bodykit_smpl::kinematics::Rig;
 use bodykit_smpl::Model;
+use glam::{DAffine3, DVec3};
 use rayon::prelude::*;
 
 /// One posed training mesh with its subject's rest template T̂ (without pose blend shapes) and
@@ -13,14 +14,14 @@ use rayon::prelude::*;
 #[derive(Clone, Copy, Debug)]
 pub struct PoseSample<'a> {
     /// T̂, N vertices.
-    pub template: &'a [[f64; 3]],
+    pub template: &'a [DVec3],
     /// Ĵ, K joints.
-    pub joints: &'a [[f64; 3]],
+    pub joints: &'a [DVec3],
     /// θ, 3K axis-angle values.
     pub pose: &'a [f64],
-    pub trans: [f64; 3],
+    pub trans: DVec3,
     /// The registration V, N vertices.
-    pub target: &'a [[f64; 3]],
+    pub target: &'a [DVec3],
 }
 
 /// Which joints' rotations may drive a vertex's pose blend shapes.
@@ -49,9 +50,9 @@ impl Default for Settings {
     }
 }
 
-/// Per-sample skinning state: G'_k as 3×4 [R | t] and the pose feature f(θ).
+/// Per-sample skinning state: G'_k and the pose feature f(θ).
 struct Posed {
-    affines: Vec<[f64; 12]>,
+    affines: Vec<DAffine3>,
     features: Vec<f64>,
 }
 
@@ -66,17 +67,7 @@ pub fn solve(model: &Model, samples: &[PoseSample], settings: &Settings) -> Resu
         .par_iter()
         .map(|s| {
             let rig = Rig::new(model, s.joints.to_vec(), s.pose);
-            let affines = rig
-                .world_rot
-                .iter()
-                .zip(&rig.rel_trans)
-                .map(|(r, t)| {
-                    [
-                        r[0][0], r[0][1], r[0][2], t[0], r[1][0], r[1][1], r[1][2], t[1], r[2][0],
-                        r[2][1], r[2][2], t[2],
-                    ]
-                })
-                .collect();
+            let affines = (0..k).map(|j| rig.rel_transform(j)).collect();
             Posed {
                 affines,
                 features: rig.pose_feature(),
@@ -148,24 +139,18 @@ fn solve_vertex(
     scratch.gram.resize(m * m * 6, 0.0);
     scratch.f.resize(m, 0.0);
     for (s, p) in samples.iter().zip(posed) {
-        let mut a = [0.0; 12];
+        let mut a = DAffine3::ZERO;
         for (j, &w) in weights.iter().enumerate() {
             if w != 0.0 {
-                for (ai, gi) in a.iter_mut().zip(&p.affines[j]) {
-                    *ai += w * gi;
-                }
+                a.matrix3 += w * p.affines[j].matrix3;
+                a.translation += w * p.affines[j].translation;
             }
         }
-        let t = s.template[v];
-        let y = s.target[v];
-        let d: [f64; 3] = core::array::from_fn(|r| {
-            y[r] - s.trans[r]
-                - (a[4 * r] * t[0] + a[4 * r + 1] * t[1] + a[4 * r + 2] * t[2] + a[4 * r + 3])
-        });
+        let d = s.target[v] - s.trans - a.transform_point3(s.template[v]);
         // AᵀA and Aᵀd, A = the 3×3 part of a.
-        let col = |c: usize| [a[c], a[4 + c], a[8 + c]];
-        let ata = SYM.map(|(c, e)| dot3(col(c), col(e)));
-        let atd: [f64; 3] = core::array::from_fn(|c| dot3(col(c), d));
+        let col = |c: usize| a.matrix3.col(c);
+        let ata = SYM.map(|(c, e)| col(c).dot(col(e)));
+        let atd = [0, 1, 2].map(|c| col(c).dot(d));
         for (b, &j) in scratch.support.iter().enumerate() {
             scratch.f[9 * b..9 * b + 9].copy_from_slice(&p.features[9 * (j - 1)..9 * j]);
         }
@@ -240,10 +225,6 @@ fn cholesky_solve(a: &mut [f64], b: &mut [f64], dim: usize) -> Option<()> {
     Some(())
 }
 
-fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// Checks sample sizes and values against the model; errors name the sample and the field.
 fn check(model: &Model, samples: &[PoseSample], settings: &Settings) -> Result<()> {
     if !(settings.lambda >= 0.0 && settings.lambda.is_finite()) {
@@ -279,10 +260,9 @@ fn check(model: &Model, samples: &[PoseSample], settings: &Settings) -> Result<(
             .iter()
             .chain(s.joints)
             .chain(s.target)
-            .flatten()
-            .chain(s.pose)
-            .chain(&s.trans)
-            .all(|x| x.is_finite());
+            .chain([&s.trans])
+            .all(|p| p.is_finite())
+            && s.pose.iter().all(|x| x.is_finite());
         if !finite {
             return Err(TrainError::setting(
                 "samples",
@@ -305,7 +285,9 @@ mod tests {
     fn toy(rng: &mut SplitMix64) -> Model {
         let (n, k) = (8, 4);
         let mut u = || rng.uniform() - 0.5;
-        let v_template: Vec<[f64; 3]> = (0..n).map(|i| [u(), 0.2 * i as f64, u()]).collect();
+        let v_template: Vec<DVec3> = (0..n)
+            .map(|i| DVec3::new(u(), 0.2 * i as f64, u()))
+            .collect();
         let mut weights = vec![0.0; n * k];
         for v in 0..n {
             let row = &mut weights[v * k..(v + 1) * k];
@@ -346,14 +328,17 @@ mod tests {
         .unwrap()
     }
 
-    type Subject = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+    type Subject = (Vec<DVec3>, Vec<DVec3>);
+
+    /// The translation of every sample.
+    const TRANS: DVec3 = DVec3::new(0.1, 0.0, -0.2);
 
     /// Training data of `model`: `subjects` rest templates (the template moved per subject) ×
     /// `poses` random poses, posed by LBS with the model's own pose blend shapes.
     struct Data {
         /// Per subject: rest template and rest joints.
         templates: Vec<Subject>,
-        poses: Vec<(usize, Vec<f64>, Vec<[f64; 3]>)>,
+        poses: Vec<(usize, Vec<f64>, Vec<DVec3>)>,
     }
 
     fn data(model: &Model, subjects: usize, poses: usize, rng: &mut SplitMix64) -> Data {
@@ -361,7 +346,7 @@ mod tests {
         let mut posed = Vec::new();
         for i in 0..subjects {
             let mut m = model.clone();
-            for p in m.v_template.iter_mut().flatten() {
+            for p in bodykit_smpl::points::flat_mut(&mut m.v_template) {
                 *p += 0.05 * (rng.uniform() - 0.5);
             }
             for _ in 0..poses {
@@ -370,9 +355,7 @@ mod tests {
                         euler_xyz_to_axis_angle([(); 3].map(|_| 2.0 * rng.uniform() - 1.0))
                     })
                     .collect();
-                let out = m
-                    .forward(&[], &pose, [0.1, 0.0, -0.2], Skinning::Lbs)
-                    .unwrap();
+                let out = m.forward(&[], &pose, TRANS, Skinning::Lbs).unwrap();
                 posed.push((i, pose, out.vertices));
             }
             templates.push((m.v_template.clone(), m.rest_joints(&[])));
@@ -390,7 +373,7 @@ mod tests {
                 template: &d.templates[*i].0,
                 joints: &d.templates[*i].1,
                 pose,
-                trans: [0.1, 0.0, -0.2],
+                trans: TRANS,
                 target,
             })
             .collect()
@@ -408,7 +391,7 @@ mod tests {
                 .vertices
                 .iter()
                 .zip(x.target)
-                .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>())
+                .map(|(a, b)| a.distance_squared(*b))
                 .sum::<f64>();
         }
         e

@@ -136,28 +136,17 @@ pub fn euler_xyz_to_axis_angle([a, b, c]: [f64; 3]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use bodykit_smpl::kinematics::{mat_mul, rodrigues, Mat3};
-
-    fn rx(a: f64) -> Mat3 {
-        let (s, c) = a.sin_cos();
-        [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]
-    }
-    fn ry(b: f64) -> Mat3 {
-        let (s, c) = b.sin_cos();
-        [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
-    }
-    fn rz(c: f64) -> Mat3 {
-        let (s, co) = c.sin_cos();
-        [[co, -s, 0.0], [s, co, 0.0], [0.0, 0.0, 1.0]]
-    }
+    use bodykit_smpl::kinematics::rodrigues;
+    use glam::{DMat3, DVec3};
 
     /// (a, b, c) of R = Rx(a) Ry(b) Rz(c): R₀₂ = sin b, R₁₂ = −sin a cos b, R₂₂ = cos a cos b,
-    /// R₀₁ = −cos b sin c, R₀₀ = cos b cos c.
-    fn euler_of(r: &Mat3) -> [f64; 3] {
+    /// R₀₁ = −cos b sin c, R₀₀ = cos b cos c (R_rc = `r.col(c)[r]`).
+    fn euler_of(r: &DMat3) -> [f64; 3] {
+        let at = |row: usize, col: usize| r.col(col)[row];
         [
-            (-r[1][2]).atan2(r[2][2]),
-            r[0][2].clamp(-1.0, 1.0).asin(),
-            (-r[0][1]).atan2(r[0][0]),
+            (-at(1, 2)).atan2(at(2, 2)),
+            at(0, 2).clamp(-1.0, 1.0).asin(),
+            (-at(0, 1)).atan2(at(0, 0)),
         ]
     }
 
@@ -169,11 +158,11 @@ mod tests {
             [2.0, 0.1, -0.1],
             [0.0; 3],
         ] {
-            let want = mat_mul(&mat_mul(&rx(e[0]), &ry(e[1])), &rz(e[2]));
-            let got = rodrigues(euler_xyz_to_axis_angle(e));
-            for (g, w) in got.iter().flatten().zip(want.iter().flatten()) {
-                assert!((g - w).abs() < 1e-12, "{e:?}: {got:?} vs {want:?}");
-            }
+            let want = DMat3::from_rotation_x(e[0])
+                * DMat3::from_rotation_y(e[1])
+                * DMat3::from_rotation_z(e[2]);
+            let got = rodrigues(DVec3::from(euler_xyz_to_axis_angle(e)));
+            assert!(got.abs_diff_eq(want, 1e-12), "{e:?}: {got:?} vs {want:?}");
         }
     }
 
@@ -184,7 +173,7 @@ mod tests {
         for pose in sampler.sample_many(500, &mut rng) {
             assert_eq!(pose.len(), 3 * NUM_JOINTS);
             for (j, l) in LIMITS.iter().enumerate() {
-                let e = euler_of(&rodrigues([pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]]));
+                let e = euler_of(&rodrigues(DVec3::from_slice(&pose[3 * j..])));
                 for (i, (&x, (&lo, &hi))) in e.iter().zip(l.min.iter().zip(&l.max)).enumerate() {
                     assert!(
                         x >= lo - 1e-9 && x <= hi + 1e-9,

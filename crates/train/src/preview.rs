@@ -1,5 +1,7 @@
 //! A small CPU z-buffer rasteriser for report figures: orthographic views of a mesh, flat-shaded.
 
+use glam::DVec3;
+
 /// An RGB8 image.
 pub struct Image {
     pub width: usize,
@@ -40,7 +42,7 @@ pub enum View {
 /// Renders triangles `faces` of `vertices` into a `size`² image; the square `[cx ± half] × [cy ± half]`
 /// (metres, x and y) fills the image. Faces get `color(face)` shaded by their normal's view component.
 pub fn render(
-    vertices: &[[f64; 3]],
+    vertices: &[DVec3],
     faces: &[[u32; 3]],
     color: &dyn Fn(usize) -> [f64; 3],
     view: View,
@@ -49,7 +51,7 @@ pub fn render(
 ) -> Image {
     let flip = if view == View::Front { 1.0 } else { -1.0 };
     let scale = size as f64 / (2.0 * half);
-    let project = |p: [f64; 3]| {
+    let project = |p: DVec3| {
         [
             ((flip * (p[0] - cx)) + half) * scale,
             (half - (p[1] - cy)) * scale,

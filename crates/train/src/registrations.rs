@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 
 use bodykit_io::npz::Compression;
 use bodykit_io::Field;
+use bodykit_smpl::points::{flat, from_flat};
+use glam::DVec3;
 
 use crate::error::{Result, TrainError};
 
@@ -14,7 +16,7 @@ use crate::error::{Result, TrainError};
 #[derive(Debug, Clone)]
 pub struct Registrations {
     /// Vertex positions, one `Vec` of `N` points per registration.
-    pub vertices: Vec<Vec<[f64; 3]>>,
+    pub vertices: Vec<Vec<DVec3>>,
     /// The subject of each registration (same length as `vertices`).
     pub subject: Vec<u32>,
     /// The file or folder they came from, named in errors.
@@ -24,7 +26,7 @@ pub struct Registrations {
 impl Registrations {
     /// Checks that every mesh has `num_vertices` finite vertices and every mesh has a subject.
     pub fn new(
-        vertices: Vec<Vec<[f64; 3]>>,
+        vertices: Vec<Vec<DVec3>>,
         subject: Vec<u32>,
         num_vertices: usize,
         source: impl Into<PathBuf>,
@@ -52,7 +54,7 @@ impl Registrations {
                     ),
                 ));
             }
-            if let Some(v) = mesh.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+            if let Some(v) = mesh.iter().position(|p| !p.is_finite()) {
                 return Err(TrainError::malformed(
                     &source,
                     None,
@@ -239,13 +241,8 @@ impl Registrations {
                 }
             })
             .collect::<Result<Vec<u32>>>()?;
-        let vertices: Vec<Vec<[f64; 3]>> = (0..r)
-            .map(|i| {
-                verts.data[3 * n * i..3 * n * (i + 1)]
-                    .chunks_exact(3)
-                    .map(|p| [p[0], p[1], p[2]])
-                    .collect()
-            })
+        let vertices: Vec<Vec<DVec3>> = (0..r)
+            .map(|i| from_flat(&verts.data[3 * n * i..3 * n * (i + 1)]))
             .collect();
         for (i, mesh) in vertices.iter().enumerate() {
             check_mesh(path, Some(i), mesh, num_vertices)?;
@@ -265,8 +262,12 @@ impl Registrations {
             path,
             Compression::Deflated,
             |npz| {
-                let vertices: Vec<f64> =
-                    self.vertices.iter().flatten().flatten().copied().collect();
+                let vertices: Vec<f64> = self
+                    .vertices
+                    .iter()
+                    .flat_map(|m| flat(m))
+                    .copied()
+                    .collect();
                 npz.array("vertices", &[r, n, 3], &vertices)?;
                 npz.array("subject", &[r], &subject)
             },
@@ -276,7 +277,7 @@ impl Registrations {
 
 /// Checks one mesh's vertex count and finiteness; errors name `file` (and the registration index
 /// inside it, for an npz).
-fn check_mesh(file: &Path, index: Option<usize>, mesh: &[[f64; 3]], n: usize) -> Result<()> {
+fn check_mesh(file: &Path, index: Option<usize>, mesh: &[DVec3], n: usize) -> Result<()> {
     let which = index
         .map(|i| format!("registration {i}: "))
         .unwrap_or_default();
@@ -287,7 +288,7 @@ fn check_mesh(file: &Path, index: Option<usize>, mesh: &[[f64; 3]], n: usize) ->
             format!("{which}{} vertices, the template has {n}", mesh.len()),
         ));
     }
-    if let Some(v) = mesh.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+    if let Some(v) = mesh.iter().position(|p| !p.is_finite()) {
         return Err(TrainError::malformed(
             file,
             None,

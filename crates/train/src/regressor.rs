@@ -7,6 +7,7 @@ use crate::nnls;
 use crate::shape_family::ShapeFamily;
 use bodykit_smpl::joints::{NAMES, NUM_JOINTS, PARENTS};
 use faer::Mat;
+use glam::DVec3;
 use rayon::prelude::*;
 
 /// How candidate vertices are chosen and how strongly the weights are pulled to sum to one.
@@ -55,7 +56,11 @@ pub fn fit(
     (0..NUM_JOINTS)
         .into_par_iter()
         .map(|j| {
-            let centre = [0, 1, 2].map(|c| mean_joints[(0, 3 * j + c)]);
+            let centre = DVec3::new(
+                mean_joints[(0, 3 * j)],
+                mean_joints[(0, 3 * j + 1)],
+                mean_joints[(0, 3 * j + 2)],
+            );
             let cand = candidates(&mean_body, skin, j, centre, settings);
             if cand.is_empty() {
                 return Err(TrainError::Numerical {
@@ -83,7 +88,7 @@ fn candidates(
     body: &Mat<f64>,
     skin: &[f64],
     j: usize,
-    centre: [f64; 3],
+    centre: DVec3,
     settings: &RegressorSettings,
 ) -> Vec<u32> {
     let n = body.ncols() / 3;

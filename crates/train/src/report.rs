@@ -6,6 +6,7 @@ use crate::default_model::ModelReport;
 use crate::preview::{self, Image, View};
 use bodykit_smpl::joints::NAMES;
 use bodykit_smpl::{Gender, Model, SmplError};
+use glam::DVec3;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -77,45 +78,27 @@ pub fn joints_csv(reports: &[ModelReport]) -> String {
 }
 
 /// Rest-pose body T̄ + B_S(β).
-fn shaped(model: &Model, betas: &[f64]) -> Vec<[f64; 3]> {
-    let nb = model.num_betas;
-    model
-        .v_template
-        .iter()
-        .enumerate()
-        .map(|(v, p)| {
-            std::array::from_fn(|c| {
-                p[c] + betas
-                    .iter()
-                    .enumerate()
-                    .map(|(b, x)| x * model.shapedirs[(3 * v + c) * nb + b])
-                    .sum::<f64>()
-            })
-        })
+fn shaped(model: &Model, betas: &[f64]) -> Vec<DVec3> {
+    (0..model.num_vertices())
+        .map(|v| model.shaped_vertex(betas, v))
         .collect()
 }
 
 /// Framing shared by all panels: the bounding square of all `bodies` (x and y) with a margin.
-fn frame<'a>(bodies: impl IntoIterator<Item = &'a [[f64; 3]]>) -> (f64, f64, f64) {
-    let (lo, hi) =
-        bodies
-            .into_iter()
-            .flatten()
-            .fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| {
-                (
-                    std::array::from_fn(|c| lo[c].min(p[c])),
-                    std::array::from_fn(|c| hi[c].max(p[c])),
-                )
-            });
-    let half = 0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1]) * 1.05;
-    (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), half)
+fn frame<'a>(bodies: impl IntoIterator<Item = &'a [DVec3]>) -> (f64, f64, f64) {
+    let (lo, hi) = bodies.into_iter().flatten().fold(
+        (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    let half = 0.5 * (hi.x - lo.x).max(hi.y - lo.y) * 1.05;
+    (0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), half)
 }
 
 /// Rows: the first `rows` components; columns: −2σ, mean, +2σ (front view), all at one scale.
 pub fn components_figure(model: &Model, rows: usize, size: usize) -> Image {
     let rows = rows.min(model.num_betas);
     let grey = |_| [0.75, 0.75, 0.78];
-    let bodies: Vec<Vec<[f64; 3]>> = (0..rows)
+    let bodies: Vec<Vec<DVec3>> = (0..rows)
         .flat_map(|k| {
             [-2.0, 0.0, 2.0].map(|x| {
                 let mut betas = vec![0.0; model.num_betas];

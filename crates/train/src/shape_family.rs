@@ -5,7 +5,9 @@ use crate::error::{Result, TrainError};
 use crate::makehuman::{Assets, Factor, MacroParams};
 use crate::skeleton::JOINT_CUBES;
 use bodykit_smpl::joints::NUM_JOINTS;
+use bodykit_smpl::points::flat;
 use faer::Mat;
+use glam::DVec3;
 
 /// Dense base shape and target offsets restricted to the body vertices and the 24 joint cubes.
 pub struct ShapeFamily {
@@ -43,30 +45,28 @@ impl ShapeFamily {
                 format!("group `body` is not the vertices 0..{n} the body faces use"),
             ));
         }
-        let centre = |pos: &dyn Fn(u32) -> [f64; 3], cube: &[u32]| {
-            let mut c = [0.0; 3];
-            for &v in cube {
-                (0..3).for_each(|k| c[k] += pos(v)[k] / cube.len() as f64);
-            }
-            c
+        let centre = |pos: &dyn Fn(u32) -> DVec3, cube: &[u32]| {
+            cube.iter()
+                .fold(DVec3::ZERO, |c, &v| c + pos(v) / cube.len() as f64)
         };
         let verts = &assets.mesh.vertices;
-        let base: Vec<f64> = verts[..n].iter().flatten().copied().collect();
-        let base_joints: Vec<f64> = cubes
+        let base = flat(&verts[..n]).to_vec();
+        let base_joints: Vec<DVec3> = cubes
             .iter()
-            .flat_map(|c| centre(&|v| verts[v as usize], c))
+            .map(|c| centre(&|v| verts[v as usize], c))
             .collect();
+        let base_joints = flat(&base_joints).to_vec();
 
         let moving: Vec<_> = assets
             .targets
             .iter()
-            .filter(|t| t.target.offsets.iter().any(|(_, d)| d != &[0.0; 3]))
+            .filter(|t| t.target.offsets.iter().any(|(_, d)| *d != DVec3::ZERO))
             .collect();
         let mut targets = Mat::zeros(moving.len(), 3 * n);
         let mut target_joints = Mat::zeros(moving.len(), 3 * NUM_JOINTS);
-        let mut dense = vec![[0.0; 3]; verts.len()];
+        let mut dense = vec![DVec3::ZERO; verts.len()];
         for (t, mt) in moving.iter().enumerate() {
-            dense.iter_mut().for_each(|d| *d = [0.0; 3]);
+            dense.fill(DVec3::ZERO);
             for &(v, d) in &mt.target.offsets {
                 dense[v as usize] = d;
             }

@@ -17,15 +17,17 @@
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use bodykit_smpl::kinematics::{mat_vec, Mat3, Rig};
+use bodykit_smpl::kinematics::Rig;
+use bodykit_smpl::rigid::centroid;
 use bodykit_smpl::{Gender, Model};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
+use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use crate::default_model::Progress;
 use crate::error::{Result, TrainError};
-use crate::fit::{centroid, fit_pose_to_edges, fit_vertices, Edges, Fit, FitOptions};
+use crate::fit::{fit_pose_to_edges, fit_vertices, Edges, Fit, FitOptions};
 use crate::pca::SamplePca;
 use crate::registrations::Registrations;
 
@@ -63,17 +65,17 @@ pub struct ShapeTrained {
     pub poses: Vec<Vec<f64>>,
     /// Pose-normalised rest shape of each subject (ascending subject id), centroid at the input
     /// template's: the PCA's samples.
-    pub rest_shapes: Vec<Vec<[f64; 3]>>,
+    pub rest_shapes: Vec<Vec<DVec3>>,
     /// Training explained variance with 0..=K components.
     pub explained: Vec<f64>,
 }
 
 /// The rest shape T̂ whose LBS at `pose`, with the model's 𝒲, 𝒫 and 𝒥, is `target` (see the
 /// module docs). Errors when the pose makes the system singular.
-pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Vec<[f64; 3]>> {
+pub fn rest_shape(model: &Model, pose: &[f64], target: &[DVec3]) -> Result<Vec<DVec3>> {
     let (n, k) = (model.num_vertices(), model.num_joints());
     model
-        .check_params(&[], pose, &[0.0; 3])
+        .check_params(&[], pose, DVec3::ZERO)
         .map_err(|e| TrainError::Model(e.to_string()))?;
     if target.len() != n {
         return Err(TrainError::setting(
@@ -85,19 +87,17 @@ pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Ve
         stage: "pose normalisation",
         what,
     };
-    let rig = Rig::new(model, vec![[0.0; 3]; k], pose);
+    let rig = Rig::new(model, vec![DVec3::ZERO; k], pose);
     // G'_k's translation as a linear map of the rest joints: column (3j + c) is the response to a
     // unit joint j along c (the rig is linear in the joints at a fixed pose).
-    let mut d = vec![[[0.0; 3]; 3]; k * k]; // d[kk·K + j]: 3×3 block, row r, column c
+    let mut d = vec![DMat3::ZERO; k * k]; // d[kk·K + j]: 3×3 block, column c
     for j in 0..k {
         for c in 0..3 {
-            let mut joints = vec![[0.0; 3]; k];
+            let mut joints = vec![DVec3::ZERO; k];
             joints[j][c] = 1.0;
             let unit = Rig::new(model, joints, pose);
-            for (kk, t) in unit.rel_trans.iter().enumerate() {
-                for r in 0..3 {
-                    d[kk * k + j][r][c] = t[r];
-                }
+            for (kk, &t) in unit.rel_trans.iter().enumerate() {
+                *d[kk * k + j].col_mut(c) = t;
             }
         }
     }
@@ -107,40 +107,30 @@ pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Ve
     let mut m_inv = Vec::with_capacity(n);
     let mut y = Vec::with_capacity(n);
     for (v, w) in model.weights.chunks_exact(k).enumerate() {
-        let mut m: Mat3 = [[0.0; 3]; 3];
+        let mut m = DMat3::ZERO;
         for (kk, &wk) in w.iter().enumerate().filter(|(_, w)| **w != 0.0) {
-            for (mr, rr) in m.iter_mut().zip(&rig.world_rot[kk]) {
-                for (x, &y) in mr.iter_mut().zip(rr) {
-                    *x += wk * y;
-                }
-            }
+            m += wk * rig.world_rot[kk];
         }
-        let p: [f64; 3] = std::array::from_fn(|c| {
+        let corrective = |c: usize| -> f64 {
             let row = &model.posedirs[(3 * v + c) * npf..][..npf];
             row.iter().zip(&feats).map(|(a, b)| a * b).sum()
-        });
-        let mp = mat_vec(&m, p);
+        };
+        let mp = m * DVec3::new(corrective(0), corrective(1), corrective(2));
         let inv = invert(&m).ok_or_else(|| {
             singular(format!(
                 "the blended rotation of vertex {v} is singular at this pose"
             ))
         })?;
         m_inv.push(inv);
-        y.push(std::array::from_fn::<f64, 3, _>(|c| target[v][c] - mp[c]));
+        y.push(target[v] - mp);
     }
     // U_i (3 × 3K) = Σ_k w_ik D_k, applied to z: the vertex's offset from the joints.
-    let u_times = |v: usize, z: &[f64]| -> [f64; 3] {
+    let u_times = |v: usize, z: &[f64]| -> DVec3 {
         let w = &model.weights[v * k..(v + 1) * k];
-        let mut out = [0.0; 3];
+        let mut out = DVec3::ZERO;
         for (kk, &wk) in w.iter().enumerate().filter(|(_, w)| **w != 0.0) {
             for j in 0..k {
-                let blk = &d[kk * k + j];
-                for r in 0..3 {
-                    out[r] += wk
-                        * (blk[r][0] * z[3 * j]
-                            + blk[r][1] * z[3 * j + 1]
-                            + blk[r][2] * z[3 * j + 2]);
-                }
+                out += wk * (d[kk * k + j] * DVec3::from_slice(&z[3 * j..]));
             }
         }
         out
@@ -149,7 +139,7 @@ pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Ve
     let mut g = Mat::<f64>::identity(3 * k, 3 * k);
     let mut rhs = Mat::<f64>::zeros(3 * k, 1);
     let mut unit = vec![0.0; 3 * k];
-    let mut mu_cache: std::collections::HashMap<u32, Vec<[f64; 3]>> = Default::default();
+    let mut mu_cache: std::collections::HashMap<u32, Vec<DVec3>> = Default::default();
     for (jk, row) in model.j_regressor.iter().enumerate() {
         for &(v, w) in row {
             let mu = mu_cache.entry(v).or_insert_with(|| {
@@ -157,7 +147,7 @@ pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Ve
                     .map(|col| {
                         unit.fill(0.0);
                         unit[col] = 1.0;
-                        mat_vec(&m_inv[v as usize], u_times(v as usize, &unit))
+                        m_inv[v as usize] * u_times(v as usize, &unit)
                     })
                     .collect()
             });
@@ -166,7 +156,7 @@ pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Ve
                     g[(3 * jk + r, col)] += w * mu_col[r];
                 }
             }
-            let my = mat_vec(&m_inv[v as usize], y[v as usize]);
+            let my = m_inv[v as usize] * y[v as usize];
             for r in 0..3 {
                 rhs[(3 * jk + r, 0)] += w * my[r];
             }
@@ -177,28 +167,27 @@ pub fn rest_shape(model: &Model, pose: &[f64], target: &[[f64; 3]]) -> Result<Ve
     if z.iter().any(|x| !x.is_finite()) {
         return Err(singular("the joint system is singular at this pose".into()));
     }
-    Ok((0..n)
-        .map(|v| {
-            let uz = u_times(v, &z);
-            mat_vec(&m_inv[v], std::array::from_fn(|c| y[v][c] - uz[c]))
-        })
-        .collect())
+    Ok((0..n).map(|v| m_inv[v] * (y[v] - u_times(v, &z))).collect())
 }
 
-/// Inverse of a 3×3 matrix, None when (nearly) singular.
-fn invert(m: &Mat3) -> Option<Mat3> {
+/// Inverse of a 3×3 matrix by cofactors divided by the determinant (glam's `inverse` would
+/// multiply by its reciprocal, and not refuse a near-singular matrix), None when (nearly)
+/// singular.
+fn invert(m: &DMat3) -> Option<DMat3> {
+    let at = |r: usize, s: usize| m.col(s)[r];
     let c = |r: usize, s: usize| {
         let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
         let (s1, s2) = ((s + 1) % 3, (s + 2) % 3);
-        m[r1][s1] * m[r2][s2] - m[r1][s2] * m[r2][s1]
+        at(r1, s1) * at(r2, s2) - at(r1, s2) * at(r2, s1)
     };
-    let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
+    let det = at(0, 0) * c(0, 0) + at(0, 1) * c(0, 1) + at(0, 2) * c(0, 2);
     if det.is_nan() || det.abs() <= 1e-9 {
         return None;
     }
-    Some(std::array::from_fn(|r| {
-        std::array::from_fn(|s| c(s, r) / det)
-    }))
+    // Entry (r, s) of the inverse is c(s, r) / det; glam takes columns, so column s holds c(s, ·).
+    Some(DMat3::from_cols_array_2d(&std::array::from_fn(|s| {
+        std::array::from_fn(|r| c(s, r) / det)
+    })))
 }
 
 /// Pose-normalises one registration: θ by Eq 5.15 with the model's template (β = 0), then
@@ -206,7 +195,7 @@ fn invert(m: &Mat3) -> Option<Mat3> {
 pub fn pose_normalise(
     model: &Model,
     edges: &Edges,
-    target: &[[f64; 3]],
+    target: &[DVec3],
     opts: &FitOptions,
 ) -> Result<Normalised> {
     let pose0 = vec![0.0; 3 * model.num_joints()];
@@ -217,30 +206,22 @@ pub fn pose_normalise(
 
 /// [`rest_shape`] moved so its centroid is the model template's (the registration's global
 /// translation is not shape).
-pub fn centred_rest_shape(
-    model: &Model,
-    pose: &[f64],
-    target: &[[f64; 3]],
-) -> Result<Vec<[f64; 3]>> {
+pub fn centred_rest_shape(model: &Model, pose: &[f64], target: &[DVec3]) -> Result<Vec<DVec3>> {
     let mut rest = rest_shape(model, pose, target)?;
-    let (c, c0) = (centroid(&rest), centroid(&model.v_template));
-    for p in &mut rest {
-        for i in 0..3 {
-            p[i] += c0[i] - c[i];
-        }
-    }
+    let shift = centroid(&model.v_template) - centroid(&rest);
+    rest.iter_mut().for_each(|p| *p += shift);
     Ok(rest)
 }
 
 /// A registration's pose θ (3K) and its pose-normalised rest shape.
-type Normalised = (Vec<f64>, Vec<[f64; 3]>);
+type Normalised = (Vec<f64>, Vec<DVec3>);
 
 /// (pose, rest shape) of every registration by `normalise`, in parallel, reporting `stage`.
 fn normalise_all(
     registrations: &Registrations,
     stage: &str,
     progress: Progress,
-    normalise: impl Fn(usize, &[[f64; 3]]) -> Result<Normalised> + Sync,
+    normalise: impl Fn(usize, &[DVec3]) -> Result<Normalised> + Sync,
 ) -> Result<Vec<Normalised>> {
     let total = registrations.len();
     let done = AtomicUsize::new(0);
@@ -273,15 +254,13 @@ fn normalise_all(
 
 /// Vertex-wise mean of meshes with the same vertex count (e.g. T̂_μ, the mean of pose training's
 /// subject templates); empty for no meshes.
-pub fn mean_shape<'a>(meshes: impl ExactSizeIterator<Item = &'a [[f64; 3]]>) -> Vec<[f64; 3]> {
+pub fn mean_shape<'a>(meshes: impl ExactSizeIterator<Item = &'a [DVec3]>) -> Vec<DVec3> {
     let count = meshes.len() as f64;
-    let mut mean: Vec<[f64; 3]> = Vec::new();
+    let mut mean: Vec<DVec3> = Vec::new();
     for mesh in meshes {
-        mean.resize(mesh.len(), [0.0; 3]);
+        mean.resize(mesh.len(), DVec3::ZERO);
         for (m, p) in mean.iter_mut().zip(mesh) {
-            for c in 0..3 {
-                m[c] += p[c] / count;
-            }
+            *m += *p / count;
         }
     }
     mean
@@ -295,7 +274,7 @@ fn pca_model(
     opts: &ShapeOptions,
 ) -> Result<ShapeTrained> {
     let n = pose_model.num_vertices();
-    let rest_shapes: Vec<Vec<[f64; 3]>> = registrations
+    let rest_shapes: Vec<Vec<DVec3>> = registrations
         .subjects()
         .iter()
         .map(|&s| {
@@ -308,7 +287,7 @@ fn pca_model(
     });
     let pca = SamplePca::fit(&samples, opts.components)?;
     let model = Model {
-        v_template: crate::pca::as_points(&pca.mean),
+        v_template: bodykit_smpl::points::from_flat(&pca.mean),
         shapedirs: pca.shapedirs(),
         num_betas: opts.components,
         gender: opts.gender,

@@ -5,6 +5,7 @@ use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::{Gender, Model, Skinning};
 use bodykit_train::pose_sampling::PoseSampler;
 use bodykit_train::{build, correctives, report, DefaultModels, Settings};
+use glam::DVec3;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -100,8 +101,8 @@ fn reduced_rebuild_agrees_with_committed_models() {
     }
 }
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+fn dist(a: DVec3, b: DVec3) -> f64 {
+    a.distance(b)
 }
 
 #[test]
@@ -215,22 +216,14 @@ fn degenerate_settings_are_refused_by_name() {
 
 /// Generalised winding number of the closed triangle mesh around `p` (1 inside, 0 outside):
 /// the sum of the triangles' signed solid angles (Van Oosterom & Strackee 1983) over 4π.
-fn winding_number(vertices: &[[f64; 3]], faces: &[[u32; 3]], p: [f64; 3]) -> f64 {
-    let sub = |a: [f64; 3]| [a[0] - p[0], a[1] - p[1], a[2] - p[2]];
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let norm = |a: [f64; 3]| dot(a, a).sqrt();
+fn winding_number(vertices: &[DVec3], faces: &[[u32; 3]], p: DVec3) -> f64 {
     let omega: f64 = faces
         .iter()
         .map(|f| {
-            let [a, b, c] = f.map(|i| sub(vertices[i as usize]));
-            let cross = [
-                b[1] * c[2] - b[2] * c[1],
-                b[2] * c[0] - b[0] * c[2],
-                b[0] * c[1] - b[1] * c[0],
-            ];
-            let (la, lb, lc) = (norm(a), norm(b), norm(c));
-            let den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
-            2.0 * dot(a, cross).atan2(den)
+            let [a, b, c] = f.map(|i| vertices[i as usize] - p);
+            let (la, lb, lc) = (a.length(), b.length(), c.length());
+            let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+            2.0 * a.dot(b.cross(c)).atan2(den)
         })
         .sum();
     omega / (4.0 * std::f64::consts::PI)
@@ -329,10 +322,12 @@ fn committed_correctives_bring_lbs_towards_dqbs() {
                 .collect();
             let pose = sampler.sample(&mut rng);
             let target = plain
-                .forward(&betas, &pose, [0.0; 3], Skinning::Dqbs)
+                .forward(&betas, &pose, DVec3::ZERO, Skinning::Dqbs)
                 .unwrap();
             let error = |m: &Model| {
-                let out = m.forward(&betas, &pose, [0.0; 3], Skinning::Lbs).unwrap();
+                let out = m
+                    .forward(&betas, &pose, DVec3::ZERO, Skinning::Lbs)
+                    .unwrap();
                 out.vertices
                     .iter()
                     .zip(&target.vertices)

@@ -9,7 +9,7 @@
 //! number of rounds as a fourth value) and prints it.
 
 use bodykit_smpl::influences::Influences;
-use bodykit_smpl::kinematics::{mat_mul, mean_distance, rodrigues, transpose};
+use bodykit_smpl::kinematics::{mean_distance, rodrigues};
 use bodykit_smpl::Model;
 use bodykit_train::fit;
 use bodykit_train::ground_truth::{generate, truth_model, DataSettings, TruthData, TruthSettings};
@@ -18,6 +18,7 @@ use bodykit_train::pose_training::posing::Skin;
 use bodykit_train::pose_training::{gauge, initial, train, Options, Stage, Trained};
 use bodykit_train::TrainError;
 use faer::Mat;
+use glam::DVec3;
 use std::time::Instant;
 
 fn truth(vertices: usize) -> Model {
@@ -51,7 +52,7 @@ fn held_out_error(model: &Model, held: &TruthData) -> f64 {
         let start = fit::Fit {
             betas: vec![0.0; model.num_betas],
             pose: init[..3 * k].to_vec(),
-            trans: [init[3 * k], init[3 * k + 1], init[3 * k + 2]],
+            trans: DVec3::from_slice(&init[3 * k..]),
         };
         let opts = fit::FitOptions {
             max_iter: 30,
@@ -82,7 +83,7 @@ fn regressor_error(truth: &Model, regressor: &[Vec<(u32, f64)>], held: &TruthDat
     let mut total = 0.0;
     for betas in &held.betas {
         let rest = truth
-            .forward(betas, &zero, [0.0; 3], Default::default())
+            .forward(betas, &zero, DVec3::ZERO, Default::default())
             .unwrap();
         total += mean_distance(&learned.regress_joints(&rest.rest_vertices), &rest.joints);
     }
@@ -102,7 +103,7 @@ fn subject_errors(truth: &Model, trained: &Trained, data: &TruthData) -> [f64; 2
             .position(|s| s == id)
             .unwrap();
         let rest = truth
-            .forward(&data.betas[r], &zero, [0.0; 3], Default::default())
+            .forward(&data.betas[r], &zero, DVec3::ZERO, Default::default())
             .unwrap();
         let (mut t, mut j) = (rest.rest_vertices, rest.joints);
         gauge::align(&trained.templates[i], &mut t, &mut j, &mut []);
@@ -274,9 +275,9 @@ fn full_size_ground_truth() {
 }
 
 /// Geodesic angle (rad) between the rotations of two axis-angle vectors.
-fn angle_between(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let r = mat_mul(&transpose(&rodrigues(a)), &rodrigues(b));
-    ((r[0][0] + r[1][1] + r[2][2] - 1.0) / 2.0)
+fn angle_between(a: &[f64], b: &[f64]) -> f64 {
+    let r = rodrigues(DVec3::from_slice(a)).transpose() * rodrigues(DVec3::from_slice(b));
+    ((r.x_axis.x + r.y_axis.y + r.z_axis.z - 1.0) / 2.0)
         .clamp(-1.0, 1.0)
         .acos()
 }
@@ -303,20 +304,16 @@ fn edge_init_errors(truth: &Model, data: &TruthData, own_shape: bool) -> (f64, f
     {
         let betas: &[f64] = if own_shape { betas } else { &[] };
         let shaped = truth
-            .forward(betas, &zero, [0.0; 3], Default::default())
+            .forward(betas, &zero, DVec3::ZERO, Default::default())
             .unwrap();
         let rest = Rest {
             template: &shaped.rest_vertices,
             joints: &shaped.joints,
         };
         let x = initialise(&skin, rest, target, &edges, 30).unwrap();
-        worst_root = worst_root.max(angle_between(
-            [x[0], x[1], x[2]],
-            [pose[0], pose[1], pose[2]],
-        ));
+        worst_root = worst_root.max(angle_between(&x[..3], &pose[..3]));
         for j in 0..k {
-            let a = [x[3 * j], x[3 * j + 1], x[3 * j + 2]];
-            sum += angle_between(a, [pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]]);
+            sum += angle_between(&x[3 * j..], &pose[3 * j..]);
             count += 1.0;
         }
     }
@@ -383,8 +380,8 @@ fn captured_shape_variance(truth: &Model, learned: &Model) -> f64 {
                 .sum::<f64>()
                 / n as f64
         };
-        let means: Vec<[f64; 3]> = (0..k)
-            .map(|b| std::array::from_fn(|c| mean(c, b)))
+        let means: Vec<DVec3> = (0..k)
+            .map(|b| DVec3::new(mean(0, b), mean(1, b), mean(2, b)))
             .collect();
         Mat::from_fn(3 * n, k, |i, b| m.shapedirs[i * k + b] - means[b][i % 3])
     };

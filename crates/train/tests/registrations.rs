@@ -5,6 +5,7 @@
 use bodykit_io::npz::Compression;
 use bodykit_smpl::export::{obj, ply};
 use bodykit_train::Registrations;
+use glam::DVec3;
 use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
@@ -17,11 +18,11 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn mesh(seed: f64, n: usize) -> Vec<[f64; 3]> {
+fn mesh(seed: f64, n: usize) -> Vec<DVec3> {
     (0..n)
         .map(|i| {
             let t = seed + i as f64;
-            [t.sin(), (1.3 * t).cos(), 0.01 * t]
+            DVec3::new(t.sin(), (1.3 * t).cos(), 0.01 * t)
         })
         .collect()
 }
@@ -127,7 +128,7 @@ fn bad_input_names_the_file() {
     let mut data: Vec<f64> = mesh(0.0, 4)
         .into_iter()
         .chain(mesh(1.0, 4))
-        .flatten()
+        .flat_map(|p| p.to_array())
         .collect();
     data[13] = f64::INFINITY;
     write_npz(&npz, Some((&[2, 4, 3], &data)), Some(&[0, 1]));

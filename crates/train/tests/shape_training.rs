@@ -3,12 +3,13 @@
 //! recover its template and shape space.
 
 use bodykit_smpl::kinematics::mean_distance;
+use bodykit_smpl::rigid::centroid;
 use bodykit_smpl::{Model, Skinning};
 use bodykit_train::evaluation::{self, EvalOptions};
-use bodykit_train::fit::centroid;
 use bodykit_train::ground_truth::{self, DataSettings, TruthSettings};
 use bodykit_train::shape_training::{self, rest_shape, ShapeOptions};
 use faer::Mat;
+use glam::DVec3;
 use std::ops::ControlFlow;
 
 fn truth(vertices: usize) -> Model {
@@ -25,11 +26,9 @@ fn go(_: &str, _: usize, _: usize) -> ControlFlow<()> {
 }
 
 /// `mesh` moved so its centroid is `reference`'s (shape training removes global translation).
-fn centred(mesh: &[[f64; 3]], reference: &[[f64; 3]]) -> Vec<[f64; 3]> {
+fn centred(mesh: &[DVec3], reference: &[DVec3]) -> Vec<DVec3> {
     let (c, c0) = (centroid(mesh), centroid(reference));
-    mesh.iter()
-        .map(|p| std::array::from_fn(|i| p[i] - c[i] + c0[i]))
-        .collect()
+    mesh.iter().map(|&p| p - c + c0).collect()
 }
 
 #[test]
@@ -101,7 +100,7 @@ fn shape_training_recovers_the_truth_shape_space() {
     let pn: f64 = (0..subjects)
         .map(|s| {
             let rest = model
-                .forward(&train.betas[s], &zero, [0.0; 3], Skinning::Lbs)
+                .forward(&train.betas[s], &zero, DVec3::ZERO, Skinning::Lbs)
                 .unwrap()
                 .vertices;
             mean_distance(&centred(&rest, &model.v_template), &trained.rest_shapes[s])
@@ -118,7 +117,7 @@ fn shape_training_recovers_the_truth_shape_space() {
     let mut recon = 0.0;
     for betas in &held_out.betas {
         let rest = model
-            .forward(betas, &zero, [0.0; 3], Skinning::Lbs)
+            .forward(betas, &zero, DVec3::ZERO, Skinning::Lbs)
             .unwrap()
             .vertices;
         let rest = centred(&rest, &model.v_template);
@@ -127,8 +126,11 @@ fn shape_training_recovers_the_truth_shape_space() {
         });
         let beta = s_mat.thin_svd().unwrap().pseudoinverse() * &d;
         let fit = &s_mat * &beta;
-        let rec: Vec<[f64; 3]> = (0..n)
-            .map(|v| std::array::from_fn(|c| learned.v_template[v][c] + fit[(3 * v + c, 0)]))
+        let rec: Vec<DVec3> = (0..n)
+            .map(|v| {
+                let f = |c: usize| fit[(3 * v + c, 0)];
+                learned.v_template[v] + DVec3::new(f(0), f(1), f(2))
+            })
             .collect();
         recon += mean_distance(&rec, &rest) / held_out.betas.len() as f64;
     }

@@ -43,7 +43,7 @@ fn default_models_match_smplx_to_1e6_m() {
                 .forward(
                     &betas[b * nb..(b + 1) * nb],
                     &poses[b * 3 * k..(b + 1) * 3 * k],
-                    [trans[3 * b], trans[3 * b + 1], trans[3 * b + 2]],
+                    glam::DVec3::from_slice(&trans[3 * b..]),
                     Skinning::Lbs,
                 )
                 .unwrap();

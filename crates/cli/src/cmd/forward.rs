@@ -65,8 +65,8 @@ pub fn write_posed(
             betas.extend_from_slice(params.betas_for(i, model));
             poses.extend_from_slice(params.pose_for(i, model)?);
         }
-        let trans: Vec<f64> = params.trans[start..end].iter().flatten().copied().collect();
-        let out = batch.forward(&betas, nb, &poses, &trans, skinning)?;
+        let trans = bodykit_smpl::points::flat(&params.trans[start..end]);
+        let out = batch.forward(&betas, nb, &poses, trans, skinning)?;
         vertices.extend(out.vertices);
         joints.extend(out.joints);
     }

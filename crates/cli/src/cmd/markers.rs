@@ -56,28 +56,20 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             .with_context(|| format!("{}: cannot write the layout", path.display()))?;
     }
     if let Some(path) = &png {
-        let verts: Vec<DVec3> = model
-            .v_template
-            .iter()
-            .map(|&v| DVec3::from_array(v))
-            .collect();
+        let verts = &model.v_template;
         let ball = |position| preview::Marker {
             position,
             color: preview::RED,
             mark: preview::Mark::Ball,
         };
         let balls: Vec<preview::Marker> = markers.iter().map(|&m| ball(m)).collect();
-        let panels = preview::front_back(&verts, &model.faces, &balls, DVec3::Y, DVec3::Z);
+        let panels = preview::front_back(verts, &model.faces, &balls, DVec3::Y, DVec3::Z);
         preview::Sheet::new(800)
             .draw(&panels, &[(ball(DVec3::ZERO), &format!("{name} marker"))])
             .save_png(path)?;
         eprintln!("{}: front and back views", path.display());
     }
-    let joints: Vec<DVec3> = model
-        .rest_joints(&betas)
-        .into_iter()
-        .map(DVec3::from_array)
-        .collect();
+    let joints = model.rest_joints(&betas);
     println!(
         "{name} on {}: {} markers\n{:<6} {:>6} {:>9} {:>8} {:>8} {:>8}  nearest joint",
         model.source,

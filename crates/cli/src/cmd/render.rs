@@ -7,6 +7,7 @@ use anyhow::{bail, Context};
 use bodykit_dr::render::{Attributes, Renderer};
 use bodykit_dr::{Camera, CpuRasterizer, Image, Light, Rasterizer, SphericalHarmonics};
 use bodykit_smpl::{Model, Params, Skinning};
+use glam::DVec3;
 
 /// A complete `CAM.json`: 640×480, 600 px focal length, turned by π about x (y down, looking
 /// at the body's front), 3 m away. `render --help` prints it.
@@ -101,7 +102,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 fn render_body(
     renderer: &Renderer,
     camera: &Camera,
-    vertices: &[[f64; 3]],
+    vertices: &[DVec3],
     with_depth: bool,
 ) -> anyhow::Result<(Image, Option<Image>)> {
     let light = SphericalHarmonics {
@@ -168,7 +169,11 @@ mod tests {
         let mut cam = Camera::from_json_str(EXAMPLE_CAMERA, "CAM.json").unwrap();
         (cam.width, cam.height) = (16384, 16384);
         let renderer = Renderer::new(vec![[0, 1, 2]], Box::new(CpuRasterizer::default()));
-        let verts = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]];
+        let verts = [
+            DVec3::ZERO,
+            DVec3::new(0.1, 0.0, 0.0),
+            DVec3::new(0.0, 0.1, 0.0),
+        ];
         let err = render_body(&renderer, &cam, &verts, true).unwrap_err();
         assert!(err.to_string().contains("16384x16384"), "{err}");
     }
@@ -180,7 +185,7 @@ mod tests {
             .forward(
                 &vec![0.0; model.num_betas],
                 &vec![0.0; 3 * model.num_joints()],
-                [0.0; 3],
+                DVec3::ZERO,
                 Skinning::Lbs,
             )
             .unwrap();

@@ -5,14 +5,15 @@ use bodykit_dr::image_ops::Image;
 use bodykit_dr::raster::meshes::uv_sphere;
 use bodykit_dr::render::{Texture, TexturedSurface};
 use bodykit_dr::DrError;
+use glam::DVec3;
 
 /// Vertices, faces and texture of a textured mesh.
-pub type TexturedMesh = (Vec<[f64; 3]>, Vec<[u32; 3]>, TexturedSurface);
+pub type TexturedMesh = (Vec<DVec3>, Vec<[u32; 3]>, TexturedSurface);
 
 /// Vertices and faces of a unit sphere plus its textured surface (`width × width/2` map).
 pub fn earth(rings: u32, segments: u32, width: usize) -> Result<TexturedMesh, DrError> {
     let mesh = uv_sphere(rings, segments);
-    let lon_lat = |p: &[f64; 3]| {
+    let lon_lat = |p: &DVec3| {
         let u = 0.5 + p[2].atan2(p[0]) / std::f64::consts::TAU;
         let v = 0.5 + p[1].clamp(-1.0, 1.0).asin() / std::f64::consts::PI;
         [u, v]

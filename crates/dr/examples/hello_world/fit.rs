@@ -135,7 +135,7 @@ impl HelloWorld {
             camera_is_input: false,
             observed,
         };
-        let base = Array::constant(v0.concat(), &[n, 3])?;
+        let base = Array::constant(bytemuck::cast_slice(&v0).to_vec(), &[n, 3])?;
         let light_color = Array::vector(color.to_vec());
         // f.v = translation + V.dot(Rodrigues(rotation)); the light is the 9 SH coefficients.
         let image_of = |node: &SceneNode, t: &Array, r: &Array, sh: &Array| {

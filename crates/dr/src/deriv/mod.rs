@@ -144,8 +144,8 @@ impl ScreenGradient {
                 let (gu, gv) = (&self.du[k * c..][..c], &self.dv[k * c..][..c]);
                 for (slot, (v, b)) in self.corners(faces, k).into_iter().enumerate() {
                     let [du_dp, dv_dp] = &proj.duv_dp[v];
-                    for (d, (&ju, &jv)) in du_dp.iter().zip(dv_dp).enumerate() {
-                        let (ju, jv) = (-b * ju, -b * jv);
+                    for d in 0..3 {
+                        let (ju, jv) = (-b * du_dp[d], -b * dv_dp[d]);
                         for ch in 0..c {
                             let e = ch * 9 + 3 * slot + d;
                             cols[e] = 3 * v + d;

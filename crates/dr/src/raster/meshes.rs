@@ -3,10 +3,12 @@
 
 use std::collections::HashMap;
 
+use glam::DVec3;
+
 /// Vertices and triangles of a mesh.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
-    pub verts: Vec<[f64; 3]>,
+    pub verts: Vec<DVec3>,
     pub faces: Vec<[u32; 3]>,
 }
 
@@ -15,7 +17,12 @@ pub struct Mesh {
 pub fn subdivided_tetrahedron(levels: u32) -> Mesh {
     let s = 1.0 / 3f64.sqrt();
     let mut mesh = Mesh {
-        verts: vec![[s, s, s], [s, -s, -s], [-s, s, -s], [-s, -s, s]],
+        verts: vec![
+            DVec3::new(s, s, s),
+            DVec3::new(s, -s, -s),
+            DVec3::new(-s, s, -s),
+            DVec3::new(-s, -s, s),
+        ],
         faces: vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
     };
     for _ in 0..levels {
@@ -28,19 +35,19 @@ pub fn subdivided_tetrahedron(levels: u32) -> Mesh {
 /// 2 · segments · (rings − 1) faces (26 112 for 103 × 128).
 pub fn uv_sphere(rings: u32, segments: u32) -> Mesh {
     let (rings, segments) = (rings.max(2), segments.max(3));
-    let mut verts = vec![[0.0, 1.0, 0.0]];
+    let mut verts = vec![DVec3::Y];
     for r in 1..rings {
         let theta = std::f64::consts::PI * r as f64 / rings as f64;
         for s in 0..segments {
             let phi = std::f64::consts::TAU * s as f64 / segments as f64;
-            verts.push([
+            verts.push(DVec3::new(
                 theta.sin() * phi.cos(),
                 theta.cos(),
                 theta.sin() * phi.sin(),
-            ]);
+            ));
         }
     }
-    verts.push([0.0, -1.0, 0.0]);
+    verts.push(DVec3::NEG_Y);
     let bottom = verts.len() as u32 - 1;
     let ring = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
     let mut faces = Vec::new();
@@ -68,7 +75,7 @@ fn subdivide(mesh: &Mesh) -> Mesh {
     let mut mid = |a: u32, b: u32| {
         *mids.entry((a.min(b), a.max(b))).or_insert_with(|| {
             let (p, q) = (verts[a as usize], verts[b as usize]);
-            verts.push([0, 1, 2].map(|k| 0.5 * (p[k] + q[k])));
+            verts.push(0.5 * (p + q));
             verts.len() as u32 - 1
         })
     };
@@ -84,18 +91,8 @@ fn subdivide(mesh: &Mesh) -> Mesh {
 fn orient_outward(mut mesh: Mesh) -> Mesh {
     for f in &mut mesh.faces {
         let [p, q, r] = f.map(|v| mesh.verts[v as usize]);
-        let (u, w) = (
-            [0, 1, 2].map(|k| q[k] - p[k]),
-            [0, 1, 2].map(|k| r[k] - p[k]),
-        );
-        let n = [
-            u[1] * w[2] - u[2] * w[1],
-            u[2] * w[0] - u[0] * w[2],
-            u[0] * w[1] - u[1] * w[0],
-        ];
-        if n[0] * (p[0] + q[0] + r[0]) + n[1] * (p[1] + q[1] + r[1]) + n[2] * (p[2] + q[2] + r[2])
-            < 0.0
-        {
+        let n = (q - p).cross(r - p);
+        if n.dot(p + q + r) < 0.0 {
             f.swap(1, 2);
         }
     }

@@ -15,6 +15,7 @@ pub use texture::Texture;
 use std::borrow::Cow;
 
 use bodykit_autodiff::sparse::Csr;
+use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::camera::{Camera, Projection};
@@ -175,7 +176,7 @@ impl Renderer {
     pub fn render(
         &self,
         camera: &Camera,
-        verts: &[[f64; 3]],
+        verts: &[DVec3],
         attrs: Attributes,
     ) -> Result<Frame, DrError> {
         check_faces(&self.faces, verts.len())?;
@@ -388,7 +389,7 @@ impl Renderer {
     pub fn jacobians(
         &self,
         frame: &Frame,
-        verts: &[[f64; 3]],
+        verts: &[DVec3],
         wrt: Wrt,
     ) -> Result<Jacobians, DrError> {
         let c = frame.image.channels;

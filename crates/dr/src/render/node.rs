@@ -4,6 +4,7 @@
 //! body model) to get a `LeastSquares` problem.
 
 use bodykit_autodiff::{AutodiffError, Csr, Node};
+use glam::DVec3;
 
 use crate::camera::{Camera, NUM_CAMERA_PARAMS};
 use crate::image_ops::Image;
@@ -68,10 +69,7 @@ impl SceneNode<'_> {
                 format!("expected {} values, found {}", self.input_len(), x.len()),
             ));
         }
-        let verts: Vec<[f64; 3]> = x[..3 * n]
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect();
+        let verts: &[DVec3] = bytemuck::cast_slice(&x[..3 * n]);
         let nl = self.num_light_params();
         let camera = if self.camera_is_input {
             self.camera.with_params(&x[3 * n + nl..])?
@@ -82,7 +80,7 @@ impl SceneNode<'_> {
             Appearance::Colors(c) => (c.concat(), None),
             Appearance::Lit { light, albedo } => {
                 let light = with_params(light.as_ref(), &x[3 * n..3 * n + nl])?;
-                let shading = light.shade(&verts, &self.renderer.faces, albedo, jacobian)?;
+                let shading = light.shade(verts, &self.renderer.faces, albedo, jacobian)?;
                 (shading.colors.concat(), Some(shading))
             }
             Appearance::Depth | Appearance::Silhouette => (Vec::new(), None),
@@ -95,7 +93,7 @@ impl SceneNode<'_> {
                 channels: 3,
             },
         };
-        let frame = self.renderer.render(&camera, &verts, attrs)?;
+        let frame = self.renderer.render(&camera, verts, attrs)?;
         let img = &frame.image;
         if let Some(obs) = &self.observed {
             if (obs.width, obs.height, obs.channels) != (img.width, img.height, img.channels) {
@@ -115,7 +113,7 @@ impl SceneNode<'_> {
                 attributes: lit.is_some(),
                 texture: false,
             };
-            let j = self.renderer.jacobians(&frame, &verts, wrt)?;
+            let j = self.renderer.jacobians(&frame, verts, wrt)?;
             let mut dv = j.vertices.expect("requested");
             let mut blocks = Vec::new();
             if let (Some(shading), Some(da)) = (&lit, &j.attributes) {

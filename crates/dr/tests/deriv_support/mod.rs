@@ -6,19 +6,20 @@ use bodykit_autodiff::{Csr, Node};
 use bodykit_dr::raster::meshes::uv_sphere;
 use bodykit_dr::render::{Appearance, Attributes, Renderer, SceneNode};
 use bodykit_dr::{Camera, CpuRasterizer, Image, PixelClass, RasterBuffers, SphericalHarmonics};
+use glam::DVec3;
 
 /// A unit sphere 3 m in front of a slightly rotated, distorted 64×48 camera.
-pub fn sphere_scene(rings: u32, segments: u32) -> (Vec<[f64; 3]>, Renderer, Camera) {
+pub fn sphere_scene(rings: u32, segments: u32) -> (Vec<DVec3>, Renderer, Camera) {
     let mesh = uv_sphere(rings, segments);
     let verts = mesh
         .verts
         .iter()
-        .map(|v| [v[0] + 0.1, v[1] - 0.05, v[2]])
+        .map(|&v| v + DVec3::new(0.1, -0.05, 0.0))
         .collect();
     let mut camera = Camera::pinhole(60.0, 64, 48);
     camera.dist = [-0.1, 0.05, 0.002, -0.003, 0.01];
-    camera.rt = [0.05, -0.1, 0.02];
-    camera.t = [0.0, 0.0, 3.0];
+    camera.rt = DVec3::new(0.05, -0.1, 0.02);
+    camera.t = DVec3::new(0.0, 0.0, 3.0);
     (
         verts,
         Renderer::new(mesh.faces, Box::new(CpuRasterizer::default())),
@@ -27,7 +28,7 @@ pub fn sphere_scene(rings: u32, segments: u32) -> (Vec<[f64; 3]>, Renderer, Came
 }
 
 /// Smoothly varying albedo.
-pub fn albedo(verts: &[[f64; 3]]) -> Vec<[f64; 3]> {
+pub fn albedo(verts: &[DVec3]) -> Vec<[f64; 3]> {
     verts
         .iter()
         .map(|v| [0.5 + 0.3 * v[0], 0.5 + 0.2 * v[1], 0.6 - 0.25 * v[2]])
@@ -45,10 +46,10 @@ pub fn sh_light() -> SphericalHarmonics {
 pub fn lit_node<'a>(
     renderer: &'a Renderer,
     camera: &Camera,
-    verts: &[[f64; 3]],
+    verts: &[DVec3],
 ) -> (SceneNode<'a>, Vec<f64>) {
     let light = sh_light();
-    let mut x: Vec<f64> = verts.concat();
+    let mut x = flat(verts);
     x.extend(bodykit_dr::Light::params(&light));
     x.extend(camera.params());
     let node = SceneNode {
@@ -63,6 +64,11 @@ pub fn lit_node<'a>(
         observed: None,
     };
     (node, x)
+}
+
+/// The coordinates of `points`, 3 per point (a node's vertex inputs).
+pub fn flat(points: &[DVec3]) -> Vec<f64> {
+    points.iter().flat_map(|p| p.to_array()).collect()
 }
 
 /// Pixels whose whole `(2r+1)²` neighbourhood is `Interior`: smooth, away from any boundary.
@@ -86,7 +92,7 @@ pub fn smooth_mask(buf: &RasterBuffers, r: i64) -> Vec<bool> {
 }
 
 /// The smooth interior (radius 2, see [`smooth_mask`]) of the silhouette of `verts`.
-pub fn interior_mask(renderer: &Renderer, camera: &Camera, verts: &[[f64; 3]]) -> Vec<bool> {
+pub fn interior_mask(renderer: &Renderer, camera: &Camera, verts: &[DVec3]) -> Vec<bool> {
     let frame = renderer
         .render(camera, verts, Attributes::Silhouette)
         .unwrap();

@@ -96,7 +96,7 @@ pub fn toy_model() -> Model {
                 let ang = std::f64::consts::TAU * s as f64 / RING as f64;
                 let radial = u * ang.cos() + w * ang.sin();
                 let p = centre + radial * radius(j);
-                verts.push(p.to_array());
+                verts.push(p);
                 let leg = if p.y < 0.9 { (p.y - 0.9) / 0.9 } else { 0.0 };
                 let shoulder = if p.y > 1.35 && p.x.abs() > 0.07 {
                     p.x.signum()

@@ -28,7 +28,6 @@ use super::pose_targets::PoseTargets;
 use super::skin::Skin;
 use super::up::Axis;
 use super::{check_faces, check_vertices, ExportError, Motion};
-use crate::kinematics::{add, sub};
 use crate::Model;
 
 /// Choices for an animated export.
@@ -91,7 +90,7 @@ impl GltfDocument {
         for j in 0..k {
             let offset = match model.parents[j] {
                 None => skin.rest_joints[j],
-                Some(p) => sub(skin.rest_joints[j], skin.rest_joints[p]),
+                Some(p) => skin.rest_joints[j] - skin.rest_joints[p],
             };
             let children: Vec<_> = (0..k)
                 .filter(|&c| model.parents[c] == Some(j))
@@ -139,7 +138,7 @@ impl GltfDocument {
     /// One static triangle mesh (a posed frame or a rest mesh) without skin or animation, in
     /// a world whose up axis is `up`.
     pub fn static_mesh(
-        vertices: &[[f64; 3]],
+        vertices: &[DVec3],
         faces: &[[u32; 3]],
         up: Axis,
     ) -> Result<GltfDocument, ExportError> {
@@ -316,16 +315,16 @@ fn push_indices(buf: &mut BufferBuilder, faces: &[[u32; 3]]) -> json::Index<json
 
 /// Inverse global rest transforms: joint k sits at J_k unrotated, so its inverse is a
 /// translation by −J_k (column-major 4×4).
-fn inverse_bind_matrices(rest_joints: &[[f64; 3]]) -> Vec<[f32; 16]> {
+fn inverse_bind_matrices(rest_joints: &[DVec3]) -> Vec<[f32; 16]> {
     rest_joints
         .iter()
-        .map(|&[x, y, z]| {
+        .map(|&j| {
             let mut m = [0f32; 16];
             m[0] = 1.0;
             m[5] = 1.0;
             m[10] = 1.0;
             m[15] = 1.0;
-            m[12..15].copy_from_slice(&to_f32([-x, -y, -z]));
+            m[12..15].copy_from_slice(&to_f32(-j));
             m
         })
         .collect()
@@ -383,7 +382,7 @@ fn animation_samplers(
     let root_translation: Vec<[f32; 3]> = motion
         .trans
         .iter()
-        .map(|&tr| to_f32(add(skin.rest_joints[0], tr)))
+        .map(|&tr| to_f32(skin.rest_joints[0] + tr))
         .collect();
     Ok(Samplers {
         times: buf.push(&times, None, Bounds::With),
@@ -450,6 +449,7 @@ fn target_names_extras(names: &[String]) -> Result<json::Extras, ExportError> {
     Ok(Some(serde_json::value::RawValue::from_string(text)?))
 }
 
-fn to_f32([x, y, z]: [f64; 3]) -> [f32; 3] {
-    [x as f32, y as f32, z as f32]
+/// A point as the f32 triple a glTF accessor stores.
+fn to_f32(p: DVec3) -> [f32; 3] {
+    [p.x as f32, p.y as f32, p.z as f32]
 }

@@ -23,6 +23,8 @@ pub use up::{Axis, Up};
 
 use std::path::Path;
 
+use glam::DVec3;
+
 /// Checks that every face of a mesh with `num_vertices` vertices indexes an existing vertex.
 fn check_faces(num_vertices: usize, faces: &[[u32; 3]]) -> Result<(), ExportError> {
     match faces
@@ -39,14 +41,11 @@ fn check_faces(num_vertices: usize, faces: &[[u32; 3]]) -> Result<(), ExportErro
 }
 
 /// Checks that every vertex coordinate is finite (NaN/inf cannot be stored meaningfully).
-fn check_vertices(vertices: &[[f64; 3]]) -> Result<(), ExportError> {
-    match vertices
-        .iter()
-        .position(|v| v.iter().any(|x| !x.is_finite()))
-    {
+fn check_vertices(vertices: &[DVec3]) -> Result<(), ExportError> {
+    match vertices.iter().position(|v| !v.is_finite()) {
         Some(i) => Err(ExportError::Input {
             field: "vertices".into(),
-            message: format!("vertex {i} = {:?} is not finite", vertices[i]),
+            message: format!("vertex {i} = {} is not finite", vertices[i]),
         }),
         None => Ok(()),
     }
@@ -54,11 +53,7 @@ fn check_vertices(vertices: &[[f64; 3]]) -> Result<(), ExportError> {
 
 /// Writes one static mesh (posed or rest) in the format named by the extension of `path`:
 /// `.obj`, `.ply`, `.glb` or `.gltf` (the latter with a `.bin` beside it).
-pub fn write_mesh(
-    path: &Path,
-    vertices: &[[f64; 3]],
-    faces: &[[u32; 3]],
-) -> Result<(), ExportError> {
+pub fn write_mesh(path: &Path, vertices: &[DVec3], faces: &[[u32; 3]]) -> Result<(), ExportError> {
     match extension(path).as_str() {
         "obj" => obj::write(path, vertices, faces),
         "ply" => ply::write(path, vertices, faces),

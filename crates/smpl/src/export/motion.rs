@@ -1,5 +1,7 @@
 //! A motion to export: one subject's shape and a sequence of poses and root translations.
 
+use glam::DVec3;
+
 use super::ExportError;
 
 /// One subject (`betas`) moving through `T` frames sampled at `fps`.
@@ -10,7 +12,7 @@ pub struct Motion<'a> {
     /// Poses, `T × 3K` row-major axis-angle, root first.
     pub poses: &'a [f64],
     /// Root translations, `T` of them (metres).
-    pub trans: &'a [[f64; 3]],
+    pub trans: &'a [DVec3],
     /// Frames per second of the sequence.
     pub fps: f64,
 }
@@ -52,7 +54,7 @@ impl Motion<'_> {
         let fields: [(&str, &mut dyn Iterator<Item = &f64>); 3] = [
             ("betas", &mut self.betas.iter()),
             ("poses", &mut self.poses.iter()),
-            ("trans", &mut self.trans.iter().flatten()),
+            ("trans", &mut crate::points::flat(self.trans).iter()),
         ];
         for (field, values) in fields {
             if let Some((i, x)) = values.enumerate().find(|(_, x)| !x.is_finite()) {

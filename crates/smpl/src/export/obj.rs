@@ -3,11 +3,13 @@
 
 use std::path::Path;
 
+use glam::DVec3;
+
 use super::{check_faces, check_vertices, ExportError};
 use bodykit_io::atomic::write_with;
 
 /// Writes a triangle mesh to `path` as OBJ, atomically.
-pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), ExportError> {
+pub fn write(path: &Path, vertices: &[DVec3], faces: &[[u32; 3]]) -> Result<(), ExportError> {
     check_vertices(vertices)?;
     check_faces(vertices.len(), faces)?;
     write_with(path, |out| {
@@ -17,7 +19,7 @@ pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(
             vertices.len(),
             faces.len()
         )?;
-        for [x, y, z] in vertices {
+        for DVec3 { x, y, z } in vertices {
             writeln!(out, "v {x} {y} {z}")?;
         }
         for [a, b, c] in faces {

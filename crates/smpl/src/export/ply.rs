@@ -3,11 +3,13 @@
 
 use std::path::Path;
 
+use glam::DVec3;
+
 use super::{check_faces, check_vertices, ExportError};
 use bodykit_io::atomic::write_with;
 
 /// Writes a triangle mesh to `path` as binary PLY, atomically.
-pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(), ExportError> {
+pub fn write(path: &Path, vertices: &[DVec3], faces: &[[u32; 3]]) -> Result<(), ExportError> {
     check_vertices(vertices)?;
     check_faces(vertices.len(), faces)?;
     if i32::try_from(vertices.len()).is_err() {
@@ -26,7 +28,7 @@ pub fn write(path: &Path, vertices: &[[f64; 3]], faces: &[[u32; 3]]) -> Result<(
             faces.len()
         )?;
         for v in vertices {
-            for &x in v {
+            for x in [v.x, v.y, v.z] {
                 out.write_all(&(x as f32).to_le_bytes())?;
             }
         }

@@ -1,6 +1,8 @@
 //! The skin of one subject as glTF stores it: the bind pose (shaped rest mesh and rest joints)
 //! and at most four renormalised joint influences per vertex.
 
+use glam::DVec3;
+
 use crate::{Model, Skinning};
 
 use super::ExportError;
@@ -12,9 +14,9 @@ pub const MAX_INFLUENCES: usize = 4;
 #[derive(Debug, Clone)]
 pub struct Skin {
     /// The shaped rest mesh T̄ + B_S(β), N vertices: the mesh glTF skins.
-    pub rest_vertices: Vec<[f64; 3]>,
+    pub rest_vertices: Vec<DVec3>,
     /// Rest joint locations J(β), K of them.
-    pub rest_joints: Vec<[f64; 3]>,
+    pub rest_joints: Vec<DVec3>,
     /// Joint indices of each vertex's influences, strongest first; unused slots hold joint 0.
     pub joints: Vec<[u16; MAX_INFLUENCES]>,
     /// Weights of those influences, summing to 1 in f32; unused slots hold 0.
@@ -33,7 +35,7 @@ impl Skin {
                 format!("{k} joints do not fit glTF's 16-bit joint indices"),
             ));
         }
-        let rest = model.forward(betas, &vec![0.0; 3 * k], [0.0; 3], Skinning::Lbs)?;
+        let rest = model.forward(betas, &vec![0.0; 3 * k], DVec3::ZERO, Skinning::Lbs)?;
         let mut max_dropped_weight = 0.0f64;
         let (joints, weights) = model
             .weights

@@ -104,7 +104,7 @@ pub fn body_up(model: &Model, motion: &Motion) -> Result<DVec3, ExportError> {
     motion.validate(k)?;
     let rest = model.rest_joints(motion.betas);
     let head = (0..k)
-        .max_by(|&a, &b| rest[a][1].total_cmp(&rest[b][1]))
+        .max_by(|&a, &b| rest[a].y.total_cmp(&rest[b].y))
         .filter(|&h| h != 0)
         .ok_or_else(|| {
             ExportError::input("joints", "no joint above the root to tell the body's up")
@@ -112,7 +112,7 @@ pub fn body_up(model: &Model, motion: &Motion) -> Result<DVec3, ExportError> {
     let mut sum = DVec3::ZERO;
     for t in 0..motion.num_frames() {
         let rig = crate::kinematics::Rig::new(model, rest.clone(), motion.pose(t, k));
-        let spine = DVec3::from(rig.world_trans[head]) - DVec3::from(rig.world_trans[0]);
+        let spine = rig.world_trans[head] - rig.world_trans[0];
         sum += spine.normalize_or_zero();
     }
     Ok(sum / motion.num_frames() as f64)

@@ -12,31 +12,31 @@ use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::joints::{self, NAMES, PARENTS};
 
 /// Rough SMPL rest joint locations (metres, y up, facing +z).
-const JOINTS: [[f64; 3]; 24] = [
-    [0.0, 0.93, 0.0],
-    [0.06, 0.84, 0.0],
-    [-0.06, 0.84, 0.0],
-    [0.0, 1.04, -0.02],
-    [0.1, 0.47, 0.0],
-    [-0.1, 0.47, 0.0],
-    [0.0, 1.17, 0.0],
-    [0.09, 0.07, -0.03],
-    [-0.09, 0.07, -0.03],
-    [0.0, 1.23, 0.02],
-    [0.11, 0.02, 0.09],
-    [-0.11, 0.02, 0.09],
-    [0.0, 1.45, -0.01],
-    [0.07, 1.38, 0.0],
-    [-0.07, 1.38, 0.0],
-    [0.0, 1.56, 0.04],
-    [0.17, 1.41, -0.01],
-    [-0.17, 1.41, -0.01],
-    [0.43, 1.39, -0.03],
-    [-0.43, 1.39, -0.03],
-    [0.68, 1.40, -0.02],
-    [-0.68, 1.40, -0.02],
-    [0.77, 1.39, -0.03],
-    [-0.77, 1.39, -0.03],
+const JOINTS: [DVec3; 24] = [
+    DVec3::new(0.0, 0.93, 0.0),
+    DVec3::new(0.06, 0.84, 0.0),
+    DVec3::new(-0.06, 0.84, 0.0),
+    DVec3::new(0.0, 1.04, -0.02),
+    DVec3::new(0.1, 0.47, 0.0),
+    DVec3::new(-0.1, 0.47, 0.0),
+    DVec3::new(0.0, 1.17, 0.0),
+    DVec3::new(0.09, 0.07, -0.03),
+    DVec3::new(-0.09, 0.07, -0.03),
+    DVec3::new(0.0, 1.23, 0.02),
+    DVec3::new(0.11, 0.02, 0.09),
+    DVec3::new(-0.11, 0.02, 0.09),
+    DVec3::new(0.0, 1.45, -0.01),
+    DVec3::new(0.07, 1.38, 0.0),
+    DVec3::new(-0.07, 1.38, 0.0),
+    DVec3::new(0.0, 1.56, 0.04),
+    DVec3::new(0.17, 1.41, -0.01),
+    DVec3::new(-0.17, 1.41, -0.01),
+    DVec3::new(0.43, 1.39, -0.03),
+    DVec3::new(-0.43, 1.39, -0.03),
+    DVec3::new(0.68, 1.40, -0.02),
+    DVec3::new(-0.68, 1.40, -0.02),
+    DVec3::new(0.77, 1.39, -0.03),
+    DVec3::new(-0.77, 1.39, -0.03),
 ];
 
 const RING: usize = 6;
@@ -51,13 +51,13 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
     let mut rng = SplitMix64::new(7);
     let k = JOINTS.len();
     // Ring centres: one per joint, then one half-way along each bone.
-    let mut centres: Vec<([f64; 3], [f64; 3])> =
-        (0..k).map(|j| (JOINTS[j], bone_direction(j))).collect();
+    let mut centres: Vec<(DVec3, DVec3)> = (0..k).map(|j| (JOINTS[j], bone_direction(j))).collect();
     for j in 1..k {
         let p = PARENTS[j].unwrap();
-        centres.push((lerp(JOINTS[p], JOINTS[j], 0.5), bone_direction(j)));
+        let mid = JOINTS[p] + 0.5 * (JOINTS[j] - JOINTS[p]);
+        centres.push((mid, bone_direction(j)));
     }
-    let v_template: Vec<[f64; 3]> = centres.iter().flat_map(|&(c, d)| ring(c, d)).collect();
+    let v_template: Vec<DVec3> = centres.iter().flat_map(|&(c, d)| ring(c, d)).collect();
     let n = v_template.len();
     let mut faces = Vec::new();
     for (j, parent) in PARENTS.iter().enumerate().skip(1) {
@@ -98,7 +98,7 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
 
 /// A smooth test motion: `frames` poses with every joint rotating, large root rotation
 /// and translation, so each frame exercises the whole skeleton.
-pub fn motion(frames: usize) -> (Vec<f64>, Vec<f64>, Vec<[f64; 3]>) {
+pub fn motion(frames: usize) -> TestMotion {
     let mut rng = SplitMix64::new(11);
     let betas: Vec<f64> = (0..10).map(|_| 1.5 * rng.range(-1.0, 1.0)).collect();
     let phase: Vec<f64> = (0..72).map(|_| 3.0 * rng.range(-1.0, 1.0)).collect();
@@ -110,34 +110,34 @@ pub fn motion(frames: usize) -> (Vec<f64>, Vec<f64>, Vec<[f64; 3]>) {
         poses.extend((0..72).map(|i| {
             amplitude[i] * (s + phase[i]).sin() + if i < 3 { 1.2 * (0.5 * s).cos() } else { 0.0 }
         }));
-        trans.push([0.3 * s.sin(), 0.05 * s, -0.2 * s.cos()]);
+        trans.push(DVec3::new(0.3 * s.sin(), 0.05 * s, -0.2 * s.cos()));
     }
     (betas, poses, trans)
 }
 
 /// Unit direction of the bone into joint `j` (y for the root).
-fn bone_direction(j: usize) -> [f64; 3] {
+fn bone_direction(j: usize) -> DVec3 {
     if j == 0 {
-        return [0.0, 1.0, 0.0];
+        return DVec3::Y;
     }
     let p = PARENTS[j].unwrap();
-    normalize(sub(JOINTS[j], JOINTS[p]))
+    normalize(JOINTS[j] - JOINTS[p])
 }
 
 /// `RING` vertices on a circle of `RADIUS` around `centre`, perpendicular to `dir`.
-fn ring(centre: [f64; 3], dir: [f64; 3]) -> Vec<[f64; 3]> {
-    let helper = if dir[1].abs() < 0.9 {
-        [0.0, 1.0, 0.0]
+fn ring(centre: DVec3, dir: DVec3) -> Vec<DVec3> {
+    let helper = if dir.y.abs() < 0.9 {
+        DVec3::Y
     } else {
-        [1.0, 0.0, 0.0]
+        DVec3::X
     };
-    let u = normalize(cross(dir, helper));
-    let w = cross(dir, u);
+    let u = normalize(dir.cross(helper));
+    let w = dir.cross(u);
     (0..RING)
         .map(|i| {
             let a = 2.0 * std::f64::consts::PI * i as f64 / RING as f64;
             let (s, c) = a.sin_cos();
-            [0, 1, 2].map(|d| centre[d] + RADIUS * (c * u[d] + s * w[d]))
+            centre + RADIUS * (c * u + s * w)
         })
         .collect()
 }
@@ -154,16 +154,13 @@ fn strip(faces: &mut Vec<[u32; 3]>, a: usize, b: usize) {
 }
 
 /// Weights ∝ exp(−d²/σ²) to the joints, the `max_influences` nearest kept, normalised.
-fn skin_weights(vertices: &[[f64; 3]], max_influences: usize) -> Vec<f64> {
+fn skin_weights(vertices: &[DVec3], max_influences: usize) -> Vec<f64> {
     let k = JOINTS.len();
     let mut weights = Vec::with_capacity(vertices.len() * k);
     for v in vertices {
         let raw: Vec<f64> = JOINTS
             .iter()
-            .map(|j| {
-                let d = sub(*v, *j);
-                (-(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / 0.02).exp()
-            })
+            .map(|j| (-v.distance_squared(*j) / 0.02).exp())
             .collect();
         let mut order: Vec<usize> = (0..k).collect();
         order.sort_by(|&a, &b| raw[b].total_cmp(&raw[a]));
@@ -177,29 +174,14 @@ fn skin_weights(vertices: &[[f64; 3]], max_influences: usize) -> Vec<f64> {
     weights
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    [a[0] / l, a[1] / l, a[2] / l]
-}
-
-fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
-    [0, 1, 2].map(|d| a[d] + t * (b[d] - a[d]))
+/// `a / |a|` (divided, not multiplied by the reciprocal as glam's `normalize` is, so the
+/// body is the one the tests were written against).
+fn normalize(a: DVec3) -> DVec3 {
+    a / a.length()
 }
 
 /// The test motion of [`motion`], as `(betas, poses, trans)`.
-pub type TestMotion = (Vec<f64>, Vec<f64>, Vec<[f64; 3]>);
+pub type TestMotion = (Vec<f64>, Vec<f64>, Vec<DVec3>);
 
 /// [`motion`]`(frames)` exported by `GltfDocument::animated` at `fps` with default options:
 /// the document and the motion it animates.
@@ -227,10 +209,7 @@ pub fn z_up_motion(frames: usize) -> TestMotion {
             turn * DQuat::from_rotation_y(2.0 * s.sin()) * DQuat::from_rotation_x(0.3 * s.cos());
         pose[..3].copy_from_slice(&root.to_scaled_axis().to_array());
     }
-    let trans = trans
-        .iter()
-        .map(|&t| (turn * DVec3::from(t)).to_array())
-        .collect();
+    let trans = trans.iter().map(|&t| turn * t).collect();
     (betas, poses, trans)
 }
 

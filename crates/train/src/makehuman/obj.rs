@@ -2,11 +2,12 @@
 
 use super::{read_text, DM_TO_M};
 use crate::error::{Result, TrainError};
+use glam::DVec3;
 use std::path::Path;
 
 /// Base-mesh vertices (all groups, metres) and the body group's quads.
 pub struct BaseMesh {
-    pub vertices: Vec<[f64; 3]>,
+    pub vertices: Vec<DVec3>,
     /// Quads of the `body` group, 0-based vertex indices, in file order (counter-clockwise seen from outside).
     pub body_quads: Vec<[u32; 4]>,
 }
@@ -22,8 +23,8 @@ impl BaseMesh {
             let mut tok = line.split_ascii_whitespace();
             match tok.next() {
                 Some("v") => {
-                    let mut p = [0.0; 3];
-                    for c in &mut p {
+                    let mut p = DVec3::ZERO;
+                    for c in p.as_mut() {
                         let s = tok
                             .next()
                             .ok_or_else(|| bad(n, "vertex with fewer than 3 coordinates".into()))?;

@@ -2,11 +2,12 @@
 
 use super::{read_text, DM_TO_M};
 use crate::error::{Result, TrainError};
+use glam::DVec3;
 use std::path::Path;
 
 /// Sparse vertex offsets in metres.
 pub struct Target {
-    pub offsets: Vec<(u32, [f64; 3])>,
+    pub offsets: Vec<(u32, DVec3)>,
 }
 
 impl Target {
@@ -30,8 +31,8 @@ impl Target {
                         "expected a vertex index < {num_vertices}, found {line:?}"
                     ))
                 })?;
-            let mut d = [0.0; 3];
-            for c in &mut d {
+            let mut d = DVec3::ZERO;
+            for c in d.as_mut() {
                 *c = tok
                     .next()
                     .and_then(|s| s.parse::<f64>().ok())

@@ -9,14 +9,15 @@
 //! subjects' joints is solved per iteration; the template priors enter as in [`TemplatePrior`].
 
 use bodykit_smpl::influences::Influences;
-use bodykit_smpl::kinematics::{mat_vec, Mat3, Rig};
+use bodykit_smpl::kinematics::{row_major, Rig};
+use bodykit_smpl::model::regress;
 use bodykit_smpl::Model;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
+use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use super::energy::{energies, Observed, State};
-use super::initial::regress;
 use super::posing::{joint_differences, transform, Skin};
 use super::skeleton::add_joint_priors;
 use super::subject::Priors;
@@ -36,8 +37,8 @@ pub struct Setup<'a> {
 /// The unknowns, updated in place: dense (N, K) 𝒲, T̂_i and Ĵ_i.
 pub struct Unknowns<'a> {
     pub weights: &'a mut [f64],
-    pub templates: &'a mut [Vec<[f64; 3]>],
-    pub joints: &'a mut [Vec<[f64; 3]>],
+    pub templates: &'a mut [Vec<DVec3>],
+    pub joints: &'a mut [Vec<DVec3>],
 }
 
 /// Runs up to `iterations` Levenberg–Marquardt iterations; returns the final total energy.
@@ -52,7 +53,7 @@ pub fn solve(
 ) -> Result<f64> {
     let layout = setup.layout;
     let k = layout.num_joints();
-    let energy = |w: &[f64], t: &[Vec<[f64; 3]>], j: &[Vec<[f64; 3]>]| {
+    let energy = |w: &[f64], t: &[Vec<DVec3>], j: &[Vec<DVec3>]| {
         let state = State {
             layout,
             weights: w,
@@ -110,8 +111,8 @@ struct Coupling<'a> {
 struct Frame {
     rig: Rig,
     feats: Vec<f64>,
-    d: Vec<Mat3>,
-    trans: [f64; 3],
+    d: Vec<DMat3>,
+    trans: DVec3,
     subject: usize,
 }
 
@@ -124,7 +125,7 @@ struct Linearisation<'a> {
     /// s_vm of each vertex (see [`Skin::subtree_weights`]).
     subtree: Vec<Vec<(usize, f64)>>,
     /// (𝒥_I T̂_i)_m − ĵ_im per subject.
-    residual_j: Vec<Vec<[f64; 3]>>,
+    residual_j: Vec<Vec<DVec3>>,
 }
 
 /// A vertex after elimination: what back-substitution needs.
@@ -143,17 +144,17 @@ struct Eliminated {
 
 /// One template position's block: A_tt⁻¹, its couplings A_tu (3 × nu) and C_tj (3 × 3L), g_t.
 struct Position {
-    ainv: Mat3,
+    ainv: DMat3,
     atu: Vec<f64>,
     ctj: Vec<f64>,
-    gt: [f64; 3],
+    gt: DVec3,
 }
 
 /// A vertex's share of a step: its weight support, δu and δt per subject.
 struct VertexStep {
     support: Vec<usize>,
     du: Vec<f64>,
-    dt: Vec<[f64; 3]>,
+    dt: Vec<DVec3>,
 }
 
 /// A Levenberg–Marquardt step of all unknowns.
@@ -167,8 +168,8 @@ impl Step {
         &self,
         k: usize,
         weights: &mut [f64],
-        templates: &mut [Vec<[f64; 3]>],
-        joints: &mut [Vec<[f64; 3]>],
+        templates: &mut [Vec<DVec3>],
+        joints: &mut [Vec<DVec3>],
     ) {
         for (v, VertexStep { support, du, dt }) in self.vertices.iter().enumerate() {
             let row = &mut weights[v * k..(v + 1) * k];
@@ -187,12 +188,12 @@ impl Step {
                 }
             }
             for (t, d) in templates.iter_mut().zip(dt) {
-                (0..3).for_each(|c| t[v][c] += d[c]);
+                t[v] += *d;
             }
         }
         for (i, j) in joints.iter_mut().enumerate() {
             for (m, p) in j.iter_mut().enumerate() {
-                (0..3).for_each(|c| p[c] += self.joints[i * 3 * k + 3 * m + c]);
+                *p += DVec3::from_slice(&self.joints[i * 3 * k + 3 * m..]);
             }
         }
     }
@@ -221,12 +222,12 @@ impl<'a> Coupling<'a> {
                     d: joint_differences(layout, &rig),
                     feats: rig.pose_feature(),
                     rig,
-                    trans: [r.params[k3], r.params[k3 + 1], r.params[k3 + 2]],
+                    trans: DVec3::from_slice(&r.params[k3..]),
                     subject: r.subject,
                 }
             })
             .collect();
-        let regressed: Vec<Vec<[f64; 3]>> = x
+        let regressed: Vec<Vec<DVec3>> = x
             .templates
             .iter()
             .map(|t| regress(self.setup.priors.initial_regressor, t))
@@ -234,12 +235,7 @@ impl<'a> Coupling<'a> {
         let residual_j = regressed
             .iter()
             .zip(x.joints.iter())
-            .map(|(r, j)| {
-                r.iter()
-                    .zip(j)
-                    .map(|(r, j)| core::array::from_fn(|c| r[c] - j[c]))
-                    .collect()
-            })
+            .map(|(r, j)| r.iter().zip(j).map(|(r, j)| *r - *j).collect())
             .collect();
         let influences = Influences::from_dense(x.weights, k);
         let skin = Skin {
@@ -325,30 +321,32 @@ impl<'a> Coupling<'a> {
         }
         let local = |m: usize| joints.iter().position(|&j| j == m).unwrap_or(0);
         let nl = 3 * joints.len();
-        let mut att = vec![[[0.0; 3]; 3]; subjects];
+        // Row-major 3×3 blocks, for the flat kernels below.
+        let mut att = vec![[0.0; 9]; subjects];
         let mut atu = vec![vec![0.0; 3 * nu]; subjects];
         let mut ctj = vec![vec![0.0; 3 * nl]; subjects];
-        let mut gt = vec![[0.0; 3]; subjects];
+        let mut gt = vec![DVec3::ZERO; subjects];
         let mut hjj = vec![vec![0.0; nl * nl]; subjects];
         let mut gj = vec![vec![0.0; nl]; subjects];
         let mut cuj = vec![vec![0.0; nu * nl]; subjects];
         let mut auu = vec![0.0; nu * nu];
         let mut gu = vec![0.0; nu];
         let (mut ju, mut jj) = (vec![0.0; 3 * nu], vec![0.0; 3 * nl]);
-        let mut q: Vec<[f64; 3]> = Vec::with_capacity(support.len());
+        let mut q: Vec<DVec3> = Vec::with_capacity(support.len());
         for (r, f) in lin.registrations.iter().zip(&lin.frames) {
             let i = f.subject;
             let p = lin.skin.corrected(&x.templates[i], v, &f.feats);
             q.clear();
             q.extend(support.iter().map(|&j| transform(&f.rig, j, p)));
-            let mut m3 = [[0.0; 3]; 3];
+            let mut m3 = DMat3::ZERO;
             let mut e = f.trans;
             for (&j, qj) in support.iter().zip(&q) {
                 let w = row[j];
-                (0..3).for_each(|c| e[c] += w * qj[c]);
-                (0..3).for_each(|a| (0..3).for_each(|b| m3[a][b] += w * f.rig.world_rot[j][a][b]));
+                e += w * *qj;
+                m3 += w * f.rig.world_rot[j];
             }
-            (0..3).for_each(|c| e[c] -= r.target[v][c]);
+            e -= r.target[v];
+            let e = e.as_ref();
             if let Some(ql) = q.last() {
                 for a in 0..nu {
                     (0..3).for_each(|c| ju[c * nu + a] = q[a][c] - ql[c]);
@@ -359,27 +357,27 @@ impl<'a> Coupling<'a> {
                 let l = local(m);
                 for c in 0..3 {
                     for b in 0..3 {
-                        jj[c * nl + 3 * l + b] = s * f.d[m][c][b];
+                        jj[c * nl + 3 * l + b] = s * f.d[m].col(b)[c];
                     }
                 }
             }
-            let mt = m3.as_flattened();
-            add_at_b(att[i].as_flattened_mut(), 1.0, mt, 3, mt, 3);
+            let mt = &row_major(&m3);
+            add_at_b(&mut att[i], 1.0, mt, 3, mt, 3);
             add_at_b(&mut atu[i], 1.0, mt, 3, &ju, nu);
             add_at_b(&mut ctj[i], 1.0, mt, 3, &jj, nl);
-            add_at_b(&mut gt[i], 1.0, mt, 3, &e, 1);
+            add_at_b(gt[i].as_mut(), 1.0, mt, 3, e, 1);
             add_at_b(&mut auu, 1.0, &ju, nu, &ju, nu);
-            add_at_b(&mut gu, 1.0, &ju, nu, &e, 1);
+            add_at_b(&mut gu, 1.0, &ju, nu, e, 1);
             add_at_b(&mut cuj[i], 1.0, &ju, nu, &jj, nl);
             add_at_b(&mut hjj[i], 1.0, &jj, nl, &jj, nl);
-            add_at_b(&mut gj[i], 1.0, &jj, nl, &e, 1);
+            add_at_b(&mut gj[i], 1.0, &jj, nl, e, 1);
         }
         for i in 0..subjects {
             let prior = self.prior.at(v, &x.templates[i], &lin.residual_j[i]);
             for c in 0..3 {
-                att[i][c][c] += prior.diag[c];
-                gt[i][c] += prior.grad[c];
+                att[i][4 * c] += prior.diag[c];
             }
+            gt[i] += prior.grad;
             for (m, coef) in prior.joints {
                 let l = local(m);
                 (0..3).for_each(|c| ctj[i][c * nl + 3 * l + c] += coef);
@@ -403,19 +401,18 @@ impl<'a> Coupling<'a> {
         let mut parts = Vec::with_capacity(subjects);
         for i in 0..subjects {
             let mut a = att[i];
-            (0..3).for_each(|c| a[c][c] += mu * (1.0 + a[c][c]));
-            let ainv = inverse3(&a);
-            let ai: Vec<f64> = (0..9).map(|z| ainv[z / 3][z % 3]).collect();
+            (0..3).for_each(|c| a[4 * c] += mu * (1.0 + a[4 * c]));
+            let ai = inverse(&a, 3);
             let x_u = mul(&ai, 3, 3, &atu[i], nu);
             let y_j = mul(&ai, 3, 3, &ctj[i], nl);
-            let z_g = mul(&ai, 3, 3, &gt[i], 1);
+            let z_g = mul(&ai, 3, 3, gt[i].as_ref(), 1);
             add_at_b(&mut auu, -1.0, &atu[i], nu, &x_u, nu);
             add_at_b(&mut cuj[i], -1.0, &atu[i], nu, &y_j, nl);
             add_at_b(&mut gu, -1.0, &atu[i], nu, &z_g, 1);
             add_at_b(&mut hjj[i], -1.0, &ctj[i], nl, &y_j, nl);
             add_at_b(&mut gj[i], -1.0, &ctj[i], nl, &z_g, 1);
             parts.push(Position {
-                ainv,
+                ainv: DMat3::from_cols_slice(&ai).transpose(),
                 atu: std::mem::take(&mut atu[i]),
                 ctj: std::mem::take(&mut ctj[i]),
                 gt: gt[i],
@@ -483,12 +480,12 @@ impl Eliminated {
             .enumerate()
             .map(|(i, Position { ainv, atu, ctj, gt })| {
                 let d = local_dj(i);
-                let r: [f64; 3] = core::array::from_fn(|c| {
+                let r = |c: usize| {
                     gt[c]
                         + (0..nu).map(|a| atu[c * nu + a] * du[a]).sum::<f64>()
                         + (0..nl).map(|l| ctj[c * nl + l] * d[l]).sum::<f64>()
-                });
-                mat_vec(ainv, r).map(|z| -z)
+                };
+                -(*ainv * DVec3::new(r(0), r(1), r(2)))
             })
             .collect();
         VertexStep {
@@ -527,12 +524,6 @@ fn mul(a: &[f64], r: usize, c: usize, b: &[f64], q: usize) -> Vec<f64> {
         }
     }
     out
-}
-
-fn inverse3(a: &Mat3) -> Mat3 {
-    let flat: Vec<f64> = a.as_flattened().to_vec();
-    let inv = inverse(&flat, 3);
-    core::array::from_fn(|r| core::array::from_fn(|c| inv[r * 3 + c]))
 }
 
 /// The inverse of a small symmetric positive definite (n × n) row-major matrix.
@@ -583,7 +574,7 @@ mod tests {
             .iter()
             .map(|&r| {
                 truth
-                    .forward(&data.betas[r], &zero, [0.0; 3], Default::default())
+                    .forward(&data.betas[r], &zero, DVec3::ZERO, Default::default())
                     .unwrap()
             })
             .collect();
@@ -597,27 +588,27 @@ mod tests {
             let sum: f64 = row.iter().sum();
             row.iter_mut().for_each(|w| *w /= sum);
         }
-        let mut templates: Vec<Vec<[f64; 3]>> = rest
+        let mut templates: Vec<Vec<DVec3>> = rest
             .iter()
             .map(|b| {
                 b.rest_vertices
                     .iter()
                     .enumerate()
-                    .map(|(v, p)| p.map(|x| x + 0.005 * (v as f64 * 1.3).cos()))
+                    .map(|(v, &p)| p + DVec3::splat(0.005 * (v as f64 * 1.3).cos()))
                     .collect()
             })
             .collect();
-        let mut joints: Vec<Vec<[f64; 3]>> = rest
+        let mut joints: Vec<Vec<DVec3>> = rest
             .iter()
             .map(|b| {
                 b.joints
                     .iter()
-                    .map(|j| [j[0] + 0.01, j[1] - 0.01, j[2]])
+                    .map(|&j| j + DVec3::new(0.01, -0.01, 0.0))
                     .collect()
             })
             .collect();
         let params: Vec<Vec<f64>> = (0..12)
-            .map(|r| [data.poses[r].as_slice(), &data.trans[r]].concat())
+            .map(|r| [data.poses[r].as_slice(), data.trans[r].as_ref()].concat())
             .collect();
         let observed: Vec<Observed> = (0..12)
             .map(|r| Observed {
@@ -648,10 +639,10 @@ mod tests {
             joints: &mut joints,
         };
         let cost = solve(&setup, &observed, &mut x, 30, &mut |_, _| true).unwrap();
-        let worst = |a: &[[f64; 3]], b: &[[f64; 3]]| {
+        let worst = |a: &[DVec3], b: &[DVec3]| {
             a.iter()
                 .zip(b)
-                .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
+                .map(|(p, q)| (*p - *q).abs().max_element())
                 .fold(0.0, f64::max)
         };
         let w_err = weights

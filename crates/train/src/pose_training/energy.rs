@@ -2,10 +2,11 @@
 //! acceptance test.
 
 use bodykit_smpl::influences::Influences;
+use bodykit_smpl::model::regress;
 use bodykit_smpl::Model;
+use glam::DVec3;
 use rayon::prelude::*;
 
-use super::initial::regress;
 use super::mirror::mirrored;
 use super::posing::Skin;
 use super::subject::Priors;
@@ -30,7 +31,7 @@ pub struct Energies {
 /// One registration: its target, its subject's index and its `[θ | t]`.
 #[derive(Clone, Copy)]
 pub struct Observed<'a> {
-    pub target: &'a [[f64; 3]],
+    pub target: &'a [DVec3],
     pub subject: usize,
     pub params: &'a [f64],
 }
@@ -42,8 +43,8 @@ pub struct State<'a> {
     pub weights: &'a [f64],
     pub initial_weights: &'a [f64],
     pub posedirs: &'a [f64],
-    pub templates: &'a [Vec<[f64; 3]>],
-    pub joints: &'a [Vec<[f64; 3]>],
+    pub templates: &'a [Vec<DVec3>],
+    pub joints: &'a [Vec<DVec3>],
 }
 
 /// Evaluates every term; `lambda_p` and `lambda_w` weight E_P and E_W, `priors` the others.
@@ -92,8 +93,8 @@ pub fn energies(
 /// E_D: the registrations against their subjects' posed templates.
 pub fn data_term(
     skin: &Skin,
-    templates: &[Vec<[f64; 3]>],
-    joints: &[Vec<[f64; 3]>],
+    templates: &[Vec<DVec3>],
+    joints: &[Vec<DVec3>],
     registrations: &[Observed],
 ) -> f64 {
     registrations
@@ -106,7 +107,7 @@ pub fn data_term(
                     &templates[r.subject],
                     &joints[r.subject],
                     &x[..k3],
-                    [x[k3], x[k3 + 1], x[k3 + 2]],
+                    DVec3::from_slice(&x[k3..]),
                 )
                 .vertices;
             squared_distance(&y, r.target)
@@ -115,7 +116,7 @@ pub fn data_term(
 }
 
 /// One subject's unweighted (E_Y, E_J).
-pub fn subject_priors(template: &[[f64; 3]], joints: &[[f64; 3]], priors: &Priors) -> (f64, f64) {
+pub fn subject_priors(template: &[DVec3], joints: &[DVec3], priors: &Priors) -> (f64, f64) {
     let symmetry = priors.lambda_u
         * squared_distance(joints, &mirrored(joints, priors.joint_mirror))
         + squared_distance(template, &mirrored(template, priors.vertex_mirror));
@@ -124,9 +125,6 @@ pub fn subject_priors(template: &[[f64; 3]], joints: &[[f64; 3]], priors: &Prior
 }
 
 /// Σ ‖a_i − b_i‖².
-pub fn squared_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>())
-        .sum()
+pub fn squared_distance(a: &[DVec3], b: &[DVec3]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| p.distance_squared(*q)).sum()
 }

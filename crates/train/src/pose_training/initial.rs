@@ -3,6 +3,7 @@
 //! the mesh edges, and the initial regressor 𝒥_I averaging the ring of vertices where two parts meet.
 
 use bodykit_smpl::Model;
+use glam::DVec3;
 
 /// The undirected edges of the mesh faces, each once, `a < b`.
 pub fn edges(model: &Model) -> Vec<[u32; 2]> {
@@ -34,13 +35,10 @@ pub fn segmentation(model: &Model) -> Vec<usize> {
 
 /// Rounds of neighbour averaging that spread weights over about `length` (m) of `vertices`' mesh:
 /// (length / mean edge length)², at least one.
-pub fn diffusion_steps(vertices: &[[f64; 3]], edges: &[[u32; 2]], length: f64) -> usize {
+pub fn diffusion_steps(vertices: &[DVec3], edges: &[[u32; 2]], length: f64) -> usize {
     let total: f64 = edges
         .iter()
-        .map(|&[a, b]| {
-            let (p, q) = (vertices[a as usize], vertices[b as usize]);
-            (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>().sqrt()
-        })
+        .map(|&[a, b]| vertices[a as usize].distance(vertices[b as usize]))
         .sum();
     let mean = total / edges.len().max(1) as f64;
     if mean > 0.0 {
@@ -136,20 +134,6 @@ pub fn ring_regressor(model: &Model, parts: &[usize], edges: &[[u32; 2]]) -> Vec
         .collect()
 }
 
-/// Joints J = 𝒥 V of the vertices `template` under a sparse regressor.
-pub fn regress(regressor: &[Vec<(u32, f64)>], template: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    regressor
-        .iter()
-        .map(|row| {
-            let mut j = [0.0; 3];
-            for &(v, w) in row {
-                (0..3).for_each(|c| j[c] += w * template[v as usize][c]);
-            }
-            j
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,12 +151,7 @@ mod tests {
         assert!(w[0] > w[2], "vertex 0 stays more part 0 than vertex 1");
         let t = truncate(&[0.5, 0.3, 0.2], 3, 2);
         // Unit edges: 2 m of diffusion is 4 rounds; a short length still diffuses once.
-        let line = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [2.0, 0.0, 0.0],
-            [3.0, 0.0, 0.0],
-        ];
+        let line = [0.0, 1.0, 2.0, 3.0].map(|x| DVec3::new(x, 0.0, 0.0));
         assert_eq!(diffusion_steps(&line, &edges, 2.0), 4);
         assert_eq!(diffusion_steps(&line, &edges, 0.1), 1);
         assert!((t[0] - 0.625).abs() < 1e-12 && t[2] == 0.0);
@@ -190,7 +169,7 @@ mod tests {
         .regress_joints(&model.v_template);
         let truth = model.regress_joints(&model.v_template);
         for (j, (a, b)) in joints.iter().zip(&truth).enumerate() {
-            let d = (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>().sqrt();
+            let d = a.distance(*b);
             // Only a starting point: the collar rings (to spine3) sit up to 8 cm off.
             assert!(d < 0.1, "joint {j} is {d} m from the model's");
         }

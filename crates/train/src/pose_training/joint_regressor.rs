@@ -8,6 +8,7 @@ use rayon::prelude::*;
 use crate::error::{Result, TrainError};
 use crate::nnls;
 use faer::Mat;
+use glam::DVec3;
 
 /// Candidate selection and the strength of the sum-to-one row.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,8 +36,8 @@ impl Default for RegressorSettings {
 
 /// Fits 𝒥 so that 𝒥 T̂_i ≈ Ĵ_i; `weights` (N, K) and `parents` pick the candidates.
 pub fn fit(
-    templates: &[Vec<[f64; 3]>],
-    joints: &[Vec<[f64; 3]>],
+    templates: &[Vec<DVec3>],
+    joints: &[Vec<DVec3>],
     weights: &[f64],
     parents: &[Option<usize>],
     settings: &RegressorSettings,
@@ -47,20 +48,9 @@ pub fn fit(
     (0..k)
         .into_par_iter()
         .map(|j| {
-            let centre: [f64; 3] =
-                core::array::from_fn(|c| joints.iter().map(|x| x[j][c]).sum::<f64>() / s as f64);
-            let mean_dist = |v: usize| {
-                templates
-                    .iter()
-                    .map(|t| {
-                        (0..3)
-                            .map(|c| (t[v][c] - centre[c]).powi(2))
-                            .sum::<f64>()
-                            .sqrt()
-                    })
-                    .sum::<f64>()
-                    / s as f64
-            };
+            let centre = joints.iter().map(|x| x[j]).sum::<DVec3>() / s as f64;
+            let mean_dist =
+                |v: usize| templates.iter().map(|t| t[v].distance(centre)).sum::<f64>() / s as f64;
             let bound = |v: usize| {
                 (0..k)
                     .filter(|&m| m == j || parents[m] == Some(j) || parents[j] == Some(m))
@@ -92,8 +82,8 @@ pub fn fit(
 /// NNLS rows (subject, axis): candidate positions minus their centroid against the joint minus the
 /// centroid (exact whenever Σw = 1), plus √λ (Σw − 1).
 fn fit_joint(
-    templates: &[Vec<[f64; 3]>],
-    joints: &[Vec<[f64; 3]>],
+    templates: &[Vec<DVec3>],
+    joints: &[Vec<DVec3>],
     j: usize,
     cand: &[usize],
     sum_to_one_weight: f64,

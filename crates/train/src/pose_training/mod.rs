@@ -29,7 +29,9 @@ pub mod weights;
 
 use bodykit_smpl::influences::Influences;
 use bodykit_smpl::kinematics::Rig;
+use bodykit_smpl::model::regress;
 use bodykit_smpl::Model;
+use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::error::{Result, TrainError};
@@ -177,12 +179,12 @@ pub struct Trained {
     /// Subject ids, ascending; `templates[i]`, `joints[i]` belong to `subjects[i]`.
     pub subjects: Vec<u32>,
     /// T̂_i, N vertices each.
-    pub templates: Vec<Vec<[f64; 3]>>,
+    pub templates: Vec<Vec<DVec3>>,
     /// Ĵ_i, K joints each.
-    pub joints: Vec<Vec<[f64; 3]>>,
+    pub joints: Vec<Vec<DVec3>>,
     /// θ_j (3K) and translation of each registration.
     pub poses: Vec<Vec<f64>>,
-    pub trans: Vec<[f64; 3]>,
+    pub trans: Vec<DVec3>,
     /// Eq 5.14's terms after each round.
     pub energies: Vec<Energies>,
 }
@@ -236,7 +238,7 @@ pub fn train(
         .map(|row| (0..k).filter(|&j| row[j] > 0.0).collect())
         .collect();
     let initial_regressor = initial::ring_regressor(template, &parts, &edges);
-    let regress = |t: &[[f64; 3]]| initial::regress(&initial_regressor, t);
+    let regress = |t: &[DVec3]| regress(&initial_regressor, t);
     let vertex_mirror = mirror::mirror_map(&template.v_template);
     let joint_mirror = mirror::mirror_map(&regress(&template.v_template));
 
@@ -526,9 +528,8 @@ fn observed<'a>(
 }
 
 /// The translation at the end of a [θ | t] parameter vector.
-fn split_trans(x: &[f64]) -> [f64; 3] {
-    let k3 = x.len() - 3;
-    [x[k3], x[k3 + 1], x[k3 + 2]]
+fn split_trans(x: &[f64]) -> DVec3 {
+    DVec3::from_slice(&x[x.len() - 3..])
 }
 
 fn numerical(stage: &'static str, e: bodykit_autodiff::AutodiffError) -> TrainError {

@@ -4,22 +4,23 @@
 
 use bodykit_autodiff::{dogleg, AutodiffError, Csr, DenseNormal, DoglegOptions, LeastSquares};
 
-use super::gauge::procrustes;
 use super::posing::Skin;
 use bodykit_smpl::kinematics::axis_angle;
+use bodykit_smpl::rigid::procrustes;
+use glam::DVec3;
 
 /// A rest body: template (N) and rest joints (K).
 #[derive(Clone, Copy)]
 pub struct Rest<'a> {
-    pub template: &'a [[f64; 3]],
-    pub joints: &'a [[f64; 3]],
+    pub template: &'a [DVec3],
+    pub joints: &'a [DVec3],
 }
 
 /// Σ_e ‖(y_a − y_b)(θ) − (V_a − V_b)‖² over the mesh edges e = (a, b), parameters θ (Eq 5.15).
 struct EdgeObjective<'a> {
     skin: &'a Skin<'a>,
     rest: Rest<'a>,
-    target: &'a [[f64; 3]],
+    target: &'a [DVec3],
     edges: &'a [[u32; 2]],
 }
 
@@ -29,8 +30,8 @@ impl EdgeObjective<'_> {
         let k3 = pose.len();
         let mut vj = Vec::new();
         let y = match jac {
-            Some(_) => skin.pose_jacobian(template, joints, pose, [0.0; 3], &mut vj),
-            None => skin.pose(template, joints, pose, [0.0; 3]).vertices,
+            Some(_) => skin.pose_jacobian(template, joints, pose, DVec3::ZERO, &mut vj),
+            None => skin.pose(template, joints, pose, DVec3::ZERO).vertices,
         };
         let (v, t) = (&y, self.target);
         let r = self
@@ -99,13 +100,13 @@ fn options(iterations: usize) -> DoglegOptions {
 pub fn initialise(
     skin: &Skin,
     rest: Rest,
-    target: &[[f64; 3]],
+    target: &[DVec3],
     edges: &[[u32; 2]],
     iterations: usize,
 ) -> Result<Vec<f64>, AutodiffError> {
     let k3 = 3 * skin.layout.num_joints();
     let mut pose = vec![0.0; k3];
-    pose[..3].copy_from_slice(&axis_angle(&procrustes(rest.template, target)));
+    axis_angle(&procrustes(rest.template, target)).write_to_slice(&mut pose[..3]);
     let problem = EdgeObjective {
         skin,
         rest,
@@ -113,16 +114,16 @@ pub fn initialise(
         edges,
     };
     let mut x = dogleg(&problem, &pose, &options(iterations))?.x;
-    let posed = skin.pose(rest.template, rest.joints, &x, [0.0; 3]).vertices;
+    let posed = skin
+        .pose(rest.template, rest.joints, &x, DVec3::ZERO)
+        .vertices;
     let n = target.len().max(1) as f64;
-    let t: [f64; 3] = core::array::from_fn(|c| {
-        target
-            .iter()
-            .zip(&posed)
-            .map(|(a, b)| a[c] - b[c])
-            .sum::<f64>()
-            / n
-    });
-    x.extend(t);
+    let t = target
+        .iter()
+        .zip(&posed)
+        .map(|(a, b)| *a - *b)
+        .sum::<DVec3>()
+        / n;
+    x.extend([t.x, t.y, t.z]);
     Ok(x)
 }

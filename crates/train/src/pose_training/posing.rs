@@ -9,8 +9,9 @@
 //! ∂y/∂θ_jc = ω_jc × (Σ_{k∈sub(j)} w_k y_k − (Σ_{k∈sub(j)} w_k) g_j) + M 𝒫_v ∂f/∂θ_jc, M = Σ_k w_k R_k.
 
 use bodykit_smpl::influences::Influences;
-use bodykit_smpl::kinematics::{cross, left_jacobian, mat_mul, mat_vec, skew, Mat3, Rig};
+use bodykit_smpl::kinematics::{left_jacobian, row_major, skew, Rig};
 use bodykit_smpl::Model;
+use glam::{DMat3, DVec3};
 
 /// The quantities shared by all bodies: the kinematic tree (of `layout`), 𝒲 and 𝒫.
 pub struct Skin<'a> {
@@ -25,8 +26,8 @@ pub struct Skin<'a> {
 /// One posed body: its skeleton and the pose-corrected rest vertices t + 𝒫f(θ).
 pub struct Posed {
     pub rig: Rig,
-    pub rest: Vec<[f64; 3]>,
-    pub vertices: Vec<[f64; 3]>,
+    pub rest: Vec<DVec3>,
+    pub vertices: Vec<DVec3>,
 }
 
 impl Skin<'_> {
@@ -56,38 +57,36 @@ impl Skin<'_> {
         self.layout.num_pose_features()
     }
 
-    /// Rest vertex `v` of `template` plus its pose corrective 𝒫_v f.
-    pub fn corrected(&self, template: &[[f64; 3]], v: usize, feats: &[f64]) -> [f64; 3] {
+    /// Vertex `v`'s pose corrective 𝒫_v f.
+    pub fn corrective(&self, v: usize, feats: &[f64]) -> DVec3 {
         let npf = feats.len();
-        core::array::from_fn(|c| {
+        let offset = |c: usize| {
             let row = &self.posedirs[(3 * v + c) * npf..][..npf];
-            template[v][c] + row.iter().zip(feats).map(|(a, b)| a * b).sum::<f64>()
-        })
+            row.iter().zip(feats).map(|(a, b)| a * b).sum::<f64>()
+        };
+        DVec3::new(offset(0), offset(1), offset(2))
+    }
+
+    /// Rest vertex `v` of `template` plus its pose corrective 𝒫_v f.
+    pub fn corrected(&self, template: &[DVec3], v: usize, feats: &[f64]) -> DVec3 {
+        template[v] + self.corrective(v, feats)
     }
 
     /// Poses `template` with rest joints `joints` at pose θ and translation t.
-    pub fn pose(
-        &self,
-        template: &[[f64; 3]],
-        joints: &[[f64; 3]],
-        pose: &[f64],
-        trans: [f64; 3],
-    ) -> Posed {
+    pub fn pose(&self, template: &[DVec3], joints: &[DVec3], pose: &[f64], trans: DVec3) -> Posed {
         let rig = Rig::new(self.layout, joints.to_vec(), pose);
         let feats = rig.pose_feature();
-        let rest: Vec<[f64; 3]> = (0..template.len())
+        let rest: Vec<DVec3> = (0..template.len())
             .map(|v| self.corrected(template, v, &feats))
             .collect();
         let vertices = rest
             .iter()
             .enumerate()
             .map(|(v, &p)| {
-                let mut y = trans;
-                for &(k, w) in self.influences.of(v) {
-                    let q = transform(&rig, k as usize, p);
-                    (0..3).for_each(|c| y[c] += w * q[c]);
-                }
-                y
+                self.influences
+                    .of(v)
+                    .iter()
+                    .fold(trans, |y, &(k, w)| y + w * transform(&rig, k as usize, p))
             })
             .collect();
         Posed {
@@ -100,72 +99,68 @@ impl Skin<'_> {
     /// Posed vertices and, into `jac`, their Jacobian: 3N rows of 3K + 3 columns `[θ | t]`, row-major.
     pub fn pose_jacobian(
         &self,
-        template: &[[f64; 3]],
-        joints: &[[f64; 3]],
+        template: &[DVec3],
+        joints: &[DVec3],
         pose: &[f64],
-        trans: [f64; 3],
+        trans: DVec3,
         jac: &mut Vec<f64>,
-    ) -> Vec<[f64; 3]> {
+    ) -> Vec<DVec3> {
         let posed = self.pose(template, joints, pose, trans);
         let rig = &posed.rig;
         let k = self.layout.num_joints();
         let npf = self.num_pose_features();
         let ncols = 3 * k + 3;
         // ω_jc and ∂R_j/∂θ_jc = [u_c]× R_j (u_c = column c of J_l(θ_j)).
-        let mut omega = vec![[[0.0; 3]; 3]; k];
-        let mut d_rot = vec![[[[0.0; 3]; 3]; 3]; k];
+        let mut omega = vec![[DVec3::ZERO; 3]; k];
+        let mut d_rot = vec![[[0.0; 9]; 3]; k];
         for j in 0..k {
-            let jl = left_jacobian([pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]]);
+            let jl = left_jacobian(DVec3::from_slice(&pose[3 * j..]));
             for c in 0..3 {
-                let u = [jl[0][c], jl[1][c], jl[2][c]];
+                let u = jl.col(c);
                 omega[j][c] = match self.layout.parents[j] {
-                    Some(p) => mat_vec(&rig.world_rot[p], u),
+                    Some(p) => rig.world_rot[p] * u,
                     None => u,
                 };
-                d_rot[j][c] = mat_mul(&skew(u), &rig.local[j]);
+                d_rot[j][c] = row_major(&(skew(u) * rig.local[j]));
             }
         }
         jac.clear();
         jac.resize(3 * template.len() * ncols, 0.0);
         let mut sub_w = vec![0.0; k];
-        let mut sub_y = vec![[0.0; 3]; k];
+        let mut sub_y = vec![DVec3::ZERO; k];
         for (v, (rows, &p)) in jac.chunks_exact_mut(3 * ncols).zip(&posed.rest).enumerate() {
-            sub_w.iter_mut().for_each(|s| *s = 0.0);
-            sub_y.iter_mut().for_each(|s| *s = [0.0; 3]);
-            let mut m: Mat3 = [[0.0; 3]; 3];
+            sub_w.fill(0.0);
+            sub_y.fill(DVec3::ZERO);
+            let mut m = DMat3::ZERO;
             for &(kk, w) in self.influences.of(v) {
                 let kk = kk as usize;
                 let y = transform(rig, kk, p);
-                for (a, row) in m.iter_mut().enumerate() {
-                    (0..3).for_each(|b| row[b] += w * rig.world_rot[kk][a][b]);
-                }
+                m += w * rig.world_rot[kk];
                 let mut a = Some(kk);
                 while let Some(j) = a {
                     sub_w[j] += w;
-                    (0..3).for_each(|c| sub_y[j][c] += w * y[c]);
+                    sub_y[j] += w * y;
                     a = self.layout.parents[j];
                 }
             }
             for j in 0..k {
-                let lever: [f64; 3] =
-                    core::array::from_fn(|c| sub_y[j][c] - sub_w[j] * rig.world_trans[j][c]);
+                let lever = sub_y[j] - sub_w[j] * rig.world_trans[j];
                 for c in 0..3 {
                     let mut d = if sub_w[j] != 0.0 {
-                        cross(omega[j][c], lever)
+                        omega[j][c].cross(lever)
                     } else {
-                        [0.0; 3]
+                        DVec3::ZERO
                     };
                     if j > 0 {
                         let dr = &d_rot[j][c];
-                        let dp: [f64; 3] = core::array::from_fn(|i| {
+                        let dp = |i: usize| -> f64 {
                             let row = &self.posedirs[(3 * v + i) * npf + 9 * (j - 1)..][..9];
-                            (0..9).map(|e| row[e] * dr[e / 3][e % 3]).sum()
-                        });
-                        let md = mat_vec(&m, dp);
-                        (0..3).for_each(|i| d[i] += md[i]);
+                            row.iter().zip(dr).map(|(a, b)| a * b).sum()
+                        };
+                        d += m * DVec3::new(dp(0), dp(1), dp(2));
                     }
-                    for (i, &di) in d.iter().enumerate() {
-                        rows[i * ncols + 3 * j + c] = di;
+                    for i in 0..3 {
+                        rows[i * ncols + 3 * j + c] = d[i];
                     }
                 }
             }
@@ -179,28 +174,25 @@ impl Skin<'_> {
 
 /// D_m = R_parent(m) − R_m for every joint (R_parent(root) = I): how the translation of G'_k
 /// moves with the rest joint j_m, a_k = Σ_{m ∈ ancestors(k) ∪ {k}} D_m j_m.
-pub fn joint_differences(layout: &Model, rig: &Rig) -> Vec<Mat3> {
-    const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+pub fn joint_differences(layout: &Model, rig: &Rig) -> Vec<DMat3> {
     (0..layout.num_joints())
         .map(|m| {
-            let parent = layout.parents[m].map_or(IDENTITY, |p| rig.world_rot[p]);
-            core::array::from_fn(|r| {
-                core::array::from_fn(|c| parent[r][c] - rig.world_rot[m][r][c])
-            })
+            let parent = layout.parents[m].map_or(DMat3::IDENTITY, |p| rig.world_rot[p]);
+            parent - rig.world_rot[m]
         })
         .collect()
 }
 
 /// G'_k p = R_k p + a_k.
-pub fn transform(rig: &Rig, k: usize, p: [f64; 3]) -> [f64; 3] {
-    let q = mat_vec(&rig.world_rot[k], p);
-    core::array::from_fn(|c| q[c] + rig.rel_trans[k][c])
+pub fn transform(rig: &Rig, k: usize, p: DVec3) -> DVec3 {
+    rig.world_rot[k] * p + rig.rel_trans[k]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::ground_truth::{truth_model, TruthSettings};
+    use bodykit_smpl::points::flat;
     use bodykit_smpl::Skinning;
 
     fn truth() -> Model {
@@ -227,10 +219,9 @@ mod tests {
         };
         let pose = pose_of(m.num_joints());
         let joints = m.regress_joints(&m.v_template);
-        let ours = skin.pose(&m.v_template, &joints, &pose, [0.1, 0.2, 0.3]);
-        let smpl = m
-            .forward(&[], &pose, [0.1, 0.2, 0.3], Skinning::Lbs)
-            .unwrap();
+        let t = DVec3::new(0.1, 0.2, 0.3);
+        let ours = skin.pose(&m.v_template, &joints, &pose, t);
+        let smpl = m.forward(&[], &pose, t, Skinning::Lbs).unwrap();
         for (a, b) in ours.vertices.iter().zip(&smpl.vertices) {
             (0..3).for_each(|c| assert!((a[c] - b[c]).abs() < 1e-12));
         }
@@ -250,13 +241,11 @@ mod tests {
         let mut x = pose_of(k);
         x.extend([0.1, -0.2, 0.05]);
         let f = |x: &[f64]| {
-            let t = [x[3 * k], x[3 * k + 1], x[3 * k + 2]];
-            skin.pose(&m.v_template, &joints, &x[..3 * k], t)
-                .vertices
-                .concat()
+            let t = DVec3::from_slice(&x[3 * k..]);
+            flat(&skin.pose(&m.v_template, &joints, &x[..3 * k], t).vertices).to_vec()
         };
         let mut jac = Vec::new();
-        let t = [x[3 * k], x[3 * k + 1], x[3 * k + 2]];
+        let t = DVec3::from_slice(&x[3 * k..]);
         skin.pose_jacobian(&m.v_template, &joints, &x[..3 * k], t, &mut jac);
         let fd = bodykit_autodiff::fd_jacobian(f, &x, 1e-6);
         let diff = bodykit_autodiff::compare(&jac, &fd);

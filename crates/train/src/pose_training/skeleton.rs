@@ -5,25 +5,29 @@
 //! blocks (Schur complement) and solves a 3K × 3K system per iteration.
 
 use bodykit_smpl::kinematics::Rig;
+use bodykit_smpl::model::regress;
+use bodykit_smpl::points::flat;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef, Side};
+use glam::DVec3;
 
-use super::initial::regress;
-use super::posing::Skin;
+use super::energy::squared_distance;
+use super::mirror::reflect;
+use super::posing::{joint_differences, Skin};
 use super::subject::Priors;
 use crate::error::{Result, TrainError};
 
 /// One registration of the subject and its [θ | t], updated in place.
 pub struct Registration<'a> {
-    pub target: &'a [[f64; 3]],
+    pub target: &'a [DVec3],
     pub params: &'a mut Vec<f64>,
 }
 
 /// Runs `iterations` LM iterations on Σ_j ‖y_j − V_j‖² + λ_J ‖𝒥_I T̂ − Ĵ‖² + λ_Y λ_U ‖Ĵ − U(Ĵ)‖².
 pub fn solve(
     skin: &Skin,
-    template: &[[f64; 3]],
-    joints: &mut [[f64; 3]],
+    template: &[DVec3],
+    joints: &mut [DVec3],
     registrations: &mut [Registration],
     priors: &Priors,
     iterations: usize,
@@ -46,16 +50,13 @@ pub fn solve(
         for reg in registrations.iter() {
             let (pose, t) = split(reg.params);
             let y = skin.pose_jacobian(template, joints, pose, t, &mut jac);
-            let e: Vec<f64> = y
-                .iter()
-                .zip(reg.target)
-                .flat_map(|(a, b)| (0..3).map(move |c| a[c] - b[c]))
-                .collect();
+            let e: Vec<DVec3> = y.iter().zip(reg.target).map(|(a, b)| *a - *b).collect();
+            let e = flat(&e);
             let jj = joint_jacobian(skin, &subtree, joints, pose);
             let rows = e.len();
             let jt = MatRef::from_row_major_slice(&jac, rows, np);
             let jjm = MatRef::from_row_major_slice(&jj, rows, nj);
-            let em = MatRef::from_column_major_slice(&e, rows, 1);
+            let em = MatRef::from_column_major_slice(e, rows, 1);
             let mut arr = jt.transpose() * jt;
             (0..np).for_each(|i| arr[(i, i)] += mu * (1.0 + arr[(i, i)]));
             let arj = jt.transpose() * jjm;
@@ -77,8 +78,11 @@ pub fn solve(
             .llt(Side::Lower)
             .map_err(|e| numerical(format!("{e:?}")))?
             .solve(&rhs);
-        let step_joints: Vec<[f64; 3]> = (0..k)
-            .map(|m| core::array::from_fn(|c| joints[m][c] - d_joints[(3 * m + c, 0)]))
+        let step_joints: Vec<DVec3> = (0..k)
+            .map(|m| {
+                let d = |c: usize| d_joints[(3 * m + c, 0)];
+                joints[m] - DVec3::new(d(0), d(1), d(2))
+            })
             .collect();
         let stepped: Vec<Vec<f64>> = registrations
             .iter()
@@ -122,8 +126,8 @@ pub fn add_joint_priors(
     h: &mut Mat<f64>,
     g: &mut Mat<f64>,
     offset: usize,
-    joints: &[[f64; 3]],
-    regressed: &[[f64; 3]],
+    joints: &[DVec3],
+    regressed: &[DVec3],
     priors: &Priors,
 ) {
     let (lj, ly) = (priors.lambda_j, priors.lambda_y * priors.lambda_u);
@@ -149,22 +153,20 @@ pub fn add_joint_priors(
 fn joint_jacobian(
     skin: &Skin,
     subtree: &[Vec<(usize, f64)>],
-    joints: &[[f64; 3]],
+    joints: &[DVec3],
     pose: &[f64],
 ) -> Vec<f64> {
     let layout = skin.layout;
     let k = layout.num_joints();
     let rig = Rig::new(layout, joints.to_vec(), pose);
+    let d = joint_differences(layout, &rig);
     let nj = 3 * k;
     let mut out = vec![0.0; 3 * subtree.len() * nj];
     for (v, s) in subtree.iter().enumerate() {
         for &(m, w) in s {
-            let rm = &rig.world_rot[m];
             for r in 0..3 {
                 for c in 0..3 {
-                    let parent = layout.parents[m]
-                        .map_or(if r == c { 1.0 } else { 0.0 }, |p| rig.world_rot[p][r][c]);
-                    out[(3 * v + r) * nj + 3 * m + c] = w * (parent - rm[r][c]);
+                    out[(3 * v + r) * nj + 3 * m + c] = w * d[m].col(c)[r];
                 }
             }
         }
@@ -175,40 +177,31 @@ fn joint_jacobian(
 /// The minimised energy for the registrations' (target, [θ | t]).
 fn total_cost<'a>(
     skin: &Skin,
-    template: &[[f64; 3]],
-    joints: &[[f64; 3]],
-    registrations: impl Iterator<Item = (&'a [[f64; 3]], &'a [f64])>,
-    regressed: &[[f64; 3]],
+    template: &[DVec3],
+    joints: &[DVec3],
+    registrations: impl Iterator<Item = (&'a [DVec3], &'a [f64])>,
+    regressed: &[DVec3],
     priors: &Priors,
 ) -> f64 {
     let data: f64 = registrations
         .map(|(target, params)| {
             let (pose, t) = split(params);
             let y = skin.pose(template, joints, pose, t).vertices;
-            y.iter()
-                .zip(target)
-                .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>())
-                .sum::<f64>()
+            squared_distance(&y, target)
         })
         .sum();
     let mut prior = 0.0;
     for (m, j) in joints.iter().enumerate() {
         let u = joints[priors.joint_mirror[m] as usize];
-        prior += priors.lambda_j
-            * (0..3)
-                .map(|c| (j[c] - regressed[m][c]).powi(2))
-                .sum::<f64>();
-        let mirrored = [-u[0], u[1], u[2]];
-        prior += priors.lambda_y
-            * priors.lambda_u
-            * (0..3).map(|c| (j[c] - mirrored[c]).powi(2)).sum::<f64>();
+        prior += priors.lambda_j * j.distance_squared(regressed[m]);
+        prior += priors.lambda_y * priors.lambda_u * j.distance_squared(reflect(u));
     }
     data + prior
 }
 
-fn split(x: &[f64]) -> (&[f64], [f64; 3]) {
+fn split(x: &[f64]) -> (&[f64], DVec3) {
     let k3 = x.len() - 3;
-    (&x[..k3], [x[k3], x[k3 + 1], x[k3 + 2]])
+    (&x[..k3], DVec3::from_slice(&x[k3..]))
 }
 
 fn numerical(what: String) -> TrainError {
@@ -247,18 +240,18 @@ mod tests {
         };
         let zero = vec![0.0; 3 * k];
         let shaped = truth
-            .forward(&data.betas[0], &zero, [0.0; 3], Default::default())
+            .forward(&data.betas[0], &zero, DVec3::ZERO, Default::default())
             .unwrap();
-        let mut joints: Vec<[f64; 3]> = shaped
+        let mut joints: Vec<DVec3> = shaped
             .joints
             .iter()
             .enumerate()
-            .map(|(m, j)| [j[0] + 0.01 * (m as f64).sin(), j[1] + 0.01, j[2] - 0.01])
+            .map(|(m, j)| *j + DVec3::new(0.01 * (m as f64).sin(), 0.01, -0.01))
             .collect();
         let mut params: Vec<Vec<f64>> = (0..6)
             .map(|r| {
                 let mut x: Vec<f64> = data.poses[r].iter().map(|a| a + 0.02).collect();
-                x.extend(data.trans[r]);
+                x.extend_from_slice(data.trans[r].as_ref());
                 x
             })
             .collect();

@@ -7,16 +7,18 @@
 //! So the step is one sparse linear least-squares solve (normal equations, sparse Cholesky).
 
 use bodykit_autodiff::{solve_spd, Csr};
-use bodykit_smpl::kinematics::{mat_mul, mat_vec, transpose, Mat3, Rig};
+use bodykit_smpl::kinematics::Rig;
+use bodykit_smpl::points::from_flat;
+use glam::{DMat3, DVec3};
 
 use super::posing::{joint_differences, Skin};
 use crate::error::{Result, TrainError};
 
 /// One registration of the subject with its current pose.
 pub struct Observation<'a> {
-    pub target: &'a [[f64; 3]],
+    pub target: &'a [DVec3],
     pub pose: &'a [f64],
-    pub trans: [f64; 3],
+    pub trans: DVec3,
 }
 
 /// The regularisers of the step.
@@ -32,7 +34,7 @@ pub struct Priors<'a> {
 }
 
 /// A rest body: template T̂ (N) and joints Ĵ (K).
-pub type RestBody = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+pub type RestBody = (Vec<DVec3>, Vec<DVec3>);
 
 /// Solves for (T̂, Ĵ) of one subject.
 pub fn solve(skin: &Skin, observations: &[Observation], priors: &Priors) -> Result<RestBody> {
@@ -48,16 +50,13 @@ pub fn solve(skin: &Skin, observations: &[Observation], priors: &Priors) -> Resu
             }
         }
     }
-    let mut att = vec![[[0.0; 3]; 3]; n];
-    let mut atj: Vec<Vec<Mat3>> = subtree
-        .iter()
-        .map(|s| vec![[[0.0; 3]; 3]; s.len()])
-        .collect();
+    let mut att = vec![DMat3::ZERO; n];
+    let mut atj: Vec<Vec<DMat3>> = subtree.iter().map(|s| vec![DMat3::ZERO; s.len()]).collect();
     let mut ajj = vec![0.0; 9 * k * k];
     let mut b = vec![0.0; dim];
     for obs in observations {
         // Rotations and pose features do not depend on the rest joints.
-        let rig = Rig::new(layout, vec![[0.0; 3]; k], obs.pose);
+        let rig = Rig::new(layout, vec![DVec3::ZERO; k], obs.pose);
         let feats = rig.pose_feature();
         let d = joint_differences(layout, &rig);
         for m in 0..k {
@@ -66,48 +65,49 @@ pub fn solve(skin: &Skin, observations: &[Observation], priors: &Priors) -> Resu
                 if g == 0.0 {
                     continue;
                 }
-                let dd = mat_mul(&transpose(&d[m]), &d[m2]);
+                let dd = d[m].transpose() * d[m2];
                 for r in 0..3 {
                     for c in 0..3 {
-                        ajj[(3 * m + r) * 3 * k + 3 * m2 + c] += g * dd[r][c];
+                        ajj[(3 * m + r) * 3 * k + 3 * m2 + c] += g * dd.col(c)[r];
                     }
                 }
             }
         }
         for v in 0..n {
-            let mut mv: Mat3 = [[0.0; 3]; 3];
+            let mut mv = DMat3::ZERO;
             for &(kk, w) in skin.influences.of(v) {
-                let r = &rig.world_rot[kk as usize];
-                (0..3).for_each(|i| (0..3).for_each(|j| mv[i][j] += w * r[i][j]));
+                mv += w * rig.world_rot[kk as usize];
             }
-            let mt = transpose(&mv);
-            let corr = mat_vec(&mv, sub_template(skin, v, &feats));
-            let e: [f64; 3] = core::array::from_fn(|c| obs.target[v][c] - obs.trans[c] - corr[c]);
-            add3(&mut att[v], &mat_mul(&mt, &mv), 1.0);
-            let mte = mat_vec(&mt, e);
+            let mt = mv.transpose();
+            // The pose corrective alone: the template part is the unknown.
+            let corr = mv * skin.corrective(v, &feats);
+            let e = obs.target[v] - obs.trans - corr;
+            att[v] += mt * mv;
+            let mte = mt * e;
             (0..3).for_each(|c| b[3 * v + c] += mte[c]);
             for (blk, &(m, s)) in atj[v].iter_mut().zip(&subtree[v]) {
-                add3(blk, &mat_mul(&mt, &d[m]), s);
-                let de = mat_vec(&transpose(&d[m]), e);
+                *blk += s * (mt * d[m]);
+                let de = d[m].transpose() * e;
                 (0..3).for_each(|c| b[3 * n + 3 * m + c] += s * de[c]);
             }
         }
     }
     let mut trip: Vec<(usize, usize, f64)> = Vec::with_capacity(9 * n * 8 + 9 * k * k);
-    let block = |trip: &mut Vec<(usize, usize, f64)>, r0: usize, c0: usize, m: &Mat3, s: f64| {
-        for (r, row) in m.iter().enumerate() {
-            for (c, &x) in row.iter().enumerate() {
+    let block = |trip: &mut Vec<(usize, usize, f64)>, r0: usize, c0: usize, m: &DMat3| {
+        for r in 0..3 {
+            for c in 0..3 {
+                let x = m.col(c)[r];
                 if x != 0.0 {
-                    trip.push((r0 + r, c0 + c, s * x));
+                    trip.push((r0 + r, c0 + c, x));
                 }
             }
         }
     };
     for v in 0..n {
-        block(&mut trip, 3 * v, 3 * v, &att[v], 1.0);
+        block(&mut trip, 3 * v, 3 * v, &att[v]);
         for (blk, &(m, _)) in atj[v].iter().zip(&subtree[v]) {
-            block(&mut trip, 3 * v, 3 * n + 3 * m, blk, 1.0);
-            block(&mut trip, 3 * n + 3 * m, 3 * v, &transpose(blk), 1.0);
+            block(&mut trip, 3 * v, 3 * n + 3 * m, blk);
+            block(&mut trip, 3 * n + 3 * m, 3 * v, &blk.transpose());
         }
     }
     for r in 0..3 * k {
@@ -161,32 +161,11 @@ pub fn solve(skin: &Skin, observations: &[Observation], priors: &Priors) -> Resu
     }
     let a = Csr::from_triplets(dim, dim, &trip).map_err(numerical)?;
     let x = solve_spd(&a, &b).map_err(numerical)?;
-    let template = x[..3 * n]
-        .chunks_exact(3)
-        .map(|p| [p[0], p[1], p[2]])
-        .collect();
-    let joints = x[3 * n..]
-        .chunks_exact(3)
-        .map(|p| [p[0], p[1], p[2]])
-        .collect();
-    Ok((template, joints))
+    Ok((from_flat(&x[..3 * n]), from_flat(&x[3 * n..])))
 }
 
 /// The reflection S = diag(−1, 1, 1) of the mirror map.
 const MIRROR: [f64; 3] = [-1.0, 1.0, 1.0];
-
-/// 𝒫_v f: vertex v's pose corrective alone (the template part is the unknown).
-fn sub_template(skin: &Skin, v: usize, feats: &[f64]) -> [f64; 3] {
-    let npf = feats.len();
-    core::array::from_fn(|c| {
-        let row = &skin.posedirs[(3 * v + c) * npf..][..npf];
-        row.iter().zip(feats).map(|(a, b)| a * b).sum::<f64>()
-    })
-}
-
-fn add3(acc: &mut Mat3, m: &Mat3, s: f64) {
-    (0..3).for_each(|r| (0..3).for_each(|c| acc[r][c] += s * m[r][c]));
-}
 
 fn numerical(e: bodykit_autodiff::AutodiffError) -> TrainError {
     TrainError::Numerical {
@@ -235,7 +214,12 @@ mod tests {
             })
             .collect();
         let t_true = truth.v_template.clone(); // shape β applied below
-        let shaped = truth.forward(&data.betas[0], &vec![0.0; 72], [0.0; 3], Default::default());
+        let shaped = truth.forward(
+            &data.betas[0],
+            &vec![0.0; 72],
+            DVec3::ZERO,
+            Default::default(),
+        );
         let shaped = shaped.unwrap();
         let priors = Priors {
             vertex_mirror: &mirror_map(&t_true),

@@ -3,6 +3,8 @@
 //! separable upper bounds of their Hessians (‖a − Sb‖² ≤ 2‖a‖² + 2‖b‖², (aᵀx)² ≤ n Σ a_v² x_v²), so
 //! each vertex's block stays 3 × 3 and the quadratic model still bounds those terms from above.
 
+use glam::DVec3;
+
 use super::mirror::reflect;
 use super::subject::Priors;
 
@@ -18,8 +20,8 @@ pub struct TemplatePrior<'a> {
 /// One vertex's prior terms: Hessian bound (diagonal), gradient, and its E_J couplings to joints
 /// as (joint, ∂²/∂t∂j coefficient, applied per coordinate).
 pub struct VertexPrior {
-    pub diag: [f64; 3],
-    pub grad: [f64; 3],
+    pub diag: DVec3,
+    pub grad: DVec3,
     pub joints: Vec<(usize, f64)>,
 }
 
@@ -51,30 +53,25 @@ impl<'a> TemplatePrior<'a> {
     }
 
     /// The terms at vertex `v` of `template`; `residual_j[m]` = (𝒥_I T̂)_m − ĵ_m.
-    pub fn at(&self, v: usize, template: &[[f64; 3]], residual_j: &[[f64; 3]]) -> VertexPrior {
+    pub fn at(&self, v: usize, template: &[DVec3], residual_j: &[DVec3]) -> VertexPrior {
         let (ly, lj) = (self.priors.lambda_y, self.priors.lambda_j);
-        let mut diag = [0.0; 3];
-        let mut grad = [0.0; 3];
+        let mut diag = DVec3::ZERO;
+        let mut grad = DVec3::ZERO;
         let u = self.priors.vertex_mirror[v] as usize;
         if u == v {
             // Residual (I − S) t = (2x, 0, 0).
-            diag[0] += 4.0 * ly;
-            grad[0] += 4.0 * ly * template[v][0];
+            diag.x += 4.0 * ly;
+            grad.x += 4.0 * ly * template[v].x;
         }
         let partners = (u != v).then_some(u).into_iter();
         for other in partners.chain(self.mirrored_from[v].iter().copied()) {
-            let s = reflect(template[other]);
-            for c in 0..3 {
-                diag[c] += 2.0 * ly;
-                grad[c] += ly * (template[v][c] - s[c]);
-            }
+            diag += DVec3::splat(2.0 * ly);
+            grad += ly * (template[v] - reflect(template[other]));
         }
         let mut joints = Vec::with_capacity(self.regressor_of[v].len());
         for &(m, a, len) in &self.regressor_of[v] {
-            for c in 0..3 {
-                diag[c] += lj * len * a * a;
-                grad[c] += lj * a * residual_j[m][c];
-            }
+            diag += DVec3::splat(lj * len * a * a);
+            grad += lj * a * residual_j[m];
             joints.push((m, -lj * a));
         }
         VertexPrior { diag, grad, joints }

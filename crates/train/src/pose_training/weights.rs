@@ -5,6 +5,7 @@
 
 use bodykit_smpl::kinematics::Rig;
 use faer::Mat;
+use glam::DVec3;
 use rayon::prelude::*;
 
 use super::posing::{transform, Skin};
@@ -13,10 +14,10 @@ use crate::nnls;
 
 /// One registration with its subject's rest template and its skeleton at the current pose.
 pub struct Sample<'a> {
-    pub target: &'a [[f64; 3]],
-    pub template: &'a [[f64; 3]],
+    pub target: &'a [DVec3],
+    pub template: &'a [DVec3],
     pub rig: &'a Rig,
-    pub trans: [f64; 3],
+    pub trans: DVec3,
 }
 
 /// What the step regularises towards and may use.
@@ -45,21 +46,19 @@ pub fn solve(skin: &Skin, samples: &[Sample], setup: &Setup) -> Result<Vec<f64>>
             // Centred columns: q_rk − q̄_r, exact under Σ w = 1 and well conditioned.
             let mut g = Mat::<f64>::zeros(m, m);
             let mut h = vec![0.0; m];
-            let mut q = vec![[0.0; 3]; m];
+            let mut q = vec![DVec3::ZERO; m];
             for (s, f) in samples.iter().zip(&feats) {
                 let p = skin.corrected(s.template, v, f);
                 for (qa, &j) in q.iter_mut().zip(cand) {
                     *qa = transform(s.rig, j, p);
                 }
-                let mean: [f64; 3] =
-                    core::array::from_fn(|c| q.iter().map(|x| x[c]).sum::<f64>() / m as f64);
-                let e: [f64; 3] = core::array::from_fn(|c| s.target[v][c] - s.trans[c] - mean[c]);
+                let mean = q.iter().sum::<DVec3>() / m as f64;
+                let e = s.target[v] - s.trans - mean;
                 for a in 0..m {
-                    let da: [f64; 3] = core::array::from_fn(|c| q[a][c] - mean[c]);
-                    h[a] += (0..3).map(|c| da[c] * e[c]).sum::<f64>();
+                    let da = q[a] - mean;
+                    h[a] += da.dot(e);
                     for b in a..m {
-                        let db = (0..3).map(|c| da[c] * (q[b][c] - mean[c])).sum::<f64>();
-                        g[(a, b)] += db;
+                        g[(a, b)] += da.dot(q[b] - mean);
                     }
                 }
             }
