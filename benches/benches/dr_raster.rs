@@ -4,6 +4,7 @@
 use bodykit_dr::raster::meshes::{subdivided_tetrahedron, uv_sphere, Mesh};
 use bodykit_dr::{CpuRasterizer, GpuRasterizer, RasterInput, Rasterizer};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use glam::Vec3;
 
 const SIZES: [[u32; 2]; 5] = [
     [160, 120],
@@ -14,18 +15,18 @@ const SIZES: [[u32; 2]; 5] = [
 ];
 
 /// The mesh turned a little, 3 units in front of a camera whose focal length scales with the image.
-fn project(mesh: &Mesh, size: [u32; 2]) -> Vec<[f32; 3]> {
+fn project(mesh: &Mesh, size: [u32; 2]) -> Vec<Vec3> {
     let f = 1.2 * size[1] as f64;
     let (s, c) = (0.5f64.sin(), 0.5f64.cos());
     mesh.verts
         .iter()
         .map(|p| {
             let q = [c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2] + 3.0];
-            [
+            Vec3::new(
                 (f * q[0] / q[2] + size[0] as f64 / 2.0) as f32,
                 (f * q[1] / q[2] + size[1] as f64 / 2.0) as f32,
                 q[2] as f32,
-            ]
+            )
         })
         .collect()
 }

@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use bodykit_autodiff::{rotation::rodrigues, Jet, Scalar};
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DVec3, Vec3};
 use serde_json::Value;
 
 use crate::DrError;
@@ -65,11 +65,11 @@ pub struct Projection {
 
 impl Projection {
     /// The rasteriser's input vertices: pixel `(u, v)` and camera depth, in f32.
-    pub fn raster_vertices(&self) -> Vec<[f32; 3]> {
+    pub fn raster_vertices(&self) -> Vec<Vec3> {
         self.uv
             .iter()
             .zip(&self.depth)
-            .map(|(uv, &z)| [uv[0] as f32, uv[1] as f32, z as f32])
+            .map(|(uv, &z)| Vec3::new(uv[0] as f32, uv[1] as f32, z as f32))
             .collect()
     }
 }

@@ -24,7 +24,7 @@ pub enum DrError {
     ImageSize { width: u32, height: u32, max: u32 },
     /// A vertex coordinate is NaN or infinite.
     #[error("vertex {vertex} is not finite: {value:?}")]
-    NonFiniteVertex { vertex: usize, value: [f32; 3] },
+    NonFiniteVertex { vertex: usize, value: glam::Vec3 },
     /// A face refers to a vertex that does not exist.
     #[error("face {face} corner {corner} refers to vertex {vertex}, but there are only {num_vertices} vertices")]
     FaceIndex {

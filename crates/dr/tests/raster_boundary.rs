@@ -4,18 +4,19 @@
 use bodykit_dr::raster::meshes::uv_sphere;
 use bodykit_dr::raster::{BLOCKED_DOWN, BLOCKED_LEFT, BLOCKED_RIGHT, BLOCKED_UP};
 use bodykit_dr::{PixelClass, RasterBuffers};
+use glam::Vec3;
 
 mod raster_support;
 use raster_support::raster;
 
 /// Axis-aligned rectangle [x0, x1] × [y0, y1] at depth z as two triangles appended to a mesh.
-fn push_rect(verts: &mut Vec<[f32; 3]>, faces: &mut Vec<[u32; 3]>, r: [f32; 4], z: f32) {
+fn push_rect(verts: &mut Vec<Vec3>, faces: &mut Vec<[u32; 3]>, r: [f32; 4], z: f32) {
     let b = verts.len() as u32;
     verts.extend([
-        [r[0], r[1], z],
-        [r[2], r[1], z],
-        [r[2], r[3], z],
-        [r[0], r[3], z],
+        Vec3::new(r[0], r[1], z),
+        Vec3::new(r[2], r[1], z),
+        Vec3::new(r[2], r[3], z),
+        Vec3::new(r[0], r[3], z),
     ]);
     faces.extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
 }
@@ -111,7 +112,7 @@ fn quad_on_background_marks_its_outline_only() {
 }
 
 /// Unit sphere projected with focal `f`, centre `c`, at depth `z`: its vertices and image radius.
-fn sphere(f: f32, c: [f32; 2], z: f32, scale: f32) -> (Vec<[f32; 3]>, Vec<[u32; 3]>, f32) {
+fn sphere(f: f32, c: [f32; 2], z: f32, scale: f32) -> (Vec<Vec3>, Vec<[u32; 3]>, f32) {
     let mesh = uv_sphere(48, 96);
     let verts = mesh
         .verts
@@ -122,7 +123,7 @@ fn sphere(f: f32, c: [f32; 2], z: f32, scale: f32) -> (Vec<[f32; 3]>, Vec<[u32; 
                 p[1] as f32 * scale,
                 p[2] as f32 * scale + z,
             ];
-            [f * q[0] / q[2] + c[0], f * q[1] / q[2] + c[1], q[2]]
+            Vec3::new(f * q[0] / q[2] + c[0], f * q[1] / q[2] + c[1], q[2])
         })
         .collect();
     (

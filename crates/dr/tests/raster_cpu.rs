@@ -4,28 +4,29 @@
 use bodykit_dr::raster::meshes::uv_sphere;
 use bodykit_dr::raster::{check_image_size, MAX_IMAGE_SIDE};
 use bodykit_dr::{CpuRasterizer, DrError, RasterInput, Rasterizer};
+use glam::Vec3;
 use rand::{Rng, SeedableRng};
 
 mod raster_support;
 use raster_support::raster;
 
 /// Pinhole projection with focal length `f` and principal point `c`.
-fn project(p: [f64; 3], f: f64, c: [f64; 2]) -> [f32; 3] {
-    [
+fn project(p: [f64; 3], f: f64, c: [f64; 2]) -> Vec3 {
+    Vec3::new(
         (f * p[0] / p[2] + c[0]) as f32,
         (f * p[1] / p[2] + c[1]) as f32,
         p[2] as f32,
-    ]
+    )
 }
 
 #[test]
 fn axis_aligned_quad_covers_half_open_pixel_range() {
     // Corners on pixel centres: the top-left rule covers columns 2..=9 and rows 3..=7 exactly once.
     let verts = [
-        [2.0, 3.0, 1.0],
-        [10.0, 3.0, 1.0],
-        [10.0, 8.0, 1.0],
-        [2.0, 8.0, 1.0],
+        Vec3::new(2.0, 3.0, 1.0),
+        Vec3::new(10.0, 3.0, 1.0),
+        Vec3::new(10.0, 8.0, 1.0),
+        Vec3::new(2.0, 8.0, 1.0),
     ];
     for faces in [[[0, 1, 2], [0, 2, 3]], [[0, 2, 1], [0, 3, 2]]] {
         let buf = raster(&verts, &faces, 12, 10);
@@ -50,14 +51,14 @@ fn triangle_fan_is_watertight_without_double_coverage() {
         .map(|_| rng.gen_range(0.0..std::f64::consts::TAU))
         .collect();
     angles.sort_by(f64::total_cmp);
-    let mut verts = vec![[32.37f32, 30.61, 2.0]];
+    let mut verts = vec![Vec3::new(32.37f32, 30.61, 2.0)];
     for &a in &angles {
         let r = rng.gen_range(20.0..28.0);
-        verts.push([
+        verts.push(Vec3::new(
             32.37 + (r * a.cos()) as f32,
             30.61 + (r * a.sin()) as f32,
             2.0,
-        ]);
+        ));
     }
     let faces: Vec<[u32; 3]> = (0..n).map(|k| [0, 1 + k, 1 + (k + 1) % n]).collect();
     let mut count = vec![0u32; 64 * 64];
@@ -108,9 +109,17 @@ fn barycentrics_and_depth_back_project_to_the_pixel_centre() {
 
 #[test]
 fn nearer_triangle_wins_in_either_order() {
-    let near = [[5.0, 5.0, 1.0], [30.0, 5.0, 1.0], [5.0, 30.0, 1.0]];
-    let far = [[0.0, 0.0, 2.0], [35.0, 0.0, 2.0], [0.0, 35.0, 2.0]];
-    let verts: Vec<[f32; 3]> = near.iter().chain(&far).copied().collect();
+    let near = [
+        Vec3::new(5.0, 5.0, 1.0),
+        Vec3::new(30.0, 5.0, 1.0),
+        Vec3::new(5.0, 30.0, 1.0),
+    ];
+    let far = [
+        Vec3::new(0.0, 0.0, 2.0),
+        Vec3::new(35.0, 0.0, 2.0),
+        Vec3::new(0.0, 35.0, 2.0),
+    ];
+    let verts: Vec<Vec3> = near.iter().chain(&far).copied().collect();
     for (faces, near_id) in [([[0, 1, 2], [3, 4, 5]], 1), ([[3, 4, 5], [0, 1, 2]], 2)] {
         let buf = raster(&verts, &faces, 40, 40);
         let p = buf.index(10, 10);
@@ -122,10 +131,10 @@ fn nearer_triangle_wins_in_either_order() {
 #[test]
 fn degenerate_triangles_are_skipped() {
     let verts = [
-        [1.0, 1.0, 1.0],
-        [8.0, 8.0, 1.0],
-        [15.0, 15.0, 1.0],
-        [3.0, 12.0, 1.0],
+        Vec3::new(1.0, 1.0, 1.0),
+        Vec3::new(8.0, 8.0, 1.0),
+        Vec3::new(15.0, 15.0, 1.0),
+        Vec3::new(3.0, 12.0, 1.0),
     ];
     let buf = raster(&verts, &[[0, 1, 2], [0, 0, 3], [0, 2, 3]], 16, 16);
     assert!(!buf.tri_id.contains(&1) && !buf.tri_id.contains(&2));
@@ -137,7 +146,7 @@ fn sphere_covers_its_projected_disc() {
     // Unit sphere at depth 4: its image is the disc of radius f / sqrt(4² − 1) (closed form).
     let (f, c) = (100.0, [63.7, 47.2]);
     let mesh = uv_sphere(40, 64);
-    let verts: Vec<[f32; 3]> = mesh
+    let verts: Vec<Vec3> = mesh
         .verts
         .iter()
         .map(|p| project([p[0], p[1], p[2] + 4.0], f, c))
@@ -161,11 +170,11 @@ fn sphere_covers_its_projected_disc() {
 #[test]
 fn bad_input_is_rejected_with_named_culprits() {
     let verts = [
-        [1.0, 1.0, 1.0],
-        [5.0, 1.0, 1.0],
-        [1.0, 5.0, 1.0],
-        [f32::NAN, 0.0, 1.0],
-        [2.0, 2.0, -1.0],
+        Vec3::new(1.0, 1.0, 1.0),
+        Vec3::new(5.0, 1.0, 1.0),
+        Vec3::new(1.0, 5.0, 1.0),
+        Vec3::new(f32::NAN, 0.0, 1.0),
+        Vec3::new(2.0, 2.0, -1.0),
     ];
     let input = |faces: &'static [[u32; 3]], width, height| RasterInput {
         verts: &verts,
@@ -204,7 +213,11 @@ fn bad_input_is_rejected_with_named_culprits() {
     assert!(nan.to_string().contains("vertex 3"));
 
     let finite = &verts[..3];
-    let behind = [[1.0, 1.0, 1.0], [5.0, 1.0, 1.0], [1.0, 5.0, 0.0]];
+    let behind = [
+        Vec3::new(1.0, 1.0, 1.0),
+        Vec3::new(5.0, 1.0, 1.0),
+        Vec3::new(1.0, 5.0, 0.0),
+    ];
     let e = CpuRasterizer::default()
         .rasterize(&RasterInput {
             verts: &behind,

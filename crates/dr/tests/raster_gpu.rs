@@ -3,6 +3,7 @@
 
 use bodykit_dr::raster::meshes::{subdivided_tetrahedron, uv_sphere, Mesh};
 use bodykit_dr::{CpuRasterizer, DrError, GpuRasterizer, RasterBuffers, RasterInput, Rasterizer};
+use glam::Vec3;
 
 fn gpu() -> Option<GpuRasterizer> {
     match GpuRasterizer::new() {
@@ -16,7 +17,7 @@ fn gpu() -> Option<GpuRasterizer> {
 }
 
 /// Rotates (about y then x), translates to depth `z` and projects a mesh with focal `f` at image centre.
-fn project(mesh: &Mesh, angles: [f64; 2], z: f64, f: f64, size: [u32; 2]) -> Vec<[f32; 3]> {
+fn project(mesh: &Mesh, angles: [f64; 2], z: f64, f: f64, size: [u32; 2]) -> Vec<Vec3> {
     let (sy, cy, sx, cx) = (
         angles[0].sin(),
         angles[0].cos(),
@@ -29,11 +30,11 @@ fn project(mesh: &Mesh, angles: [f64; 2], z: f64, f: f64, size: [u32; 2]) -> Vec
             let q = [cy * p[0] + sy * p[2], p[1], -sy * p[0] + cy * p[2]];
             let q = [q[0], cx * q[1] - sx * q[2], sx * q[1] + cx * q[2] + z];
             let c = [size[0] as f64 / 2.0 - 0.37, size[1] as f64 / 2.0 + 0.21];
-            [
+            Vec3::new(
                 (f * q[0] / q[2] + c[0]) as f32,
                 (f * q[1] / q[2] + c[1]) as f32,
                 q[2] as f32,
-            ]
+            )
         })
         .collect()
 }
@@ -71,7 +72,7 @@ fn compare(cpu: &RasterBuffers, gpu: &RasterBuffers) -> (usize, usize, usize) {
     diff
 }
 
-fn check_scene(gpu: &GpuRasterizer, verts: &[[f32; 3]], faces: &[[u32; 3]], size: [u32; 2]) {
+fn check_scene(gpu: &GpuRasterizer, verts: &[Vec3], faces: &[[u32; 3]], size: [u32; 2]) {
     let input = RasterInput {
         verts,
         faces,
@@ -112,10 +113,10 @@ fn gpu_matches_cpu_on_sphere_in_front_of_a_wall() {
     // A wall behind the sphere so its rim is a self-occlusion boundary, not only a background one.
     let b = verts.len() as u32;
     verts.extend([
-        [-20.0, 60.0, 6.0],
-        [250.0, 60.0, 6.0],
-        [250.0, 300.0, 6.0],
-        [-20.0, 300.0, 6.0],
+        Vec3::new(-20.0, 60.0, 6.0),
+        Vec3::new(250.0, 60.0, 6.0),
+        Vec3::new(250.0, 300.0, 6.0),
+        Vec3::new(-20.0, 300.0, 6.0),
     ]);
     faces.extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
     check_scene(&gpu, &verts, &faces, size);
@@ -136,11 +137,11 @@ fn gpu_matches_cpu_on_tetrahedron_at_several_sizes() {
 fn integer_aligned_quads_agree_exactly_with_the_top_left_rule() {
     let Some(gpu) = gpu() else { return };
     let verts = [
-        [2.0, 3.0, 1.0],
-        [10.0, 3.0, 1.0],
-        [10.0, 8.0, 1.0],
-        [2.0, 8.0, 1.0],
-        [6.0, 1.0, 1.0],
+        Vec3::new(2.0, 3.0, 1.0),
+        Vec3::new(10.0, 3.0, 1.0),
+        Vec3::new(10.0, 8.0, 1.0),
+        Vec3::new(2.0, 8.0, 1.0),
+        Vec3::new(6.0, 1.0, 1.0),
     ];
     let faces = [[0, 1, 2], [0, 2, 3], [0, 4, 1]];
     let input = RasterInput {
@@ -197,10 +198,10 @@ fn reused_buffers_give_the_same_result_as_a_fresh_rasteriser() {
 fn gpu_rejects_bad_input_and_keeps_working() {
     let Some(gpu) = gpu() else { return };
     let verts = [
-        [1.0, 1.0, 1.0],
-        [9.0, 1.0, 1.0],
-        [1.0, 9.0, 1.0],
-        [f32::NAN, 1.0, 1.0],
+        Vec3::new(1.0, 1.0, 1.0),
+        Vec3::new(9.0, 1.0, 1.0),
+        Vec3::new(1.0, 9.0, 1.0),
+        Vec3::new(f32::NAN, 1.0, 1.0),
     ];
     let bad = |faces: &[[u32; 3]], w, h| {
         gpu.rasterize(&RasterInput {

@@ -15,6 +15,7 @@
 //!    [`PixelClass::InteriorBoundary`]; other pixels are `Interior` (geometry) or `Background`.
 //! 5. `blocked` bits follow [`RasterBuffers::blocked`].
 
+use glam::Vec3;
 use rayon::prelude::*;
 
 use super::{
@@ -61,7 +62,7 @@ impl EdgeTable {
 }
 
 /// Sign (−1, 0, 1) of the projected, y-down signed area of a face.
-fn winding(verts: &[[f32; 3]], f: [u32; 3]) -> i32 {
+fn winding(verts: &[Vec3], f: [u32; 3]) -> i32 {
     let [p0, p1, p2] = f.map(|v| verts[v as usize]);
     let area = (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p1[1] - p0[1]) * (p2[0] - p0[0]);
     (area > 0.0) as i32 - (area < 0.0) as i32
@@ -89,13 +90,7 @@ pub(crate) fn silhouette_edges(input: &RasterInput, table: &EdgeTable) -> Vec<u3
 /// major image axis between the rounded endpoints, calls `step` with the two pixels (column, row) whose
 /// centres bracket the edge and the edge's perspective-correct depth there. Pixels may lie just outside
 /// the image.
-fn walk_edge(
-    p: [f32; 3],
-    q: [f32; 3],
-    width: u32,
-    height: u32,
-    mut step: impl FnMut([[i32; 2]; 2], f32),
-) {
+fn walk_edge(p: Vec3, q: Vec3, width: u32, height: u32, mut step: impl FnMut([[i32; 2]; 2], f32)) {
     let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
     let x_major = dx.abs() >= dy.abs();
     // Major/minor start, major end, major/minor delta, major/minor image extent.

@@ -17,6 +17,8 @@ pub mod meshes;
 pub use cpu::CpuRasterizer;
 pub use gpu::GpuRasterizer;
 
+use glam::Vec3;
+
 use crate::DrError;
 
 /// Near plane: every vertex used by a face must have camera depth z > `NEAR`.
@@ -57,7 +59,7 @@ pub const BLOCKED_DOWN: u8 = 8;
 /// z = camera-space depth (> 0 in front). Perspective-correct barycentrics use 1/z.
 #[derive(Clone, Copy, Debug)]
 pub struct RasterInput<'a> {
-    pub verts: &'a [[f32; 3]],
+    pub verts: &'a [Vec3],
     pub faces: &'a [[u32; 3]],
     pub width: u32,
     pub height: u32,
@@ -68,11 +70,7 @@ impl RasterInput<'_> {
     /// by a face lies in front of the near plane.
     pub fn validate(&self) -> Result<(), DrError> {
         check_image_size(self.width, self.height)?;
-        if let Some(vertex) = self
-            .verts
-            .iter()
-            .position(|v| !v.iter().all(|c| c.is_finite()))
-        {
+        if let Some(vertex) = self.verts.iter().position(|v| !v.is_finite()) {
             return Err(DrError::NonFiniteVertex {
                 vertex,
                 value: self.verts[vertex],
