@@ -2,8 +2,10 @@
 //! `up` vertical, whose triangles go through the CPU rasteriser ([`CpuRasterizer`]) and come
 //! out Lambert-shaded (light from the viewer, both sides lit) over a background.
 
+use glam::{DVec3, Vec3};
+
 use crate::image::Image;
-use crate::normals::{cross, dot, vertex_normals};
+use crate::normals::vertex_normals;
 use crate::raster::{CpuRasterizer, RasterInput, Rasterizer};
 use crate::DrError;
 
@@ -21,11 +23,11 @@ const EYE_DISTANCE: f64 = 1e3;
 /// the viewer along `forward` from the plane through `centre`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OrthoCamera {
-    right: [f64; 3],
-    up: [f64; 3],
-    forward: [f64; 3],
+    right: DVec3,
+    up: DVec3,
+    forward: DVec3,
     /// The point drawn at the image centre (metres).
-    pub centre: [f64; 3],
+    pub centre: DVec3,
     /// Pixels per metre.
     pub scale: f64,
     /// Image width in pixels.
@@ -50,33 +52,33 @@ impl OrthoCamera {
     /// Errors unless `forward` and `up` are finite, non-zero and not parallel, `centre` is
     /// finite, `scale` finite and positive, and the size one the rasteriser accepts.
     pub fn new(
-        forward: [f64; 3],
-        up: [f64; 3],
-        centre: [f64; 3],
+        forward: DVec3,
+        up: DVec3,
+        centre: DVec3,
         scale: f64,
         (width, height): (u32, u32),
     ) -> Result<Self, DrError> {
         crate::raster::check_image_size(width, height)?;
         let invalid = |detail: String| DrError::invalid("orthographic camera", detail);
-        let unit = |v: [f64; 3]| {
-            let n = dot(v, v).sqrt();
-            (n.is_finite() && n > 1e-12).then(|| v.map(|c| c / n))
+        let unit = |v: DVec3| {
+            let n = v.length();
+            (n.is_finite() && n > 1e-12).then(|| v / n)
         };
         let forward = unit(forward)
             .ok_or_else(|| invalid(format!("forward {forward:?} is not a direction")))?;
-        let right = unit(cross(up, forward)).ok_or_else(|| {
+        let right = unit(up.cross(forward)).ok_or_else(|| {
             invalid(format!(
                 "up {up:?} is zero, not finite or parallel to forward {forward:?}"
             ))
         })?;
-        if !(centre.iter().all(|c| c.is_finite()) && scale.is_finite() && scale > 0.0) {
+        if !(centre.is_finite() && scale.is_finite() && scale > 0.0) {
             return Err(invalid(format!(
                 "centre {centre:?} and scale {scale} must be finite, scale positive"
             )));
         }
         Ok(OrthoCamera {
             right,
-            up: cross(forward, right),
+            up: forward.cross(right),
             forward,
             centre,
             scale,
@@ -86,19 +88,19 @@ impl OrthoCamera {
     }
 
     /// Unit axes right, up and forward (towards the viewer), orthonormal and right-handed.
-    pub fn axes(&self) -> [[f64; 3]; 3] {
+    pub fn axes(&self) -> [DVec3; 3] {
         [self.right, self.up, self.forward]
     }
 
     /// Pixel coordinates `(u, v)` of `p` (the rasteriser's convention: pixel (i, j) centred at
     /// (i, j), v down) and its height towards the viewer (metres).
-    pub fn project(&self, p: [f64; 3]) -> [f64; 3] {
-        let d = [0, 1, 2].map(|k| p[k] - self.centre[k]);
-        [
-            0.5 * (self.width as f64 - 1.0) + self.scale * dot(d, self.right),
-            0.5 * (self.height as f64 - 1.0) - self.scale * dot(d, self.up),
-            dot(d, self.forward),
-        ]
+    pub fn project(&self, p: DVec3) -> DVec3 {
+        let d = p - self.centre;
+        DVec3::new(
+            0.5 * (self.width as f64 - 1.0) + self.scale * d.dot(self.right),
+            0.5 * (self.height as f64 - 1.0) - self.scale * d.dot(self.up),
+            d.dot(self.forward),
+        )
     }
 
     /// Draws triangles `faces` of `vertices` over `background`: each pixel the nearest face's
@@ -106,13 +108,13 @@ impl OrthoCamera {
     /// there. Errors on bad faces or non-finite vertices.
     pub fn draw(
         &self,
-        vertices: &[[f64; 3]],
+        vertices: &[DVec3],
         faces: &[[u32; 3]],
         color: &dyn Fn(usize, [f64; 3]) -> [f64; 3],
         background: [f64; 3],
     ) -> Result<Drawing, DrError> {
         let normals = vertex_normals(vertices, faces)?.normals;
-        let projected: Vec<[f64; 3]> = vertices.iter().map(|&p| self.project(p)).collect();
+        let projected: Vec<DVec3> = vertices.iter().map(|&p| self.project(p)).collect();
         let heights = faces.iter().flatten().map(|&v| projected[v as usize][2]);
         let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
             (lo.min(h), hi.max(h))
@@ -124,8 +126,8 @@ impl OrthoCamera {
         } else {
             1.0
         };
-        let pix: Vec<[f32; 3]> = (projected.iter())
-            .map(|q| [q[0] as f32, q[1] as f32, (eye - q[2]) as f32])
+        let pix: Vec<Vec3> = (projected.iter())
+            .map(|q| Vec3::new(q.x as f32, q.y as f32, (eye - q.z) as f32))
             .collect();
         let buffers = CpuRasterizer::default().rasterize(&RasterInput {
             verts: &pix,
@@ -138,12 +140,8 @@ impl OrthoCamera {
         for (p, height) in heights.iter_mut().enumerate() {
             let Some(f) = buffers.face(p) else { continue };
             let b = buffers.bary[p].map(f64::from);
-            let n: [f64; 3] = std::array::from_fn(|k| {
-                (0..3)
-                    .map(|c| b[c] * normals[faces[f][c] as usize][k])
-                    .sum()
-            });
-            let facing = dot(n, self.forward).abs() / dot(n, n).sqrt().max(1e-12);
+            let n: DVec3 = (0..3).map(|c| b[c] * normals[faces[f][c] as usize]).sum();
+            let facing = n.dot(self.forward).abs() / n.length().max(1e-12);
             let shade = AMBIENT + DIFFUSE * facing.min(1.0);
             let w = self.width as usize;
             image.put(p % w, p / w, color(f, b).map(|c| c * shade));

@@ -3,6 +3,7 @@
 //! brightness follows the angle to the viewer on either side, and bad views are refused.
 
 use bodykit_dr::ortho::OrthoCamera;
+use glam::DVec3;
 
 const WHITE: [f64; 3] = [1.0; 3];
 const SKIN: [f64; 3] = [0.9, 0.8, 0.7];
@@ -12,8 +13,8 @@ fn skin(_: usize, _: [f64; 3]) -> [f64; 3] {
 }
 
 /// The camera from +z with y up, `scale` px/m, centre `centre`, on a `w×h` image.
-fn front(centre: [f64; 3], scale: f64, (w, h): (u32, u32)) -> OrthoCamera {
-    OrthoCamera::new([0.0, 0.0, 1.0], [0.0, 1.0, 0.0], centre, scale, (w, h)).unwrap()
+fn front(centre: DVec3, scale: f64, (w, h): (u32, u32)) -> OrthoCamera {
+    OrthoCamera::new(DVec3::Z, DVec3::Y, centre, scale, (w, h)).unwrap()
 }
 
 /// Signed distance (pixels, positive inside) of `p` from the boundary of triangle `t`.
@@ -31,9 +32,9 @@ fn inside_distance(t: [[f64; 2]; 3], p: [f64; 2]) -> f64 {
 
 #[test]
 fn a_triangle_covers_exactly_the_pixel_centres_its_projection_holds() {
-    let (w, h, scale, centre) = (64u32, 48u32, 40.0, [0.1, -0.2, 3.0]);
+    let (w, h, scale, centre) = (64u32, 48u32, 40.0, DVec3::new(0.1, -0.2, 3.0));
     let camera = front(centre, scale, (w, h));
-    let tri = [[-0.55, -0.6, 3.0], [0.6, -0.1, 3.2], [-0.2, 0.3, 2.9]];
+    let tri = [[-0.55, -0.6, 3.0], [0.6, -0.1, 3.2], [-0.2, 0.3, 2.9]].map(DVec3::from_array);
     let drawing = camera.draw(&tri, &[[0, 1, 2]], &skin, WHITE).unwrap();
     // Independent projection: x right, y up, pixel (i, j) centred at (i, j).
     let uv = tri.map(|p| {
@@ -73,11 +74,14 @@ fn a_triangle_covers_exactly_the_pixel_centres_its_projection_holds() {
 
 #[test]
 fn project_puts_the_centre_mid_image_and_keeps_distances_in_the_image_plane() {
-    let forward = [0.3, -1.0, 0.4];
-    let camera =
-        OrthoCamera::new(forward, [0.0, 0.2, 1.0], [1.0, 2.0, 3.0], 50.0, (41, 31)).unwrap();
+    let (forward, up0, centre) = (
+        DVec3::new(0.3, -1.0, 0.4),
+        DVec3::new(0.0, 0.2, 1.0),
+        DVec3::new(1.0, 2.0, 3.0),
+    );
+    let camera = OrthoCamera::new(forward, up0, centre, 50.0, (41, 31)).unwrap();
     let [right, up, fwd] = camera.axes();
-    let dot = |a: [f64; 3], b: [f64; 3]| (0..3).map(|k| a[k] * b[k]).sum::<f64>();
+    let dot = |a: DVec3, b: DVec3| a.x * b.x + a.y * b.y + a.z * b.z;
     for (a, b, want) in [
         (right, right, 1.0),
         (up, up, 1.0),
@@ -91,11 +95,9 @@ fn project_puts_the_centre_mid_image_and_keeps_distances_in_the_image_plane() {
     // Forward is the given direction, towards the viewer; up is the given up made orthogonal.
     let n = dot(forward, forward).sqrt();
     assert!((dot(fwd, forward) - n).abs() < 1e-12);
-    assert!(dot(up, [0.0, 0.2, 1.0]) > 0.0);
-    assert_eq!(camera.project([1.0, 2.0, 3.0]), [20.0, 15.0, 0.0]);
-    let along = |axis: [f64; 3], t: f64| {
-        camera.project([0, 1, 2].map(|k| [1.0, 2.0, 3.0][k] + t * axis[k]))
-    };
+    assert!(dot(up, up0) > 0.0);
+    assert_eq!(camera.project(centre), DVec3::new(20.0, 15.0, 0.0));
+    let along = |axis: DVec3, t: f64| camera.project(centre + t * axis);
     let q = along(right, 0.1);
     assert!((q[0] - 25.0).abs() < 1e-9 && (q[1] - 15.0).abs() < 1e-9 && q[2].abs() < 1e-12);
     let q = along(up, 0.1);
@@ -105,12 +107,12 @@ fn project_puts_the_centre_mid_image_and_keeps_distances_in_the_image_plane() {
 }
 
 /// A square of side `2 half` at height `z`, facing ±z, centred on (x, y).
-fn square(x: f64, y: f64, z: f64, half: f64) -> Vec<[f64; 3]> {
+fn square(x: f64, y: f64, z: f64, half: f64) -> Vec<DVec3> {
     vec![
-        [x - half, y - half, z],
-        [x + half, y - half, z],
-        [x + half, y + half, z],
-        [x - half, y + half, z],
+        DVec3::new(x - half, y - half, z),
+        DVec3::new(x + half, y - half, z),
+        DVec3::new(x + half, y + half, z),
+        DVec3::new(x - half, y + half, z),
     ]
 }
 
@@ -118,7 +120,7 @@ fn square(x: f64, y: f64, z: f64, half: f64) -> Vec<[f64; 3]> {
 fn the_nearer_surface_shows_with_its_height() {
     // Heights are measured from the plane through the centre, here 50 m behind the squares:
     // they stay exact to 0.1 mm however far that plane is.
-    let camera = front([0.0, 0.0, -50.0], 20.0, (40, 40));
+    let camera = front(DVec3::new(0.0, 0.0, -50.0), 20.0, (40, 40));
     let mut v = square(-0.2, 0.0, 0.1, 0.5);
     v.extend(square(0.2, 0.0, -0.3, 0.5));
     let faces = [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]];
@@ -148,13 +150,13 @@ fn the_nearer_surface_shows_with_its_height() {
 
 #[test]
 fn brightness_falls_with_the_angle_to_the_viewer_on_either_side() {
-    let camera = front([0.0; 3], 20.0, (20, 20));
+    let camera = front(DVec3::ZERO, 20.0, (20, 20));
     let brightness = |tilt: f64, flip: bool| {
         let (c, s) = (tilt.cos(), tilt.sin());
         // The square tilted by `tilt` about x: its normal makes that angle with +z.
-        let v: Vec<[f64; 3]> = square(0.0, 0.0, 0.0, 0.3)
+        let v: Vec<DVec3> = square(0.0, 0.0, 0.0, 0.3)
             .iter()
-            .map(|p| [p[0], c * p[1], s * p[1]])
+            .map(|p| DVec3::new(p.x, c * p.y, s * p.y))
             .collect();
         let faces = if flip {
             [[0, 2, 1], [0, 3, 2]]
@@ -184,19 +186,19 @@ fn brightness_falls_with_the_angle_to_the_viewer_on_either_side() {
 #[test]
 fn unusable_views_and_meshes_are_refused() {
     let size = (10, 10);
-    let z = [0.0, 0.0, 1.0];
+    let z = DVec3::Z;
     for (forward, up) in [
-        ([0.0; 3], z),
-        (z, [0.0, 0.0, -2.0]),
-        ([f64::NAN, 0.0, 1.0], z),
+        (DVec3::ZERO, z),
+        (z, DVec3::new(0.0, 0.0, -2.0)),
+        (DVec3::new(f64::NAN, 0.0, 1.0), z),
     ] {
-        let e = OrthoCamera::new(forward, up, [0.0; 3], 1.0, size).unwrap_err();
+        let e = OrthoCamera::new(forward, up, DVec3::ZERO, 1.0, size).unwrap_err();
         assert!(e.to_string().contains("orthographic camera"), "{e}");
     }
-    assert!(OrthoCamera::new(z, [0.0, 1.0, 0.0], [0.0; 3], 0.0, size).is_err());
-    assert!(OrthoCamera::new(z, [0.0, 1.0, 0.0], [0.0; 3], 1.0, (0, 10)).is_err());
-    let camera = front([0.0; 3], 10.0, size);
-    let v = [[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [f64::NAN, 0.3, 0.0]];
+    assert!(OrthoCamera::new(z, DVec3::Y, DVec3::ZERO, 0.0, size).is_err());
+    assert!(OrthoCamera::new(z, DVec3::Y, DVec3::ZERO, 1.0, (0, 10)).is_err());
+    let camera = front(DVec3::ZERO, 10.0, size);
+    let v = [[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [f64::NAN, 0.3, 0.0]].map(DVec3::from_array);
     let e = camera.draw(&v, &[[0, 1, 2]], &skin, WHITE).unwrap_err();
     assert!(e.to_string().contains("vertex 2"), "{e}");
     let e = camera

@@ -159,8 +159,7 @@ impl Sheet {
         );
         for (i, (panel, camera)) in panels.iter().zip(self.cameras(panels)?).enumerate() {
             let x0 = i * self.panel_width;
-            let vertices: Vec<[f64; 3]> = panel.vertices.iter().map(|v| v.to_array()).collect();
-            let mut body = camera.draw(&vertices, panel.faces, &|_, _| SKIN, BACKGROUND)?;
+            let mut body = camera.draw(&panel.vertices, panel.faces, &|_, _| SKIN, BACKGROUND)?;
             self.markers(&mut body, &camera, &panel.markers);
             sheet.paste(&body.image, x0, top);
             for (k, line) in caption_lines(&panel.caption).iter().enumerate() {
@@ -188,9 +187,8 @@ impl Sheet {
         let mut scale = f64::INFINITY;
         let mut cameras = Vec::with_capacity(panels.len());
         for p in panels {
-            let (forward, up) = (p.forward.to_array(), p.up.to_array());
-            let mut camera = OrthoCamera::new(forward, up, [0.0; 3], 1.0, size)?;
-            let axes = camera.axes().map(DVec3::from_array);
+            let mut camera = OrthoCamera::new(p.forward, p.up, DVec3::ZERO, 1.0, size)?;
+            let axes = camera.axes();
             // The box of the mesh and markers in view coordinates (right, up, forward).
             let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
             for q in p
@@ -205,7 +203,7 @@ impl Sheet {
                 (lo, hi) = (DVec3::ZERO, DVec3::ZERO);
             }
             let (mid, extent) = ((lo + hi) * 0.5, (hi - lo).max(DVec3::splat(1e-6)));
-            camera.centre = (axes[0] * mid.x + axes[1] * mid.y + axes[2] * mid.z).to_array();
+            camera.centre = axes[0] * mid.x + axes[1] * mid.y + axes[2] * mid.z;
             scale = scale.min(free_w / extent.x).min(free_h / extent.y);
             cameras.push(camera);
         }
@@ -221,7 +219,7 @@ impl Sheet {
         let w = body.image.width;
         for mark in [Mark::Ball, Mark::Ring] {
             for m in markers.iter().filter(|m| m.mark == mark) {
-                let [u, v, height] = camera.project(m.position.to_array());
+                let DVec3 { x: u, y: v, z: height } = camera.project(m.position);
                 let shown = |x, y| height + HIDDEN_BY >= body.heights[y * w + x];
                 body.image.ring([u, v], self.radii(mark), m.color, shown);
             }

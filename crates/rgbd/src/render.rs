@@ -11,6 +11,7 @@ use bodykit_dr::raster::Choice;
 use bodykit_dr::render::{Attributes, Renderer};
 use bodykit_dr::{Camera, DrError, Image, Light, SphericalHarmonics};
 use bodykit_smpl::{Model, Params, Skinning, SmplError};
+use glam::DVec3;
 
 /// The light of the grey render: mostly ambient, brighter from above (+y), then +x and the
 /// front (+z).
@@ -63,7 +64,7 @@ impl BodyImages {
     pub fn render(
         renderer: &Renderer,
         camera: &Camera,
-        vertices: &[[f64; 3]],
+        vertices: &[DVec3],
         with_depth: bool,
     ) -> Result<BodyImages, DrError> {
         let albedo = vec![ALBEDO; vertices.len()];

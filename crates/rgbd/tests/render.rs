@@ -9,13 +9,14 @@ use bodykit_dr::render::Renderer;
 use bodykit_dr::{Camera, CpuRasterizer, Image};
 use bodykit_rgbd::render::{render_first_body, BodyImages, PngOutputs, RenderError};
 use bodykit_smpl::{Model, Params};
+use glam::DVec3;
 
 /// 160×120, 150 px focal length, turned by π about x (y down, looking at the body's front),
 /// 3 m in front of a body standing at the origin.
 fn camera() -> Camera {
     Camera {
-        rt: [std::f64::consts::PI, 0.0, 0.0],
-        t: [0.0, 0.05, 3.0],
+        rt: DVec3::new(std::f64::consts::PI, 0.0, 0.0),
+        t: DVec3::new(0.0, 0.05, 3.0),
         ..Camera::pinhole(150.0, 160, 120)
     }
 }
@@ -27,7 +28,7 @@ fn rest_params(model: &Model, bodies: usize) -> Params {
         num_betas: 0,
         poses: vec![0.0; bodies * 3 * model.num_joints()],
         pose_dim: 3 * model.num_joints(),
-        trans: vec![[0.0; 3]; bodies],
+        trans: vec![DVec3::ZERO; bodies],
         framerate: None,
         source: "rest.npz".into(),
     }
@@ -40,7 +41,7 @@ fn rest_images(model: &Model) -> BodyImages {
         .forward(
             params.betas_for(0, model),
             params.pose_for(0, model).unwrap(),
-            [0.0; 3],
+            DVec3::ZERO,
             bodykit_smpl::Skinning::Lbs,
         )
         .unwrap();
@@ -82,7 +83,7 @@ fn an_oversized_image_is_refused_before_rendering() {
         ..camera()
     };
     let renderer = Renderer::new(vec![[0, 1, 2]], Box::new(CpuRasterizer::default()));
-    let verts = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]];
+    let verts = [DVec3::ZERO, DVec3::new(0.1, 0.0, 0.0), DVec3::new(0.0, 0.1, 0.0)];
     let err = BodyImages::render(&renderer, &cam, &verts, true).unwrap_err();
     assert!(err.to_string().contains("16384x16384"), "{err}");
 }

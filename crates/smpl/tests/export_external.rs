@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use bodykit_smpl::export::{self, Axis, GltfDocument, GltfOptions, Motion};
+use glam::DVec3;
 
 const FPS: f64 = 30.0;
 const FRAMES: usize = 10;
@@ -101,13 +102,14 @@ impl Fixture {
                     export_support::read_obj(&obj)
                 }
             };
-            capture.extend(vertices.iter().flatten().flat_map(|x| x.to_le_bytes()));
+            let bytes = |v: DVec3| v.to_array().into_iter().flat_map(f64::to_le_bytes);
+            capture.extend(vertices.iter().flat_map(|&v| bytes(v)));
             // Capture to glTF axes: +Z up to +Y up is (x, y, z) -> (x, z, -y).
-            let turned = vertices.iter().map(|&[x, y, z]| match world {
-                World::YUp => [x, y, z],
-                World::ZUp => [x, z, -y],
+            let turned = vertices.iter().map(|&v| match world {
+                World::YUp => v,
+                World::ZUp => DVec3::new(v.x, v.z, -v.y),
             });
-            gltf_axes.extend(turned.flatten().flat_map(|x| x.to_le_bytes()));
+            gltf_axes.extend(turned.flat_map(bytes));
             if t == CHECKED_FRAMES[1] {
                 GltfDocument::static_mesh(&posed, &model.faces, up)
                     .unwrap()

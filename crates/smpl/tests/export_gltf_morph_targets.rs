@@ -15,7 +15,7 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
     let model = export_support::model(4, 0.01);
     let targets = export::pose_targets::PoseTargets::new(&model);
     let rest = model
-        .forward(&[], &[0.0; 72], [0.0; 3], Skinning::Lbs)
+        .forward(&[], &[0.0; 72], DVec3::ZERO, Skinning::Lbs)
         .unwrap()
         .rest_vertices;
     let mut rng = bodykit_autodiff::random::SplitMix64::new(3);
@@ -42,7 +42,7 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
                 (axis * angle).to_array()
             })
             .collect();
-        let out = model.forward(&[], &pose, [0.0; 3], Skinning::Lbs).unwrap();
+        let out = model.forward(&[], &pose, DVec3::ZERO, Skinning::Lbs).unwrap();
         // Pose features recomputed here from the matrices of the axis-angle vectors.
         let features: Vec<f64> = (1..24)
             .flat_map(|j| {

@@ -51,7 +51,7 @@ fn z_up_motion_is_written_standing_along_gltf_y() {
     for t in 0..FRAMES {
         let capture = export_support::posed(&model, (&betas, &poses, &trans), t);
         // Z-up to Y-up by the closed form (x, y, z) -> (x, z, -y).
-        let expected: Vec<[f64; 3]> = capture.iter().map(|&[x, y, z]| [x, z, -y]).collect();
+        let expected: Vec<DVec3> = capture.iter().map(|p| DVec3::new(p.x, p.z, -p.y)).collect();
         let got = skinned.evaluate(t);
         let deviation = max_deviation(&got, &expected);
         assert!(deviation < 1e-5, "frame {t}: {deviation} m from R·forward");

@@ -8,12 +8,13 @@ use bodykit_dr::ortho::OrthoCamera;
 use bodykit_dr::DrError;
 use bodykit_smpl::joints::NAMES;
 use bodykit_smpl::{Gender, Model, SmplError};
+use glam::DVec3;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Directions towards the viewer of the front view (from +z, the body's left on the image's
 /// right) and the back view; y is up in both.
-const FRONT_BACK: [[f64; 3]; 2] = [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+const FRONT_BACK: [DVec3; 2] = [DVec3::Z, DVec3::NEG_Z];
 
 /// One row per model and number of components.
 pub fn components_csv(reports: &[ModelReport]) -> String {
@@ -83,56 +84,38 @@ pub fn joints_csv(reports: &[ModelReport]) -> String {
 }
 
 /// Rest-pose body T̄ + B_S(β).
-fn shaped(model: &Model, betas: &[f64]) -> Vec<[f64; 3]> {
-    let nb = model.num_betas;
-    model
-        .v_template
-        .iter()
-        .enumerate()
-        .map(|(v, p)| {
-            std::array::from_fn(|c| {
-                p[c] + betas
-                    .iter()
-                    .enumerate()
-                    .map(|(b, x)| x * model.shapedirs[(3 * v + c) * nb + b])
-                    .sum::<f64>()
-            })
-        })
+fn shaped(model: &Model, betas: &[f64]) -> Vec<DVec3> {
+    (0..model.num_vertices())
+        .map(|v| model.shaped_vertex(betas, v))
         .collect()
 }
 
 /// Framing shared by all panels: the bounding square of all `bodies` (x and y) with a margin.
-fn frame<'a>(bodies: impl IntoIterator<Item = &'a [[f64; 3]]>) -> (f64, f64, f64) {
-    let (lo, hi) =
-        bodies
-            .into_iter()
-            .flatten()
-            .fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| {
-                (
-                    std::array::from_fn(|c| lo[c].min(p[c])),
-                    std::array::from_fn(|c| hi[c].max(p[c])),
-                )
-            });
-    let half = 0.5 * (hi[0] - lo[0]).max(hi[1] - lo[1]) * 1.05;
-    (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), half)
+fn frame<'a>(bodies: impl IntoIterator<Item = &'a [DVec3]>) -> (f64, f64, f64) {
+    let (lo, hi) = bodies.into_iter().flatten().fold(
+        (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    let half = 0.5 * (hi.x - lo.x).max(hi.y - lo.y) * 1.05;
+    (0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), half)
 }
 
 /// A white `size`² panel of `vertices` seen from `forward` (one of [`FRONT_BACK`]) showing the
 /// square `frame` (centre x, y and half side, metres), faces coloured by
 /// `color(face, barycentrics)` and shaded.
 fn panel(
-    vertices: &[[f64; 3]],
+    vertices: &[DVec3],
     faces: &[[u32; 3]],
     color: &dyn Fn(usize, [f64; 3]) -> [f64; 3],
-    forward: [f64; 3],
+    forward: DVec3,
     (cx, cy, half): (f64, f64, f64),
     size: usize,
 ) -> Result<Image, DrError> {
     let scale = size as f64 / (2.0 * half);
     let camera = OrthoCamera::new(
         forward,
-        [0.0, 1.0, 0.0],
-        [cx, cy, 0.0],
+        DVec3::Y,
+        DVec3::new(cx, cy, 0.0),
         scale,
         (size as u32, size as u32),
     )?;
@@ -143,7 +126,7 @@ fn panel(
 pub fn components_figure(model: &Model, rows: usize, size: usize) -> Result<Image, DrError> {
     let rows = rows.min(model.num_betas);
     let grey = |_, _| [0.75, 0.75, 0.78];
-    let bodies: Vec<Vec<[f64; 3]>> = (0..rows)
+    let bodies: Vec<Vec<DVec3>> = (0..rows)
         .flat_map(|k| {
             [-2.0, 0.0, 2.0].map(|x| {
                 let mut betas = vec![0.0; model.num_betas];

@@ -60,7 +60,7 @@ mod tests {
             "{err}"
         );
         // A triangle over the upper-left half of a 4×4 image covers pixel (1, 1), not (3, 3).
-        let verts = [[0.0, 0.0, 1.0], [4.0, 0.0, 1.0], [0.0, 4.0, 1.0]];
+        let verts = [[0.0, 0.0, 1.0], [4.0, 0.0, 1.0], [0.0, 4.0, 1.0]].map(glam::Vec3::from_array);
         let input = RasterInput {
             verts: &verts,
             faces: &[[0, 1, 2]],

@@ -4,7 +4,7 @@
 
 #![allow(dead_code)] // each test file uses a different part
 
-use glam::{DMat4, DQuat, DVec3, DVec4};
+use glam::{DMat4, DQuat, DVec3};
 use gltf::animation::util::ReadOutputs;
 
 /// Everything glTF skinning needs, read from a parsed asset.
@@ -105,7 +105,7 @@ impl Skinned {
     }
 
     /// World-space vertices at keyframe `frame`, by the glTF 2.0 spec's skinning equations.
-    pub fn evaluate(&self, frame: usize) -> Vec<[f64; 3]> {
+    pub fn evaluate(&self, frame: usize) -> Vec<DVec3> {
         let mut trs = self.rest.clone();
         for (node, keys) in &self.rotations {
             trs[*node].1 = keys[frame];
@@ -152,18 +152,17 @@ impl Skinned {
                 for (&j, &w) in self.skin_joints[v].iter().zip(&self.skin_weights[v]) {
                     skinning += joint_matrices[j as usize] * f64::from(w);
                 }
-                let q = skinning * DVec4::new(p.x, p.y, p.z, 1.0);
-                [q.x, q.y, q.z]
+                (skinning * p.extend(1.0)).truncate()
             })
             .collect()
     }
 }
 
 /// Largest per-coordinate distance between two vertex lists.
-pub fn max_deviation(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+pub fn max_deviation(a: &[DVec3], b: &[DVec3]) -> f64 {
     assert_eq!(a.len(), b.len());
     a.iter()
         .zip(b)
-        .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
+        .map(|(p, q)| (*p - *q).abs().max_element())
         .fold(0.0, f64::max)
 }
