@@ -219,7 +219,11 @@ impl Sheet {
         let w = body.image.width;
         for mark in [Mark::Ball, Mark::Ring] {
             for m in markers.iter().filter(|m| m.mark == mark) {
-                let DVec3 { x: u, y: v, z: height } = camera.project(m.position);
+                let DVec3 {
+                    x: u,
+                    y: v,
+                    z: height,
+                } = camera.project(m.position);
                 let shown = |x, y| height + HIDDEN_BY >= body.heights[y * w + x];
                 body.image.ring([u, v], self.radii(mark), m.color, shown);
             }

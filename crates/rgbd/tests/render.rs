@@ -83,7 +83,11 @@ fn an_oversized_image_is_refused_before_rendering() {
         ..camera()
     };
     let renderer = Renderer::new(vec![[0, 1, 2]], Box::new(CpuRasterizer::default()));
-    let verts = [DVec3::ZERO, DVec3::new(0.1, 0.0, 0.0), DVec3::new(0.0, 0.1, 0.0)];
+    let verts = [
+        DVec3::ZERO,
+        DVec3::new(0.1, 0.0, 0.0),
+        DVec3::new(0.0, 0.1, 0.0),
+    ];
     let err = BodyImages::render(&renderer, &cam, &verts, true).unwrap_err();
     assert!(err.to_string().contains("16384x16384"), "{err}");
 }

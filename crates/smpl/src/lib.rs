@@ -1,5 +1,34 @@
-//! bodykit-smpl: the SMPL body model (Loper 2017, ch. 5) — model data, file formats,
-//! LBS/DQBS forward pass, analytic Jacobians, batched evaluation and body measurements.
+#![doc = include_str!("../README.md")]
+//!
+//! # Files
+//!
+//! The model:
+//! - `model.rs`: [`Model`], the data Φ = {T̄, 𝒲, 𝒮, 𝒥, 𝒫}, kinematic tree and metadata.
+//! - `joints.rs`: [`joints`], SMPL's 24 joints by name, the tree and the left–right mirror.
+//! - `part.rs`: sub-models (the body joints of a larger rig, a subset of vertices).
+//! - `builtin.rs`: the embedded `default`, `default-female` and `default-male` models.
+//!
+//! Evaluation (each kept for a speed or interface the others lack):
+//! - `forward.rs`: [`Model::forward`], M(β, θ, t) for one body in f64, LBS or DQBS ([`Skinning`]).
+//! - `kinematics.rs`, `blend.rs`, `lbs.rs`, `dqbs.rs`, `influences.rs`: its stages: the skeleton
+//!   G_k, blend shapes as one GEMM, the two skinning functions, sparse weights.
+//! - `jacobian.rs`: [`JacobianModel`], posed vertices and their analytic Jacobian in [β | θ | t].
+//! - `node.rs`: [`BodyNode`], the model as an autodiff node for Chumpy-style graphs.
+//! - `batch.rs`: [`BatchModel`], many bodies at once in f32 or f64 ([`Real`], `real.rs`).
+//!
+//! Files:
+//! - `load.rs`: [`Model::load`] / [`Model::save`] by path or built-in name ([`ModelFormat`]).
+//! - `pickle/`: the official `.pkl` reader (a pickle machine that executes nothing);
+//!   `pickle_write.rs` writes one smplx loads.
+//! - `npz.rs`, `layout.rs`: the smplx / AMASS `.npz` layout, and a model from named fields.
+//! - `compact.rs`: the compact `.bkm` format of the embedded models.
+//! - `params.rs`: [`Params`], per-body parameter files (`betas`, `poses`, `trans`).
+//! - `export/`: OBJ, PLY, glTF/GLB (skinned, animated, sparse morph targets), up axes.
+//!
+//! Geometry and measures:
+//! - `points.rs`: flat views of glam point slices; `rigid.rs`: centroids and Kabsch.
+//! - `measure.rs`: body measurements of a standing mesh; `metrics.rs`: the benchmarks' errors.
+//! - `error.rs`: [`SmplError`], naming the file and field.
 
 pub mod batch;
 pub mod blend;

@@ -42,7 +42,9 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
                 (axis * angle).to_array()
             })
             .collect();
-        let out = model.forward(&[], &pose, DVec3::ZERO, Skinning::Lbs).unwrap();
+        let out = model
+            .forward(&[], &pose, DVec3::ZERO, Skinning::Lbs)
+            .unwrap();
         // Pose features recomputed here from the matrices of the axis-angle vectors.
         let features: Vec<f64> = (1..24)
             .flat_map(|j| {

@@ -163,10 +163,7 @@ fn joint_nodes_carry_the_model_joint_names_and_bind_pose() {
             "joint {k}"
         );
         assert!(
-            global
-                .w_axis
-                .truncate()
-                .abs_diff_eq(DVec3::from(rest_joints[k]), 1e-6),
+            global.w_axis.truncate().abs_diff_eq(rest_joints[k], 1e-6),
             "joint {k}"
         );
         assert_eq!(

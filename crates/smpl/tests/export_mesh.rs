@@ -218,7 +218,11 @@ fn static_mesh_holds_the_posed_frame_only() {
     let primitive = gltf.meshes().next().unwrap().primitives().next().unwrap();
     let reader = primitive.reader(|_| Some(&blob));
     let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
-    let expected: Vec<[f32; 3]> = out.vertices.iter().map(|v| v.as_vec3().to_array()).collect();
+    let expected: Vec<[f32; 3]> = out
+        .vertices
+        .iter()
+        .map(|v| v.as_vec3().to_array())
+        .collect();
     assert_eq!(positions, expected);
     let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
     assert_eq!(

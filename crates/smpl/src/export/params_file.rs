@@ -41,8 +41,8 @@ impl Default for ParamsExport {
 pub enum Exported {
     /// The whole sequence as a skinned, animated glTF.
     Animated {
-        /// The document written.
-        doc: GltfDocument,
+        /// The document written (boxed: it is large beside the other variant).
+        doc: Box<GltfDocument>,
         /// Number of frames.
         frames: usize,
         /// Frame rate of the animation.
@@ -110,7 +110,7 @@ pub fn write_params(
     let doc = GltfDocument::animated(model, &motion, &gltf)?;
     doc.write(path).map_err(|e| ExportError::writing(path, e))?;
     Ok(Exported::Animated {
-        doc,
+        doc: Box::new(doc),
         frames,
         fps,
         up,
