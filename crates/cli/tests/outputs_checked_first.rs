@@ -1,4 +1,4 @@
-//! Long-running commands (`mosh`, `train ...`) check that they can write every output before
+//! Commands with several outputs (`mosh`, `train ...`, `render`) check that they can write every output before
 //! they start, so a missing or unwritable folder is reported at once, naming the path, not
 //! after the work has run.
 
@@ -93,4 +93,45 @@ fn training_outputs_are_checked_before_reading_inputs() {
             "{args:?} read its input first: {stderr}"
         );
     }
+}
+
+/// `render` writes two files: a missing folder for the second is reported before the first is
+/// written.
+#[test]
+fn render_checks_its_depth_output_before_writing_the_colour_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let params = dir.path().join("params.npz");
+    bodykit_io::npz::write_f32_npz(&params, &[("poses", &[1, 72], &[0.0; 72])]).unwrap();
+    let help = Command::new(env!("CARGO_BIN_EXE_bodykit"))
+        .args(["render", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&help.stdout).into_owned();
+    let camera = dir.path().join("CAM.json");
+    std::fs::write(
+        &camera,
+        &help[help.find('{').unwrap()..=help.rfind('}').unwrap()],
+    )
+    .unwrap();
+    let color = dir.path().join("color.png");
+    let depth = dir.path().join("no_such_folder/depth.png");
+    let path = |p: &std::path::Path| p.to_str().unwrap().to_owned();
+    let stderr = fails(&[
+        "render",
+        "--params",
+        &path(&params),
+        "--camera",
+        &path(&camera),
+        "--rasterizer",
+        "cpu",
+        "-o",
+        &path(&color),
+        "--depth",
+        &path(&depth),
+    ]);
+    assert!(stderr.contains("no_such_folder/depth.png"), "{stderr}");
+    assert!(
+        !color.exists(),
+        "the colour PNG was written first: {stderr}"
+    );
 }

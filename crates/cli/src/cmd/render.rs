@@ -62,6 +62,7 @@ fn camera_help() -> String {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::check_outputs([Some(args.output.as_path()), args.depth.as_deref()])?;
     let mut camera = Camera::load(&args.camera)?;
     camera.width = args.width.unwrap_or(camera.width);
     camera.height = args.height.unwrap_or(camera.height);
