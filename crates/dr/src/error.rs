@@ -21,16 +21,32 @@ pub enum DrError {
          at most {} pixels",
         crate::raster::MAX_IMAGE_PIXELS
     )]
-    ImageSize { width: u32, height: u32, max: u32 },
+    ImageSize {
+        /// Requested width in pixels.
+        width: u32,
+        /// Requested height in pixels.
+        height: u32,
+        /// The largest side accepted.
+        max: u32,
+    },
     /// A vertex coordinate is NaN or infinite.
     #[error("vertex {vertex} is not finite: {value:?}")]
-    NonFiniteVertex { vertex: usize, value: glam::Vec3 },
+    NonFiniteVertex {
+        /// Index of the vertex.
+        vertex: usize,
+        /// Its coordinates.
+        value: glam::Vec3,
+    },
     /// A face refers to a vertex that does not exist.
     #[error("face {face} corner {corner} refers to vertex {vertex}, but there are only {num_vertices} vertices")]
     FaceIndex {
+        /// Index of the face.
         face: usize,
+        /// Its corner (0, 1 or 2).
         corner: usize,
+        /// The vertex index it holds.
         vertex: u32,
+        /// Number of vertices there are.
         num_vertices: usize,
     },
     /// A vertex used by a face lies on or behind the near plane (the rasteriser rejects, it does not clip).
@@ -39,16 +55,23 @@ pub enum DrError {
          vertices behind the camera are rejected, not clipped"
     )]
     BehindCamera {
+        /// Index of the face.
         face: usize,
+        /// The vertex behind the near plane.
         vertex: u32,
+        /// Its camera-space depth.
         z: f32,
+        /// The near plane's depth.
         near: f32,
     },
     /// The input exceeds a size limit of the device.
     #[error("{what}: {found} exceeds the limit {limit}")]
     TooLarge {
+        /// What is too large.
         what: &'static str,
+        /// Its size.
         found: u64,
+        /// The device's limit.
         limit: u64,
     },
     /// A sparse-matrix operation of the autodiff crate failed (shape mismatch in a chain rule).
@@ -59,7 +82,12 @@ pub enum DrError {
     File(#[from] bodykit_io::Error),
     /// Any other invalid input: `context` names the argument, `detail` says expected vs found.
     #[error("invalid {context}: {detail}")]
-    Invalid { context: String, detail: String },
+    Invalid {
+        /// The argument or value at fault.
+        context: String,
+        /// Expected against found.
+        detail: String,
+    },
 }
 
 impl DrError {

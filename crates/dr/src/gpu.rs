@@ -25,8 +25,11 @@ pub fn quiet_headless_vulkan() {
 /// A wgpu device and queue without a window.
 #[derive(Debug)]
 pub struct GpuContext {
+    /// The logical device.
     pub device: wgpu::Device,
+    /// Its command queue.
     pub queue: wgpu::Queue,
+    /// The adapter it runs on (name, backend, device type).
     pub adapter_info: wgpu::AdapterInfo,
 }
 

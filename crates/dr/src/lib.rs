@@ -16,6 +16,8 @@
 //!
 //! [`Node`]: bodykit_autodiff::Node
 
+#![warn(missing_docs)]
+
 pub mod camera;
 pub mod deriv;
 pub mod error;

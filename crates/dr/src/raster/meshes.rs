@@ -8,7 +8,9 @@ use glam::DVec3;
 /// Vertices and triangles of a mesh.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
+    /// Vertex positions.
     pub verts: Vec<DVec3>,
+    /// Triangles as vertex indices.
     pub faces: Vec<[u32; 3]>,
 }
 

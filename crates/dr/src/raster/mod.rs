@@ -61,9 +61,13 @@ pub const BLOCKED_DOWN: u8 = 8;
 /// z = camera-space depth (> 0 in front). Perspective-correct barycentrics use 1/z.
 #[derive(Clone, Copy, Debug)]
 pub struct RasterInput<'a> {
+    /// Projected vertices: pixel x, y and camera-space depth z.
     pub verts: &'a [Vec3],
+    /// Triangles as vertex indices.
     pub faces: &'a [[u32; 3]],
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
 }
 
@@ -110,21 +114,28 @@ const REGION_MARGIN: f32 = 2.0;
 /// A rectangle of pixels: columns `x0..x1`, rows `y0..y1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PixelRect {
+    /// First column.
     pub x0: u32,
+    /// First row.
     pub y0: u32,
+    /// One past the last column.
     pub x1: u32,
+    /// One past the last row.
     pub y1: u32,
 }
 
 impl PixelRect {
+    /// Number of columns.
     pub fn width(&self) -> u32 {
         self.x1 - self.x0
     }
 
+    /// Number of rows.
     pub fn height(&self) -> u32 {
         self.y1 - self.y0
     }
 
+    /// Whether pixel (column `i`, row `j`) lies inside.
     pub fn contains(&self, i: u32, j: u32) -> bool {
         (self.x0..self.x1).contains(&i) && (self.y0..self.y1).contains(&j)
     }
@@ -194,7 +205,9 @@ impl PixelClass {
 /// Per-pixel rasteriser output, row-major (`j * width + i`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RasterBuffers {
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
     /// 0 = background, else face index + 1.
     pub tri_id: Vec<u32>,
@@ -269,6 +282,7 @@ impl RasterBuffers {
 
 /// Something that turns projected triangles into [`RasterBuffers`].
 pub trait Rasterizer {
+    /// Rasterises `input`: per pixel the nearest triangle, its barycentrics and depth.
     fn rasterize(&self, input: &RasterInput) -> Result<RasterBuffers, DrError>;
 }
 

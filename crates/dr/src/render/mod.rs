@@ -41,7 +41,12 @@ pub enum Background {
 #[derive(Clone, Copy, Debug)]
 pub enum Attributes<'a> {
     /// `values[v * channels + c]`; multiplied by the texture if the renderer has one.
-    PerVertex { values: &'a [f64], channels: usize },
+    PerVertex {
+        /// The values, vertex-major.
+        values: &'a [f64],
+        /// Values per vertex.
+        channels: usize,
+    },
     /// Camera-space depth (1 channel, metres); the texture is not used.
     Depth,
     /// 1 on geometry (1 channel); the texture is not used.
