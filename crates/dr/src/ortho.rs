@@ -115,7 +115,7 @@ impl OrthoCamera {
     ) -> Result<Drawing, DrError> {
         let normals = vertex_normals(vertices, faces)?.normals;
         let projected: Vec<DVec3> = vertices.iter().map(|&p| self.project(p)).collect();
-        let heights = faces.iter().flatten().map(|&v| projected[v as usize][2]);
+        let heights = faces.iter().flatten().map(|&v| projected[v as usize].z);
         let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
             (lo.min(h), hi.max(h))
         });

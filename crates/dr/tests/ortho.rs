@@ -81,7 +81,6 @@ fn project_puts_the_centre_mid_image_and_keeps_distances_in_the_image_plane() {
     );
     let camera = OrthoCamera::new(forward, up0, centre, 50.0, (41, 31)).unwrap();
     let [right, up, fwd] = camera.axes();
-    let dot = |a: DVec3, b: DVec3| a.x * b.x + a.y * b.y + a.z * b.z;
     for (a, b, want) in [
         (right, right, 1.0),
         (up, up, 1.0),
@@ -90,12 +89,12 @@ fn project_puts_the_centre_mid_image_and_keeps_distances_in_the_image_plane() {
         (right, fwd, 0.0),
         (up, fwd, 0.0),
     ] {
-        assert!((dot(a, b) - want).abs() < 1e-12);
+        assert!((a.dot(b) - want).abs() < 1e-12);
     }
     // Forward is the given direction, towards the viewer; up is the given up made orthogonal.
-    let n = dot(forward, forward).sqrt();
-    assert!((dot(fwd, forward) - n).abs() < 1e-12);
-    assert!(dot(up, up0) > 0.0);
+    let n = forward.length();
+    assert!((fwd.dot(forward) - n).abs() < 1e-12);
+    assert!(up.dot(up0) > 0.0);
     assert_eq!(camera.project(centre), DVec3::new(20.0, 15.0, 0.0));
     let along = |axis: DVec3, t: f64| camera.project(centre + t * axis);
     let q = along(right, 0.1);
