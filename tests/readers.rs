@@ -2,6 +2,7 @@
 //! that replay their corpus and crash regressions in CI: any bytes give a value or an error,
 //! never a panic, and a value that reads is one the rest of bodykit can use.
 
+use bodykit_smpl::BodyParams;
 use std::collections::HashMap;
 
 use bodykit_c3d::C3d;
@@ -108,6 +109,9 @@ fn evaluates(model: &Model) {
     model.validate().expect("a model that reads validates");
     if model.num_vertices() * model.num_joints() <= 1 << 20 {
         let pose = vec![0.0; 3 * model.num_joints()];
-        let _ = model.forward(&[], &pose, glam::DVec3::ZERO, Skinning::Lbs);
+        let _ = model.forward(
+            &BodyParams::new([], pose.to_vec(), glam::DVec3::ZERO),
+            Skinning::Lbs,
+        );
     }
 }

@@ -3,7 +3,7 @@
 //! support, as `bodykit train default-model` runs it for the pose correctives (10 × 60 there).
 
 use bodykit_autodiff::random::SplitMix64;
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::{Betas, BodyParams, Model, Skinning};
 use bodykit_train::pose_blendshapes::{solve, PoseSample, Settings};
 use bodykit_train::pose_sampling::PoseSampler;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -12,18 +12,20 @@ fn bench(c: &mut Criterion) {
     let model = Model::load("default").unwrap();
     let mut rng = SplitMix64::new(3);
     let sampler = PoseSampler::default();
-    let zero = vec![0.0; 3 * model.num_joints()];
     let mut subjects = Vec::new();
     let mut bodies = Vec::new();
     for s in 0..2 {
-        let betas: Vec<f64> = (0..model.num_betas).map(|_| rng.uniform() - 0.5).collect();
+        let betas: Betas = (0..model.num_betas).map(|_| rng.uniform() - 0.5).collect();
         let rest = model
-            .forward(&betas, &zero, glam::DVec3::ZERO, Skinning::Lbs)
+            .forward(&BodyParams::shaped(&model, betas.clone()), Skinning::Lbs)
             .unwrap();
         subjects.push((rest.rest_vertices, model.rest_joints(&betas)));
         for pose in sampler.sample_many(20, &mut rng) {
             let target = model
-                .forward(&betas, &pose, glam::DVec3::ZERO, Skinning::Dqbs)
+                .forward(
+                    &BodyParams::new(betas.to_vec(), pose.to_vec(), glam::DVec3::ZERO),
+                    Skinning::Dqbs,
+                )
                 .unwrap();
             bodies.push((s, pose, target.vertices));
         }

@@ -2,6 +2,7 @@
 //! iteration on a 2000-vertex ground-truth model with 10 subjects × 10 poses, on one thread and on
 //! all of them (its vertex eliminations run in parallel chunks).
 
+use bodykit_smpl::BodyParams;
 use bodykit_train::ground_truth::{generate, truth_model, DataSettings, TruthSettings};
 use bodykit_train::pose_training::coupled::{self, Setup, Unknowns};
 use bodykit_train::pose_training::energy::Observed;
@@ -26,14 +27,11 @@ fn bench(c: &mut Criterion) {
     let diffused = initial::diffused_weights(&parts, k, &edges, 1);
     let weights = initial::truncate(&diffused, k, 4);
     let regressor = initial::ring_regressor(&truth, &parts, &edges);
-    let zero = vec![0.0; 3 * k];
     let rest: Vec<_> = (0..subjects)
         .map(|i| {
             truth
                 .forward(
-                    &data.betas[i * poses],
-                    &zero,
-                    DVec3::ZERO,
+                    &BodyParams::shaped(&truth, data.bodies[i * poses].betas.clone()),
                     Default::default(),
                 )
                 .expect("rest body")
@@ -41,8 +39,8 @@ fn bench(c: &mut Criterion) {
         .collect();
     let templates: Vec<Vec<DVec3>> = rest.iter().map(|b| b.rest_vertices.clone()).collect();
     let joints: Vec<Vec<DVec3>> = rest.iter().map(|b| b.joints.clone()).collect();
-    let params: Vec<Vec<f64>> = (0..data.poses.len())
-        .map(|r| [data.poses[r].as_slice(), data.trans[r].as_ref()].concat())
+    let params: Vec<Vec<f64>> = (data.bodies.iter())
+        .map(|b| [b.pose.as_slice(), b.trans.as_ref()].concat())
         .collect();
     let observed: Vec<Observed> = (0..params.len())
         .map(|r| Observed {

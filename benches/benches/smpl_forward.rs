@@ -5,6 +5,7 @@
 
 use bodykit_autodiff::random::SplitMix64;
 use bodykit_smpl::joints;
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::{BatchModel, Gender, JacobianModel, Model, Skinning};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec3;
@@ -114,14 +115,21 @@ fn pose_jacobian(c: &mut Criterion) {
     group.bench_function("all_vertices", |b| {
         b.iter(|| {
             prepared
-                .forward_jacobian_into(&betas, &pose, DVec3::ZERO, None, &mut jac)
+                .forward_jacobian_into(
+                    &BodyParams::new(betas.to_vec(), pose.to_vec(), DVec3::ZERO),
+                    None,
+                    &mut jac,
+                )
                 .unwrap()
         })
     });
     group.bench_function("all_vertices_fresh_buffer", |b| {
         b.iter(|| {
             model
-                .forward_jacobian(&betas, &pose, DVec3::ZERO, None)
+                .forward_jacobian(
+                    &BodyParams::new(betas.to_vec(), pose.to_vec(), DVec3::ZERO),
+                    None,
+                )
                 .unwrap()
         })
     });
@@ -129,14 +137,20 @@ fn pose_jacobian(c: &mut Criterion) {
     group.bench_function("41_vertices", |b| {
         b.iter(|| {
             model
-                .forward_jacobian(&betas, &pose, DVec3::ZERO, Some(&markers))
+                .forward_jacobian(
+                    &BodyParams::new(betas.to_vec(), pose.to_vec(), DVec3::ZERO),
+                    Some(&markers),
+                )
                 .unwrap()
         })
     });
     group.bench_function("forward_single_body", |b| {
         b.iter(|| {
             model
-                .forward(&betas, &pose, DVec3::ZERO, Skinning::Lbs)
+                .forward(
+                    &BodyParams::new(betas.to_vec(), pose.to_vec(), DVec3::ZERO),
+                    Skinning::Lbs,
+                )
                 .unwrap()
         })
     });

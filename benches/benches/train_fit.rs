@@ -3,8 +3,8 @@
 //! Jᵀ L J by GEMM) and of the β/θ/t vertex fit, and the closed-form rest-shape solve of shape
 //! training.
 
-use bodykit_smpl::{Model, Skinning};
-use bodykit_train::fit::{self, Edges, Fit, FitOptions};
+use bodykit_smpl::{Betas, BodyParams, Model, Skinning};
+use bodykit_train::fit::{self, Edges, FitOptions};
 use bodykit_train::shape_training::rest_shape;
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -15,9 +15,11 @@ fn bench(c: &mut Criterion) {
     let betas: Vec<f64> = (0..10).map(|i| (0.9 * i as f64).cos()).collect();
     let target = model
         .forward(
-            &betas,
-            &pose,
-            glam::DVec3::new(0.1, 0.0, 0.2),
+            &BodyParams::new(
+                betas.to_vec(),
+                pose.to_vec(),
+                glam::DVec3::new(0.1, 0.0, 0.2),
+            ),
             Skinning::Lbs,
         )
         .expect("forward")
@@ -33,7 +35,7 @@ fn bench(c: &mut Criterion) {
     group.bench_function("edge pose fit, 1 LM iteration", |b| {
         b.iter(|| fit::fit_pose_to_edges(&model, &edges, &[], &target, &zero, &one).unwrap())
     });
-    let init = Fit::rest(&model, vec![0.0; 10]);
+    let init = BodyParams::shaped(&model, Betas::zeros(10));
     group.bench_function("vertex fit (10 betas), 1 LM iteration", |b| {
         b.iter(|| fit::fit_vertices(&model, 10, &target, &init, &one).unwrap())
     });

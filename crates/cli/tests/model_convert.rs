@@ -1,6 +1,7 @@
 //! `bodykit model convert`: the output's extension picks the format, `--betas N` keeps the first
 //! N shape components, and bad requests are clear errors.
 
+use bodykit_smpl::BodyParams;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -48,9 +49,11 @@ fn betas_keeps_the_first_components_in_pkl_and_npz() {
     let padded: Vec<f64> = betas.iter().copied().chain(vec![0.0; nb - 10]).collect();
     let reference = full
         .forward(
-            &padded,
-            &pose,
-            glam::DVec3::new(0.1, -0.2, 0.3),
+            &BodyParams::new(
+                padded.to_vec(),
+                pose.to_vec(),
+                glam::DVec3::new(0.1, -0.2, 0.3),
+            ),
             Skinning::Lbs,
         )
         .unwrap();
@@ -62,9 +65,11 @@ fn betas_keeps_the_first_components_in_pkl_and_npz() {
         }
         let out = m
             .forward(
-                &betas,
-                &pose,
-                glam::DVec3::new(0.1, -0.2, 0.3),
+                &BodyParams::new(
+                    betas.to_vec(),
+                    pose.to_vec(),
+                    glam::DVec3::new(0.1, -0.2, 0.3),
+                ),
                 Skinning::Lbs,
             )
             .unwrap();

@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let frames = choose_frames(&fit.frames, num_frames, s1.min_markers, s1.seed);
         let selected: Vec<_> = frames.iter().map(|&t| fit.frames[t].clone()).collect();
         let nb = truth.betas.len();
-        let mut x = truth.betas.clone();
+        let mut x = truth.betas.to_vec();
         x.extend(latent.iter().flat_map(|p| p.to_array()));
         for &t in &frames {
             x.extend(&truth.poses[t]);
@@ -71,7 +71,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let markers: Vec<DVec3> = (0..latent.len())
                 .map(|i| DVec3::from_slice(&x[nb + 3 * i..nb + 3 * i + 3]))
                 .collect();
-            let faces = nearest_faces(&body, &x[..nb], &markers);
+            let faces = nearest_faces(&body, &x[..nb].into(), &markers);
             let problem = ShapeProblem::new(
                 &body,
                 &fit.placements,
@@ -87,7 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             };
             x = dogleg(&problem, &x, &dopts)?.x;
         }
-        let v2v = 1e3 * bodykit_smpl::metrics::shape_v2v(&model, &x[..nb], &truth.betas);
+        let v2v = 1e3 * bodykit_smpl::metrics::shape_v2v(&model, &x[..nb].into(), &truth.betas);
         println!("subject {seed}: shape v2v {v2v:.2} mm from the truth");
         total += v2v;
     }

@@ -4,7 +4,7 @@
 //! markers, which are not fitted. Shape error on the rest-pose vertices, per-frame vertex error
 //! of the posed body, observed and held-out marker error, per subject and on average.
 
-use bodykit_smpl::{metrics, Model};
+use bodykit_smpl::{metrics, Betas, Model};
 use serde::Serialize;
 
 use crate::pipeline::{self, MoshOptions};
@@ -96,15 +96,15 @@ pub fn run(settings: &Settings, each: &mut dyn FnMut(&SubjectErrors)) -> Result<
             let Some(f) = f else { continue };
             frame_err.push(metrics::posed_v2v(
                 &model,
-                (&result.frame_betas(f), &f.pose, f.trans),
-                (&truth.betas, &truth.poses[t], truth.trans[t]),
+                &result.frame_body(f),
+                &truth.body(t),
             )?);
         }
         let sim: Vec<_> = (result.fits.iter())
             .map(|f| f.as_ref().map_or_else(Vec::new, |f| f.simulated.clone()))
             .collect();
         let mm = |m: Option<f64>| 1000.0 * m.unwrap_or(f64::NAN);
-        let zero = vec![0.0; model.num_betas];
+        let zero = Betas::zeros(model.num_betas);
         let e = SubjectErrors {
             seed,
             shape_v2v_mm: 1000.0 * metrics::shape_v2v(&model, &result.shape.betas, &truth.betas),

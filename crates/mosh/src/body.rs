@@ -1,7 +1,7 @@
 //! The body model as MoSh sees it: rest-pose vertices `S(β, θ₀, γ₀)` (θ₀ = 0, γ₀ = 0) and
 //! posed vertices with Jacobians, evaluated only on the few vertices the markers touch.
 
-use bodykit_smpl::{JacobianModel, Model, SmplError};
+use bodykit_smpl::{Betas, BodyParams, JacobianModel, Model, SmplError};
 use glam::DVec3;
 
 /// Positions of selected vertices in one pose and the dense Jacobian of their coordinates
@@ -25,7 +25,9 @@ impl PosedVertices {
 }
 
 /// A model plus what MoSh evaluates it with: the mesh adjacency (faces around each vertex)
-/// and the joint regressor prepared once, not on every posed-vertex evaluation.
+/// and the joint regressor prepared once, not on every posed-vertex evaluation. It is not an
+/// evaluator of its own: [`Body::posed`] is [`JacobianModel`]'s, in the `(positions, rows)`
+/// form MoSh's energies read.
 #[derive(Debug)]
 pub struct Body<'m> {
     /// The body model.
@@ -63,7 +65,7 @@ impl<'m> Body<'m> {
     }
 
     /// Rest-pose vertex `v` for shape `betas` (θ = 0 makes the pose blend shapes vanish).
-    pub fn rest_vertex(&self, betas: &[f64], v: u32) -> DVec3 {
+    pub fn rest_vertex(&self, betas: &Betas, v: u32) -> DVec3 {
         self.model.shaped_vertex(betas, v as usize)
     }
 
@@ -97,23 +99,19 @@ impl<'m> Body<'m> {
     /// `PosedVertices::jacobian` is empty).
     pub fn posed(
         &self,
-        betas: &[f64],
-        pose: &[f64],
-        trans: DVec3,
+        body: &BodyParams,
         vids: &[u32],
         jacobian: bool,
     ) -> Result<PosedVertices, SmplError> {
         let ncols = self.num_betas() + self.num_pose() + 3;
         if !jacobian {
             return Ok(PosedVertices {
-                positions: self.posing.posed_vertices(betas, pose, trans, vids)?,
+                positions: self.posing.posed_vertices(body, vids)?,
                 jacobian: Vec::new(),
                 ncols,
             });
         }
-        let (out, jacobian) = self
-            .posing
-            .forward_jacobian(betas, pose, trans, Some(vids))?;
+        let (out, jacobian) = self.posing.forward_jacobian(body, Some(vids))?;
         Ok(PosedVertices {
             positions: out.vertices,
             jacobian,

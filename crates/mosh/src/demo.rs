@@ -7,8 +7,7 @@ use std::path::{Path, PathBuf};
 
 use bodykit_c3d::{Points, WriteOptions};
 use bodykit_smpl::export::{self, Up};
-use bodykit_smpl::{metrics, Gender, Model, Skinning};
-use glam::DVec3;
+use bodykit_smpl::{metrics, Betas, BodyParams, Gender, Model, Skinning};
 
 use crate::energy::Placement;
 use crate::job::{GenderChoice, Job};
@@ -112,24 +111,19 @@ pub fn run(
     let betas = &fitted.result.shape.betas;
 
     let rest_obj = out.join("fitted_rest.obj");
-    let rest = model.forward(
-        betas,
-        &vec![0.0; 3 * model.num_joints()],
-        DVec3::ZERO,
-        Skinning::Lbs,
-    )?;
+    let rest = model.forward(&BodyParams::shaped(&model, betas.clone()), Skinning::Lbs)?;
     export::obj::write(&rest_obj, &rest.vertices, &model.faces)?;
     let mid_frame = frames / 2;
     let posed_obj = out.join("fitted_posed.obj");
     if let Some(f) = fitted.result.fit_or_nearest(mid_frame) {
-        let posed = model.forward(betas, &f.pose, f.trans, Skinning::Lbs)?;
+        let posed = model.forward(&fitted.result.frame_body(f), Skinning::Lbs)?;
         export::obj::write(&posed_obj, &posed.vertices, &model.faces)?;
     }
     Ok(Demo {
         c3d: c3d_path,
         markers: labels.len(),
         shape_error: metrics::shape_v2v(&model, betas, &truth.betas),
-        mean_shape_error: metrics::shape_v2v(&model, &vec![0.0; model.num_betas], &truth.betas),
+        mean_shape_error: metrics::shape_v2v(&model, &Betas::zeros(model.num_betas), &truth.betas),
         synth: opts,
         report,
         job,

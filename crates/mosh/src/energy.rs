@@ -9,6 +9,7 @@
 //! optionally soft tissue β_t).
 
 use bodykit_autodiff::{AutodiffError, Csr, LeastSquares};
+use bodykit_smpl::{Betas, BodyParams};
 use glam::DVec3;
 
 use crate::body::{Body, PosedVertices};
@@ -290,9 +291,9 @@ impl LeastSquares for ShapeProblem<'_> {
         let lay = self.layout;
         let nb = lay.num_betas;
         let np = lay.num_pose;
-        let betas = &x[..nb];
+        let betas = Betas::from(&x[..nb]);
         let body = self.body;
-        let rest = |v: u32| body.rest_vertex(betas, v);
+        let rest = |v: u32| body.rest_vertex(&betas, v);
         let latent = |i: usize| DVec3::from_slice(&x[lay.latent(i)..lay.latent(i) + 3]);
         let mut r = Vec::with_capacity(self.num_residuals());
         let mut trip = Vec::new();
@@ -304,14 +305,9 @@ impl LeastSquares for ShapeProblem<'_> {
         for (f, frame) in self.frames.iter().enumerate() {
             let off = lay.frame(f);
             let trans = DVec3::from_slice(&x[off + np..off + np + 3]);
+            let at = BodyParams::new(betas.clone(), x[off..off + np].to_vec(), trans);
             let posed = body
-                .posed(
-                    betas,
-                    &x[off..off + np],
-                    trans,
-                    &self.triangles.vertices,
-                    jacobian,
-                )
+                .posed(&at, &self.triangles.vertices, jacobian)
                 .map_err(|e| AutodiffError::invalid("mosh stage I body model", e))?;
             for (i, obs) in frame.iter().enumerate() {
                 let Some(obs) = obs else { continue };
@@ -436,7 +432,7 @@ impl LeastSquares for ShapeProblem<'_> {
 }
 
 /// For each latent marker, the nearest face of the latent-pose mesh (all faces searched).
-pub fn nearest_faces(body: &Body, betas: &[f64], latent: &[DVec3]) -> Vec<usize> {
+pub fn nearest_faces(body: &Body, betas: &Betas, latent: &[DVec3]) -> Vec<usize> {
     let rest: Vec<DVec3> = (0..body.model.num_vertices() as u32)
         .map(|v| body.rest_vertex(betas, v))
         .collect();

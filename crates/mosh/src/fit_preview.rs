@@ -39,7 +39,7 @@ pub fn fit_sheet(
     let up = up.vector();
     let mut posed = Vec::new();
     for &(_, f) in &frames {
-        let out = model.forward(&result.frame_betas(f), &f.pose, f.trans, Skinning::Lbs)?;
+        let out = model.forward(&result.frame_body(f), Skinning::Lbs)?;
         posed.push(out.vertices);
     }
     let panels: Vec<Panel> = frames

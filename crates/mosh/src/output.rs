@@ -169,7 +169,7 @@ pub fn amass_arrays(
             ),
         ),
         ("trans", NpyArray::f64(&[t, 3], trans)),
-        ("betas", NpyArray::f64(&[nb], result.shape.betas.clone())),
+        ("betas", NpyArray::f64(&[nb], result.shape.betas.to_vec())),
         ("gender", NpyArray::scalar_str(gender)),
         ("mocap_framerate", NpyArray::f64(&[], vec![framerate])),
         ("markers_latent", NpyArray::f64(&[m, 3], latent)),

@@ -1,6 +1,7 @@
 //! The whole MoSh method on labelled marker data: stage I on a few frames, stage II on all,
 //! held-out markers simulated from the fitted body, errors and timings collected.
 
+use bodykit_smpl::{Betas, BodyParams};
 use std::time::Instant;
 
 use bodykit_smpl::Model;
@@ -112,9 +113,11 @@ impl MoshResult {
             .collect()
     }
 
-    /// Shape of a fitted frame: β plus its soft-tissue deviation β_t, if any.
-    pub fn frame_betas(&self, fit: &FrameFit) -> Vec<f64> {
-        crate::retarget::frame_betas(&self.shape.betas, fit.betas_t.as_deref(), 1.0)
+    /// The body of a fitted frame: its pose and translation, and the shape β plus its
+    /// soft-tissue deviation β_t, if any.
+    pub fn frame_body(&self, fit: &FrameFit) -> BodyParams {
+        let betas = crate::retarget::frame_betas(&self.shape.betas, fit.betas_t.as_deref(), 1.0);
+        BodyParams::new(betas, fit.pose.clone(), fit.trans)
     }
 
     /// The fit of frame `t`, or of the nearest fitted frame for a skipped one.
@@ -205,7 +208,7 @@ pub fn run(
 /// fitted poses.
 fn simulate_heldout(
     body: &Body,
-    betas: &[f64],
+    betas: &Betas,
     placements: &[Placement],
     fits: &[Option<FrameFit>],
 ) -> Result<Vec<Vec<DVec3>>, MoshError> {
@@ -218,7 +221,8 @@ fn simulate_heldout(
             None => Ok(vec![DVec3::NAN; placements.len()]),
             Some(f) => {
                 let b = crate::retarget::frame_betas(betas, f.betas_t.as_deref(), 1.0);
-                let posed = body.posed(&b, &f.pose, f.trans, &triangles.vertices, false)?;
+                let at = BodyParams::new(b, f.pose.clone(), f.trans);
+                let posed = body.posed(&at, &triangles.vertices, false)?;
                 Ok(attachments
                     .iter()
                     .enumerate()

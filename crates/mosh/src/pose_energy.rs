@@ -4,6 +4,7 @@
 //! with a constant JᵀJ (the prior's `PᵀP` is computed once per tracker, not per iteration).
 
 use bodykit_autodiff::{AutodiffError, Csr, DenseNormal, LeastSquares};
+use bodykit_smpl::{Betas, BodyParams};
 use glam::DVec3;
 
 use crate::body::{Body, PosedVertices};
@@ -21,7 +22,7 @@ pub struct PoseProblem<'a> {
     /// The vertices those triangles need.
     pub triangles: &'a MarkerTriangles,
     /// Intrinsic shape β.
-    pub betas: &'a [f64],
+    pub betas: &'a Betas,
     /// Observed markers of this frame.
     pub observed: &'a [Option<DVec3>],
     /// Per-marker data weights (robust down-weighting; 1 = full).
@@ -56,17 +57,20 @@ impl PoseProblem<'_> {
         let np = self.body.num_pose();
         let nb = self.body.num_betas();
         let trans = DVec3::from_slice(&x[np..np + 3]);
-        let betas: Vec<f64> = if self.soft_tissue {
-            self.betas
-                .iter()
+        let betas: Betas = if self.soft_tissue {
+            (self.betas.iter())
                 .zip(&x[np + 3..np + 3 + nb])
                 .map(|(a, b)| a + b)
                 .collect()
         } else {
-            self.betas.to_vec()
+            self.betas.clone()
         };
         self.body
-            .posed(&betas, &x[..np], trans, &self.triangles.vertices, jacobian)
+            .posed(
+                &BodyParams::new(betas, x[..np].to_vec(), trans),
+                &self.triangles.vertices,
+                jacobian,
+            )
             .map_err(|e| AutodiffError::invalid("mosh stage II body model", e))
     }
 

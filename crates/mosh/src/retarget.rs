@@ -3,17 +3,17 @@
 //! retargeting to a character of the model's topology recentres the shape space on the
 //! character's mesh, then applies the motion's poses, translations and β_t to it (3.9.2).
 
-use bodykit_smpl::Model;
+use bodykit_smpl::{Betas, Model};
 use glam::DVec3;
 
 use crate::MoshError;
 
 /// The shape of one frame: `betas + factor · betas_t` (intrinsic shape plus scaled soft tissue;
 /// `betas` may be all zeros to keep only the soft tissue, as retargeting does).
-pub fn frame_betas(betas: &[f64], betas_t: Option<&[f64]>, factor: f64) -> Vec<f64> {
+pub fn frame_betas(betas: &[f64], betas_t: Option<&[f64]>, factor: f64) -> Betas {
     match betas_t {
         Some(bt) => betas.iter().zip(bt).map(|(b, d)| b + factor * d).collect(),
-        None => betas.to_vec(),
+        None => Betas::from(betas),
     }
 }
 

@@ -4,7 +4,7 @@
 
 use bodykit_autodiff::solve::{dogleg, DoglegOptions};
 use bodykit_autodiff::{AutodiffError, Csr, LeastSquares};
-use bodykit_smpl::Skinning;
+use bodykit_smpl::{BodyParams, Skinning};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -65,7 +65,11 @@ impl LeastSquares for VertexFit<'_> {
         let (nb, ncols) = (betas.len(), x.len());
         let posed = self
             .body
-            .posed(betas, pose, trans, self.vids, jacobian)
+            .posed(
+                &BodyParams::new(betas, pose.to_vec(), trans),
+                self.vids,
+                jacobian,
+            )
             .map_err(|e| AutodiffError::invalid("marker selection body model", e))?;
         let mut r = Vec::with_capacity(self.num_residuals());
         for (p, t) in posed.positions.iter().zip(&self.targets) {
@@ -113,7 +117,7 @@ fn fit_error(
     };
     let mut x0 = vec![0.0; nb + np + 3];
     x0[nb + 3..nb + np].copy_from_slice(&prior.mean);
-    let at_zero = body.posed(&x0[..nb], &x0[nb..nb + np], DVec3::ZERO, vids, false)?;
+    let at_zero = body.posed(&BodyParams::from_vector(&x0, nb), vids, false)?;
     let shift = problem
         .targets
         .iter()
@@ -127,8 +131,9 @@ fn fit_error(
         ..DoglegOptions::default()
     };
     let x = dogleg(&problem, &x0, &opts)?.x;
-    let (betas, pose, trans) = problem.split(&x);
-    let fitted = body.model.forward(betas, pose, trans, Skinning::Lbs)?;
+    let fitted = body
+        .model
+        .forward(&BodyParams::from_vector(&x, nb), Skinning::Lbs)?;
     Ok(fitted
         .vertices
         .iter()

@@ -4,6 +4,7 @@
 //! stages. Frames with missing markers are used with the markers they have.
 
 use bodykit_autodiff::solve::{dogleg, DoglegOptions};
+use bodykit_smpl::{Betas, BodyParams};
 use glam::DVec3;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
@@ -54,7 +55,7 @@ impl Default for Stage1Options {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShapeFit {
     /// Intrinsic shape β.
-    pub betas: Vec<f64>,
+    pub betas: Betas,
     /// Latent markers m̃_i (rest pose, metres).
     pub latent: Vec<DVec3>,
     /// The same markers attached to their nearest triangles.
@@ -70,7 +71,7 @@ pub struct ShapeFit {
 }
 
 /// Initial markers v_i(β) of Eq 3.1: vertex plus `d_i` along the vertex normal.
-pub fn initial_markers(body: &Body, betas: &[f64], placements: &[Placement]) -> Vec<DVec3> {
+pub fn initial_markers(body: &Body, betas: &Betas, placements: &[Placement]) -> Vec<DVec3> {
     let rest = |v: u32| body.rest_vertex(betas, v);
     placements
         .iter()
@@ -82,7 +83,7 @@ pub fn initial_markers(body: &Body, betas: &[f64], placements: &[Placement]) -> 
 }
 
 /// Attaches latent markers to their nearest triangles of the rest mesh for `betas`.
-pub fn attach(body: &Body, betas: &[f64], latent: &[DVec3]) -> Vec<Attachment> {
+pub fn attach(body: &Body, betas: &Betas, latent: &[DVec3]) -> Vec<Attachment> {
     let faces = nearest_faces(body, betas, latent);
     faces
         .iter()
@@ -125,7 +126,7 @@ pub fn fit_shape(
     let nb = body.num_betas();
     let np = body.num_pose();
     let m = placements.len();
-    let mut betas = vec![0.0; nb];
+    let mut betas = Betas::zeros(nb);
     let mut latent = initial_markers(body, &betas, placements);
     let selected: Vec<Frame> = frames.iter().map(|&t| data[t].clone()).collect();
 
@@ -190,7 +191,7 @@ pub fn fit_shape(
 /// Per-marker errors (metres) over the stage-I frames at parameters `x`.
 fn marker_errors(
     body: &Body,
-    betas: &[f64],
+    betas: &Betas,
     latent: &[DVec3],
     frames: &[Frame],
     x: &[f64],
@@ -204,7 +205,8 @@ fn marker_errors(
     for (f, obs) in frames.iter().enumerate() {
         let off = first_frame + f * (np + 3);
         let trans = DVec3::from_slice(&x[off + np..off + np + 3]);
-        let posed = body.posed(betas, &x[off..off + np], trans, &triangles.vertices, false)?;
+        let at = BodyParams::new(betas.clone(), x[off..off + np].to_vec(), trans);
+        let posed = body.posed(&at, &triangles.vertices, false)?;
         for (i, (a, o)) in attachments.iter().zip(obs).enumerate() {
             if let Some(o) = o {
                 errors[i].push(a.position(triangles.corners(&posed, i)).distance(*o));

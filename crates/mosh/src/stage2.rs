@@ -6,6 +6,7 @@
 use bodykit_autodiff::solve::{dogleg, DoglegOptions};
 use bodykit_smpl::kinematics::axis_angle;
 use bodykit_smpl::rigid::{centroid, procrustes};
+use bodykit_smpl::Betas;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -21,7 +22,7 @@ pub struct Tracker<'a> {
     /// Body model.
     pub body: &'a Body<'a>,
     /// Intrinsic shape β.
-    pub betas: &'a [f64],
+    pub betas: &'a Betas,
     /// Markers fixed to their triangles.
     pub attachments: &'a [Attachment],
     /// Vertices of those triangles.
@@ -99,7 +100,7 @@ impl<'a> Tracker<'a> {
     /// weights `marker_weights` (1 = full).
     pub fn new(
         body: &'a Body<'a>,
-        betas: &'a [f64],
+        betas: &'a Betas,
         attachments: &'a [Attachment],
         prior: &'a PosePrior,
         marker_weights: Vec<f64>,

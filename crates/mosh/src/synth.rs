@@ -3,7 +3,7 @@
 //! along the surface, observed with Gaussian noise and occasional dropouts — in a z-up world
 //! like a C3D file's. Ground truth stays available for shape and pose errors.
 
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::{Betas, BodyParams, Model, Skinning};
 use glam::{DQuat, DVec3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -59,7 +59,7 @@ impl Default for SynthOptions {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SynthSequence {
     /// True shape.
-    pub betas: Vec<f64>,
+    pub betas: Betas,
     /// True poses, 3K each.
     pub poses: Vec<Vec<f64>>,
     /// True translations.
@@ -68,6 +68,13 @@ pub struct SynthSequence {
     pub latent: Vec<DVec3>,
     /// Observed markers (noisy, with dropouts).
     pub data: MarkerData,
+}
+
+impl SynthSequence {
+    /// The true body of frame `t`.
+    pub fn body(&self, t: usize) -> BodyParams {
+        BodyParams::new(self.betas.clone(), self.poses[t].clone(), self.trans[t])
+    }
 }
 
 /// The benchmark's held-out markers: five `ext67` sites outside `cmu41` (front upper arm and
@@ -120,7 +127,7 @@ pub fn generate(
 ) -> Result<SynthSequence, MoshError> {
     let body = Body::new(model);
     let mut rng = StdRng::seed_from_u64(opts.seed);
-    let betas: Vec<f64> = (0..model.num_betas)
+    let betas: Betas = (0..model.num_betas)
         .map(|_| {
             let z: f64 = StandardNormal.sample(&mut rng);
             opts.betas_std * z
@@ -187,7 +194,8 @@ pub fn generate(
     let triangles = crate::energy::MarkerTriangles::new(&body, &faces);
     let mut frames = Vec::with_capacity(opts.num_frames);
     for (pose, tr) in poses.iter().zip(&trans) {
-        let posed = body.posed(&betas, pose, *tr, &triangles.vertices, false)?;
+        let at = BodyParams::new(betas.clone(), pose.clone(), *tr);
+        let posed = body.posed(&at, &triangles.vertices, false)?;
         let frame = attachments
             .iter()
             .enumerate()
@@ -234,7 +242,7 @@ pub fn registrations(
     let k = model.num_joints();
     let mut out = Vec::with_capacity(subjects * poses);
     for _ in 0..subjects {
-        let betas: Vec<f64> = (0..model.num_betas)
+        let betas: Betas = (0..model.num_betas)
             .map(|_| StandardNormal.sample(&mut rng))
             .collect();
         for _ in 0..poses {
@@ -244,7 +252,10 @@ pub fn registrations(
                 *p = prior.mean[c - 3] + 0.5 * spread[c - 3] * z;
             }
             let verts = model
-                .forward(&betas, &pose, DVec3::ZERO, Skinning::Lbs)?
+                .forward(
+                    &BodyParams::new(betas.clone(), pose, DVec3::ZERO),
+                    Skinning::Lbs,
+                )?
                 .vertices;
             out.push(
                 verts

@@ -33,7 +33,11 @@ fn default_model_synthetic_cmu41_is_recovered() {
     let seq = synth::generate(&model, &labels, &placements, &prior, &opts).unwrap();
     let result = pipeline::run(&model, &seq.data, None, &prior, &MoshOptions::default()).unwrap();
     let shape = bodykit_smpl::metrics::shape_v2v(&model, &result.shape.betas, &seq.betas);
-    let zero = bodykit_smpl::metrics::shape_v2v(&model, &vec![0.0; model.num_betas], &seq.betas);
+    let zero = bodykit_smpl::metrics::shape_v2v(
+        &model,
+        &bodykit_smpl::Betas::zeros(model.num_betas),
+        &seq.betas,
+    );
     let sim: Vec<_> = result
         .fits
         .iter()

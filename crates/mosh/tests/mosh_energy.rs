@@ -11,6 +11,7 @@ use bodykit_mosh::energy::{
 };
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::stage1;
+use bodykit_smpl::Betas;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 
@@ -50,7 +51,7 @@ fn stage1_residual_jacobian_matches_finite_differences() {
     let (_, placements) = common::toy_markers(&model);
     let m = placements.len();
     let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-    let betas: Vec<f64> = (0..model.num_betas)
+    let betas: Betas = (0..model.num_betas)
         .map(|_| rng.gen_range(-1.0..1.0))
         .collect();
     let latent: Vec<DVec3> = stage1::initial_markers(&body, &betas, &placements)
@@ -86,7 +87,7 @@ fn stage1_residual_jacobian_matches_finite_differences() {
         Weights::STAGE1.regularised(2.0),
         faces,
     );
-    let mut x = betas.clone();
+    let mut x = betas.to_vec();
     x.extend(latent.iter().flat_map(|p| p.to_array()));
     for _ in 0..2 {
         x.extend((0..np).map(|_| rng.gen_range(-0.4..0.4)));
@@ -103,7 +104,7 @@ fn stage2_jacobian_matches_finite_differences_and_its_normal_equations_the_full_
     let (_, placements) = common::toy_markers(&model);
     let m = placements.len();
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
-    let betas: Vec<f64> = (0..model.num_betas)
+    let betas: Betas = (0..model.num_betas)
         .map(|_| rng.gen_range(-1.0..1.0))
         .collect();
     let latent = stage1::initial_markers(&body, &betas, &placements);

@@ -27,7 +27,11 @@ fn synthetic_sequence_is_recovered() {
         result.fits.len()
     );
     let shape = bodykit_smpl::metrics::shape_v2v(&model, &result.shape.betas, &seq.betas);
-    let zero = bodykit_smpl::metrics::shape_v2v(&model, &vec![0.0; model.num_betas], &seq.betas);
+    let zero = bodykit_smpl::metrics::shape_v2v(
+        &model,
+        &bodykit_smpl::Betas::zeros(model.num_betas),
+        &seq.betas,
+    );
     assert!(
         shape < 0.3 * zero,
         "shape v2v {shape} m (mean shape: {zero} m)"
@@ -37,12 +41,8 @@ fn synthetic_sequence_is_recovered() {
     let mut v2v = 0.0;
     for (t, fit) in result.fits.iter().enumerate() {
         let fit = fit.as_ref().expect("no frame is all-missing");
-        v2v += bodykit_smpl::metrics::posed_v2v(
-            &model,
-            (&result.shape.betas, &fit.pose, fit.trans),
-            (&seq.betas, &seq.poses[t], seq.trans[t]),
-        )
-        .unwrap();
+        v2v += bodykit_smpl::metrics::posed_v2v(&model, &result.frame_body(fit), &seq.body(t))
+            .unwrap();
     }
     v2v /= result.fits.len() as f64;
     eprintln!("per-frame v2v {v2v} m");

@@ -6,6 +6,7 @@ mod common;
 
 use bodykit_dr::image::Image;
 use bodykit_mosh::preview::{Marker, Panel, Sheet, BACKGROUND, GREEN, RED};
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::{Model, Skinning};
 use glam::DVec3;
 
@@ -17,7 +18,10 @@ fn body(model: &Model, root: DVec3, arms: f64, trans: DVec3) -> Vec<DVec3> {
     pose[3 * 16 + 2] = -arms;
     pose[3 * 17 + 2] = arms;
     let out = model
-        .forward(&vec![0.0; model.num_betas], &pose, trans, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(vec![0.0; model.num_betas], pose.to_vec(), trans),
+            Skinning::Lbs,
+        )
         .unwrap();
     out.vertices
 }

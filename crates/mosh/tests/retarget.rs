@@ -1,16 +1,16 @@
 //! Exaggeration and retargeting (thesis Sec 3.9) against closed forms.
 
 use bodykit_mosh::retarget::{frame_betas, recentred};
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::{BodyParams, Model, Skinning};
 use glam::DVec3;
 
 #[test]
 fn frame_betas_scale_only_the_soft_tissue() {
     let b = [0.5, -1.0, 2.0];
     let bt = [0.1, 0.2, -0.3];
-    assert_eq!(frame_betas(&b, Some(&bt), 1.5), vec![0.65, -0.7, 1.55]);
-    assert_eq!(frame_betas(&b, None, 1.5), b.to_vec());
-    assert_eq!(frame_betas(&b, Some(&bt), 0.0), b.to_vec());
+    assert_eq!(*frame_betas(&b, Some(&bt), 1.5), [0.65, -0.7, 1.55]);
+    assert_eq!(*frame_betas(&b, None, 1.5), b);
+    assert_eq!(*frame_betas(&b, Some(&bt), 0.0), b);
 }
 
 /// Recentring on the actor's own shaped template and applying β_t reproduces the actor posed
@@ -28,16 +28,26 @@ fn recentring_on_the_actors_shape_reproduces_the_actor() {
     let trans = DVec3::new(0.1, -0.2, 0.3);
     let zero_pose = vec![0.0; 3 * k];
     let actor = model
-        .forward(&betas, &zero_pose, DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(betas.to_vec(), zero_pose.to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap();
     let character = recentred(&model, &actor.vertices, "actor.obj").unwrap();
     let total = frame_betas(&betas, Some(&betas_t), 1.0);
-    let want = model.forward(&total, &pose, trans, Skinning::Lbs).unwrap();
+    let want = model
+        .forward(
+            &BodyParams::new(total.to_vec(), pose.to_vec(), trans),
+            Skinning::Lbs,
+        )
+        .unwrap();
     let got = character
         .forward(
-            &frame_betas(&vec![0.0; nb], Some(&betas_t), 1.0),
-            &pose,
-            trans,
+            &BodyParams::new(
+                (frame_betas(&vec![0.0; nb], Some(&betas_t), 1.0)).to_vec(),
+                pose.to_vec(),
+                trans,
+            ),
             Skinning::Lbs,
         )
         .unwrap();

@@ -172,22 +172,10 @@ fn evaluate_subject(
         )
         .into());
     }
-    let (fit_betas, true_betas) = (fit.betas_for(0, model), truth.betas_for(0, model));
+    let (fit_betas, true_betas) = (fit.body(0, model)?.betas, truth.body(0, model)?.betas);
     let mut posed = 0.0;
     for v in 0..truth.num_bodies() {
-        posed += posed_v2v(
-            model,
-            (
-                fit.betas_for(v, model),
-                fit.pose_for(v, model)?,
-                fit.trans[v],
-            ),
-            (
-                truth.betas_for(v, model),
-                truth.pose_for(v, model)?,
-                truth.trans[v],
-            ),
-        )?;
+        posed += posed_v2v(model, &fit.body(v, model)?, &truth.body(v, model)?)?;
     }
     let offset = |fields: &HashMap<String, Field>| {
         expect_array(fields, "", "color_offset")
@@ -204,12 +192,12 @@ fn evaluate_subject(
         .and_then(|t| t.trim().parse().ok());
     Ok(SubjectResult {
         subject,
-        shape_v2v_mm: 1000.0 * shape_v2v(model, fit_betas, true_betas),
+        shape_v2v_mm: 1000.0 * shape_v2v(model, &fit_betas, &true_betas),
         posed_v2v_mm: 1000.0 * posed / truth.num_bodies() as f64,
         color_offset_mm,
         fit_s,
-        truth: measure_shape(model, true_betas)?,
-        fit: measure_shape(model, fit_betas)?,
+        truth: measure_shape(model, &true_betas)?,
+        fit: measure_shape(model, &fit_betas)?,
     })
 }
 

@@ -30,7 +30,7 @@ use bodykit_autodiff::{Array, ArrayProblem};
 use bodykit_smpl::kinematics::axis_angle;
 use bodykit_smpl::points::flat;
 use bodykit_smpl::rigid::centroid;
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::{Betas, BodyParams, Model, Skinning};
 use glam::{DMat3, DQuat, DVec3};
 
 use crate::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
@@ -155,7 +155,7 @@ pub struct StageReport {
 #[derive(Clone, Debug)]
 pub struct FitResult {
     /// Shape coefficients β.
-    pub betas: Vec<f64>,
+    pub betas: Betas,
     /// Per view, `3K` axis-angle values.
     pub poses: Vec<Vec<f64>>,
     /// Per view.
@@ -176,7 +176,10 @@ impl FitResult {
     /// Posed vertices of view `i`.
     pub fn vertices(&self, model: &Model, i: usize) -> Result<Vec<DVec3>, DrError> {
         Ok(model
-            .forward(&self.betas, &self.poses[i], self.trans[i], Skinning::Lbs)
+            .forward(
+                &BodyParams::new(self.betas.clone(), self.poses[i].clone(), self.trans[i]),
+                Skinning::Lbs,
+            )
             .map_err(|e| DrError::invalid("body model", e.to_string()))?
             .vertices)
     }
@@ -490,7 +493,7 @@ fn appearance_stage(
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
     /// Shape coefficients β.
-    pub betas: Vec<f64>,
+    pub betas: Betas,
     /// Per view, `3K` axis-angle values.
     pub poses: Vec<Vec<f64>>,
     /// Per view.
@@ -503,7 +506,7 @@ pub struct Estimate {
 
 impl Estimate {
     fn geometry_params(&self) -> Vec<f64> {
-        let mut x = self.betas.clone();
+        let mut x = self.betas.to_vec();
         for (p, t) in self.poses.iter().zip(&self.trans) {
             x.extend_from_slice(p);
             x.extend_from_slice(t.as_ref());
@@ -527,7 +530,10 @@ impl Estimate {
 
     fn vertices(&self, model: &Model, i: usize) -> Result<Vec<DVec3>, DrError> {
         Ok(model
-            .forward(&self.betas, &self.poses[i], self.trans[i], Skinning::Lbs)
+            .forward(
+                &BodyParams::new(self.betas.clone(), self.poses[i].clone(), self.trans[i]),
+                Skinning::Lbs,
+            )
             .map_err(|e| DrError::invalid("body model", e.to_string()))?
             .vertices)
     }
@@ -586,14 +592,17 @@ pub fn initial_estimate(
         let mut pose = vec![0.0; k3];
         axis_angle(&rot).write_to_slice(&mut pose[..3]);
         let out = model
-            .forward(&vec![0.0; nb], &pose, DVec3::ZERO, Skinning::Lbs)
+            .forward(
+                &BodyParams::new(Betas::zeros(nb), pose.clone(), DVec3::ZERO),
+                Skinning::Lbs,
+            )
             .map_err(|e| DrError::invalid("body model", e.to_string()))?;
         poses.push(pose);
         trans.push(placement(&out.vertices, centre, floor));
     }
     let n = model.num_vertices();
     Ok(Estimate {
-        betas: vec![0.0; nb],
+        betas: Betas::zeros(nb),
         poses,
         trans,
         offset: capture.cameras.color_offset_guess,

@@ -95,12 +95,7 @@ pub fn render_first_body(
     if params.num_bodies() == 0 {
         return Err(RenderError::NoBodies(params.source.clone()));
     }
-    let posed = model.forward(
-        params.betas_for(0, model),
-        params.pose_for(0, model)?,
-        params.trans[0],
-        Skinning::Lbs,
-    )?;
+    let posed = model.forward(&params.body(0, model)?, Skinning::Lbs)?;
     let renderer = Renderer::new(model.faces.clone(), rasterizer.open()?);
     let images = BodyImages::render(&renderer, camera, &posed.vertices, out.depth.is_some())?;
     bodykit_io::atomic::write_bytes(out.color, &images.color.encode_png()?)?;

@@ -14,7 +14,7 @@ use std::path::Path;
 
 use bodykit_smpl::measure::{measure_shape, Measurements};
 use bodykit_smpl::points::flat;
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::{Betas, BodyParams, Model, Skinning};
 use glam::{DMat3, DQuat, DVec3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -176,7 +176,7 @@ impl Default for SynthOptions {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Truth {
     /// Shape β (all of the model's components).
-    pub betas: Vec<f64>,
+    pub betas: Betas,
     /// Axis-angle pose per view (3K values each, root first).
     pub poses: Vec<Vec<f64>>,
     /// Translation per view (metres).
@@ -244,7 +244,7 @@ pub fn synthesize(
         return Err(DrError::invalid("views", "need at least one view"));
     }
     let mut rng = StdRng::seed_from_u64(opts.seed);
-    let betas = random_betas(model.num_betas, opts, &mut rng);
+    let betas = Betas::from(random_betas(model.num_betas, opts, &mut rng));
     let arm_raise = rng.gen_range(0.0..40f64.to_radians());
     let yaw0 = rng.gen_range(-10f64..10.0).to_radians();
     let mut poses = Vec::new();
@@ -254,7 +254,10 @@ pub fn synthesize(
         let pose = random_pose(arm_raise, yaw0 + k as f64 * opts.view_step, &mut rng);
         let step = Normal::new(0.0, 0.05).expect("σ > 0");
         let out = model
-            .forward(&betas, &pose, DVec3::ZERO, Skinning::Lbs)
+            .forward(
+                &BodyParams::new(betas.clone(), pose.clone(), DVec3::ZERO),
+                Skinning::Lbs,
+            )
             .map_err(|e| DrError::invalid("body", e.to_string()))?;
         // feet on the floor, the body near the origin
         let min_y = out

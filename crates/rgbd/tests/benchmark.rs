@@ -86,7 +86,7 @@ fn evaluation_of_truth_and_perturbed_truth() {
     assert!((r1.color_offset_mm.unwrap() - 5.0).abs() < 1e-3);
     assert_eq!(r1.fit_s, Some(12.5));
     // FIT.npz holds f32
-    let want = measure_shape(&model, &betas).unwrap();
+    let want = measure_shape(&model, &betas.as_slice().into()).unwrap();
     for (a, b) in r1.fit.values().iter().zip(want.values()) {
         assert!((a - b).abs() < 1e-5, "{:?} vs {want:?}", r1.fit);
     }

@@ -12,7 +12,7 @@ use bodykit_rgbd::points::floor_plane;
 use bodykit_rgbd::synth::{self, DepthNoise, SynthOptions};
 use bodykit_rgbd::{fit, Capture, FitOptions};
 use bodykit_smpl::metrics::shape_v2v;
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::{Betas, BodyParams, Model, Skinning};
 
 /// A 160×120 capture (both cameras) of benchmark body `seed`.
 fn small(seed: u64, noise: DepthNoise, color_noise: f64) -> synth::Subject {
@@ -37,7 +37,10 @@ fn truth_vertices(model: &Model, s: &synth::Subject) -> Vec<Vec<glam::DVec3>> {
     (0..t.poses.len())
         .map(|i| {
             model
-                .forward(&t.betas, &t.poses[i], t.trans[i], Skinning::Lbs)
+                .forward(
+                    &BodyParams::new(t.betas.to_vec(), t.poses[i].to_vec(), t.trans[i]),
+                    Skinning::Lbs,
+                )
                 .unwrap()
                 .vertices
         })
@@ -283,7 +286,7 @@ fn body_solve_from_the_truth_keeps_the_shape() {
     let cap = s.capture.clone();
     let t = &s.truth;
     let start = Estimate {
-        betas: t.betas[..10].to_vec(),
+        betas: t.betas[..10].into(),
         poses: t.poses.clone(),
         trans: t.trans.clone(),
         offset: t.color_offset,
@@ -358,7 +361,7 @@ fn benchmark_fit() {
         );
     }
     let v2v = shape_v2v(&model, &r.betas, &s.truth.betas);
-    let mean = shape_v2v(&model, &[], &s.truth.betas);
+    let mean = shape_v2v(&model, &Betas::default(), &s.truth.betas);
     eprintln!(
         "fit {:.1} s; shape v2v {:.1} mm (mean shape: {:.1} mm)",
         t.elapsed().as_secs_f64(),

@@ -38,12 +38,7 @@ fn rest_params(model: &Model, bodies: usize) -> Params {
 fn rest_images(model: &Model) -> BodyImages {
     let params = rest_params(model, 1);
     let out = model
-        .forward(
-            params.betas_for(0, model),
-            params.pose_for(0, model).unwrap(),
-            DVec3::ZERO,
-            bodykit_smpl::Skinning::Lbs,
-        )
+        .forward(&params.body(0, model).unwrap(), bodykit_smpl::Skinning::Lbs)
         .unwrap();
     let renderer = Renderer::new(model.faces.clone(), Box::new(CpuRasterizer::default()));
     BodyImages::render(&renderer, &camera(), &out.vertices, true).unwrap()

@@ -5,6 +5,7 @@ use bodykit_dr::camera::project_point;
 use bodykit_dr::camera::RgbdCameras;
 use bodykit_dr::{Camera, CpuRasterizer, Image};
 use bodykit_rgbd::synth::{self, DepthNoise, SynthOptions};
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::Model;
 use glam::DVec3;
 use rand::rngs::StdRng;
@@ -81,9 +82,7 @@ fn the_body_stands_in_front_of_the_background() {
         let t = &cap.truth;
         let out = model
             .forward(
-                &t.betas,
-                &t.poses[k],
-                t.trans[k],
+                &BodyParams::new(t.betas.to_vec(), t.poses[k].to_vec(), t.trans[k]),
                 bodykit_smpl::Skinning::Lbs,
             )
             .unwrap();
@@ -153,9 +152,7 @@ fn body_depth_lies_on_the_true_mesh() {
         let t = &cap.truth;
         let verts: Vec<DVec3> = model
             .forward(
-                &t.betas,
-                &t.poses[k],
-                t.trans[k],
+                &BodyParams::new(t.betas.to_vec(), t.poses[k].to_vec(), t.trans[k]),
                 bodykit_smpl::Skinning::Lbs,
             )
             .unwrap()
@@ -274,7 +271,7 @@ fn capture_files_round_trip() {
     let truth: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join(synth::TRUTH_JSON)).unwrap())
             .unwrap();
-    assert_eq!(arr(&truth["betas"]), cap.truth.betas);
+    assert_eq!(arr(&truth["betas"]), *cap.truth.betas);
     assert_eq!(f(&truth["measurements"]["hip"]), cap.truth.measurements.hip);
     let npz = bodykit_smpl::Params::load(&dir.path().join(synth::TRUTH_NPZ)).unwrap();
     assert_eq!(npz.num_bodies(), 2);

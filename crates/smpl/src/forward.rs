@@ -3,6 +3,7 @@
 use glam::{DAffine3, DVec3};
 
 use crate::blend::BlendData;
+use crate::body_params::{Betas, BodyParams};
 use crate::dqbs::{self, DualQuat};
 use crate::error::SmplError;
 use crate::influences::Influences;
@@ -35,16 +36,11 @@ pub struct Output {
 }
 
 impl Model {
-    /// Evaluates the model at shape `betas` (≤ num_betas values, missing ones are 0),
-    /// pose `pose` (3K axis-angle values, root first) and translation `trans`.
-    pub fn forward(
-        &self,
-        betas: &[f64],
-        pose: &[f64],
-        trans: DVec3,
-        skinning: Skinning,
-    ) -> Result<Output, SmplError> {
-        self.check_params(betas, pose, trans)?;
+    /// Evaluates the model at `body`: every vertex and joint, LBS or DQBS.
+    pub fn forward(&self, body: &BodyParams, skinning: Skinning) -> Result<Output, SmplError> {
+        self.check_params(body)?;
+        let BodyParams { betas, pose, trans } = body;
+        let trans = *trans;
         let rig = self.rig(betas, pose);
         let feats = rig.pose_feature();
         let n = self.num_vertices();
@@ -78,26 +74,19 @@ impl Model {
     }
 
     /// LBS-posed positions of just the vertices `sel` (cost O(|sel|), for fitting a few points).
-    pub fn posed_vertices(
-        &self,
-        betas: &[f64],
-        pose: &[f64],
-        trans: DVec3,
-        sel: &[u32],
-    ) -> Result<Vec<DVec3>, SmplError> {
-        self.posed_vertices_with(&JointRegressor::new(self), betas, pose, trans, sel)
+    pub fn posed_vertices(&self, body: &BodyParams, sel: &[u32]) -> Result<Vec<DVec3>, SmplError> {
+        self.posed_vertices_with(&JointRegressor::new(self), body, sel)
     }
 
     /// [`posed_vertices`](Self::posed_vertices) with the joint regressor prepared by the caller.
     pub(crate) fn posed_vertices_with(
         &self,
         regressor: &JointRegressor,
-        betas: &[f64],
-        pose: &[f64],
-        trans: DVec3,
+        body: &BodyParams,
         sel: &[u32],
     ) -> Result<Vec<DVec3>, SmplError> {
-        self.check_params(betas, pose, trans)?;
+        self.check_params(body)?;
+        let BodyParams { betas, pose, trans } = body;
         let n = self.num_vertices();
         if let Some(&bad) = sel.iter().find(|&&v| v as usize >= n) {
             return Err(SmplError::value(
@@ -121,13 +110,14 @@ impl Model {
                     .filter(|(_, &w)| w != 0.0)
                     .map(|(j, &w)| (j as u32, w))
                     .collect();
-                lbs::skin_vertex(&influences, &g, data.rest_vertex(v, betas, &feats)) + trans
+                lbs::skin_vertex(&influences, &g, data.rest_vertex(v, betas, &feats)) + *trans
             })
             .collect())
     }
 
     /// Checks parameter lengths (|β| ≤ num_betas, |θ| = 3K) and finiteness.
-    pub fn check_params(&self, betas: &[f64], pose: &[f64], trans: DVec3) -> Result<(), SmplError> {
+    pub fn check_params(&self, body: &BodyParams) -> Result<(), SmplError> {
+        let BodyParams { betas, pose, trans } = body;
         if betas.len() > self.num_betas {
             return Err(SmplError::shape(
                 "parameters",
@@ -154,13 +144,13 @@ impl Model {
     }
 
     /// Rest joints J(β) = 𝒥(T̄ + 𝒮β) (eq 5.10).
-    pub fn rest_joints(&self, betas: &[f64]) -> Vec<DVec3> {
+    pub fn rest_joints(&self, betas: &Betas) -> Vec<DVec3> {
         JointRegressor::new(self).joints(betas)
     }
 
     /// Skeleton state at (β, θ); parameters must already be checked.
     pub(crate) fn rig(&self, betas: &[f64], pose: &[f64]) -> Rig {
-        Rig::new(self, self.rest_joints(betas), pose)
+        Rig::new(self, JointRegressor::new(self).joints(betas), pose)
     }
 
     /// The model matrices as f64 slices, borrowed.

@@ -16,6 +16,7 @@ use rayon::prelude::*;
 
 use glam::{DAffine3, DMat3, DVec3};
 
+use crate::body_params::BodyParams;
 use crate::error::SmplError;
 use crate::forward::{rel_affines, Output};
 use crate::kinematics::{left_jacobian, row_major, skew, JointRegressor, Rig};
@@ -58,12 +59,10 @@ impl Model {
     /// a [`JacobianModel`], which prepares the joint regressor once.
     pub fn forward_jacobian(
         &self,
-        betas: &[f64],
-        pose: &[f64],
-        trans: DVec3,
+        body: &BodyParams,
         vertices: Option<&[u32]>,
     ) -> Result<(Output, Vec<f64>), SmplError> {
-        JacobianModel::new(self).forward_jacobian(betas, pose, trans, vertices)
+        JacobianModel::new(self).forward_jacobian(body, vertices)
     }
 
     /// [`forward_jacobian`](Self::forward_jacobian) into `jac`, which is resized and every
@@ -71,13 +70,11 @@ impl Model {
     /// faults for the (3N × 85 f64 = 14 MB for SMPL) matrix.
     pub fn forward_jacobian_into(
         &self,
-        betas: &[f64],
-        pose: &[f64],
-        trans: DVec3,
+        body: &BodyParams,
         vertices: Option<&[u32]>,
         jac: &mut Vec<f64>,
     ) -> Result<Output, SmplError> {
-        JacobianModel::new(self).forward_jacobian_into(betas, pose, trans, vertices, jac)
+        JacobianModel::new(self).forward_jacobian_into(body, vertices, jac)
     }
 }
 
@@ -103,41 +100,32 @@ impl<'a> JacobianModel<'a> {
     }
 
     /// As [`Model::posed_vertices`], without rebuilding the joint regressor.
-    pub fn posed_vertices(
-        &self,
-        betas: &[f64],
-        pose: &[f64],
-        trans: DVec3,
-        sel: &[u32],
-    ) -> Result<Vec<DVec3>, SmplError> {
-        self.model
-            .posed_vertices_with(&self.regressor, betas, pose, trans, sel)
+    pub fn posed_vertices(&self, body: &BodyParams, sel: &[u32]) -> Result<Vec<DVec3>, SmplError> {
+        self.model.posed_vertices_with(&self.regressor, body, sel)
     }
 
     /// As [`Model::forward_jacobian`].
     pub fn forward_jacobian(
         &self,
-        betas: &[f64],
-        pose: &[f64],
-        trans: DVec3,
+        body: &BodyParams,
         vertices: Option<&[u32]>,
     ) -> Result<(Output, Vec<f64>), SmplError> {
         let mut jac = Vec::new();
-        let out = self.forward_jacobian_into(betas, pose, trans, vertices, &mut jac)?;
+        let out = self.forward_jacobian_into(body, vertices, &mut jac)?;
         Ok((out, jac))
     }
 
     /// As [`Model::forward_jacobian_into`].
     pub fn forward_jacobian_into(
         &self,
-        betas: &[f64],
-        pose: &[f64],
-        trans: DVec3,
+        body: &BodyParams,
         vertices: Option<&[u32]>,
         jac: &mut Vec<f64>,
     ) -> Result<Output, SmplError> {
         let model = self.model;
-        model.check_params(betas, pose, trans)?;
+        model.check_params(body)?;
+        let BodyParams { betas, pose, trans } = body;
+        let trans = *trans;
         let n = model.num_vertices();
         if let Some(&bad) = vertices.and_then(|s| s.iter().find(|&&v| v as usize >= n)) {
             return Err(SmplError::value(

@@ -4,6 +4,7 @@
 //!
 //! The model:
 //! - `model.rs`: [`Model`], the data Φ = {T̄, 𝒲, 𝒮, 𝒥, 𝒫}, kinematic tree and metadata.
+//! - `body_params.rs`: [`BodyParams`] (β, θ, t) and [`Betas`], what the evaluators take.
 //! - `joints.rs`: [`joints`], SMPL's 24 joints by name, the tree and the left–right mirror.
 //! - `part.rs`: sub-models (the body joints of a larger rig, a subset of vertices).
 //! - `builtin.rs`: the embedded `default`, `default-female` and `default-male` models.
@@ -32,6 +33,7 @@
 
 pub mod batch;
 pub mod blend;
+pub mod body_params;
 pub mod builtin;
 pub mod compact;
 pub mod dqbs;
@@ -59,6 +61,7 @@ pub mod real;
 pub mod rigid;
 
 pub use batch::{BatchModel, BatchOutput};
+pub use body_params::{Betas, BodyParams};
 pub use error::SmplError;
 pub use forward::{Output, Skinning};
 pub use jacobian::JacobianModel;

@@ -21,6 +21,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 use serde::Serialize;
 
+use crate::body_params::{Betas, BodyParams};
 use crate::error::SmplError;
 use crate::forward::Skinning;
 use crate::model::Model;
@@ -145,9 +146,8 @@ pub fn measure(
 }
 
 /// Measures `model` at shape `betas` in its rest pose (θ = 0), the pose-free shape measurements.
-pub fn measure_shape(model: &Model, betas: &[f64]) -> Result<Measurements, SmplError> {
-    let pose = vec![0.0; 3 * model.num_joints()];
-    let out = model.forward(betas, &pose, DVec3::ZERO, Skinning::Lbs)?;
+pub fn measure_shape(model: &Model, betas: &Betas) -> Result<Measurements, SmplError> {
+    let out = model.forward(&BodyParams::shaped(model, betas.clone()), Skinning::Lbs)?;
     measure(&out.vertices, &model.faces, &out.joints)
 }
 
@@ -389,7 +389,9 @@ mod tests {
         b[..betas.len()].copy_from_slice(betas);
         let mut p = vec![0.0; 3 * model.num_joints()];
         p[..pose.len()].copy_from_slice(pose);
-        let out = model.forward(&b, &p, DVec3::ZERO, Skinning::Lbs).unwrap();
+        let out = model
+            .forward(&BodyParams::new(b, p, DVec3::ZERO), Skinning::Lbs)
+            .unwrap();
         (model, out)
     }
 
@@ -407,7 +409,7 @@ mod tests {
         assert!(ok(m.inseam, 65.0, 90.0), "{m:?}");
         assert!(ok(m.arm_length, 45.0, 70.0), "{m:?}");
         assert_eq!(
-            measure_shape(&model, &vec![0.0; model.num_betas]).unwrap(),
+            measure_shape(&model, &Betas::zeros(model.num_betas)).unwrap(),
             m
         );
     }

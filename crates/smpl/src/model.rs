@@ -2,6 +2,7 @@
 
 use glam::DVec3;
 
+use crate::body_params::Betas;
 use crate::error::SmplError;
 use crate::points::flat;
 
@@ -191,11 +192,14 @@ impl Model {
 
     /// Vertex `v` of the shaped rest mesh T̄ + 𝒮β in the zero pose (`betas` beyond
     /// `num_betas` are ignored, missing ones are 0).
-    pub fn shaped_vertex(&self, betas: &[f64], v: usize) -> DVec3 {
+    pub fn shaped_vertex(&self, betas: &Betas, v: usize) -> DVec3 {
         let nb = self.num_betas;
         let offset = |c: usize| {
             let row = &self.shapedirs[(3 * v + c) * nb..][..nb];
-            row.iter().zip(betas).map(|(s, b)| s * b).sum::<f64>()
+            row.iter()
+                .zip(betas.iter())
+                .map(|(s, b)| s * b)
+                .sum::<f64>()
         };
         self.v_template[v] + DVec3::new(offset(0), offset(1), offset(2))
     }

@@ -2,8 +2,8 @@
 //! analytic LBS Jacobian, so fitting code composes it with any other residual.
 
 use bodykit_autodiff::{AutodiffError, Csr, Node};
-use glam::DVec3;
 
+use crate::body_params::BodyParams;
 use crate::error::SmplError;
 use crate::jacobian::JacobianModel;
 use crate::model::Model;
@@ -18,9 +18,6 @@ pub struct BodyNode<'a> {
     num_betas: usize,
     vertices: Option<Vec<u32>>,
 }
-
-/// A parameter vector split into (betas, pose, trans).
-type Split<'x> = (&'x [f64], &'x [f64], DVec3);
 
 impl<'a> BodyNode<'a> {
     /// A node over the first `num_betas` shape components and the given vertex subset.
@@ -53,8 +50,8 @@ impl<'a> BodyNode<'a> {
         })
     }
 
-    /// Splits x into (betas, pose, trans).
-    fn split<'x>(&self, x: &'x [f64]) -> Result<Split<'x>, AutodiffError> {
+    /// The body at x = [β | θ | t].
+    fn body(&self, x: &[f64]) -> Result<BodyParams, AutodiffError> {
         if x.len() != self.input_len() {
             return Err(AutodiffError::shape(
                 "BodyNode input",
@@ -62,10 +59,7 @@ impl<'a> BodyNode<'a> {
                 x.len(),
             ));
         }
-        let k3 = 3 * self.model.num_joints();
-        let (betas, rest) = x.split_at(self.num_betas);
-        let (pose, t) = rest.split_at(k3);
-        Ok((betas, pose, DVec3::from_slice(t)))
+        Ok(BodyParams::from_vector(x, self.num_betas))
     }
 }
 
@@ -82,26 +76,20 @@ impl Node for BodyNode<'_> {
     }
 
     fn eval(&self, x: &[f64], jacobian: bool) -> Result<(Vec<f64>, Option<Csr>), AutodiffError> {
-        let (betas, pose, trans) = self.split(x)?;
+        let body = self.body(x)?;
         let to_ad = |e: SmplError| AutodiffError::invalid("BodyNode", e);
         let sel = self.vertices.as_deref();
         if jacobian {
-            let (out, jac) = self
-                .jacobian
-                .forward_jacobian(betas, pose, trans, sel)
-                .map_err(to_ad)?;
+            let (out, jac) = self.jacobian.forward_jacobian(&body, sel).map_err(to_ad)?;
             let y = flat(&out.vertices).to_vec();
             let csr = Csr::from_dense(y.len(), self.input_len(), &jac)?;
             Ok((y, Some(csr)))
         } else {
             let verts = match sel {
-                Some(s) => self
-                    .model
-                    .posed_vertices(betas, pose, trans, s)
-                    .map_err(to_ad)?,
+                Some(s) => self.jacobian.posed_vertices(&body, s).map_err(to_ad)?,
                 None => {
                     self.model
-                        .forward(betas, pose, trans, crate::Skinning::Lbs)
+                        .forward(&body, crate::Skinning::Lbs)
                         .map_err(to_ad)?
                         .vertices
                 }

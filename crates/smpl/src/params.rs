@@ -11,6 +11,7 @@ use bodykit_io::array::{Array, Field};
 use bodykit_io::npz::{expect_array, read_npz};
 use glam::DVec3;
 
+use crate::body_params::BodyParams;
 use crate::error::SmplError;
 use crate::model::Model;
 use crate::points::from_flat;
@@ -130,14 +131,9 @@ impl Params {
         self.trans.len()
     }
 
-    /// Shape of body `b`, cut to the model's |β| (extra components do not exist in the model).
-    pub fn betas_for<'a>(&'a self, b: usize, model: &Model) -> &'a [f64] {
-        let row = &self.betas[b * self.num_betas..(b + 1) * self.num_betas];
-        &row[..row.len().min(model.num_betas)]
-    }
-
-    /// The first 3K pose values of body `b` (e.g. 72 of AMASS's 156 for SMPL).
-    pub fn pose_for<'a>(&'a self, b: usize, model: &Model) -> Result<&'a [f64], SmplError> {
+    /// Body `b` for `model`: its shape cut to the model's |β| (extra components do not exist in
+    /// the model) and the first 3K pose values (e.g. 72 of AMASS's 156 for SMPL).
+    pub fn body(&self, b: usize, model: &Model) -> Result<BodyParams, SmplError> {
         let need = 3 * model.num_joints();
         if self.pose_dim < need {
             return Err(SmplError::shape(
@@ -151,7 +147,12 @@ impl Params {
                 format!("({}, {})", self.num_bodies(), self.pose_dim),
             ));
         }
-        Ok(&self.poses[b * self.pose_dim..][..need])
+        let betas = &self.betas[b * self.num_betas..(b + 1) * self.num_betas];
+        Ok(BodyParams::new(
+            &betas[..betas.len().min(model.num_betas)],
+            self.poses[b * self.pose_dim..][..need].to_vec(),
+            self.trans[b],
+        ))
     }
 }
 

@@ -4,6 +4,7 @@
 
 mod common;
 
+use bodykit_smpl::BodyParams;
 use std::path::{Path, PathBuf};
 
 use bodykit_smpl::params::{BETA_LIMIT, POSE_LIMIT, TRANS_LIMIT};
@@ -329,7 +330,12 @@ fn parameters_at_the_limits_give_finite_vertices() {
         let betas = vec![BETA_LIMIT; model.num_betas];
         let trans = DVec3::new(TRANS_LIMIT, -TRANS_LIMIT, TRANS_LIMIT);
         for skinning in [Skinning::Lbs, Skinning::Dqbs] {
-            let out = model.forward(&betas, &pose, trans, skinning).unwrap();
+            let out = model
+                .forward(
+                    &BodyParams::new(betas.to_vec(), pose.to_vec(), trans),
+                    skinning,
+                )
+                .unwrap();
             assert!(out.vertices.iter().all(|v| v.is_finite()));
             let batch = BatchModel::<f32>::new(&model)
                 .forward(&betas, betas.len(), &pose, trans.as_ref(), skinning)
@@ -337,7 +343,10 @@ fn parameters_at_the_limits_give_finite_vertices() {
             assert!(batch.vertices.iter().all(|x| x.is_finite()));
         }
         let huge = vec![1e300; 3 * k];
-        let out = model.forward(&[], &huge, DVec3::ZERO, Skinning::Lbs);
+        let out = model.forward(
+            &BodyParams::new([], huge.to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        );
         assert!(out.unwrap().vertices.iter().any(|v| !v.is_finite()));
     }
 }

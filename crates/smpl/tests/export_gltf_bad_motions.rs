@@ -23,7 +23,7 @@ fn bad_motions_are_errors() {
         p[100] = f64::NAN;
         p
     };
-    let too_many_betas = vec![0.0; 11];
+    let too_many_betas = bodykit_smpl::Betas::zeros(11);
     let cases: Vec<(Motion, &str)> = vec![
         (
             Motion {

@@ -5,6 +5,7 @@
 mod export_support;
 
 use bodykit_smpl::export;
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::Skinning;
 use glam::{DQuat, DVec3};
 
@@ -15,7 +16,10 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
     let model = export_support::model(4, 0.01);
     let targets = export::pose_targets::PoseTargets::new(&model);
     let rest = model
-        .forward(&[], &[0.0; 72], DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new([], ([0.0; 72]).to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap()
         .rest_vertices;
     let mut rng = bodykit_autodiff::random::SplitMix64::new(3);
@@ -43,7 +47,10 @@ fn morph_weights_stay_in_unit_interval_and_rebuild_pose_blend_shapes_at_extreme_
             })
             .collect();
         let out = model
-            .forward(&[], &pose, DVec3::ZERO, Skinning::Lbs)
+            .forward(
+                &BodyParams::new([], pose.to_vec(), DVec3::ZERO),
+                Skinning::Lbs,
+            )
             .unwrap();
         // Pose features recomputed here from the matrices of the axis-angle vectors.
         let features: Vec<f64> = (1..24)

@@ -74,7 +74,7 @@ fn model_without_pose_correctives_writes_no_morph_targets() {
 #[test]
 fn more_than_four_influences_are_cut_to_the_strongest_four_and_renormalised() {
     let model = export_support::model(6, 0.01);
-    let skin = Skin::new(&model, &[]).unwrap();
+    let skin = Skin::new(&model, &bodykit_smpl::Betas::default()).unwrap();
     let k = model.num_joints();
     assert!(skin.max_dropped_weight > 0.0);
     let mut cut = model.clone();

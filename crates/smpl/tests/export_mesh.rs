@@ -4,6 +4,7 @@
 
 mod export_support;
 
+use bodykit_smpl::BodyParams;
 use std::fs;
 use std::path::Path;
 
@@ -18,7 +19,10 @@ fn posed_body() -> (Vec<DVec3>, Vec<[u32; 3]>) {
     let model = export_support::model(4, 0.01);
     let (betas, poses, trans) = export_support::motion(3);
     let out = model
-        .forward(&betas, &poses[144..216], trans[2], Skinning::Lbs)
+        .forward(
+            &BodyParams::new(betas.to_vec(), poses[144..216].to_vec(), trans[2]),
+            Skinning::Lbs,
+        )
         .unwrap();
     (out.vertices, model.faces)
 }
@@ -200,7 +204,10 @@ fn static_mesh_holds_the_posed_frame_only() {
     let model = export_support::model(4, 0.01);
     let (betas, poses, trans) = export_support::motion(1);
     let out = model
-        .forward(&betas, &poses, trans[0], Skinning::Lbs)
+        .forward(
+            &BodyParams::new(betas.to_vec(), poses.to_vec(), trans[0]),
+            Skinning::Lbs,
+        )
         .unwrap();
     let tmp = scratch("static");
     let dir = tmp.path();

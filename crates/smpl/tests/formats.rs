@@ -5,6 +5,7 @@ mod common;
 use bodykit_io::array::Field;
 use bodykit_io::npz::{read_npz, write_f32_npz};
 use bodykit_smpl::points::flat;
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::{Gender, Model, Skinning, SmplError};
 use common::{fixture, same_data};
 use glam::DVec3;
@@ -67,10 +68,16 @@ fn smplh_npz_loads_all_joints_and_body_part() {
     pose_full.resize(156, 0.0);
     let betas = common::noise(16, 4, 1.0);
     let a = m
-        .forward(&betas, &pose_full, DVec3::ZERO, bodykit_smpl::Skinning::Lbs)
+        .forward(
+            &BodyParams::new(betas.to_vec(), pose_full.to_vec(), DVec3::ZERO),
+            bodykit_smpl::Skinning::Lbs,
+        )
         .unwrap();
     let b = body
-        .forward(&betas, &pose_body, DVec3::ZERO, bodykit_smpl::Skinning::Lbs)
+        .forward(
+            &BodyParams::new(betas.to_vec(), pose_body.to_vec(), DVec3::ZERO),
+            bodykit_smpl::Skinning::Lbs,
+        )
         .unwrap();
     assert!(common::max_dist(&a.vertices, &b.vertices) < 1e-12);
 }
@@ -245,8 +252,11 @@ fn save_picks_the_format_by_extension() {
     let betas = common::noise(model.num_betas, 3, 2.0);
     let pose = common::noise(3 * model.num_joints(), 4, 0.5);
     let pose_of = |m: &Model| {
-        m.forward(&betas, &pose, DVec3::new(0.1, 0.2, 0.3), Skinning::Lbs)
-            .unwrap()
+        m.forward(
+            &BodyParams::new(betas.to_vec(), pose.to_vec(), DVec3::new(0.1, 0.2, 0.3)),
+            Skinning::Lbs,
+        )
+        .unwrap()
     };
     let gap = common::max_dist(&pose_of(&model).vertices, &pose_of(&compact).vertices);
     assert!(
@@ -276,10 +286,16 @@ fn first_betas_is_the_model_with_later_betas_zero() {
         .collect();
     let pose = common::noise(3 * model.num_joints(), 6, 0.5);
     let a = model
-        .forward(&full, &pose, DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(full.to_vec(), pose.to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap();
     let b = part
-        .forward(&betas, &pose, DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(betas.to_vec(), pose.to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap();
     assert!(common::max_dist(&a.vertices, &b.vertices) < 1e-12);
     assert!(model.first_betas(model.num_betas + 1).is_err());

@@ -5,6 +5,7 @@ mod common;
 
 use bodykit_autodiff::{compare, fd_jacobian};
 use bodykit_smpl::points::{flat, from_flat};
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::{BatchModel, JacobianModel, Model, Skinning};
 use common::{max_dist, noise, synth};
 use glam::{DAffine3, DVec3};
@@ -23,7 +24,10 @@ fn pose_blend_shapes_vanish_at_rest() {
     let (betas, _, _) = params(&model, 1);
     let rest = vec![0.0; 72];
     let out = model
-        .forward(&betas, &rest, DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(betas.to_vec(), rest.to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap();
     // T̄ + B_S(β) computed independently, straight from eq 5.8.
     let nb = model.num_betas;
@@ -52,9 +56,17 @@ fn pose_blend_shapes_vanish_at_rest() {
 fn pose_blend_shapes_are_active_off_rest() {
     let model = synth();
     let (betas, pose, t) = params(&model, 2);
-    let posed = model.forward(&betas, &pose, t, Skinning::Lbs).unwrap();
+    let posed = model
+        .forward(
+            &BodyParams::new(betas.to_vec(), pose.to_vec(), t),
+            Skinning::Lbs,
+        )
+        .unwrap();
     let rest = model
-        .forward(&betas, &vec![0.0; 72], t, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(betas.to_vec(), vec![0.0; 72], t),
+            Skinning::Lbs,
+        )
         .unwrap();
     assert!(max_dist(&posed.rest_vertices, &rest.rest_vertices) > 1e-4);
 }
@@ -87,11 +99,16 @@ fn rigidly_rotated_limb_keeps_edge_lengths() {
     let mut pose = vec![0.0; 72];
     pose[3 * elbow..3 * elbow + 3].copy_from_slice(&[0.3, 1.2, -0.4]);
     let rest = model
-        .forward(&[], &vec![0.0; 72], DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new([], vec![0.0; 72], DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap();
     let mut edges = 0;
     for skinning in [Skinning::Lbs, Skinning::Dqbs] {
-        let out = model.forward(&[], &pose, DVec3::ZERO, skinning).unwrap();
+        let out = model
+            .forward(&BodyParams::new([], pose.to_vec(), DVec3::ZERO), skinning)
+            .unwrap();
         for f in &model.faces {
             for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
                 let (a, b) = (a as usize, b as usize);
@@ -122,7 +139,10 @@ fn dqbs_blends_stay_rigid_where_lbs_collapses() {
     let mut pose = vec![0.0; 72];
     pose[3 * elbow + 1] = 150f64.to_radians();
     let rest = model
-        .forward(&[], &vec![0.0; 72], DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new([], vec![0.0; 72], DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap();
     let centre = rest.joints[elbow];
     let k = model.num_joints();
@@ -138,10 +158,16 @@ fn dqbs_blends_stay_rigid_where_lbs_collapses() {
     );
     let dist = |p: DVec3| p.distance(centre);
     let lbs = model
-        .forward(&[], &pose, DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new([], pose.to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap();
     let dqbs = model
-        .forward(&[], &pose, DVec3::ZERO, Skinning::Dqbs)
+        .forward(
+            &BodyParams::new([], pose.to_vec(), DVec3::ZERO),
+            Skinning::Dqbs,
+        )
         .unwrap();
     let mut worst_lbs: f64 = 0.0;
     for &v in &moved {
@@ -169,10 +195,25 @@ fn lbs_equals_dqbs_with_one_influence_per_vertex() {
             .for_each(|(j, w)| *w = if j == best { 1.0 } else { 0.0 });
     }
     let (betas, pose, t) = params(&model, 3);
-    let lbs = model.forward(&betas, &pose, t, Skinning::Lbs).unwrap();
-    let dqbs = model.forward(&betas, &pose, t, Skinning::Dqbs).unwrap();
+    let lbs = model
+        .forward(
+            &BodyParams::new(betas.to_vec(), pose.to_vec(), t),
+            Skinning::Lbs,
+        )
+        .unwrap();
+    let dqbs = model
+        .forward(
+            &BodyParams::new(betas.to_vec(), pose.to_vec(), t),
+            Skinning::Dqbs,
+        )
+        .unwrap();
     assert!(max_dist(&lbs.vertices, &dqbs.vertices) < 1e-12);
-    let plain = synth().forward(&betas, &pose, t, Skinning::Lbs).unwrap();
+    let plain = synth()
+        .forward(
+            &BodyParams::new(betas.to_vec(), pose.to_vec(), t),
+            Skinning::Lbs,
+        )
+        .unwrap();
     assert!(
         max_dist(&plain.vertices, &dqbs.vertices) > 1e-4,
         "the weights change must matter"
@@ -195,9 +236,11 @@ fn batch_equals_single_body_for_both_skinnings() {
             let t = DVec3::from_slice(&trans[3 * i..]);
             let one = model
                 .forward(
-                    &betas[10 * i..10 * i + 10],
-                    &poses[72 * i..72 * i + 72],
-                    t,
+                    &BodyParams::new(
+                        betas[10 * i..10 * i + 10].to_vec(),
+                        poses[72 * i..72 * i + 72].to_vec(),
+                        t,
+                    ),
                     skinning,
                 )
                 .unwrap();
@@ -217,7 +260,10 @@ fn flat_vertices(model: &Model, x: &[f64], sel: Option<&[u32]>) -> Vec<f64> {
     let k = model.num_joints();
     let t = DVec3::from_slice(&x[nb + 3 * k..]);
     let out = model
-        .forward(&x[..nb], &x[nb..nb + 3 * k], t, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(x[..nb].to_vec(), x[nb..nb + 3 * k].to_vec(), t),
+            Skinning::Lbs,
+        )
         .unwrap();
     match sel {
         None => flat(&out.vertices).to_vec(),
@@ -234,8 +280,15 @@ fn jacobian_matches_central_differences() {
     for seed in [11, 12] {
         let (betas, pose, t) = params(&model, seed);
         let x = [betas.clone(), pose.clone(), t.to_array().to_vec()].concat();
-        let (out, jac) = model.forward_jacobian(&betas, &pose, t, None).unwrap();
-        let full = model.forward(&betas, &pose, t, Skinning::Lbs).unwrap();
+        let (out, jac) = model
+            .forward_jacobian(&BodyParams::new(betas.to_vec(), pose.to_vec(), t), None)
+            .unwrap();
+        let full = model
+            .forward(
+                &BodyParams::new(betas.to_vec(), pose.to_vec(), t),
+                Skinning::Lbs,
+            )
+            .unwrap();
         assert!(max_dist(&out.vertices, &full.vertices) < 1e-12);
         let fd = fd_jacobian(|x| flat_vertices(&model, x, None), &x, 1e-6);
         let d = compare(&jac, &fd);
@@ -251,9 +304,18 @@ fn prepared_jacobian_model_reused_across_calls_matches_the_one_shot_call() {
     for seed in [14, 15] {
         let (betas, pose, t) = params(&model, seed);
         let out = prepared
-            .forward_jacobian_into(&betas[..7], &pose, t, None, &mut jac)
+            .forward_jacobian_into(
+                &BodyParams::new(betas[..7].to_vec(), pose.to_vec(), t),
+                None,
+                &mut jac,
+            )
             .unwrap();
-        let (one_out, one) = model.forward_jacobian(&betas[..7], &pose, t, None).unwrap();
+        let (one_out, one) = model
+            .forward_jacobian(
+                &BodyParams::new(betas[..7].to_vec(), pose.to_vec(), t),
+                None,
+            )
+            .unwrap();
         assert_eq!(out, one_out, "seed {seed}");
         assert_eq!(jac, one, "seed {seed}");
     }
@@ -265,9 +327,14 @@ fn jacobian_of_a_vertex_subset_is_the_matching_rows() {
     let (betas, pose, t) = params(&model, 13);
     let sel = [5u32, 77, 130, 131, 250, 5];
     let (out, jac) = model
-        .forward_jacobian(&betas, &pose, t, Some(&sel))
+        .forward_jacobian(
+            &BodyParams::new(betas.to_vec(), pose.to_vec(), t),
+            Some(&sel),
+        )
         .unwrap();
-    let (full_out, full) = model.forward_jacobian(&betas, &pose, t, None).unwrap();
+    let (full_out, full) = model
+        .forward_jacobian(&BodyParams::new(betas.to_vec(), pose.to_vec(), t), None)
+        .unwrap();
     let cols = 10 + 72 + 3;
     for (i, &v) in sel.iter().enumerate() {
         assert_eq!(out.vertices[i], full_out.vertices[v as usize]);
@@ -285,7 +352,10 @@ fn jacobian_of_a_vertex_subset_is_the_matching_rows() {
 fn bad_parameters_are_errors_naming_the_field() {
     let model = synth();
     let err = model
-        .forward(&[0.0; 10], &[0.0; 69], DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(([0.0; 10]).to_vec(), ([0.0; 69]).to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap_err()
         .to_string();
     assert!(
@@ -293,19 +363,28 @@ fn bad_parameters_are_errors_naming_the_field() {
         "{err}"
     );
     let err = model
-        .forward(&[0.0; 11], &[0.0; 72], DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(([0.0; 11]).to_vec(), ([0.0; 72]).to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap_err()
         .to_string();
     assert!(err.contains("`betas`"), "{err}");
     let mut pose = [0.0; 72];
     pose[40] = f64::NAN;
     let err = model
-        .forward(&[0.0; 10], &pose, DVec3::ZERO, Skinning::Lbs)
+        .forward(
+            &BodyParams::new(([0.0; 10]).to_vec(), pose.to_vec(), DVec3::ZERO),
+            Skinning::Lbs,
+        )
         .unwrap_err()
         .to_string();
     assert!(err.contains("`pose`") && err.contains("NaN"), "{err}");
     let err = model
-        .forward_jacobian(&[], &[0.0; 72], DVec3::ZERO, Some(&[100_000]))
+        .forward_jacobian(
+            &BodyParams::new([], ([0.0; 72]).to_vec(), DVec3::ZERO),
+            Some(&[100_000]),
+        )
         .unwrap_err()
         .to_string();
     assert!(err.contains("out of range"), "{err}");

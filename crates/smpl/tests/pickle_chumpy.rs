@@ -6,6 +6,7 @@ mod common;
 use bodykit_io::array::{Array, Field};
 use bodykit_io::npz::read_npz;
 use bodykit_smpl::points::flat;
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::{Model, Skinning};
 use common::fixture;
 use glam::DVec3;
@@ -37,9 +38,11 @@ fn forward_matches_chumpy(name: &str) {
     for b in 0..6 {
         let out = model
             .forward(
-                &betas.data[10 * b..10 * b + 10],
-                &poses.data[72 * b..72 * b + 72],
-                DVec3::from_slice(&trans.data[3 * b..]),
+                &BodyParams::new(
+                    betas.data[10 * b..10 * b + 10].to_vec(),
+                    poses.data[72 * b..72 * b + 72].to_vec(),
+                    DVec3::from_slice(&trans.data[3 * b..]),
+                ),
                 Skinning::Lbs,
             )
             .unwrap();

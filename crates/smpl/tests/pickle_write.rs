@@ -7,6 +7,7 @@ mod common;
 use bodykit_io::array::Field;
 use bodykit_io::npz::read_npz;
 use bodykit_smpl::points::from_flat;
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::{Model, Skinning};
 use common::fixture;
 use glam::DVec3;
@@ -60,9 +61,11 @@ fn real_chumpy_model_round_trips_and_poses_like_the_published_formula() {
     for i in 0..bodies {
         let out = back
             .forward(
-                &betas.data[10 * i..10 * (i + 1)],
-                &poses.data[72 * i..72 * (i + 1)],
-                DVec3::from_slice(&trans.data[3 * i..]),
+                &BodyParams::new(
+                    (betas.data[10 * i..10 * (i + 1)]).to_vec(),
+                    (poses.data[72 * i..72 * (i + 1)]).to_vec(),
+                    DVec3::from_slice(&trans.data[3 * i..]),
+                ),
                 Skinning::Lbs,
             )
             .unwrap();

@@ -5,6 +5,7 @@ mod common;
 use bodykit_io::array::Field;
 use bodykit_io::npz::read_npz;
 use bodykit_smpl::points::flat;
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::{BatchModel, Skinning};
 use glam::DVec3;
 
@@ -47,9 +48,11 @@ fn forward_f64_matches_smplx_to_1e6() {
         let t = DVec3::from_slice(&r.trans[3 * b..]);
         let out = model
             .forward(
-                &r.betas[10 * b..10 * b + 10],
-                &r.poses[72 * b..72 * b + 72],
-                t,
+                &BodyParams::new(
+                    r.betas[10 * b..10 * b + 10].to_vec(),
+                    r.poses[72 * b..72 * b + 72].to_vec(),
+                    t,
+                ),
                 Skinning::Lbs,
             )
             .unwrap();

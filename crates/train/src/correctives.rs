@@ -8,7 +8,7 @@ use crate::error::{Result, TrainError};
 use crate::pose_blendshapes::{self, PoseSample, Support};
 use crate::pose_sampling::PoseSampler;
 use bodykit_autodiff::random::SplitMix64;
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::{Betas, BodyParams, Model, Skinning};
 use glam::DVec3;
 use half::f16;
 use rayon::prelude::*;
@@ -95,7 +95,7 @@ pub struct Report {
 
 /// One sampled shape: β, its rest mesh T̄ + B_S(β) and rest joints J(β).
 struct Shape {
-    betas: Vec<f64>,
+    betas: Betas,
     rest: Vec<DVec3>,
     joints: Vec<DVec3>,
 }
@@ -123,17 +123,16 @@ impl Bodies {
         rng: &mut SplitMix64,
     ) -> Result<Bodies> {
         let nb = model.num_betas;
-        let betas: Vec<Vec<f64>> = (0..shapes)
+        let betas: Vec<Betas> = (0..shapes)
             .map(|_| (0..nb).map(|_| rng.gaussian()).collect())
             .collect();
         let pose_sets: Vec<Vec<Vec<f64>>> = (0..shapes)
             .map(|_| sampler.sample_many(poses, rng))
             .collect();
-        let zero_pose = vec![0.0; 3 * model.num_joints()];
         let shapes = betas
             .into_par_iter()
             .map(|b| {
-                let rest = model.forward(&b, &zero_pose, DVec3::ZERO, Skinning::Lbs)?;
+                let rest = model.forward(&BodyParams::shaped(model, b.clone()), Skinning::Lbs)?;
                 Ok(Shape {
                     joints: model.rest_joints(&b),
                     rest: rest.rest_vertices,
@@ -150,7 +149,9 @@ impl Bodies {
         let posed = jobs
             .into_par_iter()
             .map(|(i, pose)| {
-                let out = model.forward(&shapes[i].betas, &pose, DVec3::ZERO, Skinning::Dqbs)?;
+                let body = BodyParams::new(shapes[i].betas.clone(), pose, DVec3::ZERO);
+                let out = model.forward(&body, Skinning::Dqbs)?;
+                let pose = body.pose;
                 Ok(Posed {
                     shape: i,
                     pose,
@@ -182,9 +183,13 @@ impl Bodies {
             .posed
             .par_iter()
             .map(|p| {
-                let beta = &self.shapes[p.shape].betas;
-                let a = plain.forward(beta, &p.pose, DVec3::ZERO, Skinning::Lbs)?;
-                let b = corrected.forward(beta, &p.pose, DVec3::ZERO, Skinning::Lbs)?;
+                let body = BodyParams::new(
+                    self.shapes[p.shape].betas.clone(),
+                    p.pose.clone(),
+                    DVec3::ZERO,
+                );
+                let a = plain.forward(&body, Skinning::Lbs)?;
+                let b = corrected.forward(&body, Skinning::Lbs)?;
                 Ok(p.target
                     .iter()
                     .zip(a.vertices.iter().zip(&b.vertices))

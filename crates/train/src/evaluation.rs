@@ -10,12 +10,12 @@
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use bodykit_smpl::Model;
+use bodykit_smpl::{BodyParams, Model};
 use rayon::prelude::*;
 
 use crate::default_model::Progress;
 use crate::error::{Result, TrainError};
-use crate::fit::{self, Edges, Fit, FitOptions};
+use crate::fit::{self, Edges, FitOptions};
 use crate::registrations::Registrations;
 use bodykit_dr::image::Image;
 use bodykit_smpl::kinematics::mean_distance;
@@ -85,7 +85,7 @@ pub fn evaluate(
     };
     let step = tick("model generalisation");
     // fits[r][i]: registration r with components[i] coefficients.
-    let fits: Vec<Vec<Fit>> = registrations
+    let fits: Vec<Vec<BodyParams>> = registrations
         .vertices
         .par_iter()
         .map(|target| {
@@ -96,14 +96,14 @@ pub fn evaluate(
                     prev = fit::fit_vertices(model, k, target, &prev, &opts.fit)?;
                     Ok(prev.clone())
                 })
-                .collect::<Result<Vec<Fit>>>()?;
+                .collect::<Result<Vec<BodyParams>>>()?;
             step()?;
             Ok(fits)
         })
         .collect::<Result<_>>()?;
-    let error = |r: usize, f: &Fit| -> Result<f64> {
+    let error = |r: usize, f: &BodyParams| -> Result<f64> {
         Ok(mean_distance(
-            &f.vertices(model)?,
+            &fit::posed(model, f)?,
             &registrations.vertices[r],
         ))
     };

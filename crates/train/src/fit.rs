@@ -14,39 +14,18 @@ use bodykit_autodiff::{
 };
 use bodykit_smpl::points::flat;
 use bodykit_smpl::rigid::centroid;
-use bodykit_smpl::{JacobianModel, Model, Skinning};
+use bodykit_smpl::{BodyParams, JacobianModel, Model, Skinning};
 use faer::MatRef;
 use glam::DVec3;
 
 use crate::error::{Result, TrainError};
 
-/// Parameters of one fitted body.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Fit {
-    /// Shape coefficients (as many as were fitted or fixed).
-    pub betas: Vec<f64>,
-    /// Axis-angle pose, 3K.
-    pub pose: Vec<f64>,
-    pub trans: DVec3,
-}
-
-impl Fit {
-    /// The model's zero pose with `betas` and no translation.
-    pub fn rest(model: &Model, betas: Vec<f64>) -> Fit {
-        Fit {
-            betas,
-            pose: vec![0.0; 3 * model.num_joints()],
-            trans: DVec3::ZERO,
-        }
-    }
-
-    /// Posed LBS vertices of `model` at these parameters.
-    pub fn vertices(&self, model: &Model) -> Result<Vec<DVec3>> {
-        Ok(model
-            .forward(&self.betas, &self.pose, self.trans, Skinning::Lbs)
-            .map_err(|e| TrainError::Model(e.to_string()))?
-            .vertices)
-    }
+/// Posed LBS vertices of `model` at `body`.
+pub fn posed(model: &Model, body: &BodyParams) -> Result<Vec<DVec3>> {
+    Ok(model
+        .forward(body, Skinning::Lbs)
+        .map_err(|e| TrainError::Model(e.to_string()))?
+        .vertices)
 }
 
 /// The mesh's undirected edges (each once, `a < b`) and, for each vertex, its neighbours: the
@@ -135,7 +114,9 @@ impl FitProblem<'_> {
     }
 
     /// (betas, pose, trans) of x.
-    fn split<'x>(&'x self, x: &'x [f64]) -> (&'x [f64], &'x [f64], DVec3) {
+    /// The body at parameters `x`: the free or fixed shape, the pose and, for vertex
+    /// residuals, the translation.
+    fn body(&self, x: &[f64]) -> BodyParams {
         let (betas, rest) = if self.free_betas > 0 {
             x.split_at(self.free_betas)
         } else {
@@ -146,7 +127,7 @@ impl FitProblem<'_> {
             Residuals::Vertices => DVec3::from_slice(t),
             Residuals::Edges(_) => DVec3::ZERO,
         };
-        (betas, pose, trans)
+        BodyParams::new(betas, pose.to_vec(), trans)
     }
 
     /// Columns of the model Jacobian that are parameters here: (first, count).
@@ -172,10 +153,9 @@ impl FitProblem<'_> {
         x: &[f64],
         jac: &mut Vec<f64>,
     ) -> std::result::Result<Vec<DVec3>, AutodiffError> {
-        let (betas, pose, trans) = self.split(x);
         let out = self
             .model
-            .forward_jacobian_into(betas, pose, trans, None, jac)
+            .forward_jacobian_into(&self.body(x), None, jac)
             .map_err(|e| AutodiffError::invalid("fit", e))?;
         Ok(self.vertex_residuals(&out.vertices))
     }
@@ -207,9 +187,9 @@ impl LeastSquares for FitProblem<'_> {
             // Explicit rows (for checks; the solver uses `normal_equations`).
             let mut jac = Vec::new();
             let d = self.linearise(x, &mut jac)?;
-            let (betas, _, _) = self.split(x);
-            let width = betas.len() + 3 * self.num_joints() + 3;
-            let (first, n) = self.columns(betas.len());
+            let nb = self.body(x).betas.len();
+            let width = nb + 3 * self.num_joints() + 3;
+            let (first, n) = self.columns(nb);
             let row = |i: usize| &jac[i * width + first..i * width + first + n];
             let (r, rows): (Vec<f64>, Vec<f64>) = match self.residuals {
                 Residuals::Vertices => (
@@ -232,11 +212,10 @@ impl LeastSquares for FitProblem<'_> {
             let csr = Csr::from_dense(r.len(), n, &rows)?;
             return Ok((r, Some(csr)));
         }
-        let (betas, pose, trans) = self.split(x);
         let posed = self
             .model
             .model()
-            .forward(betas, pose, trans, Skinning::Lbs)
+            .forward(&self.body(x), Skinning::Lbs)
             .map_err(|e| AutodiffError::invalid("fit", e))?
             .vertices;
         let d = self.vertex_residuals(&posed);
@@ -249,9 +228,9 @@ impl LeastSquares for FitProblem<'_> {
     fn normal_equations(&self, x: &[f64]) -> std::result::Result<DenseNormal, AutodiffError> {
         let mut jac = self.jac.lock().unwrap_or_else(|e| e.into_inner());
         let d = self.linearise(x, &mut jac)?;
-        let (betas, _, _) = self.split(x);
-        let width = betas.len() + 3 * self.num_joints() + 3;
-        let (first, n) = self.columns(betas.len());
+        let nb = self.body(x).betas.len();
+        let width = nb + 3 * self.num_joints() + 3;
+        let (first, n) = self.columns(nb);
         let rows = 3 * self.target.len();
         let j = MatRef::from_row_major_slice(&jac, rows, width).subcols(first, n);
         let d = flat(&d);
@@ -359,9 +338,9 @@ pub fn fit_vertices(
     model: &Model,
     num_betas: usize,
     target: &[DVec3],
-    init: &Fit,
+    init: &BodyParams,
     opts: &FitOptions,
-) -> Result<Fit> {
+) -> Result<BodyParams> {
     check_target(model, target)?;
     if num_betas > model.num_betas {
         return Err(TrainError::setting(
@@ -372,7 +351,6 @@ pub fn fit_vertices(
             ),
         ));
     }
-    let k3 = 3 * model.num_joints();
     if num_betas == 0 {
         return fit_pose_vertices(model, &[], target, init, opts);
     }
@@ -390,11 +368,7 @@ pub fn fit_vertices(
         jac: Mutex::new(Vec::new()),
     };
     let x = solve(&problem, &x0, opts)?;
-    Ok(Fit {
-        betas: x[..num_betas].to_vec(),
-        pose: x[num_betas..num_betas + k3].to_vec(),
-        trans: DVec3::from_slice(&x[num_betas + k3..]),
-    })
+    Ok(BodyParams::from_vector(&x, num_betas))
 }
 
 /// Fits pose and translation with the shape fixed at `betas`, from `init`'s pose and translation.
@@ -402,9 +376,9 @@ pub fn fit_pose_vertices(
     model: &Model,
     betas: &[f64],
     target: &[DVec3],
-    init: &Fit,
+    init: &BodyParams,
     opts: &FitOptions,
-) -> Result<Fit> {
+) -> Result<BodyParams> {
     check_target(model, target)?;
     let k3 = 3 * model.num_joints();
     let mut x0 = init.pose.clone();
@@ -418,11 +392,11 @@ pub fn fit_pose_vertices(
         jac: Mutex::new(Vec::new()),
     };
     let x = solve(&problem, &x0, opts)?;
-    Ok(Fit {
-        betas: betas.to_vec(),
-        pose: x[..k3].to_vec(),
-        trans: DVec3::from_slice(&x[k3..]),
-    })
+    Ok(BodyParams::new(
+        betas,
+        x[..k3].to_vec(),
+        DVec3::from_slice(&x[k3..]),
+    ))
 }
 
 /// A starting point for a vertex fit: pose from the edges (Eq 5.15, at shape `betas`), then the
@@ -433,29 +407,17 @@ pub fn initial_fit(
     betas: &[f64],
     target: &[DVec3],
     opts: &FitOptions,
-) -> Result<Fit> {
+) -> Result<BodyParams> {
     let pose0 = vec![0.0; 3 * model.num_joints()];
     let pose = fit_pose_to_edges(model, edges, betas, target, &pose0, opts)?;
-    Fit::centred(model, betas.to_vec(), pose, target)
+    centred(model, BodyParams::new(betas, pose, DVec3::ZERO), target)
 }
 
-impl Fit {
-    /// `betas` and `pose` with the translation that puts the posed body's centroid on `target`'s.
-    pub fn centred(
-        model: &Model,
-        betas: Vec<f64>,
-        pose: Vec<f64>,
-        target: &[DVec3],
-    ) -> Result<Fit> {
-        let mut fit = Fit {
-            betas,
-            pose,
-            trans: DVec3::ZERO,
-        };
-        let posed = fit.vertices(model)?;
-        fit.trans = centroid(target) - centroid(&posed);
-        Ok(fit)
-    }
+/// `body` with the translation that puts the posed body's centroid on `target`'s.
+pub fn centred(model: &Model, mut body: BodyParams, target: &[DVec3]) -> Result<BodyParams> {
+    body.trans = DVec3::ZERO;
+    body.trans = centroid(target) - centroid(&posed(model, &body)?);
+    Ok(body)
 }
 
 #[cfg(test)]
@@ -471,7 +433,10 @@ mod tests {
         let pose: Vec<f64> = (0..k3).map(|i| 0.2 * ((i as f64) * 1.7).sin()).collect();
         let betas = [0.5, -1.0, 0.3];
         let target = model
-            .forward(&[1.0], &pose, DVec3::new(0.1, 0.0, 0.0), Skinning::Lbs)
+            .forward(
+                &BodyParams::new([1.0].to_vec(), pose.to_vec(), DVec3::new(0.1, 0.0, 0.0)),
+                Skinning::Lbs,
+            )
             .unwrap()
             .vertices;
         let edges = Edges::new(&model.faces, model.num_vertices());

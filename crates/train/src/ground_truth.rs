@@ -4,7 +4,7 @@
 //! deterministic from a seed.
 
 use bodykit_smpl::kinematics::{from_row_major, Rig};
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::{Betas, BodyParams, Model, Skinning};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
@@ -44,12 +44,8 @@ pub struct TruthData {
     pub registrations: Registrations,
     /// The same meshes without noise.
     pub clean: Vec<Vec<DVec3>>,
-    /// Shape coefficients β of each registration (its subject's).
-    pub betas: Vec<Vec<f64>>,
-    /// Pose θ (3K axis-angle values) of each registration.
-    pub poses: Vec<Vec<f64>>,
-    /// Global translation of each registration (m).
-    pub trans: Vec<DVec3>,
+    /// The body of each registration: its subject's β, its pose θ and translation t.
+    pub bodies: Vec<BodyParams>,
 }
 
 /// How registrations are drawn.
@@ -133,7 +129,7 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
     let mut rng = SplitMix64::new(settings.seed);
     let mut draws = Vec::new();
     for s in 0..settings.subjects {
-        let betas: Vec<f64> = (0..truth.num_betas).map(|_| rng.gaussian()).collect();
+        let betas: Betas = (0..truth.num_betas).map(|_| rng.gaussian()).collect();
         for _ in 0..settings.poses_per_subject {
             let pose = sampler.sample(&mut rng);
             let mut offset = || settings.max_trans * (2.0 * rng.uniform() - 1.0);
@@ -141,18 +137,16 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
             let noise_seed = rng.next_u64();
             draws.push((
                 settings.first_subject + s as u32,
-                betas.clone(),
-                pose,
-                trans,
+                BodyParams::new(betas.clone(), pose, trans),
                 noise_seed,
             ));
         }
     }
     let (clean, noisy): (Vec<_>, Vec<_>) = draws
         .par_iter()
-        .map(|(_, betas, pose, trans, noise_seed)| {
+        .map(|(_, body, noise_seed)| {
             let clean = truth
-                .forward(betas, pose, *trans, Skinning::Lbs)
+                .forward(body, Skinning::Lbs)
                 .map_err(|e| TrainError::Model(e.to_string()))?
                 .vertices;
             let mut rng = SplitMix64::new(*noise_seed);
@@ -175,9 +169,7 @@ pub fn generate(truth: &Model, settings: &DataSettings) -> Result<TruthData> {
     Ok(TruthData {
         registrations,
         clean,
-        betas: draws.iter().map(|d| d.1.clone()).collect(),
-        poses: draws.iter().map(|d| d.2.clone()).collect(),
-        trans: draws.iter().map(|d| d.3).collect(),
+        bodies: draws.into_iter().map(|d| d.1).collect(),
     })
 }
 
@@ -390,8 +382,8 @@ mod tests {
         assert_eq!(a.registrations.vertices, b.registrations.vertices);
         assert_eq!(a.registrations.len(), 12);
         assert_eq!(a.registrations.subjects(), vec![0, 1, 2]);
-        assert_eq!(a.betas[0], a.betas[3]);
-        assert_ne!(a.betas[3], a.betas[4]);
+        assert_eq!(a.bodies[0].betas, a.bodies[3].betas);
+        assert_ne!(a.bodies[3].betas, a.bodies[4].betas);
         let (mut sum2, mut count) = (0.0, 0.0);
         for (noisy, clean) in a.registrations.vertices.iter().zip(&a.clean) {
             for (p, q) in noisy.iter().zip(clean) {
@@ -403,19 +395,16 @@ mod tests {
         }
         let sigma = (sum2 / count).sqrt();
         assert!((sigma - 0.001).abs() < 5e-5, "noise σ {sigma}");
-        let clean = truth
-            .forward(&a.betas[5], &a.poses[5], a.trans[5], Skinning::Lbs)
-            .unwrap()
-            .vertices;
+        let clean = truth.forward(&a.bodies[5], Skinning::Lbs).unwrap().vertices;
         assert_eq!(clean, a.clean[5]);
         let shapes = generate(&truth, &DataSettings::multi_shape(5, 3)).unwrap();
         assert_eq!(shapes.registrations.subjects(), vec![0, 1, 2, 3, 4]);
-        let mild = shapes
-            .poses
-            .iter()
-            .flatten()
-            .fold(0.0f64, |m, x| m.max(x.abs()));
-        let full = a.poses.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        let largest = |d: &TruthData| {
+            (d.bodies.iter())
+                .flat_map(|b| &b.pose)
+                .fold(0.0f64, |m, x| m.max(x.abs()))
+        };
+        let (mild, full) = (largest(&shapes), largest(&a));
         assert!(
             mild < 0.5 * full,
             "multi-shape poses are mild: {mild} vs {full}"

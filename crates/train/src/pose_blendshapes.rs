@@ -278,6 +278,7 @@ mod tests {
     use super::*;
     use crate::pose_sampling::euler_xyz_to_axis_angle;
     use bodykit_autodiff::random::SplitMix64;
+    use bodykit_smpl::BodyParams;
     use bodykit_smpl::{Gender, Skinning};
 
     /// A 4-joint chain (root, 1, 2 under 1, 3 under root) with 8 vertices, each blended from up
@@ -355,10 +356,12 @@ mod tests {
                         euler_xyz_to_axis_angle([(); 3].map(|_| 2.0 * rng.uniform() - 1.0))
                     })
                     .collect();
-                let out = m.forward(&[], &pose, TRANS, Skinning::Lbs).unwrap();
+                let out = m
+                    .forward(&BodyParams::new([], pose.to_vec(), TRANS), Skinning::Lbs)
+                    .unwrap();
                 posed.push((i, pose, out.vertices));
             }
-            templates.push((m.v_template.clone(), m.rest_joints(&[])));
+            templates.push((m.v_template.clone(), m.rest_joints(&Default::default())));
         }
         Data {
             templates,
@@ -386,7 +389,12 @@ mod tests {
             let mut m = model.clone();
             m.v_template = x.template.to_vec();
             m.posedirs = posedirs.to_vec();
-            let out = m.forward(&[], x.pose, x.trans, Skinning::Lbs).unwrap();
+            let out = m
+                .forward(
+                    &BodyParams::new([], x.pose.to_vec(), x.trans),
+                    Skinning::Lbs,
+                )
+                .unwrap();
             e += out
                 .vertices
                 .iter()

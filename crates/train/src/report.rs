@@ -7,7 +7,7 @@ use bodykit_dr::image::Image;
 use bodykit_dr::ortho::OrthoCamera;
 use bodykit_dr::DrError;
 use bodykit_smpl::joints::NAMES;
-use bodykit_smpl::{Gender, Model, SmplError};
+use bodykit_smpl::{Betas, Gender, Model, SmplError};
 use glam::DVec3;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -84,7 +84,7 @@ pub fn joints_csv(reports: &[ModelReport]) -> String {
 }
 
 /// Rest-pose body T̄ + B_S(β).
-fn shaped(model: &Model, betas: &[f64]) -> Vec<DVec3> {
+fn shaped(model: &Model, betas: &Betas) -> Vec<DVec3> {
     (0..model.num_vertices())
         .map(|v| model.shaped_vertex(betas, v))
         .collect()
@@ -129,7 +129,7 @@ pub fn components_figure(model: &Model, rows: usize, size: usize) -> Result<Imag
     let bodies: Vec<Vec<DVec3>> = (0..rows)
         .flat_map(|k| {
             [-2.0, 0.0, 2.0].map(|x| {
-                let mut betas = vec![0.0; model.num_betas];
+                let mut betas = Betas::zeros(model.num_betas);
                 betas[k] = x;
                 shaped(model, &betas)
             })

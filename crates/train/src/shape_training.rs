@@ -19,7 +19,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use bodykit_smpl::kinematics::Rig;
 use bodykit_smpl::rigid::centroid;
-use bodykit_smpl::{Gender, Model};
+use bodykit_smpl::{BodyParams, Gender, Model};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 use glam::{DMat3, DVec3};
@@ -27,7 +27,7 @@ use rayon::prelude::*;
 
 use crate::default_model::Progress;
 use crate::error::{Result, TrainError};
-use crate::fit::{fit_pose_to_edges, fit_vertices, Edges, Fit, FitOptions};
+use crate::fit::{self, fit_pose_to_edges, fit_vertices, Edges, FitOptions};
 use crate::pca::SamplePca;
 use crate::registrations::Registrations;
 
@@ -75,7 +75,7 @@ pub struct ShapeTrained {
 pub fn rest_shape(model: &Model, pose: &[f64], target: &[DVec3]) -> Result<Vec<DVec3>> {
     let (n, k) = (model.num_vertices(), model.num_joints());
     model
-        .check_params(&[], pose, DVec3::ZERO)
+        .check_params(&BodyParams::new([], pose.to_vec(), DVec3::ZERO))
         .map_err(|e| TrainError::Model(e.to_string()))?;
     if target.len() != n {
         return Err(TrainError::setting(
@@ -326,7 +326,11 @@ pub fn train(
     for _ in 0..opts.refinements {
         let model = &trained.model;
         let normalised = normalise_all(registrations, "pose refinement", progress, |r, v| {
-            let start = Fit::centred(model, Vec::new(), trained.poses[r].clone(), v)?;
+            let start = fit::centred(
+                model,
+                BodyParams::new([], trained.poses[r].clone(), DVec3::ZERO),
+                v,
+            )?;
             let fit = fit_vertices(model, model.num_betas, v, &start, &opts.fit)?;
             let rest = centred_rest_shape(model, &fit.pose, v)?;
             Ok((fit.pose, rest))

@@ -2,6 +2,7 @@
 //! against the properties the thesis asks of 𝒥 and 𝒮.
 
 use bodykit_autodiff::random::SplitMix64;
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::{Gender, Model, Skinning};
 use bodykit_train::pose_sampling::PoseSampler;
 use bodykit_train::{build, correctives, report, DefaultModels, Settings};
@@ -322,11 +323,17 @@ fn committed_correctives_bring_lbs_towards_dqbs() {
                 .collect();
             let pose = sampler.sample(&mut rng);
             let target = plain
-                .forward(&betas, &pose, DVec3::ZERO, Skinning::Dqbs)
+                .forward(
+                    &BodyParams::new(betas.to_vec(), pose.to_vec(), DVec3::ZERO),
+                    Skinning::Dqbs,
+                )
                 .unwrap();
             let error = |m: &Model| {
                 let out = m
-                    .forward(&betas, &pose, DVec3::ZERO, Skinning::Lbs)
+                    .forward(
+                        &BodyParams::new(betas.to_vec(), pose.to_vec(), DVec3::ZERO),
+                        Skinning::Lbs,
+                    )
                     .unwrap();
                 out.vertices
                     .iter()

@@ -10,7 +10,7 @@
 
 use bodykit_smpl::influences::Influences;
 use bodykit_smpl::kinematics::{mean_distance, rodrigues};
-use bodykit_smpl::Model;
+use bodykit_smpl::{Betas, BodyParams, Model};
 use bodykit_train::fit;
 use bodykit_train::ground_truth::{generate, truth_model, DataSettings, TruthData, TruthSettings};
 use bodykit_train::pose_training::pose_fit::{initialise, Rest};
@@ -49,17 +49,17 @@ fn held_out_error(model: &Model, held: &TruthData) -> f64 {
             joints: &joints,
         };
         let init = initialise(&skin, rest, target, &edges, 20).unwrap();
-        let start = fit::Fit {
-            betas: vec![0.0; model.num_betas],
-            pose: init[..3 * k].to_vec(),
-            trans: DVec3::from_slice(&init[3 * k..]),
-        };
+        let start = BodyParams::new(
+            Betas::zeros(model.num_betas),
+            init[..3 * k].to_vec(),
+            DVec3::from_slice(&init[3 * k..]),
+        );
         let opts = fit::FitOptions {
             max_iter: 30,
             relative_decrease: 1e-12,
         };
         let fitted = fit::fit_vertices(model, model.num_betas, target, &start, &opts).unwrap();
-        total += mean_distance(&fitted.vertices(model).unwrap(), clean);
+        total += mean_distance(&fit::posed(model, &fitted).unwrap(), clean);
     }
     total / held.clean.len() as f64
 }
@@ -79,15 +79,17 @@ fn regressor_error(truth: &Model, regressor: &[Vec<(u32, f64)>], held: &TruthDat
         j_regressor: regressor.to_vec(),
         ..truth.clone()
     };
-    let zero = vec![0.0; 3 * truth.num_joints()];
     let mut total = 0.0;
-    for betas in &held.betas {
+    for body in &held.bodies {
         let rest = truth
-            .forward(betas, &zero, DVec3::ZERO, Default::default())
+            .forward(
+                &BodyParams::shaped(truth, body.betas.clone()),
+                Default::default(),
+            )
             .unwrap();
         total += mean_distance(&learned.regress_joints(&rest.rest_vertices), &rest.joints);
     }
-    total / held.betas.len() as f64
+    total / held.bodies.len() as f64
 }
 
 /// Mean vertex and joint distances (m) of the trained subjects' rest templates T̂_i and joints Ĵ_i from
@@ -103,7 +105,10 @@ fn subject_errors(truth: &Model, trained: &Trained, data: &TruthData) -> [f64; 2
             .position(|s| s == id)
             .unwrap();
         let rest = truth
-            .forward(&data.betas[r], &zero, DVec3::ZERO, Default::default())
+            .forward(
+                &BodyParams::new(data.bodies[r].betas.clone(), zero.to_vec(), DVec3::ZERO),
+                Default::default(),
+            )
             .unwrap();
         let (mut t, mut j) = (rest.rest_vertices, rest.joints);
         gauge::align(&trained.templates[i], &mut t, &mut j, &mut []);
@@ -293,18 +298,16 @@ fn edge_init_errors(truth: &Model, data: &TruthData, own_shape: bool) -> (f64, f
         posedirs: &truth.posedirs,
     };
     let edges = initial::edges(truth);
-    let zero = vec![0.0; 3 * k];
     let (mut sum, mut worst_root, mut count) = (0.0, 0.0f64, 0.0);
-    for ((target, pose), betas) in data
-        .registrations
-        .vertices
-        .iter()
-        .zip(&data.poses)
-        .zip(&data.betas)
-    {
-        let betas: &[f64] = if own_shape { betas } else { &[] };
+    for (target, body) in data.registrations.vertices.iter().zip(&data.bodies) {
+        let pose = &body.pose;
+        let betas = if own_shape {
+            body.betas.clone()
+        } else {
+            Betas::default()
+        };
         let shaped = truth
-            .forward(betas, &zero, DVec3::ZERO, Default::default())
+            .forward(&BodyParams::shaped(truth, betas), Default::default())
             .unwrap();
         let rest = Rest {
             template: &shaped.rest_vertices,

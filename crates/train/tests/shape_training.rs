@@ -4,7 +4,7 @@
 
 use bodykit_smpl::kinematics::mean_distance;
 use bodykit_smpl::rigid::centroid;
-use bodykit_smpl::{Model, Skinning};
+use bodykit_smpl::{BodyParams, Model, Skinning};
 use bodykit_train::evaluation::{self, EvalOptions};
 use bodykit_train::ground_truth::{self, DataSettings, TruthSettings};
 use bodykit_train::shape_training::{self, rest_shape, ShapeOptions};
@@ -36,11 +36,18 @@ fn rest_shape_inverts_lbs_exactly() {
     let model = truth(2000);
     let data = ground_truth::generate(&model, &DataSettings::multi_pose(2, 1, 3)).unwrap();
     for r in 0..2 {
-        let rest = rest_shape(&model, &data.poses[r], &data.clean[r]).unwrap();
+        let rest = rest_shape(&model, &data.bodies[r].pose, &data.clean[r]).unwrap();
         // A translation of the rest shape is a translation of the posed mesh: T̂ = T̄ + Sβ + t.
-        let zero = vec![0.0; data.poses[r].len()];
+        let zero = vec![0.0; data.bodies[r].pose.len()];
         let truth = model
-            .forward(&data.betas[r], &zero, data.trans[r], Skinning::Lbs)
+            .forward(
+                &BodyParams::new(
+                    data.bodies[r].betas.clone(),
+                    zero.to_vec(),
+                    data.bodies[r].trans,
+                ),
+                Skinning::Lbs,
+            )
             .unwrap();
         let err = mean_distance(&rest, &truth.vertices);
         assert!(err < 1e-7, "rest shape error {err} m");
@@ -100,7 +107,10 @@ fn shape_training_recovers_the_truth_shape_space() {
     let pn: f64 = (0..subjects)
         .map(|s| {
             let rest = model
-                .forward(&train.betas[s], &zero, DVec3::ZERO, Skinning::Lbs)
+                .forward(
+                    &BodyParams::new(train.bodies[s].betas.clone(), zero.to_vec(), DVec3::ZERO),
+                    Skinning::Lbs,
+                )
                 .unwrap()
                 .vertices;
             mean_distance(&centred(&rest, &model.v_template), &trained.rest_shapes[s])
@@ -115,9 +125,12 @@ fn shape_training_recovers_the_truth_shape_space() {
     let held_out = ground_truth::generate(&model, &DataSettings::multi_shape(20, 99)).unwrap();
     let s_mat = Mat::from_fn(3 * n, k, |i, b| learned.shapedirs[i * k + b]);
     let mut recon = 0.0;
-    for betas in &held_out.betas {
+    for body in &held_out.bodies {
         let rest = model
-            .forward(betas, &zero, DVec3::ZERO, Skinning::Lbs)
+            .forward(
+                &BodyParams::shaped(&model, body.betas.clone()),
+                Skinning::Lbs,
+            )
             .unwrap()
             .vertices;
         let rest = centred(&rest, &model.v_template);
@@ -132,7 +145,7 @@ fn shape_training_recovers_the_truth_shape_space() {
                 learned.v_template[v] + DVec3::new(f(0), f(1), f(2))
             })
             .collect();
-        recon += mean_distance(&rec, &rest) / held_out.betas.len() as f64;
+        recon += mean_distance(&rec, &rest) / held_out.bodies.len() as f64;
     }
     // Model generalisation on held-out clean registrations.
     let clean = bodykit_train::Registrations::new(

@@ -4,6 +4,7 @@
 
 use bodykit_io::array::Field;
 use bodykit_io::npz::read_npz;
+use bodykit_smpl::BodyParams;
 use bodykit_smpl::{Model, Skinning};
 use std::collections::HashMap;
 
@@ -41,9 +42,11 @@ fn default_models_match_smplx_to_1e6_m() {
         for b in 0..bodies {
             let out = model
                 .forward(
-                    &betas[b * nb..(b + 1) * nb],
-                    &poses[b * 3 * k..(b + 1) * 3 * k],
-                    glam::DVec3::from_slice(&trans[3 * b..]),
+                    &BodyParams::new(
+                        (betas[b * nb..(b + 1) * nb]).to_vec(),
+                        (poses[b * 3 * k..(b + 1) * 3 * k]).to_vec(),
+                        glam::DVec3::from_slice(&trans[3 * b..]),
+                    ),
                     Skinning::Lbs,
                 )
                 .unwrap();

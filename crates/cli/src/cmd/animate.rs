@@ -73,7 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             None => &params.betas[i * nb..(i + 1) * nb],
         };
         let soft = betas_t.as_ref().map(|bt| &bt.data[i * nb..(i + 1) * nb]);
-        betas.extend(retarget::frame_betas(intrinsic, soft, args.exaggerate));
+        betas.extend_from_slice(&retarget::frame_betas(intrinsic, soft, args.exaggerate));
     }
     params.betas = betas;
     super::forward::write_posed(&model, &params, Skinning::Lbs, &args.output)

@@ -62,8 +62,9 @@ pub fn write_posed(
         let mut betas = Vec::with_capacity((end - start) * nb);
         let mut poses = Vec::with_capacity((end - start) * 3 * k);
         for i in start..end {
-            betas.extend_from_slice(params.betas_for(i, model));
-            poses.extend_from_slice(params.pose_for(i, model)?);
+            let body = params.body(i, model)?;
+            betas.extend_from_slice(&body.betas);
+            poses.extend_from_slice(&body.pose);
         }
         let trans = bodykit_smpl::points::flat(&params.trans[start..end]);
         let out = batch.forward(&betas, nb, &poses, trans, skinning)?;

@@ -7,7 +7,7 @@ use bodykit_mosh::body::Body;
 use bodykit_mosh::energy::Placement;
 use bodykit_mosh::preview;
 use bodykit_mosh::stage1;
-use bodykit_smpl::Model;
+use bodykit_smpl::{Betas, Model};
 use glam::DVec3;
 
 use bodykit_mosh::markerset_default::layout_on;
@@ -47,7 +47,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         .with_context(|| format!("layout {name} on model {}", model.source))?;
     let body = Body::new(&model);
     let (labels, placements) = Placement::from_layout(&layout);
-    let betas = vec![0.0; model.num_betas];
+    let betas = Betas::zeros(model.num_betas);
     let markers = stage1::initial_markers(&body, &betas, &placements);
     // Files first: a closed stdout ends the program at the first line printed.
     if let Some(path) = &json {

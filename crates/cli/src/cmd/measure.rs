@@ -40,16 +40,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             params.num_bodies()
         );
     }
-    let betas = params.betas_for(args.body, &model);
+    let body = params.body(args.body, &model)?;
     let m = if args.rest_pose {
-        measure_shape(&model, betas)?
+        measure_shape(&model, &body.betas)?
     } else {
-        let out = model.forward(
-            betas,
-            params.pose_for(args.body, &model)?,
-            params.trans[args.body],
-            Skinning::Lbs,
-        )?;
+        let out = model.forward(&body, Skinning::Lbs)?;
         measure(&out.vertices, &model.faces, &out.joints)?
     };
     let json = serde_json::json!({

@@ -126,7 +126,9 @@ mod tests {
     fn example_camera_looks_at_the_default_body() {
         use bodykit_smpl::joints::{HEAD, PELVIS};
         let cam = Camera::from_json_str(EXAMPLE_CAMERA, "CAM.json").unwrap();
-        let joints = Model::load("default").unwrap().rest_joints(&[]);
+        let joints = Model::load("default")
+            .unwrap()
+            .rest_joints(&bodykit_smpl::Betas::default());
         let seen = cam.project(&[joints[PELVIS], joints[HEAD]]).unwrap();
         for (uv, z) in seen.uv.iter().zip(&seen.depth) {
             assert!(

@@ -3,12 +3,13 @@
 use glam::DVec3;
 
 use super::ExportError;
+use crate::Betas;
 
 /// One subject (`betas`) moving through `T` frames sampled at `fps`.
 #[derive(Debug, Clone, Copy)]
 pub struct Motion<'a> {
     /// Shape coefficients β of the subject (at most the model's `num_betas`).
-    pub betas: &'a [f64],
+    pub betas: &'a Betas,
     /// Poses, `T × 3K` row-major axis-angle, root first.
     pub poses: &'a [f64],
     /// Root translations, `T` of them (metres).

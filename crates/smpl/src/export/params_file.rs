@@ -81,23 +81,24 @@ pub fn write_params(
     if !matches!(ext.as_str(), "glb" | "gltf") {
         return Err(ExportError::UnknownFormat(path.to_path_buf()));
     }
-    let betas = params.betas_for(0, model);
-    if let Some(t) = (1..frames).find(|&t| params.betas_for(t, model) != betas) {
-        return Err(ExportError::params(
-            params,
-            format!(
-                "betas of frame {t} differ from frame 0, but an animated glTF holds one \
-                 subject; export single frames with `frame`"
-            ),
-        ));
-    }
+    let first = params.body(0, model)?;
     let mut poses = Vec::with_capacity(frames * 3 * model.num_joints());
     for t in 0..frames {
-        poses.extend_from_slice(params.pose_for(t, model)?);
+        let body = params.body(t, model)?;
+        if body.betas != first.betas {
+            return Err(ExportError::params(
+                params,
+                format!(
+                    "betas of frame {t} differ from frame 0, but an animated glTF holds one \
+                     subject; export single frames with `frame`"
+                ),
+            ));
+        }
+        poses.extend_from_slice(&body.pose);
     }
     let fps = options.fps.or(params.framerate).unwrap_or(DEFAULT_FPS);
     let motion = Motion {
-        betas,
+        betas: &first.betas,
         poses: &poses,
         trans: &params.trans,
         fps,
@@ -135,17 +136,14 @@ fn write_frame(
             frames,
         });
     }
-    let (betas, pose) = (
-        params.betas_for(frame, model),
-        params.pose_for(frame, model)?,
-    );
+    let body = params.body(frame, model)?;
     let trans = &params.trans[frame..frame + 1];
-    let posed = model.forward(betas, pose, trans[0], Skinning::Lbs)?;
+    let posed = model.forward(&body, Skinning::Lbs)?;
     let up = match ext {
         "glb" | "gltf" => {
             let motion = Motion {
-                betas,
-                poses: pose,
+                betas: &body.betas,
+                poses: &body.pose,
                 trans,
                 fps: DEFAULT_FPS,
             };

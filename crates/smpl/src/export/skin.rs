@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use crate::{Model, Skinning};
+use crate::{Betas, BodyParams, Model, Skinning};
 
 use super::ExportError;
 
@@ -27,7 +27,7 @@ pub struct Skin {
 
 impl Skin {
     /// The skin of `model` shaped by `betas`: the zero-pose forward pass gives the bind pose.
-    pub fn new(model: &Model, betas: &[f64]) -> Result<Skin, ExportError> {
+    pub fn new(model: &Model, betas: &Betas) -> Result<Skin, ExportError> {
         let k = model.num_joints();
         if k > usize::from(u16::MAX) + 1 {
             return Err(ExportError::input(
@@ -35,7 +35,7 @@ impl Skin {
                 format!("{k} joints do not fit glTF's 16-bit joint indices"),
             ));
         }
-        let rest = model.forward(betas, &vec![0.0; 3 * k], DVec3::ZERO, Skinning::Lbs)?;
+        let rest = model.forward(&BodyParams::shaped(model, betas.clone()), Skinning::Lbs)?;
         let mut max_dropped_weight = 0.0f64;
         let (joints, weights) = model
             .weights

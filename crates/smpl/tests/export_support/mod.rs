@@ -5,7 +5,7 @@
 #![allow(dead_code)] // each test file uses a different part
 
 use bodykit_smpl::export::{GltfDocument, GltfOptions, Motion};
-use bodykit_smpl::{Gender, Model, Skinning};
+use bodykit_smpl::{Betas, BodyParams, Gender, Model, Skinning};
 use glam::{DQuat, DVec3};
 use std::path::Path;
 
@@ -105,7 +105,7 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
 /// and translation, so each frame exercises the whole skeleton.
 pub fn motion(frames: usize) -> TestMotion {
     let mut rng = SplitMix64::new(11);
-    let betas: Vec<f64> = (0..10).map(|_| 1.5 * rng.range(-1.0, 1.0)).collect();
+    let betas: Betas = (0..10).map(|_| 1.5 * rng.range(-1.0, 1.0)).collect();
     let phase: Vec<f64> = (0..72).map(|_| 3.0 * rng.range(-1.0, 1.0)).collect();
     let amplitude: Vec<f64> = (0..72).map(|_| 0.8 * rng.range(-1.0, 1.0)).collect();
     let mut poses = Vec::with_capacity(72 * frames);
@@ -186,7 +186,7 @@ fn normalize(a: DVec3) -> DVec3 {
 }
 
 /// The test motion of [`motion`], as `(betas, poses, trans)`.
-pub type TestMotion = (Vec<f64>, Vec<f64>, Vec<DVec3>);
+pub type TestMotion = (Betas, Vec<f64>, Vec<DVec3>);
 
 /// [`motion`]`(frames)` exported by `GltfDocument::animated` at `fps` with default options:
 /// the document and the motion it animates.
@@ -251,7 +251,10 @@ pub fn posed(
 ) -> Vec<DVec3> {
     let pose = &poses[72 * t..72 * (t + 1)];
     model
-        .forward(betas, pose, trans[t], Skinning::Lbs)
+        .forward(
+            &BodyParams::new(betas.to_vec(), pose.to_vec(), trans[t]),
+            Skinning::Lbs,
+        )
         .unwrap()
         .vertices
 }

@@ -551,6 +551,7 @@ mod tests {
     use super::*;
     use crate::ground_truth::{generate, truth_model, DataSettings, TruthSettings};
     use crate::pose_training::mirror::mirror_map;
+    use bodykit_smpl::BodyParams;
 
     #[test]
     fn recovers_weights_templates_and_joints_from_noise_free_data() {
@@ -574,7 +575,10 @@ mod tests {
             .iter()
             .map(|&r| {
                 truth
-                    .forward(&data.betas[r], &zero, DVec3::ZERO, Default::default())
+                    .forward(
+                        &BodyParams::new(data.bodies[r].betas.clone(), zero.to_vec(), DVec3::ZERO),
+                        Default::default(),
+                    )
                     .unwrap()
             })
             .collect();
@@ -608,7 +612,13 @@ mod tests {
             })
             .collect();
         let params: Vec<Vec<f64>> = (0..12)
-            .map(|r| [data.poses[r].as_slice(), data.trans[r].as_ref()].concat())
+            .map(|r| {
+                [
+                    data.bodies[r].pose.as_slice(),
+                    data.bodies[r].trans.as_ref(),
+                ]
+                .concat()
+            })
             .collect();
         let observed: Vec<Observed> = (0..12)
             .map(|r| Observed {

@@ -193,6 +193,7 @@ mod tests {
     use super::*;
     use crate::ground_truth::{truth_model, TruthSettings};
     use bodykit_smpl::points::flat;
+    use bodykit_smpl::BodyParams;
     use bodykit_smpl::Skinning;
 
     fn truth() -> Model {
@@ -221,7 +222,9 @@ mod tests {
         let joints = m.regress_joints(&m.v_template);
         let t = DVec3::new(0.1, 0.2, 0.3);
         let ours = skin.pose(&m.v_template, &joints, &pose, t);
-        let smpl = m.forward(&[], &pose, t, Skinning::Lbs).unwrap();
+        let smpl = m
+            .forward(&BodyParams::new([], pose.to_vec(), t), Skinning::Lbs)
+            .unwrap();
         for (a, b) in ours.vertices.iter().zip(&smpl.vertices) {
             (0..3).for_each(|c| assert!((a[c] - b[c]).abs() < 1e-12));
         }

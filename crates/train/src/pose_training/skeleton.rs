@@ -217,6 +217,7 @@ mod tests {
     use crate::ground_truth::{generate, truth_model, DataSettings, TruthSettings};
     use crate::pose_training::mirror::mirror_map;
     use bodykit_smpl::influences::Influences;
+    use bodykit_smpl::BodyParams;
 
     #[test]
     fn recovers_perturbed_joints_and_poses_from_noise_free_data() {
@@ -240,7 +241,10 @@ mod tests {
         };
         let zero = vec![0.0; 3 * k];
         let shaped = truth
-            .forward(&data.betas[0], &zero, DVec3::ZERO, Default::default())
+            .forward(
+                &BodyParams::new(data.bodies[0].betas.clone(), zero.to_vec(), DVec3::ZERO),
+                Default::default(),
+            )
             .unwrap();
         let mut joints: Vec<DVec3> = shaped
             .joints
@@ -250,8 +254,8 @@ mod tests {
             .collect();
         let mut params: Vec<Vec<f64>> = (0..6)
             .map(|r| {
-                let mut x: Vec<f64> = data.poses[r].iter().map(|a| a + 0.02).collect();
-                x.extend_from_slice(data.trans[r].as_ref());
+                let mut x: Vec<f64> = data.bodies[r].pose.iter().map(|a| a + 0.02).collect();
+                x.extend_from_slice(data.bodies[r].trans.as_ref());
                 x
             })
             .collect();

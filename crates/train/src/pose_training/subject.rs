@@ -180,6 +180,7 @@ mod tests {
     use crate::ground_truth::{generate, truth_model, DataSettings, TruthSettings};
     use crate::pose_training::mirror::mirror_map;
     use bodykit_smpl::influences::Influences;
+    use bodykit_smpl::BodyParams;
 
     #[test]
     fn noise_free_data_give_back_the_subject_with_weak_priors() {
@@ -209,15 +210,13 @@ mod tests {
         let obs: Vec<Observation> = (0..8)
             .map(|r| Observation {
                 target: &data.clean[r],
-                pose: &data.poses[r],
-                trans: data.trans[r],
+                pose: &data.bodies[r].pose,
+                trans: data.bodies[r].trans,
             })
             .collect();
         let t_true = truth.v_template.clone(); // shape β applied below
         let shaped = truth.forward(
-            &data.betas[0],
-            &vec![0.0; 72],
-            DVec3::ZERO,
+            &BodyParams::new(data.bodies[0].betas.clone(), vec![0.0; 72], DVec3::ZERO),
             Default::default(),
         );
         let shaped = shaped.unwrap();
