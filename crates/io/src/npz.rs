@@ -79,23 +79,31 @@ fn read_archive(
     Ok(out)
 }
 
+/// Field `key` of `fields` (read from `file`), or an error naming both.
+pub fn expect_field<'a>(
+    fields: &'a HashMap<String, Field>,
+    file: &str,
+    key: &str,
+) -> Result<&'a Field, Error> {
+    fields.get(key).ok_or_else(|| Error::MissingKey {
+        file: file.to_string(),
+        key: key.to_string(),
+    })
+}
+
 /// Field `key` of `fields` (read from `file`) as a numeric array, or an error naming both.
 pub fn expect_array<'a>(
     fields: &'a HashMap<String, Field>,
     file: &str,
     key: &str,
 ) -> Result<&'a Array, Error> {
-    match fields.get(key) {
-        Some(Field::Array(a)) => Ok(a),
-        Some(other) => Err(Error::Shape {
+    match expect_field(fields, file, key)? {
+        Field::Array(a) => Ok(a),
+        other => Err(Error::Shape {
             file: file.to_string(),
             key: key.to_string(),
             expected: "a numeric array".to_string(),
             found: other.describe(),
-        }),
-        None => Err(Error::MissingKey {
-            file: file.to_string(),
-            key: key.to_string(),
         }),
     }
 }

@@ -12,9 +12,6 @@ pub enum SmplError {
         #[source]
         source: std::io::Error,
     },
-    /// A required key/field is absent.
-    #[error("{file}: missing key `{key}`")]
-    MissingKey { file: String, key: String },
     /// A field has the wrong shape or length.
     #[error("{file}: `{key}` has shape {found}, expected {expected}")]
     Shape {

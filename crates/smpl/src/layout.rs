@@ -6,6 +6,7 @@ use crate::error::SmplError;
 use crate::joints;
 use crate::model::{Gender, Model};
 use bodykit_io::array::{Array, Field};
+use bodykit_io::npz::{expect_array, expect_field};
 
 /// SMPL+H finger chains (15 per hand after the 22 body joints), in AMASS order.
 const SMPLH_FINGERS: [&str; 5] = ["index", "middle", "pinky", "ring", "thumb"];
@@ -44,23 +45,8 @@ pub fn gender_from_name(name: &str) -> Gender {
 
 /// Builds and validates a model from the fields of `file`.
 pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<Model, SmplError> {
-    let get = |key: &str| -> Result<&Field, SmplError> {
-        fields.get(key).ok_or_else(|| SmplError::MissingKey {
-            file: file.to_string(),
-            key: key.to_string(),
-        })
-    };
-    let array = |key: &str| -> Result<&Array, SmplError> {
-        match get(key)? {
-            Field::Array(a) => Ok(a),
-            other => Err(SmplError::shape(
-                file,
-                key,
-                "a dense numeric array",
-                other.describe(),
-            )),
-        }
-    };
+    let get = |key: &str| expect_field(fields, file, key);
+    let array = |key: &str| expect_array(fields, file, key);
     let expect =
         |key: &str, a: &Array, dims: &[Option<usize>], text: &str| -> Result<(), SmplError> {
             let ok = a.shape.len() == dims.len()

@@ -187,7 +187,7 @@ fn missing_key_and_wrong_shape_name_key_and_shapes() {
     write_f32_npz(&path, &[("v_template", &[10, 3], &vt)]).unwrap();
     let err = Model::load(path.to_str().unwrap()).unwrap_err();
     assert!(
-        matches!(&err, SmplError::MissingKey { key, .. } if key == "kintree_table"),
+        matches!(&err, SmplError::File(bodykit_io::Error::MissingKey { key, .. }) if key == "kintree_table"),
         "{err}"
     );
 

@@ -6,7 +6,6 @@
 use std::path::{Path, PathBuf};
 
 use bodykit_io::npz::Compression;
-use bodykit_io::Field;
 use bodykit_smpl::points::{flat, from_flat};
 use glam::DVec3;
 
@@ -206,14 +205,8 @@ impl Registrations {
     pub fn load_npz(path: &Path, num_vertices: usize) -> Result<Self> {
         let bad = |what: String| TrainError::malformed(path, None, what);
         let fields = bodykit_io::npz::read_npz(path).map_err(|e| bad(e.to_string()))?;
-        let array = |key: &str| match fields.get(key) {
-            Some(Field::Array(a)) => Ok(a),
-            Some(other) => Err(bad(format!(
-                "`{key}` should be a numeric array, found {}",
-                other.describe()
-            ))),
-            None => Err(bad(format!("missing the `{key}` array"))),
-        };
+        let file = path.display().to_string();
+        let array = |key: &str| bodykit_io::npz::expect_array(&fields, &file, key);
         let (verts, ids) = (array("vertices")?, array("subject")?);
         let [r, n, 3] = verts.shape[..] else {
             return Err(bad(format!(

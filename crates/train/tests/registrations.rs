@@ -140,12 +140,12 @@ fn bad_input_names_the_file() {
     write_npz(&npz, Some((&[2, 4, 3], &data)), None);
     let err = Registrations::load(&npz, 4).unwrap_err().to_string();
     assert!(
-        err.contains("r.npz") && err.contains("missing the `subject` array"),
+        err.contains("r.npz") && err.contains("missing key `subject`"),
         "{err}"
     );
     write_npz(&npz, None, Some(&[0, 1]));
     let err = Registrations::load(&npz, 4).unwrap_err().to_string();
-    assert!(err.contains("missing the `vertices` array"), "{err}");
+    assert!(err.contains("missing key `vertices`"), "{err}");
     data[13] = 0.0;
     write_npz(&npz, Some((&[2, 4, 3], &data)), Some(&[0, -1]));
     let err = Registrations::load(&npz, 4).unwrap_err().to_string();
