@@ -11,13 +11,13 @@ use bodykit_autodiff::solve::{dogleg, DoglegOptions, SolveReport};
 use bodykit_autodiff::{AutodiffError, Csr, LeastSquares, LinearSolver};
 
 use crate::energy::Appearances;
+use crate::error::RgbdError;
 use bodykit_dr::camera::Camera;
 use bodykit_dr::image::Image;
 use bodykit_dr::light::sh_basis;
 use bodykit_dr::normals::vertex_normals;
 use bodykit_dr::raster::CpuRasterizer;
 use bodykit_dr::render::{Attributes, Renderer};
-use bodykit_dr::DrError;
 
 /// Weights of the appearance problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,7 +73,7 @@ impl AppearanceProblem {
         colors: &[Image],
         sh0: f64,
         weights: AppearanceWeights,
-    ) -> Result<Self, DrError> {
+    ) -> Result<Self, RgbdError> {
         let n = verts.first().map_or(0, Vec::len);
         let renderer = Renderer::new(faces.to_vec(), Box::new(CpuRasterizer::default()));
         let mut samples = Vec::new();
@@ -230,7 +230,7 @@ pub fn solve_appearance(
     problem: &AppearanceProblem,
     start: &Appearances,
     max_iter: usize,
-) -> Result<(Appearances, SolveReport), DrError> {
+) -> Result<(Appearances, SolveReport), RgbdError> {
     let x0 = problem.params_of(start);
     let report = dogleg(
         problem,

@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use bodykit_dr::{DrError, Rasterizer};
+use bodykit_dr::Rasterizer;
 use bodykit_io::array::Field;
 use bodykit_io::npz::{expect_array, read_npz};
 use bodykit_smpl::measure::{measure_shape, Measurements};
@@ -15,6 +15,7 @@ use bodykit_smpl::{Model, Params};
 use glam::DVec3;
 use serde::Serialize;
 
+use crate::error::RgbdError;
 use crate::synth::{self, SynthOptions};
 
 /// Seconds the fit took, written next to the fit by `bench/rgbd/run.sh`.
@@ -36,12 +37,12 @@ pub fn write_subject(
     rasterizer: Box<dyn Rasterizer + Send + Sync>,
     seed: u64,
     dir: &Path,
-) -> Result<(), DrError> {
+) -> Result<(), RgbdError> {
     let opts = SynthOptions {
         seed,
         ..SynthOptions::default()
     };
-    let context = |what: &str, e: DrError| DrError::invalid(what, e.to_string());
+    let context = |what: &str, e: RgbdError| RgbdError::invalid(what, e.to_string());
     let capture = synth::synthesize(model, rasterizer, &opts)
         .map_err(|e| context(&format!("synthesising subject seed {seed}"), e))?;
     capture
@@ -86,12 +87,12 @@ pub struct Report {
 }
 
 /// An error of the evaluation, about `path`.
-fn invalid(path: &Path, e: impl std::fmt::Display) -> DrError {
-    DrError::invalid("benchmark", format!("{}: {e}", path.display()))
+fn invalid(path: &Path, e: impl std::fmt::Display) -> RgbdError {
+    RgbdError::invalid("benchmark", format!("{}: {e}", path.display()))
 }
 
 /// Reads truth and fit of every `subject_*` folder in `dir` (fit file `fit_name`).
-pub fn evaluate(model: &Model, dir: &Path, fit_name: &str) -> Result<Report, DrError> {
+pub fn evaluate(model: &Model, dir: &Path, fit_name: &str) -> Result<Report, RgbdError> {
     let mut folders: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| invalid(dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))

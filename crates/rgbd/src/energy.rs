@@ -21,6 +21,7 @@ use bodykit_smpl::points::from_flat;
 use bodykit_smpl::{BodyNode, Model};
 use glam::DVec3;
 
+use crate::error::RgbdError;
 use crate::images::Capture;
 use crate::nearest::Grid;
 use crate::points::{depth_pixels, pixel_point, Plane};
@@ -31,7 +32,6 @@ use bodykit_dr::light::{Light, SphericalHarmonics};
 use bodykit_dr::normals::vertex_normals;
 use bodykit_dr::raster::{CpuRasterizer, RasterBuffers, RasterInput, Rasterizer};
 use bodykit_dr::render::{Appearance, Background, Renderer, SceneNode};
-use bodykit_dr::DrError;
 
 /// Depth points farther than this from their model correspondence cost a constant (metres).
 const POINT_GATE: f64 = 0.1;
@@ -152,9 +152,8 @@ impl<'m> GeometryEnergy<'m> {
         floor: Plane,
         feet: [Vec<usize>; 2],
         appearance: Appearances,
-    ) -> Result<Self, DrError> {
-        let body = BodyNode::new(model, num_betas, None)
-            .map_err(|e| DrError::invalid("body model", e.to_string()))?;
+    ) -> Result<Self, RgbdError> {
+        let body = BodyNode::new(model, num_betas, None).map_err(RgbdError::Model)?;
         let weights = Weights::default();
         let views = (0..capture.num_views())
             .map(|i| {

@@ -35,9 +35,9 @@ use glam::{DMat3, DQuat, DVec3};
 
 use crate::appearance::{solve_appearance, AppearanceProblem, AppearanceWeights};
 use crate::energy::{Appearances, GeometryEnergy, Unknowns, Weights};
+use crate::error::RgbdError;
 use crate::images::Capture;
 use crate::points::{depth_points, floor_plane, Plane};
-use bodykit_dr::DrError;
 
 /// A progress callback: `(stage, iteration, max iterations)`; `false` stops the fit.
 pub type FitProgress = Arc<dyn Fn(&str, usize, usize) -> bool + Send + Sync>;
@@ -174,19 +174,19 @@ pub struct FitResult {
 
 impl FitResult {
     /// Posed vertices of view `i`.
-    pub fn vertices(&self, model: &Model, i: usize) -> Result<Vec<DVec3>, DrError> {
+    pub fn vertices(&self, model: &Model, i: usize) -> Result<Vec<DVec3>, RgbdError> {
         Ok(model
             .forward(
                 &BodyParams::new(self.betas.clone(), self.poses[i].clone(), self.trans[i]),
                 Skinning::Lbs,
             )
-            .map_err(|e| DrError::invalid("body model", e.to_string()))?
+            .map_err(RgbdError::Model)?
             .vertices)
     }
 
     /// Writes `betas`, `poses` (views × 3K), `trans`, `albedo` (N × 3), `sh` (9) and
     /// `color_offset` (3) as an `.npz`, atomically.
-    pub fn save_npz(&self, path: &std::path::Path) -> Result<(), DrError> {
+    pub fn save_npz(&self, path: &std::path::Path) -> Result<(), RgbdError> {
         let f = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
         let poses: Vec<f64> = self.poses.concat();
 
@@ -207,7 +207,7 @@ impl FitResult {
                 ("color_offset", &[3], &f(self.color_offset.as_ref())),
             ],
         )
-        .map_err(|e| DrError::invalid("fit output", e.to_string()))
+        .map_err(|e| RgbdError::invalid("fit output", e.to_string()))
     }
 }
 
@@ -241,7 +241,7 @@ pub fn footpad_vertices(model: &Model) -> [Vec<usize>; 2] {
 }
 
 /// Fits `model` to `capture` from [`initial_estimate`].
-pub fn fit(model: &Model, capture: &Capture, opts: &FitOptions) -> Result<FitResult, DrError> {
+pub fn fit(model: &Model, capture: &Capture, opts: &FitOptions) -> Result<FitResult, RgbdError> {
     let started = Instant::now();
     let floor = floor_plane(&capture.cameras.depth, &capture.background)?;
     let start = initial_estimate(model, capture, &floor, opts.num_betas.min(model.num_betas))?;
@@ -256,7 +256,7 @@ pub fn fit_from(
     capture: &Capture,
     start: Estimate,
     opts: &FitOptions,
-) -> Result<FitResult, DrError> {
+) -> Result<FitResult, RgbdError> {
     let started = Instant::now();
     let floor = floor_plane(&capture.cameras.depth, &capture.background)?;
     run(model, capture, start, floor, started, opts)
@@ -269,7 +269,7 @@ fn run(
     floor: Plane,
     started: Instant,
     opts: &FitOptions,
-) -> Result<FitResult, DrError> {
+) -> Result<FitResult, RgbdError> {
     let nb = start.betas.len();
     let mut state = start;
     let mut stages = vec![StageReport {
@@ -343,7 +343,7 @@ fn run(
                     let start = placed(model, &state, &centres, &floor, sign * opts.view_step)?;
                     Ok((format!("{name}{label}"), start))
                 })
-                .collect::<Result<Vec<_>, DrError>>()?
+                .collect::<Result<Vec<_>, RgbdError>>()?
         } else {
             vec![(name.clone(), state.clone())]
         };
@@ -397,12 +397,12 @@ fn solve_stage(
     full: &[f64],
     opts: &FitOptions,
     name: &str,
-) -> Result<SolveReport, DrError> {
+) -> Result<SolveReport, RgbdError> {
     let free = energy.free_ranges(stage.unknowns);
     let shapes = free.iter().map(|r| vec![r.len()]).collect();
     let x0: Vec<f64> = free.iter().flat_map(|r| full[r.clone()].to_vec()).collect();
     let build = |x: &[Array]| energy.residuals(&energy.subset_vars(full, &free, x));
-    let problem = ArrayProblem::new(shapes, build, &x0).map_err(DrError::from)?;
+    let problem = ArrayProblem::new(shapes, build, &x0)?;
     let mut solve = dogleg(
         &problem,
         &x0,
@@ -435,7 +435,7 @@ fn placed(
     centres: &[DVec3],
     floor: &Plane,
     step: f64,
-) -> Result<Estimate, DrError> {
+) -> Result<Estimate, RgbdError> {
     let mut s = state.clone();
     for (i, &target) in centres.iter().enumerate() {
         let base = DQuat::from_scaled_axis(DVec3::from_slice(&s.poses[i][..3]));
@@ -466,7 +466,7 @@ fn appearance_stage(
     capture: &Capture,
     state: &mut Estimate,
     opts: &FitOptions,
-) -> Result<StageReport, DrError> {
+) -> Result<StageReport, RgbdError> {
     let t = Instant::now();
     let verts = (0..capture.num_views())
         .map(|i| state.vertices(model, i))
@@ -528,13 +528,13 @@ impl Estimate {
         self.offset = DVec3::from_slice(&x[o..]);
     }
 
-    fn vertices(&self, model: &Model, i: usize) -> Result<Vec<DVec3>, DrError> {
+    fn vertices(&self, model: &Model, i: usize) -> Result<Vec<DVec3>, RgbdError> {
         Ok(model
             .forward(
                 &BodyParams::new(self.betas.clone(), self.poses[i].clone(), self.trans[i]),
                 Skinning::Lbs,
             )
-            .map_err(|e| DrError::invalid("body model", e.to_string()))?
+            .map_err(RgbdError::Model)?
             .vertices)
     }
 }
@@ -581,7 +581,7 @@ pub fn initial_estimate(
     capture: &Capture,
     floor: &Plane,
     nb: usize,
-) -> Result<Estimate, DrError> {
+) -> Result<Estimate, RgbdError> {
     let up = floor.normal;
     let k3 = 3 * model.num_joints();
     let mut poses = Vec::new();
@@ -596,7 +596,7 @@ pub fn initial_estimate(
                 &BodyParams::new(Betas::zeros(nb), pose.clone(), DVec3::ZERO),
                 Skinning::Lbs,
             )
-            .map_err(|e| DrError::invalid("body model", e.to_string()))?;
+            .map_err(RgbdError::Model)?;
         poses.push(pose);
         trans.push(placement(&out.vertices, centre, floor));
     }

@@ -8,7 +8,8 @@ use std::path::Path;
 use bodykit_dr::camera::Camera;
 use bodykit_dr::camera::RgbdCameras;
 use bodykit_dr::image::Image;
-use bodykit_dr::DrError;
+
+use crate::error::RgbdError;
 
 /// Depth closer than the background by more than `PERSON_MARGIN + PERSON_MARGIN_PER_M2 · z²`
 /// is the person (metres; the second part is ≈ 5σ of Kinect-like noise on both shots).
@@ -40,9 +41,9 @@ impl Capture {
         background: Image,
         cameras: RgbdCameras,
         names: &Names,
-    ) -> Result<Self, DrError> {
+    ) -> Result<Self, RgbdError> {
         if color.len() != depth.len() || color.is_empty() {
-            return Err(DrError::invalid(
+            return Err(RgbdError::invalid(
                 "views",
                 format!(
                     "expected as many colour as depth images (at least one), found {} colour and {} depth",
@@ -54,7 +55,7 @@ impl Capture {
         let check = |img: &Image, cam: &Camera, channels: usize, name: &str, which: &str| {
             let want = (cam.width as usize, cam.height as usize, channels);
             if (img.width, img.height, img.channels) != want {
-                return Err(DrError::invalid(
+                return Err(RgbdError::invalid(
                     name,
                     format!(
                         "expected {}x{}x{} (the {which} camera of the camera file), found {}x{}x{}",
@@ -81,7 +82,7 @@ impl Capture {
             let count = capture.person_mask(i).iter().filter(|&&m| m).count();
             let need = (MIN_PERSON_FRACTION * capture.background.data.len() as f64).ceil() as usize;
             if count < need {
-                return Err(DrError::invalid(
+                return Err(RgbdError::invalid(
                     &names.depth(i),
                     format!(
                         "no person in view: {count} pixels are clearly in front of the \
@@ -99,7 +100,7 @@ impl Capture {
         depth: &[&Path],
         background: &Path,
         camera: &Path,
-    ) -> Result<Self, DrError> {
+    ) -> Result<Self, RgbdError> {
         let cameras = RgbdCameras::load(camera)?;
         let color_imgs = color
             .iter()
@@ -193,14 +194,14 @@ impl Names {
 }
 
 /// An 8-bit RGB(A) PNG as a 3-channel image in `[0, 1]` (alpha dropped).
-pub fn load_color_png(path: &Path) -> Result<Image, DrError> {
+pub fn load_color_png(path: &Path) -> Result<Image, RgbdError> {
     let name = path.display().to_string();
-    let img = image::open(path).map_err(|e| DrError::invalid(&name, e.to_string()))?;
+    let img = image::open(path).map_err(|e| RgbdError::invalid(&name, e.to_string()))?;
     if !matches!(
         img.color(),
         image::ColorType::Rgb8 | image::ColorType::Rgba8
     ) {
-        return Err(DrError::invalid(
+        return Err(RgbdError::invalid(
             &name,
             format!("expected an 8-bit RGB colour PNG, found {:?}", img.color()),
         ));
@@ -208,15 +209,15 @@ pub fn load_color_png(path: &Path) -> Result<Image, DrError> {
     let rgb = img.to_rgb8();
     let (w, h) = rgb.dimensions();
     let data = rgb.into_raw().iter().map(|&v| v as f64 / 255.0).collect();
-    Image::from_data(w as usize, h as usize, 3, data)
+    Ok(Image::from_data(w as usize, h as usize, 3, data)?)
 }
 
 /// A 16-bit greyscale PNG in millimetres as a 1-channel depth image in metres (0 = no data).
-pub fn load_depth_png(path: &Path) -> Result<Image, DrError> {
+pub fn load_depth_png(path: &Path) -> Result<Image, RgbdError> {
     let name = path.display().to_string();
-    let img = image::open(path).map_err(|e| DrError::invalid(&name, e.to_string()))?;
+    let img = image::open(path).map_err(|e| RgbdError::invalid(&name, e.to_string()))?;
     let image::DynamicImage::ImageLuma16(grey) = img else {
-        return Err(DrError::invalid(
+        return Err(RgbdError::invalid(
             &name,
             format!(
                 "expected a 16-bit greyscale depth PNG in millimetres, found {:?}",
@@ -226,7 +227,7 @@ pub fn load_depth_png(path: &Path) -> Result<Image, DrError> {
     };
     let (w, h) = grey.dimensions();
     let data = grey.into_raw().iter().map(|&v| v as f64 / 1000.0).collect();
-    Image::from_data(w as usize, h as usize, 1, data)
+    Ok(Image::from_data(w as usize, h as usize, 1, data)?)
 }
 
 /// `camera` for an image of half the size: pixel `i` of the half image covers pixels `2i, 2i+1`.

@@ -18,6 +18,8 @@
 //! - `synth.rs`: synthetic Kinect-like captures of known bodies.
 //! - `benchmark.rs`: a folder of them and the [`benchmark::evaluate`] of fits to them.
 //!
+//! - `error.rs`: [`RgbdError`], the error of every fallible call.
+//!
 //! Views of a body:
 //! - `render.rs`: [`render::render_first_body`], the grey and depth PNGs of `bodykit render`.
 
@@ -26,6 +28,7 @@
 pub mod appearance;
 pub mod benchmark;
 pub mod energy;
+mod error;
 pub mod fit;
 pub mod images;
 pub mod nearest;
@@ -34,5 +37,6 @@ pub mod points;
 pub mod render;
 pub mod synth;
 
+pub use error::RgbdError;
 pub use fit::{fit, FitOptions, FitResult};
 pub use images::Capture;

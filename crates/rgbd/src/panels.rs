@@ -6,6 +6,7 @@ use bodykit_autodiff::rotation::axis_angle_from_matrix;
 use bodykit_smpl::Model;
 use glam::{DMat3, DQuat, DVec3};
 
+use crate::error::RgbdError;
 use crate::fit::FitResult;
 use crate::images::Capture;
 use bodykit_dr::camera::Camera;
@@ -13,7 +14,6 @@ use bodykit_dr::image::Image;
 use bodykit_dr::light::{Light, SphericalHarmonics};
 use bodykit_dr::raster::CpuRasterizer;
 use bodykit_dr::render::{Attributes, Renderer};
-use bodykit_dr::DrError;
 
 /// The side view's turn about the vertical through the body (radians).
 const SIDE_ANGLE: f64 = std::f64::consts::FRAC_PI_3;
@@ -21,7 +21,7 @@ const SIDE_ANGLE: f64 = std::f64::consts::FRAC_PI_3;
 const CLOUD_RADIUS: f64 = 1.5;
 
 /// The panels as one image: `views` rows of three colour-camera-sized panels.
-pub fn panels(model: &Model, capture: &Capture, result: &FitResult) -> Result<Image, DrError> {
+pub fn panels(model: &Model, capture: &Capture, result: &FitResult) -> Result<Image, RgbdError> {
     let cam = capture.cameras.color_at(result.color_offset);
     let (w, h) = (cam.width as usize, cam.height as usize);
     let renderer = Renderer::new(model.faces.clone(), Box::new(CpuRasterizer::default()));
@@ -64,7 +64,7 @@ fn side_view(
     i: usize,
     verts: &[DVec3],
     renderer: &Renderer,
-) -> Result<Image, DrError> {
+) -> Result<Image, RgbdError> {
     let depth_cam = &capture.cameras.depth;
     let centre = verts.iter().fold(DVec3::ZERO, |a, v| a + *v) / verts.len() as f64;
     let up = result.floor.normal;

@@ -4,9 +4,10 @@
 
 use bodykit_dr::camera::Camera;
 use bodykit_dr::image::Image;
-use bodykit_dr::DrError;
 use bodykit_smpl::rigid::centroid;
 use glam::{DMat3, DVec3};
+
+use crate::error::RgbdError;
 
 /// Row-major indices of the pixels of `depth` (metres, 0 = no data) with data where `keep`
 /// holds.
@@ -55,10 +56,10 @@ const FLOOR_SAMPLES: usize = 400;
 
 /// The floor in the background depth image: the plane with most inliers among those seen
 /// edge-on, normal towards the camera. Deterministic (a fixed-seed sample sequence).
-pub fn floor_plane(camera: &Camera, background: &Image) -> Result<Plane, DrError> {
+pub fn floor_plane(camera: &Camera, background: &Image) -> Result<Plane, RgbdError> {
     let pts = depth_points(camera, background, |_| true);
     let no_floor = || {
-        DrError::invalid(
+        RgbdError::invalid(
             "background depth",
             format!(
                 "no floor found: no plane with {} points within {FLOOR_INLIER} m seen edge-on",

@@ -9,9 +9,11 @@ use std::path::Path;
 
 use bodykit_dr::raster::Choice;
 use bodykit_dr::render::{Attributes, Renderer};
-use bodykit_dr::{Camera, DrError, Image, Light, SphericalHarmonics};
-use bodykit_smpl::{Model, Params, Skinning, SmplError};
+use bodykit_dr::{Camera, Image, Light, SphericalHarmonics};
+use bodykit_smpl::{Model, Params, Skinning};
 use glam::DVec3;
+
+use crate::error::RgbdError;
 
 /// The light of the grey render: mostly ambient, brighter from above (+y), then +x and the
 /// front (+z).
@@ -22,23 +24,6 @@ const LIGHT: SphericalHarmonics = SphericalHarmonics {
 
 /// The albedo of every vertex.
 const ALBEDO: [f64; 3] = [0.75; 3];
-
-/// Why a body could not be posed, rendered or written.
-#[derive(Debug, thiserror::Error)]
-pub enum RenderError {
-    /// The parameter file (named) holds no body.
-    #[error("{0}: no bodies in the parameter file")]
-    NoBodies(String),
-    /// Posing the body failed.
-    #[error(transparent)]
-    Model(#[from] SmplError),
-    /// Rendering or encoding an image failed.
-    #[error(transparent)]
-    Render(#[from] DrError),
-    /// Writing a PNG failed (bodykit-io names the file).
-    #[error(transparent)]
-    Write(#[from] bodykit_io::Error),
-}
 
 /// Where [`render_first_body`] writes: the colour PNG and, if any, the depth PNG (each atomic,
 /// `-` for stdout).
@@ -66,7 +51,7 @@ impl BodyImages {
         camera: &Camera,
         vertices: &[DVec3],
         with_depth: bool,
-    ) -> Result<BodyImages, DrError> {
+    ) -> Result<BodyImages, RgbdError> {
         let albedo = vec![ALBEDO; vertices.len()];
         let shading = LIGHT.shade(vertices, &renderer.faces, &albedo, false)?;
         let colors = shading.colors.concat();
@@ -91,9 +76,9 @@ pub fn render_first_body(
     camera: &Camera,
     rasterizer: Choice,
     out: &PngOutputs,
-) -> Result<(), RenderError> {
+) -> Result<(), RgbdError> {
     if params.num_bodies() == 0 {
-        return Err(RenderError::NoBodies(params.source.clone()));
+        return Err(RgbdError::NoBodies(params.source.clone()));
     }
     let posed = model.forward(&params.body(0, model)?, Skinning::Lbs)?;
     let renderer = Renderer::new(model.faces.clone(), rasterizer.open()?);

@@ -23,8 +23,9 @@ use serde_json::json;
 
 use bodykit_dr::camera::{CameraFile, RgbdCameras};
 use bodykit_dr::render::{Attributes, Background, Renderer};
-use bodykit_dr::{Camera, DrError, Image, Light, Rasterizer, SphericalHarmonics};
+use bodykit_dr::{Camera, Image, Light, Rasterizer, SphericalHarmonics};
 
+use crate::error::RgbdError;
 use crate::images::{Capture, Names};
 
 /// Kinect-like depth noise: Gaussian with `σ = sigma_per_m2 · z²`, quantised to `quantum`, plus
@@ -74,9 +75,9 @@ impl DepthNoise {
     }
 
     /// A noisy copy of the 1-channel depth image `depth` (metres, 0 = no data).
-    pub fn apply(&self, depth: &Image, rng: &mut impl Rng) -> Result<Image, DrError> {
+    pub fn apply(&self, depth: &Image, rng: &mut impl Rng) -> Result<Image, RgbdError> {
         if depth.channels != 1 {
-            return Err(DrError::invalid(
+            return Err(RgbdError::invalid(
                 "depth image",
                 format!("needs 1 channel, found {}", depth.channels),
             ));
@@ -233,15 +234,15 @@ pub fn synthesize(
     model: &Model,
     rasterizer: Box<dyn Rasterizer + Send + Sync>,
     opts: &SynthOptions,
-) -> Result<Subject, DrError> {
+) -> Result<Subject, RgbdError> {
     if model.num_joints() != 24 {
-        return Err(DrError::invalid(
+        return Err(RgbdError::invalid(
             "model",
             format!("expected SMPL's 24 joints, found {}", model.num_joints()),
         ));
     }
     if opts.num_views == 0 {
-        return Err(DrError::invalid("views", "need at least one view"));
+        return Err(RgbdError::invalid("views", "need at least one view"));
     }
     let mut rng = StdRng::seed_from_u64(opts.seed);
     let betas = Betas::from(random_betas(model.num_betas, opts, &mut rng));
@@ -258,7 +259,7 @@ pub fn synthesize(
                 &BodyParams::new(betas.clone(), pose.clone(), DVec3::ZERO),
                 Skinning::Lbs,
             )
-            .map_err(|e| DrError::invalid("body", e.to_string()))?;
+            .map_err(RgbdError::Model)?;
         // feet on the floor, the body near the origin
         let min_y = out
             .vertices
@@ -271,8 +272,7 @@ pub fn synthesize(
         trans.push(t);
         bodies.push(verts);
     }
-    let measurements = measure_shape(model, &betas)
-        .map_err(|e| DrError::invalid("body measurements", e.to_string()))?;
+    let measurements = measure_shape(model, &betas).map_err(RgbdError::Model)?;
     let albedo = body_albedo(model, &mut rng);
     let sh = [
         rng.gen_range(2.2..2.6),
@@ -318,7 +318,7 @@ pub fn synthesize(
         let depth = renderer
             .render(&depth_camera, verts, Attributes::Depth)?
             .image;
-        Ok::<_, DrError>((color, opts.noise.apply(&depth, rng)?))
+        Ok::<_, RgbdError>((color, opts.noise.apply(&depth, rng)?))
     };
     let mut color = Vec::new();
     let mut depth = Vec::new();
@@ -581,9 +581,9 @@ impl Subject {
 
     /// Writes the capture into `dir` (created if missing): `color_K.png` (8-bit RGB),
     /// `depth_K.png` (16-bit mm), the background shots, `CAM.json`, `truth.json` and `truth.npz`.
-    pub fn write(&self, dir: &Path) -> Result<(), DrError> {
+    pub fn write(&self, dir: &Path) -> Result<(), RgbdError> {
         let io = |what: &Path, e: &dyn std::fmt::Display| {
-            DrError::invalid("output", format!("{}: {e}", what.display()))
+            RgbdError::invalid("output", format!("{}: {e}", what.display()))
         };
         std::fs::create_dir_all(dir).map_err(|e| io(dir, &e))?;
         let write = |name: &str, bytes: &[u8]| {
@@ -600,7 +600,7 @@ impl Subject {
         let write_text = |name: &str, text: String| write(name, (text + "\n").as_bytes());
         write_text(CAMERA_FILE, CameraFile::Rgbd(c.cameras.clone()).to_json())?;
         let truth = serde_json::to_string_pretty(&self.truth_json())
-            .map_err(|e| DrError::invalid("truth", e.to_string()))?;
+            .map_err(|e| RgbdError::invalid("truth", e.to_string()))?;
         write_text(TRUTH_JSON, truth)?;
         let t = &self.truth;
         let f32s = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x as f32).collect::<Vec<f32>>();

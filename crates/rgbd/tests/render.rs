@@ -7,7 +7,8 @@ use std::path::Path;
 use bodykit_dr::raster::Choice;
 use bodykit_dr::render::Renderer;
 use bodykit_dr::{Camera, CpuRasterizer, Image};
-use bodykit_rgbd::render::{render_first_body, BodyImages, PngOutputs, RenderError};
+use bodykit_rgbd::render::{render_first_body, BodyImages, PngOutputs};
+use bodykit_rgbd::RgbdError;
 use bodykit_smpl::{Model, Params};
 use glam::DVec3;
 
@@ -160,7 +161,7 @@ fn a_file_without_bodies_is_an_error_naming_it_and_writes_nothing() {
         &out,
     )
     .unwrap_err();
-    assert!(matches!(err, RenderError::NoBodies(_)));
+    assert!(matches!(err, RgbdError::NoBodies(_)));
     assert_eq!(err.to_string(), "rest.npz: no bodies in the parameter file");
     assert!(!color.exists());
 }
