@@ -15,7 +15,9 @@ pub struct BlendData<'a, T> {
     pub shapedirs: &'a [T],
     /// 𝒫, (3N, npf) row-major.
     pub posedirs: &'a [T],
+    /// nb, the columns of 𝒮 (shape coefficients the model has).
     pub num_betas: usize,
+    /// npf = 9(K−1), the columns of 𝒫 (entries of R(θ) − R(θ*)).
     pub num_pose_features: usize,
 }
 

@@ -8,31 +8,50 @@ pub enum SmplError {
     /// The file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the operating system reported.
         #[source]
         source: std::io::Error,
     },
     /// A required key/field is absent.
     #[error("{file}: missing key `{key}`")]
-    MissingKey { file: String, key: String },
+    MissingKey {
+        /// The file (or built-in model) as named by the caller.
+        file: String,
+        /// The absent key, e.g. `shapedirs`.
+        key: String,
+    },
     /// A field has the wrong shape or length.
     #[error("{file}: `{key}` has shape {found}, expected {expected}")]
     Shape {
+        /// Where the data came from: a file, a built-in model or an argument (`parameters`).
         file: String,
+        /// The field, e.g. `v_template`.
         key: String,
+        /// The shape it must have, e.g. `(6890, 3)`.
         expected: String,
+        /// The shape it has.
         found: String,
     },
     /// A field has an unusable value (non-finite number, bad index, bad dtype...).
     #[error("{file}: `{key}`: {message}")]
     Value {
+        /// Where the data came from: a file, a built-in model or an argument (`mesh`).
         file: String,
+        /// The field holding the value.
         key: String,
+        /// What is wrong with it.
         message: String,
     },
     /// The file is not a well-formed pickle/npz/npy.
     #[error("{file}: corrupt or unsupported file: {message}")]
-    Format { file: String, message: String },
+    Format {
+        /// The file as named by the caller.
+        file: String,
+        /// What could not be parsed.
+        message: String,
+    },
     /// Reading an npz or writing a file failed (bodykit-io names the file and the array).
     #[error(transparent)]
     File(#[from] bodykit_io::Error),

@@ -5,7 +5,9 @@ use crate::real::Real;
 /// CSR view of 𝒲: vertex `v` is influenced by `entries[offsets[v]..offsets[v+1]]`.
 #[derive(Debug, Clone)]
 pub struct Influences<T> {
+    /// N + 1 row starts into `entries`, non-decreasing, from 0 to `entries.len()`.
     pub offsets: Vec<usize>,
+    /// The nonzero (joint, weight) pairs of all rows, vertex by vertex.
     pub entries: Vec<(u32, T)>,
 }
 

@@ -90,6 +90,7 @@ pub struct JacobianModel<'a> {
 }
 
 impl<'a> JacobianModel<'a> {
+    /// Prepares `model`: regresses the rest joints 𝒥T̄ and their shape directions 𝒥𝒮 once.
     pub fn new(model: &'a Model) -> Self {
         JacobianModel {
             model,

@@ -30,6 +30,8 @@
 //! - `measure.rs`: body measurements of a standing mesh; `metrics.rs`: the benchmarks' errors.
 //! - `error.rs`: [`SmplError`], naming the file and field.
 
+#![warn(missing_docs)]
+
 pub mod batch;
 pub mod blend;
 pub mod builtin;

@@ -47,11 +47,17 @@ const HIP_ABOVE_CROTCH: f64 = 0.03;
 /// The measurements, in centimetres.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Measurements {
+    /// Vertical extent of the mesh.
     pub height: f64,
+    /// Torso girth at bust level, 40% of the way from `spine3` to the shoulders.
     pub chest: f64,
+    /// Narrowest torso girth between `spine1` and `spine3`.
     pub waist: f64,
+    /// Widest torso girth between 3 cm above the crotch and the `pelvis` joint.
     pub hip: f64,
+    /// Crotch height above the soles.
     pub inseam: f64,
+    /// Shoulder → elbow → wrist joint distance, mean of both sides.
     pub arm_length: f64,
 }
 

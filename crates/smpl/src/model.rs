@@ -8,8 +8,11 @@ use crate::points::flat;
 /// Gender of a model file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Gender {
+    /// Trained on (or built from) female bodies.
     Female,
+    /// Trained on (or built from) male bodies.
     Male,
+    /// Gender-neutral: trained on both.
     Neutral,
 }
 
@@ -55,6 +58,7 @@ pub struct Model {
     pub parents: Vec<Option<usize>>,
     /// One name per joint.
     pub joint_names: Vec<String>,
+    /// The bodies the model was trained on (from the file name or its `gender` field).
     pub gender: Gender,
     /// Where the model came from (file path, "default", ...).
     pub source: String,

@@ -27,14 +27,17 @@ pub const TRANS_LIMIT: f64 = 1e6;
 pub struct Params {
     /// (B, num_betas) row-major; one row repeated when the file held a single (|β|,) vector.
     pub betas: Vec<f64>,
+    /// |β| per body, the row length of `betas`.
     pub num_betas: usize,
     /// (B, pose_dim) row-major axis-angle, root first.
     pub poses: Vec<f64>,
+    /// 3K per body, the row length of `poses` (K joints, 3 axis-angle numbers each).
     pub pose_dim: usize,
     /// (B,) translations; zeros when the file has no `trans`.
     pub trans: Vec<DVec3>,
     /// Frames per second (`mocap_framerate` or `fps`), when given.
     pub framerate: Option<f64>,
+    /// Where the parameters came from (file path, or a name the caller gave), for errors.
     pub source: String,
 }
 

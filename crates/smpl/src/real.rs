@@ -2,8 +2,11 @@
 
 /// A faer-compatible real scalar convertible from/to f64.
 pub trait Real: faer::traits::RealField + Copy + Send + Sync + 'static {
+    /// `x` rounded to this type (exact for f64).
     fn from_f64(x: f64) -> Self;
+    /// `self` widened to f64 (exact).
     fn to_f64(self) -> f64;
+    /// The square root (normalising the blended dual quaternion of DQBS).
     fn sqrt(self) -> Self;
     /// self · a + b, fused (a single instruction where the CPU has FMA).
     fn mul_add(self, a: Self, b: Self) -> Self;

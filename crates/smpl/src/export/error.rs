@@ -9,7 +9,12 @@ use crate::SmplError;
 pub enum ExportError {
     /// The data to export is unusable (wrong length, out-of-range index, non-finite value...).
     #[error("cannot export `{field}`: {message}")]
-    Input { field: String, message: String },
+    Input {
+        /// The argument or array at fault, e.g. `faces`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
     /// The output extension names no supported format.
     #[error("{0}: unknown output format (expected .glb, .gltf, .obj or .ply)")]
     UnknownFormat(PathBuf),
@@ -27,12 +32,20 @@ pub enum ExportError {
     Write(#[from] bodykit_io::Error),
     /// A parameter file (named) cannot be exported as asked.
     #[error("{file}: {message}")]
-    Params { file: String, message: String },
+    Params {
+        /// The parameter file as named by the caller ([`crate::Params::source`]).
+        file: String,
+        /// Why it cannot be exported.
+        message: String,
+    },
     /// The frame asked for is not in the parameter file.
     #[error("frame {frame}: {file} has {frames} frames")]
     FrameRange {
+        /// The frame asked for (0-based).
         frame: usize,
+        /// The parameter file as named by the caller.
         file: String,
+        /// How many frames it holds.
         frames: usize,
     },
     /// The body could not tell its world's up axis: give one.
@@ -41,7 +54,9 @@ pub enum ExportError {
     /// Building or writing the file `path` failed.
     #[error("writing {}", path.display())]
     Writing {
+        /// The output file.
         path: PathBuf,
+        /// What failed.
         #[source]
         source: Box<ExportError>,
     },

@@ -27,6 +27,7 @@ impl PoseTarget {
 /// The morph targets that reproduce a model's pose blend shapes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseTargets {
+    /// One or two targets per nonzero pose blend shape, in feature order.
     pub targets: Vec<PoseTarget>,
 }
 
