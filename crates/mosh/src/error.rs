@@ -15,15 +15,24 @@ pub enum MoshError {
          labels (need at least {needed}); labels seen: {seen}"
     )]
     TooFewMarkers {
+        /// The layout's built-in name or path.
         layout: String,
+        /// Markers the layout has.
         layout_size: usize,
+        /// Of those, how many a C3D label matched.
         matched: usize,
+        /// The fewest a fit accepts ([`crate::input::MIN_MATCHED`]).
         needed: usize,
+        /// The file's first 60 point labels, comma-separated (`none` if it has none).
         seen: String,
     },
     /// No frame has enough observed markers.
     #[error("no usable frames: every frame has fewer than {needed} observed markers")]
-    NoUsableFrames { needed: usize },
+    NoUsableFrames {
+        /// Observed markers a frame needs.
+        needed: usize,
+    },
+    /// The body model could not be loaded or evaluated (bodykit-smpl names the file and field).
     #[error(transparent)]
     Model(#[from] SmplError),
     /// A C3D file could not be read or written.
@@ -32,6 +41,7 @@ pub enum MoshError {
     /// The GLB could not be built or written.
     #[error(transparent)]
     Export(#[from] bodykit_smpl::export::ExportError),
+    /// The least-squares solver failed (shapes, non-finite values).
     #[error(transparent)]
     Solver(#[from] AutodiffError),
     /// A preview could not be drawn or written (bodykit-dr says why).
@@ -40,9 +50,12 @@ pub enum MoshError {
     /// A file could not be written (bodykit-io names it).
     #[error(transparent)]
     File(#[from] bodykit_io::Error),
+    /// Creating a folder or building a file in memory failed.
     #[error("{path}: {source}")]
     Io {
+        /// The folder or file (`npz` for an in-memory archive).
         path: String,
+        /// What the operating system reported.
         source: std::io::Error,
     },
 }

@@ -14,10 +14,17 @@ use crate::MoshError;
 #[derive(Clone, Debug, PartialEq)]
 pub enum NpyArray {
     /// `<f8` data, row-major.
-    F64 { shape: Vec<usize>, data: Vec<f64> },
+    F64 {
+        /// The array's dimensions.
+        shape: Vec<usize>,
+        /// Its elements, row-major; as many as the product of `shape`.
+        data: Vec<f64>,
+    },
     /// `<U{n}` strings (`shape` empty for a 0-d scalar string).
     Str {
+        /// The array's dimensions.
         shape: Vec<usize>,
+        /// Its strings, row-major.
         data: Vec<String>,
     },
 }

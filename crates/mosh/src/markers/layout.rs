@@ -43,9 +43,13 @@ pub struct MarkerSet {
 /// One marker of a layout, flattened out of its set.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LayoutMarker {
+    /// The marker's label, e.g. `LFHD`.
     pub label: String,
+    /// The body-model vertex it sits on.
     pub vertex: u32,
+    /// Its set's distance from the skin surface to the marker centre, metres.
     pub distance_from_skin: f64,
+    /// Its set's marker radius, metres.
     pub marker_radius: f64,
     /// Index of its set in [`MarkerLayout::markersets`].
     pub set: usize,

@@ -49,8 +49,11 @@ pub struct LabelMatch {
 /// A C3D point that was not matched, and why.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ignored {
+    /// Index of the point in the C3D labels.
     pub index: usize,
+    /// Its label as written in the file.
     pub label: String,
+    /// Why it was not matched.
     pub reason: IgnoreReason,
 }
 
@@ -66,7 +69,10 @@ pub enum IgnoreReason {
     /// A physical marker the layout does not have.
     NotInLayout,
     /// Another point, earlier in the file, already matched the same layout label.
-    Duplicate { first: usize },
+    Duplicate {
+        /// C3D index of the point that matched the label first.
+        first: usize,
+    },
 }
 
 impl fmt::Display for IgnoreReason {
