@@ -16,17 +16,21 @@ use rayon::prelude::*;
 /// What to sample and how strongly to regularise.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
+    /// Seed of the shape and pose draws (the held-out bodies use a stream derived from it).
     pub seed: u64,
     /// Training shapes, each in `poses` poses.
     pub shapes: usize,
+    /// Poses per training shape, drawn by `sampler`.
     pub poses: usize,
     /// Held-out shapes, each in `held_out_poses` fresh poses, for the report.
     pub held_out_shapes: usize,
+    /// Fresh poses per held-out shape.
     pub held_out_poses: usize,
     /// λ_P on ‖𝒫‖²_F against the squared error summed over all training meshes (m²). The
     /// thesis' 25 is for noisy scans; on these noiseless targets 0.1 gives the lower held-out error
     /// (0.20 vs 0.41 mm mean, 10 × 60 bodies).
     pub lambda: f64,
+    /// The per-joint limits poses are drawn within.
     pub sampler: PoseSampler,
 }
 
@@ -72,12 +76,15 @@ impl Settings {
 /// Vertex errors against the DQBS targets of one set of posed bodies (m).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Errors {
+    /// Posed bodies compared.
     pub bodies: usize,
-    /// Plain LBS (no pose blend shapes): mean and max over all vertices and bodies.
+    /// Mean vertex error of plain LBS (no pose blend shapes), over all vertices and bodies.
     pub lbs_mean: f64,
+    /// The largest vertex error of plain LBS.
     pub lbs_max: f64,
-    /// LBS + the learned correctives (as stored, f16).
+    /// Mean vertex error of LBS + the learned correctives (as stored, f16).
     pub corrected_mean: f64,
+    /// The largest vertex error with the correctives.
     pub corrected_max: f64,
     /// Per vertex, mean over the bodies: (plain LBS, LBS + correctives).
     pub per_vertex: Vec<(f64, f64)>,
@@ -86,10 +93,13 @@ pub struct Errors {
 /// Training and held-out errors of one model's correctives.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Report {
+    /// Errors on the bodies the correctives were trained on.
     pub train: Errors,
+    /// Errors on the held-out bodies.
     pub held_out: Errors,
-    /// Vertices with pose blend shapes (blended from ≥ 2 joints) and their joint blocks.
+    /// Vertices with pose blend shapes (those blended from ≥ 2 joints).
     pub vertices: usize,
+    /// Nonzero 9-element joint blocks of 𝒫 over those vertices (non-root joints only).
     pub blocks: usize,
 }
 

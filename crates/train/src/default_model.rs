@@ -36,10 +36,13 @@ pub struct Settings {
     pub regressor_samples: usize,
     /// Skin-weight influences kept per vertex.
     pub max_influences: usize,
+    /// How 𝒥's candidate vertices are chosen and its NNLS fit regularised.
     pub regressor: RegressorSettings,
     /// Pose correctives: bodies, poses and λ_P.
     pub correctives: correctives::Settings,
+    /// MakeHuman macro-parameter ranges of the female population.
     pub female: Ranges,
+    /// The same for the male population.
     pub male: Ranges,
 }
 
@@ -103,16 +106,20 @@ impl Settings {
 /// Accuracy numbers of one built model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelReport {
+    /// The model's gender (neutral: trained on both populations).
     pub gender: Gender,
+    /// Sampled bodies the shape space was trained on.
     pub training_samples: usize,
+    /// Held-out bodies the errors are measured on.
     pub held_out_samples: usize,
     /// Training explained variance with k = 0..=K components.
     pub explained: Vec<f64>,
     /// Held-out vertex errors with k = 0..=K components.
     pub held_out: Vec<HeldOutError>,
-    /// Held-out joint error of 𝒥 applied to the true held-out bodies (m): mean and max over all
-    /// joints and bodies.
+    /// Held-out joint error of 𝒥 applied to the true held-out bodies (m), mean over all joints
+    /// and bodies.
     pub joint_error_mean: f64,
+    /// The largest held-out joint error (m).
     pub joint_error_max: f64,
     /// The same per joint (SMPL order): (mean, max) over the held-out bodies (m).
     pub joint_errors: Vec<(f64, f64)>,
@@ -124,8 +131,11 @@ pub struct ModelReport {
 
 /// The three default models with their reports.
 pub struct DefaultModels {
+    /// Trained on female bodies.
     pub female: Model,
+    /// Trained on male bodies.
     pub male: Model,
+    /// Trained on both populations.
     pub neutral: Model,
     /// Female, male, neutral.
     pub reports: [ModelReport; 3],

@@ -8,23 +8,38 @@ pub enum TrainError {
     /// An asset file could not be opened or read (missing, unreadable, not gzip).
     #[error("cannot read {path}: {source}")]
     Io {
+        /// The file (an asset, a registration or a mesh).
         path: PathBuf,
+        /// What the operating system or the gzip decoder reported.
         #[source]
         source: std::io::Error,
     },
     /// An asset file was read but its content is not what FORMAT.md describes.
     #[error("malformed {path}{}: {what}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
     Malformed {
+        /// The file.
         path: PathBuf,
+        /// The 1-based line, for line-oriented files (OBJ, targets).
         line: Option<usize>,
+        /// What is wrong there.
         what: String,
     },
     /// A build setting is out of range or inconsistent with another one.
     #[error("invalid setting `{setting}`: {what}")]
-    Setting { setting: &'static str, what: String },
+    Setting {
+        /// The setting's name, e.g. `correctives.lambda`.
+        setting: &'static str,
+        /// Why its value is refused.
+        what: String,
+    },
     /// A numerical step failed (PCA eigen-decomposition, NNLS solve).
     #[error("numerical failure in {stage}: {what}")]
-    Numerical { stage: &'static str, what: String },
+    Numerical {
+        /// The step that failed, e.g. `joint regressor`.
+        stage: &'static str,
+        /// How it failed.
+        what: String,
+    },
     /// The progress callback asked the build to stop.
     #[error("interrupted")]
     Interrupted,
@@ -63,4 +78,5 @@ impl TrainError {
     }
 }
 
+/// The result of every fallible function of this crate.
 pub type Result<T> = std::result::Result<T, TrainError>;

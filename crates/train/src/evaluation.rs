@@ -26,6 +26,7 @@ pub struct EvalOptions {
     /// Numbers of shape coefficients k to evaluate, ascending (each fit starts from the previous
     /// k's); `None`: 0..=|β|.
     pub components: Option<Vec<usize>>,
+    /// How each registration is fitted (Levenberg–Marquardt iterations and stopping).
     pub fit: FitOptions,
 }
 
@@ -34,7 +35,9 @@ pub struct EvalOptions {
 pub struct EvalReport {
     /// Where the model came from.
     pub model: String,
+    /// Registrations evaluated.
     pub registrations: usize,
+    /// Distinct subjects among them.
     pub subjects: usize,
     /// Numbers of shape coefficients evaluated.
     pub components: Vec<usize>,

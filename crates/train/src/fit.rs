@@ -27,6 +27,7 @@ pub struct Fit {
     pub betas: Vec<f64>,
     /// Axis-angle pose, 3K.
     pub pose: Vec<f64>,
+    /// Global translation t (m).
     pub trans: DVec3,
 }
 
@@ -53,6 +54,7 @@ impl Fit {
 /// incidence structure of the edge objective.
 #[derive(Clone, Debug)]
 pub struct Edges {
+    /// Each undirected edge `[a, b]` once, `a < b`, sorted.
     pub edges: Vec<[u32; 2]>,
     /// Neighbours of each vertex (so (L x)_v = deg(v) x_v − Σ_neighbours x_u).
     neighbours: Vec<Vec<u32>>,

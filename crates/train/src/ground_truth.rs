@@ -67,6 +67,7 @@ pub struct DataSettings {
     pub noise: f64,
     /// Subject ids start here (so held-out sets can use ids disjoint from training sets).
     pub first_subject: u32,
+    /// Seed of every draw (shapes, poses, noise); the same settings give the same set.
     pub seed: u64,
 }
 

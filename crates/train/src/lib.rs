@@ -1,6 +1,8 @@
 //! bodykit-train: training body models (thesis Sec 5.4). Builds the embedded default models from
 //! the CC0 MakeHuman assets: macro-parameter sampling, NNLS joint regressor, PCA shape space.
 
+#![warn(missing_docs)]
+
 pub mod chart;
 pub mod correctives;
 pub mod default_model;

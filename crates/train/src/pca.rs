@@ -16,6 +16,7 @@ pub struct TargetSpan {
 }
 
 impl TargetSpan {
+    /// Q and R of the family's target matrix Dᵀ (3N × T), by a thin QR.
     pub fn new(family: &ShapeFamily) -> TargetSpan {
         let qr = family.targets.transpose().qr();
         TargetSpan {
@@ -43,6 +44,7 @@ pub struct Pca<'a> {
 /// Held-out reconstruction error with the first `components` directions.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HeldOutError {
+    /// Directions used, k.
     pub components: usize,
     /// Mean per-vertex Euclidean error over all held-out bodies and vertices (m).
     pub mean: f64,

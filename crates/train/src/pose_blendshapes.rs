@@ -19,6 +19,7 @@ pub struct PoseSample<'a> {
     pub joints: &'a [DVec3],
     /// θ, 3K axis-angle values.
     pub pose: &'a [f64],
+    /// Translation t (m).
     pub trans: DVec3,
     /// The registration V, N vertices.
     pub target: &'a [DVec3],
@@ -38,6 +39,7 @@ pub enum Support {
 pub struct Settings {
     /// λ_P of eq 5.14 (the thesis uses 25), on ‖𝒫‖²_F against E_D summed over all samples (m²).
     pub lambda: f64,
+    /// Which joints may drive each vertex's blend shapes.
     pub support: Support,
 }
 

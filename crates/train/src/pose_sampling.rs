@@ -10,7 +10,9 @@ use bodykit_smpl::joints::NUM_JOINTS;
 /// axes: x = the subject's left, y = up, z = forward. |b| stays below π/2 so (a, b, c) is unique.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimit {
+    /// Lower bounds of (a, b, c).
     pub min: [f64; 3],
+    /// Upper bounds of (a, b, c).
     pub max: [f64; 3],
 }
 
@@ -86,7 +88,9 @@ pub const LIMITS: [JointLimit; NUM_JOINTS] = [
 /// rest pose (scale 1 = the full limits, 0 = always the rest pose).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PoseSampler {
+    /// Each joint's limits, in SMPL joint order.
     pub limits: [JointLimit; NUM_JOINTS],
+    /// Factor on both bounds of every limit: 1 the full limits, 0 the rest pose.
     pub scale: f64,
 }
 

@@ -7,11 +7,17 @@ use bodykit_autodiff::random::SplitMix64;
 /// Closed ranges the sampler draws each macro variable from, uniformly; race is uniform on the simplex.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ranges {
+    /// (min, max) of gender: 0 female, 1 male; a population is a narrow range at one end.
     pub gender: (f64, f64),
+    /// (min, max) of age: 0 → 1 year, 0.5 → 25, 1 → 90 years.
     pub age: (f64, f64),
+    /// (min, max) of muscle tone: 0 least, 1 most.
     pub muscle: (f64, f64),
+    /// (min, max) of body weight: 0 least, 1 most.
     pub weight: (f64, f64),
+    /// (min, max) of height: 0 shortest, 1 tallest.
     pub height: (f64, f64),
+    /// (min, max) of proportions: 0 uncommon, 1 ideal.
     pub proportions: (f64, f64),
 }
 

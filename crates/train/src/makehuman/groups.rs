@@ -12,6 +12,7 @@ pub struct VertexGroups {
 }
 
 impl VertexGroups {
+    /// Reads the group file at `path`; errors name it and the bad group.
     pub fn load(path: &Path) -> Result<VertexGroups> {
         let json = read_json(path)?;
         let bad = |what: String| TrainError::malformed(path, None, what);

@@ -10,24 +10,43 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// One factor a macro target's file name names; a target's weight is the product of its factors.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Factor {
+    /// `african`: weight `race[0]`.
     African,
+    /// `asian`: weight `race[1]`.
     Asian,
+    /// `caucasian`: weight `race[2]`.
     Caucasian,
+    /// `female`: weight 1 − gender.
     Female,
+    /// `male`: weight gender.
     Male,
+    /// `baby`: weight max(0, 1 − 5.333·age) below age 0.5, else 0.
     Baby,
+    /// `child`: weight max(0, min(1, 5.333·age) − young) below age 0.5, else 0.
     Child,
+    /// `young`: weight max(0, 3.2·(age − 0.1875)) below age 0.5, 1 − old above.
     Young,
+    /// `old`: weight 2·age − 1 from age 0.5, else 0.
     Old,
+    /// `minmuscle`: weight max(0, 1 − 2·muscle).
     MinMuscle,
+    /// `averagemuscle`: weight 1 − minmuscle − maxmuscle.
     AverageMuscle,
+    /// `maxmuscle`: weight max(0, 2·muscle − 1).
     MaxMuscle,
+    /// `minweight`: weight max(0, 1 − 2·weight).
     MinWeight,
+    /// `averageweight`: weight 1 − minweight − maxweight.
     AverageWeight,
+    /// `maxweight`: weight max(0, 2·weight − 1).
     MaxWeight,
+    /// `minheight`: weight max(0, 1 − 2·height).
     MinHeight,
+    /// `maxheight`: weight max(0, 2·height − 1).
     MaxHeight,
+    /// `uncommonproportions`: weight max(0, 1 − 2·proportions).
     UncommonProportions,
+    /// `idealproportions`: weight max(0, 2·proportions − 1).
     IdealProportions,
 }
 
@@ -64,12 +83,19 @@ impl Factor {
 /// MakeHuman's macro variables, each in [0, 1]; `race` = (african, asian, caucasian) sums to 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MacroParams {
+    /// 0 female, 1 male.
     pub gender: f64,
+    /// 0 → 1 year, 0.1875 → 11, 0.5 → 25, 1 → 90 years.
     pub age: f64,
+    /// Muscle tone: 0 least, 0.5 average, 1 most.
     pub muscle: f64,
+    /// Body weight: 0 least, 0.5 average, 1 most.
     pub weight: f64,
+    /// 0 shortest, 1 tallest (for a woman 1.22 m and 2.31 m).
     pub height: f64,
+    /// 0 uncommon, 1 ideal proportions (0.5: neither target).
     pub proportions: f64,
+    /// (african, asian, caucasian) fractions, summing to 1.
     pub race: [f64; 3],
 }
 
@@ -140,7 +166,9 @@ impl MacroParams {
 pub struct MacroTarget {
     /// Path relative to `targets/macrodetails/`, e.g. `height/female-young-…-maxheight.target.gz`.
     pub name: String,
+    /// The factors its file name names (`universal` names none); its weight is their product.
     pub factors: Vec<Factor>,
+    /// Its sparse vertex offsets.
     pub target: Target,
 }
 

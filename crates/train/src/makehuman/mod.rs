@@ -27,8 +27,11 @@ pub const DM_TO_M: f64 = 0.1;
 pub struct Assets {
     /// Folder the assets were read from.
     pub dir: PathBuf,
+    /// The hm08 base mesh (`3dobjs/base.obj.gz`).
     pub mesh: BaseMesh,
+    /// Vertex groups (`mesh_metadata/basemesh_vertex_groups.json.gz`): which vertices are body, eyes, helpers.
     pub groups: VertexGroups,
+    /// The game_engine rig's skin weights (`rigs/standard/weights.game_engine.json.gz`).
     pub weights: BoneWeights,
     /// Macro targets whose weight can be non-zero for the requested parameters.
     pub targets: Vec<MacroTarget>,

@@ -7,12 +7,14 @@ use std::path::Path;
 
 /// Base-mesh vertices (all groups, metres) and the body group's quads.
 pub struct BaseMesh {
+    /// Every vertex of the file in order, metres (body, helpers, eyes...).
     pub vertices: Vec<DVec3>,
     /// Quads of the `body` group, 0-based vertex indices, in file order (counter-clockwise seen from outside).
     pub body_quads: Vec<[u32; 4]>,
 }
 
 impl BaseMesh {
+    /// Reads the gzipped OBJ at `path`; errors name it and the line.
     pub fn parse(path: &Path) -> Result<BaseMesh> {
         let text = read_text(path)?;
         let bad = |line: usize, what: String| TrainError::malformed(path, Some(line + 1), what);

@@ -7,11 +7,14 @@ use std::path::{Path, PathBuf};
 
 /// Per-bone vertex weights as stored in the file.
 pub struct BoneWeights {
+    /// The file the weights were read from, for errors.
     pub path: PathBuf,
+    /// Bone name → its (0-based vertex, weight ≥ 0) pairs, as the file lists them.
     pub bones: BTreeMap<String, Vec<(u32, f64)>>,
 }
 
 impl BoneWeights {
+    /// Reads the gzipped JSON at `path`; errors name it and the bad entry.
     pub fn load(path: &Path) -> Result<BoneWeights> {
         let json = read_json(path)?;
         let bad = |what: String| TrainError::malformed(path, None, what);

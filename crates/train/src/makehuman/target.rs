@@ -7,6 +7,7 @@ use std::path::Path;
 
 /// Sparse vertex offsets in metres.
 pub struct Target {
+    /// (0-based vertex, displacement in metres) for each vertex the target moves.
     pub offsets: Vec<(u32, DVec3)>,
 }
 

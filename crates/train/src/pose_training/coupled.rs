@@ -26,18 +26,27 @@ use crate::error::{Result, TrainError};
 
 /// What the step holds fixed besides the poses.
 pub struct Setup<'a> {
+    /// Model whose `parents` define the kinematic tree.
     pub layout: &'a Model,
+    /// 𝒫, (3N, 9(K−1)) row-major, fixed in this step.
     pub posedirs: &'a [f64],
+    /// 𝒲_I, dense (N, K): the target of E_W.
     pub initial_weights: &'a [f64],
+    /// The mirror maps, 𝒥_I and λ_Y, λ_U, λ_J of E_Y and E_J.
     pub priors: &'a Priors<'a>,
+    /// λ_P of E_P (𝒫 is fixed here, so λ_P E_P only shifts the returned total energy).
     pub lambda_p: f64,
+    /// λ_W of E_W = ‖𝒲 − 𝒲_I‖²_F.
     pub lambda_w: f64,
 }
 
 /// The unknowns, updated in place: dense (N, K) 𝒲, T̂_i and Ĵ_i.
 pub struct Unknowns<'a> {
+    /// 𝒲, dense (N, K) row-major, rows summing to 1.
     pub weights: &'a mut [f64],
+    /// T̂_i per subject, N vertices each.
     pub templates: &'a mut [Vec<DVec3>],
+    /// Ĵ_i per subject, K joints each.
     pub joints: &'a mut [Vec<DVec3>],
 }
 

@@ -31,19 +31,27 @@ pub struct Energies {
 /// One registration: its target, its subject's index and its `[θ | t]`.
 #[derive(Clone, Copy)]
 pub struct Observed<'a> {
+    /// The registration V_j, N vertices.
     pub target: &'a [DVec3],
+    /// Index i of its subject in `State::templates` and `State::joints`.
     pub subject: usize,
+    /// Its `[θ_j | t_j]`, 3K + 3 values.
     pub params: &'a [f64],
 }
 
 /// The state of the training that Eq 5.14 depends on.
 pub struct State<'a> {
+    /// Model whose `parents` define the kinematic tree.
     pub layout: &'a Model,
-    /// 𝒲 dense (N, K) and 𝒲_I.
+    /// 𝒲, dense (N, K).
     pub weights: &'a [f64],
+    /// 𝒲_I, dense (N, K).
     pub initial_weights: &'a [f64],
+    /// 𝒫, (3N, 9(K−1)) row-major.
     pub posedirs: &'a [f64],
+    /// T̂_i per subject, N vertices each.
     pub templates: &'a [Vec<DVec3>],
+    /// Ĵ_i per subject, K joints each.
     pub joints: &'a [Vec<DVec3>],
 }
 

@@ -54,10 +54,15 @@ pub struct Options {
     /// Dogleg iterations of each initial pose solve and Levenberg–Marquardt iterations of each
     /// subject's joints-and-poses solve.
     pub pose_iterations: usize,
+    /// λ_Y of E_Y, the symmetry of templates and joints (100).
     pub lambda_y: f64,
+    /// λ_U inside E_Y: the joints' symmetry relative to the templates' (100).
     pub lambda_u: f64,
+    /// λ_J of E_J = Σ_i ‖𝒥_I T̂_i − Ĵ_i‖² (100).
     pub lambda_j: f64,
+    /// λ_P of E_P = ‖𝒫‖²_F (25).
     pub lambda_p: f64,
+    /// λ_W of E_W = ‖𝒲 − 𝒲_I‖²_F (1: Eq 5.14 adds E_W unweighted).
     pub lambda_w: f64,
     /// Levenberg–Marquardt iterations per round of the coupled 𝒲, T̂, Ĵ step ([`coupled`]).
     pub coupled_iterations: usize,
@@ -72,6 +77,7 @@ pub struct Options {
     /// Length (m) over which the segmentation is diffused into 𝒲_I: (length / mean edge)² rounds
     /// of neighbour averaging, so the initial blend width does not depend on the mesh resolution.
     pub diffusion_length: f64,
+    /// How 𝒥 is regressed from the trained T̂_i, Ĵ_i (candidates, NNLS regularisation).
     pub regressor: RegressorSettings,
 }
 
@@ -173,8 +179,9 @@ pub struct Trained {
     pub posedirs: Vec<f64>,
     /// 𝒥, K sparse rows.
     pub j_regressor: Vec<Vec<(u32, f64)>>,
-    /// 𝒲_I and 𝒥_I, the starting point.
+    /// 𝒲_I, dense (N, K): the starting point E_W pulls towards.
     pub initial_weights: Vec<f64>,
+    /// 𝒥_I, K sparse rows: the initial regressor E_J pulls the joints towards.
     pub initial_regressor: Vec<Vec<(u32, f64)>>,
     /// Subject ids, ascending; `templates[i]`, `joints[i]` belong to `subjects[i]`.
     pub subjects: Vec<u32>,
@@ -182,8 +189,9 @@ pub struct Trained {
     pub templates: Vec<Vec<DVec3>>,
     /// Ĵ_i, K joints each.
     pub joints: Vec<Vec<DVec3>>,
-    /// θ_j (3K) and translation of each registration.
+    /// θ_j (3K) of each registration.
     pub poses: Vec<Vec<f64>>,
+    /// t_j of each registration (m).
     pub trans: Vec<DVec3>,
     /// Eq 5.14's terms after each round.
     pub energies: Vec<Energies>,

@@ -12,7 +12,9 @@ use glam::DVec3;
 /// A rest body: template (N) and rest joints (K).
 #[derive(Clone, Copy)]
 pub struct Rest<'a> {
+    /// Rest vertices, N.
     pub template: &'a [DVec3],
+    /// Rest joints, K.
     pub joints: &'a [DVec3],
 }
 

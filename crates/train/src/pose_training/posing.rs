@@ -25,8 +25,11 @@ pub struct Skin<'a> {
 
 /// One posed body: its skeleton and the pose-corrected rest vertices t + 𝒫f(θ).
 pub struct Posed {
+    /// The posed skeleton: G'_k of every joint and the pose feature f(θ).
     pub rig: Rig,
+    /// The pose-corrected rest vertices p_v = t_v + 𝒫_v f(θ), N.
     pub rest: Vec<DVec3>,
+    /// The posed vertices y_v = Σ_k w_vk G'_k p_v + t, N.
     pub vertices: Vec<DVec3>,
 }
 

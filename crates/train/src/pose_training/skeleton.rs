@@ -19,7 +19,9 @@ use crate::error::{Result, TrainError};
 
 /// One registration of the subject and its [θ | t], updated in place.
 pub struct Registration<'a> {
+    /// The registration V_j, N vertices.
     pub target: &'a [DVec3],
+    /// Its `[θ_j | t_j]`, 3K + 3 values, replaced by the solve's.
     pub params: &'a mut Vec<f64>,
 }
 

@@ -16,20 +16,27 @@ use crate::error::{Result, TrainError};
 
 /// One registration of the subject with its current pose.
 pub struct Observation<'a> {
+    /// The registration V_j, N vertices.
     pub target: &'a [DVec3],
+    /// Its current θ_j, 3K axis-angle values (fixed in this step).
     pub pose: &'a [f64],
+    /// Its current translation t_j (m).
     pub trans: DVec3,
 }
 
 /// The regularisers of the step.
 pub struct Priors<'a> {
-    /// Vertex and joint mirror maps U.
+    /// The mirror map U of the vertices: `vertex_mirror[v]` is v's left–right partner, N indices.
     pub vertex_mirror: &'a [u32],
+    /// The mirror map U of the joints, K indices.
     pub joint_mirror: &'a [u32],
     /// 𝒥_I, K sparse rows.
     pub initial_regressor: &'a [Vec<(u32, f64)>],
+    /// λ_Y of E_Y.
     pub lambda_y: f64,
+    /// λ_U, the joint part's weight inside E_Y.
     pub lambda_u: f64,
+    /// λ_J of E_J.
     pub lambda_j: f64,
 }
 

@@ -20,12 +20,16 @@ pub struct TemplatePrior<'a> {
 /// One vertex's prior terms: Hessian bound (diagonal), gradient, and its E_J couplings to joints
 /// as (joint, ∂²/∂t∂j coefficient, applied per coordinate).
 pub struct VertexPrior {
+    /// Diagonal of the Hessian bound, per coordinate.
     pub diag: DVec3,
+    /// The gradient ∂(λ_Y E_Y + λ_J E_J)/∂t_v.
     pub grad: DVec3,
+    /// (joint m, ∂²/∂t_v∂ĵ_m coefficient −λ_J 𝒥_I[m, v]) of each E_J row holding the vertex.
     pub joints: Vec<(usize, f64)>,
 }
 
 impl<'a> TemplatePrior<'a> {
+    /// Indexes `priors`: for each vertex, its 𝒥_I rows and the vertices mirrored onto it.
     pub fn new(priors: &'a Priors<'a>) -> Self {
         let n = priors.vertex_mirror.len();
         let mut regressor_of = vec![Vec::new(); n];

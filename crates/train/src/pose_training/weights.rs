@@ -14,9 +14,13 @@ use crate::nnls;
 
 /// One registration with its subject's rest template and its skeleton at the current pose.
 pub struct Sample<'a> {
+    /// The registration V_j, N vertices.
     pub target: &'a [DVec3],
+    /// Its subject's rest template T̂_i, N vertices.
     pub template: &'a [DVec3],
+    /// The skeleton at θ_j: G'_k and the pose feature.
     pub rig: &'a Rig,
+    /// Translation t_j (m).
     pub trans: DVec3,
 }
 
@@ -26,7 +30,9 @@ pub struct Setup<'a> {
     pub initial: &'a [f64],
     /// Joints each vertex may be bound to.
     pub candidates: &'a [Vec<usize>],
+    /// λ_W of ‖𝒲 − 𝒲_I‖²_F.
     pub lambda_w: f64,
+    /// Most non-zero weights per vertex.
     pub max_influences: usize,
 }
 
