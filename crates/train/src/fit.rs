@@ -32,6 +32,7 @@ pub fn posed(model: &Model, body: &BodyParams) -> Result<Vec<DVec3>> {
 /// incidence structure of the edge objective.
 #[derive(Clone, Debug)]
 pub struct Edges {
+    /// Each undirected edge `[a, b]` once, `a < b`, sorted.
     pub edges: Vec<[u32; 2]>,
     /// Neighbours of each vertex (so (L x)_v = deg(v) x_v − Σ_neighbours x_u).
     neighbours: Vec<Vec<u32>>,
