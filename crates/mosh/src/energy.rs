@@ -5,7 +5,7 @@
 //! coefficients (μ_β = 0, Σ_β = I, as in SMPL files), so `E_β = ‖β‖²`.
 //!
 //! [`ShapeProblem`] is stage I (latent markers, β, poses and translations of a few frames);
-//! [`PoseProblem`] (in `pose_energy.rs`) is stage II (one frame's pose and translation,
+//! [`PoseProblem`](crate::pose_energy::PoseProblem) is stage II (one frame's pose and translation,
 //! optionally soft tissue β_t).
 
 use bodykit_autodiff::{AutodiffError, Csr, LeastSquares};
@@ -14,7 +14,6 @@ use glam::DVec3;
 
 use crate::body::{Body, PosedVertices};
 use crate::latent::{self, VertexGrad};
-pub use crate::pose_energy::PoseProblem;
 use crate::prior::PosePrior;
 use crate::surface;
 

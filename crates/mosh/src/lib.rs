@@ -13,7 +13,7 @@
 //! - `latent.rs`, `surface.rs`: latent markers in their triangle's frame (Eqs 3.1, 3.2), and the
 //!   signed point-to-surface distance r(x, S) of Eq 3.4, each with its Jacobian.
 //! - `energy.rs`: the objective (Eqs 3.3–3.10) as sparse residuals, stage I's
-//!   [`energy::ShapeProblem`]; `pose_energy.rs` stage II's, one frame at a time.
+//!   [`energy::ShapeProblem`]; `pose_energy.rs`: [`pose_energy::PoseProblem`], stage II's, one frame at a time.
 //! - `prior.rs`: [`prior::PosePrior`], the Gaussian pose prior of Eq 3.7 (embedded in `data/`).
 //! - `robust.rs`: mislabelled or moved markers down-weighted, a Cauchy loss per frame.
 //! - `stage1.rs`: [`stage1::fit_shape`], shape β and latent markers on a few frames.
@@ -51,7 +51,7 @@ pub mod markers;
 pub mod markerset_default;
 pub mod output;
 pub mod pipeline;
-mod pose_energy;
+pub mod pose_energy;
 pub mod preview;
 pub mod prior;
 pub mod retarget;

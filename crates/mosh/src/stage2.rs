@@ -11,8 +11,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::body::Body;
-use crate::energy::{Frame, MarkerTriangles, PoseProblem, Weights};
+use crate::energy::{Frame, MarkerTriangles, Weights};
 use crate::latent::Attachment;
+use crate::pose_energy::PoseProblem;
 use crate::prior::PosePrior;
 use crate::robust;
 use crate::MoshError;

@@ -6,9 +6,8 @@ mod common;
 
 use bodykit_autodiff::{compare, fd_jacobian, DenseNormal, LeastSquares};
 use bodykit_mosh::body::Body;
-use bodykit_mosh::energy::{
-    nearest_faces, Frame, MarkerTriangles, PoseProblem, ShapeProblem, Weights,
-};
+use bodykit_mosh::energy::{nearest_faces, Frame, MarkerTriangles, ShapeProblem, Weights};
+use bodykit_mosh::pose_energy::PoseProblem;
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::stage1;
 use bodykit_smpl::Betas;

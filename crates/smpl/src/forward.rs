@@ -143,6 +143,20 @@ impl Model {
         check_finite("parameters", "trans", trans.as_ref().iter())
     }
 
+    /// Vertex `v` of the shaped rest mesh T̄ + 𝒮β in the zero pose (`betas` beyond
+    /// `num_betas` are ignored, missing ones are 0).
+    pub fn shaped_vertex(&self, betas: &Betas, v: usize) -> DVec3 {
+        let nb = self.num_betas;
+        let offset = |c: usize| {
+            let row = &self.shapedirs[(3 * v + c) * nb..][..nb];
+            row.iter()
+                .zip(betas.iter())
+                .map(|(s, b)| s * b)
+                .sum::<f64>()
+        };
+        self.v_template[v] + DVec3::new(offset(0), offset(1), offset(2))
+    }
+
     /// Rest joints J(β) = 𝒥(T̄ + 𝒮β) (eq 5.10).
     pub fn rest_joints(&self, betas: &Betas) -> Vec<DVec3> {
         JointRegressor::new(self).joints(betas)

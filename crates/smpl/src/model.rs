@@ -2,7 +2,6 @@
 
 use glam::DVec3;
 
-use crate::body_params::Betas;
 use crate::error::SmplError;
 use crate::points::flat;
 
@@ -192,20 +191,6 @@ impl Model {
             }
         }
         Ok(())
-    }
-
-    /// Vertex `v` of the shaped rest mesh T̄ + 𝒮β in the zero pose (`betas` beyond
-    /// `num_betas` are ignored, missing ones are 0).
-    pub fn shaped_vertex(&self, betas: &Betas, v: usize) -> DVec3 {
-        let nb = self.num_betas;
-        let offset = |c: usize| {
-            let row = &self.shapedirs[(3 * v + c) * nb..][..nb];
-            row.iter()
-                .zip(betas.iter())
-                .map(|(s, b)| s * b)
-                .sum::<f64>()
-        };
-        self.v_template[v] + DVec3::new(offset(0), offset(1), offset(2))
     }
 
     /// Joint-to-rest-pose regression J = 𝒥 V for any rest mesh `verts` (N).

@@ -3,9 +3,8 @@
 
 use std::collections::HashMap;
 
-use super::globals::{Global, SparseFormat};
 use super::numpy::array;
-use super::value::{index, Arena, Node, Object, Value};
+use super::value::{index, Arena, Global, Node, Object, SparseFormat, Value};
 use crate::error::SmplError;
 use bodykit_io::array::{Array, Csc, Field};
 

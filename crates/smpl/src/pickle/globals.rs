@@ -7,37 +7,7 @@
 use std::rc::Rc;
 
 use super::numpy;
-use super::value::{text, Arena, Node, Object, Value};
-
-/// The sparse layouts scipy pickles.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum SparseFormat {
-    Csc,
-    Csr,
-}
-
-/// An allowed global.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Global {
-    Set,
-    FrozenSet,
-    Object,
-    /// `copy_reg._reconstructor(cls, object, None)`: protocol 0/1 instances.
-    Reconstructor,
-    /// `_codecs.encode(str, 'latin1')`: Python 3's protocol 0–2 form of `bytes`.
-    CodecsEncode,
-    NdArray,
-    /// `numpy.core.multiarray._reconstruct(ndarray, (0,), b'b')`, then `BUILD`.
-    Reconstruct,
-    /// `numpy.core.numeric._frombuffer(buf, dtype, shape, order)`: protocol 5 arrays.
-    FromBuffer,
-    Dtype,
-    /// `numpy.core.multiarray.scalar(dtype, bytes)`: a numpy scalar.
-    Scalar,
-    Sparse(SparseFormat, &'static str),
-    /// A chumpy class, by module and name.
-    Chumpy(&'static str, &'static str),
-}
+use super::value::{text, Arena, Global, Node, Object, SparseFormat, Value};
 
 /// Python's and numpy's allowed globals: (module paths, name, global).
 const PYTHON: &[(&[&str], &str, Global)] = &[

@@ -5,9 +5,9 @@
 use std::collections::HashMap;
 use std::rc::Rc;
 
-use super::globals::{self, Global};
+use super::globals;
 use super::text;
-use super::value::{Arena, Node, Value};
+use super::value::{Arena, Global, Node, Value};
 use crate::error::SmplError;
 
 /// The highest protocol this machine reads (Python 3.8+'s `pickle.HIGHEST_PROTOCOL`).

@@ -1,8 +1,7 @@
 //! numpy's pickled forms: dtypes, arrays (`__setstate__` tuples and protocol 5's
 //! `_frombuffer`) and scalars, decoded from their raw bytes.
 
-use super::globals::Global;
-use super::value::{index, text, Arena, Node, Object, Value};
+use super::value::{index, text, Arena, Global, Node, Object, Value};
 
 /// A numpy array value: `_reconstruct` with its `BUILD` state, or protocol 5's `_frombuffer`.
 pub(super) fn array(v: &Value, arena: &Arena) -> Result<Array, String> {

@@ -8,7 +8,35 @@ use std::borrow::Cow;
 use std::cell::Cell;
 use std::rc::Rc;
 
-use super::globals::Global;
+/// The sparse layouts scipy pickles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum SparseFormat {
+    Csc,
+    Csr,
+}
+
+/// An allowed global.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Global {
+    Set,
+    FrozenSet,
+    Object,
+    /// `copy_reg._reconstructor(cls, object, None)`: protocol 0/1 instances.
+    Reconstructor,
+    /// `_codecs.encode(str, 'latin1')`: Python 3's protocol 0–2 form of `bytes`.
+    CodecsEncode,
+    NdArray,
+    /// `numpy.core.multiarray._reconstruct(ndarray, (0,), b'b')`, then `BUILD`.
+    Reconstruct,
+    /// `numpy.core.numeric._frombuffer(buf, dtype, shape, order)`: protocol 5 arrays.
+    FromBuffer,
+    Dtype,
+    /// `numpy.core.multiarray.scalar(dtype, bytes)`: a numpy scalar.
+    Scalar,
+    Sparse(SparseFormat, &'static str),
+    /// A chumpy class, by module and name.
+    Chumpy(&'static str, &'static str),
+}
 
 /// One pickle value. Containers are `Node` indices into the [`Arena`].
 #[derive(Debug, Clone)]
