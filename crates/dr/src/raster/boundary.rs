@@ -276,7 +276,7 @@ const EDGE_GROUP_SIZE: u32 = 64;
 impl BoundaryPass {
     pub fn new(device: &wgpu::Device) -> Self {
         let module =
-            device.create_shader_module(wgpu::include_wgsl!("../../../../shaders/boundary.wgsl"));
+            device.create_shader_module(wgpu::include_wgsl!("../../shaders/boundary.wgsl"));
         let pipeline = |entry| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),

@@ -51,7 +51,7 @@ impl GpuRasterizer {
         let (pipeline, boundary) = ctx.checked("building the raster pipelines", || {
             let device = &ctx.device;
             let module =
-                device.create_shader_module(wgpu::include_wgsl!("../../../../shaders/raster.wgsl"));
+                device.create_shader_module(wgpu::include_wgsl!("../../shaders/raster.wgsl"));
             let target = |format| {
                 Some(wgpu::ColorTargetState {
                     format,
