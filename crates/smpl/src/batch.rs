@@ -7,6 +7,10 @@
 //! still in cache; LBS runs across bodies, 8 per SIMD group, since all bodies share a
 //! vertex's influences. So the blend shapes are read from memory once per call, and nothing is
 //! allocated per vertex or per body block.
+//!
+//! Parameters come as (B, …) row-major arrays, the layout of numpy, AMASS files and
+//! [`Params`](crate::Params), rather than as B [`BodyParams`](crate::BodyParams): a batch
+//! then costs no per-body allocation or copy.
 
 use faer::traits::pulp::{Arch, Simd, WithSimd};
 use faer::{Accum, MatMut, MatRef, Par};
