@@ -191,7 +191,8 @@ start=$SECONDS
 log "old $OLD ($(git -C "$OLD" rev-parse --short HEAD)), new $NEW ($(git -C "$NEW" rev-parse --short HEAD)), outputs in $WORK"
 build "$OLD"
 build "$NEW"
-log "built in $((SECONDS - start)) s"
+built=$((SECONDS - start))
+log "built in $built s"
 
 each "MoSh synthetic cmu41 x5" mosh_synthetic cmu41 5
 each "MoSh synthetic ext67 x5" mosh_synthetic ext67 5
@@ -212,5 +213,5 @@ each "dr_render body_26k 640x480" criterion dr_render 'body_26k/.*/640x480'
     echo
     cat "$LOADS"
     echo
-    echo "wall time $((SECONDS - start)) s (builds included), outputs in $WORK"
+    echo "wall time $((SECONDS - start)) s, of which builds $built s; outputs in $WORK"
 } | tee "$WORK/table.md"
