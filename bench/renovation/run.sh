@@ -122,21 +122,25 @@ training_numbers() {
     /^  held-out mean vertex error/ { acc("held out learned mm", "learned"); acc("held out initial mm", "J_I)"); acc("held out truth model mm", "truth model") }
     /^  training subjects vs truth/ { acc("rest templates mm", "templates"); acc("joints mm", "joints") }
     /^  blend weights mean/ { acc("weights L1 learned", "learned"); acc("weights L1 initial", "initial") }
-    /^  pose blend shapes ‖/ { acc("|P - P*| / |P*|", "‖P*‖:") }
+    /^  pose blend shapes ‖/ { acc("pose blend shapes, relative error", "‖P*‖:") }
     /^  joint regressor on/ { acc("regressor learned mm", "learned"); acc("regressor initial mm", "initial") }
     /edge objective, mean joint/ { sub(/.*error: /, ""); gsub(/°/, ""); print "acc\tedge objective joint / root deg\t" $0 }
     '
 }
 
-# `name \t time_ms|per_s \t median` of criterion's report lines (`time: [lo median hi]`).
+# `name \t ms|per_s \t median` of criterion's report lines (`time: [lo median hi]`, or
+# `thrpt:` where the bench has a throughput; the `change:` lines, in %, are skipped).
 criterion_medians() {
     awk '
     function scale(u) { return u == "ns" ? 1e-6 : (u == "µs" || u == "us") ? 1e-3 : u == "ms" ? 1 : u == "s" ? 1e3 : 0 }
     function rate(u) { return u ~ /^K/ ? 1e3 : u ~ /^M/ ? 1e6 : u ~ /^G/ ? 1e9 : 1 }
-    /^[^ ]/ && !/time:/ { name = $1 }
-    /time:/ { pre = substr($0, 1, index($0, "time:") - 1); gsub(/ /, "", pre); if (pre != "") name = pre
-        split(substr($0, index($0, "[") + 1), a, " "); print name "\ttime_ms\t" a[3] * scale(a[4]) }
-    /thrpt:/ { split(substr($0, index($0, "[") + 1), a, " "); print name "\tper_s\t" a[3] * rate(a[4]) }
+    function flush() { if (pending != "") print pending; pending = "" }
+    function median() { split(substr($0, index($0, "[") + 1), a, " ") }
+    /^[^ ]/ && !/time:/ { flush(); name = $1 }
+    /time:/ && !/%/ { flush(); pre = substr($0, 1, index($0, "time:") - 1); gsub(/ /, "", pre); if (pre != "") name = pre
+        median(); pending = name "\tms\t" a[3] * scale(a[4]) }
+    /thrpt:/ && !/%/ { median(); pending = name "\tper_s\t" a[3] * rate(a[4]) }
+    END { flush() }
     '
 }
 
@@ -150,7 +154,7 @@ criterion() {
     criterion_medians <"$out" | while IFS=$'\t' read -r name unit value; do
         case $unit in
         per_s) record time "$name: bodies/s" "$v" "$value" ;;
-        time_ms) record time "$name: ms" "$v" "$value" ;;
+        ms) record time "$name: ms" "$v" "$value" ;;
         esac
     done
 }
