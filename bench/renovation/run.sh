@@ -50,48 +50,51 @@ build() {
         >"$WORK/build-$(basename "$1").log" 2>&1
 }
 
+# `from_json FILE VERSION PREFIX KIND:NAME:FILTER...`: records "PREFIX: NAME", jq FILTER of FILE.
+from_json() {
+    local file=$1 v=$2 q=$3 spec kind name filter
+    for spec in "${@:4}"; do
+        IFS=: read -r kind name filter <<<"$spec"
+        record "$kind" "$q: $name" "$v" "$(jq -r "$filter" "$file")"
+    done
+}
+
 # MoSh on synthetic subjects (report JSON of `mosh-synthetic -o`; the keys are the same in both).
 mosh_synthetic() {
-    local v=$1 r=$2 set=$3 n=$4 out q
+    local v=$1 r=$2 set=$3 n=$4 out
     out=$WORK/mosh-synthetic-$set-$n-$v-$r
     bodykit "$v" mosh-synthetic --markerset "$set" --subjects "$n" -o "$out.json" >"$out.txt"
-    q="MoSh synthetic $set, $n subjects"
-    record acc "$q: shape mm" "$v" "$(jq .mean.shape_v2v_mm "$out.json")"
-    record acc "$q: per frame mm" "$v" "$(jq .mean.per_frame_v2v_mm "$out.json")"
-    record acc "$q: observed mm" "$v" "$(jq .mean.observed_mm "$out.json")"
-    record acc "$q: held out mm" "$v" "$(jq .mean.heldout_mm "$out.json")"
-    record time "$q: stage I s" "$v" "$(jq .mean.stage1_s "$out.json")"
-    record time "$q: stage II frames/s" "$v" "$(jq .mean.stage2_frames_per_s "$out.json")"
+    from_json "$out.json" "$v" "MoSh synthetic $set, $n subjects" \
+        "acc:shape mm:.mean.shape_v2v_mm" \
+        "acc:shape per subject mm:[.subjects[].shape_v2v_mm * 100 | round / 100 | tostring] | join(\" / \")" \
+        "acc:per frame mm:.mean.per_frame_v2v_mm" \
+        "acc:observed mm:.mean.observed_mm" "acc:held out mm:.mean.heldout_mm" \
+        "time:stage I s:.mean.stage1_s" "time:stage II frames/s:.mean.stage2_frames_per_s"
 }
 
 # MoSh on CMU 85_02 with five markers held out (`--report`).
 mosh_cmu() {
-    local v=$1 r=$2 tag=$3 out q
+    local v=$1 r=$2 tag=$3 out
     out=$WORK/mosh-cmu-$tag-$v-$r
     bodykit "$v" mosh "$(checkout "$v")/testdata/mocap/cmu_85_02.c3d" --gender neutral \
         --holdout "$HOLDOUT" "${@:4}" -o "$out.npz" --report "$out.json" 2>"$out.txt"
-    q="MoSh CMU 85_02, $tag"
-    record acc "$q: observed cm" "$v" "$(jq .observed_error_cm "$out.json")"
-    record acc "$q: held out cm" "$v" "$(jq .heldout_error_cm "$out.json")"
-    record acc "$q: suspect labels" "$v" "$(jq '.suspect_labels | length' "$out.json")"
-    record time "$q: stage I s" "$v" "$(jq .timings_s.stage1 "$out.json")"
-    record time "$q: stage II frames/s" "$v" "$(jq .frames_per_s "$out.json")"
+    from_json "$out.json" "$v" "MoSh CMU 85_02, $tag" \
+        "acc:observed cm:.observed_error_cm" "acc:held out cm:.heldout_error_cm" \
+        "acc:suspect labels:.suspect_labels | length" \
+        "time:stage I s:.timings_s.stage1" "time:stage II frames/s:.frames_per_s"
 }
 
 # The RGB-D benchmark, seeds 1-5 (bench/rgbd/run.sh of the same checkout, its evaluation JSON).
 rgbd() {
-    local v=$1 r=$2 out q m
+    local v=$1 r=$2 out m
     out=$WORK/rgbd-$v-$r
     (cd "$(checkout "$v")" && BODYKIT=$(checkout "$v")/target/release/bodykit SUBJECTS=5 SEED=1 \
         bench/rgbd/run.sh "$out") >"$out.txt" 2>&1
-    q="RGB-D seeds 1-5"
-    record acc "$q: shape v2v mm" "$v" "$(jq .mean_shape_v2v_mm "$out/report.json")"
-    record acc "$q: posed v2v mm" "$v" "$(jq .mean_posed_v2v_mm "$out/report.json")"
+    local specs=("acc:shape v2v mm:.mean_shape_v2v_mm" "acc:posed v2v mm:.mean_posed_v2v_mm")
     for m in $(jq -r '.rmse_cm[][0]' "$out/report.json"); do
-        record acc "$q: $m RMSE cm" "$v" \
-            "$(jq --arg m "$m" '.rmse_cm[] | select(.[0] == $m) | .[1]' "$out/report.json")"
+        specs+=("acc:$m RMSE cm:.rmse_cm[] | select(.[0] == \"$m\") | .[1]")
     done
-    record time "$q: fit s (mean)" "$v" "$(jq .mean_fit_s "$out/report.json")"
+    from_json "$out/report.json" "$v" "RGB-D seeds 1-5" "${specs[@]}" "time:fit s (mean):.mean_fit_s"
 }
 
 # Pose training's test (one test at a time, so that its timing is its own): every number it
