@@ -2,14 +2,18 @@
 # Issue #18's renovation check: every benchmark of the BENCHMARKS files, run side by side with the
 # pre-renovation code, one table `quantity | old | new | new/old`. See README.md.
 # Usage: bench/renovation/run.sh [OLD] [NEW]
-#   OLD, NEW: checkouts (default /work/wt-old and the repository holding this script), each built
-#   in release in its own target/ (what is built is skipped by cargo).
+#   OLD, NEW: checkouts (default: a worktree of b1bec38, the last commit before the renovation,
+#   made in .renovation-old/ on first use, and the repository holding this script), each built in
+#   release in its own target/ (what is built is skipped by cargo).
 #   env: WORK=dir for outputs (default a fresh /tmp/bodykit-renovation.*), ROUNDS=2 (runs per
 #   version of each measurement, alternating old, new, old, new), SUBJECTS20=1 (0 skips the
 #   20-subject cmu41 run, one run per version).
 set -euo pipefail
-OLD=$(cd "${1:-/work/wt-old}" && pwd)
 NEW=$(cd "${2:-$(dirname "$0")/../..}" && pwd)
+if [ -z "${1:-}" ] && [ ! -d "$NEW/.renovation-old" ]; then
+    git -C "$NEW" worktree add --detach "$NEW/.renovation-old" b1bec38 >&2
+fi
+OLD=$(cd "${1:-$NEW/.renovation-old}" && pwd)
 WORK=${WORK:-$(mktemp -d /tmp/bodykit-renovation.XXXXXX)}
 ROUNDS=${ROUNDS:-2}
 SUBJECTS20=${SUBJECTS20:-1}
