@@ -36,6 +36,9 @@ enum Command {
     Train(cmd::train::Command),
     /// Fit body shape, pose and soft tissue to labelled mocap markers (MoSh).
     Mosh(cmd::mosh::Args),
+    /// MoSh a whole archive: one shape per subject, resumable, locally or on Slurm.
+    #[command(subcommand)]
+    Batch(cmd::batch::Command),
     /// Measure MoSh's shape, pose and marker errors on synthetic captures of known bodies.
     MoshSynthetic(cmd::mosh_synthetic::Args),
     /// Pose a MoSh result with soft tissue exaggerated or retargeted to another character.
@@ -78,6 +81,7 @@ fn main() -> anyhow::Result<()> {
         Command::Markers(command) => cmd::markers::run(command),
         Command::Train(command) => cmd::train::run(command),
         Command::Mosh(args) => cmd::mosh::run(args),
+        Command::Batch(command) => cmd::batch::run(command),
         Command::MoshSynthetic(args) => cmd::mosh_synthetic::run(args),
         Command::Animate(args) => cmd::animate::run(args),
         Command::MarkerSelection(args) => cmd::marker_selection::run(args),

@@ -9,7 +9,7 @@ use std::str::FromStr;
 
 use bodykit_c3d::C3d;
 use bodykit_smpl::export::{Axis, GltfDocument, GltfOptions, Motion, Up};
-use bodykit_smpl::{Gender, Model};
+use bodykit_smpl::{Betas, Gender, Model};
 use glam::DVec3;
 
 use crate::fit_preview::fit_sheet;
@@ -97,16 +97,13 @@ impl Job {
     ) -> Result<(Fitted, Report), MoshError> {
         let points = &c3d.points;
         let frames = self.frames.clone().unwrap_or(0..points.n_frames);
-        let layout_name = self
-            .markerset
-            .as_deref()
-            .unwrap_or(markerset_default::default_layout(self.model == "default"));
-        // A set placed on a model is placed on the one named; gendered ones share its vertices.
-        let layout = match markerset_default::NAMES.contains(&layout_name) {
-            true => markerset_default::layout_on(&Model::load(&self.model)?, layout_name)?,
-            false => markerset_default::layout_file(layout_name)?,
-        };
-        let inp = input::from_points(points, &layout, layout_name, &self.holdout, frames)?;
+        let inp = read_input(
+            points,
+            self.markerset.as_deref(),
+            &self.model,
+            &self.holdout,
+            frames,
+        )?;
         log(&format!(
             "{} frames at {} Hz, {} markers fitted, {} held out, {} labels ignored",
             inp.fit.num_frames(),
@@ -191,6 +188,24 @@ impl Job {
     }
 }
 
+/// MoSh's input from `points` in `frames`, matched to the layout `markerset` names (`None`: the
+/// model's CMU 41 set) on the model `model` names, with `holdout` labels held out.
+pub fn read_input(
+    points: &bodykit_c3d::Points,
+    markerset: Option<&str>,
+    model: &str,
+    holdout: &[String],
+    frames: Range<usize>,
+) -> Result<Input, MoshError> {
+    let layout_name = markerset.unwrap_or(markerset_default::default_layout(model == "default"));
+    // A set placed on a model is placed on the one named; gendered ones share its vertices.
+    let layout = match markerset_default::NAMES.contains(&layout_name) {
+        true => markerset_default::layout_on(&Model::load(model)?, layout_name)?,
+        false => markerset_default::layout_file(layout_name)?,
+    };
+    input::from_points(points, &layout, layout_name, holdout, frames)
+}
+
 /// Fits `inp` with the model `model_name` names: a model file as it is, or the built-in model
 /// of `gender`.
 pub fn fit_gendered(
@@ -204,43 +219,64 @@ pub fn fit_gendered(
         let prior = PosePrior::for_joints(model.num_joints());
         pipeline::run(model, &inp.fit, inp.heldout.as_ref(), &prior, options)
     };
-    let fitted = |model: Model, gender: String| -> Result<Fitted, MoshError> {
-        let result = run(&model)?;
-        Ok(Fitted {
-            model,
-            result,
-            gender,
-        })
-    };
+    let (model, result, gender) = with_model(model_name, gender, run, |r| &r.shape.betas, log)?;
+    Ok(Fitted {
+        model,
+        result,
+        gender,
+    })
+}
+
+/// Runs `fit` with the model `model_name` names (a model file, or the built-in model of
+/// `gender`; for `Auto`, on the neutral model, whose shape `betas` of the result is classified,
+/// then again on the gendered one). Returns the model, `fit`'s result on it and the gender's name.
+pub fn with_model<T>(
+    model_name: &str,
+    gender: GenderChoice,
+    fit: impl Fn(&Model) -> Result<T, MoshError>,
+    betas: impl Fn(&T) -> &Betas,
+    log: &mut dyn FnMut(&str),
+) -> Result<(Model, T, String), MoshError> {
     if model_name != "default" {
         let model = Model::load(model_name)?;
         let gender = model.gender.as_str().to_string();
-        return fitted(model, gender);
+        let result = fit(&model)?;
+        return Ok((model, result, gender));
     }
     match gender {
-        GenderChoice::Given(g) => fitted(builtin(g)?, g.as_str().to_string()),
+        GenderChoice::Given(g) => {
+            let model = builtin(g)?;
+            let result = fit(&model)?;
+            Ok((model, result, g.as_str().to_string()))
+        }
         GenderChoice::Auto => {
             let neutral = builtin(Gender::Neutral)?;
-            let first = run(&neutral)?;
+            let first = fit(&neutral)?;
             let (female, male) = (builtin(Gender::Female)?, builtin(Gender::Male)?);
             let (samples, seed) = CLASSIFIER_SAMPLES;
             let classifier = GenderClassifier::train(&neutral, &female, &male, samples, seed)?;
-            let g = classifier.predict(&first.shape.betas);
-            let score = classifier.score(&first.shape.betas);
+            let g = classifier.predict(betas(&first));
+            let score = classifier.score(betas(&first));
             log(&format!("gender: {} (score {score:.2})", g.as_str()));
             let model = if g == Gender::Female { female } else { male };
-            fitted(model, format!("{} (auto)", g.as_str()))
+            let result = fit(&model)?;
+            Ok((model, result, format!("{} (auto)", g.as_str())))
         }
     }
 }
 
 /// The built-in model of gender `g`.
 fn builtin(g: Gender) -> Result<Model, MoshError> {
-    Ok(Model::load(match g {
+    Ok(Model::load(builtin_name(g))?)
+}
+
+/// The name [`Model::load`] knows the built-in model of gender `g` by.
+pub fn builtin_name(g: Gender) -> &'static str {
+    match g {
         Gender::Female => "default-female",
         Gender::Male => "default-male",
         Gender::Neutral => "default",
-    })?)
+    }
 }
 
 /// The capture's up axis as the file states it: POINT:Y_SCREEN, the world axis shown

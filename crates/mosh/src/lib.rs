@@ -23,6 +23,7 @@
 //! Jobs and outputs:
 //! - `gender.rs`: [`gender::GenderClassifier`], gender from shape (Sec 3.8.3).
 //! - `job.rs`: [`job::Job`], one `bodykit mosh` run: C3D in, model by gender, files out.
+//! - `batch/`: whole archives, `bodykit batch`: per-subject stage I, resumable trials, Slurm.
 //! - `output.rs`: the AMASS-style result `.npz` and the report JSON; `marker_npz.rs` a capture's
 //!   markers as `.npz`.
 //! - `preview.rs`, `fit_preview.rs`: orthographic previews of bodies and markers (Fig 3-10).
@@ -36,6 +37,7 @@
 
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod benchmark;
 pub mod body;
 pub mod demo;

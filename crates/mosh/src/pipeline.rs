@@ -161,25 +161,55 @@ pub fn run(
     prior: &PosePrior,
     opts: &MoshOptions,
 ) -> Result<MoshResult, MoshError> {
-    let body = Body::new(model);
-    for p in fit
-        .placements
-        .iter()
-        .chain(heldout.iter().flat_map(|h| &h.placements))
-    {
-        if p.vertex as usize >= model.num_vertices() {
-            return Err(MoshError::Input(format!(
-                "marker layout uses vertex {} but model {} has {} vertices",
-                p.vertex,
-                model.source,
-                model.num_vertices()
-            )));
-        }
-    }
-    let t0 = Instant::now();
-    let shape = stage1::fit_shape(&body, &fit.placements, &fit.frames, prior, &opts.stage1)?;
-    let stage1_s = t0.elapsed().as_secs_f64();
+    check_vertices(
+        model,
+        fit.placements
+            .iter()
+            .chain(heldout.iter().flat_map(|h| &h.placements)),
+    )?;
+    let (shape, stage1_s) = fit_shape(model, fit, prior, &opts.stage1)?;
+    run_from_shape(model, fit, heldout, prior, &opts.stage2, shape, stage1_s)
+}
 
+/// Stage I alone on `data`, which may pool the frames of several captures of one subject (its
+/// random frames are then drawn across them, as the thesis does); returns the fit and its seconds.
+pub fn fit_shape(
+    model: &Model,
+    data: &MarkerData,
+    prior: &PosePrior,
+    opts: &Stage1Options,
+) -> Result<(ShapeFit, f64), MoshError> {
+    check_vertices(model, &data.placements)?;
+    let t0 = Instant::now();
+    let shape = stage1::fit_shape(
+        &Body::new(model),
+        &data.placements,
+        &data.frames,
+        prior,
+        opts,
+    )?;
+    Ok((shape, t0.elapsed().as_secs_f64()))
+}
+
+/// Stage II and the held-out markers from a given stage-I `shape` (fitted to markers labelled
+/// as `fit`'s, on `model`); `stage1_s` is recorded as the shape's cost.
+pub fn run_from_shape(
+    model: &Model,
+    fit: &MarkerData,
+    heldout: Option<&MarkerData>,
+    prior: &PosePrior,
+    opts: &Stage2Options,
+    shape: ShapeFit,
+    stage1_s: f64,
+) -> Result<MoshResult, MoshError> {
+    if shape.attachments.len() != fit.labels.len() {
+        return Err(MoshError::Input(format!(
+            "the shape has {} latent markers but the capture {} fitted markers",
+            shape.attachments.len(),
+            fit.labels.len()
+        )));
+    }
+    let body = Body::new(model);
     let t1 = Instant::now();
     let tracker = Tracker::new(
         &body,
@@ -188,7 +218,7 @@ pub fn run(
         prior,
         robust::persistent_weights(&shape.suspect),
     );
-    let fits = tracker.run(&fit.frames, &opts.stage2)?;
+    let fits = tracker.run(&fit.frames, opts)?;
     let stage2_s = t1.elapsed().as_secs_f64();
 
     let heldout_sim = match heldout {
@@ -202,6 +232,24 @@ pub fn run(
         stage1_s,
         stage2_s,
     })
+}
+
+/// Refuses a layout vertex the model lacks.
+fn check_vertices<'a>(
+    model: &Model,
+    placements: impl IntoIterator<Item = &'a Placement>,
+) -> Result<(), MoshError> {
+    for p in placements {
+        if p.vertex as usize >= model.num_vertices() {
+            return Err(MoshError::Input(format!(
+                "marker layout uses vertex {} but model {} has {} vertices",
+                p.vertex,
+                model.source,
+                model.num_vertices()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Held-out markers at their initial placement (Eq 3.1) on the fitted shape, moved with the

@@ -1,6 +1,7 @@
 //! One module per subcommand; each has `Args` (or `Command`) and `run`.
 
 pub mod animate;
+pub mod batch;
 pub mod c3d;
 pub mod demo;
 pub mod export;
