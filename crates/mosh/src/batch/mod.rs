@@ -10,10 +10,12 @@
 //! - `work.rs`: [`work::Worker`], a subject's stage I and a trial's stage II.
 //! - `run.rs`: [`run::run_local`] with N workers, [`run::run_task`] for a Slurm array task.
 //! - `index.rs`: [`index::Index`], every trial's status, as `batch.json` and `batch.csv`.
+//! - `contact_sheet.rs`: one thumbnail per trial, `contact_sheet.png`.
 //! - `slurm.rs`: sbatch scripts and their submission, `squeue`/`sacct` read back.
 //! - `synthetic.rs`: synthetic archives of known subjects, for tests and benchmarks.
 
 pub mod claim;
+pub mod contact_sheet;
 pub mod files;
 pub mod index;
 pub mod plan;

@@ -7,6 +7,7 @@ mod slurm;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use bodykit_mosh::batch::contact_sheet::contact_sheet;
 use bodykit_mosh::batch::files::Files;
 use bodykit_mosh::batch::index::Index;
 use bodykit_mosh::batch::plan::{Plan, Settings};
@@ -122,6 +123,16 @@ fn worker<'a>(plan: &'a Plan, out: &Path, lease_s: u64) -> Worker<'a> {
     }
 }
 
+/// Writes the index and the contact sheet; returns the index.
+fn write_index(w: &Worker) -> anyhow::Result<Index> {
+    let index = Index::read(w);
+    index.write(w)?;
+    if let Some(sheet) = contact_sheet(w, &index)? {
+        sheet.save_png(&w.files.contact_sheet())?;
+    }
+    Ok(index)
+}
+
 pub fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Plan(c) => {
@@ -150,7 +161,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 bar.show(c)
             })?;
             bar.finish();
-            Index::read(&w).write(&w)?;
+            write_index(&w)?;
             println!(
                 "{} done, {} failed, {} left to other workers; index in {}",
                 counts.done,
@@ -206,7 +217,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 counts.done, counts.failed, counts.busy
             );
             if stage == Stage::Trials {
-                Index::read(&w).write(&w)?;
+                write_index(&w)?;
             }
             Ok(())
         }

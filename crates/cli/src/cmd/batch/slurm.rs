@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 
-use bodykit_mosh::batch::index::{Index, Status};
+use bodykit_mosh::batch::index::Status;
 use bodykit_mosh::batch::plan::Plan;
 use bodykit_mosh::batch::slurm::{self, SlurmOptions};
 
@@ -73,8 +73,7 @@ pub fn submit(args: SubmitArgs) -> anyhow::Result<()> {
 
 pub fn status(plan: &Plan, c: &Common) -> anyhow::Result<()> {
     let w = worker(plan, &c.output, c.lease);
-    let index = Index::read(&w);
-    index.write(&w)?;
+    let index = super::write_index(&w)?;
     println!(
         "{} done, {} running, {} failed, {} pending",
         index.done, index.running, index.failed, index.pending
