@@ -232,8 +232,11 @@ fn ok(out: Output, what: &str) -> String {
     text
 }
 
+/// An npz member: shape and float bits, or strings.
+type Contents = (Vec<usize>, Vec<u64>, Vec<String>);
+
 /// Every array of an npz, floats as bits (so NaN where a marker is missing compares equal).
-fn arrays(path: &Path) -> HashMap<String, (Vec<usize>, Vec<u64>, Vec<String>)> {
+fn arrays(path: &Path) -> HashMap<String, Contents> {
     let fields =
         bodykit_io::npz::read_npz(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     fields
@@ -400,10 +403,9 @@ fn slurm_arrays_survive_a_cancelled_task_and_match_a_local_run() {
     assert_eq!(npz_files(&out), files);
     for f in &files {
         let (mut a, mut b) = (arrays(&reference.join(f)), arrays(&out.join(f)));
-        for timing in ["stage1_s"] {
-            a.remove(timing);
-            b.remove(timing);
-        }
+        // Stage I's seconds, a timing, are the one member that may differ.
+        a.remove("stage1_s");
+        b.remove("stage1_s");
         assert_eq!(
             a,
             b,

@@ -46,7 +46,7 @@ fn a_run_pools_stage_one_keeps_failures_to_their_trial_and_redoes_only_what_chan
     let s1 = input.join("synthetic/subject01");
     std::fs::write(s1.join("trial03.c3d"), b"not a c3d file").unwrap();
     // A trial whose labels disagree with its subject's: one marker renamed.
-    let mut odd = bodykit_c3d::C3d::read(&s1.join("trial02.c3d"))
+    let mut odd = bodykit_c3d::C3d::read(s1.join("trial02.c3d"))
         .unwrap()
         .points;
     odd.labels[0] = "NOTAMARKER".into();

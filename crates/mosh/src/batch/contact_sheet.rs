@@ -18,18 +18,28 @@ use crate::preview::{Marker, Panel, Sheet};
 use crate::MoshError;
 
 /// Height of a thumbnail's drawing area (pixels).
-const THUMB: usize = 160;
+const THUMB: usize = 120;
 
-/// The contact sheet of `index` (as read from `worker`'s output); `None` for an empty plan.
-pub fn contact_sheet(worker: &Worker, index: &Index) -> Result<Option<Image>, MoshError> {
-    let ids = worker.plan.trial_ids();
-    if ids.is_empty() {
+/// Most trials on one sheet (about 1,700 × 3,300 pixels); larger batches get several pages.
+pub const PAGE: usize = 500;
+
+/// Page `page` of the contact sheet of `index` (as read from `worker`'s output): trials
+/// `page * PAGE ..`; `None` past the last page.
+pub fn contact_sheet(
+    worker: &Worker,
+    index: &Index,
+    page: usize,
+) -> Result<Option<Image>, MoshError> {
+    let all = worker.plan.trial_ids();
+    let first = page * PAGE;
+    if first >= all.len() {
         return Ok(None);
     }
+    let ids = &all[first..all.len().min(first + PAGE)];
     let sheet = Sheet::new(THUMB);
     let mut models: Vec<Option<Model>> = vec![None; worker.plan.subjects.len()];
     let mut tiles = Vec::with_capacity(ids.len());
-    for (&id, entry) in ids.iter().zip(&index.trials) {
+    for (&id, entry) in ids.iter().zip(&index.trials[first..]) {
         let subject = &worker.plan.subjects[id.0].name;
         let subject = subject.rsplit('/').next().unwrap_or(subject);
         let name = format!(

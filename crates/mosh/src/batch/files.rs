@@ -35,9 +35,13 @@ impl Files {
         self.root.join("batch.csv")
     }
 
-    /// The contact sheet, `contact_sheet.png`.
-    pub fn contact_sheet(&self) -> PathBuf {
-        self.root.join("contact_sheet.png")
+    /// The contact sheet, `contact_sheet.png`, or of a batch of several pages, page `page`'s
+    /// `contact_sheet_<page + 1>.png`.
+    pub fn contact_sheet(&self, page: usize, pages: usize) -> PathBuf {
+        match pages {
+            0 | 1 => self.root.join("contact_sheet.png"),
+            _ => self.root.join(format!("contact_sheet_{}.png", page + 1)),
+        }
     }
 
     /// The Slurm submissions' folder.

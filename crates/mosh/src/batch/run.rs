@@ -1,6 +1,7 @@
 //! Running a plan's work: locally with N worker threads (every subject's stage I, then every
 //! trial's stage II), or as one Slurm array task's share of a submitted list.
 
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -120,22 +121,20 @@ pub fn run_task(
     };
     let unknown =
         |name: &str| MoshError::Input(format!("{}: {name} is not in the plan", list.display()));
+    let subjects: HashMap<&str, usize> = (plan.subjects.iter().enumerate())
+        .map(|(s, subject)| (subject.name.as_str(), s))
+        .collect();
+    let trials: HashMap<String, TrialId> = (plan.trial_ids().into_iter())
+        .map(|id| (plan.trial_name(id), id))
+        .collect();
     for name in names {
         let outcome = match stage {
             Stage::Shape => {
-                let s = plan
-                    .subjects
-                    .iter()
-                    .position(|s| s.name == name)
-                    .ok_or_else(|| unknown(name))?;
+                let &s = subjects.get(name).ok_or_else(|| unknown(name))?;
                 worker.shape(s, &mut |line| log(name, line))?
             }
             Stage::Trials => {
-                let id = plan
-                    .trial_ids()
-                    .into_iter()
-                    .find(|&id| plan.trial_name(id) == name)
-                    .ok_or_else(|| unknown(name))?;
+                let &id = trials.get(name).ok_or_else(|| unknown(name))?;
                 trial(worker, id, log)?
             }
         };

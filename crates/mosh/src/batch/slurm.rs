@@ -186,10 +186,13 @@ fn quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))
 }
 
+/// A job or array task id and its state, as `squeue`/`sacct` print them.
+pub type JobState = (String, String);
+
 /// The batch's Slurm jobs as the scheduler sees them: `(job or task id, state)` from `squeue`
 /// (queued and running) and, where accounting is on, `sacct` (finished too). `None` for a
 /// source that is absent or refused.
-pub fn queue(worker: &Worker) -> (Option<Vec<(String, String)>>, Option<Vec<(String, String)>>) {
+pub fn queue(worker: &Worker) -> (Option<Vec<JobState>>, Option<Vec<JobState>>) {
     let prefix = job_prefix(&worker.files.root);
     let names = format!("{prefix}-shape,{prefix}-trials");
     let squeue = run(Command::new("squeue").args([
@@ -236,7 +239,7 @@ pub fn submissions(worker: &Worker) -> Vec<Submission> {
 }
 
 /// `a|b` rows of a command's output, or `None` if it could not run or failed.
-fn run(command: &mut Command) -> Option<Vec<(String, String)>> {
+fn run(command: &mut Command) -> Option<Vec<JobState>> {
     let out = command.output().ok().filter(|o| o.status.success())?;
     Some(
         String::from_utf8_lossy(&out.stdout)

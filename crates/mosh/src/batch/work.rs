@@ -23,6 +23,9 @@ use crate::stage1::Stage1Options;
 use crate::stage2::Stage2Options;
 use crate::MoshError;
 
+/// A piece of work, given the log.
+type Work<'a> = dyn FnMut(&mut dyn FnMut(&str)) -> Result<(), MoshError> + 'a;
+
 /// How one piece of work ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
@@ -154,7 +157,7 @@ impl Worker<'_> {
         done: impl Fn() -> bool,
         failed: &Path,
         log: &mut dyn FnMut(&str),
-        work: &mut dyn FnMut(&mut dyn FnMut(&str)) -> Result<(), MoshError>,
+        work: &mut Work,
     ) -> Result<Outcome, MoshError> {
         if done() {
             return Ok(Outcome::Skipped);

@@ -7,7 +7,7 @@ mod slurm;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use bodykit_mosh::batch::contact_sheet::contact_sheet;
+use bodykit_mosh::batch::contact_sheet::{contact_sheet, PAGE};
 use bodykit_mosh::batch::files::Files;
 use bodykit_mosh::batch::index::Index;
 use bodykit_mosh::batch::plan::{Plan, Settings};
@@ -123,12 +123,16 @@ fn worker<'a>(plan: &'a Plan, out: &Path, lease_s: u64) -> Worker<'a> {
     }
 }
 
-/// Writes the index and the contact sheet; returns the index.
+/// Writes the index and the contact sheet (`run` and `status` do; Slurm tasks leave it to
+/// `status`, so that a thousand tasks do not each read the whole tree); returns the index.
 fn write_index(w: &Worker) -> anyhow::Result<Index> {
     let index = Index::read(w);
     index.write(w)?;
-    if let Some(sheet) = contact_sheet(w, &index)? {
-        sheet.save_png(&w.files.contact_sheet())?;
+    let pages = w.plan.num_trials().div_ceil(PAGE);
+    for page in 0..pages {
+        if let Some(sheet) = contact_sheet(w, &index, page)? {
+            sheet.save_png(&w.files.contact_sheet(page, pages))?;
+        }
     }
     Ok(index)
 }
@@ -216,9 +220,6 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 "task {task}: {} done, {} failed, {} claimed elsewhere",
                 counts.done, counts.failed, counts.busy
             );
-            if stage == Stage::Trials {
-                write_index(&w)?;
-            }
             Ok(())
         }
     }
