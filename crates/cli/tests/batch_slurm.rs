@@ -324,6 +324,9 @@ fn slurm_arrays_survive_a_cancelled_task_and_match_a_local_run() {
         "6",
     ]);
     let submit: Vec<&str> = submit.iter().map(String::as_str).collect();
+    let status_args = with_opts(&["batch", "status", &s(&input), "-o", &s(&out)]);
+    let status_args: Vec<&str> = status_args.iter().map(String::as_str).collect();
+    let batch_status = || ok(cluster.bodykit(&status_args), "batch status");
     let first = ok(cluster.bodykit(&submit), "first batch submit");
     assert!(
         first.contains("submitted 3 subjects") && first.contains("12 trials"),
@@ -364,15 +367,7 @@ fn slurm_arrays_survive_a_cancelled_task_and_match_a_local_run() {
     cluster.wait("the first submission to finish", 300, |c| {
         c.queue().is_empty()
     });
-    let status = ok(
-        cluster.bodykit(
-            &with_opts(&["batch", "status", &s(&input), "-o", &s(&out)])
-                .iter()
-                .map(String::as_str)
-                .collect::<Vec<_>>(),
-        ),
-        "status",
-    );
+    let status = batch_status();
     assert!(
         !status.starts_with("12 done"),
         "cancelling {cancelled} lost nothing:\n{status}"
@@ -384,15 +379,7 @@ fn slurm_arrays_survive_a_cancelled_task_and_match_a_local_run() {
         "stage I is not redone: {second}"
     );
     cluster.wait("the resubmission to finish", 300, |c| c.queue().is_empty());
-    let status = ok(
-        cluster.bodykit(
-            &with_opts(&["batch", "status", &s(&input), "-o", &s(&out)])
-                .iter()
-                .map(String::as_str)
-                .collect::<Vec<_>>(),
-        ),
-        "status",
-    );
+    let status = batch_status();
     assert!(
         status.starts_with("12 done, 0 running, 0 failed, 0 pending"),
         "{status}"

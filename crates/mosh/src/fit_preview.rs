@@ -46,9 +46,7 @@ pub fn fit_sheet(
         .iter()
         .zip(posed)
         .map(|(&(t, f), vertices)| {
-            let root = DVec3::from_slice(&f.pose[..3]);
-            let facing = DQuat::from_scaled_axis(root) * DVec3::Z;
-            let forward = (facing - up * facing.dot(up)).normalize_or(up.any_orthonormal_vector());
+            let forward = facing_viewer(&f.pose, up);
             let observed = &inp.fit.frames[t];
             let mut markers: Vec<Marker> = observed
                 .iter()
@@ -83,6 +81,13 @@ pub fn fit_sheet(
         (Marker::simulated(DVec3::ZERO), "simulated"),
     ];
     Ok(Some(Sheet::new(HEIGHT).draw(&panels, &legend)?))
+}
+
+/// The horizontal direction (across `up`) that the body of `pose` faces, so that a panel
+/// viewed from it shows the body's front.
+pub fn facing_viewer(pose: &[f64], up: DVec3) -> DVec3 {
+    let facing = DQuat::from_scaled_axis(DVec3::from_slice(&pose[..3])) * DVec3::Z;
+    (facing - up * facing.dot(up)).normalize_or(up.any_orthonormal_vector())
 }
 
 /// Mean distance of simulated markers `sim` from `observed` ones, as `1.23 cm` (`-` if none).

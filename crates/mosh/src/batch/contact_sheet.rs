@@ -8,12 +8,13 @@ use bodykit_dr::image::Image;
 use bodykit_io::npz::{expect_array, read_npz};
 use bodykit_smpl::export::{Motion, Up};
 use bodykit_smpl::{Betas, BodyParams, Model, Skinning};
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 
 use crate::batch::index::{Index, Status};
 use crate::batch::plan::TrialId;
 use crate::batch::shape_file::SubjectShape;
 use crate::batch::work::Worker;
+use crate::fit_preview::facing_viewer;
 use crate::preview::{Marker, Panel, Sheet};
 use crate::MoshError;
 
@@ -113,11 +114,9 @@ fn thumbnail(
     let up = Up::Auto.resolve(None, model, &motion)?.0.vector();
     let mid = t / 2;
     let pose = poses.data[mid * np..(mid + 1) * np].to_vec();
-    let root = DVec3::from_slice(&pose[..3]);
+    let forward = facing_viewer(&pose, up);
     let body = BodyParams::new(betas, pose, trans[mid]);
     let vertices = model.forward(&body, Skinning::Lbs)?.vertices;
-    let facing = DQuat::from_scaled_axis(root) * DVec3::Z;
-    let forward = (facing - up * facing.dot(up)).normalize_or(up.any_orthonormal_vector());
     let m = observed.data.len() / (3 * t);
     let frame = |a: &[f64]| points(&a[mid * 3 * m..(mid + 1) * 3 * m]);
     let mut markers: Vec<Marker> = (frame(&observed.data).into_iter())
