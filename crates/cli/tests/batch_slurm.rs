@@ -56,13 +56,16 @@ impl Cluster {
         std::fs::write(munge.join("key"), key).unwrap();
         set_mode(&munge.join("key"), 0o400);
         set_mode(&munge, 0o755);
+        // The daemons run as the user running the test (root in CI, where scripts/deps runs).
+        let user = Command::new("id").arg("-un").output().unwrap();
+        let user = String::from_utf8_lossy(&user.stdout).trim().to_string();
         let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
             .unwrap()
             .trim()
             .to_string();
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
         let conf = format!(
-            "ClusterName=bodykittest\nSlurmctldHost={host}(127.0.0.1)\nSlurmUser=root\nSlurmdUser=root\n\
+            "ClusterName=bodykittest\nSlurmctldHost={host}(127.0.0.1)\nSlurmUser={user}\nSlurmdUser={user}\n\
              AuthType=auth/munge\nAuthInfo=socket={sock}\nCredType=cred/munge\n\
              SlurmctldPort={p1}\nSlurmdPort={p2}\nStateSaveLocation={d}/state\nSlurmdSpoolDir={d}/spool\n\
              SlurmctldPidFile={d}/slurmctld.pid\nSlurmdPidFile={d}/slurmd.pid\n\

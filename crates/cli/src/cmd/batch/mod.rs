@@ -1,19 +1,18 @@
 //! `bodykit batch plan|run|submit|status`: MoSh over a whole archive, one shape per subject,
 //! resumable, locally or as Slurm job arrays ([`bodykit_mosh::batch`]).
 
+mod common;
 mod progress;
 mod slurm;
 
-use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::path::PathBuf;
 
-use bodykit_mosh::batch::contact_sheet::{contact_sheet, PAGE};
 use bodykit_mosh::batch::files::Files;
 use bodykit_mosh::batch::index::Index;
-use bodykit_mosh::batch::plan::{Plan, Settings};
+use bodykit_mosh::batch::plan::Plan;
 use bodykit_mosh::batch::run::{self, Stage};
-use bodykit_mosh::batch::work::Worker;
-use bodykit_mosh::stage1::Stage1Options;
+
+use common::{worker, write_index, Common};
 
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -55,86 +54,6 @@ pub enum Command {
         list: PathBuf,
         tasks: usize,
     },
-}
-
-/// The archive, the output folder and `mosh`'s options for every trial.
-#[derive(clap::Args)]
-pub struct Common {
-    /// Folder of C3D files (`<dataset>/<subject>/<trial>.c3d`) or a manifest CSV (columns path,
-    /// subject, gender, markerset, holdout, options).
-    pub input: PathBuf,
-    /// Output folder; outputs mirror the input tree.
-    #[arg(short, long)]
-    pub output: PathBuf,
-    /// Marker layout (see `bodykit mosh --markerset`).
-    #[arg(long)]
-    pub markerset: Option<String>,
-    /// Body model: `default` or an SMPL file.
-    #[arg(long, default_value = "default")]
-    pub model: String,
-    /// Gender of the default model: auto, female, male or neutral.
-    #[arg(long, default_value = "auto")]
-    pub gender: String,
-    /// Also estimate soft-tissue deviations β_t.
-    #[arg(long)]
-    pub soft_tissue: bool,
-    /// Stage I's random frames per subject, drawn across its trials.
-    #[arg(long, default_value_t = Stage1Options::default().num_frames)]
-    pub shape_frames: usize,
-    /// Seed of that draw.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Comma-separated labels held out of the fit, only measured.
-    #[arg(long, value_delimiter = ',')]
-    pub holdout: Vec<String>,
-    /// Seconds a claim lasts unrenewed before another worker takes its trial over.
-    #[arg(long, default_value_t = 120)]
-    pub lease: u64,
-}
-
-impl Common {
-    /// The plan, written to OUT/plan.json, and a worker on it.
-    fn plan(&self) -> anyhow::Result<Plan> {
-        let defaults = Settings {
-            model: self.model.clone(),
-            gender: self.gender.clone(),
-            markerset: self.markerset.clone(),
-            holdout: self.holdout.clone(),
-            shape_frames: self.shape_frames,
-            seed: self.seed,
-            soft_tissue: self.soft_tissue,
-        };
-        let plan = Plan::read(&self.input, &defaults)?;
-        std::fs::create_dir_all(&self.output)?;
-        bodykit_io::atomic::write_bytes(
-            &Files::new(&self.output).plan(),
-            plan.to_json().as_bytes(),
-        )?;
-        Ok(plan)
-    }
-}
-
-/// A worker on `plan` writing to `out`.
-fn worker<'a>(plan: &'a Plan, out: &Path, lease_s: u64) -> Worker<'a> {
-    Worker {
-        plan,
-        files: Files::new(out),
-        lease: Duration::from_secs(lease_s),
-    }
-}
-
-/// Writes the index and the contact sheet (`run` and `status` do; Slurm tasks leave it to
-/// `status`, so that a thousand tasks do not each read the whole tree); returns the index.
-fn write_index(w: &Worker) -> anyhow::Result<Index> {
-    let index = Index::read(w);
-    index.write(w)?;
-    let pages = w.plan.num_trials().div_ceil(PAGE);
-    for page in 0..pages {
-        if let Some(sheet) = contact_sheet(w, &index, page)? {
-            sheet.save_png(&w.files.contact_sheet(page, pages))?;
-        }
-    }
-    Ok(index)
 }
 
 pub fn run(command: Command) -> anyhow::Result<()> {

@@ -6,7 +6,7 @@ use bodykit_mosh::batch::index::Status;
 use bodykit_mosh::batch::plan::Plan;
 use bodykit_mosh::batch::slurm::{self, SlurmOptions};
 
-use super::{worker, Common};
+use super::common::{worker, write_index, Common};
 
 #[derive(clap::Args)]
 pub struct SubmitArgs {
@@ -73,7 +73,7 @@ pub fn submit(args: SubmitArgs) -> anyhow::Result<()> {
 
 pub fn status(plan: &Plan, c: &Common) -> anyhow::Result<()> {
     let w = worker(plan, &c.output, c.lease);
-    let index = super::write_index(&w)?;
+    let index = write_index(&w)?;
     println!(
         "{} done, {} running, {} failed, {} pending",
         index.done, index.running, index.failed, index.pending
