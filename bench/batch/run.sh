@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Throughput of `bodykit batch` (issue #20) on a synthetic archive: one process, --jobs 2 and,
 # when SLURM_CONF names a running cluster, `submit --slurm`. See README.md.
-# Usage: bench/batch/run.sh [DIR]   (env: SUBJECTS=5 TRIALS=20 FRAMES=120 BODYKIT=... SLURM_CONF=...)
+# Usage: bench/batch/run.sh [DIR]
+#   env: SUBJECTS=5 TRIALS=20 FRAMES=120 BODYKIT=... SLURM_CONF=... MAX_TASKS=1000
 set -euo pipefail
 DIR=${1:-${TMPDIR:-/tmp}/bodykit-bench-batch}
 SUBJECTS=${SUBJECTS:-5}
 TRIALS=${TRIALS:-20}
 FRAMES=${FRAMES:-120}
+MAX_TASKS=${MAX_TASKS:-1000}
 BODYKIT=$(realpath "${BODYKIT:-${CARGO_TARGET_DIR:-target}/release/bodykit}")
 OPTS=(--gender neutral)
 
@@ -41,10 +43,10 @@ done
 
 if [ -n "${SLURM_CONF:-}" ]; then
     start=$(date +%s.%N)
-    "$BODYKIT" batch submit "$DIR/in" -o "$DIR/out-slurm" "${OPTS[@]}" --slurm > "$DIR/log-slurm.txt"
+    "$BODYKIT" batch submit "$DIR/in" -o "$DIR/out-slurm" "${OPTS[@]}" --slurm --max-tasks "$MAX_TASKS" > "$DIR/log-slurm.txt"
     # The queue empties when both arrays ended; poll it once a second.
     while [ -n "$(squeue --noheader --format=%i)" ]; do sleep 1; done
     end=$(date +%s.%N)
     "$BODYKIT" batch status "$DIR/in" -o "$DIR/out-slurm" "${OPTS[@]}" >> "$DIR/log-slurm.txt"
-    row "submit --slurm" "$DIR/out-slurm" "$(echo "$end - $start" | bc)"
+    row "submit --slurm --max-tasks $MAX_TASKS" "$DIR/out-slurm" "$(echo "$end - $start" | bc)"
 fi

@@ -199,6 +199,12 @@ fn a_manifest_sets_per_subject_options_and_names_a_disagreeing_trial() {
         error.contains("b.c3d") && error.contains("a.c3d"),
         "{error}"
     );
+    std::fs::write(&csv, "path,subject,gender\na.c3d,s1,woman\n").unwrap();
+    let error = Plan::read(&csv, &settings()).unwrap_err().to_string();
+    assert!(
+        error.contains("a.c3d") && error.contains("woman"),
+        "{error}"
+    );
     std::fs::write(&csv, "path,subject,speed\na.c3d,s1,1\n").unwrap();
     let error = Plan::read(&csv, &settings()).unwrap_err().to_string();
     assert!(

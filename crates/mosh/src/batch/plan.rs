@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::job::GenderChoice;
 use crate::MoshError;
 
 /// What every trial of one subject shares, since stage I fits them together.
@@ -81,6 +82,9 @@ impl Plan {
     fn from_rows(rows: Vec<(String, Settings, Trial)>) -> Result<Plan, MoshError> {
         let mut subjects: BTreeMap<String, Subject> = BTreeMap::new();
         for (name, settings, trial) in rows {
+            if let Err(e) = settings.gender.parse::<GenderChoice>() {
+                return Err(MoshError::Input(format!("{}: {e}", trial.c3d.display())));
+            }
             let subject = subjects.entry(name.clone()).or_insert_with(|| Subject {
                 name: name.clone(),
                 settings: settings.clone(),
