@@ -259,19 +259,13 @@ fn arrays(path: &Path) -> HashMap<String, Contents> {
         .collect()
 }
 
+/// The `.npz` files under `root`, relative to it, sorted, outside `slurm/`.
 fn npz_files(root: &Path) -> Vec<PathBuf> {
-    let mut found = Vec::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() && p.file_name() != Some("slurm".as_ref()) {
-                stack.push(p);
-            } else if p.extension() == Some("npz".as_ref()) {
-                found.push(p.strip_prefix(root).unwrap().to_path_buf());
-            }
-        }
-    }
+    let mut found: Vec<PathBuf> = (walk(root).into_iter())
+        .filter(|p| p.extension() == Some("npz".as_ref()))
+        .map(|p| p.strip_prefix(root).unwrap().to_path_buf())
+        .filter(|p| !p.starts_with("slurm"))
+        .collect();
     found.sort();
     found
 }
@@ -431,6 +425,7 @@ fn trials_job(out: &Path) -> String {
     v["trials_job"].as_str().unwrap_or("").to_string()
 }
 
+/// Every file under `root`.
 fn walk(root: &Path) -> Vec<PathBuf> {
     let mut found = Vec::new();
     let mut stack = vec![root.to_path_buf()];
