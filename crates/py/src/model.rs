@@ -1,0 +1,425 @@
+//! `bodykit._native.Model`: a loaded body model with its batched f32/f64 evaluators and its
+//! Jacobian model, prepared once and kept with it.
+
+use std::borrow::Cow;
+use std::sync::OnceLock;
+
+use bodykit_smpl::export::{self, ParamsExport, Up};
+use bodykit_smpl::measure::{measure, measure_shape};
+use bodykit_smpl::{BatchModel, BatchOutput, BodyParams, JacobianModel, Model, Params, Real, Skinning};
+use glam::DVec3;
+use numpy::PyArrayDyn;
+use pyo3::prelude::*;
+use self_cell::self_cell;
+
+use crate::arrays::{batch_size, to_numpy, Table};
+use crate::errors::{model_error, ParameterError};
+
+/// What a model is evaluated with, each prepared on first use.
+struct Evaluators<'a> {
+    f32: OnceLock<BatchModel<'a, f32>>,
+    f64: OnceLock<BatchModel<'a, f64>>,
+    jacobian: OnceLock<JacobianModel<'a>>,
+}
+
+self_cell!(
+    /// The model and the evaluators that borrow it.
+    struct Prepared {
+        owner: Model,
+        #[not_covariant]
+        dependent: Evaluators,
+    }
+);
+
+/// A body model (SMPL layout) loaded from a file or built in.
+#[pyclass(frozen, module = "bodykit._native")]
+pub struct NativeModel {
+    prepared: Prepared,
+}
+
+/// B bodies' parameters as the evaluators take them: `betas` (B, nb), `poses` (B, 3K),
+/// `trans` (B, 3).
+struct Batch {
+    b: usize,
+    nb: usize,
+    betas: Vec<f64>,
+    poses: Vec<f64>,
+    trans: Vec<f64>,
+}
+
+fn parse_skinning(name: &str) -> PyResult<Skinning> {
+    match name {
+        "lbs" => Ok(Skinning::Lbs),
+        "dqbs" => Ok(Skinning::Dqbs),
+        _ => Err(ParameterError::new_err(format!(
+            "skinning {name:?}: expected \"lbs\" or \"dqbs\""
+        ))),
+    }
+}
+
+impl NativeModel {
+    fn model(&self) -> &Model {
+        self.prepared.borrow_owner()
+    }
+
+    /// Reads smplx-style arguments (each optional; missing ones are zeros, single rows
+    /// broadcast) into one batch: every input is copied at most once, into `poses` or when it
+    /// is not a C-contiguous float64 array.
+    fn batch(
+        &self,
+        betas: Option<&Bound<'_, PyAny>>,
+        global_orient: Option<&Bound<'_, PyAny>>,
+        body_pose: Option<&Bound<'_, PyAny>>,
+        transl: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Batch> {
+        let m = self.model();
+        let k = m.num_joints();
+        let betas = optional_table("betas", betas, None)?;
+        let orient = optional_table("global_orient", global_orient, Some(3))?;
+        let body_pose = optional_table("body_pose", body_pose, Some(3 * (k - 1)))?;
+        let transl = optional_table("transl", transl, Some(3))?;
+        let given: Vec<&Table> = [&betas, &orient, &body_pose, &transl]
+            .into_iter()
+            .flatten()
+            .collect();
+        let b = batch_size(&given);
+        let nb = betas.as_ref().map_or(0, |t| t.width);
+        if nb > m.num_betas {
+            return Err(ParameterError::new_err(format!(
+                "`betas` has {nb} coefficients but the model has {}",
+                m.num_betas
+            )));
+        }
+        let mut poses = vec![0.0; b * 3 * k];
+        if let Some(o) = rows(&orient, b)? {
+            for (dst, src) in poses.chunks_exact_mut(3 * k).zip(o.chunks_exact(3)) {
+                dst[..3].copy_from_slice(src);
+            }
+        }
+        if let Some(p) = rows(&body_pose, b)? {
+            for (dst, src) in poses.chunks_exact_mut(3 * k).zip(p.chunks_exact(3 * (k - 1))) {
+                dst[3..].copy_from_slice(src);
+            }
+        }
+        Ok(Batch {
+            b,
+            nb,
+            betas: rows(&betas, b)?.map_or_else(Vec::new, |c| c.into_owned()),
+            poses,
+            trans: rows(&transl, b)?.map_or_else(|| vec![0.0; 3 * b], |c| c.into_owned()),
+        })
+    }
+
+    /// Body `i` of `batch`.
+    fn body(batch: &Batch, i: usize) -> BodyParams {
+        let k3 = batch.poses.len() / batch.b;
+        BodyParams::new(
+            batch.betas[i * batch.nb..(i + 1) * batch.nb].to_vec(),
+            batch.poses[i * k3..(i + 1) * k3].to_vec(),
+            DVec3::from_slice(&batch.trans[3 * i..3 * i + 3]),
+        )
+    }
+}
+
+/// An optional table argument ([`Table::new`]).
+fn optional_table<'py>(
+    name: &'static str,
+    obj: Option<&Bound<'py, PyAny>>,
+    width: Option<usize>,
+) -> PyResult<Option<Table<'py>>> {
+    obj.map(|o| Table::new(name, o, width)).transpose()
+}
+
+/// An optional table's rows for a batch of `b` ([`Table::batch`]).
+fn rows<'t>(table: &'t Option<Table<'_>>, b: usize) -> PyResult<Option<Cow<'t, [f64]>>> {
+    table.as_ref().map(|t| t.batch(b)).transpose()
+}
+
+/// A forward pass's output in either precision.
+enum Posed {
+    F32(BatchOutput<f32>),
+    F64(BatchOutput<f64>),
+}
+
+/// (vertices (B, N, 3), joints (B, K, 3)) as numpy arrays, without a copy.
+fn posed_arrays<'py, T: numpy::Element>(
+    py: Python<'py>,
+    out: BatchOutput<T>,
+    (b, n, k): (usize, usize, usize),
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    Ok((
+        to_numpy(py, out.vertices, &[b, n, 3])?.into_any(),
+        to_numpy(py, out.joints, &[b, k, 3])?.into_any(),
+    ))
+}
+
+/// Posed vertices of `batch` in `T` with the evaluator `cell` holds (prepared on first use).
+fn forward_with<'a, T: Real>(
+    cell: &OnceLock<BatchModel<'a, T>>,
+    model: &'a Model,
+    batch: &Batch,
+    skinning: Skinning,
+) -> PyResult<BatchOutput<T>> {
+    cell.get_or_init(|| BatchModel::new(model))
+        .forward(&batch.betas, batch.nb, &batch.poses, &batch.trans, skinning)
+        .map_err(model_error)
+}
+
+#[pymethods]
+impl NativeModel {
+    /// Loads `model`: "default", "default-female", "default-male" or a .pkl/.npz path.
+    #[new]
+    fn new(py: Python<'_>, model: &str) -> PyResult<Self> {
+        let loaded = py.detach(|| Model::load(model)).map_err(model_error)?;
+        Ok(NativeModel {
+            prepared: Prepared::new(loaded, |_| Evaluators {
+                f32: OnceLock::new(),
+                f64: OnceLock::new(),
+                jacobian: OnceLock::new(),
+            }),
+        })
+    }
+
+    #[getter]
+    fn num_betas(&self) -> usize {
+        self.model().num_betas
+    }
+
+    #[getter]
+    fn num_vertices(&self) -> usize {
+        self.model().num_vertices()
+    }
+
+    #[getter]
+    fn num_joints(&self) -> usize {
+        self.model().num_joints()
+    }
+
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model().joint_names.clone()
+    }
+
+    /// Parent of each joint, -1 for the root.
+    #[getter]
+    fn parents(&self) -> Vec<i64> {
+        let parents = &self.model().parents;
+        parents.iter().map(|p| p.map_or(-1, |p| p as i64)).collect()
+    }
+
+    #[getter]
+    fn gender(&self) -> &'static str {
+        self.model().gender.as_str()
+    }
+
+    #[getter]
+    fn source(&self) -> String {
+        self.model().source.clone()
+    }
+
+    /// Triangles (F, 3) int64.
+    #[getter]
+    fn faces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
+        let faces = &self.model().faces;
+        let flat = faces.iter().flatten().map(|&i| i64::from(i)).collect();
+        to_numpy(py, flat, &[faces.len(), 3])
+    }
+
+    /// Rest template (N, 3) float64.
+    #[getter]
+    fn v_template<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let v = &self.model().v_template;
+        to_numpy(py, bodykit_smpl::points::flat(v).to_vec(), &[v.len(), 3])
+    }
+
+    /// Posed (vertices (B, N, 3), joints (B, K, 3)) in float64 when `double`, else float32.
+    #[pyo3(signature = (betas, global_orient, body_pose, transl, skinning, double))]
+    #[allow(clippy::too_many_arguments)]
+    fn forward<'py>(
+        &self,
+        py: Python<'py>,
+        betas: Option<&Bound<'py, PyAny>>,
+        global_orient: Option<&Bound<'py, PyAny>>,
+        body_pose: Option<&Bound<'py, PyAny>>,
+        transl: Option<&Bound<'py, PyAny>>,
+        skinning: &str,
+        double: bool,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let skinning = parse_skinning(skinning)?;
+        let batch = self.batch(betas, global_orient, body_pose, transl)?;
+        let posed = py.detach(|| {
+            self.prepared.with_dependent(|model, e| {
+                Ok::<_, PyErr>(match double {
+                    true => Posed::F64(forward_with(&e.f64, model, &batch, skinning)?),
+                    false => Posed::F32(forward_with(&e.f32, model, &batch, skinning)?),
+                })
+            })
+        })?;
+        let dims = (batch.b, self.model().num_vertices(), self.model().num_joints());
+        match posed {
+            Posed::F32(out) => posed_arrays(py, out, dims),
+            Posed::F64(out) => posed_arrays(py, out, dims),
+        }
+    }
+
+    /// One body's posed vertices (n, 3) and their LBS Jacobian (3n, nb + 3K + 3), columns
+    /// `[betas | pose | trans]`, for the vertices `vertices` (all when `None`).
+    #[pyo3(signature = (betas, global_orient, body_pose, transl, vertices))]
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        betas: Option<&Bound<'py, PyAny>>,
+        global_orient: Option<&Bound<'py, PyAny>>,
+        body_pose: Option<&Bound<'py, PyAny>>,
+        transl: Option<&Bound<'py, PyAny>>,
+        vertices: Option<Vec<u32>>,
+    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+        let batch = self.batch(betas, global_orient, body_pose, transl)?;
+        if batch.b != 1 {
+            return Err(ParameterError::new_err(format!(
+                "jacobian takes one body, got a batch of {}",
+                batch.b
+            )));
+        }
+        let body = Self::body(&batch, 0);
+        let (out, jac) = py
+            .detach(|| {
+                self.prepared.with_dependent(|model, e| {
+                    e.jacobian
+                        .get_or_init(|| JacobianModel::new(model))
+                        .forward_jacobian(&body, vertices.as_deref())
+                })
+            })
+            .map_err(model_error)?;
+        let n = out.vertices.len();
+        let cols = jac.len() / (3 * n).max(1);
+        Ok((
+            to_numpy(py, bodykit_smpl::points::flat(&out.vertices).to_vec(), &[n, 3])?,
+            to_numpy(py, jac, &[3 * n, cols])?,
+        ))
+    }
+
+    /// Vector-Jacobian products of B bodies under LBS: for `grad_vertices` (B, N, 3), the
+    /// gradients (betas (B, nb), pose (B, 3K), trans (B, 3)) of Σ grad·vertices.
+    #[pyo3(signature = (betas, global_orient, body_pose, transl, grad_vertices))]
+    fn vjp<'py>(
+        &self,
+        py: Python<'py>,
+        betas: Option<&Bound<'py, PyAny>>,
+        global_orient: Option<&Bound<'py, PyAny>>,
+        body_pose: Option<&Bound<'py, PyAny>>,
+        transl: Option<&Bound<'py, PyAny>>,
+        grad_vertices: &Bound<'py, PyAny>,
+    ) -> PyResult<[Bound<'py, PyArrayDyn<f64>>; 3]> {
+        let batch = self.batch(betas, global_orient, body_pose, transl)?;
+        let n3 = 3 * self.model().num_vertices();
+        let grad = Table::new("grad_vertices", grad_vertices, None)?;
+        let grad = grad.values();
+        if grad.len() != batch.b * n3 {
+            return Err(ParameterError::new_err(format!(
+                "`grad_vertices` has {} numbers, expected {} bodies x {n3}",
+                grad.len(),
+                batch.b
+            )));
+        }
+        let (nb, k3) = (batch.nb, batch.poses.len() / batch.b);
+        let cols = nb + k3 + 3;
+        let products = py
+            .detach(|| {
+                self.prepared.with_dependent(|model, e| {
+                    let jm = e.jacobian.get_or_init(|| JacobianModel::new(model));
+                    let mut jac = Vec::new();
+                    let mut out = vec![0.0; batch.b * cols];
+                    for (i, dst) in out.chunks_exact_mut(cols).enumerate() {
+                        jm.forward_jacobian_into(&Self::body(&batch, i), None, &mut jac)?;
+                        let g = &grad[i * n3..(i + 1) * n3];
+                        for (row, &gr) in jac.chunks_exact(cols).zip(g) {
+                            for (d, &j) in dst.iter_mut().zip(row) {
+                                *d += gr * j;
+                            }
+                        }
+                    }
+                    Ok(out)
+                })
+            })
+            .map_err(|e: bodykit_smpl::SmplError| model_error(e))?;
+        let column = |lo: usize, w: usize| -> PyResult<_> {
+            let v = products.chunks_exact(cols).flat_map(|r| r[lo..lo + w].to_vec()).collect();
+            to_numpy(py, v, &[batch.b, w])
+        };
+        Ok([column(0, nb)?, column(nb, k3)?, column(nb + k3, 3)?])
+    }
+
+    /// Writes the bodies to `path` (.obj/.ply: one frame; .glb/.gltf: animated, or static
+    /// for `frame` or one body) as `bodykit export` does.
+    #[pyo3(signature = (path, betas, global_orient, body_pose, transl, fps, frame, pose_correctives, up))]
+    #[allow(clippy::too_many_arguments)]
+    fn export<'py>(
+        &self,
+        py: Python<'py>,
+        path: std::path::PathBuf,
+        betas: Option<&Bound<'py, PyAny>>,
+        global_orient: Option<&Bound<'py, PyAny>>,
+        body_pose: Option<&Bound<'py, PyAny>>,
+        transl: Option<&Bound<'py, PyAny>>,
+        fps: Option<f64>,
+        frame: Option<usize>,
+        pose_correctives: bool,
+        up: &str,
+    ) -> PyResult<()> {
+        let up: Up = up.parse().map_err(ParameterError::new_err)?;
+        let batch = self.batch(betas, global_orient, body_pose, transl)?;
+        let params = Params {
+            num_betas: batch.nb,
+            pose_dim: batch.poses.len() / batch.b,
+            trans: batch.trans.chunks_exact(3).map(DVec3::from_slice).collect(),
+            betas: batch.betas,
+            poses: batch.poses,
+            framerate: fps,
+            source: "parameters".into(),
+        };
+        let options = ParamsExport {
+            fps,
+            frame,
+            pose_correctives,
+            up,
+        };
+        py.detach(|| export::write_params(self.model(), &params, &path, &options))
+            .map(drop)
+            .map_err(model_error)
+    }
+
+    /// Body measurements (cm) of one body as JSON, posed, or in the rest pose (`rest_pose`,
+    /// as `bodykit measure --rest-pose`).
+    #[pyo3(signature = (betas, global_orient, body_pose, transl, rest_pose))]
+    fn measure<'py>(
+        &self,
+        py: Python<'py>,
+        betas: Option<&Bound<'py, PyAny>>,
+        global_orient: Option<&Bound<'py, PyAny>>,
+        body_pose: Option<&Bound<'py, PyAny>>,
+        transl: Option<&Bound<'py, PyAny>>,
+        rest_pose: bool,
+    ) -> PyResult<String> {
+        let batch = self.batch(betas, global_orient, body_pose, transl)?;
+        if batch.b != 1 {
+            return Err(ParameterError::new_err(format!(
+                "measure takes one body, got a batch of {}",
+                batch.b
+            )));
+        }
+        let body = Self::body(&batch, 0);
+        let model = self.model();
+        let m = py
+            .detach(|| {
+                if rest_pose {
+                    measure_shape(model, &body.betas)
+                } else {
+                    let out = model.forward(&body, Skinning::Lbs)?;
+                    measure(&out.vertices, &model.faces, &out.joints)
+                }
+            })
+            .map_err(model_error)?;
+        serde_json::to_string(&m).map_err(model_error)
+    }
+}
