@@ -232,6 +232,27 @@ impl NativeModel {
         to_numpy(py, bodykit_smpl::points::flat(v).to_vec(), &[v.len(), 3])
     }
 
+    /// Shape blend shapes (N, 3, num_betas) float64.
+    #[getter]
+    fn shapedirs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let m = self.model();
+        to_numpy(py, m.shapedirs.clone(), &[m.num_vertices(), 3, m.num_betas])
+    }
+
+    /// Joint regressor (K, N) float64, dense.
+    #[getter]
+    fn j_regressor<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let m = self.model();
+        let n = m.num_vertices();
+        let mut dense = vec![0.0; m.num_joints() * n];
+        for (row, weights) in dense.chunks_exact_mut(n).zip(&m.j_regressor) {
+            for &(v, w) in weights {
+                row[v as usize] += w;
+            }
+        }
+        to_numpy(py, dense, &[m.num_joints(), n])
+    }
+
     /// Posed (vertices (B, N, 3), joints (B, K, 3)) in float64 when `double`, else float32.
     #[pyo3(signature = (betas, global_orient, body_pose, transl, skinning, double))]
     #[allow(clippy::too_many_arguments)]
