@@ -65,7 +65,11 @@ pub struct Table<'py> {
 
 impl<'py> Table<'py> {
     /// Reads argument `name` as a table with rows of `width` numbers (`None`: any width).
-    pub fn new(name: &'static str, obj: &Bound<'py, PyAny>, width: Option<usize>) -> PyResult<Self> {
+    pub fn new(
+        name: &'static str,
+        obj: &Bound<'py, PyAny>,
+        width: Option<usize>,
+    ) -> PyResult<Self> {
         let array = Floats::new(name, obj)?;
         let (rows, found) = match *array.shape() {
             [w] => (1, w),

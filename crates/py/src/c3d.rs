@@ -17,7 +17,10 @@ pub fn read_c3d<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Boun
     let p = &c3d.points;
     let out = PyDict::new(py);
     let flat = p.positions.iter().flatten().copied().collect();
-    out.set_item("points", to_numpy(py, flat, &[p.n_frames, p.n_points(), 3])?)?;
+    out.set_item(
+        "points",
+        to_numpy(py, flat, &[p.n_frames, p.n_points(), 3])?,
+    )?;
     out.set_item("labels", &p.labels)?;
     out.set_item("descriptions", &p.descriptions)?;
     let kinds: Vec<String> = p.kinds.iter().map(ToString::to_string).collect();
@@ -86,5 +89,8 @@ fn parameters<'py>(py: Python<'py>, params: &Parameters) -> PyResult<Bound<'py, 
 /// A parameter's strings (empty for numbers).
 fn texts_of(p: &Parameter) -> Vec<String> {
     let strings = p.strings().unwrap_or_default();
-    strings.iter().map(|b| String::from_utf8_lossy(b).into_owned()).collect()
+    strings
+        .iter()
+        .map(|b| String::from_utf8_lossy(b).into_owned())
+        .collect()
 }

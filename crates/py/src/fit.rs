@@ -74,13 +74,22 @@ fn result_dict<'py>(py: Python<'py>, r: &FitResult) -> PyResult<Bound<'py, PyDic
     let albedo = &r.appearance.albedo;
     out.set_item("albedo", to_numpy(py, albedo.concat(), &[albedo.len(), 3])?)?;
     out.set_item("sh", to_numpy(py, r.appearance.sh.to_vec(), &[9])?)?;
-    out.set_item("color_offset", to_numpy(py, r.color_offset.to_array().to_vec(), &[3])?)?;
+    out.set_item(
+        "color_offset",
+        to_numpy(py, r.color_offset.to_array().to_vec(), &[3])?,
+    )?;
     let stages: Vec<(String, f64, usize, f64, f64)> = r
         .stages
         .iter()
         .map(|s| {
             let solve = &s.solve;
-            (s.name.clone(), s.seconds, solve.iterations, solve.initial_cost, solve.final_cost)
+            (
+                s.name.clone(),
+                s.seconds,
+                solve.iterations,
+                solve.initial_cost,
+                solve.final_cost,
+            )
         })
         .collect();
     out.set_item("stages", stages)?;

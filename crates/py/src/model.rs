@@ -6,13 +6,15 @@ use std::sync::OnceLock;
 
 use bodykit_smpl::export::{self, ParamsExport, Up};
 use bodykit_smpl::measure::{measure, measure_shape};
-use bodykit_smpl::{BatchModel, BatchOutput, BodyParams, JacobianModel, Model, Params, Real, Skinning};
+use bodykit_smpl::{
+    BatchModel, BatchOutput, BodyParams, JacobianModel, Model, Params, Real, Skinning,
+};
 use glam::DVec3;
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use self_cell::self_cell;
 
-use crate::arrays::{batch_size, to_numpy, Table};
+use crate::arrays::{batch_size, to_numpy, Floats, Table};
 use crate::errors::{model_error, ParameterError};
 
 /// What a model is evaluated with, each prepared on first use.
@@ -36,6 +38,16 @@ self_cell!(
 pub struct NativeModel {
     prepared: Prepared,
 }
+
+/// smplx's parameter arrays `(betas, global_orient, body_pose, transl)`, passed as one tuple
+/// (each may be `None`).
+#[derive(FromPyObject)]
+pub struct SmplxArgs<'py>(
+    Option<Bound<'py, PyAny>>,
+    Option<Bound<'py, PyAny>>,
+    Option<Bound<'py, PyAny>>,
+    Option<Bound<'py, PyAny>>,
+);
 
 /// B bodies' parameters as the evaluators take them: `betas` (B, nb), `poses` (B, 3K),
 /// `trans` (B, 3).
@@ -65,19 +77,14 @@ impl NativeModel {
     /// Reads smplx-style arguments (each optional; missing ones are zeros, single rows
     /// broadcast) into one batch: every input is copied at most once, into `poses` or when it
     /// is not a C-contiguous float64 array.
-    fn batch(
-        &self,
-        betas: Option<&Bound<'_, PyAny>>,
-        global_orient: Option<&Bound<'_, PyAny>>,
-        body_pose: Option<&Bound<'_, PyAny>>,
-        transl: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Batch> {
+    fn batch(&self, params: &SmplxArgs<'_>) -> PyResult<Batch> {
+        let SmplxArgs(betas, global_orient, body_pose, transl) = params;
         let m = self.model();
         let k = m.num_joints();
-        let betas = optional_table("betas", betas, None)?;
-        let orient = optional_table("global_orient", global_orient, Some(3))?;
-        let body_pose = optional_table("body_pose", body_pose, Some(3 * (k - 1)))?;
-        let transl = optional_table("transl", transl, Some(3))?;
+        let betas = optional_table("betas", betas.as_ref(), None)?;
+        let orient = optional_table("global_orient", global_orient.as_ref(), Some(3))?;
+        let body_pose = optional_table("body_pose", body_pose.as_ref(), Some(3 * (k - 1)))?;
+        let transl = optional_table("transl", transl.as_ref(), Some(3))?;
         let given: Vec<&Table> = [&betas, &orient, &body_pose, &transl]
             .into_iter()
             .flatten()
@@ -97,7 +104,10 @@ impl NativeModel {
             }
         }
         if let Some(p) = rows(&body_pose, b)? {
-            for (dst, src) in poses.chunks_exact_mut(3 * k).zip(p.chunks_exact(3 * (k - 1))) {
+            for (dst, src) in poses
+                .chunks_exact_mut(3 * k)
+                .zip(p.chunks_exact(3 * (k - 1)))
+            {
                 dst[3..].copy_from_slice(src);
             }
         }
@@ -108,6 +118,18 @@ impl NativeModel {
             poses,
             trans: rows(&transl, b)?.map_or_else(|| vec![0.0; 3 * b], |c| c.into_owned()),
         })
+    }
+
+    /// The one body of `params`, for a call (`what`) that takes a single body.
+    fn one_body(&self, params: &SmplxArgs<'_>, what: &str) -> PyResult<BodyParams> {
+        let batch = self.batch(params)?;
+        if batch.b != 1 {
+            return Err(ParameterError::new_err(format!(
+                "{what} takes one body, got a batch of {}",
+                batch.b
+            )));
+        }
+        Ok(Self::body(&batch, 0))
     }
 
     /// Body `i` of `batch`.
@@ -254,20 +276,17 @@ impl NativeModel {
     }
 
     /// Posed (vertices (B, N, 3), joints (B, K, 3)) in float64 when `double`, else float32.
-    #[pyo3(signature = (betas, global_orient, body_pose, transl, skinning, double))]
+    #[pyo3(signature = (params, skinning, double))]
     #[allow(clippy::too_many_arguments)]
     fn forward<'py>(
         &self,
         py: Python<'py>,
-        betas: Option<&Bound<'py, PyAny>>,
-        global_orient: Option<&Bound<'py, PyAny>>,
-        body_pose: Option<&Bound<'py, PyAny>>,
-        transl: Option<&Bound<'py, PyAny>>,
+        params: SmplxArgs<'py>,
         skinning: &str,
         double: bool,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let skinning = parse_skinning(skinning)?;
-        let batch = self.batch(betas, global_orient, body_pose, transl)?;
+        let batch = self.batch(&params)?;
         let posed = py.detach(|| {
             self.prepared.with_dependent(|model, e| {
                 Ok::<_, PyErr>(match double {
@@ -276,7 +295,11 @@ impl NativeModel {
                 })
             })
         })?;
-        let dims = (batch.b, self.model().num_vertices(), self.model().num_joints());
+        let dims = (
+            batch.b,
+            self.model().num_vertices(),
+            self.model().num_joints(),
+        );
         match posed {
             Posed::F32(out) => posed_arrays(py, out, dims),
             Posed::F64(out) => posed_arrays(py, out, dims),
@@ -285,24 +308,14 @@ impl NativeModel {
 
     /// One body's posed vertices (n, 3) and their LBS Jacobian (3n, nb + 3K + 3), columns
     /// `[betas | pose | trans]`, for the vertices `vertices` (all when `None`).
-    #[pyo3(signature = (betas, global_orient, body_pose, transl, vertices))]
+    #[pyo3(signature = (params, vertices))]
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
-        betas: Option<&Bound<'py, PyAny>>,
-        global_orient: Option<&Bound<'py, PyAny>>,
-        body_pose: Option<&Bound<'py, PyAny>>,
-        transl: Option<&Bound<'py, PyAny>>,
+        params: SmplxArgs<'py>,
         vertices: Option<Vec<u32>>,
     ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
-        let batch = self.batch(betas, global_orient, body_pose, transl)?;
-        if batch.b != 1 {
-            return Err(ParameterError::new_err(format!(
-                "jacobian takes one body, got a batch of {}",
-                batch.b
-            )));
-        }
-        let body = Self::body(&batch, 0);
+        let body = self.one_body(&params, "jacobian")?;
         let (out, jac) = py
             .detach(|| {
                 self.prepared.with_dependent(|model, e| {
@@ -315,26 +328,27 @@ impl NativeModel {
         let n = out.vertices.len();
         let cols = jac.len() / (3 * n).max(1);
         Ok((
-            to_numpy(py, bodykit_smpl::points::flat(&out.vertices).to_vec(), &[n, 3])?,
+            to_numpy(
+                py,
+                bodykit_smpl::points::flat(&out.vertices).to_vec(),
+                &[n, 3],
+            )?,
             to_numpy(py, jac, &[3 * n, cols])?,
         ))
     }
 
     /// Vector-Jacobian products of B bodies under LBS: for `grad_vertices` (B, N, 3), the
     /// gradients (betas (B, nb), pose (B, 3K), trans (B, 3)) of Σ grad·vertices.
-    #[pyo3(signature = (betas, global_orient, body_pose, transl, grad_vertices))]
+    #[pyo3(signature = (params, grad_vertices))]
     fn vjp<'py>(
         &self,
         py: Python<'py>,
-        betas: Option<&Bound<'py, PyAny>>,
-        global_orient: Option<&Bound<'py, PyAny>>,
-        body_pose: Option<&Bound<'py, PyAny>>,
-        transl: Option<&Bound<'py, PyAny>>,
+        params: SmplxArgs<'py>,
         grad_vertices: &Bound<'py, PyAny>,
     ) -> PyResult<[Bound<'py, PyArrayDyn<f64>>; 3]> {
-        let batch = self.batch(betas, global_orient, body_pose, transl)?;
+        let batch = self.batch(&params)?;
         let n3 = 3 * self.model().num_vertices();
-        let grad = Table::new("grad_vertices", grad_vertices, None)?;
+        let grad = Floats::new("grad_vertices", grad_vertices)?;
         let grad = grad.values();
         if grad.len() != batch.b * n3 {
             return Err(ParameterError::new_err(format!(
@@ -365,7 +379,10 @@ impl NativeModel {
             })
             .map_err(|e: bodykit_smpl::SmplError| model_error(e))?;
         let column = |lo: usize, w: usize| -> PyResult<_> {
-            let v = products.chunks_exact(cols).flat_map(|r| r[lo..lo + w].to_vec()).collect();
+            let v = products
+                .chunks_exact(cols)
+                .flat_map(|r| r[lo..lo + w].to_vec())
+                .collect();
             to_numpy(py, v, &[batch.b, w])
         };
         Ok([column(0, nb)?, column(nb, k3)?, column(nb + k3, 3)?])
@@ -373,23 +390,20 @@ impl NativeModel {
 
     /// Writes the bodies to `path` (.obj/.ply: one frame; .glb/.gltf: animated, or static
     /// for `frame` or one body) as `bodykit export` does.
-    #[pyo3(signature = (path, betas, global_orient, body_pose, transl, fps, frame, pose_correctives, up))]
+    #[pyo3(signature = (path, params, fps, frame, pose_correctives, up))]
     #[allow(clippy::too_many_arguments)]
     fn export<'py>(
         &self,
         py: Python<'py>,
         path: std::path::PathBuf,
-        betas: Option<&Bound<'py, PyAny>>,
-        global_orient: Option<&Bound<'py, PyAny>>,
-        body_pose: Option<&Bound<'py, PyAny>>,
-        transl: Option<&Bound<'py, PyAny>>,
+        params: SmplxArgs<'py>,
         fps: Option<f64>,
         frame: Option<usize>,
         pose_correctives: bool,
         up: &str,
     ) -> PyResult<()> {
         let up: Up = up.parse().map_err(ParameterError::new_err)?;
-        let batch = self.batch(betas, global_orient, body_pose, transl)?;
+        let batch = self.batch(&params)?;
         let params = Params {
             num_betas: batch.nb,
             pose_dim: batch.poses.len() / batch.b,
@@ -412,24 +426,14 @@ impl NativeModel {
 
     /// Body measurements (cm) of one body as JSON, posed, or in the rest pose (`rest_pose`,
     /// as `bodykit measure --rest-pose`).
-    #[pyo3(signature = (betas, global_orient, body_pose, transl, rest_pose))]
+    #[pyo3(signature = (params, rest_pose))]
     fn measure<'py>(
         &self,
         py: Python<'py>,
-        betas: Option<&Bound<'py, PyAny>>,
-        global_orient: Option<&Bound<'py, PyAny>>,
-        body_pose: Option<&Bound<'py, PyAny>>,
-        transl: Option<&Bound<'py, PyAny>>,
+        params: SmplxArgs<'py>,
         rest_pose: bool,
     ) -> PyResult<String> {
-        let batch = self.batch(betas, global_orient, body_pose, transl)?;
-        if batch.b != 1 {
-            return Err(ParameterError::new_err(format!(
-                "measure takes one body, got a batch of {}",
-                batch.b
-            )));
-        }
-        let body = Self::body(&batch, 0);
+        let body = self.one_body(&params, "measure")?;
         let model = self.model();
         let m = py
             .detach(|| {

@@ -25,7 +25,11 @@ fn capture_of(points: &Floats, labels: Vec<String>, rate: f64) -> PyResult<C3d> 
             labels.len()
         )));
     }
-    let positions = points.values().chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+    let positions = points
+        .values()
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
     // Through the C3D writer and reader, so arrays and files take the same path.
     let bytes = bodykit_c3d::write_bytes(
         &Points::markers(labels, rate, positions),
@@ -62,7 +66,9 @@ pub fn mosh(
 ) -> PyResult<String> {
     let capture = match (c3d, markers, labels, rate) {
         (Some(path), None, None, None) => py.detach(|| C3d::read(&path)).map_err(c3d_error)?,
-        (None, Some(m), Some(labels), Some(rate)) => capture_of(&Floats::new("markers", m)?, labels, rate)?,
+        (None, Some(m), Some(labels), Some(rate)) => {
+            capture_of(&Floats::new("markers", m)?, labels, rate)?
+        }
         _ => {
             return Err(ParameterError::new_err(
                 "give either a C3D path, or markers with labels and rate",

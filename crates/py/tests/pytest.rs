@@ -27,8 +27,8 @@ fn run(cmd: &mut Command) -> String {
     let out = cmd
         .output()
         .unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
-    let text = String::from_utf8_lossy(&out.stdout).into_owned()
-        + &String::from_utf8_lossy(&out.stderr);
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{cmd:?} failed:\n{text}");
     text
 }
@@ -75,7 +75,10 @@ fn stage(profile: &Path) -> PathBuf {
     let source = Path::new(MANIFEST).join("python/bodykit");
     for entry in std::fs::read_dir(&source).expect("python/bodykit") {
         let path = entry.expect("python/bodykit entry").path();
-        if path.extension().is_some_and(|e| e == "py" || e == "pyi" || e == "typed") {
+        if path
+            .extension()
+            .is_some_and(|e| e == "py" || e == "pyi" || e == "typed")
+        {
             link(&path, &package.join(path.file_name().expect("file name")));
         }
     }
@@ -100,7 +103,10 @@ fn pytest_suite_passes() {
         .env("PYTHONPATH", &stage)
         .env("PYTHONDONTWRITEBYTECODE", "1")
         .env("BODYKIT_CLI", profile.join("bodykit"))
-        .env("BODYKIT_TESTDATA", Path::new(MANIFEST).join("../../testdata"));
+        .env(
+            "BODYKIT_TESTDATA",
+            Path::new(MANIFEST).join("../../testdata"),
+        );
     if let Ok(extra) = std::env::var("PYTEST_ARGS") {
         cmd.args(extra.split_whitespace());
     }

@@ -8,6 +8,8 @@ import numpy.typing as npt
 
 FloatArray = npt.NDArray[np.floating[Any]]
 Path = str | os.PathLike[str]
+# (betas, global_orient, body_pose, transl), each optional.
+Params = tuple[Optional[FloatArray], Optional[FloatArray], Optional[FloatArray], Optional[FloatArray]]
 
 class Error(Exception): ...
 class ParameterError(Error): ...
@@ -31,36 +33,24 @@ class NativeModel:
     j_regressor: npt.NDArray[np.float64]
     def forward(
         self,
-        betas: Optional[FloatArray],
-        global_orient: Optional[FloatArray],
-        body_pose: Optional[FloatArray],
-        transl: Optional[FloatArray],
+        params: Params,
         skinning: str,
         double: bool,
     ) -> tuple[FloatArray, FloatArray]: ...
     def jacobian(
         self,
-        betas: Optional[FloatArray],
-        global_orient: Optional[FloatArray],
-        body_pose: Optional[FloatArray],
-        transl: Optional[FloatArray],
+        params: Params,
         vertices: Optional[Sequence[int]],
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
     def vjp(
         self,
-        betas: Optional[FloatArray],
-        global_orient: Optional[FloatArray],
-        body_pose: Optional[FloatArray],
-        transl: Optional[FloatArray],
+        params: Params,
         grad_vertices: FloatArray,
     ) -> list[npt.NDArray[np.float64]]: ...
     def export(
         self,
         path: str,
-        betas: Optional[FloatArray],
-        global_orient: Optional[FloatArray],
-        body_pose: Optional[FloatArray],
-        transl: Optional[FloatArray],
+        params: Params,
         fps: Optional[float],
         frame: Optional[int],
         pose_correctives: bool,
@@ -68,10 +58,7 @@ class NativeModel:
     ) -> None: ...
     def measure(
         self,
-        betas: Optional[FloatArray],
-        global_orient: Optional[FloatArray],
-        body_pose: Optional[FloatArray],
-        transl: Optional[FloatArray],
+        params: Params,
         rest_pose: bool,
     ) -> str: ...
 

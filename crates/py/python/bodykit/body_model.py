@@ -60,6 +60,11 @@ def model_name(model, gender):
     return "default" if gender == "neutral" else f"default-{gender}"
 
 
+def _native_attribute(name, doc):
+    """A read-only attribute of the native model."""
+    return property(lambda self: getattr(self._native, name), doc=doc)
+
+
 class BodyModel:
     """An SMPL-layout body model, posed from numpy arrays.
 
@@ -99,53 +104,23 @@ class BodyModel:
             f"{n.num_vertices} vertices, {n.num_joints} joints, {n.num_betas} betas)"
         )
 
-    @property
-    def faces(self):
-        """Triangles, (F, 3) int64 vertex indices."""
-        return self._native.faces
-
-    @property
-    def num_betas(self):
-        """Number of shape coefficients the model has."""
-        return self._native.num_betas
-
-    @property
-    def num_joints(self):
-        """Number of joints K (24 for SMPL)."""
-        return self._native.num_joints
-
-    @property
-    def num_vertices(self):
-        """Number of vertices V."""
-        return self._native.num_vertices
-
-    @property
-    def joint_names(self):
-        """One name per joint, in joint order."""
-        return self._native.joint_names
-
-    @property
-    def parents(self):
-        """Parent of each joint (-1 for the root)."""
-        return self._native.parents
-
-    @property
-    def gender(self):
-        """``"neutral"``, ``"female"`` or ``"male"``."""
-        return self._native.gender
-
-    @property
-    def v_template(self):
-        """The rest template, (V, 3) float64 metres."""
-        return self._native.v_template
+    faces = _native_attribute("faces", "Triangles, (F, 3) int64 vertex indices.")
+    num_betas = _native_attribute("num_betas", "Number of shape coefficients the model has.")
+    num_joints = _native_attribute("num_joints", "Number of joints K (24 for SMPL).")
+    num_vertices = _native_attribute("num_vertices", "Number of vertices V.")
+    joint_names = _native_attribute("joint_names", "One name per joint, in joint order.")
+    parents = _native_attribute("parents", "Parent of each joint (-1 for the root).")
+    gender = _native_attribute("gender", '``"neutral"``, ``"female"`` or ``"male"``.')
+    v_template = _native_attribute("v_template", "The rest template, (V, 3) float64 metres.")
 
     def _arrays(self, betas, global_orient, body_pose, transl):
-        return [
+        """The parameters as the native calls take them: a tuple of arrays or ``None``."""
+        return (
             as_float_array("betas", betas),
             as_float_array("global_orient", global_orient),
             as_float_array("body_pose", body_pose),
             as_float_array("transl", transl),
-        ]
+        )
 
     def __call__(self, betas=None, global_orient=None, body_pose=None, transl=None,
                  return_verts=True, pose2rot=True, **unknown):
@@ -164,7 +139,7 @@ class BodyModel:
             raise ParameterError("pose2rot=False (rotation matrices) is not supported: pass axis-angle")
         arrays = self._arrays(betas, global_orient, body_pose, transl)
         double = result_dtype(arrays, self.dtype) is np.float64
-        vertices, joints = self._native.forward(*arrays, self.skinning, double)
+        vertices, joints = self._native.forward(arrays, self.skinning, double)
         return ModelOutput(vertices, joints, *arrays)
 
     forward = __call__
@@ -178,7 +153,7 @@ class BodyModel:
         """
         arrays = self._arrays(betas, global_orient, body_pose, transl)
         sel = None if vertices is None else [int(v) for v in np.asarray(vertices).ravel()]
-        verts, matrix = self._native.jacobian(*arrays, sel)
+        verts, matrix = self._native.jacobian(arrays, sel)
         nb = 0 if arrays[0] is None else arrays[0].shape[-1]
         k3 = 3 * self.num_joints
         columns = {
@@ -200,11 +175,11 @@ class BodyModel:
         ``fps`` (30 by default; static for one body or ``frame``), turned from ``up``
         (``"auto"``, ``"y"``, ``"z"``, ``"-z"``, ...) to glTF's +Y. Written atomically."""
         arrays = self._arrays(betas, global_orient, body_pose, transl)
-        self._native.export(os.fspath(path), *arrays, fps, frame, pose_correctives, up)
+        self._native.export(os.fspath(path), arrays, fps, frame, pose_correctives, up)
 
     def measure(self, betas=None, global_orient=None, body_pose=None, transl=None, rest_pose=False):
         """Body measurements of one body in centimetres, as ``bodykit measure`` gives them:
         ``{"height", "chest", "waist", "hip", "inseam", "arm_length"}``; ``rest_pose=True``
         measures the shape in the model's rest pose (the pose arguments are then ignored)."""
         arrays = self._arrays(betas, global_orient, body_pose, transl)
-        return json.loads(self._native.measure(*arrays, rest_pose))
+        return json.loads(self._native.measure(arrays, rest_pose))

@@ -25,8 +25,8 @@ class _Vertices(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, native, skinning, betas, global_orient, body_pose, transl):
-        arrays = [_numpy(t) for t in (betas, global_orient, body_pose, transl)]
-        vertices, _ = native.forward(*arrays, skinning, betas.dtype == torch.float64)
+        arrays = tuple(_numpy(t) for t in (betas, global_orient, body_pose, transl))
+        vertices, _ = native.forward(arrays, skinning, betas.dtype == torch.float64)
         ctx.native = native
         ctx.save_for_backward(betas, global_orient, body_pose, transl)
         return torch.from_numpy(vertices)
@@ -34,9 +34,9 @@ class _Vertices(torch.autograd.Function):
     @staticmethod
     def backward(ctx, grad):
         betas, global_orient, body_pose, transl = ctx.saved_tensors
-        arrays = [_numpy(t).astype(np.float64) for t in (betas, global_orient, body_pose, transl)]
+        arrays = tuple(_numpy(t).astype(np.float64) for t in (betas, global_orient, body_pose, transl))
         g = np.ascontiguousarray(_numpy(grad), dtype=np.float64)
-        gb, gp, gt = ctx.native.vjp(*arrays, g)
+        gb, gp, gt = ctx.native.vjp(arrays, g)
         as_t = lambda a, like: torch.from_numpy(a).to(like.dtype)  # noqa: E731
         return (None, None, as_t(gb, betas), as_t(gp[:, :3], global_orient),
                 as_t(gp[:, 3:], body_pose), as_t(gt, transl))
@@ -74,15 +74,8 @@ class BodyModel(torch.nn.Module):
 
     @property
     def faces(self):
+        """Triangles, (F, 3) int64 (``.body`` has the other attributes of :class:`bodykit.BodyModel`)."""
         return self.body.faces
-
-    @property
-    def num_betas(self):
-        return self.body.num_betas
-
-    @property
-    def joint_names(self):
-        return self.body.joint_names
 
     def _joints(self, betas, rot, transl):
         """Posed joints (B, K, 3) by the kinematic chain, in torch."""
