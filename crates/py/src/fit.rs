@@ -40,11 +40,11 @@ pub fn fit_rgbd<'py>(
     let result = progress::run(
         py,
         move |tx, stop| {
-            let ticks = std::sync::Mutex::new(tx.clone());
+            let ticks = tx.clone();
             let opts = FitOptions {
                 progress: Some(Arc::new(move |stage: &str, done, total| {
-                    let tick = (stage.to_string(), done, total);
-                    drop(ticks.lock().map(|t| t.send(Event::Progress(tick))));
+                    // A closed channel means the caller has gone: the flag stops the fit.
+                    let _ = ticks.send(Event::Progress((stage.to_string(), done, total)));
                     !stop.load(Ordering::Relaxed)
                 })),
                 ..FitOptions::default()

@@ -39,6 +39,9 @@ pub struct NativeModel {
     prepared: Prepared,
 }
 
+/// A float64 numpy array.
+type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+
 /// smplx's parameter arrays `(betas, global_orient, body_pose, transl)`, passed as one tuple
 /// (each may be `None`).
 #[derive(FromPyObject)]
@@ -314,7 +317,7 @@ impl NativeModel {
         py: Python<'py>,
         params: SmplxArgs<'py>,
         vertices: Option<Vec<u32>>,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    ) -> PyResult<(F64Array<'py>, F64Array<'py>)> {
         let body = self.one_body(&params, "jacobian")?;
         let (out, jac) = py
             .detach(|| {
