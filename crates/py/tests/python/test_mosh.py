@@ -61,11 +61,12 @@ def test_arrays_fit_as_the_file(fitted, capture):
 
 
 def test_ctrl_c_raises_keyboard_interrupt(capture):
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    # The fit of OPTIONS takes seconds, far longer than the 0.2 s before the signal.
+    timer = threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            bodykit.mosh(capture, progress=False, gender="neutral", frames="0:400")
+            bodykit.mosh(capture, progress=False, **OPTIONS)
     finally:
         timer.cancel()
 
