@@ -1,17 +1,21 @@
 """``BodyModel``: an SMPL-layout body model posed from numpy arrays with smplx's keywords."""
 
+from __future__ import annotations
+
 import json
 import os
 from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+import numpy.typing as npt
 
 from bodykit import _native
 from bodykit._arrays import as_float_array, result_dtype
 from bodykit._errors import ParameterError
 
-BUILTIN = ("default", "default-female", "default-male")
+#: An array argument: a numpy array, anything ``np.asarray`` takes, or ``None`` (zeros).
+ArrayLike = Optional[npt.ArrayLike]
 SKINNINGS = ("lbs", "dqbs")
 
 
@@ -88,7 +92,8 @@ class BodyModel:
     read in place and nothing is copied more than once; the GIL is released while it runs.
     """
 
-    def __init__(self, model="default", gender=None, skinning="lbs", dtype=np.float32):
+    def __init__(self, model: str | os.PathLike = "default", gender: str | None = None,
+                 skinning: str = "lbs", dtype: type = np.float32) -> None:
         if skinning not in SKINNINGS:
             raise ParameterError(f"skinning {skinning!r}: expected 'lbs' or 'dqbs'")
         if np.dtype(dtype).type not in (np.float32, np.float64):
@@ -122,8 +127,9 @@ class BodyModel:
             as_float_array("transl", transl),
         )
 
-    def __call__(self, betas=None, global_orient=None, body_pose=None, transl=None,
-                 return_verts=True, pose2rot=True, **unknown):
+    def __call__(self, betas: ArrayLike = None, global_orient: ArrayLike = None,
+                 body_pose: ArrayLike = None, transl: ArrayLike = None,
+                 return_verts: bool = True, pose2rot: bool = True, **unknown) -> ModelOutput:
         """Poses the model: ``betas`` (B, ≤num_betas), ``global_orient`` (B, 3) and
         ``body_pose`` (B, 3(K-1)) axis-angle radians, ``transl`` (B, 3) metres.
 
@@ -144,8 +150,9 @@ class BodyModel:
 
     forward = __call__
 
-    def jacobian(self, betas=None, global_orient=None, body_pose=None, transl=None,
-                 vertices=None, sparse=False):
+    def jacobian(self, betas: ArrayLike = None, global_orient: ArrayLike = None,
+                 body_pose: ArrayLike = None, transl: ArrayLike = None,
+                 vertices: ArrayLike = None, sparse: bool = False) -> Jacobian:
         """One body's posed vertices and their analytic LBS Jacobian (float64).
 
         ``vertices``: indices of the vertices wanted (all when ``None``); ``sparse=True``
@@ -168,8 +175,10 @@ class BodyModel:
             matrix = scipy.sparse.csr_matrix(matrix)
         return Jacobian(verts, matrix, columns)
 
-    def export(self, path, betas=None, global_orient=None, body_pose=None, transl=None,
-               fps=None, frame=None, pose_correctives=True, up="auto"):
+    def export(self, path: str | os.PathLike, betas: ArrayLike = None,
+               global_orient: ArrayLike = None, body_pose: ArrayLike = None,
+               transl: ArrayLike = None, fps: float | None = None, frame: int | None = None,
+               pose_correctives: bool = True, up: str = "auto") -> None:
         """Writes the posed bodies to ``path`` as ``bodykit export`` does: ``.obj``/``.ply``
         one frame (``frame``, default 0), ``.glb``/``.gltf`` the batch as an animation at
         ``fps`` (30 by default; static for one body or ``frame``), turned from ``up``
@@ -177,7 +186,9 @@ class BodyModel:
         arrays = self._arrays(betas, global_orient, body_pose, transl)
         self._native.export(os.fspath(path), arrays, fps, frame, pose_correctives, up)
 
-    def measure(self, betas=None, global_orient=None, body_pose=None, transl=None, rest_pose=False):
+    def measure(self, betas: ArrayLike = None, global_orient: ArrayLike = None,
+                body_pose: ArrayLike = None, transl: ArrayLike = None,
+                rest_pose: bool = False) -> dict[str, float]:
         """Body measurements of one body in centimetres, as ``bodykit measure`` gives them:
         ``{"height", "chest", "waist", "hip", "inseam", "arm_length"}``; ``rest_pose=True``
         measures the shape in the model's rest pose (the pose arguments are then ignored)."""
