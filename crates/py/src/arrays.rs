@@ -1,5 +1,5 @@
-//! Array arguments: float32 or float64 numpy arrays read in place when they are float64 and
-//! C-contiguous, else converted once, and results handed to numpy without a copy.
+//! Array arguments: float32 or float64 numpy arrays, read in place when they are float64 and
+//! C-contiguous and converted otherwise, and results handed to numpy without a copy.
 
 use std::borrow::Cow;
 

@@ -78,8 +78,8 @@ impl NativeModel {
     }
 
     /// Reads smplx-style arguments (each optional; missing ones are zeros, single rows
-    /// broadcast) into one batch: every input is copied at most once, into `poses` or when it
-    /// is not a C-contiguous float64 array.
+    /// broadcast) into one batch: every input is copied exactly once, into the batch's f64
+    /// arrays (a C-contiguous float64 input is read in place to do so).
     fn batch(&self, params: &SmplxArgs<'_>) -> PyResult<Batch> {
         let SmplxArgs(betas, global_orient, body_pose, transl) = params;
         let m = self.model();

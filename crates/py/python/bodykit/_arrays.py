@@ -1,6 +1,6 @@
 """How arguments become the arrays the native module reads: float32/float64 numpy arrays pass
-through untouched (the native side reads float64 C-contiguous ones in place), anything else is
-converted once; the result dtype follows numpy's promotion of the inputs."""
+through untouched (the native side copies each once into its batch), anything else is
+converted to float64 first; the result dtype follows numpy's promotion of the inputs."""
 
 import numpy as np
 

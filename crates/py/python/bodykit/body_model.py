@@ -88,8 +88,8 @@ class BodyModel:
         out.vertices.shape   # (16, V, 3), float32
 
     Missing parameters are zeros; parameters with one row are repeated over the batch. The
-    output is float64 if any input is float64, else float32. Float64 C-contiguous inputs are
-    read in place and nothing is copied more than once; the GIL is released while it runs.
+    output is float64 if any input is float64, else float32. Each float input is copied once,
+    into the native batch (converted to float64 on the way); the GIL is released while it runs.
     """
 
     def __init__(self, model: str | os.PathLike = "default", gender: str | None = None,
