@@ -89,7 +89,8 @@ def check_gradients(path, nb):
     for k in ("betas", "global_orient", "body_pose", "transl"):
         d = (grads[0][k] - grads[1][k]).abs().max().item()
         scale = grads[1][k].abs().max().item()
-        print(f"gradient {k:13s} bodykit vs smplx: max |diff| {d:.2e} (max |grad| {scale:.2e})")
+        print(f"gradient {k:13s} bodykit vs smplx: max |diff| {d:.2e}, relative to max |grad| "
+              f"{scale:.2e}: {d / scale:.1e}")
 
 
 def time_forward(path, nb, repeats):
@@ -105,8 +106,8 @@ def time_forward(path, nb, repeats):
               f"ratio {t_smplx / t_ours:5.2f}x")
         if b == 1:
             native = ours._native
-            values = list(arrays.values())
-            t_native = best(lambda: native.forward(*values, "lbs", False), repeats * 10)
+            values = tuple(arrays.values())
+            t_native = best(lambda: native.forward(values, "lbs", False), repeats * 10)
             t_layer = best(lambda: ours(**arrays), repeats * 10)
             print(f"per-call at B=1: BodyModel() {t_layer * 1e6:.1f} us, native forward {t_native * 1e6:.1f} us, "
                   f"Python layer {(t_layer - t_native) * 1e6:.1f} us")
