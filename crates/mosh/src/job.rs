@@ -15,6 +15,7 @@ use glam::DVec3;
 use crate::fit_preview::fit_sheet;
 use crate::gender::GenderClassifier;
 use crate::input::{self, Input};
+use crate::layout_choice;
 use crate::markerset_default;
 use crate::output::{self, npz_bytes, Report};
 use crate::pipeline::{self, MoshOptions, MoshResult};
@@ -49,7 +50,8 @@ impl FromStr for GenderChoice {
 
 /// What to fit and where to write it.
 pub struct Job {
-    /// Marker layout name or path ([`markerset_default::layout_on`]); `None`: CMU 41.
+    /// Marker layout name or path ([`markerset_default::layout_on`]); `None`: the built-in one
+    /// matching the capture's labels best ([`layout_choice::choose`]).
     pub markerset: Option<String>,
     /// Body model: `default` (gendered by `gender`) or a model file.
     pub model: String,
@@ -97,15 +99,24 @@ impl Job {
     ) -> Result<(Fitted, Report), MoshError> {
         let points = &c3d.points;
         let frames = self.frames.clone().unwrap_or(0..points.n_frames);
-        let layout_name = self
-            .markerset
-            .as_deref()
-            .unwrap_or(markerset_default::default_layout(self.model == "default"));
-        // A set placed on a model is placed on the one named; gendered ones share its vertices.
-        let layout = match markerset_default::NAMES.contains(&layout_name) {
-            true => markerset_default::layout_on(&Model::load(&self.model)?, layout_name)?,
-            false => markerset_default::layout_file(layout_name)?,
+        let (layout_name, layout) = match self.markerset.as_deref() {
+            // A set placed on a model is placed on the one named; gendered ones share its
+            // vertices.
+            Some(name) => (
+                name.to_string(),
+                markerset_default::layout_on(&Model::load(&self.model)?, name)?,
+            ),
+            None => {
+                let model = Model::load(&self.model)?;
+                let choice = layout_choice::choose(&model, points, self.model != "default")?;
+                log(&format!(
+                    "no marker layout given: chose {}",
+                    choice.summary()
+                ));
+                (choice.name, choice.layout)
+            }
         };
+        let layout_name = layout_name.as_str();
         let inp = input::from_points(points, &layout, layout_name, &self.holdout, frames)?;
         log(&format!(
             "{} frames at {} Hz, {} markers fitted, {} held out, {} labels ignored",

@@ -5,7 +5,9 @@
 //! Input:
 //! - `markers/`: [`markers::MarkerLayout`], moshpp's JSON layouts (`layout.rs`), and matching a
 //!   C3D file's labels to them (`matching.rs`: prefixes, aliases, ignored points).
-//! - `markerset_default.rs`: the CMU-41 and 67-marker sets placed on the default model.
+//! - `markerset_catalog.rs`: the built-in sets (CMU-41, MoSh's 67, Plug-in Gait, ISB, OpenSim),
+//!   each label on a named landmark; `markerset_default.rs` the landmarks placed on the model.
+//! - `layout_choice.rs`: the built-in layout matching a capture's labels best.
 //! - `input.rs`: [`input::Input`], a C3D capture's markers in layout order, held-out ones apart.
 //!
 //! The method (Secs 3.4–3.6):
@@ -46,8 +48,10 @@ pub mod gender;
 pub mod input;
 pub mod job;
 pub mod latent;
+pub mod layout_choice;
 pub mod marker_npz;
 pub mod markers;
+pub mod markerset_catalog;
 pub mod markerset_default;
 pub mod output;
 pub mod pipeline;

@@ -1,20 +1,19 @@
-//! Marker sets on the default model, placed from the standard Vicon/CMU placement descriptions:
-//! each marker is where a ray from an anatomical anchor (a joint of the rest-pose skeleton,
-//! offset) in a prescribed direction first leaves the skin, e.g. LKNE on the lateral side of the
-//! left knee joint, LHEE behind the ankle, C7 at the back of the neck base.
+//! Anatomical landmarks on the default model, placed from the standard Vicon/CMU/ISB placement
+//! descriptions, and the built-in sets of [`crate::markerset_catalog`] placed from them: each
+//! landmark is where a ray from an anatomical anchor (a joint of the rest-pose skeleton, offset)
+//! in a prescribed direction first leaves the skin, e.g. LKNE on the lateral side of the left
+//! knee joint, LHEE behind the ankle, C7 at the back of the neck base.
 //!
-//! - `cmu41`: the CMU 41-marker set.
-//! - `ext67`: `cmu41` plus 13 mirrored pairs on the soft and medial sites the thesis' 67-marker
-//!   set adds (front upper arm and forearm, medial elbow, knee and ankle, front and back thigh,
-//!   calf, first metatarsal, chest, scapula, abdomen, greater trochanter).
-//!
-//! [`place_named`] computes either for any model with the SMPL-24 joint tree.
+//! The landmarks are named after the CMU marker on the site where there is one (`LFWT` for the
+//! anterior superior iliac spine), else after the site (`SACR`, `LFAX`, `LTC1`).
+//! [`place_named`] places any built-in set on a model with the SMPL-24 joint tree.
 
 use glam::DVec3;
 
 use bodykit_smpl::{joints, Model};
 
 use crate::markers::{MarkerLayout, MarkerSet};
+use crate::markerset_catalog::{self, SetSpec, CLUSTER_DISTANCE};
 use crate::MoshError;
 
 /// Name of the built-in CMU 41-marker layout.
@@ -22,9 +21,6 @@ pub const NAME: &str = "cmu41";
 
 /// Name of the built-in 67-marker layout.
 pub const NAME_67: &str = "ext67";
-
-/// Names [`place_named`] knows.
-pub const NAMES: [&str; 2] = [NAME, NAME_67];
 
 /// Distance of a 14 mm CMU marker's centre from the skin (base plus radius), metres.
 pub const DISTANCE_FROM_SKIN: f64 = 0.0095;
@@ -91,7 +87,7 @@ const fn arm(label: &'static str, anchor: Anchor, dir: DVec3, limb: (usize, usiz
     }
 }
 
-/// The placements (T-pose rest frame: y up, +z front, +x the body's left).
+/// The CMU 41 sites (T-pose rest frame: y up, +z front, +x the body's left).
 const DEFINITIONS: &[Definition] = {
     use joints::*;
     &[
@@ -239,7 +235,7 @@ const DEFINITIONS: &[Definition] = {
     ]
 };
 
-/// The markers `ext67` adds to [`DEFINITIONS`], all mirrored.
+/// The sites `ext67` adds to [`DEFINITIONS`], all mirrored.
 const EXTRA_67: &[Definition] = {
     use joints::*;
     &[
@@ -324,6 +320,106 @@ const EXTRA_67: &[Definition] = {
     ]
 };
 
+/// Sites other protocols mark: the sacrum, T8 and the xiphoid (Plug-in Gait, ISB), the second
+/// and fifth metacarpal heads, the fibula head and tibial tuberosity (ISB), and the six markers
+/// of thigh and shank cluster plates (OpenSim gait), the plates on the lateral side.
+const LAB_SITES: &[Definition] = {
+    use joints::*;
+    &[
+        def(
+            "SACR",
+            at(PELVIS, DVec3::new(0.0, 0.04, 0.0)),
+            DVec3::new(0.0, 0.0, -1.0),
+            false,
+        ),
+        def(
+            "TV8",
+            along(NECK, SPINE3, 0.45),
+            DVec3::new(0.0, 0.0, -1.0),
+            false,
+        ),
+        def(
+            "SXS",
+            along(NECK, SPINE3, 0.85),
+            DVec3::new(0.0, 0.0, 1.0),
+            false,
+        ),
+        arm(
+            "LHM2",
+            along(LEFT_WRIST, LEFT_HAND, 0.7),
+            DVec3::new(0.0, 0.3, 1.0),
+            (LEFT_WRIST, LEFT_HAND),
+        ),
+        arm(
+            "LHM5",
+            along(LEFT_WRIST, LEFT_HAND, 0.7),
+            DVec3::new(0.0, 0.3, -1.0),
+            (LEFT_WRIST, LEFT_HAND),
+        ),
+        def(
+            "LFAX",
+            along(LEFT_KNEE, LEFT_ANKLE, 0.12),
+            DVec3::new(1.0, 0.0, -0.3),
+            true,
+        ),
+        def(
+            "LTTC",
+            along(LEFT_KNEE, LEFT_ANKLE, 0.15),
+            DVec3::new(0.0, 0.0, 1.0),
+            true,
+        ),
+        def(
+            "LTC1",
+            along(LEFT_HIP, LEFT_KNEE, 0.5),
+            DVec3::new(1.0, 0.0, 0.4),
+            true,
+        ),
+        def(
+            "LTC2",
+            along(LEFT_HIP, LEFT_KNEE, 0.65),
+            DVec3::new(1.0, 0.0, 0.0),
+            true,
+        ),
+        def(
+            "LTC3",
+            along(LEFT_HIP, LEFT_KNEE, 0.65),
+            DVec3::new(1.0, 0.0, 0.7),
+            true,
+        ),
+        def(
+            "LSC1",
+            along(LEFT_KNEE, LEFT_ANKLE, 0.4),
+            DVec3::new(1.0, 0.0, 0.4),
+            true,
+        ),
+        def(
+            "LSC2",
+            along(LEFT_KNEE, LEFT_ANKLE, 0.55),
+            DVec3::new(1.0, 0.0, 0.0),
+            true,
+        ),
+        def(
+            "LSC3",
+            along(LEFT_KNEE, LEFT_ANKLE, 0.55),
+            DVec3::new(1.0, 0.0, 0.7),
+            true,
+        ),
+    ]
+};
+
+/// The landmark called `name` and whether it is the mirror of its definition: `Rxxx` is the
+/// mirror of a mirrored `Lxxx`.
+fn landmark(name: &str) -> Option<(&'static Definition, bool)> {
+    let all = || DEFINITIONS.iter().chain(EXTRA_67).chain(LAB_SITES);
+    if let Some(d) = all().find(|d| d.label == name) {
+        return Some((d, false));
+    }
+    let left = format!("L{}", name.strip_prefix('R')?);
+    all()
+        .find(|d| d.mirrored && d.label == left)
+        .map(|d| (d, true))
+}
+
 /// Ray parameter of the first crossing of `origin + s dir` (s > 0) with triangle `p`
 /// (Möller–Trumbore).
 fn ray_hit(origin: DVec3, dir: DVec3, p: [DVec3; 3]) -> Option<f64> {
@@ -344,19 +440,19 @@ fn ray_hit(origin: DVec3, dir: DVec3, p: [DVec3; 3]) -> Option<f64> {
 
 /// Places the CMU 41 markers on `model` (SMPL-24 joint tree).
 pub fn place(model: &Model) -> Result<MarkerLayout, MoshError> {
-    place_definitions(model, &[DEFINITIONS])
+    place_set(
+        model,
+        markerset_catalog::find(NAME).expect("cmu41 is built in"),
+    )
 }
 
-/// Places the set called `name` (one of [`NAMES`]) on `model`; `None` for other names.
+/// Places the built-in set called `name` ([`markerset_catalog::SETS`]) on `model`; `None` for
+/// other names.
 pub fn place_named(model: &Model, name: &str) -> Option<Result<MarkerLayout, MoshError>> {
-    match name {
-        NAME => Some(place(model)),
-        NAME_67 => Some(place_definitions(model, &[DEFINITIONS, EXTRA_67])),
-        _ => None,
-    }
+    markerset_catalog::find(name).map(|set| place_set(model, set))
 }
 
-/// The layout called `name` for `model`: a set placed on it ([`NAMES`]), else
+/// The layout called `name` for `model`: a set placed on it ([`markerset_catalog::SETS`]), else
 /// [`layout_file`].
 pub fn layout_on(model: &Model, name: &str) -> Result<MarkerLayout, MoshError> {
     place_named(model, name).unwrap_or_else(|| layout_file(name))
@@ -367,7 +463,7 @@ pub fn layout_file(name: &str) -> Result<MarkerLayout, MoshError> {
     MarkerLayout::load(name).map_err(|e| {
         MoshError::Input(format!(
             "marker layout {name}: {e} (sets placed on the model: {})",
-            NAMES.join(", ")
+            markerset_catalog::names()
         ))
     })
 }
@@ -382,84 +478,115 @@ pub fn default_layout(builtin: bool) -> &'static str {
     }
 }
 
-/// Places every definition of `lists` on `model`: each marker is the vertex nearest to where
-/// its ray first leaves the rest-pose mesh.
-fn place_definitions(model: &Model, lists: &[&[Definition]]) -> Result<MarkerLayout, MoshError> {
+/// Places `set` on `model`: each marker is the vertex nearest to where its landmark's ray first
+/// leaves the rest-pose mesh; skin markers and cluster markers form one markerset each.
+pub fn place_set(model: &Model, set: &SetSpec) -> Result<MarkerLayout, MoshError> {
     if model.num_joints() != 24 {
         return Err(MoshError::Input(format!(
-            "{}: cmu41 placement needs the 24-joint SMPL tree, found {} joints",
+            "{}: placing marker set {} needs the 24-joint SMPL tree, found {} joints",
             model.source,
+            set.name,
             model.num_joints()
         )));
     }
-    let verts = &model.v_template;
-    let joints = model.regress_joints(verts);
-    let mut indices = std::collections::BTreeMap::new();
-    for d in lists.iter().flat_map(|l| l.iter()) {
-        let sides: &[bool] = if d.mirrored { &[false, true] } else { &[false] };
-        for &right in sides {
-            let flip = |v: DVec3| DVec3::new(if right { -v.x } else { v.x }, v.y, v.z);
-            let (from, to) = if right {
-                (joints::mirror(d.anchor.from), joints::mirror(d.anchor.to))
-            } else {
-                (d.anchor.from, d.anchor.to)
+    let joints = model.regress_joints(&model.v_template);
+    let place_all = |entries: &mut dyn Iterator<Item = &(&str, &str)>| {
+        let mut indices = std::collections::BTreeMap::new();
+        for &(label, name) in entries {
+            let (d, mirror) = landmark(name).ok_or_else(|| {
+                MoshError::Input(format!(
+                    "marker set {}: {label} names no landmark {name}",
+                    set.name
+                ))
+            })?;
+            let sides: &[bool] = match (d.mirrored, mirror) {
+                (true, false) => &[false, true],
+                _ => &[mirror],
             };
-            let origin = joints[from].lerp(joints[to], d.anchor.t) + flip(d.anchor.offset);
-            let mut dir = flip(d.dir);
-            if let Some((a, b)) = d.limb {
-                let (a, b) = if right {
-                    (joints::mirror(a), joints::mirror(b))
-                } else {
-                    (a, b)
+            for &right in sides {
+                let vertex = place_site(model, &joints, d, right)?;
+                let label = match right && !mirror {
+                    true => format!("R{}", &label[1..]),
+                    false => label.to_string(),
                 };
-                let axis = (joints[b] - joints[a]).normalize();
-                dir -= axis * dir.dot(axis);
+                indices.insert(label, vertex);
             }
-            let dir = dir.normalize();
-            let hit = model
-                .faces
-                .iter()
-                .filter_map(|f| {
-                    let p = f.map(|v| verts[v as usize]);
-                    ray_hit(origin, dir, p).map(|s| (s, *f))
-                })
-                .min_by(|a, b| a.0.total_cmp(&b.0));
-            let Some((s, face)) = hit else {
-                return Err(MoshError::Input(format!(
-                    "{}: ray of marker {} misses the mesh",
-                    model.source, d.label
-                )));
-            };
-            let point = origin + dir * s;
-            let vertex = *face
-                .iter()
-                .min_by(|a, b| {
-                    verts[**a as usize]
-                        .distance(point)
-                        .total_cmp(&verts[**b as usize].distance(point))
-                })
-                .expect("a face has three corners");
-            let label = if right {
-                format!("R{}", &d.label[1..])
-            } else {
-                d.label.to_string()
-            };
-            indices.insert(label, vertex);
         }
-    }
-    let mut extra = serde_json::Map::new();
-    extra.insert("type".into(), "ball".into());
-    extra.insert(
-        "template".into(),
-        format!("{} ({} vertices)", model.source, model.num_vertices()).into(),
-    );
-    Ok(MarkerLayout {
-        markersets: vec![MarkerSet {
-            distance_from_skin: DISTANCE_FROM_SKIN,
+        Ok::<_, MoshError>(indices)
+    };
+    let template = format!("{} ({} vertices)", model.source, model.num_vertices());
+    let marker_set = |kind: &str, distance: f64, indices| {
+        let mut extra = serde_json::Map::new();
+        extra.insert("type".into(), kind.into());
+        extra.insert("template".into(), template.clone().into());
+        MarkerSet {
+            distance_from_skin: distance,
             marker_radius: DISTANCE_FROM_SKIN,
             indices,
             extra,
-        }],
+        }
+    };
+    let mut markersets = vec![marker_set(
+        "ball",
+        DISTANCE_FROM_SKIN,
+        place_all(&mut set.skin.iter().flat_map(|l| l.iter()))?,
+    )];
+    if !set.clusters.is_empty() {
+        markersets.push(marker_set(
+            CLUSTER_TYPE,
+            CLUSTER_DISTANCE,
+            place_all(&mut set.clusters.iter())?,
+        ));
+    }
+    Ok(MarkerLayout {
+        markersets,
         extra: serde_json::Map::new(),
     })
+}
+
+/// The `type` of a markerset of cluster markers (on rigid plates, off the skin).
+pub const CLUSTER_TYPE: &str = "cluster";
+
+/// The vertex of landmark `d` (its mirror when `right`): nearest to where the ray first leaves
+/// the rest mesh.
+fn place_site(
+    model: &Model,
+    joints: &[DVec3],
+    d: &Definition,
+    right: bool,
+) -> Result<u32, MoshError> {
+    let verts = &model.v_template;
+    let flip = |v: DVec3| DVec3::new(if right { -v.x } else { v.x }, v.y, v.z);
+    let side = |j: usize| if right { joints::mirror(j) } else { j };
+    let origin = joints[side(d.anchor.from)].lerp(joints[side(d.anchor.to)], d.anchor.t)
+        + flip(d.anchor.offset);
+    let mut dir = flip(d.dir);
+    if let Some((a, b)) = d.limb {
+        let axis = (joints[side(b)] - joints[side(a)]).normalize();
+        dir -= axis * dir.dot(axis);
+    }
+    let dir = dir.normalize();
+    let hit = model
+        .faces
+        .iter()
+        .filter_map(|f| {
+            let p = f.map(|v| verts[v as usize]);
+            ray_hit(origin, dir, p).map(|s| (s, *f))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let Some((s, face)) = hit else {
+        return Err(MoshError::Input(format!(
+            "{}: ray of landmark {} misses the mesh",
+            model.source, d.label
+        )));
+    };
+    let point = origin + dir * s;
+    Ok(*face
+        .iter()
+        .min_by(|a, b| {
+            verts[**a as usize]
+                .distance(point)
+                .total_cmp(&verts[**b as usize].distance(point))
+        })
+        .expect("a face has three corners"))
 }

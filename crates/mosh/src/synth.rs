@@ -83,7 +83,7 @@ impl SynthSequence {
 pub const HELD_OUT: &str = "LUPF,RTHF,LSCA,LSHB,RFRF";
 
 /// The markers a synthetic subject wears: the fitted set `markerset` (one of
-/// [`markerset_default::NAMES`]) and every `holdout` label, from that set or else from `ext67`,
+/// [`crate::markerset_catalog::SETS`]) and every `holdout` label, from that set or else from `ext67`,
 /// as the thesis' subjects wore 89 markers, fitted at most 67 and predicted the rest.
 pub fn worn_markers(
     model: &Model,
@@ -94,7 +94,7 @@ pub fn worn_markers(
         let layout = markerset_default::place_named(model, name).ok_or_else(|| {
             MoshError::Input(format!(
                 "marker set {name}: expected one of {}",
-                markerset_default::NAMES.join(", ")
+                crate::markerset_catalog::names()
             ))
         })??;
         Ok(Placement::from_layout(&layout))

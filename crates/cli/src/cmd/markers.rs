@@ -10,14 +10,18 @@ use bodykit_mosh::stage1;
 use bodykit_smpl::{Betas, Model};
 use glam::DVec3;
 
-use bodykit_mosh::markerset_default::layout_on;
+use bodykit_mosh::markerset_catalog;
+use bodykit_mosh::markerset_default::{self, layout_on};
 
 #[derive(clap::Subcommand)]
 pub enum Command {
+    /// The built-in marker sets: name, size and the protocol each is.
+    List,
     /// Each marker's label, vertex, distance from the skin, rest position and nearest joint;
     /// optionally the layout as moshpp JSON and a front/back PNG of the placement.
     Show {
-        /// A set placed on the model (cmu41, ext67), a built-in layout or a moshpp JSON file.
+        /// A built-in set placed on the model (`bodykit markers list`), a built-in moshpp
+        /// layout (cmu41-smpl) or a moshpp JSON file.
         layout: String,
         /// Body model: `default` or a path to an SMPL .pkl/.npz file.
         #[arg(long, default_value = "default")]
@@ -32,12 +36,42 @@ pub enum Command {
 }
 
 pub fn run(command: Command) -> anyhow::Result<()> {
-    let Command::Show {
-        layout,
-        model,
-        json,
-        png,
-    } = command;
+    match command {
+        Command::List => list(),
+        Command::Show {
+            layout,
+            model,
+            json,
+            png,
+        } => show(layout, model, json, png),
+    }
+}
+
+/// `markers list`: each built-in set with its marker count on the default model.
+fn list() -> anyhow::Result<()> {
+    let model = Model::load("default").context("loading model default")?;
+    println!("{:<13} {:>7}  protocol", "name", "markers");
+    for set in markerset_catalog::SETS {
+        let layout = markerset_default::place_set(&model, set)?;
+        println!("{:<13} {:>7}  {}", set.name, layout.len(), set.description);
+    }
+    for (name, _) in bodykit_mosh::markers::BUILTIN_LAYOUTS {
+        let layout = markerset_default::layout_file(name)?;
+        println!(
+            "{name:<13} {:>7}  moshpp layout file (SMPL's 6890-vertex template)",
+            layout.len()
+        );
+    }
+    Ok(())
+}
+
+/// `markers show`: the table, and the JSON and PNG when asked.
+fn show(
+    layout: String,
+    model: String,
+    json: Option<PathBuf>,
+    png: Option<PathBuf>,
+) -> anyhow::Result<()> {
     let model_arg = model;
     let model = Model::load(&model_arg).with_context(|| format!("loading model {model_arg}"))?;
     let name = layout;

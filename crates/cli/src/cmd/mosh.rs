@@ -13,8 +13,9 @@ use bodykit_smpl::export::Up;
 pub struct Args {
     /// C3D file with labelled markers.
     pub c3d: PathBuf,
-    /// Marker layout: a set placed on the model (cmu41, ext67), a built-in layout (cmu41-smpl for
-    /// SMPL files) or a moshpp JSON file. Defaults to the model's CMU 41-marker set.
+    /// Marker layout: a built-in set placed on the model (`bodykit markers list`), a built-in
+    /// layout (cmu41-smpl for SMPL files) or a moshpp JSON file. Default: the built-in set that
+    /// matches the most of the capture's labels, named in the log.
     #[arg(long)]
     pub markerset: Option<String>,
     /// Body model: `default` or a path to an SMPL .pkl/.npz file.

@@ -9,24 +9,65 @@ use bodykit_c3d::{PointKind, Points};
 use super::MarkerLayout;
 
 /// Groups of names for the same anatomical marker in different conventions (CMU, Vicon
-/// Plug-in Gait, Qualisys); a label matches a layout label of its group when its own name is
-/// not in the layout.
+/// Plug-in Gait, ISB/Qualisys, OpenSim, Vicon shoulder models, Davis/BTS), upper case; a label
+/// matches a layout label of its group when its own name is not in the layout.
 pub const ALIASES: &[&[&str]] = &[
+    // Head.
+    &["LFHD", "L_HDF"],
+    &["RFHD", "R_HDF"],
+    &["LBHD", "L_HDB"],
+    &["RBHD", "R_HDB"],
+    // Trunk.
+    &["C7", "CV7"],
+    &["T8", "TV8"],
+    &["T10", "TV10"],
+    &["CLAV", "SNJ", "IJ"],
+    &["STRN", "STER"],
+    &["SXS", "XIPH", "PX"],
     &["RBAC", "RBAK"],
     &["LBAC", "LBAK"],
+    &["LSCA", "L_SCAP"],
+    &["RSCA", "R_SCAP"],
+    // Arms.
+    &["LSHO", "L_SAJ", "L SHOULD"],
+    &["RSHO", "R_SAJ", "R SHOULD"],
     &["LFRM", "LFRA"],
     &["RFRM", "RFRA"],
-    &["LFWT", "LASI"],
-    &["RFWT", "RASI"],
-    &["LBWT", "LPSI"],
-    &["RBWT", "RPSI"],
-    &["STRN", "STER"],
-    &["C7", "CV7"],
-    &["T10", "TV10"],
-    &["LWRA", "LWRR"],
-    &["RWRA", "RWRR"],
-    &["LWRB", "LWRU"],
-    &["RWRB", "RWRU"],
+    &["LELB", "L_HLE"],
+    &["RELB", "R_HLE"],
+    &["LELM", "L_HME"],
+    &["RELM", "R_HME"],
+    &["LWRA", "LWRR", "L_RSP"],
+    &["RWRA", "RWRR", "R_RSP"],
+    &["LWRB", "LWRU", "L_UHE"],
+    &["RWRB", "RWRU", "R_UHE"],
+    // Pelvis.
+    &["LFWT", "LASI", "L_IAS", "ASISL", "L ASIS"],
+    &["RFWT", "RASI", "R_IAS", "ASISR", "R ASIS"],
+    &["LBWT", "LPSI", "L_IPS", "PSISL"],
+    &["RBWT", "RPSI", "R_IPS", "PSISR"],
+    &["SACR", "SACRUM"],
+    &["LGTR", "L_FTC", "LTRO"],
+    &["RGTR", "R_FTC", "RTRO"],
+    // Legs.
+    &["LKNE", "L_FLE", "LLFC", "L KNEE 1"],
+    &["RKNE", "R_FLE", "RLFC", "R KNEE 1"],
+    &["LKNM", "L_FME", "LMFC"],
+    &["RKNM", "R_FME", "RMFC"],
+    &["LSHN", "LTIB"],
+    &["RSHN", "RTIB"],
+    &["LANK", "L_FAL", "LLMAL", "L MALL"],
+    &["RANK", "R_FAL", "RLMAL", "R MALL"],
+    &["LANM", "L_TAM", "LMMAL"],
+    &["RANM", "R_TAM", "RMMAL"],
+    &["LHEE", "L_FCC", "LCAL", "L HEEL"],
+    &["RHEE", "R_FCC", "RCAL", "R HEEL"],
+    &["LMT1", "L_FM1"],
+    &["RMT1", "R_FM1"],
+    &["LMT5", "L_FM5", "L MET"],
+    &["RMT5", "R_FM5", "R MET"],
+    &["LTOE", "LMT2", "L_FM2"],
+    &["RTOE", "RMT2", "R_FM2"],
 ];
 
 /// Plug-in Gait segment codes whose `O`/`A`/`L`/`P` points are computed segment axes.
