@@ -12,6 +12,7 @@ use bodykit_smpl::export::{Axis, GltfDocument, GltfOptions, Motion, Up};
 use bodykit_smpl::{Gender, Model};
 use glam::DVec3;
 
+use crate::attach;
 use crate::fit_preview::fit_sheet;
 use crate::gender::GenderClassifier;
 use crate::input::{self, Input};
@@ -75,6 +76,14 @@ pub struct Job {
     pub png: Option<PathBuf>,
 }
 
+/// What a run assumed when no layout was given: the layout chosen and why, and the markers left
+/// out of it as off the body.
+#[derive(Default)]
+struct Assumed {
+    layout: String,
+    left_out: Vec<String>,
+}
+
 /// A fit: the model it used, the result, and the gender it names (`female (auto)`, ...).
 pub struct Fitted {
     /// The model fitted.
@@ -99,6 +108,7 @@ impl Job {
     ) -> Result<(Fitted, Report), MoshError> {
         let points = &c3d.points;
         let frames = self.frames.clone().unwrap_or(0..points.n_frames);
+        let mut assumed = Assumed::default();
         let (layout_name, layout) = match self.markerset.as_deref() {
             // A set placed on a model is placed on the one named; gendered ones share its
             // vertices.
@@ -109,15 +119,37 @@ impl Job {
             None => {
                 let model = Model::load(&self.model)?;
                 let choice = layout_choice::choose(&model, points, self.model != "default")?;
-                log(&format!(
-                    "no marker layout given: chose {}",
-                    choice.summary()
-                ));
-                (choice.name, choice.layout)
+                assumed.layout = format!("no marker layout given: chose {}", choice.summary());
+                log(&assumed.layout);
+                let ext = attach::extend(
+                    &model,
+                    points,
+                    &choice.layout,
+                    frames.clone(),
+                    &self.options.stage1,
+                )?;
+                if !ext.attached.is_empty() || !ext.left_out.is_empty() {
+                    let attached: Vec<&str> = ext.attached.iter().map(|a| a.0.as_str()).collect();
+                    log(&format!(
+                        "attached {} markers the layout lacks to the body fitted with the rest: {}",
+                        attached.len(),
+                        attached.join(", ")
+                    ));
+                    assumed.layout += &format!("; attached {}", attached.join(", "));
+                    for l in &ext.left_out {
+                        log(&format!("left out {l}"));
+                    }
+                }
+                assumed.left_out = ext.left_out;
+                (choice.name, ext.layout)
             }
         };
         let layout_name = layout_name.as_str();
-        let inp = input::from_points(points, &layout, layout_name, &self.holdout, frames)?;
+        let mut inp = input::from_points(points, &layout, layout_name, &self.holdout, frames)?;
+        let label = |entry: &str| entry.split(" (").next().unwrap_or_default().to_string();
+        inp.ignored
+            .retain(|i| !(assumed.left_out.iter()).any(|l| label(l) == label(i)));
+        inp.ignored.extend(assumed.left_out.iter().cloned());
         log(&format!(
             "{} frames at {} Hz, {} markers fitted, {} held out, {} labels ignored",
             inp.fit.num_frames(),
@@ -141,13 +173,15 @@ impl Job {
         let gender_name = fitted.gender.split(' ').next().unwrap_or("neutral");
         let arrays = output::amass_arrays(result, &inp.fit, gender_name, points.rate);
         bodykit_io::atomic::write_bytes(&self.npz, &npz_bytes(&arrays)?)?;
-        let report = output::report(
+        let mut report = output::report(
             result,
             &inp.fit,
             inp.heldout.as_ref(),
             inp.ignored.clone(),
             fitted.gender.clone(),
         );
+        report.layout = assumed.layout;
+        report.left_out_labels = assumed.left_out;
         if let Some(path) = &self.report {
             bodykit_io::atomic::write_bytes(path, report.to_json().as_bytes())?;
         }

@@ -8,6 +8,8 @@
 //! - `markerset_catalog.rs`: the built-in sets (CMU-41, MoSh's 67, Plug-in Gait, ISB, OpenSim),
 //!   each label on a named landmark; `markerset_default.rs` the landmarks placed on the model.
 //! - `layout_choice.rs`: the built-in layout matching a capture's labels best.
+//! - `attach.rs`: markers a layout lacks attached to the body fitted with the rest; non-body ones
+//!   left out.
 //! - `input.rs`: [`input::Input`], a C3D capture's markers in layout order, held-out ones apart.
 //!
 //! The method (Secs 3.4–3.6):
@@ -38,6 +40,7 @@
 
 #![warn(missing_docs)]
 
+pub mod attach;
 pub mod benchmark;
 pub mod body;
 pub mod demo;

@@ -121,6 +121,11 @@ pub struct Report {
     pub frames_per_s: f64,
     /// Frames used in stage I.
     pub stage1_frames: Vec<usize>,
+    /// The layout chosen and the markers attached when none was given; empty when one was.
+    pub layout: String,
+    /// Physical markers left out as off the body or sliding over it, with the reason (listed in
+    /// `ignored_labels` too).
+    pub left_out_labels: Vec<String>,
 }
 
 impl Report {
@@ -263,5 +268,7 @@ pub fn report(
         },
         frames_per_s: fitted as f64 / result.stage2_s.max(1e-9),
         stage1_frames: result.shape.frames.clone(),
+        layout: String::new(),
+        left_out_labels: Vec::new(),
     }
 }
