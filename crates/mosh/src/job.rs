@@ -12,7 +12,6 @@ use bodykit_smpl::export::{Axis, GltfDocument, GltfOptions, Motion, Up};
 use bodykit_smpl::{Gender, Model};
 use glam::DVec3;
 
-use crate::attach;
 use crate::fit_preview::fit_sheet;
 use crate::gender::GenderClassifier;
 use crate::input::{self, Input};
@@ -118,30 +117,19 @@ impl Job {
             ),
             None => {
                 let model = Model::load(&self.model)?;
-                let choice = layout_choice::choose(&model, points, self.model != "default")?;
-                assumed.layout = format!("no marker layout given: chose {}", choice.summary());
-                log(&assumed.layout);
-                let ext = attach::extend(
+                let inferred = layout_choice::infer(
                     &model,
                     points,
-                    &choice.layout,
+                    self.model != "default",
                     frames.clone(),
                     &self.options.stage1,
                 )?;
-                if !ext.attached.is_empty() || !ext.left_out.is_empty() {
-                    let attached: Vec<&str> = ext.attached.iter().map(|a| a.0.as_str()).collect();
-                    log(&format!(
-                        "attached {} markers the layout lacks to the body fitted with the rest: {}",
-                        attached.len(),
-                        attached.join(", ")
-                    ));
-                    assumed.layout += &format!("; attached {}", attached.join(", "));
-                    for l in &ext.left_out {
-                        log(&format!("left out {l}"));
-                    }
-                }
-                assumed.left_out = ext.left_out;
-                (choice.name, ext.layout)
+                log(&inferred.summary);
+                assumed = Assumed {
+                    layout: inferred.summary,
+                    left_out: inferred.left_out,
+                };
+                (inferred.name, inferred.layout)
             }
         };
         let layout_name = layout_name.as_str();

@@ -1,13 +1,21 @@
 //! Which layout a capture wears when none is given: every built-in set is placed on the model
 //! (and, for a model file, the built-in moshpp layouts are loaded) and matched against the
 //! capture's labels; the one matching the most physical markers wins, the smaller on a tie.
+//! [`infer`] then attaches the capture's other markers to the body ([`attach::extend`]).
+
+use std::ops::Range;
 
 use bodykit_c3d::Points;
 use bodykit_smpl::Model;
 
-use crate::markers::{match_points, IgnoreReason, LabelMatch, MarkerLayout, BUILTIN_LAYOUTS};
+use crate::attach;
+
+use crate::markers::{
+    match_points, strip_prefix, IgnoreReason, LabelMatch, MarkerLayout, BUILTIN_LAYOUTS,
+};
 use crate::markerset_catalog::SETS;
 use crate::markerset_default;
+use crate::stage1::Stage1Options;
 use crate::MoshError;
 
 /// The layout chosen for a capture and how well it matched.
@@ -102,4 +110,69 @@ pub fn choose(model: &Model, points: &Points, file_layouts: bool) -> Result<Choi
         physical,
         ranking,
     })
+}
+
+/// A capture's layout inferred: the best built-in one, extended with its other markers.
+#[derive(Clone, Debug)]
+pub struct Inferred {
+    /// Name of the built-in layout it starts from.
+    pub name: String,
+    /// The layout of the capture's markers, by the capture's labels (subject prefix stripped):
+    /// those of the built-in layout it has, and the attached ones.
+    pub layout: MarkerLayout,
+    /// What was assumed, one line: the choice ([`Choice::summary`]) and the markers attached.
+    pub summary: String,
+    /// Labels attached, with vertex and offset.
+    pub attached: Vec<(String, u32, f64)>,
+    /// Physical markers left out, each as "label (why)".
+    pub left_out: Vec<String>,
+}
+
+/// The layout of `points` (frames `frames`) on `model`: [`choose`], then [`attach::extend`] with
+/// stage I `options`.
+pub fn infer(
+    model: &Model,
+    points: &Points,
+    file_layouts: bool,
+    frames: Range<usize>,
+    options: &Stage1Options,
+) -> Result<Inferred, MoshError> {
+    let choice = choose(model, points, file_layouts)?;
+    let ext = attach::extend(model, points, &choice.layout, frames, options)?;
+    let mut summary = format!("no marker layout given: chose {}", choice.summary());
+    if !ext.attached.is_empty() {
+        let labels: Vec<&str> = ext.attached.iter().map(|a| a.0.as_str()).collect();
+        summary += &format!(
+            "; attached {} more to the body fitted with those: {}",
+            labels.len(),
+            labels.join(", ")
+        );
+    }
+    if !ext.left_out.is_empty() {
+        summary += &format!("; left out {}", ext.left_out.join(", "));
+    }
+    Ok(Inferred {
+        name: choice.name,
+        layout: in_capture_names(&ext.layout, points),
+        summary,
+        attached: ext.attached,
+        left_out: ext.left_out,
+    })
+}
+
+/// `layout` cut down to the markers `points` match, each renamed to its capture label without
+/// the subject prefix, so that moshpp reads the capture with it as it is.
+fn in_capture_names(layout: &MarkerLayout, points: &Points) -> MarkerLayout {
+    let matched = match_points(layout, points).matched;
+    let mut out = layout.clone();
+    for set in &mut out.markersets {
+        set.indices = (matched.iter())
+            .filter_map(|(index, label)| {
+                let vertex = set.indices.get(label)?;
+                Some((strip_prefix(&points.labels[*index]).to_string(), *vertex))
+            })
+            .collect();
+    }
+    out.markersets.retain(|s| !s.indices.is_empty());
+    out
 }

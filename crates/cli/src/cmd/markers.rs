@@ -1,4 +1,5 @@
-//! `bodykit markers`: look at a marker layout on a body model (table, moshpp JSON, PNG).
+//! `bodykit markers`: the built-in marker sets, a layout on a body model (table, moshpp JSON,
+//! PNG), and a capture's layout inferred from its labels and marker positions.
 
 use std::path::PathBuf;
 
@@ -10,13 +11,31 @@ use bodykit_mosh::stage1;
 use bodykit_smpl::{Betas, Model};
 use glam::DVec3;
 
+use bodykit_mosh::layout_choice;
 use bodykit_mosh::markerset_catalog;
 use bodykit_mosh::markerset_default::{self, layout_on};
+use bodykit_mosh::stage1::Stage1Options;
 
 #[derive(clap::Subcommand)]
 pub enum Command {
     /// The built-in marker sets: name, size and the protocol each is.
     List,
+    /// A capture's layout, inferred: the built-in set matching most of its labels, its other
+    /// markers attached to the body fitted with those, non-body markers left out and listed.
+    Infer {
+        /// C3D capture.
+        c3d: PathBuf,
+        /// The inferred layout as moshpp JSON.
+        #[arg(short, long, value_name = "LAYOUT.json")]
+        output: PathBuf,
+        /// Body model: `default` or a path to an SMPL .pkl/.npz file.
+        #[arg(long, default_value = "default")]
+        model: String,
+        /// Front and back views of the rest body with the layout's markers (red: the built-in
+        /// set's, green: attached); default: the output path with `.png`.
+        #[arg(long, value_name = "OUT.png")]
+        png: Option<PathBuf>,
+    },
     /// Each marker's label, vertex, distance from the skin, rest position and nearest joint;
     /// optionally the layout as moshpp JSON and a front/back PNG of the placement.
     Show {
@@ -38,6 +57,12 @@ pub enum Command {
 pub fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::List => list(),
+        Command::Infer {
+            c3d,
+            output,
+            model,
+            png,
+        } => infer(c3d, output, model, png),
         Command::Show {
             layout,
             model,
@@ -90,18 +115,14 @@ fn show(
             .with_context(|| format!("{}: cannot write the layout", path.display()))?;
     }
     if let Some(path) = &png {
-        let verts = &model.v_template;
-        let ball = |position| preview::Marker {
-            position,
-            color: preview::RED,
-            mark: preview::Mark::Ball,
-        };
-        let balls: Vec<preview::Marker> = markers.iter().map(|&m| ball(m)).collect();
-        let panels = preview::front_back(verts, &model.faces, &balls, DVec3::Y, DVec3::Z);
-        preview::Sheet::new(800)
-            .draw(&panels, &[(ball(DVec3::ZERO), &format!("{name} marker"))])?
-            .save_png(path)?;
-        eprintln!("{}: front and back views", path.display());
+        let red = vec![preview::RED; markers.len()];
+        save_png(
+            &model,
+            &markers,
+            &red,
+            &[(preview::RED, &format!("{name} marker"))],
+            path,
+        )?;
     }
     let joints = model.rest_joints(&betas);
     println!(
@@ -127,5 +148,75 @@ fn show(
             p.vertex, p.distance, m.x, m.y, m.z, model.joint_names[j]
         );
     }
+    Ok(())
+}
+
+/// `markers infer`: the layout JSON and PNG, and what was assumed on stderr.
+fn infer(c3d: PathBuf, output: PathBuf, model: String, png: Option<PathBuf>) -> anyhow::Result<()> {
+    let capture = super::c3d::read(&c3d)?;
+    let model_arg = model;
+    let model = Model::load(&model_arg).with_context(|| format!("loading model {model_arg}"))?;
+    let points = &capture.points;
+    let inferred = layout_choice::infer(
+        &model,
+        points,
+        model_arg != "default",
+        0..points.n_frames,
+        &Stage1Options::default(),
+    )?;
+    inferred
+        .layout
+        .save(&output)
+        .with_context(|| format!("{}: cannot write the layout", output.display()))?;
+    eprintln!("{}: {}", c3d.display(), inferred.summary);
+    let body = Body::new(&model);
+    let (labels, placements) = Placement::from_layout(&inferred.layout);
+    let markers = stage1::initial_markers(&body, &Betas::zeros(model.num_betas), &placements);
+    let colors: Vec<[f64; 3]> = (labels.iter())
+        .map(|l| match inferred.attached.iter().any(|a| &a.0 == l) {
+            true => preview::GREEN,
+            false => preview::RED,
+        })
+        .collect();
+    let png = png.unwrap_or_else(|| output.with_extension("png"));
+    let legend = [
+        (preview::RED, &format!("{} marker", inferred.name)[..]),
+        (preview::GREEN, "attached marker"),
+    ];
+    save_png(&model, &markers, &colors, &legend, &png)?;
+    eprintln!(
+        "{}: {} markers ({} attached), {} left out",
+        output.display(),
+        inferred.layout.len(),
+        inferred.attached.len(),
+        inferred.left_out.len()
+    );
+    Ok(())
+}
+
+/// Front and back views of `model`'s rest body with balls at `markers` in `colors`.
+fn save_png(
+    model: &Model,
+    markers: &[DVec3],
+    colors: &[[f64; 3]],
+    legend: &[([f64; 3], &str)],
+    path: &std::path::Path,
+) -> anyhow::Result<()> {
+    let ball = |position, color| preview::Marker {
+        position,
+        color,
+        mark: preview::Mark::Ball,
+    };
+    let balls: Vec<preview::Marker> = (markers.iter().zip(colors))
+        .map(|(&m, &c)| ball(m, c))
+        .collect();
+    let panels = preview::front_back(&model.v_template, &model.faces, &balls, DVec3::Y, DVec3::Z);
+    let legend: Vec<(preview::Marker, &str)> = (legend.iter())
+        .map(|&(c, text)| (ball(DVec3::ZERO, c), text))
+        .collect();
+    preview::Sheet::new(800)
+        .draw(&panels, &legend)?
+        .save_png(path)?;
+    eprintln!("{}: front and back views", path.display());
     Ok(())
 }
