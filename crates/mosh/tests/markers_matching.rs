@@ -107,7 +107,9 @@ fn model_outputs_listed_in_the_file_and_segment_axes_are_ignored() {
         reason(&m, "Matt:PELO"),
         IgnoreReason::Computed("segment axis point")
     );
-    assert_eq!(reason(&m, "Matt:RTIB"), IgnoreReason::NotInLayout);
+    assert_eq!(reason(&m, "Matt:RKAX"), IgnoreReason::NotInLayout);
+    // Plug-in Gait's tibia marker is CMU's shin marker.
+    assert_eq!(target(&m, "Matt:RTIB", labels).as_deref(), Some("RSHN"));
     assert_eq!(target(&m, "Matt:LKNE", labels).as_deref(), Some("LKNE"));
     assert_eq!(target(&m, "Matt:C7", labels).as_deref(), Some("C7"));
     // By name alone the same angles are still recognised as computed.
