@@ -24,15 +24,18 @@ pub struct SetSpec {
     pub clusters: &'static [(&'static str, &'static str)],
 }
 
-/// CMU's 41-marker full-body set.
-const CMU41: &[(&str, &str)] = &[
+/// Head band, spine and sternum markers of CMU, Plug-in Gait and OpenSim alike.
+const HEAD_TRUNK: &[(&str, &str)] = &[
     ("LFHD", "LFHD"),
     ("LBHD", "LBHD"),
     ("C7", "C7"),
     ("T10", "T10"),
     ("CLAV", "CLAV"),
     ("STRN", "STRN"),
-    ("RBAC", "RBAC"),
+];
+
+/// Arm markers of CMU and Plug-in Gait alike.
+const ARMS: &[(&str, &str)] = &[
     ("LSHO", "LSHO"),
     ("LUPA", "LUPA"),
     ("LELB", "LELB"),
@@ -40,6 +43,11 @@ const CMU41: &[(&str, &str)] = &[
     ("LWRA", "LWRA"),
     ("LWRB", "LWRB"),
     ("LFIN", "LFIN"),
+];
+
+/// CMU's back, pelvis and leg markers.
+const CMU_LOWER: &[(&str, &str)] = &[
+    ("RBAC", "RBAC"),
     ("LFWT", "LFWT"),
     ("LBWT", "LBWT"),
     ("LTHI", "LTHI"),
@@ -51,7 +59,7 @@ const CMU41: &[(&str, &str)] = &[
     ("LMT5", "LMT5"),
 ];
 
-/// The soft and medial sites the thesis' 67-marker set adds to [`CMU41`].
+/// The soft and medial sites the thesis' 67-marker set adds to CMU's 41.
 const EXTRA_67: &[(&str, &str)] = &[
     ("LUPF", "LUPF"),
     ("LFRF", "LFRF"),
@@ -81,23 +89,8 @@ const PIG_LOWER: &[(&str, &str)] = &[
     ("LTOE", "LTOE"),
 ];
 
-/// Plug-in Gait's head, trunk and arm markers.
-const PIG_UPPER: &[(&str, &str)] = &[
-    ("LFHD", "LFHD"),
-    ("LBHD", "LBHD"),
-    ("C7", "C7"),
-    ("T10", "T10"),
-    ("CLAV", "CLAV"),
-    ("STRN", "STRN"),
-    ("RBAK", "RBAC"),
-    ("LSHO", "LSHO"),
-    ("LUPA", "LUPA"),
-    ("LELB", "LELB"),
-    ("LFRM", "LFRM"),
-    ("LWRA", "LWRA"),
-    ("LWRB", "LWRB"),
-    ("LFIN", "LFIN"),
-];
+/// Plug-in Gait's back marker: CMU's RBAC.
+const PIG_BACK: &[(&str, &str)] = &[("RBAK", "RBAC")];
 
 /// The ISB-recommended bony landmarks as Qualisys' sports marker set labels them.
 const ISB: &[(&str, &str)] = &[
@@ -129,14 +122,8 @@ const ISB: &[(&str, &str)] = &[
     ("L_FM5", "LMT5"),
 ];
 
-/// OpenSim's gait markers (walking2 and the Gait2392 examples): anatomical skin markers.
+/// OpenSim's gait markers (walking2 and the Gait2392 examples) besides [`HEAD_TRUNK`].
 const OPENSIM: &[(&str, &str)] = &[
-    ("LFHD", "LFHD"),
-    ("LBHD", "LBHD"),
-    ("C7", "C7"),
-    ("T10", "T10"),
-    ("CLAV", "CLAV"),
-    ("STRN", "STRN"),
     ("LASI", "LFWT"),
     ("LPSI", "LBWT"),
     ("LLFC", "LKNE"),
@@ -164,19 +151,19 @@ pub const SETS: &[SetSpec] = &[
     SetSpec {
         name: "cmu41",
         description: "CMU Graphics Lab 41-marker full body (Vicon, LFWT/LBWT pelvis)",
-        skin: &[CMU41],
+        skin: &[HEAD_TRUNK, ARMS, CMU_LOWER],
         clusters: &[],
     },
     SetSpec {
         name: "ext67",
         description: "MoSh's 67 markers: cmu41 plus 26 soft-tissue and medial sites",
-        skin: &[CMU41, EXTRA_67],
+        skin: &[HEAD_TRUNK, ARMS, CMU_LOWER, EXTRA_67],
         clusters: &[],
     },
     SetSpec {
         name: "pig-full",
         description: "Vicon Plug-in Gait full body (39 markers, SACR optional)",
-        skin: &[PIG_UPPER, PIG_LOWER],
+        skin: &[HEAD_TRUNK, ARMS, PIG_BACK, PIG_LOWER],
         clusters: &[],
     },
     SetSpec {
@@ -194,7 +181,7 @@ pub const SETS: &[SetSpec] = &[
     SetSpec {
         name: "opensim-gait",
         description: "OpenSim gait markers with thigh and shank clusters (LTH1-3, LTB1-3)",
-        skin: &[OPENSIM],
+        skin: &[HEAD_TRUNK, OPENSIM],
         clusters: OPENSIM_CLUSTERS,
     },
 ];

@@ -116,8 +116,8 @@ fn the_vicon_shoulder_capture_attaches_its_body_markers_and_leaves_out_the_box()
 }
 
 /// A capture wearing `named` markers of cmu41 by their names and `random` markers on random
-/// skin sites under random names: after stage I's refinement, at least 90 % of the random ones
-/// lie within 2 cm of their true rest position.
+/// skin sites under random names: the number of random ones whose attachment, inferred and
+/// refined in stage I, lies within 2 cm of their true rest position.
 fn random_markers_within_2cm(seed: u64, named: usize, random: usize) -> usize {
     let model = Model::load("default").unwrap();
     let mut rng = StdRng::seed_from_u64(seed);
@@ -166,8 +166,9 @@ fn random_markers_within_2cm(seed: u64, named: usize, random: usize) -> usize {
         &Stage1Options::default(),
     )
     .unwrap();
-    // Stage I refines the attachments as latent markers; each is compared, on its triangle of
-    // the true body's rest mesh, with where the marker truly sits.
+    // Stage I refines the inferred attachments as latent markers (as MoSh does); each is
+    // placed on its triangle of the true body's rest mesh and compared with where the marker
+    // truly sits. The unrefined attachment (vertex and offset) is counted too, for the log.
     let inp = input::from_points(
         &points,
         &inferred.layout,
@@ -177,33 +178,42 @@ fn random_markers_within_2cm(seed: u64, named: usize, random: usize) -> usize {
     )
     .unwrap();
     let body = Body::new(&model);
-    let stage1_opts = Stage1Options::default();
     let shape = stage1::fit_shape(
         &body,
         &inp.fit.placements,
         &inp.fit.frames,
         &prior,
-        &stage1_opts,
+        &Stage1Options::default(),
     )
     .unwrap();
-    let within = (named..labels.len())
-        .filter(|&i| {
-            let Some(j) = inp.fit.labels.iter().position(|l| *l == labels[i]) else {
-                return false;
-            };
-            let a = &shape.attachments[j];
-            let corners = model.faces[a.face].map(|v| body.rest_vertex(&truth.betas, v));
-            a.position(corners).distance(truth.latent[i]) < 0.02
-        })
-        .count();
+    let error = |i: usize| -> Option<(f64, f64)> {
+        let j = inp.fit.labels.iter().position(|l| *l == labels[i])?;
+        let a = &shape.attachments[j];
+        let corners = model.faces[a.face].map(|v| body.rest_vertex(&truth.betas, v));
+        let initial = stage1::initial_markers(&body, &truth.betas, &[inp.fit.placements[j]])[0];
+        let truth = truth.latent[i];
+        Some((a.position(corners).distance(truth), initial.distance(truth)))
+    };
+    let errors: Vec<(f64, f64)> = (named..labels.len()).filter_map(error).collect();
+    let within = errors.iter().filter(|e| e.0 < 0.02).count();
+    eprintln!(
+        "seed {seed}: unrefined attachments within 2 cm: {} of {random}",
+        errors.iter().filter(|e| e.1 < 0.02).count()
+    );
     eprintln!("seed {seed}: {within} of {random} random markers within 2 cm");
     within
 }
 
 #[test]
-#[ignore = "#26's synthetic goal, not met yet: 65, 97 and 53 % at seeds 1-3 (BENCHMARKS.md)"]
+#[ignore = "#26's synthetic goal, not met at every seed yet: 85, 97, 87, 87, 100 % at seeds 1-5 (BENCHMARKS.md)"]
 fn random_markers_attach_within_2_cm_over_seeds() {
-    let runs = [(1, 20, 20), (2, 25, 35), (3, 15, 30)];
+    let runs = [
+        (1, 20, 20),
+        (2, 25, 35),
+        (3, 15, 30),
+        (4, 20, 30),
+        (5, 25, 25),
+    ];
     let within: Vec<usize> = (runs.iter())
         .map(|&(seed, named, random)| random_markers_within_2cm(seed, named, random))
         .collect();
