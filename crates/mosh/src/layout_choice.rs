@@ -9,6 +9,7 @@ use bodykit_c3d::Points;
 use bodykit_smpl::Model;
 
 use crate::attach;
+use crate::input::MIN_MATCHED;
 
 use crate::markers::{
     match_points, strip_prefix, IgnoreReason, LabelMatch, MarkerLayout, BUILTIN_LAYOUTS,
@@ -138,6 +139,13 @@ pub fn infer(
     options: &Stage1Options,
 ) -> Result<Inferred, MoshError> {
     let choice = choose(model, points, file_layouts)?;
+    if choice.matched.matched.len() < MIN_MATCHED {
+        return Err(MoshError::Input(format!(
+            "no built-in marker layout matches {MIN_MATCHED} of the capture's labels (best: {}); \
+             a layout for a capture whose labels match none is not inferred yet: give one",
+            choice.summary()
+        )));
+    }
     let ext = attach::extend(model, points, &choice.layout, frames, options)?;
     let mut summary = format!("no marker layout given: chose {}", choice.summary());
     if !ext.attached.is_empty() {

@@ -12,6 +12,7 @@ use bodykit_mosh::markerset_default::{self, place_named};
 use bodykit_mosh::prior::PosePrior;
 use bodykit_mosh::stage1::{self, Stage1Options};
 use bodykit_mosh::synth::{self, SynthOptions};
+use bodykit_mosh::MoshError;
 use bodykit_smpl::Model;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
@@ -62,6 +63,17 @@ fn protocols_naming_one_site_place_it_on_one_vertex_and_sides_are_right() {
     }
 }
 
+/// The layout inferred for all of `points`' frames with stage I's default options.
+fn infer(model: &Model, points: &Points) -> Result<layout_choice::Inferred, MoshError> {
+    layout_choice::infer(
+        model,
+        points,
+        false,
+        0..points.n_frames,
+        &Stage1Options::default(),
+    )
+}
+
 fn capture(name: &str) -> Points {
     let path = bodykit_testdata::test_data(&format!("mocap/{name}"));
     bodykit_c3d::C3d::read(path).unwrap().points
@@ -70,7 +82,6 @@ fn capture(name: &str) -> Points {
 #[test]
 fn real_captures_get_their_protocol_and_every_body_marker() {
     let model = Model::load("default").unwrap();
-    let opts = Stage1Options::default();
     for (file, set, physical) in [
         ("cmu_85_02.c3d", "cmu41", 41),
         ("ezc3d_Qualisys.c3d", "isb", 55),
@@ -83,7 +94,7 @@ fn real_captures_get_their_protocol_and_every_body_marker() {
     }
     // Qualisys' eight wand markers are attached, off the skin by their wands.
     let points = capture("ezc3d_Qualisys.c3d");
-    let inferred = layout_choice::infer(&model, &points, false, 0..points.n_frames, &opts).unwrap();
+    let inferred = infer(&model, &points).unwrap();
     assert_eq!(inferred.layout.len(), 55, "{}", inferred.summary);
     assert!(inferred.left_out.is_empty(), "{:?}", inferred.left_out);
 }
@@ -92,14 +103,7 @@ fn real_captures_get_their_protocol_and_every_body_marker() {
 fn the_vicon_shoulder_capture_attaches_its_body_markers_and_leaves_out_the_box() {
     let model = Model::load("default").unwrap();
     let points = capture("ezc3d_Vicon.c3d");
-    let inferred = layout_choice::infer(
-        &model,
-        &points,
-        false,
-        0..points.n_frames,
-        &Stage1Options::default(),
-    )
-    .unwrap();
+    let inferred = infer(&model, &points).unwrap();
     let body_markers = points.labels.iter().filter(|l| l.starts_with("Daphnee:"));
     let used = body_markers
         .clone()
@@ -158,14 +162,7 @@ fn random_markers_within_2cm(seed: u64, named: usize, random: usize) -> usize {
         .flat_map(|f| f.iter().map(|m| m.map_or([f64::NAN; 3], |p| p.to_array())))
         .collect();
     let points = Points::markers(labels.clone(), opts.fps, positions);
-    let inferred = layout_choice::infer(
-        &model,
-        &points,
-        false,
-        0..points.n_frames,
-        &Stage1Options::default(),
-    )
-    .unwrap();
+    let inferred = infer(&model, &points).unwrap();
     // Stage I refines the inferred attachments as latent markers (as MoSh does); each is
     // placed on its triangle of the true body's rest mesh and compared with where the marker
     // truly sits. The unrefined attachment (vertex and offset) is counted too, for the log.
@@ -223,4 +220,16 @@ fn random_markers_attach_within_2_cm_over_seeds() {
             "seed {seed}: {w} of {random} within 2 cm"
         );
     }
+}
+
+#[test]
+fn a_capture_whose_labels_match_no_set_is_a_clear_error() {
+    let model = Model::load("default").unwrap();
+    let points = capture("ezc3d_Optotrak.c3d");
+    let err = infer(&model, &points).unwrap_err().to_string();
+    assert!(err.contains("no built-in marker layout matches 5"), "{err}");
+    assert!(
+        err.contains("0 of the capture's 54 physical markers"),
+        "{err}"
+    );
 }
