@@ -15,10 +15,12 @@ use glam::DVec3;
 use crate::fit_preview::fit_sheet;
 use crate::gender::GenderClassifier;
 use crate::input::{self, Input};
+use crate::layout_choice;
 use crate::markerset_default;
 use crate::output::{self, npz_bytes, Report};
 use crate::pipeline::{self, MoshOptions, MoshResult};
 use crate::prior::PosePrior;
+use crate::stage1::Stage1Options;
 use crate::MoshError;
 
 /// Bodies of each gender the classifier of [`GenderChoice::Auto`] trains on, and its seed.
@@ -49,7 +51,8 @@ impl FromStr for GenderChoice {
 
 /// What to fit and where to write it.
 pub struct Job {
-    /// Marker layout name or path ([`markerset_default::layout_on`]); `None`: CMU 41.
+    /// Marker layout name or path ([`markerset_default::layout_on`]); `None`: the built-in one
+    /// matching the capture's labels best ([`layout_choice::choose`]).
     pub markerset: Option<String>,
     /// Body model: `default` (gendered by `gender`) or a model file.
     pub model: String,
@@ -71,6 +74,16 @@ pub struct Job {
     pub glb: Option<PathBuf>,
     /// The preview PNG ([`fit_sheet`]), if wanted.
     pub png: Option<PathBuf>,
+}
+
+/// What a run assumed when no layout was given: the layout chosen and why, and the markers left
+/// out of it as off the body.
+#[derive(Clone, Debug, Default)]
+pub struct Assumed {
+    /// The layout chosen and why; empty when one was given.
+    pub layout: String,
+    /// Markers left out as off the body, each as "label (why)".
+    pub left_out: Vec<String>,
 }
 
 /// A fit: the model it used, the result, and the gender it names (`female (auto)`, ...).
@@ -97,12 +110,14 @@ impl Job {
     ) -> Result<(Fitted, Report), MoshError> {
         let points = &c3d.points;
         let frames = self.frames.clone().unwrap_or(0..points.n_frames);
-        let inp = read_input(
+        let (inp, assumed) = read_input(
             points,
             self.markerset.as_deref(),
             &self.model,
             &self.holdout,
             frames,
+            &self.options.stage1,
+            log,
         )?;
         log(&format!(
             "{} frames at {} Hz, {} markers fitted, {} held out, {} labels ignored",
@@ -127,13 +142,15 @@ impl Job {
         let gender_name = fitted.gender.split(' ').next().unwrap_or("neutral");
         let arrays = output::amass_arrays(result, &inp.fit, gender_name, points.rate);
         bodykit_io::atomic::write_bytes(&self.npz, &npz_bytes(&arrays)?)?;
-        let report = output::report(
+        let mut report = output::report(
             result,
             &inp.fit,
             inp.heldout.as_ref(),
             inp.ignored.clone(),
             fitted.gender.clone(),
         );
+        report.layout = assumed.layout;
+        report.left_out_labels = assumed.left_out;
         if let Some(path) = &self.report {
             bodykit_io::atomic::write_bytes(path, report.to_json().as_bytes())?;
         }
@@ -188,22 +205,43 @@ impl Job {
     }
 }
 
-/// MoSh's input from `points` in `frames`, matched to the layout `markerset` names (`None`: the
-/// model's CMU 41 set) on the model `model` names, with `holdout` labels held out.
+/// A capture's MoSh input: its `points` (frames `frames`) under the layout `markerset` names
+/// (a set placed on `model`, or a file), or with none the layout inferred from the capture
+/// ([`layout_choice::infer`], stage I `options`; logged). Returns what was assumed with it.
 pub fn read_input(
     points: &bodykit_c3d::Points,
     markerset: Option<&str>,
     model: &str,
     holdout: &[String],
     frames: Range<usize>,
-) -> Result<Input, MoshError> {
-    let layout_name = markerset.unwrap_or(markerset_default::default_layout(model == "default"));
-    // A set placed on a model is placed on the one named; gendered ones share its vertices.
-    let layout = match markerset_default::NAMES.contains(&layout_name) {
-        true => markerset_default::layout_on(&Model::load(model)?, layout_name)?,
-        false => markerset_default::layout_file(layout_name)?,
+    options: &Stage1Options,
+    log: &mut dyn FnMut(&str),
+) -> Result<(Input, Assumed), MoshError> {
+    let body_model = Model::load(model)?;
+    let mut assumed = Assumed::default();
+    let (layout_name, layout) = match markerset {
+        // A set placed on a model is placed on the one named; gendered ones share its vertices.
+        Some(name) => (
+            name.to_string(),
+            markerset_default::layout_on(&body_model, name)?,
+        ),
+        None => {
+            let inferred =
+                layout_choice::infer(&body_model, points, model != "default", frames.clone(), options)?;
+            log(&inferred.summary);
+            assumed = Assumed {
+                layout: inferred.summary,
+                left_out: inferred.left_out,
+            };
+            (inferred.name, inferred.layout)
+        }
     };
-    input::from_points(points, &layout, layout_name, holdout, frames)
+    let mut inp = input::from_points(points, &layout, &layout_name, holdout, frames)?;
+    let label = |entry: &str| entry.split(" (").next().unwrap_or_default().to_string();
+    inp.ignored
+        .retain(|i| !(assumed.left_out.iter()).any(|l| label(l) == label(i)));
+    inp.ignored.extend(assumed.left_out.iter().cloned());
+    Ok((inp, assumed))
 }
 
 /// Fits `inp` with the model `model_name` names: a model file as it is, or the built-in model

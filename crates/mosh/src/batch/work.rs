@@ -15,7 +15,7 @@ use crate::batch::plan::{Plan, TrialId};
 use crate::batch::record::{io_error, sha256_file, Failure, Headline, Record, Stamp, VERSION};
 use crate::batch::shape_file::SubjectShape;
 use crate::input::Input;
-use crate::job::{self, GenderChoice};
+use crate::job::{self, Assumed, GenderChoice};
 use crate::output::{self, npz_bytes};
 use crate::pipeline::{self, MarkerData};
 use crate::prior::PosePrior;
@@ -209,7 +209,7 @@ impl Worker<'_> {
                 stamps.push(stamp);
             }
             let inp = match self.read_trial((s, t)) {
-                Ok((inp, _)) => inp,
+                Ok((inp, _, _)) => inp,
                 Err(e) => {
                     log(&format!("{}: left out of stage I: {e}", trial.name));
                     continue;
@@ -231,11 +231,7 @@ impl Worker<'_> {
         let (_, data) = pooled.ok_or_else(|| {
             MoshError::Input(format!("subject {}: no trial could be read", subject.name))
         })?;
-        let opts = Stage1Options {
-            num_frames: settings.shape_frames,
-            seed: settings.seed,
-            ..Stage1Options::default()
-        };
+        let opts = stage1_options(settings);
         let fit = |model: &bodykit_smpl::Model| {
             let prior = PosePrior::for_joints(model.num_joints());
             pipeline::fit_shape(model, &data, &prior, &opts)
@@ -261,31 +257,33 @@ impl Worker<'_> {
         Ok((shape, stamps))
     }
 
-    /// Trial `id`'s C3D file as MoSh's input, with its subject's layout and held-out labels,
-    /// and its frame rate.
-    fn read_trial(&self, (s, t): TrialId) -> Result<(Input, f64), MoshError> {
+    /// Trial `id`'s C3D file as MoSh's input, with its subject's layout (or the one inferred,
+    /// and what that assumed) and held-out labels, and its frame rate.
+    fn read_trial(&self, (s, t): TrialId) -> Result<(Input, Assumed, f64), MoshError> {
         let settings = &self.plan.subjects[s].settings;
         let path = &self.plan.subjects[s].trials[t].c3d;
         let in_file = |e: MoshError| MoshError::Input(format!("{}: {e}", path.display()));
         let c3d = C3d::read(path)?;
         let frames = 0..c3d.points.n_frames;
         let markerset = settings.markerset.as_deref();
-        let inp = job::read_input(
+        let (inp, assumed) = job::read_input(
             &c3d.points,
             markerset,
             &settings.model,
             &settings.holdout,
             frames,
+            &stage1_options(settings),
+            &mut |_| {},
         )
         .map_err(in_file)?;
-        Ok((inp, c3d.points.rate))
+        Ok((inp, assumed, c3d.points.rate))
     }
 
     /// Stage II of trial `id` from the shape in `shape_path`; writes the npz and the report.
     fn fit_trial(&self, id: TrialId, shape_path: &Path) -> Result<Headline, MoshError> {
         let settings = &self.plan.subjects[id.0].settings;
         let c3d_path = &self.plan.subjects[id.0].trials[id.1].c3d;
-        let (inp, rate) = self.read_trial(id)?;
+        let (inp, assumed, rate) = self.read_trial(id)?;
         let (subject, model) = SubjectShape::load(shape_path)?;
         if subject.labels != inp.fit.labels {
             return Err(MoshError::Input(format!(
@@ -311,13 +309,15 @@ impl Worker<'_> {
         )?;
         let gender_name = subject.gender.split(' ').next().unwrap_or("neutral");
         let arrays = output::amass_arrays(&result, &inp.fit, gender_name, rate);
-        let report = output::report(
+        let mut report = output::report(
             &result,
             &inp.fit,
             inp.heldout.as_ref(),
             inp.ignored.clone(),
             subject.gender.clone(),
         );
+        report.layout = assumed.layout;
+        report.left_out_labels = assumed.left_out;
         bodykit_io::atomic::write_bytes(
             &self.files.trial(self.plan, id, "_stageii.npz"),
             &npz_bytes(&arrays)?,
@@ -332,6 +332,15 @@ impl Worker<'_> {
             heldout_error_cm: report.heldout_error_cm,
             gender: report.gender,
         })
+    }
+}
+
+/// Stage I's options under `settings`: its frame count and seed.
+fn stage1_options(settings: &crate::batch::plan::Settings) -> Stage1Options {
+    Stage1Options {
+        num_frames: settings.shape_frames,
+        seed: settings.seed,
+        ..Stage1Options::default()
     }
 }
 
