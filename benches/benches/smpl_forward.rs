@@ -59,6 +59,7 @@ fn synthetic_model() -> Model {
         joint_names: joints::NAMES.iter().map(|s| s.to_string()).collect(),
         gender: Gender::Neutral,
         source: "synthetic benchmark model".into(),
+        family: Default::default(),
         v_template,
     };
     model.validate().expect("synthetic model is valid");

@@ -238,6 +238,7 @@ pub fn decode(bytes: &[u8], source: &str) -> Result<Model, SmplError> {
         joint_names,
         gender,
         source: source.to_string(),
+        family: Default::default(),
     })
 }
 
@@ -388,6 +389,13 @@ fn decode_posedirs(
 
 /// Writes `model` to `path` atomically (temporary file in the same folder, then rename).
 pub fn save(model: &Model, path: &Path) -> Result<(), SmplError> {
+    if model.family != crate::family::Family::default() {
+        return Err(SmplError::value(
+            path.display().to_string(),
+            "family",
+            "the compact format holds no expressions, hand PCA, landmarks or UVs; save the model as .npz",
+        ));
+    }
     let bytes = encode(model)?;
     Ok(bodykit_io::atomic::write_bytes(path, &bytes)?)
 }
@@ -507,6 +515,7 @@ mod tests {
             joint_names: vec!["root".into(), "a".into(), "b".into()],
             gender: Gender::Female,
             source: "test".into(),
+            family: Default::default(),
         })
         .unwrap()
     }

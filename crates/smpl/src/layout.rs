@@ -3,6 +3,7 @@
 use std::collections::HashMap;
 
 use crate::error::SmplError;
+use crate::family::{Family, HandSpace, Landmarks, ModelType, TexCoords, HAND_DIM};
 use crate::joints;
 use crate::model::{Gender, Model};
 use bodykit_io::array::{Array, Field};
@@ -176,6 +177,7 @@ pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<
         _ => gender_from_name(file),
     };
 
+    let family = family_from_fields(fields, file, k, sd.shape[2])?;
     let model = Model {
         v_template: crate::points::from_flat(&vt.data),
         faces,
@@ -188,9 +190,194 @@ pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<
         joint_names,
         gender,
         source: file.to_string(),
+        family,
     };
     model.validate()?;
     Ok(model)
+}
+
+/// Width of SMPL-X 2020's `shapedirs`: 300 shape then 100 expression columns.
+const SMPLX_2020_COLUMNS: usize = 400;
+/// Shape columns of SMPL-X v1.0 (10 shape then 10 expression), as smplx splits any
+/// `shapedirs` narrower than 400.
+const SMPLX_V1_SHAPE: usize = 10;
+
+/// The family data of a model with `k` joints and `columns` shapedirs columns: SMPL-X's
+/// expression split, hand PCA, landmarks and UVs. Arrays of another family (MANO's single
+/// `hands_components`, FLAME's landmarks on a head tree) are errors naming them.
+fn family_from_fields(
+    fields: &HashMap<String, Field>,
+    file: &str,
+    k: usize,
+    columns: usize,
+) -> Result<Family, SmplError> {
+    let model_type = ModelType::of_joints(k);
+    if fields.contains_key("hands_components") {
+        return Err(SmplError::value(
+            file,
+            "hands_components",
+            "one hand's PCA: this is a MANO hand model, not SMPL, SMPL+H or SMPL-X",
+        ));
+    }
+    let num_expression = match model_type {
+        ModelType::SmplX if columns == SMPLX_2020_COLUMNS => 100,
+        ModelType::SmplX if columns <= 2 * SMPLX_V1_SHAPE => columns.saturating_sub(SMPLX_V1_SHAPE),
+        ModelType::SmplX => {
+            return Err(SmplError::shape(
+                file,
+                "shapedirs",
+                "(N, 3, 20) (v1.0: 10 shape + 10 expression) or (N, 3, 400) (2020: 300 + 100)",
+                format!("(N, 3, {columns})"),
+            ))
+        }
+        _ => 0,
+    };
+    let hand_keys = [
+        "hands_componentsl",
+        "hands_componentsr",
+        "hands_meanl",
+        "hands_meanr",
+    ];
+    let hands = if hand_keys.iter().any(|key| fields.contains_key(*key)) {
+        if model_type == ModelType::Smpl {
+            return Err(SmplError::value(
+                file,
+                "hands_componentsl",
+                format!("hand pose spaces belong to SMPL+H (52 joints) or SMPL-X (55), this tree has {k}"),
+            ));
+        }
+        let hand = |side: &str| -> Result<HandSpace, SmplError> {
+            let comps = expect_array(fields, file, &format!("hands_components{side}"))?;
+            let mean = expect_array(fields, file, &format!("hands_mean{side}"))?;
+            if comps.shape.len() != 2 || comps.shape[1] != HAND_DIM || comps.shape[0] > HAND_DIM {
+                return Err(SmplError::shape(
+                    file,
+                    format!("hands_components{side}"),
+                    "(C, 45), C <= 45",
+                    comps.shape_str(),
+                ));
+            }
+            if mean.data.len() != HAND_DIM {
+                return Err(SmplError::shape(
+                    file,
+                    format!("hands_mean{side}"),
+                    "(45,)",
+                    mean.shape_str(),
+                ));
+            }
+            Ok(HandSpace {
+                components: comps.data.clone(),
+                mean: mean.data.clone(),
+            })
+        };
+        Some([hand("l")?, hand("r")?])
+    } else {
+        None
+    };
+    let landmarks = if fields.contains_key("lmk_faces_idx") {
+        if model_type != ModelType::SmplX {
+            return Err(SmplError::value(
+                file,
+                "lmk_faces_idx",
+                format!("face landmarks belong to SMPL-X (55 joints), this tree has {k} (a FLAME head?)"),
+            ));
+        }
+        let indices = |key: &str, a: &Array| -> Result<Vec<u32>, SmplError> {
+            a.data
+                .iter()
+                .map(|&x| {
+                    if x >= 0.0 && x.fract() == 0.0 && x <= u32::MAX as f64 {
+                        Ok(x as u32)
+                    } else {
+                        Err(SmplError::value(file, key, format!("{x} is not an index")))
+                    }
+                })
+                .collect()
+        };
+        let points = |key: &str, a: &Array| -> Result<Vec<[f64; 3]>, SmplError> {
+            if a.shape.last() != Some(&3) {
+                return Err(SmplError::shape(file, key, "(..., 3)", a.shape_str()));
+            }
+            Ok(a.data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+        };
+        let faces_idx = indices(
+            "lmk_faces_idx",
+            expect_array(fields, file, "lmk_faces_idx")?,
+        )?;
+        let bary_coords = points(
+            "lmk_bary_coords",
+            expect_array(fields, file, "lmk_bary_coords")?,
+        )?;
+        let (dynamic_faces_idx, dynamic_bary_coords, dynamic_shape) =
+            match fields.get("dynamic_lmk_faces_idx") {
+                Some(Field::Array(d)) => {
+                    if d.shape.len() != 2 {
+                        return Err(SmplError::shape(
+                            file,
+                            "dynamic_lmk_faces_idx",
+                            "(bins, C)",
+                            d.shape_str(),
+                        ));
+                    }
+                    let b = expect_array(fields, file, "dynamic_lmk_bary_coords")?;
+                    (
+                        indices("dynamic_lmk_faces_idx", d)?,
+                        points("dynamic_lmk_bary_coords", b)?,
+                        (d.shape[0], d.shape[1]),
+                    )
+                }
+                _ => (Vec::new(), Vec::new(), (0, 0)),
+            };
+        Some(Landmarks {
+            faces_idx,
+            bary_coords,
+            dynamic_faces_idx,
+            dynamic_bary_coords,
+            dynamic_shape,
+        })
+    } else {
+        None
+    };
+    let tex_coords = match (fields.get("vt"), fields.get("ft")) {
+        (Some(Field::Array(vt)), Some(Field::Array(ft))) => {
+            if vt.shape.len() != 2 || vt.shape[1] != 2 {
+                return Err(SmplError::shape(file, "vt", "(T, 2)", vt.shape_str()));
+            }
+            if ft.shape.len() != 2 || ft.shape[1] != 3 {
+                return Err(SmplError::shape(file, "ft", "(F, 3)", ft.shape_str()));
+            }
+            let t = vt.shape[0];
+            let ft = ft
+                .data
+                .chunks_exact(3)
+                .map(|c| {
+                    let idx = |x: f64| {
+                        if x >= 0.0 && x < t as f64 && x.fract() == 0.0 {
+                            Ok(x as u32)
+                        } else {
+                            Err(SmplError::value(
+                                file,
+                                "ft",
+                                format!("{x} is not an index < {t} into vt"),
+                            ))
+                        }
+                    };
+                    Ok([idx(c[0])?, idx(c[1])?, idx(c[2])?])
+                })
+                .collect::<Result<Vec<_>, SmplError>>()?;
+            Some(TexCoords {
+                vt: vt.data.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+                ft,
+            })
+        }
+        _ => None,
+    };
+    Ok(Family {
+        num_expression,
+        hands,
+        landmarks,
+        tex_coords,
+    })
 }
 
 /// Parents from a (2, K) kintree table: row 0 parents (root: 2³²−1 or −1), row 1 must be 0..K.

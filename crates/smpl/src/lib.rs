@@ -6,6 +6,8 @@
 //! - `model.rs`: [`Model`], the data Φ = {T̄, 𝒲, 𝒮, 𝒥, 𝒫}, kinematic tree and metadata.
 //! - `body_params.rs`: [`BodyParams`] (β, θ, t) and [`Betas`], what the evaluators take.
 //! - `joints.rs`: [`joints`], SMPL's 24 joints by name, the tree and the left–right mirror.
+//! - `family.rs`: [`Family`], what SMPL+H and SMPL-X add (type, expressions, hand PCA,
+//!   landmarks, UVs); `family_params.rs`: [`FamilyParams`], smplx's keywords as [`BodyParams`].
 //! - `part.rs`: sub-models (the body joints of a larger rig, a subset of vertices).
 //! - `builtin.rs`: the embedded `default`, `default-female` and `default-male` models.
 //!
@@ -41,6 +43,8 @@ pub mod compact;
 pub mod dqbs;
 pub mod error;
 pub mod export;
+pub mod family;
+pub mod family_params;
 pub mod forward;
 pub mod influences;
 pub mod jacobian;
@@ -65,6 +69,8 @@ pub mod rigid;
 pub use batch::{BatchModel, BatchOutput};
 pub use body_params::{Betas, BodyParams};
 pub use error::SmplError;
+pub use family::{Family, ModelType};
+pub use family_params::{FamilyParams, HandOptions};
 pub use forward::{Output, Skinning};
 pub use jacobian::JacobianModel;
 pub use load::ModelFormat;

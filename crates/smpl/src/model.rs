@@ -3,6 +3,7 @@
 use glam::DVec3;
 
 use crate::error::SmplError;
+use crate::family::{Family, ModelType};
 use crate::points::flat;
 
 /// Gender of a model file.
@@ -46,7 +47,8 @@ pub struct Model {
     pub faces: Vec<[u32; 3]>,
     /// Shape blend shapes 𝒮, (3N, num_betas) row-major: `[(3v+c)*nb + b]`.
     pub shapedirs: Vec<f64>,
-    /// Number of shape coefficients |β|.
+    /// Number of columns of `shapedirs`: shape coefficients |β|, then SMPL-X's expression
+    /// coefficients ([`Family::num_expression`]).
     pub num_betas: usize,
     /// Pose blend shapes 𝒫, (3N, 9(K-1)) row-major: `[(3v+c)*9(K-1) + 9(k-1) + 3r + s]`; zeros allowed.
     pub posedirs: Vec<f64>,
@@ -62,6 +64,8 @@ pub struct Model {
     pub gender: Gender,
     /// Where the model came from (file path, "default", ...).
     pub source: String,
+    /// SMPL+H / SMPL-X data: model type, expression columns, hand PCA, landmarks, UVs.
+    pub family: Family,
 }
 
 /// Tolerance on blend-weight row sums.
@@ -76,6 +80,16 @@ impl Model {
     /// Number of joints `K` (24 for SMPL, 52 for SMPL+H).
     pub fn num_joints(&self) -> usize {
         self.parents.len()
+    }
+
+    /// SMPL, SMPL+H or SMPL-X, by the kinematic tree (24, 52 or 55 joints).
+    pub fn model_type(&self) -> ModelType {
+        ModelType::of_joints(self.num_joints())
+    }
+
+    /// Number of shape coefficients, without SMPL-X's expression columns.
+    pub fn num_shape_betas(&self) -> usize {
+        self.num_betas - self.family.num_expression
     }
 
     /// Number of pose blend shapes, 9(K-1).
@@ -136,6 +150,8 @@ impl Model {
                 format!("({},)", self.joint_names.len()),
             ));
         }
+        self.family
+            .validate(src, self.faces.len(), k, self.num_betas)?;
         check_finite(src, "v_template", flat(&self.v_template).iter())?;
         check_finite(src, "shapedirs", self.shapedirs.iter())?;
         check_finite(src, "posedirs", self.posedirs.iter())?;

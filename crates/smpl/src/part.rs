@@ -2,6 +2,7 @@
 //! first shape components.
 
 use crate::error::SmplError;
+use crate::family::Family;
 use crate::model::Model;
 
 impl Model {
@@ -50,32 +51,35 @@ impl Model {
             joint_names: self.joint_names[..num_joints].to_vec(),
             gender: self.gender,
             source: format!("{} (joints 0..{num_joints})", self.source),
+            family: Family {
+                hands: None,
+                ..self.family.clone()
+            },
         };
         model.validate()?;
         Ok(model)
     }
 
-    /// The model with only its first `num_betas` shape components (columns of `shapedirs`).
+    /// The model with only its first `num_betas` shape components (columns of `shapedirs`);
+    /// SMPL-X's expression columns are kept.
     pub fn first_betas(&self, num_betas: usize) -> Result<Model, SmplError> {
-        if num_betas > self.num_betas {
+        let shape = self.num_shape_betas();
+        if num_betas > shape {
             return Err(SmplError::value(
                 &self.source,
                 "num_betas",
-                format!(
-                    "cannot keep {num_betas} of {} shape components",
-                    self.num_betas
-                ),
+                format!("cannot keep {num_betas} of {shape} shape components"),
             ));
         }
         let shapedirs = self
             .shapedirs
             .chunks_exact(self.num_betas.max(1))
-            .flat_map(|row| &row[..num_betas])
+            .flat_map(|row| row[..num_betas].iter().chain(&row[shape..]))
             .copied()
             .collect();
         Ok(Model {
             shapedirs,
-            num_betas,
+            num_betas: num_betas + self.family.num_expression,
             ..self.clone()
         })
     }

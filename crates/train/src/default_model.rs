@@ -217,6 +217,7 @@ pub fn build(makehuman: &Path, settings: &Settings, progress: Progress) -> Resul
             joint_names: NAMES.iter().map(|s| s.to_string()).collect(),
             gender,
             source: name.to_string(),
+            family: Default::default(),
         };
         let mut model = Model::new(model).map_err(|e| TrainError::Model(e.to_string()))?;
         report_step(progress, &stage, 3, 4)?;

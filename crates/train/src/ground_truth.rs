@@ -332,6 +332,7 @@ fn reduce(base: &Model, target: usize) -> Result<Model> {
         joint_names: base.joint_names.clone(),
         gender: base.gender,
         source: base.source.clone(),
+        family: Default::default(),
     })
 }
 

@@ -327,6 +327,7 @@ mod tests {
             joint_names: (0..k).map(|j| format!("j{j}")).collect(),
             gender: Gender::Neutral,
             source: "toy".into(),
+            family: Default::default(),
         })
         .unwrap()
     }

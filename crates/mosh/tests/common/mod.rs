@@ -147,6 +147,7 @@ pub fn toy_model() -> Model {
         joint_names: (0..24).map(|j| format!("joint{j}")).collect(),
         gender: Gender::Neutral,
         source: "toy".into(),
+        family: Default::default(),
     };
     Model::new(model).expect("toy model is valid")
 }

@@ -97,6 +97,7 @@ pub fn model(max_influences: usize, posedir_scale: f64) -> Model {
         joint_names: NAMES.iter().map(|s| s.to_string()).collect(),
         gender: Gender::Neutral,
         source: "synthetic export test body".into(),
+        family: Default::default(),
     })
     .expect("synthetic model is valid")
 }
