@@ -95,7 +95,7 @@ pub fn write_model_pkl(model: &Model, path: &Path) -> Result<(), SmplError> {
             data: Data::F64(data),
         })
     };
-    let entries = [
+    let mut entries = vec![
         (
             "v_template",
             f64_array(vec![n, 3], crate::points::flat(&model.v_template)),
@@ -130,6 +130,53 @@ pub fn write_model_pkl(model: &Model, path: &Path) -> Result<(), SmplError> {
         ("joint_names", Entry::StrList(&model.joint_names)),
         ("gender", Entry::Str(model.gender.as_str())),
     ];
+    let family = &model.family;
+    let index = |idx: &[u32]| idx.iter().map(|&i| i64::from(i)).collect::<Vec<i64>>();
+    let i64_array = |shape: Vec<usize>, data| {
+        Entry::Array(NdArray {
+            shape,
+            data: Data::I64(data),
+        })
+    };
+    if let Some([l, r]) = &family.hands {
+        for (hand, components, mean) in [
+            (l, "hands_componentsl", "hands_meanl"),
+            (r, "hands_componentsr", "hands_meanr"),
+        ] {
+            let c = hand.num_components();
+            entries.push((components, f64_array(vec![c, 45], &hand.components)));
+            entries.push((mean, f64_array(vec![45], &hand.mean)));
+        }
+    }
+    let (lmk_idx, dyn_idx) = family
+        .landmarks
+        .as_ref()
+        .map_or_else(Default::default, |l| {
+            (index(&l.faces_idx), index(&l.dynamic_faces_idx))
+        });
+    if let Some(lmk) = &family.landmarks {
+        let count = lmk.faces_idx.len();
+        entries.push(("lmk_faces_idx", i64_array(vec![count], &lmk_idx)));
+        entries.push((
+            "lmk_bary_coords",
+            f64_array(vec![count, 3], lmk.bary_coords.as_flattened()),
+        ));
+        if !dyn_idx.is_empty() {
+            let (bins, c) = lmk.dynamic_shape;
+            entries.push(("dynamic_lmk_faces_idx", i64_array(vec![bins, c], &dyn_idx)));
+            entries.push((
+                "dynamic_lmk_bary_coords",
+                f64_array(vec![bins, c, 3], lmk.dynamic_bary_coords.as_flattened()),
+            ));
+        }
+    }
+    let ft = family.tex_coords.as_ref().map_or_else(Vec::new, |tc| {
+        index(&tc.ft.iter().flatten().copied().collect::<Vec<u32>>())
+    });
+    if let Some(tc) = &family.tex_coords {
+        entries.push(("vt", f64_array(vec![tc.vt.len(), 2], tc.vt.as_flattened())));
+        entries.push(("ft", i64_array(vec![tc.ft.len(), 3], &ft)));
+    }
     Ok(bodykit_io::atomic::write_with(path, |out| {
         write_dict(out, &entries)
     })?)

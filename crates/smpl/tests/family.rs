@@ -131,16 +131,22 @@ fn every_layout_loads_as_its_type_with_its_family_data() {
 }
 
 #[test]
-fn npz_round_trip_keeps_the_family_data() {
+fn npz_and_pkl_round_trips_keep_the_family_data() {
     let dir = tempfile::tempdir().unwrap();
-    for name in ["smplh.pkl", "smplx_2020.npz"] {
+    for name in ["smplh.pkl", "smplx_2020.npz", "smplx_v1.pkl"] {
         let m = model(name);
-        let path = dir.path().join("m.npz");
-        m.save_npz(&path).unwrap();
-        let back = Model::load_file(&path).unwrap();
-        common::same_data(&m, &back, name);
-        assert_eq!(m.family, back.family, "{name}");
+        for out in ["m.npz", "m.pkl"] {
+            let path = dir.path().join(out);
+            m.save(&path).unwrap();
+            let back = Model::load_file(&path).unwrap();
+            common::same_data(&m, &back, &format!("{name} as {out}"));
+            assert_eq!(m.family, back.family, "{name} as {out}");
+        }
     }
+    let err = model("smplh.pkl")
+        .save(&dir.path().join("m.bkm"))
+        .unwrap_err();
+    assert!(err.to_string().contains("`family`"), "{err}");
 }
 
 #[test]
