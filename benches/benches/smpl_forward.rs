@@ -76,7 +76,8 @@ fn bench_model() -> Model {
 fn forward_batches(c: &mut Criterion) {
     let model = bench_model();
     let k3 = 3 * model.num_joints();
-    let nb = model.num_betas.min(10);
+    // 10 shape coefficients, as smplx uses by default, and SMPL-X's expressions (they follow).
+    let nb = (model.num_shape_betas().min(10) + model.family.num_expression).min(model.num_betas);
     let batch = BatchModel::<f32>::new(&model);
     let mut group = c.benchmark_group("smpl_forward_f32");
     group.sample_size(10);

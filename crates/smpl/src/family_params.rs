@@ -9,6 +9,10 @@
 //! it). Expression coefficients follow the shape coefficients, since SMPL-X's expression blend
 //! shapes are the last columns of `shapedirs` ([`Family`](crate::Family)).
 
+use std::collections::HashMap;
+
+use bodykit_io::array::Field;
+use bodykit_io::npz::expect_array;
 use glam::DVec3;
 
 use crate::body_params::BodyParams;
@@ -101,7 +105,92 @@ fn pose_slots(model: &Model) -> Vec<(&'static str, usize, usize)> {
     }
 }
 
+/// smplx's forward keywords, in the order of [`FamilyParams`]'s fields.
+pub const KEYWORDS: [&str; 10] = [
+    "betas",
+    "global_orient",
+    "body_pose",
+    "left_hand_pose",
+    "right_hand_pose",
+    "jaw_pose",
+    "leye_pose",
+    "reye_pose",
+    "expression",
+    "transl",
+];
+
 impl FamilyParams {
+    /// The bodies of an npz holding smplx's keywords, each (N, …) (`betas` and `expression`
+    /// may be one row for all); `None` when it holds none of them. Errors name the array.
+    pub fn from_fields(
+        fields: &HashMap<String, Field>,
+        file: &str,
+    ) -> Result<Option<Vec<FamilyParams>>, SmplError> {
+        let present: Vec<&str> = KEYWORDS
+            .into_iter()
+            .filter(|k| fields.contains_key(*k) && *k != "betas")
+            .collect();
+        let Some(&first) = present.first() else {
+            return Ok(None);
+        };
+        let rows = |key: &str| -> Result<(usize, usize), SmplError> {
+            let a = expect_array(fields, file, key)?;
+            match a.shape[..] {
+                [n, w] => Ok((n, w)),
+                [w] => Ok((1, w)),
+                _ => Err(SmplError::shape(file, key, "(N, values)", a.shape_str())),
+            }
+        };
+        let n = rows(first)?.0;
+        let mut bodies = vec![FamilyParams::default(); n];
+        for key in KEYWORDS.into_iter().filter(|k| fields.contains_key(*k)) {
+            let (count, w) = rows(key)?;
+            let one_for_all = count == 1 && matches!(key, "betas" | "expression");
+            if count != n && !one_for_all {
+                return Err(SmplError::shape(
+                    file,
+                    key,
+                    format!("({n}, {w}) like `{first}`"),
+                    format!("({count}, {w})"),
+                ));
+            }
+            let data = &expect_array(fields, file, key)?.data;
+            crate::model::check_finite(file, key, data.iter())?;
+            for (b, body) in bodies.iter_mut().enumerate() {
+                let row = if one_for_all { 0 } else { b };
+                let values = data[row * w..(row + 1) * w].to_vec();
+                match key {
+                    "transl" if w == 3 => body.transl = DVec3::from_slice(&values),
+                    "transl" => {
+                        return Err(SmplError::shape(
+                            file,
+                            key,
+                            format!("({n}, 3)"),
+                            format!("({count}, {w})"),
+                        ))
+                    }
+                    _ => *body.keyword_mut(key) = values,
+                }
+            }
+        }
+        Ok(Some(bodies))
+    }
+
+    /// The field of keyword `name` (not `transl`).
+    fn keyword_mut(&mut self, name: &str) -> &mut Vec<f64> {
+        match name {
+            "betas" => &mut self.betas,
+            "global_orient" => &mut self.global_orient,
+            "body_pose" => &mut self.body_pose,
+            "jaw_pose" => &mut self.jaw_pose,
+            "leye_pose" => &mut self.leye_pose,
+            "reye_pose" => &mut self.reye_pose,
+            "expression" => &mut self.expression,
+            "left_hand_pose" => &mut self.left_hand_pose,
+            _ => &mut self.right_hand_pose,
+        }
+    }
+
     /// The value of keyword `name`.
     fn keyword(&self, name: &str) -> &[f64] {
         match name {

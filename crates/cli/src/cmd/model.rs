@@ -54,11 +54,32 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             let nnz_w = m.weights.iter().filter(|&&w| w != 0.0).count();
             let nnz_j: usize = m.j_regressor.iter().map(Vec::len).sum();
             println!("source:        {}", m.source);
+            println!("type:          {}", m.model_type().as_str());
             println!("gender:        {}", m.gender.as_str());
             println!("vertices:      {}", m.num_vertices());
             println!("faces:         {}", m.faces.len());
             println!("joints:        {k}");
-            println!("shape betas:   {}", m.num_betas);
+            println!("shape betas:   {}", m.num_shape_betas());
+            if m.family.num_expression > 0 {
+                println!("expression:    {}", m.family.num_expression);
+            }
+            if let Some([l, r]) = &m.family.hands {
+                println!(
+                    "hand PCA:      {} + {} components",
+                    l.num_components(),
+                    r.num_components()
+                );
+            }
+            if let Some(lmk) = &m.family.landmarks {
+                let (bins, c) = lmk.dynamic_shape;
+                println!(
+                    "landmarks:     {} static, {bins} x {c} dynamic contour",
+                    lmk.faces_idx.len()
+                );
+            }
+            if let Some(tc) = &m.family.tex_coords {
+                println!("uv:            {} vt", tc.vt.len());
+            }
             println!("pose features: {}", m.num_pose_features());
             println!(
                 "weights:       {nnz_w} nonzero ({:.2} per vertex)",
