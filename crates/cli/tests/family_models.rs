@@ -7,6 +7,7 @@ use std::process::{Command, Output};
 
 use bodykit_io::array::Field;
 use bodykit_io::npz::{read_npz, write_npz, Compression};
+use bodykit_smpl::family_params::KEYWORDS;
 use bodykit_smpl::{Model, ModelType};
 
 fn fixture(name: &str) -> PathBuf {
@@ -99,20 +100,8 @@ fn convert_keeps_every_type_whole_and_cuts_only_when_asked() {
 /// Writes case `case` of a reference file as a params npz under smplx's keyword names.
 fn keyword_params(reference: &Path, case: usize, out: &Path) -> HashMap<String, Field> {
     let fields = read_npz(reference).unwrap();
-    let keys = [
-        "betas",
-        "global_orient",
-        "body_pose",
-        "left_hand_pose",
-        "right_hand_pose",
-        "jaw_pose",
-        "leye_pose",
-        "reye_pose",
-        "expression",
-        "transl",
-    ];
     write_npz(out, Compression::Stored, |npz| {
-        for key in keys {
+        for key in KEYWORDS {
             if let Some(Field::Array(a)) = fields.get(&format!("{case}_{key}")) {
                 let shape: Vec<u64> = a.shape.iter().map(|&d| d as u64).collect();
                 npz.array(key, &shape, &a.data)?;

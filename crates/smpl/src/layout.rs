@@ -138,24 +138,7 @@ pub fn model_from_fields(fields: &HashMap<String, Field>, file: &str) -> Result<
         }
     };
 
-    let faces = f
-        .data
-        .chunks_exact(3)
-        .map(|c| {
-            let idx = |x: f64| {
-                if x >= 0.0 && x < n as f64 && x.fract() == 0.0 {
-                    Ok(x as u32)
-                } else {
-                    Err(SmplError::value(
-                        file,
-                        "f",
-                        format!("face index {x} is not a vertex index < {n}"),
-                    ))
-                }
-            };
-            Ok([idx(c[0])?, idx(c[1])?, idx(c[2])?])
-        })
-        .collect::<Result<Vec<_>, SmplError>>()?;
+    let faces = triangles(file, "f", f, n, "a vertex index")?;
 
     let joint_names = match fields.get("joint_names") {
         Some(Field::Text(t)) if t.len() == k => t.clone(),
@@ -347,24 +330,7 @@ fn family_from_fields(
                 return Err(SmplError::shape(file, "ft", "(F, 3)", ft.shape_str()));
             }
             let t = vt.shape[0];
-            let ft = ft
-                .data
-                .chunks_exact(3)
-                .map(|c| {
-                    let idx = |x: f64| {
-                        if x >= 0.0 && x < t as f64 && x.fract() == 0.0 {
-                            Ok(x as u32)
-                        } else {
-                            Err(SmplError::value(
-                                file,
-                                "ft",
-                                format!("{x} is not an index < {t} into vt"),
-                            ))
-                        }
-                    };
-                    Ok([idx(c[0])?, idx(c[1])?, idx(c[2])?])
-                })
-                .collect::<Result<Vec<_>, SmplError>>()?;
+            let ft = triangles(file, "ft", ft, vt.shape[0], "an index into vt")?;
             Some(TexCoords {
                 vt: vt.data.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
                 ft,
@@ -378,6 +344,32 @@ fn family_from_fields(
         landmarks,
         tex_coords,
     })
+}
+
+/// The rows of an (F, 3) index array `key` as triangles of indices below `len` (`what` says
+/// into what, for the error).
+fn triangles(
+    file: &str,
+    key: &str,
+    a: &Array,
+    len: usize,
+    what: &str,
+) -> Result<Vec<[u32; 3]>, SmplError> {
+    let idx = |x: f64| {
+        if x >= 0.0 && x < len as f64 && x.fract() == 0.0 {
+            Ok(x as u32)
+        } else {
+            Err(SmplError::value(
+                file,
+                key,
+                format!("face index {x} is not {what} < {len}"),
+            ))
+        }
+    };
+    a.data
+        .chunks_exact(3)
+        .map(|c| Ok([idx(c[0])?, idx(c[1])?, idx(c[2])?]))
+        .collect()
 }
 
 /// Parents from a (2, K) kintree table: row 0 parents (root: 2³²−1 or −1), row 1 must be 0..K.
