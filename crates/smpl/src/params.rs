@@ -134,8 +134,9 @@ impl Params {
         self.trans.len()
     }
 
-    /// Body `b` for `model`: its shape cut to the model's |β| (extra components do not exist in
-    /// the model) and the first 3K pose values (e.g. 72 of AMASS's 156 for SMPL).
+    /// Body `b` for `model`: its shape cut to the model's shape components (extra components do
+    /// not exist in the model; SMPL-X's expression columns are not shape) and the first 3K pose
+    /// values (e.g. 72 of AMASS's 156 for SMPL).
     pub fn body(&self, b: usize, model: &Model) -> Result<BodyParams, SmplError> {
         let need = 3 * model.num_joints();
         if self.pose_dim < need {
@@ -152,7 +153,7 @@ impl Params {
         }
         let betas = &self.betas[b * self.num_betas..(b + 1) * self.num_betas];
         Ok(BodyParams::new(
-            &betas[..betas.len().min(model.num_betas)],
+            &betas[..betas.len().min(model.num_shape_betas())],
             self.poses[b * self.pose_dim..][..need].to_vec(),
             self.trans[b],
         ))

@@ -495,3 +495,26 @@ fn files_whose_arrays_disagree_are_errors_naming_the_array() {
         "hands_componentsl",
     );
 }
+
+#[test]
+fn amass_betas_never_spill_into_smplx_expression_columns() {
+    let x = model("smplx_v1.npz");
+    let fields = HashMap::from([
+        (
+            "poses".to_string(),
+            Field::Array(Array {
+                shape: vec![1, 165],
+                data: vec![0.0; 165],
+            }),
+        ),
+        (
+            "betas".to_string(),
+            Field::Array(Array {
+                shape: vec![16],
+                data: vec![1.0; 16],
+            }),
+        ),
+    ]);
+    let params = bodykit_smpl::Params::from_fields(&fields, "amass.npz").unwrap();
+    assert_eq!(params.body(0, &x).unwrap().betas.len(), x.num_shape_betas());
+}
