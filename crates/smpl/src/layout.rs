@@ -329,7 +329,6 @@ fn family_from_fields(
             if ft.shape.len() != 2 || ft.shape[1] != 3 {
                 return Err(SmplError::shape(file, "ft", "(F, 3)", ft.shape_str()));
             }
-            let t = vt.shape[0];
             let ft = triangles(file, "ft", ft, vt.shape[0], "an index into vt")?;
             Some(TexCoords {
                 vt: vt.data.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
