@@ -226,8 +226,13 @@ pub fn read_input(
             markerset_default::layout_on(&body_model, name)?,
         ),
         None => {
-            let inferred =
-                layout_choice::infer(&body_model, points, model != "default", frames.clone(), options)?;
+            let inferred = layout_choice::infer(
+                &body_model,
+                points,
+                model != "default",
+                frames.clone(),
+                options,
+            )?;
             log(&inferred.summary);
             assumed = Assumed {
                 layout: inferred.summary,
