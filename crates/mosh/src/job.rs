@@ -4,7 +4,7 @@
 //! preview PNG, out. Every output path is checked before the fit starts.
 
 use std::ops::Range;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use bodykit_c3d::C3d;
@@ -154,55 +154,73 @@ impl Job {
         if let Some(path) = &self.report {
             bodykit_io::atomic::write_bytes(path, report.to_json().as_bytes())?;
         }
-        if self.glb.is_some() || self.png.is_some() {
-            self.write_views(c3d, &inp, model, result, log)?;
-        }
+        let views = ViewPaths {
+            up: self.up,
+            glb: self.glb.as_deref(),
+            png: self.png.as_deref(),
+        };
+        write_views(c3d, &inp, model, result, &views, log)?;
         Ok((fitted, report))
     }
+}
 
-    /// The GLB and the preview PNG, both with the capture's up axis as vertical.
-    fn write_views(
-        &self,
-        c3d: &C3d,
-        inp: &Input,
-        model: &Model,
-        result: &MoshResult,
-        log: &mut dyn FnMut(&str),
-    ) -> Result<(), MoshError> {
-        let frames = 0..inp.fit.num_frames();
-        let poses: Vec<f64> = (frames.clone())
-            .flat_map(|t| {
-                result
-                    .fit_or_nearest(t)
-                    .map(|f| f.pose.clone())
-                    .unwrap_or_default()
-            })
-            .collect();
-        let trans: Vec<DVec3> = frames
-            .filter_map(|t| result.fit_or_nearest(t).map(|f| f.trans))
-            .collect();
-        let motion = Motion {
-            betas: &result.shape.betas,
-            poses: &poses,
-            trans: &trans,
-            fps: c3d.points.rate,
-        };
-        let (up, how) = self.up.resolve(screen_up(c3d), model, &motion)?;
-        log(&format!(
-            "capture up axis {up} ({how}): glTF turned to +y, preview panels upright"
-        ));
-        if let Some(path) = &self.glb {
-            let options = GltfOptions {
-                up,
-                ..GltfOptions::default()
-            };
-            GltfDocument::animated(model, &motion, &options)?.write(path)?;
-        }
-        if let (Some(path), Some(sheet)) = (&self.png, fit_sheet(model, result, inp, up)?) {
-            sheet.save_png(path)?;
-        }
-        Ok(())
+/// Where a fit's views go: the animated GLB and the preview PNG, each if wanted, and the
+/// capture's up axis they turn upright.
+pub struct ViewPaths<'a> {
+    /// Up axis of the capture's world.
+    pub up: Up,
+    /// The animated GLB, if wanted.
+    pub glb: Option<&'a Path>,
+    /// The preview PNG ([`fit_sheet`]), if wanted.
+    pub png: Option<&'a Path>,
+}
+
+/// Writes the views `views` asks for of the fit `result` of `inp` (read from `c3d`), both
+/// with the capture's up axis as vertical; nothing when it asks for none.
+pub fn write_views(
+    c3d: &C3d,
+    inp: &Input,
+    model: &Model,
+    result: &MoshResult,
+    views: &ViewPaths,
+    log: &mut dyn FnMut(&str),
+) -> Result<(), MoshError> {
+    if views.glb.is_none() && views.png.is_none() {
+        return Ok(());
     }
+    let frames = 0..inp.fit.num_frames();
+    let poses: Vec<f64> = (frames.clone())
+        .flat_map(|t| {
+            result
+                .fit_or_nearest(t)
+                .map(|f| f.pose.clone())
+                .unwrap_or_default()
+        })
+        .collect();
+    let trans: Vec<DVec3> = frames
+        .filter_map(|t| result.fit_or_nearest(t).map(|f| f.trans))
+        .collect();
+    let motion = Motion {
+        betas: &result.shape.betas,
+        poses: &poses,
+        trans: &trans,
+        fps: c3d.points.rate,
+    };
+    let (up, how) = views.up.resolve(screen_up(c3d), model, &motion)?;
+    log(&format!(
+        "capture up axis {up} ({how}): glTF turned to +y, preview panels upright"
+    ));
+    if let Some(path) = views.glb {
+        let options = GltfOptions {
+            up,
+            ..GltfOptions::default()
+        };
+        GltfDocument::animated(model, &motion, &options)?.write(path)?;
+    }
+    if let (Some(path), Some(sheet)) = (views.png, fit_sheet(model, result, inp, up)?) {
+        sheet.save_png(path)?;
+    }
+    Ok(())
 }
 
 /// A capture's MoSh input: its `points` (frames `frames`) under the layout `markerset` names

@@ -8,7 +8,7 @@ use std::time::Duration;
 use bodykit_mosh::batch::claim::{Claim, Lease};
 use bodykit_mosh::batch::files::Files;
 use bodykit_mosh::batch::index::{Index, Status};
-use bodykit_mosh::batch::plan::{Plan, Settings};
+use bodykit_mosh::batch::plan::{Plan, Settings, Views};
 use bodykit_mosh::batch::run::run_local;
 use bodykit_mosh::batch::shape_file::SubjectShape;
 use bodykit_mosh::batch::synthetic::write_archive;
@@ -106,6 +106,25 @@ fn a_run_pools_stage_one_keeps_failures_to_their_trial_and_redoes_only_what_chan
         w.trial((0, 2), &mut |_| {}).unwrap(),
         Outcome::Failed(_)
     ));
+
+    // Views asked for later refit only the trials that lack them, never a stage I; the GLB
+    // loads as glTF with the trial's frames, the PNG decodes.
+    let mut viewed = plan.clone();
+    viewed.views = Views {
+        glb: true,
+        png: true,
+    };
+    let wv = worker(&viewed, &out);
+    assert!(wv.shape_done(1) && !wv.trial_done((1, 0)));
+    assert_eq!(wv.trial((1, 0), &mut |_| {}).unwrap(), Outcome::Done);
+    assert!(wv.trial_done((1, 0)) && wv.shape_done(1));
+    let (doc, buffers, _) = gltf::import(w.files.trial(&plan, (1, 0), ".glb")).unwrap();
+    let anim = doc.animations().next().expect("an animation");
+    let times = anim.channels().next().unwrap().sampler().input();
+    assert_eq!(times.count(), FRAMES);
+    assert!(!buffers.is_empty());
+    let png = image::open(w.files.trial(&plan, (1, 0), "_fit.png")).unwrap();
+    assert!(png.width() > 100 && png.height() > 100);
 
     // A changed input redoes its subject's shape and so every trial of that subject, only.
     let s2 = input.join("synthetic/subject02");

@@ -60,7 +60,7 @@ impl Files {
     }
 
     /// `<subject>/<trial><suffix>`: `_stageii.npz`, `_report.json`, `.done.json`,
-    /// `.failed.json`, `.claim`, `_thumb.png`.
+    /// `.failed.json`, `.claim`, `.glb`, `_fit.png`.
     pub fn trial(&self, plan: &Plan, (s, t): TrialId, suffix: &str) -> PathBuf {
         let name = &plan.subjects[s].trials[t].name;
         self.subject_dir(plan, s).join(format!("{name}{suffix}"))

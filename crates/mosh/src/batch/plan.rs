@@ -49,11 +49,24 @@ pub struct Subject {
     pub trials: Vec<Trial>,
 }
 
+/// Views of each fit written beside its npz and report, if asked for. They are not settings of
+/// the fit: asking for them later refits only the trials that lack them, never a stage I.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Views {
+    /// `<trial>.glb`: the animated body.
+    pub glb: bool,
+    /// `<trial>_fit.png`: the body at three frames with observed and simulated markers.
+    pub png: bool,
+}
+
 /// The whole batch.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
     /// Subjects in name order.
     pub subjects: Vec<Subject>,
+    /// Views written per trial.
+    #[serde(default)]
+    pub views: Views,
 }
 
 /// One trial of a plan: subject index and trial index.
@@ -111,7 +124,10 @@ impl Plan {
         subjects
             .iter_mut()
             .for_each(|s| s.trials.sort_by(|a, b| a.name.cmp(&b.name)));
-        Ok(Plan { subjects })
+        Ok(Plan {
+            subjects,
+            views: Views::default(),
+        })
     }
 
     /// Every trial, subject by subject.

@@ -3,11 +3,12 @@
 //! matches, and ending in either outputs plus a record or a failure record. A trial's bad input
 //! fails that trial alone; only a batch that cannot write its records is an error.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::time::{Duration, Instant};
 
 use bodykit_c3d::C3d;
+use bodykit_smpl::export::Up;
 
 use crate::batch::claim::Claim;
 use crate::batch::files::Files;
@@ -15,7 +16,7 @@ use crate::batch::plan::{Plan, TrialId};
 use crate::batch::record::{io_error, sha256_file, Failure, Headline, Record, Stamp, VERSION};
 use crate::batch::shape_file::SubjectShape;
 use crate::input::Input;
-use crate::job::{self, Assumed, GenderChoice};
+use crate::job::{self, Assumed, GenderChoice, ViewPaths};
 use crate::output::{self, npz_bytes};
 use crate::pipeline::{self, MarkerData};
 use crate::prior::PosePrior;
@@ -74,7 +75,17 @@ impl Worker<'_> {
         let shape = sha256_file(&self.files.shape(self.plan, id.0, "npz")).ok();
         self.shape_done(id.0)
             && self.files.trial(self.plan, id, "_stageii.npz").is_file()
+            && self.view_paths(id).iter().flatten().all(|p| p.is_file())
             && record.matches(&self.trial_key(id), shape.as_deref())
+    }
+
+    /// Trial `id`'s GLB and PNG, where the plan asks for them.
+    fn view_paths(&self, id: TrialId) -> [Option<PathBuf>; 2] {
+        let views = self.plan.views;
+        [
+            views.glb.then(|| self.files.trial(self.plan, id, ".glb")),
+            views.png.then(|| self.files.trial(self.plan, id, "_fit.png")),
+        ]
     }
 
     /// The record key of trial `id`: its subject's settings.
@@ -259,7 +270,7 @@ impl Worker<'_> {
 
     /// Trial `id`'s C3D file as MoSh's input, with its subject's layout (or the one inferred,
     /// and what that assumed) and held-out labels, and its frame rate.
-    fn read_trial(&self, (s, t): TrialId) -> Result<(Input, Assumed, f64), MoshError> {
+    fn read_trial(&self, (s, t): TrialId) -> Result<(Input, Assumed, C3d), MoshError> {
         let settings = &self.plan.subjects[s].settings;
         let path = &self.plan.subjects[s].trials[t].c3d;
         let in_file = |e: MoshError| MoshError::Input(format!("{}: {e}", path.display()));
@@ -276,14 +287,16 @@ impl Worker<'_> {
             &mut |_| {},
         )
         .map_err(in_file)?;
-        Ok((inp, assumed, c3d.points.rate))
+        Ok((inp, assumed, c3d))
     }
 
-    /// Stage II of trial `id` from the shape in `shape_path`; writes the npz and the report.
+    /// Stage II of trial `id` from the shape in `shape_path`; writes the npz, the report and
+    /// the views the plan asks for.
     fn fit_trial(&self, id: TrialId, shape_path: &Path) -> Result<Headline, MoshError> {
         let settings = &self.plan.subjects[id.0].settings;
         let c3d_path = &self.plan.subjects[id.0].trials[id.1].c3d;
-        let (inp, assumed, rate) = self.read_trial(id)?;
+        let (inp, assumed, c3d) = self.read_trial(id)?;
+        let rate = c3d.points.rate;
         let (subject, model) = SubjectShape::load(shape_path)?;
         if subject.labels != inp.fit.labels {
             return Err(MoshError::Input(format!(
@@ -326,6 +339,13 @@ impl Worker<'_> {
             &self.files.trial(self.plan, id, "_report.json"),
             report.to_json().as_bytes(),
         )?;
+        let [glb, png] = self.view_paths(id);
+        let views = ViewPaths {
+            up: Up::Auto,
+            glb: glb.as_deref(),
+            png: png.as_deref(),
+        };
+        job::write_views(&c3d, &inp, &model, &result, &views, &mut |_| {})?;
         Ok(Headline {
             frames: inp.fit.num_frames(),
             observed_error_cm: report.observed_error_cm,

@@ -7,7 +7,7 @@ use std::time::Duration;
 use bodykit_mosh::batch::contact_sheet::{contact_sheet, PAGE};
 use bodykit_mosh::batch::files::Files;
 use bodykit_mosh::batch::index::Index;
-use bodykit_mosh::batch::plan::{Plan, Settings};
+use bodykit_mosh::batch::plan::{Plan, Settings, Views};
 use bodykit_mosh::batch::work::Worker;
 use bodykit_mosh::stage1::Stage1Options;
 
@@ -41,6 +41,12 @@ pub struct Common {
     /// Comma-separated labels held out of the fit, only measured.
     #[arg(long, value_delimiter = ',')]
     pub holdout: Vec<String>,
+    /// Also write each trial's animated body as `<trial>.glb`.
+    #[arg(long)]
+    pub glb: bool,
+    /// Also write each trial's fit preview as `<trial>_fit.png` (see `bodykit mosh --png`).
+    #[arg(long)]
+    pub png: bool,
     /// Seconds a claim lasts unrenewed before another worker takes its trial over.
     #[arg(long, default_value_t = 120)]
     pub lease: u64,
@@ -58,7 +64,11 @@ impl Common {
             seed: self.seed,
             soft_tissue: self.soft_tissue,
         };
-        let plan = Plan::read(&self.input, &defaults)?;
+        let mut plan = Plan::read(&self.input, &defaults)?;
+        plan.views = Views {
+            glb: self.glb,
+            png: self.png,
+        };
         std::fs::create_dir_all(&self.output)?;
         bodykit_io::atomic::write_bytes(
             &Files::new(&self.output).plan(),
