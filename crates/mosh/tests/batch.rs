@@ -3,6 +3,7 @@
 //! trial, claims with leases, the plan's checks and the index.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering::SeqCst};
 use std::time::Duration;
 
 use bodykit_mosh::batch::claim::{Claim, Lease};
@@ -56,7 +57,16 @@ fn a_run_pools_stage_one_keeps_failures_to_their_trial_and_redoes_only_what_chan
     assert_eq!(plan.subjects.len(), 2);
     assert_eq!(plan.num_trials(), 6);
     let w = worker(&plan, &out);
-    let counts = run_local(&w, 2, &quiet, &|_| {}).unwrap();
+    // Interrupted (as Ctrl-C does) after the first trial: the trial in flight finishes,
+    // nothing new starts, and the next run goes on from there.
+    let stop = AtomicBool::new(false);
+    let first = run_local(&w, 1, &quiet, &|c| stop.store(c.left() < 6, SeqCst), &stop).unwrap();
+    assert_eq!(
+        (first.done + first.failed, first.left()),
+        (1, 5),
+        "{first:?}"
+    );
+    let counts = run_local(&w, 2, &quiet, &|_| {}, &AtomicBool::new(false)).unwrap();
     assert_eq!((counts.done, counts.failed), (4, 2), "{counts:?}");
 
     let index = Index::read(&w);

@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use crate::batch::plan::TrialId;
@@ -39,35 +39,47 @@ impl Counts {
 }
 
 /// Every subject's stage I, then every trial's stage II, `jobs` at a time. `log` receives
-/// `(what, line)` lines, `progress` the trial counts after each trial.
+/// `(what, line)` lines, `progress` the trial counts after each trial. Once `stop` is set
+/// (Ctrl-C), nothing new starts and the work in flight finishes: a rerun goes on from there.
 pub fn run_local(
     worker: &Worker,
     jobs: usize,
     log: &(dyn Fn(&str, &str) + Sync),
     progress: &(dyn Fn(&Counts) + Sync),
+    stop: &AtomicBool,
 ) -> Result<Counts, MoshError> {
     let plan = worker.plan;
     let subjects: Vec<usize> = (0..plan.subjects.len()).collect();
-    parallel(&subjects, jobs, &|&s| {
-        let name = &plan.subjects[s].name;
-        let outcome = worker.shape(s, &mut |line| log(name, line))?;
-        if let Outcome::Failed(e) = &outcome {
-            log(name, &format!("stage I failed: {e}"));
-        }
-        Ok(())
-    })?;
+    parallel(
+        &subjects,
+        jobs,
+        &|&s| {
+            let name = &plan.subjects[s].name;
+            let outcome = worker.shape(s, &mut |line| log(name, line))?;
+            if let Outcome::Failed(e) = &outcome {
+                log(name, &format!("stage I failed: {e}"));
+            }
+            Ok(())
+        },
+        stop,
+    )?;
     let counts = Mutex::new(Counts {
         total: plan.num_trials(),
         ..Counts::default()
     });
     progress(&counts.lock().unwrap_or_else(|e| e.into_inner()));
-    parallel(&plan.trial_ids(), jobs, &|&id| {
-        let outcome = trial(worker, id, log)?;
-        let mut c = counts.lock().unwrap_or_else(|e| e.into_inner());
-        c.add(&outcome);
-        progress(&c);
-        Ok(())
-    })?;
+    parallel(
+        &plan.trial_ids(),
+        jobs,
+        &|&id| {
+            let outcome = trial(worker, id, log)?;
+            let mut c = counts.lock().unwrap_or_else(|e| e.into_inner());
+            c.add(&outcome);
+            progress(&c);
+            Ok(())
+        },
+        stop,
+    )?;
     Ok(counts.into_inner().unwrap_or_else(|e| e.into_inner()))
 }
 
@@ -146,18 +158,23 @@ pub fn run_task(
     Ok(counts)
 }
 
-/// Runs `each` on every item, `jobs` threads pulling the next one; the first error stops them.
+/// Runs `each` on every item, `jobs` threads pulling the next one until `stop` is set; the
+/// first error stops them.
 fn parallel<T: Sync>(
     items: &[T],
     jobs: usize,
     each: &(dyn Fn(&T) -> Result<(), MoshError> + Sync),
+    stop: &AtomicBool,
 ) -> Result<(), MoshError> {
     let next = AtomicUsize::new(0);
     let error = Mutex::new(None);
     std::thread::scope(|scope| {
         for _ in 0..jobs.clamp(1, items.len().max(1)) {
             scope.spawn(|| {
-                while let Some(item) = items.get(next.fetch_add(1, Ordering::SeqCst)) {
+                while let Some(item) = (!stop.load(Ordering::SeqCst))
+                    .then(|| items.get(next.fetch_add(1, Ordering::SeqCst)))
+                    .flatten()
+                {
                     if let Err(e) = each(item) {
                         error
                             .lock()

@@ -84,7 +84,9 @@ impl Worker<'_> {
         let views = self.plan.views;
         [
             views.glb.then(|| self.files.trial(self.plan, id, ".glb")),
-            views.png.then(|| self.files.trial(self.plan, id, "_fit.png")),
+            views
+                .png
+                .then(|| self.files.trial(self.plan, id, "_fit.png")),
         ]
     }
 

@@ -6,6 +6,7 @@ mod progress;
 mod slurm;
 
 use std::path::PathBuf;
+use std::sync::atomic::Ordering;
 
 use bodykit_mosh::batch::files::Files;
 use bodykit_mosh::batch::index::Index;
@@ -80,11 +81,25 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             let plan = c.plan()?;
             let w = worker(&plan, &c.output, c.lease);
             let bar = progress::Bar::new(plan.num_trials());
-            let counts = run::run_local(&w, jobs, &|what, line| bar.log(what, line), &|c| {
-                bar.show(c)
-            })?;
+            let stop = progress::interrupt()?;
+            let counts = run::run_local(
+                &w,
+                jobs,
+                &|what, line| bar.log(what, line),
+                &|c| bar.show(c),
+                &stop,
+            )?;
             bar.finish();
             write_index(&w)?;
+            if stop.load(Ordering::SeqCst) {
+                eprintln!(
+                    "interrupted: {} done, {} failed, {} left; run again to go on",
+                    counts.done,
+                    counts.failed,
+                    counts.left()
+                );
+                std::process::exit(130);
+            }
             println!(
                 "{} done, {} failed, {} left to other workers; index in {}",
                 counts.done,

@@ -1,8 +1,27 @@
 //! The archive-level progress bar: trials done, failed and left, and the ETA; log lines are
-//! printed above it.
+//! printed above it. Ctrl-C stops a run between trials.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::Context;
 use bodykit_mosh::batch::run::Counts;
 use indicatif::{ProgressBar, ProgressStyle};
+
+/// A flag the first Ctrl-C sets (the trials in flight finish, their claims are released); a
+/// second one exits at once, leaving claims a rerun on this host takes over.
+pub fn interrupt() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("Ctrl-C: finishing the trials in flight (again to quit now)");
+    })
+    .context("installing the Ctrl-C handler")?;
+    Ok(stop)
+}
 
 pub struct Bar(ProgressBar);
 
