@@ -45,6 +45,11 @@ pub fn model_error(e: impl std::error::Error) -> PyErr {
     ModelError::new_err(message(&e))
 }
 
+/// A library error about the caller's parameters as [`ParameterError`].
+pub fn parameter_error(e: impl std::error::Error) -> PyErr {
+    ParameterError::new_err(message(&e))
+}
+
 /// A C3D reading error as [`C3dError`].
 pub fn c3d_error(e: impl std::error::Error) -> PyErr {
     C3dError::new_err(message(&e))

@@ -16,6 +16,7 @@ use pyo3::prelude::*;
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<model::NativeModel>()?;
+    m.add("KEYWORDS", bodykit_smpl::family_params::KEYWORDS.to_vec())?;
     m.add_function(wrap_pyfunction!(c3d::read_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(mosh::mosh, m)?)?;
     m.add_function(wrap_pyfunction!(fit::fit_rgbd, m)?)?;

@@ -1,13 +1,15 @@
-//! `bodykit._native.Model`: a loaded body model with its batched f32/f64 evaluators and its
-//! Jacobian model, prepared once and kept with it.
+//! `bodykit._native.Model`: a loaded body model (SMPL, SMPL+H or SMPL-X) with its hand options,
+//! its batched f32/f64 evaluators and its Jacobian model, prepared once and kept with it.
 
 use std::borrow::Cow;
 use std::sync::OnceLock;
 
 use bodykit_smpl::export::{self, ParamsExport, Up};
+use bodykit_smpl::family_params::KEYWORDS;
 use bodykit_smpl::measure::{measure, measure_shape};
 use bodykit_smpl::{
-    BatchModel, BatchOutput, BodyParams, JacobianModel, Model, Params, Real, Skinning,
+    BatchModel, BatchOutput, BodyParams, FamilyParams, HandOptions, JacobianModel, Model, Params,
+    Real, Skinning,
 };
 use glam::DVec3;
 use numpy::PyArrayDyn;
@@ -15,7 +17,7 @@ use pyo3::prelude::*;
 use self_cell::self_cell;
 
 use crate::arrays::{batch_size, to_numpy, Floats, Table};
-use crate::errors::{model_error, ParameterError};
+use crate::errors::{model_error, parameter_error, ParameterError};
 
 /// What a model is evaluated with, each prepared on first use.
 struct Evaluators<'a> {
@@ -33,24 +35,22 @@ self_cell!(
     }
 );
 
-/// A body model (SMPL layout) loaded from a file or built in.
+/// A body model (SMPL, SMPL+H or SMPL-X) loaded from a file or built in, with smplx's hand
+/// options for its hand keywords.
 #[pyclass(frozen, module = "bodykit._native")]
 pub struct NativeModel {
     prepared: Prepared,
+    hands: HandOptions,
 }
 
 /// A float64 numpy array.
 type F64Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
-/// smplx's parameter arrays `(betas, global_orient, body_pose, transl)`, passed as one tuple
-/// (each may be `None`).
+/// smplx's keyword arrays in [`KEYWORDS`] order (`betas`, `global_orient`, `body_pose`,
+/// `left_hand_pose`, `right_hand_pose`, `jaw_pose`, `leye_pose`, `reye_pose`, `expression`,
+/// `transl`), passed as one tuple (each may be `None`).
 #[derive(FromPyObject)]
-pub struct SmplxArgs<'py>(
-    Option<Bound<'py, PyAny>>,
-    Option<Bound<'py, PyAny>>,
-    Option<Bound<'py, PyAny>>,
-    Option<Bound<'py, PyAny>>,
-);
+pub struct SmplxArgs<'py>([Option<Bound<'py, PyAny>>; KEYWORDS.len()]);
 
 /// B bodies' parameters as the evaluators take them: `betas` (B, nb), `poses` (B, 3K),
 /// `trans` (B, 3).
@@ -77,50 +77,70 @@ impl NativeModel {
         self.prepared.borrow_owner()
     }
 
-    /// Reads smplx-style arguments (each optional; missing ones are zeros, single rows
-    /// broadcast) into one batch: every input is copied exactly once, into the batch's f64
-    /// arrays (a C-contiguous float64 input is read in place to do so).
+    /// Reads smplx's keywords (each optional; missing ones are zeros, single rows broadcast)
+    /// into one batch, each body mapped by [`FamilyParams::body_params`] under the model's
+    /// hand options. β keeps the columns given: the `betas`, or all shape columns and the
+    /// `expression` ones given.
     fn batch(&self, params: &SmplxArgs<'_>) -> PyResult<Batch> {
-        let SmplxArgs(betas, global_orient, body_pose, transl) = params;
         let m = self.model();
-        let k = m.num_joints();
-        let betas = optional_table("betas", betas.as_ref(), None)?;
-        let orient = optional_table("global_orient", global_orient.as_ref(), Some(3))?;
-        let body_pose = optional_table("body_pose", body_pose.as_ref(), Some(3 * (k - 1)))?;
-        let transl = optional_table("transl", transl.as_ref(), Some(3))?;
-        let given: Vec<&Table> = [&betas, &orient, &body_pose, &transl]
-            .into_iter()
-            .flatten()
-            .collect();
-        let b = batch_size(&given);
-        let nb = betas.as_ref().map_or(0, |t| t.width);
-        if nb > m.num_betas {
+        let tables = KEYWORDS
+            .iter()
+            .zip(&params.0)
+            .map(|(&name, obj)| {
+                let width = matches!(name, "global_orient" | "transl").then_some(3);
+                optional_table(name, obj.as_ref(), width)
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let b = batch_size(&tables.iter().flatten().collect::<Vec<_>>());
+        let width = |name: &str| {
+            let i = KEYWORDS.iter().position(|&k| k == name).expect("a keyword");
+            tables[i].as_ref().map(|t| t.width)
+        };
+        let nb = width("betas").unwrap_or(0);
+        if nb > m.num_shape_betas() {
             return Err(ParameterError::new_err(format!(
                 "`betas` has {nb} coefficients but the model has {}",
-                m.num_betas
+                m.num_shape_betas()
             )));
         }
-        let mut poses = vec![0.0; b * 3 * k];
-        if let Some(o) = rows(&orient, b)? {
-            for (dst, src) in poses.chunks_exact_mut(3 * k).zip(o.chunks_exact(3)) {
-                dst[..3].copy_from_slice(src);
-            }
-        }
-        if let Some(p) = rows(&body_pose, b)? {
-            for (dst, src) in poses
-                .chunks_exact_mut(3 * k)
-                .zip(p.chunks_exact(3 * (k - 1)))
-            {
-                dst[3..].copy_from_slice(src);
-            }
-        }
-        Ok(Batch {
+        let nb = width("expression").map_or(nb, |e| m.num_shape_betas() + e);
+        let columns = tables
+            .iter()
+            .map(|t| rows(t, b))
+            .collect::<PyResult<Vec<_>>>()?;
+        let mut batch = Batch {
             b,
             nb,
-            betas: rows(&betas, b)?.map_or_else(Vec::new, |c| c.into_owned()),
-            poses,
-            trans: rows(&transl, b)?.map_or_else(|| vec![0.0; 3 * b], |c| c.into_owned()),
-        })
+            betas: Vec::with_capacity(b * nb),
+            poses: Vec::with_capacity(b * 3 * m.num_joints()),
+            trans: Vec::with_capacity(b * 3),
+        };
+        for i in 0..b {
+            let mut row = columns.iter().map(|c| {
+                c.as_ref().map_or_else(Vec::new, |c| {
+                    let w = c.len() / b;
+                    c[i * w..(i + 1) * w].to_vec()
+                })
+            });
+            let mut next = || row.next().expect("one column per keyword");
+            let body = FamilyParams {
+                betas: next(),
+                global_orient: next(),
+                body_pose: next(),
+                left_hand_pose: next(),
+                right_hand_pose: next(),
+                jaw_pose: next(),
+                leye_pose: next(),
+                reye_pose: next(),
+                expression: next(),
+                transl: DVec3::from_slice(&[next(), vec![0.0; 3]].concat()),
+            };
+            let p = body.body_params(m, &self.hands).map_err(parameter_error)?;
+            batch.betas.extend_from_slice(&p.betas[..nb]);
+            batch.poses.extend_from_slice(&p.pose);
+            batch.trans.extend_from_slice(&p.trans.to_array());
+        }
+        Ok(batch)
     }
 
     /// The one body of `params`, for a call (`what`) that takes a single body.
@@ -166,15 +186,42 @@ enum Posed {
     F64(BatchOutput<f64>),
 }
 
-/// (vertices (B, N, 3), joints (B, K, 3)) as numpy arrays, without a copy.
-fn posed_arrays<'py, T: numpy::Element>(
+/// Posed arrays as numpy arrays, without a copy: vertices (B, N, 3), joints (B, K, 3) and, for
+/// a model with face landmarks, the landmarks (B, L, 3).
+type PosedArrays<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Option<Bound<'py, PyAny>>,
+);
+
+/// The [`PosedArrays`] of `out`, B bodies of `model`.
+fn posed_arrays<'py, T: Real + numpy::Element>(
     py: Python<'py>,
+    model: &Model,
     out: BatchOutput<T>,
-    (b, n, k): (usize, usize, usize),
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    b: usize,
+) -> PyResult<PosedArrays<'py>> {
+    let (n, k) = (model.num_vertices(), model.num_joints());
+    let landmarks = match &model.family.landmarks {
+        Some(lmk) => {
+            let mut points = Vec::with_capacity(b * 3 * lmk.faces_idx.len());
+            for posed in out.vertices.chunks_exact(3 * n) {
+                let v: Vec<DVec3> = posed
+                    .chunks_exact(3)
+                    .map(|p| DVec3::new(p[0].to_f64(), p[1].to_f64(), p[2].to_f64()))
+                    .collect();
+                let body = lmk.points(&model.faces, &v);
+                points.extend(body.iter().flat_map(|p| p.to_array().map(T::from_f64)));
+            }
+            let l = lmk.faces_idx.len();
+            Some(to_numpy(py, points, &[b, l, 3])?.into_any())
+        }
+        None => None,
+    };
     Ok((
         to_numpy(py, out.vertices, &[b, n, 3])?.into_any(),
         to_numpy(py, out.joints, &[b, k, 3])?.into_any(),
+        landmarks,
     ))
 }
 
@@ -192,9 +239,17 @@ fn forward_with<'a, T: Real>(
 
 #[pymethods]
 impl NativeModel {
-    /// Loads `model`: "default", "default-female", "default-male" or a .pkl/.npz path.
+    /// Loads `model`: "default", "default-female", "default-male" or a .pkl/.npz path; hand
+    /// keywords are read under smplx's `use_pca`, `num_pca_comps` and `flat_hand_mean`.
     #[new]
-    fn new(py: Python<'_>, model: &str) -> PyResult<Self> {
+    #[pyo3(signature = (model, use_pca, num_pca_comps, flat_hand_mean))]
+    fn new(
+        py: Python<'_>,
+        model: &str,
+        use_pca: bool,
+        num_pca_comps: usize,
+        flat_hand_mean: bool,
+    ) -> PyResult<Self> {
         let loaded = py.detach(|| Model::load(model)).map_err(model_error)?;
         Ok(NativeModel {
             prepared: Prepared::new(loaded, |_| Evaluators {
@@ -202,12 +257,29 @@ impl NativeModel {
                 f64: OnceLock::new(),
                 jacobian: OnceLock::new(),
             }),
+            hands: HandOptions {
+                use_pca,
+                num_pca_comps,
+                flat_hand_mean,
+            },
         })
     }
 
+    /// Shape coefficients (without SMPL-X's expression coefficients), as smplx's `num_betas`.
     #[getter]
     fn num_betas(&self) -> usize {
-        self.model().num_betas
+        self.model().num_shape_betas()
+    }
+
+    #[getter]
+    fn num_expression_coeffs(&self) -> usize {
+        self.model().family.num_expression
+    }
+
+    /// "smpl", "smplh" or "smplx".
+    #[getter]
+    fn model_type(&self) -> &'static str {
+        self.model().model_type().as_str()
     }
 
     #[getter]
@@ -278,16 +350,15 @@ impl NativeModel {
         to_numpy(py, dense, &[m.num_joints(), n])
     }
 
-    /// Posed (vertices (B, N, 3), joints (B, K, 3)) in float64 when `double`, else float32.
+    /// Posed [`PosedArrays`] in float64 when `double`, else float32.
     #[pyo3(signature = (params, skinning, double))]
-    #[allow(clippy::too_many_arguments)]
     fn forward<'py>(
         &self,
         py: Python<'py>,
         params: SmplxArgs<'py>,
         skinning: &str,
         double: bool,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    ) -> PyResult<PosedArrays<'py>> {
         let skinning = parse_skinning(skinning)?;
         let batch = self.batch(&params)?;
         let posed = py.detach(|| {
@@ -298,14 +369,9 @@ impl NativeModel {
                 })
             })
         })?;
-        let dims = (
-            batch.b,
-            self.model().num_vertices(),
-            self.model().num_joints(),
-        );
         match posed {
-            Posed::F32(out) => posed_arrays(py, out, dims),
-            Posed::F64(out) => posed_arrays(py, out, dims),
+            Posed::F32(out) => posed_arrays(py, self.model(), out, batch.b),
+            Posed::F64(out) => posed_arrays(py, self.model(), out, batch.b),
         }
     }
 

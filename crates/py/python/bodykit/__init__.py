@@ -1,6 +1,8 @@
-"""bodykit: statistical human body models (SMPL), MoSh and C3D from Python, on numpy arrays.
+"""bodykit: statistical human body models (SMPL, SMPL+H, SMPL-X), MoSh and C3D from Python, on
+numpy arrays.
 
-- :class:`BodyModel`: pose an SMPL-layout model with smplx's keywords, batched, float32/float64;
+- :class:`BodyModel`: pose an SMPL, SMPL+H or SMPL-X model with smplx's keywords (hands, face,
+  expression), batched, float32/float64;
   faces, joint names, analytic Jacobians (dense or scipy.sparse), OBJ/PLY/glTF export;
 - :func:`mosh`: MoSh a C3D file or marker arrays into the AMASS layout;
 - :mod:`bodykit.c3d`: ``read(path)`` a C3D file;

@@ -8,8 +8,11 @@ import numpy.typing as npt
 
 FloatArray = npt.NDArray[np.floating[Any]]
 Path = str | os.PathLike[str]
-# (betas, global_orient, body_pose, transl), each optional.
-Params = tuple[Optional[FloatArray], Optional[FloatArray], Optional[FloatArray], Optional[FloatArray]]
+# smplx's keywords in KEYWORDS order (betas, global_orient, body_pose, left_hand_pose,
+# right_hand_pose, jaw_pose, leye_pose, reye_pose, expression, transl), each optional.
+Params = tuple[Optional[FloatArray], ...]
+
+KEYWORDS: list[str]
 
 class Error(Exception): ...
 class ParameterError(Error): ...
@@ -19,8 +22,10 @@ class MoshError(Error): ...
 class FitError(Error): ...
 
 class NativeModel:
-    def __init__(self, model: str) -> None: ...
+    def __init__(self, model: str, use_pca: bool, num_pca_comps: int, flat_hand_mean: bool) -> None: ...
     num_betas: int
+    num_expression_coeffs: int
+    model_type: str
     num_vertices: int
     num_joints: int
     joint_names: list[str]
@@ -36,7 +41,7 @@ class NativeModel:
         params: Params,
         skinning: str,
         double: bool,
-    ) -> tuple[FloatArray, FloatArray]: ...
+    ) -> tuple[FloatArray, FloatArray, Optional[FloatArray]]: ...
     def jacobian(
         self,
         params: Params,

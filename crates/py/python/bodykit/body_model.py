@@ -1,4 +1,5 @@
-"""``BodyModel``: an SMPL-layout body model posed from numpy arrays with smplx's keywords."""
+"""``BodyModel``: an SMPL, SMPL+H or SMPL-X body model posed from numpy arrays with smplx's
+keywords."""
 
 from __future__ import annotations
 
@@ -24,14 +25,22 @@ class ModelOutput:
     """What a forward pass returns (smplx's field names).
 
     ``vertices`` (B, V, 3) and ``joints`` (B, K, 3) are posed, in metres, in the dtype of the
-    inputs; the parameters are echoed as given (``None`` where not given).
+    inputs; ``landmarks`` (B, L, 3) are SMPL-X's static face landmarks (``None`` for a model
+    without them); the parameters are echoed as given (``None`` where not given).
     """
 
     vertices: np.ndarray
     joints: np.ndarray
+    landmarks: Optional[np.ndarray] = None
     betas: Optional[np.ndarray] = None
     global_orient: Optional[np.ndarray] = None
     body_pose: Optional[np.ndarray] = None
+    left_hand_pose: Optional[np.ndarray] = None
+    right_hand_pose: Optional[np.ndarray] = None
+    jaw_pose: Optional[np.ndarray] = None
+    leye_pose: Optional[np.ndarray] = None
+    reye_pose: Optional[np.ndarray] = None
+    expression: Optional[np.ndarray] = None
     transl: Optional[np.ndarray] = None
 
 
@@ -64,22 +73,33 @@ def model_name(model, gender):
     return "default" if gender == "neutral" else f"default-{gender}"
 
 
+def native_params(**keywords):
+    """smplx's keywords as the native calls take them: a tuple of float arrays or ``None`` in
+    ``_native.KEYWORDS`` order."""
+    return tuple(as_float_array(k, keywords.get(k)) for k in _native.KEYWORDS)
+
+
 def _native_attribute(name, doc):
     """A read-only attribute of the native model."""
     return property(lambda self: getattr(self._native, name), doc=doc)
 
 
 class BodyModel:
-    """An SMPL-layout body model, posed from numpy arrays.
+    """An SMPL, SMPL+H or SMPL-X body model, posed from numpy arrays.
 
-    ``BodyModel(model="default", gender=None, skinning="lbs", dtype=np.float32)``
+    ``BodyModel(model="default", gender=None, skinning="lbs", dtype=np.float32,
+    use_pca=True, num_pca_comps=6, flat_hand_mean=False)``
 
-    - ``model``: ``"default"`` (the embedded CC0 model), ``"default-female"``,
-      ``"default-male"``, or the path of an SMPL ``.pkl``/``.npz`` file (official or smplx
-      layout);
+    - ``model``: ``"default"`` (the embedded CC0 SMPL model), ``"default-female"``,
+      ``"default-male"``, or the path of an SMPL, SMPL+H or SMPL-X ``.pkl``/``.npz`` file
+      (official, smplx or AMASS layout); ``model_type`` says which it is;
     - ``gender``: ``"neutral"``, ``"female"`` or ``"male"`` picks the built-in model's gender;
     - ``skinning``: ``"lbs"`` (linear blend skinning, as SMPL) or ``"dqbs"`` (dual quaternion);
-    - ``dtype``: the output dtype when a call passes no arrays at all.
+    - ``dtype``: the output dtype when a call passes no arrays at all;
+    - ``use_pca``, ``num_pca_comps``, ``flat_hand_mean``: how SMPL+H and SMPL-X hand poses are
+      read, with smplx's meaning and defaults: ``num_pca_comps`` PCA coefficients per hand
+      (else 45 axis-angle values), added to the model's mean hand pose unless
+      ``flat_hand_mean``.
 
     Calling it takes smplx's keywords and shapes, batched::
 
@@ -93,25 +113,30 @@ class BodyModel:
     """
 
     def __init__(self, model: str | os.PathLike = "default", gender: str | None = None,
-                 skinning: str = "lbs", dtype: type = np.float32) -> None:
+                 skinning: str = "lbs", dtype: type = np.float32, use_pca: bool = True,
+                 num_pca_comps: int = 6, flat_hand_mean: bool = False) -> None:
         if skinning not in SKINNINGS:
             raise ParameterError(f"skinning {skinning!r}: expected 'lbs' or 'dqbs'")
         if np.dtype(dtype).type not in (np.float32, np.float64):
             raise ParameterError(f"dtype {dtype!r}: expected float32 or float64")
-        self._native = _native.NativeModel(model_name(model, gender))
+        self._native = _native.NativeModel(model_name(model, gender), bool(use_pca),
+                                           int(num_pca_comps), bool(flat_hand_mean))
         self.skinning = skinning
         self.dtype = np.dtype(dtype).type
 
     def __repr__(self):
         n = self._native
         return (
-            f"BodyModel({n.source!r}, gender={n.gender!r}, skinning={self.skinning!r}: "
+            f"BodyModel({n.source!r}, {n.model_type}, gender={n.gender!r}, skinning={self.skinning!r}: "
             f"{n.num_vertices} vertices, {n.num_joints} joints, {n.num_betas} betas)"
         )
 
     faces = _native_attribute("faces", "Triangles, (F, 3) int64 vertex indices.")
-    num_betas = _native_attribute("num_betas", "Number of shape coefficients the model has.")
-    num_joints = _native_attribute("num_joints", "Number of joints K (24 for SMPL).")
+    num_betas = _native_attribute("num_betas", "Number of shape coefficients (``betas``) the model has.")
+    num_expression_coeffs = _native_attribute(
+        "num_expression_coeffs", "Number of expression coefficients (SMPL-X; 0 for the others).")
+    model_type = _native_attribute("model_type", '``"smpl"``, ``"smplh"`` or ``"smplx"``.')
+    num_joints = _native_attribute("num_joints", "Number of joints K (24 for SMPL, 52 SMPL+H, 55 SMPL-X).")
     num_vertices = _native_attribute("num_vertices", "Number of vertices V.")
     joint_names = _native_attribute("joint_names", "One name per joint, in joint order.")
     parents = _native_attribute("parents", "Parent of each joint (-1 for the root).")
@@ -119,34 +144,43 @@ class BodyModel:
     v_template = _native_attribute("v_template", "The rest template, (V, 3) float64 metres.")
 
     def _arrays(self, betas, global_orient, body_pose, transl):
-        """The parameters as the native calls take them: a tuple of arrays or ``None``."""
-        return (
-            as_float_array("betas", betas),
-            as_float_array("global_orient", global_orient),
-            as_float_array("body_pose", body_pose),
-            as_float_array("transl", transl),
-        )
+        """SMPL's parameters as the native calls take them ([`native_params`])."""
+        return native_params(betas=betas, global_orient=global_orient, body_pose=body_pose,
+                             transl=transl)
 
     def __call__(self, betas: ArrayLike = None, global_orient: ArrayLike = None,
-                 body_pose: ArrayLike = None, transl: ArrayLike = None,
+                 body_pose: ArrayLike = None, left_hand_pose: ArrayLike = None,
+                 right_hand_pose: ArrayLike = None, jaw_pose: ArrayLike = None,
+                 leye_pose: ArrayLike = None, reye_pose: ArrayLike = None,
+                 expression: ArrayLike = None, transl: ArrayLike = None,
                  return_verts: bool = True, pose2rot: bool = True, **unknown) -> ModelOutput:
-        """Poses the model: ``betas`` (B, ≤num_betas), ``global_orient`` (B, 3) and
-        ``body_pose`` (B, 3(K-1)) axis-angle radians, ``transl`` (B, 3) metres.
+        """Poses the model with smplx's keywords, each (B, ·), axis-angle radians:
 
-        Returns a :class:`ModelOutput`. ``return_verts`` is accepted for smplx's sake
+        - ``betas`` (B, ≤num_betas); ``global_orient`` (B, 3); ``transl`` (B, 3) metres;
+        - ``body_pose``: (B, 69) for SMPL, (B, 63) for SMPL+H and SMPL-X;
+        - SMPL+H and SMPL-X: ``left_hand_pose``, ``right_hand_pose``: (B, num_pca_comps)
+          with ``use_pca``, else (B, 45);
+        - SMPL-X: ``jaw_pose``, ``leye_pose``, ``reye_pose`` (B, 3) and ``expression``
+          (B, ≤num_expression_coeffs).
+
+        A keyword the model type does not have raises :class:`bodykit.ParameterError` naming
+        it. Returns a :class:`ModelOutput`. ``return_verts`` is accepted for smplx's sake
         (vertices are always returned); rotation matrices (``pose2rot=False``) are not taken.
         """
         if unknown:
             raise ParameterError(
-                f"unknown keyword(s) {sorted(unknown)}: an SMPL model takes betas, "
-                "global_orient, body_pose and transl"
+                f"unknown keyword(s) {sorted(unknown)}: a body model takes "
+                + ", ".join(_native.KEYWORDS)
             )
         if not pose2rot:
             raise ParameterError("pose2rot=False (rotation matrices) is not supported: pass axis-angle")
-        arrays = self._arrays(betas, global_orient, body_pose, transl)
+        arrays = native_params(
+            betas=betas, global_orient=global_orient, body_pose=body_pose,
+            left_hand_pose=left_hand_pose, right_hand_pose=right_hand_pose, jaw_pose=jaw_pose,
+            leye_pose=leye_pose, reye_pose=reye_pose, expression=expression, transl=transl)
         double = result_dtype(arrays, self.dtype) is np.float64
-        vertices, joints = self._native.forward(arrays, self.skinning, double)
-        return ModelOutput(vertices, joints, *arrays)
+        vertices, joints, landmarks = self._native.forward(arrays, self.skinning, double)
+        return ModelOutput(vertices, joints, landmarks, *arrays)
 
     forward = __call__
 
@@ -161,7 +195,7 @@ class BodyModel:
         arrays = self._arrays(betas, global_orient, body_pose, transl)
         sel = None if vertices is None else [int(v) for v in np.asarray(vertices).ravel()]
         verts, matrix = self._native.jacobian(arrays, sel)
-        nb = 0 if arrays[0] is None else arrays[0].shape[-1]
+        nb = 0 if betas is None else np.shape(betas)[-1]
         k3 = 3 * self.num_joints
         columns = {
             "betas": slice(0, nb),

@@ -11,7 +11,7 @@ import numpy as np
 import torch
 
 from bodykit.body_model import BodyModel as _NumpyModel
-from bodykit.body_model import ModelOutput
+from bodykit.body_model import ModelOutput, native_params
 
 __all__ = ["BodyModel"]
 
@@ -25,8 +25,9 @@ class _Vertices(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, native, skinning, betas, global_orient, body_pose, transl):
-        arrays = tuple(_numpy(t) for t in (betas, global_orient, body_pose, transl))
-        vertices, _ = native.forward(arrays, skinning, betas.dtype == torch.float64)
+        arrays = native_params(betas=_numpy(betas), global_orient=_numpy(global_orient),
+                               body_pose=_numpy(body_pose), transl=_numpy(transl))
+        vertices, _, _ = native.forward(arrays, skinning, betas.dtype == torch.float64)
         ctx.native = native
         ctx.save_for_backward(betas, global_orient, body_pose, transl)
         return torch.from_numpy(vertices)
@@ -34,7 +35,10 @@ class _Vertices(torch.autograd.Function):
     @staticmethod
     def backward(ctx, grad):
         betas, global_orient, body_pose, transl = ctx.saved_tensors
-        arrays = tuple(_numpy(t).astype(np.float64) for t in (betas, global_orient, body_pose, transl))
+        arrays = native_params(betas=_numpy(betas).astype(np.float64),
+                               global_orient=_numpy(global_orient).astype(np.float64),
+                               body_pose=_numpy(body_pose).astype(np.float64),
+                               transl=_numpy(transl).astype(np.float64))
         g = np.ascontiguousarray(_numpy(grad), dtype=np.float64)
         gb, gp, gt = ctx.native.vjp(arrays, g)
         as_t = lambda a, like: torch.from_numpy(a).to(like.dtype)  # noqa: E731
@@ -107,4 +111,5 @@ class BodyModel(torch.nn.Module):
                                    body_pose.contiguous(), transl.contiguous())
         rot = _rodrigues(torch.cat([global_orient, body_pose], 1).reshape(b, k, 3))
         joints = self._joints(betas, rot, transl)
-        return ModelOutput(vertices, joints, betas, global_orient, body_pose, transl)
+        return ModelOutput(vertices, joints, betas=betas, global_orient=global_orient,
+                           body_pose=body_pose, transl=transl)

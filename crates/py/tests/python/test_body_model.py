@@ -128,12 +128,12 @@ def test_attributes(model):
 
 
 @pytest.mark.parametrize("kwargs, text", [
-    (dict(body_pose=np.zeros((2, 5))), "`body_pose` must have shape (B, 69)"),
+    (dict(body_pose=np.zeros((2, 5))), "`body_pose` has shape (5,), expected exactly (69,)"),
     (dict(betas=np.zeros((1, 300))), "`betas` has 300 coefficients but the model has 20"),
     (dict(transl=np.zeros((2, 3)), betas=np.zeros((3, 10))), "`transl` has 2 rows but the batch has 3 bodies"),
     (dict(transl=np.zeros((2, 3, 1))), "`transl` must have shape (B, 3)"),
     (dict(transl=np.array([["a", "b", "c"]])), "`transl` must be numeric"),
-    (dict(jaw_pose=np.zeros((1, 3))), "unknown keyword(s) ['jaw_pose']"),
+    (dict(foot_pose=np.zeros((1, 3))), "unknown keyword(s) ['foot_pose']"),
 ])
 def test_bad_arguments_raise_parameter_error(model, kwargs, text):
     with pytest.raises(bodykit.ParameterError) as e:
