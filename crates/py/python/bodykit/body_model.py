@@ -50,7 +50,9 @@ class Jacobian:
 
     ``vertices`` (n, 3); ``matrix`` (3n, nb + 3K + 3): row ``3i + c`` is coordinate ``c`` of
     vertex ``i``, columns are ``[betas | global_orient, body_pose | transl]`` (``columns``
-    gives the slices). A ``scipy.sparse.csr_matrix`` when asked for.
+    gives the slices). For SMPL+H and SMPL-X the pose columns are the full pose's K joints in
+    axis-angle (``body_pose`` then spans every joint after the root, hands as 45 values each,
+    not PCA coefficients). A ``scipy.sparse.csr_matrix`` when asked for.
     """
 
     vertices: np.ndarray
