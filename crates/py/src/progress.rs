@@ -37,7 +37,9 @@ pub fn run<P: Send + 'static, R: Send + 'static>(
         let (event, receiver) = py.detach(move || (receiver.recv_timeout(POLL), receiver));
         rx = Some(receiver);
         let step = match event {
-            Ok(Event::Progress(p)) => on_progress(py, p),
+            // Signals are checked after each progress value too: a worker that reports more
+            // often than POLL would otherwise never let Ctrl-C through.
+            Ok(Event::Progress(p)) => on_progress(py, p).and_then(|()| py.check_signals()),
             Ok(Event::Done(result)) => break result,
             Err(mpsc::RecvTimeoutError::Timeout) => py.check_signals(),
             Err(mpsc::RecvTimeoutError::Disconnected) => {

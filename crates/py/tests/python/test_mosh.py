@@ -4,7 +4,6 @@ its progress lines, Ctrl-C and errors."""
 import json
 import os
 import signal
-import threading
 
 import numpy as np
 import pytest
@@ -61,14 +60,13 @@ def test_arrays_fit_as_the_file(fitted, capture):
 
 
 def test_ctrl_c_raises_keyboard_interrupt(capture):
-    # The fit of OPTIONS takes seconds, far longer than the 0.2 s before the signal.
-    timer = threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            bodykit.mosh(capture, progress=False, **OPTIONS)
-    finally:
-        timer.cancel()
+    # Ctrl-C once the fit has started (at its first progress line, so whatever the machine's
+    # load): the call raises instead of returning the fit.
+    def interrupt(line):
+        os.kill(os.getpid(), signal.SIGINT)
+
+    with pytest.raises(KeyboardInterrupt):
+        bodykit.mosh(capture, progress=interrupt, **OPTIONS)
 
 
 def test_errors(capture, tmp_path):
