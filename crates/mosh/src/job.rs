@@ -17,7 +17,7 @@ use crate::gender::GenderClassifier;
 use crate::input::{self, Input};
 use crate::layout_choice;
 use crate::markerset_default;
-use crate::output::{self, npz_bytes, Report};
+use crate::output::{self, npz_bytes, Assumed, Report};
 use crate::pipeline::{self, MoshOptions, MoshResult};
 use crate::prior::PosePrior;
 use crate::stage1::Stage1Options;
@@ -76,16 +76,6 @@ pub struct Job {
     pub png: Option<PathBuf>,
 }
 
-/// What a run assumed when no layout was given: the layout chosen and why, and the markers left
-/// out of it as off the body.
-#[derive(Clone, Debug, Default)]
-pub struct Assumed {
-    /// The layout chosen and why; empty when one was given.
-    pub layout: String,
-    /// Markers left out as off the body, each as "label (why)".
-    pub left_out: Vec<String>,
-}
-
 /// A fit: the model it used, the result, and the gender it names (`female (auto)`, ...).
 pub struct Fitted {
     /// The model fitted.
@@ -142,15 +132,14 @@ impl Job {
         let gender_name = fitted.gender.split(' ').next().unwrap_or("neutral");
         let arrays = output::amass_arrays(result, &inp.fit, gender_name, points.rate);
         bodykit_io::atomic::write_bytes(&self.npz, &npz_bytes(&arrays)?)?;
-        let mut report = output::report(
+        let report = output::report(
             result,
             &inp.fit,
             inp.heldout.as_ref(),
             inp.ignored.clone(),
             fitted.gender.clone(),
-        );
-        report.layout = assumed.layout;
-        report.left_out_labels = assumed.left_out;
+        )
+        .assuming(assumed);
         if let Some(path) = &self.report {
             bodykit_io::atomic::write_bytes(path, report.to_json().as_bytes())?;
         }

@@ -128,7 +128,26 @@ pub struct Report {
     pub left_out_labels: Vec<String>,
 }
 
+/// What a run assumed when no layout was given: the layout chosen and why, and the markers left
+/// out of it as off the body.
+#[derive(Clone, Debug, Default)]
+pub struct Assumed {
+    /// The layout chosen and why; empty when one was given.
+    pub layout: String,
+    /// Markers left out as off the body, each as "label (why)".
+    pub left_out: Vec<String>,
+}
+
 impl Report {
+    /// The report saying what its run `assumed`.
+    pub fn assuming(self, assumed: Assumed) -> Report {
+        Report {
+            layout: assumed.layout,
+            left_out_labels: assumed.left_out,
+            ..self
+        }
+    }
+
     /// Pretty JSON text.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("report serialises")

@@ -16,8 +16,8 @@ use crate::batch::plan::{Plan, TrialId};
 use crate::batch::record::{io_error, sha256_file, Failure, Headline, Record, Stamp, VERSION};
 use crate::batch::shape_file::SubjectShape;
 use crate::input::Input;
-use crate::job::{self, Assumed, GenderChoice, ViewPaths};
-use crate::output::{self, npz_bytes};
+use crate::job::{self, GenderChoice, ViewPaths};
+use crate::output::{self, npz_bytes, Assumed};
 use crate::pipeline::{self, MarkerData};
 use crate::prior::PosePrior;
 use crate::stage1::Stage1Options;
@@ -324,15 +324,14 @@ impl Worker<'_> {
         )?;
         let gender_name = subject.gender.split(' ').next().unwrap_or("neutral");
         let arrays = output::amass_arrays(&result, &inp.fit, gender_name, rate);
-        let mut report = output::report(
+        let report = output::report(
             &result,
             &inp.fit,
             inp.heldout.as_ref(),
             inp.ignored.clone(),
             subject.gender.clone(),
-        );
-        report.layout = assumed.layout;
-        report.left_out_labels = assumed.left_out;
+        )
+        .assuming(assumed);
         bodykit_io::atomic::write_bytes(
             &self.files.trial(self.plan, id, "_stageii.npz"),
             &npz_bytes(&arrays)?,
